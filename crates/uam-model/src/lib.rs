@@ -1,0 +1,1 @@
+//! Robot description, kinematics and floating-base multibody dynamics of an aerial manipulator.

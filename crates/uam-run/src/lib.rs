@@ -1,0 +1,1 @@
+//! Runner: scenario files, multi-rate scheduling, logging, metrics, sweeps.

@@ -1,0 +1,15 @@
+//! The simulated plant: the aerial manipulator's actuators, the structures it pushes, contact, sensors.
+//!
+//! The plant gives derivatives; [`integrator`] integrates them. Nothing here knows the controller.
+
+// Vehicle side (rotors, servos, the multibody vehicle plant, RK4).
+pub mod integrator;
+pub mod rotor;
+pub mod servo;
+pub mod vehicle;
+
+// World side (contact, structures, sensors).
+pub mod contact;
+pub mod noise;
+pub mod sensors;
+pub mod structures;

@@ -1,1 +1,10 @@
-//! Runner: scenario files, multi-rate scheduling, logging, metrics, sweeps.
+//! Runner: scenario files, multi-rate scheduling of plant, sensors and controller, logging, metrics.
+//!
+//! The runner is the one place that wires the simulator (`uam-sim`) to the controller
+//! (`uam-control`); neither depends on the other.
+
+pub mod error;
+pub mod scenario;
+
+pub use error::{FieldError, LoadError};
+pub use scenario::{ControllerName, Scenario, StructureSpec};

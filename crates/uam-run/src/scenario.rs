@@ -1,0 +1,605 @@
+//! Scenario files: one experiment (structure, robot, controller, sensors, timing, seed, duration).
+//!
+//! A scenario is a TOML file with a typed schema (`deny_unknown_fields`, `kind = "wall" | "cart" |
+//! "door"` for the structure). [`Scenario::from_file`] parses and validates it into read-only
+//! parameters; every problem is reported with the file, the dotted field and what is allowed.
+//!
+//! World frame: ENU, the vehicle starts in front of the structure and pushes along +x. The contact
+//! face of every structure is vertical; its geometry (face position, door hinge and lever arm) is
+//! given here, its physics (friction, contact stiffness) is the shared calibration of
+//! [`crate::calibration`], set once for all experiments and not overridable from a scenario.
+//!
+//! ```toml
+//! robot = "../robots/s500-2dof.toml"   # relative to this file
+//! duration_s = 10.0
+//! seed = 1
+//! controller = "dob"                  # pd | pid | dob-f | dob
+//! [initial]
+//! position_m = [-0.75, 0.0, 1.0]      # multirotor CoM in W
+//! yaw_deg = 0.0
+//! [structure]
+//! kind = "cart"
+//! mass_kg = 42.0
+//! face_x_m = 0.0
+//! ```
+
+use crate::error::{FieldError, LoadError, field_error_from_toml};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+/// Controller variant names accepted in files and on the command line (CONTROL.md's variants).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum ControllerName {
+    /// Outer loops only, no DOB anywhere.
+    #[serde(rename = "pd")]
+    Pd,
+    /// PX4-style cascaded position/velocity loop with integral action, no DOB.
+    #[serde(rename = "pid")]
+    Pid,
+    /// DOB on the fully-actuated subsystem only, PD horizontally.
+    #[serde(rename = "dob-f")]
+    DobF,
+    /// The paper's controller: DOB on both subsystems.
+    #[default]
+    #[serde(rename = "dob")]
+    Dob,
+}
+
+impl ControllerName {
+    /// All variants, in the order of CONTROL.md.
+    pub const ALL: [ControllerName; 4] =
+        [ControllerName::Pd, ControllerName::Pid, ControllerName::DobF, ControllerName::Dob];
+    /// The allowed names, for error messages.
+    pub const ALLOWED: &'static str = "pd, pid, dob-f, dob";
+
+    /// The name as written in files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ControllerName::Pd => "pd",
+            ControllerName::Pid => "pid",
+            ControllerName::DobF => "dob-f",
+            ControllerName::Dob => "dob",
+        }
+    }
+}
+
+impl fmt::Display for ControllerName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for ControllerName {
+    type Err = FieldError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        ControllerName::ALL.into_iter().find(|c| c.as_str() == s).ok_or_else(|| {
+            FieldError::new(
+                "controller",
+                format!("unknown controller \"{s}\""),
+                ControllerName::ALLOWED,
+            )
+        })
+    }
+}
+
+/// Where the vehicle starts (hovering at rest).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// Multirotor centre of mass in W [m].
+    pub position_m: [f64; 3],
+    /// Initial yaw [deg] (degrees at the edge; stored in radians after validation).
+    #[serde(default)]
+    pub yaw_deg: f64,
+}
+
+/// A static, immovable vertical wall. Its face is the plane `x = face_x_m`, facing -x.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    /// x of the face in W [m].
+    pub face_x_m: f64,
+}
+
+/// A rolling cart on the floor. Its contact face (at rest) is the plane `x = face_x_m`, facing -x,
+/// centred at `y = face_y_m`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CartSpec {
+    /// Cart mass [kg] (the paper: 33 or 42).
+    pub mass_kg: f64,
+    /// x of the contact face in W at t = 0 [m].
+    pub face_x_m: f64,
+    /// y of the centre of the contact face in W [m].
+    #[serde(default)]
+    pub face_y_m: f64,
+}
+
+/// A hinged door. Closed, its face is the plane `x = hinge_x_m` facing -x; the slab extends from the
+/// hinge towards -y; the pad pushes at `lever_arm_m` from the hinge, i.e. at
+/// `y = hinge_y_m - lever_arm_m` when closed. Pushing along +x opens it (yaw of the slab increases).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DoorSpec {
+    /// Distance from the hinge to the contact point along the slab [m] (the paper: 0.95 or 0.85).
+    pub lever_arm_m: f64,
+    /// x of the hinge (and of the closed face) in W [m].
+    pub hinge_x_m: f64,
+    /// y of the hinge in W [m].
+    pub hinge_y_m: f64,
+}
+
+/// The structure pushed, tagged by `kind`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum StructureSpec {
+    /// `kind = "wall"`.
+    Wall(WallSpec),
+    /// `kind = "cart"`.
+    Cart(CartSpec),
+    /// `kind = "door"`.
+    Door(DoorSpec),
+}
+
+impl StructureSpec {
+    /// `"wall"`, `"cart"` or `"door"`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            StructureSpec::Wall(_) => "wall",
+            StructureSpec::Cart(_) => "cart",
+            StructureSpec::Door(_) => "door",
+        }
+    }
+}
+
+/// Loop periods (PLANT.md / CONTROL.md defaults). Every period must be a whole multiple of the
+/// physics step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimingSpec {
+    /// Physics (RK4) step [s].
+    pub physics_dt_s: f64,
+    /// Position loop, horizontal and z DOB, reference generator [s] (100 Hz).
+    pub position_period_s: f64,
+    /// Attitude loop and attitude DOB [s] (250 Hz).
+    pub attitude_period_s: f64,
+}
+
+impl Default for TimingSpec {
+    fn default() -> Self {
+        Self { physics_dt_s: 0.001, position_period_s: 0.01, attitude_period_s: 0.004 }
+    }
+}
+
+/// When a run ends early (PLANT.md, "Run outcome").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EndSpec {
+    /// Tilt (angle between body z and world z) that ends the run [deg].
+    pub max_tilt_deg: f64,
+    /// Lowest allowed multirotor CoM height [m]; below it the run ends as a floor crash.
+    pub min_altitude_m: f64,
+    /// How long all four rotors may sit at a thrust limit before the run ends [s].
+    pub max_thrust_saturated_s: f64,
+    /// Whether losing contact while pushing ends the run.
+    pub lost_contact_fails: bool,
+    /// How long contact may be lost after first contact before the run ends (if it fails) [s].
+    pub max_lost_contact_s: f64,
+}
+
+impl Default for EndSpec {
+    fn default() -> Self {
+        Self {
+            max_tilt_deg: 70.0,
+            min_altitude_m: 0.1,
+            max_thrust_saturated_s: 1.0,
+            lost_contact_fails: false,
+            max_lost_contact_s: 2.0,
+        }
+    }
+}
+
+/// The file as written (before validation).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Name used in outputs (default: the file stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Robot file, relative to the scenario file.
+    pub robot: PathBuf,
+    /// Simulated duration [s].
+    pub duration_s: f64,
+    /// Seed of every noise stream of the run.
+    pub seed: u64,
+    /// Controller variant.
+    #[serde(default)]
+    pub controller: ControllerName,
+    /// Initial hover pose.
+    pub initial: InitialSpec,
+    /// The structure.
+    pub structure: StructureSpec,
+    /// Loop periods.
+    #[serde(default)]
+    pub timing: TimingSpec,
+    /// Early-end conditions.
+    #[serde(default)]
+    pub end: EndSpec,
+    /// Overrides of the controller's configuration (fields of `uam_control::ControllerConfig`).
+    #[serde(default)]
+    pub controller_config: Option<toml::Table>,
+    /// Overrides of the sensor parameters (fields of the simulator's sensor parameters).
+    #[serde(default)]
+    pub sensors: Option<toml::Table>,
+}
+
+/// A validated scenario: read-only parameters of one run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The file it was read from (or a label for built-in scenarios).
+    pub file: PathBuf,
+    /// Name used in outputs.
+    pub name: String,
+    /// Robot file, resolved against the scenario's folder.
+    pub robot_path: PathBuf,
+    /// Simulated duration [s].
+    pub duration_s: f64,
+    /// Seed of every noise stream.
+    pub seed: u64,
+    /// Controller variant.
+    pub controller: ControllerName,
+    /// Initial multirotor CoM in W [m].
+    pub p_WB0_m: [f64; 3],
+    /// Initial yaw [rad].
+    pub yaw0_rad: f64,
+    /// The structure.
+    pub structure: StructureSpec,
+    /// Loop periods.
+    pub timing: TimingSpec,
+    /// Early-end conditions.
+    pub end: EndSpec,
+    /// Controller configuration overrides (validated when the controller is built).
+    pub controller_config: toml::Table,
+    /// Sensor parameter overrides (validated when the sensors are built).
+    pub sensors: toml::Table,
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file.
+    pub fn from_file(path: &Path) -> Result<Scenario, LoadError> {
+        let src = std::fs::read_to_string(path).map_err(|e| {
+            LoadError::one(
+                path,
+                FieldError::new("(file)", format!("cannot read: {e}"), "a readable TOML file"),
+            )
+        })?;
+        Self::from_str_at(&src, path)
+    }
+
+    /// Parses and validates scenario text as if read from `path` (used for errors and to resolve the
+    /// robot path).
+    pub fn from_str_at(src: &str, path: &Path) -> Result<Scenario, LoadError> {
+        let file: ScenarioFile = toml::from_str(src)
+            .map_err(|e| LoadError::one(path, field_error_from_toml(src, &e)))?;
+        Self::validate(file, path)
+    }
+
+    /// Validates a parsed file; collects every problem.
+    pub fn validate(f: ScenarioFile, path: &Path) -> Result<Scenario, LoadError> {
+        let mut errs = Vec::new();
+        let mut positive = |field: &str, v: f64, max: f64, unit: &str| {
+            if !(v.is_finite() && v > 0.0 && v <= max) {
+                errs.push(FieldError::new(
+                    field,
+                    format!("got {v}"),
+                    format!("a number in (0, {max}] {unit}"),
+                ));
+            }
+        };
+        positive("duration_s", f.duration_s, 3600.0, "s");
+        positive("timing.physics_dt_s", f.timing.physics_dt_s, 0.01, "s");
+        positive("timing.position_period_s", f.timing.position_period_s, 0.1, "s");
+        positive("timing.attitude_period_s", f.timing.attitude_period_s, 0.1, "s");
+        positive("end.max_tilt_deg", f.end.max_tilt_deg, 180.0, "deg");
+        positive("end.max_thrust_saturated_s", f.end.max_thrust_saturated_s, 3600.0, "s");
+        positive("end.max_lost_contact_s", f.end.max_lost_contact_s, 3600.0, "s");
+        match &f.structure {
+            StructureSpec::Cart(c) => positive("structure.mass_kg", c.mass_kg, 1000.0, "kg"),
+            StructureSpec::Door(d) => {
+                positive("structure.lever_arm_m", d.lever_arm_m, 1.2, "m (the door is 1.2 m wide)")
+            }
+            StructureSpec::Wall(_) => {}
+        }
+        let dt = f.timing.physics_dt_s;
+        for (field, p) in [
+            ("timing.position_period_s", f.timing.position_period_s),
+            ("timing.attitude_period_s", f.timing.attitude_period_s),
+        ] {
+            if dt > 0.0 && p > 0.0 && period_steps(p, dt).is_none() {
+                errs.push(FieldError::new(
+                    field,
+                    format!("{p} s is not a whole multiple of timing.physics_dt_s = {dt} s"),
+                    "a whole multiple of the physics step",
+                ));
+            }
+        }
+        let finite3 = f.initial.position_m.iter().all(|v| v.is_finite());
+        if !finite3 || f.initial.position_m[2] <= f.end.min_altitude_m {
+            errs.push(FieldError::new(
+                "initial.position_m",
+                format!("got {:?}", f.initial.position_m),
+                format!(
+                    "finite [x, y, z] m with z above end.min_altitude_m = {}",
+                    f.end.min_altitude_m
+                ),
+            ));
+        }
+        if !f.initial.yaw_deg.is_finite() || f.initial.yaw_deg.abs() > 180.0 {
+            errs.push(FieldError::new(
+                "initial.yaw_deg",
+                format!("got {}", f.initial.yaw_deg),
+                "[-180, 180] deg",
+            ));
+        }
+        let finite_geometry = match &f.structure {
+            StructureSpec::Wall(w) => w.face_x_m.is_finite(),
+            StructureSpec::Cart(c) => c.face_x_m.is_finite() && c.face_y_m.is_finite(),
+            StructureSpec::Door(d) => d.hinge_x_m.is_finite() && d.hinge_y_m.is_finite(),
+        };
+        if !finite_geometry {
+            errs.push(FieldError::new("structure", "non-finite position", "finite numbers in m"));
+        }
+        let face_x = match &f.structure {
+            StructureSpec::Wall(w) => w.face_x_m,
+            StructureSpec::Cart(c) => c.face_x_m,
+            StructureSpec::Door(d) => d.hinge_x_m,
+        };
+        if finite3 && finite_geometry && f.initial.position_m[0] >= face_x {
+            errs.push(FieldError::new(
+                "initial.position_m",
+                format!(
+                    "the vehicle starts at x = {} m, not in front of the face at x = {face_x} m",
+                    f.initial.position_m[0]
+                ),
+                "x less than the structure's face x",
+            ));
+        }
+        let base = path.parent().unwrap_or(Path::new("."));
+        let robot_path = base.join(&f.robot);
+        if !robot_path.is_file() {
+            errs.push(FieldError::new(
+                "robot",
+                format!("robot file {} not found", robot_path.display()),
+                "a path to a robot TOML or URDF file, relative to the scenario file",
+            ));
+        }
+        if let Some(n) = &f.name {
+            if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            {
+                errs.push(FieldError::new(
+                    "name",
+                    format!("got \"{n}\""),
+                    "letters, digits, '-' and '_'",
+                ));
+            }
+        }
+        if !errs.is_empty() {
+            return Err(LoadError { file: path.to_path_buf(), errors: errs });
+        }
+        let name = f.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scenario".into())
+        });
+        Ok(Scenario {
+            file: path.to_path_buf(),
+            name,
+            robot_path,
+            duration_s: f.duration_s,
+            seed: f.seed,
+            controller: f.controller,
+            p_WB0_m: f.initial.position_m,
+            yaw0_rad: f.initial.yaw_deg.to_radians(),
+            structure: f.structure,
+            timing: f.timing,
+            end: f.end,
+            controller_config: f.controller_config.unwrap_or_default(),
+            sensors: f.sensors.unwrap_or_default(),
+        })
+    }
+}
+
+/// `period / dt` as a whole number of steps, if it is one (to 1e-9 relative).
+pub fn period_steps(period_s: f64, dt_s: f64) -> Option<u64> {
+    let r = period_s / dt_s;
+    let n = r.round();
+    (n >= 1.0 && (r - n).abs() <= 1e-9 * r.max(1.0)).then_some(n as u64)
+}
+
+/// Deep-merges `overrides` onto the serialized `defaults` and deserializes the result, so a file may
+/// set any subset of a parameter struct's fields. Errors name `section.field`.
+pub fn merge_overrides<T>(
+    defaults: &T,
+    overrides: &toml::Table,
+    section: &str,
+) -> Result<T, FieldError>
+where
+    T: Serialize + serde::de::DeserializeOwned,
+{
+    let mut base = toml::Table::try_from(defaults)
+        .map_err(|e| FieldError::new(section, format!("cannot serialize defaults: {e}"), ""))?;
+    merge_table(&mut base, overrides);
+    let text = toml::to_string(&base).map_err(|e| FieldError::new(section, format!("{e}"), ""))?;
+    toml::from_str::<T>(&text).map_err(|e| {
+        let mut fe = field_error_from_toml(&text, &e);
+        // Line numbers refer to the merged text, not the user's file: drop them.
+        if let Some(i) = fe.problem.find(" (line ") {
+            fe.problem.truncate(i);
+        }
+        fe.field = if fe.field == "(file)" {
+            section.to_string()
+        } else {
+            format!("{section}.{}", fe.field)
+        };
+        fe
+    })
+}
+
+fn merge_table(base: &mut toml::Table, over: &toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_table(b, o),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot_dir() -> tempdir::Dir {
+        tempdir::Dir::new()
+    }
+
+    /// A minimal scratch directory (no extra crates).
+    mod tempdir {
+        use std::path::PathBuf;
+        pub struct Dir(pub PathBuf);
+        impl Dir {
+            pub fn new() -> Self {
+                use std::sync::atomic::{AtomicU32, Ordering};
+                static N: AtomicU32 = AtomicU32::new(0);
+                let p = std::env::temp_dir().join(format!(
+                    "uam-run-scn-{}-{}",
+                    std::process::id(),
+                    N.fetch_add(1, Ordering::Relaxed)
+                ));
+                std::fs::create_dir_all(&p).unwrap();
+                std::fs::write(p.join("robot.toml"), "# robot\n").unwrap();
+                Dir(p)
+            }
+        }
+        impl Drop for Dir {
+            fn drop(&mut self) {
+                let _ = std::fs::remove_dir_all(&self.0);
+            }
+        }
+    }
+
+    const GOOD: &str = r#"
+robot = "robot.toml"
+duration_s = 10.0
+seed = 3
+controller = "dob-f"
+[initial]
+position_m = [-0.8, 0.0, 1.0]
+[structure]
+kind = "cart"
+mass_kg = 42.0
+face_x_m = 0.0
+"#;
+
+    fn load(src: &str) -> Result<Scenario, LoadError> {
+        let d = robot_dir();
+        Scenario::from_str_at(src, &d.0.join("cart.toml"))
+    }
+
+    #[test]
+    fn good_file_parses_with_defaults() {
+        let s = load(GOOD).unwrap();
+        assert_eq!(s.name, "cart");
+        assert_eq!(s.controller, ControllerName::DobF);
+        assert_eq!(s.timing, TimingSpec::default());
+        assert!(
+            matches!(s.structure, StructureSpec::Cart(CartSpec { mass_kg, .. }) if mass_kg == 42.0)
+        );
+    }
+
+    /// Table-driven: each bad file names the field and what is allowed.
+    #[test]
+    fn bad_files_name_field_and_allowed() {
+        let cases: &[(&str, &str, &str, &str)] = &[
+            ("mass_kg = 42.0", "mass_kg = -1.0", "structure.mass_kg", "(0, 1000]"),
+            ("kind = \"cart\"", "kind = \"boat\"", "structure.kind", "wall, cart, door"),
+            ("controller = \"dob-f\"", "controller = \"lqr\"", "controller", "pd, pid, dob-f, dob"),
+            (
+                "robot = \"robot.toml\"",
+                "robot = \"nope.toml\"",
+                "robot",
+                "relative to the scenario",
+            ),
+            ("seed = 3", "seed = 3\ncolour = 1", "colour", "name"),
+            ("duration_s = 10.0", "duration_s = \"long\"", "duration_s", ""),
+            (
+                "position_m = [-0.8, 0.0, 1.0]",
+                "position_m = [0.8, 0.0, 1.0]",
+                "initial.position_m",
+                "in front",
+            ),
+            ("face_x_m = 0.0", "face_x_m = 0.0\nwheels = 4", "structure.wheels", "mass_kg"),
+            (
+                "face_x_m = 0.0",
+                "face_x_m = 0.0\n[timing]\nposition_period_s = 0.0105",
+                "timing.position_period_s",
+                "multiple",
+            ),
+        ];
+        for (from, to, field, allowed) in cases {
+            let src = GOOD.replace(from, to);
+            let e = load(&src).expect_err(to);
+            let hit = e.errors.iter().find(|fe| fe.field == *field);
+            let hit = hit.unwrap_or_else(|| panic!("{to}: expected field {field}, got {e}"));
+            let text = format!("{} {}", hit.problem, hit.allowed);
+            assert!(text.contains(allowed), "{to}: {hit} lacks {allowed}");
+            assert!(e.to_string().contains("cart.toml"), "{e}");
+        }
+    }
+
+    #[test]
+    fn all_problems_are_reported_at_once() {
+        let src = GOOD
+            .replace("mass_kg = 42.0", "mass_kg = 0.0")
+            .replace("duration_s = 10.0", "duration_s = -1.0");
+        let e = load(&src).unwrap_err();
+        assert_eq!(e.errors.len(), 2, "{e}");
+    }
+
+    #[test]
+    fn period_steps_accepts_whole_multiples_only() {
+        assert_eq!(period_steps(0.01, 0.001), Some(10));
+        assert_eq!(period_steps(0.004, 0.001), Some(4));
+        assert_eq!(period_steps(0.0045, 0.001), None);
+        assert_eq!(period_steps(0.0005, 0.001), None);
+    }
+
+    #[derive(Debug, Serialize, Deserialize, PartialEq)]
+    #[serde(deny_unknown_fields)]
+    struct P {
+        a: f64,
+        inner: Q,
+    }
+    #[derive(Debug, Serialize, Deserialize, PartialEq)]
+    #[serde(deny_unknown_fields)]
+    struct Q {
+        b: f64,
+        c: f64,
+    }
+
+    #[test]
+    fn merge_overrides_sets_a_subset_and_names_bad_fields() {
+        let d = P { a: 1.0, inner: Q { b: 2.0, c: 3.0 } };
+        let o: toml::Table = toml::from_str("[inner]\nc = 5.0").unwrap();
+        assert_eq!(
+            merge_overrides(&d, &o, "sec").unwrap(),
+            P { a: 1.0, inner: Q { b: 2.0, c: 5.0 } }
+        );
+        let bad: toml::Table = toml::from_str("[inner]\nz = 5.0").unwrap();
+        let e = merge_overrides(&d, &bad, "sec").unwrap_err();
+        assert_eq!(e.field, "sec.inner.z", "{e}");
+    }
+}

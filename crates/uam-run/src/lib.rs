@@ -4,7 +4,13 @@
 //! (`uam-control`); neither depends on the other.
 
 pub mod error;
+pub mod log;
+pub mod metrics;
+pub mod outcome;
 pub mod scenario;
 
 pub use error::{FieldError, LoadError};
+pub use log::{LogRow, RunLog};
+pub use metrics::{Summary, summarize};
+pub use outcome::Outcome;
 pub use scenario::{ControllerName, Scenario, StructureSpec};

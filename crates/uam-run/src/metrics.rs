@@ -1,0 +1,322 @@
+//! Metrics of a run computed from its log, and `summary.json` (EXPERIMENTS.md's fields and more).
+
+use crate::log::{LogRow, PHASE_PUSH, RunLog};
+use crate::outcome::Outcome;
+use serde::{Deserialize, Serialize};
+
+/// Speed of the contact surface above which the structure counts as moving [m/s]
+/// (CONTROL.md's `v_rest`).
+pub const MOVING_SPEED_MPS: f64 = 0.01;
+
+/// The summary of one run (`summary.json`). Angles in degrees (an edge of the program).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Structure kind: `wall`, `cart` or `door`.
+    pub structure: String,
+    /// Controller variant.
+    pub controller: String,
+    /// Seed.
+    pub seed: u64,
+    /// `"completed"` or the failure reason.
+    pub outcome: String,
+    /// The outcome, typed.
+    pub outcome_detail: Outcome,
+    /// Simulated time reached [s].
+    pub sim_time_s: f64,
+    /// Wall-clock time of the run [s] (the only non-deterministic field).
+    pub wall_time_s: f64,
+    /// Time of first contact [s], if any.
+    pub first_contact_s: Option<f64>,
+    /// Peak pitch [deg].
+    pub peak_pitch_deg: f64,
+    /// Peak pitch reference [deg].
+    pub peak_pitch_ref_deg: f64,
+    /// Time of the peak pitch reference [s].
+    pub peak_pitch_ref_t_s: f64,
+    /// Maximum tilt [deg].
+    pub max_tilt_deg: f64,
+    /// Maximum tilt of the attitude reference [deg].
+    pub max_tilt_ref_deg: f64,
+    /// From first contact until the pitch reference first reaches 20 deg [s]; null if never.
+    pub time_to_pitch_ref_20deg_s: Option<f64>,
+    /// Number of separate pitch-reference build-ups (rises of at least 5 deg from a trough).
+    pub pitch_ref_buildups: u32,
+    /// Horizontal displacement of the structure from its initial position [m] (cart), else null.
+    pub structure_displacement_m: Option<f64>,
+    /// When the cart had moved 0.3 m [s], null if never or not a cart.
+    pub time_to_move_0p3m_s: Option<f64>,
+    /// Final door angle [deg] (door), else null.
+    pub door_angle_deg: Option<f64>,
+    /// When the door had opened 15 deg [s], null if never or not a door.
+    pub time_to_open_15deg_s: Option<f64>,
+    /// Maximum contact force magnitude [N].
+    pub max_contact_force_n: f64,
+    /// Mean contact force while the structure moves [N]; null if it never moved in contact.
+    pub mean_push_force_moving_n: Option<f64>,
+    /// Fraction of the pushing phase (after first contact) spent in contact.
+    pub contact_fraction: f64,
+    /// Peak penetration delta of Algorithm 1 [m].
+    pub max_delta_m: f64,
+    /// Time of the peak penetration, from first contact [s].
+    pub delta_peak_after_contact_s: Option<f64>,
+    /// RMS of the arm's tracking of -roll and -pitch [deg] (both joints pooled).
+    pub arm_tracking_rms_deg: f64,
+    /// Max of the arm's tracking error [deg].
+    pub arm_tracking_max_deg: f64,
+    /// RMS error of the horizontal DOB estimate against the true contact disturbance while
+    /// pushing, in force units (`m_c * |u_u - f_c/m_c|`) [N]; null without DOB or contact.
+    pub dob_force_error_rms_n: Option<f64>,
+    /// Standard deviation of the end-effector x over the second half of the pushing phase [m].
+    pub pe_x_std_late_m: Option<f64>,
+}
+
+/// What the metrics need besides the log.
+#[derive(Debug, Clone)]
+pub struct RunMeta {
+    /// Scenario name.
+    pub scenario: String,
+    /// `wall`, `cart` or `door`.
+    pub structure: String,
+    /// Controller variant name.
+    pub controller: String,
+    /// Seed.
+    pub seed: u64,
+    /// Whether the controller has a horizontal DOB (for the estimator error).
+    pub has_horizontal_dob: bool,
+    /// Total vehicle mass m_c [kg] (turns accelerations into forces).
+    pub vehicle_mass_kg: f64,
+}
+
+/// Computes the summary of a run from its log.
+pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f64) -> Summary {
+    let rows = &log.rows;
+    let deg = f64::to_degrees;
+    let max_of = |f: &dyn Fn(&LogRow) -> f64| rows.iter().map(f).fold(0.0_f64, f64::max);
+    let first_contact = rows.iter().find(|r| r.phase == PHASE_PUSH).map(|r| r.t_s);
+    let push: Vec<&LogRow> = rows.iter().filter(|r| r.phase == PHASE_PUSH).collect();
+    let (peak_ref_t, peak_ref) = rows.iter().fold((0.0, f64::NEG_INFINITY), |(t, m), r| {
+        if r.pitch_ref_rad > m { (r.t_s, r.pitch_ref_rad) } else { (t, m) }
+    });
+    let time_to_20 = first_contact.and_then(|t0| {
+        push.iter().find(|r| r.pitch_ref_rad >= 20f64.to_radians()).map(|r| r.t_s - t0)
+    });
+    let first = rows.first().copied().unwrap_or_default();
+    let last = rows.last().copied().unwrap_or_default();
+    let disp = |r: &LogRow| {
+        (r.structure_x_m - first.structure_x_m).hypot(r.structure_y_m - first.structure_y_m)
+    };
+    let door_angle = |r: &LogRow| (r.structure_yaw_rad - first.structure_yaw_rad).abs();
+    let (structure_displacement_m, time_to_move_0p3m_s) = if meta.structure == "cart" {
+        (Some(disp(&last)), rows.iter().find(|r| disp(r) >= 0.3).map(|r| r.t_s))
+    } else {
+        (None, None)
+    };
+    let (door_angle_deg, time_to_open_15deg_s) = if meta.structure == "door" {
+        (
+            Some(deg(door_angle(&last))),
+            rows.iter().find(|r| door_angle(r) >= 15f64.to_radians()).map(|r| r.t_s),
+        )
+    } else {
+        (None, None)
+    };
+    let moving: Vec<f64> = push
+        .iter()
+        .filter(|r| r.in_contact == 1 && r.structure_speed_mps > MOVING_SPEED_MPS)
+        .map(|r| r.contact_force_n)
+        .collect();
+    let contact_fraction = if push.is_empty() {
+        0.0
+    } else {
+        push.iter().filter(|r| r.in_contact == 1).count() as f64 / push.len() as f64
+    };
+    let (delta_peak_t, max_delta) = rows
+        .iter()
+        .fold((0.0, 0.0_f64), |(t, m), r| if r.delta_m > m { (r.t_s, r.delta_m) } else { (t, m) });
+    let arm_err: Vec<f64> =
+        rows.iter().flat_map(|r| [r.theta1_rad + r.roll_rad, r.theta2_rad + r.pitch_rad]).collect();
+    let dob_err: Vec<f64> = push
+        .iter()
+        .map(|r| {
+            meta.vehicle_mass_kg
+                * (r.dob_u_x_mps2 - r.true_u_x_mps2).hypot(r.dob_u_y_mps2 - r.true_u_y_mps2)
+        })
+        .collect();
+    let late: Vec<f64> = push.iter().skip(push.len() / 2).map(|r| r.pe_x_m).collect();
+    Summary {
+        scenario: meta.scenario.clone(),
+        structure: meta.structure.clone(),
+        controller: meta.controller.clone(),
+        seed: meta.seed,
+        outcome: outcome.reason(),
+        outcome_detail: outcome.clone(),
+        sim_time_s: last.t_s,
+        wall_time_s,
+        first_contact_s: first_contact,
+        peak_pitch_deg: deg(max_of(&|r| r.pitch_rad)),
+        peak_pitch_ref_deg: if rows.is_empty() { 0.0 } else { deg(peak_ref) },
+        peak_pitch_ref_t_s: peak_ref_t,
+        max_tilt_deg: deg(max_of(&|r| r.tilt_rad)),
+        max_tilt_ref_deg: deg(max_of(&|r| tilt_of(r.roll_ref_rad, r.pitch_ref_rad))),
+        time_to_pitch_ref_20deg_s: time_to_20,
+        pitch_ref_buildups: count_buildups(rows.iter().map(|r| r.pitch_ref_rad), 5f64.to_radians()),
+        structure_displacement_m,
+        time_to_move_0p3m_s,
+        door_angle_deg,
+        time_to_open_15deg_s,
+        max_contact_force_n: max_of(&|r| r.contact_force_n),
+        mean_push_force_moving_n: mean(&moving),
+        contact_fraction,
+        max_delta_m: max_delta,
+        delta_peak_after_contact_s: first_contact
+            .filter(|_| max_delta > 0.0)
+            .map(|t0| delta_peak_t - t0),
+        arm_tracking_rms_deg: deg(rms(&arm_err).unwrap_or(0.0)),
+        arm_tracking_max_deg: deg(arm_err.iter().fold(0.0_f64, |m, e| m.max(e.abs()))),
+        dob_force_error_rms_n: if meta.has_horizontal_dob { rms(&dob_err) } else { None },
+        pe_x_std_late_m: std_dev(&late),
+    }
+}
+
+/// Tilt of ZYX Euler roll/pitch: `acos(cos(roll) cos(pitch))`, the angle between body z and world z.
+pub fn tilt_of(roll_rad: f64, pitch_rad: f64) -> f64 {
+    (roll_rad.cos() * pitch_rad.cos()).clamp(-1.0, 1.0).acos()
+}
+
+/// Counts build-ups of a signal: rises of at least `min_rise` above the running trough, a new
+/// build-up being counted only after the signal fell at least `min_rise` below its last peak.
+pub fn count_buildups(signal: impl Iterator<Item = f64>, min_rise: f64) -> u32 {
+    let mut count = 0;
+    let mut rising = false;
+    let mut trough = f64::INFINITY;
+    let mut peak = f64::NEG_INFINITY;
+    for x in signal {
+        if rising {
+            peak = peak.max(x);
+            if x <= peak - min_rise {
+                rising = false;
+                trough = x;
+            }
+        } else {
+            trough = trough.min(x);
+            if x >= trough + min_rise {
+                rising = true;
+                count += 1;
+                peak = x;
+            }
+        }
+    }
+    count
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn rms(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
+}
+
+fn std_dev(v: &[f64]) -> Option<f64> {
+    let m = mean(v)?;
+    Some((v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len() as f64).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn meta(kind: &str) -> RunMeta {
+        RunMeta {
+            scenario: "s".into(),
+            structure: kind.into(),
+            controller: "dob".into(),
+            seed: 1,
+            has_horizontal_dob: true,
+            vehicle_mass_kg: 2.0,
+        }
+    }
+
+    /// A synthetic cart run: contact at 1 s, pitch reference a ramp of 10 deg/s from contact, cart
+    /// moving at 0.1 m/s from 3 s.
+    fn ramp_log() -> RunLog {
+        let rows = (0..=1000)
+            .map(|i| {
+                let t = i as f64 * 0.01;
+                let push = t >= 1.0;
+                let pitch_ref = if push { (10.0 * (t - 1.0)).min(35.0).to_radians() } else { 0.0 };
+                let x = if t > 3.0 { 0.1 * (t - 3.0) } else { 0.0 };
+                LogRow {
+                    t_s: t,
+                    phase: push as u8,
+                    pitch_ref_rad: pitch_ref,
+                    pitch_rad: pitch_ref * 0.9,
+                    tilt_rad: pitch_ref * 0.9,
+                    theta2_rad: -pitch_ref * 0.9,
+                    in_contact: push as u8,
+                    contact_force_n: if push { 10.0 } else { 0.0 },
+                    structure_x_m: x,
+                    structure_speed_mps: if t > 3.0 { 0.1 } else { 0.0 },
+                    dob_u_x_mps2: 1.0,
+                    true_u_x_mps2: 1.5,
+                    ..LogRow::default()
+                }
+            })
+            .collect();
+        RunLog { rows }
+    }
+
+    #[test]
+    fn ramp_metrics_match_closed_form() {
+        let s = summarize(&ramp_log(), &meta("cart"), &Outcome::Completed, 0.1);
+        assert_eq!(s.first_contact_s, Some(1.0));
+        let t20 = s.time_to_pitch_ref_20deg_s.unwrap();
+        assert!((t20 - 2.0).abs() < 0.011, "{t20}");
+        assert!((s.peak_pitch_ref_deg - 35.0).abs() < 1e-9);
+        assert!((s.peak_pitch_deg - 31.5).abs() < 1e-9);
+        assert!((s.max_tilt_ref_deg - 35.0).abs() < 1e-6);
+        // 0.3 m at 0.1 m/s after 3 s: t = 6 s.
+        assert!((s.time_to_move_0p3m_s.unwrap() - 6.0).abs() < 0.011);
+        assert!((s.structure_displacement_m.unwrap() - 0.7).abs() < 1e-9);
+        assert_eq!(s.door_angle_deg, None);
+        assert_eq!(s.contact_fraction, 1.0);
+        assert_eq!(s.mean_push_force_moving_n, Some(10.0));
+        assert!(s.arm_tracking_max_deg < 1e-9);
+        // |1.0 - 1.5| m/s^2 * 2 kg = 1 N.
+        assert!((s.dob_force_error_rms_n.unwrap() - 1.0).abs() < 1e-12);
+        assert_eq!(s.pitch_ref_buildups, 1);
+        assert_eq!(s.outcome, "completed");
+    }
+
+    #[test]
+    fn door_angle_and_contact_fraction() {
+        let mut log = ramp_log();
+        for (i, r) in log.rows.iter_mut().enumerate() {
+            r.structure_yaw_rad = (i as f64 * 0.02).to_radians();
+            r.in_contact = (r.phase == 1 && i % 2 == 0) as u8;
+        }
+        let s = summarize(&log, &meta("door"), &Outcome::Completed, 0.1);
+        assert!((s.door_angle_deg.unwrap() - 20.0).abs() < 1e-9);
+        assert!((s.time_to_open_15deg_s.unwrap() - 7.5).abs() < 1e-9);
+        assert!((s.contact_fraction - 0.5).abs() < 0.01);
+        assert_eq!(s.structure_displacement_m, None);
+    }
+
+    #[test]
+    fn tilt_of_matches_pure_rotations() {
+        assert!((tilt_of(0.3, 0.0) - 0.3).abs() < 1e-12);
+        assert!((tilt_of(0.0, -0.4) - 0.4).abs() < 1e-12);
+        assert!(tilt_of(0.3, 0.4) > 0.4);
+    }
+
+    #[test]
+    fn buildups_count_separate_rises_only() {
+        let d = |x: f64| x.to_radians();
+        let two = [0.0, 10.0, 20.0, 12.0, 8.0, 15.0, 25.0].map(d);
+        assert_eq!(count_buildups(two.into_iter(), d(5.0)), 2);
+        let noisy = [0.0, 10.0, 8.0, 11.0, 9.0, 12.0].map(d);
+        assert_eq!(count_buildups(noisy.into_iter(), d(5.0)), 1);
+        assert_eq!(count_buildups([0.0, 0.01].into_iter(), d(5.0)), 0);
+    }
+}

@@ -1,0 +1,88 @@
+//! How a run ended: completed, or early with a reason (PLANT.md, "Run outcome").
+
+use serde::{Deserialize, Serialize};
+
+/// The end of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Outcome {
+    /// The scenario's duration elapsed.
+    Completed,
+    /// The tilt exceeded the limit.
+    TiltExceeded {
+        /// When [s].
+        t_s: f64,
+        /// Tilt reached [deg].
+        tilt_deg: f64,
+        /// Limit [deg].
+        limit_deg: f64,
+    },
+    /// The multirotor fell below the minimum altitude.
+    FloorCrash {
+        /// When [s].
+        t_s: f64,
+        /// Height of the multirotor's CoM [m].
+        z_m: f64,
+    },
+    /// A state or command became NaN or infinite.
+    NonFinite {
+        /// When [s].
+        t_s: f64,
+        /// What was non-finite.
+        what: String,
+    },
+    /// All rotors sat at a thrust limit for too long.
+    ThrustSaturated {
+        /// When [s].
+        t_s: f64,
+        /// For how long [s].
+        duration_s: f64,
+    },
+    /// Contact was lost for too long after first contact.
+    LostContact {
+        /// When [s].
+        t_s: f64,
+        /// For how long [s].
+        duration_s: f64,
+    },
+}
+
+impl Outcome {
+    /// Whether the run went the full duration.
+    pub fn is_completed(&self) -> bool {
+        matches!(self, Outcome::Completed)
+    }
+
+    /// `"completed"`, or a human reason such as `"tilt 71.2 deg over the 70 deg limit at t = 3.41 s"`.
+    pub fn reason(&self) -> String {
+        match self {
+            Outcome::Completed => "completed".into(),
+            Outcome::TiltExceeded { t_s, tilt_deg, limit_deg } => {
+                format!("tilt {tilt_deg:.1} deg over the {limit_deg} deg limit at t = {t_s:.2} s")
+            }
+            Outcome::FloorCrash { t_s, z_m } => {
+                format!("crashed into the floor (z = {z_m:.3} m) at t = {t_s:.2} s")
+            }
+            Outcome::NonFinite { t_s, what } => format!("non-finite {what} at t = {t_s:.3} s"),
+            Outcome::ThrustSaturated { t_s, duration_s } => {
+                format!("thrust saturated for {duration_s:.2} s at t = {t_s:.2} s")
+            }
+            Outcome::LostContact { t_s, duration_s } => {
+                format!("lost contact for {duration_s:.2} s at t = {t_s:.2} s")
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reasons_are_human_and_completed_is_literal() {
+        assert_eq!(Outcome::Completed.reason(), "completed");
+        let o = Outcome::TiltExceeded { t_s: 3.414, tilt_deg: 71.23, limit_deg: 70.0 };
+        assert_eq!(o.reason(), "tilt 71.2 deg over the 70 deg limit at t = 3.41 s");
+        assert!(!o.is_completed());
+    }
+}

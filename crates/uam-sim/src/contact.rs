@@ -1,1 +1,228 @@
-//! (placeholder: contact)
+//! Contact between the end-effector pad and a bounded rectangular face of a structure.
+//!
+//! Model (PLANT.md, "Contact"): a compliant, unilateral normal force and regularized Coulomb
+//! friction, applied to the pad; the structure receives the equal and opposite force at the
+//! contact point.
+//!
+//! - Penetration `d = r - s`, with `s = n . (p_pad - c)` the signed distance of the pad centre from
+//!   the face plane (`n` the outward unit normal, `c` the face centre) and `r` the pad radius.
+//! - Normal force `F_n = max(0, k d + c_d d_dot)`, `d_dot = -n . (v_pad - v_face)`.
+//! - Friction `F_t = -mu F_n v_t / sqrt(|v_t|^2 + v_eps^2)`, with `v_t` the tangential part of
+//!   the relative velocity `v_pad - v_face`. Its power on the relative motion, `F_t . v_t`, is
+//!   never positive.
+//!
+//! A contact exists only while `0 < d < 2 r` (the pad touches the face from the front; a pad whose
+//! centre is more than one radius behind the plane has gone around the structure, not into it)
+//! and the projection of the pad centre on the plane lies inside the rectangle.
+//!
+//! Frames: everything is in the world frame W (ENU); the paper's contact force on the vehicle is
+//! `force_on_pad_W`.
+
+// Frame-annotated names (`p_WE`, `normal_W`) are the house style (STYLE.md, point 7).
+#![allow(non_snake_case)]
+
+use nalgebra::Vector3;
+use serde::Deserialize;
+use thiserror::Error;
+
+/// A parameter outside its allowed range (shared by the world-side parameter structs: contact,
+/// structures and sensors).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field} = {value}: allowed {allowed}")]
+pub struct ParamError {
+    /// Dotted path of the offending field, e.g. `contact.stiffness_n_per_m`.
+    pub field: &'static str,
+    /// The rejected value.
+    pub value: f64,
+    /// Human description of the allowed range, e.g. `"finite, in [100, 1e6] N/m"`.
+    pub allowed: &'static str,
+}
+
+/// Check that `value` is finite and lies in `[lo, hi]`; otherwise name the field and the range.
+pub(crate) fn check_range(
+    field: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    allowed: &'static str,
+) -> Result<(), ParamError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(ParamError { field, value, allowed })
+    }
+}
+
+/// Contact law parameters (read-only, validated once).
+///
+/// Calibration (set once, shared by every experiment, inside PLANT.md's ranges):
+/// - `stiffness_n_per_m = 5000`: PLANT.md's "about 5 kN/m" (a rubber pad on a rigid face); a 15 N
+///   push then penetrates 3 mm, well below the 0.03 m pad radius.
+/// - `damping_n_s_per_m = 100`: PLANT.md's "about 100 N s/m"; with the vehicle's 2.7 kg this is a
+///   damping ratio of about 0.4 for the pad-on-face mode (`k / m` gives about 43 rad/s).
+/// - `friction_mu = 0.5`: rubber pad on painted wood or metal, PLANT.md's "about 0.5".
+/// - `v_eps_m_s = 0.01`: friction reaches 70 % of `mu F_n` at 1 cm/s of sliding, small beside the
+///   vehicle's 0.1-1 m/s motions, large enough for a 1 ms RK4 step.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactParams {
+    /// Normal stiffness k [N/m].
+    pub stiffness_n_per_m: f64,
+    /// Normal damping c [N s/m].
+    pub damping_n_s_per_m: f64,
+    /// Coulomb friction coefficient mu [-].
+    pub friction_mu: f64,
+    /// Regularization speed of the friction law v_eps [m/s].
+    pub v_eps_m_s: f64,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        Self {
+            stiffness_n_per_m: 5000.0,
+            damping_n_s_per_m: 100.0,
+            friction_mu: 0.5,
+            v_eps_m_s: 0.01,
+        }
+    }
+}
+
+impl ContactParams {
+    /// Check every field; the error names the field and the allowed range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_range(
+            "contact.stiffness_n_per_m",
+            self.stiffness_n_per_m,
+            10.0,
+            1.0e6,
+            "finite, in [10, 1e6] N/m",
+        )?;
+        check_range(
+            "contact.damping_n_s_per_m",
+            self.damping_n_s_per_m,
+            0.0,
+            1.0e4,
+            "finite, in [0, 1e4] N s/m",
+        )?;
+        check_range("contact.friction_mu", self.friction_mu, 0.0, 2.0, "finite, in [0, 2]")?;
+        check_range("contact.v_eps_m_s", self.v_eps_m_s, 1.0e-6, 1.0, "finite, in [1e-6, 1] m/s")
+    }
+}
+
+/// A bounded rectangular contact face of a structure, in the world frame.
+///
+/// The rectangle's axes are `tangent_W` (horizontal, in the face) and
+/// `binormal_W() = normal_W x tangent_W`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Face {
+    /// Centre of the rectangle, world frame [m].
+    pub center_W: Vector3<f64>,
+    /// Unit normal, pointing OUT of the structure (toward the vehicle), world frame.
+    pub normal_W: Vector3<f64>,
+    /// Unit tangent, horizontal, in the face plane, world frame.
+    pub tangent_W: Vector3<f64>,
+    /// Half extent of the rectangle along `tangent_W` [m].
+    pub half_width_m: f64,
+    /// Half extent of the rectangle along `binormal_W()` [m].
+    pub half_height_m: f64,
+}
+
+impl Face {
+    /// Second in-plane axis, `normal_W x tangent_W` (upward for a vertical face).
+    pub fn binormal_W(&self) -> Vector3<f64> {
+        self.normal_W.cross(&self.tangent_W)
+    }
+
+    /// Signed distance of `p_W` from the face plane, positive on the normal's side [m].
+    pub fn signed_distance_m(&self, p_W: &Vector3<f64>) -> f64 {
+        self.normal_W.dot(&(p_W - self.center_W))
+    }
+
+    /// Whether the projection of `p_W` on the face plane lies inside the rectangle (edges included).
+    pub fn contains_projection(&self, p_W: &Vector3<f64>) -> bool {
+        let r = p_W - self.center_W;
+        self.tangent_W.dot(&r).abs() <= self.half_width_m
+            && self.binormal_W().dot(&r).abs() <= self.half_height_m
+    }
+
+    /// Projection of `p_W` on the face plane [m].
+    pub fn project(&self, p_W: &Vector3<f64>) -> Vector3<f64> {
+        p_W - self.normal_W * self.signed_distance_m(p_W)
+    }
+}
+
+/// What the contact law computed, for the dynamics and for the logs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactResult {
+    /// Geometric contact: `0 < d < 2 r` and the pad's projection inside the face.
+    pub active: bool,
+    /// Penetration d [m] (0 when not active).
+    pub penetration_m: f64,
+    /// Penetration rate d_dot [m/s] (0 when not active).
+    pub penetration_rate_m_s: f64,
+    /// Normal force magnitude F_n >= 0 [N].
+    pub normal_force_n: f64,
+    /// Friction force on the pad, world frame [N] (tangent to the face).
+    pub friction_force_W: Vector3<f64>,
+    /// Total force on the pad, `F_n n + F_t`, world frame [N]. The structure receives its negative.
+    pub force_on_pad_W: Vector3<f64>,
+    /// Point where both forces act: the pad centre projected on the face plane, world frame [m].
+    pub contact_point_W: Vector3<f64>,
+}
+
+impl ContactResult {
+    fn inactive(contact_point_W: Vector3<f64>) -> Self {
+        Self {
+            active: false,
+            penetration_m: 0.0,
+            penetration_rate_m_s: 0.0,
+            normal_force_n: 0.0,
+            friction_force_W: Vector3::zeros(),
+            force_on_pad_W: Vector3::zeros(),
+            contact_point_W,
+        }
+    }
+}
+
+/// Contact force between a spherical pad of radius `pad_radius_m` and a face.
+///
+/// `pad_center_W` and `pad_vel_W` are the pad centre's position [m] and velocity [m/s];
+/// `face_point_vel_W` is the velocity of the structure's material point under the pad [m/s]
+/// (from the structure's `point_velocity`). All in the world frame. Returns zero force when there is
+/// no contact; never NaN for finite input.
+pub fn pad_contact(
+    p: &ContactParams,
+    face: &Face,
+    pad_center_W: &Vector3<f64>,
+    pad_vel_W: &Vector3<f64>,
+    face_point_vel_W: &Vector3<f64>,
+    pad_radius_m: f64,
+) -> ContactResult {
+    let s = face.signed_distance_m(pad_center_W);
+    let contact_point_W = pad_center_W - face.normal_W * s;
+    let d = pad_radius_m - s;
+    let touching = d > 0.0 && d < 2.0 * pad_radius_m && face.contains_projection(pad_center_W);
+    if !touching {
+        return ContactResult::inactive(contact_point_W);
+    }
+    let v_rel = pad_vel_W - face_point_vel_W;
+    let v_n = face.normal_W.dot(&v_rel);
+    let d_dot = -v_n;
+    let normal_force_n = (p.stiffness_n_per_m * d + p.damping_n_s_per_m * d_dot).max(0.0);
+    let v_t = v_rel - face.normal_W * v_n;
+    let denom = (v_t.norm_squared() + p.v_eps_m_s * p.v_eps_m_s).sqrt();
+    let friction_force_W = if denom > 0.0 {
+        v_t * (-p.friction_mu * normal_force_n / denom)
+    } else {
+        Vector3::zeros()
+    };
+    ContactResult {
+        active: true,
+        penetration_m: d,
+        penetration_rate_m_s: d_dot,
+        normal_force_n,
+        friction_force_W,
+        force_on_pad_W: face.normal_W * normal_force_n + friction_force_W,
+        contact_point_W,
+    }
+}

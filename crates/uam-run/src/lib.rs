@@ -7,6 +7,7 @@ pub mod error;
 pub mod log;
 pub mod metrics;
 pub mod outcome;
+pub mod report;
 pub mod scenario;
 
 pub use error::{FieldError, LoadError};

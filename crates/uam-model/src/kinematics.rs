@@ -1,0 +1,153 @@
+//! Forward kinematics: link poses and twists, whole-system centre of mass, end-effector pad pose,
+//! velocity and Jacobian (in W, ENU).
+
+use nalgebra::{Matrix3, Quaternion, SMatrix, UnitQuaternion, Vector3};
+
+use crate::data::{ConfigVector, Data, VelocityVector};
+use crate::params::{MAX_NV, RobotParams};
+use crate::spatial::{Motion, Placement};
+
+/// The base attitude `R_WB` from `q[3..7]` (x, y, z, w), normalized.
+pub fn base_attitude(q: &ConfigVector) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]))
+}
+
+/// Rotation about a unit axis by `angle_rad` (Rodrigues).
+#[inline]
+pub(crate) fn axis_rotation(axis: &Vector3<f64>, angle_rad: f64) -> Matrix3<f64> {
+    let (s, c) = angle_rad.sin_cos();
+    let k = crate::spatial::skew(axis);
+    Matrix3::identity() + k * s + k * k * (1.0 - c)
+}
+
+/// Computes every body's pose in its parent and in W at `q` (into `data`).
+pub fn forward_kinematics(robot: &RobotParams, data: &mut Data, q: &ConfigVector) {
+    data.x_world[0] = Placement {
+        rot: base_attitude(q).to_rotation_matrix().into_inner(),
+        pos: Vector3::new(q[0], q[1], q[2]),
+    };
+    let origins = robot.origins();
+    let axes = robot.axes();
+    for i in 1..=robot.n_joints() {
+        let o = &origins[i - 1];
+        let x = Placement { rot: o.rot * axis_rotation(&axes[i - 1], q[6 + i]), pos: o.pos };
+        data.x_parent[i] = x;
+        data.x_world[i] = data.x_world[i - 1].compose(&x);
+    }
+}
+
+/// Computes body twists (in body frames) from `v`, after [`forward_kinematics`].
+pub fn forward_velocity(robot: &RobotParams, data: &mut Data, v: &VelocityVector) {
+    data.vel[0] =
+        Motion { lin: Vector3::new(v[0], v[1], v[2]), ang: Vector3::new(v[3], v[4], v[5]) };
+    let axes = robot.axes();
+    for i in 1..=robot.n_joints() {
+        let mut m = data.x_parent[i].motion_to_child(&data.vel[i - 1]);
+        m.ang += axes[i - 1] * v[5 + i];
+        data.vel[i] = m;
+    }
+}
+
+/// [`forward_kinematics`] then [`forward_velocity`].
+pub fn update_kinematics(
+    robot: &RobotParams,
+    data: &mut Data,
+    q: &ConfigVector,
+    v: &VelocityVector,
+) {
+    forward_kinematics(robot, data, q);
+    forward_velocity(robot, data, v);
+}
+
+/// Whole-system centre of mass in W [m], after [`forward_kinematics`].
+pub fn com_position_W(robot: &RobotParams, data: &Data) -> Vector3<f64> {
+    let mut s = Vector3::zeros();
+    for i in 0..robot.n_bodies() {
+        let b = robot.body_inertia(i);
+        let x = &data.x_world[i];
+        s += x.pos * b.mass_kg + x.rot * b.h;
+    }
+    s / robot.total_mass_kg()
+}
+
+/// Whole-system centre-of-mass velocity in W [m/s], after [`update_kinematics`].
+pub fn com_velocity_W(robot: &RobotParams, data: &Data) -> Vector3<f64> {
+    let mut s = Vector3::zeros();
+    for i in 0..robot.n_bodies() {
+        let b = robot.body_inertia(i);
+        let v = &data.vel[i];
+        s += data.x_world[i].rot * (v.lin * b.mass_kg + v.ang.cross(&b.h));
+    }
+    s / robot.total_mass_kg()
+}
+
+/// World velocity [m/s] of a point fixed on body `link`, given in W, after [`update_kinematics`].
+pub fn point_velocity_W(data: &Data, link: usize, point_W: &Vector3<f64>) -> Vector3<f64> {
+    let x = &data.x_world[link];
+    let v = &data.vel[link];
+    let r_L = x.rot.tr_mul(&(point_W - x.pos));
+    x.rot * (v.lin + v.ang.cross(&r_L))
+}
+
+/// The end-effector pad's pose and velocity in W.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndEffectorState {
+    /// Pad centre in W [m].
+    pub p_WE: Vector3<f64>,
+    /// Pad centre velocity in W [m/s].
+    pub v_WE: Vector3<f64>,
+    /// Pad orientation (that of its link) `R_WE`.
+    pub R_WE: Matrix3<f64>,
+    /// Pad angular velocity in W [rad/s].
+    pub w_WE: Vector3<f64>,
+}
+
+/// The end-effector pad's state, after [`update_kinematics`].
+pub fn end_effector_state(robot: &RobotParams, data: &Data) -> EndEffectorState {
+    let ee = robot.end_effector();
+    let x = &data.x_world[ee.link];
+    let v = &data.vel[ee.link];
+    EndEffectorState {
+        p_WE: x.pos + x.rot * ee.offset_m,
+        v_WE: x.rot * (v.lin + v.ang.cross(&ee.offset_m)),
+        R_WE: x.rot,
+        w_WE: x.rot * v.ang,
+    }
+}
+
+/// Jacobian of a point fixed on body `link` (given in W): rows 0-2 map `v` to the point's velocity
+/// in W, rows 3-5 to the body's angular velocity in W. Columns past `nv` are zero. After
+/// [`forward_kinematics`].
+pub fn point_jacobian_W(
+    robot: &RobotParams,
+    data: &Data,
+    link: usize,
+    point_W: &Vector3<f64>,
+) -> SMatrix<f64, 6, MAX_NV> {
+    let mut j = SMatrix::<f64, 6, MAX_NV>::zeros();
+    let xb = &data.x_world[0];
+    let r = point_W - xb.pos;
+    // Base linear velocity (in B): p_dot = R_WB v_B.
+    j.fixed_view_mut::<3, 3>(0, 0).copy_from(&xb.rot);
+    // Base angular velocity (in B): p_dot = (R_WB w_B) x r = -[r]x R_WB w_B.
+    j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-crate::spatial::skew(&r) * xb.rot));
+    j.fixed_view_mut::<3, 3>(3, 3).copy_from(&xb.rot);
+    let axes = robot.axes();
+    for i in 1..=link {
+        let xi = &data.x_world[i];
+        let a = xi.rot * axes[i - 1];
+        let lin = a.cross(&(point_W - xi.pos));
+        for k in 0..3 {
+            j[(k, 5 + i)] = lin[k];
+            j[(3 + k, 5 + i)] = a[k];
+        }
+    }
+    j
+}
+
+/// Jacobian of the end-effector pad centre (see [`point_jacobian_W`]), after [`forward_kinematics`].
+pub fn end_effector_jacobian_W(robot: &RobotParams, data: &Data) -> SMatrix<f64, 6, MAX_NV> {
+    let ee = robot.end_effector();
+    let x = &data.x_world[ee.link];
+    point_jacobian_W(robot, data, ee.link, &(x.pos + x.rot * ee.offset_m))
+}

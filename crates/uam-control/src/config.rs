@@ -1,0 +1,680 @@
+//! Configuration (what a scenario file holds), the vehicle's nominal model (what the flight software
+//! knows), the controller variant, and their validation into read-only [`ControllerParams`].
+//!
+//! Files are an edge: angles in the configuration are in degrees (`_deg`), converted once here.
+
+use core::fmt;
+use core::str::FromStr;
+
+use crate::allocation::Mixer;
+use crate::attitude::AttitudeGains;
+use crate::dob_fully_actuated::{AltitudeDobParams, AttitudeDobParams, FullyActuatedChannelParams};
+use crate::dob_horizontal::HorizontalDobParams;
+use crate::error::{ParamError, non_negative, positive};
+use crate::math::{GRAVITY_M_S2, Vec3, sqrt};
+use crate::position::{CascadedPidGains, PdGains};
+use crate::push_reference::{ReferenceParams, StructureKind};
+use crate::q_filter::QFilterParams;
+use crate::saturation::SmoothSaturation;
+
+/// The controller variants compared in the project (CONTROL.md, "Controller variants").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+pub enum Variant {
+    /// Outer loops only, no DOB anywhere.
+    #[cfg_attr(feature = "serde", serde(rename = "pd"))]
+    Pd,
+    /// PX4-style cascaded position/velocity PID with integral action, no DOB.
+    #[cfg_attr(feature = "serde", serde(rename = "pid"))]
+    Pid,
+    /// DOB on the fully-actuated subsystem only (altitude and attitude), PD horizontally.
+    #[cfg_attr(feature = "serde", serde(rename = "dob-f"))]
+    DobF,
+    /// The paper's: DOB on both subsystems.
+    #[default]
+    #[cfg_attr(feature = "serde", serde(rename = "dob"))]
+    Dob,
+}
+
+impl Variant {
+    /// All variants, in the order of the comparison.
+    pub const ALL: [Variant; 4] = [Variant::Pd, Variant::Pid, Variant::DobF, Variant::Dob];
+
+    /// The name used on the command line and in files: `"pd"`, `"pid"`, `"dob-f"`, `"dob"`.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Variant::Pd => "pd",
+            Variant::Pid => "pid",
+            Variant::DobF => "dob-f",
+            Variant::Dob => "dob",
+        }
+    }
+
+    /// Whether the fully-actuated DOB (altitude and attitude) runs.
+    pub const fn has_fully_actuated_dob(self) -> bool {
+        matches!(self, Variant::DobF | Variant::Dob)
+    }
+
+    /// Whether the horizontal DOB runs.
+    pub const fn has_horizontal_dob(self) -> bool {
+        matches!(self, Variant::Dob)
+    }
+}
+
+impl fmt::Display for Variant {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// An unknown variant name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UnknownVariant;
+
+impl fmt::Display for UnknownVariant {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("unknown controller variant; allowed: pd, pid, dob-f, dob")
+    }
+}
+
+impl core::error::Error for UnknownVariant {}
+
+impl FromStr for Variant {
+    type Err = UnknownVariant;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Variant::ALL.into_iter().find(|v| v.as_str() == s).ok_or(UnknownVariant)
+    }
+}
+
+/// Gains of a PD loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
+pub struct PdConfig {
+    /// Proportional gain [1/s^2].
+    pub kp_per_s2: f64,
+    /// Derivative gain [1/s].
+    pub kd_per_s: f64,
+}
+
+/// Gains of the attitude P-PID, per body axis `[x, y, z]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct AttitudeConfig {
+    /// Attitude P gain [1/s].
+    pub kp_per_s: [f64; 3],
+    /// Rate P gain [1/s].
+    pub rate_kp_per_s: [f64; 3],
+    /// Rate I gain [1/s^2].
+    pub rate_ki_per_s2: [f64; 3],
+    /// Rate D gain [-].
+    pub rate_kd: [f64; 3],
+    /// Bound of each rate-integral term [rad/s^2].
+    pub rate_integral_limit_rad_s2: f64,
+    /// Per-axis bound on the rate setpoint [rad/s].
+    pub max_rate_rad_s: [f64; 3],
+}
+
+impl Default for AttitudeConfig {
+    fn default() -> Self {
+        Self {
+            kp_per_s: [6.0, 6.0, 3.0],
+            rate_kp_per_s: [20.0, 20.0, 8.0],
+            rate_ki_per_s2: [5.0, 5.0, 2.0],
+            rate_kd: [0.0; 3],
+            rate_integral_limit_rad_s2: 10.0,
+            max_rate_rad_s: [4.0, 4.0, 2.0],
+        }
+    }
+}
+
+/// Gains of the `pid` baseline (PX4-style cascade), per world axis `[x, y, z]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct PidConfig {
+    /// Position P gain [1/s].
+    pub pos_kp_per_s: [f64; 3],
+    /// Velocity P gain [1/s].
+    pub vel_kp_per_s: [f64; 3],
+    /// Velocity I gain [1/s^2].
+    pub vel_ki_per_s2: [f64; 3],
+    /// Velocity D gain [-] (on the estimated acceleration).
+    pub vel_kd: [f64; 3],
+    /// Horizontal speed limit [m/s].
+    pub max_speed_xy_m_s: f64,
+    /// Vertical speed limit [m/s].
+    pub max_speed_z_m_s: f64,
+    /// Bound of each integral term [m/s^2]; must allow pushing the heaviest structure.
+    pub integral_limit_m_s2: f64,
+}
+
+impl Default for PidConfig {
+    fn default() -> Self {
+        Self {
+            pos_kp_per_s: [1.0, 1.0, 1.5],
+            vel_kp_per_s: [2.5, 2.5, 5.0],
+            vel_ki_per_s2: [1.0, 1.0, 2.0],
+            vel_kd: [0.0; 3],
+            max_speed_xy_m_s: 1.0,
+            max_speed_z_m_s: 0.7,
+            integral_limit_m_s2: 9.0,
+        }
+    }
+}
+
+/// Linear range and bound of a saturation `Pi`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
+pub struct SaturationConfig {
+    /// Linear range `L` (identity for `|u| <= L`), in the units of the channel.
+    pub linear: f64,
+    /// Bound `U > L`.
+    pub bound: f64,
+}
+
+/// The disturbance observers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct DobConfig {
+    /// Q-filter coefficient `a0` (> 0).
+    pub a0: f64,
+    /// Q-filter coefficient `a1` (> 0), with `a0 / a1^2 < 1/2`.
+    pub a1: f64,
+    /// Horizontal Q-filter time constant `eps_u` [s] (position loop).
+    pub eps_u_s: f64,
+    /// Altitude Q-filter time constant [s] (the `z` channel of (22), position loop).
+    pub eps_z_s: f64,
+    /// Attitude Q-filter time constant `eps_f` [s] (attitude loop).
+    pub eps_f_s: f64,
+    /// `Pi_u` [m/s^2]; the bound must exceed the acceleration needed to push the heaviest structure.
+    pub saturation_u_m_s2: SaturationConfig,
+    /// `Pi_f` of the altitude channel, in acceleration units [m/s^2] (scaled by `Lambda_1 = sqrt(m_c)`).
+    pub saturation_z_m_s2: SaturationConfig,
+    /// `Pi_f` of the attitude channels, in Euler-acceleration units [rad/s^2] (scaled by `sqrt(J_m)`).
+    pub saturation_attitude_rad_s2: SaturationConfig,
+}
+
+impl Default for DobConfig {
+    fn default() -> Self {
+        Self {
+            a0: 1.0,
+            a1: 2.0,
+            eps_u_s: 0.2,
+            eps_z_s: 0.05,
+            eps_f_s: 0.03,
+            saturation_u_m_s2: SaturationConfig { linear: 9.0, bound: 12.0 },
+            saturation_z_m_s2: SaturationConfig { linear: 4.0, bound: 6.0 },
+            saturation_attitude_rad_s2: SaturationConfig { linear: 40.0, bound: 60.0 },
+        }
+    }
+}
+
+/// Limits and input guards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct LimitsConfig {
+    /// Largest tilt of the attitude reference [deg], in `(0, 60]` (Lemma 2).
+    pub tilt_limit_deg: f64,
+    /// Smallest collective thrust as a fraction of `T_bar = m_c g`, in `(0, 1)`.
+    pub thrust_min_ratio: f64,
+    /// Largest collective thrust as a fraction of `T_bar`, in `(1, 2]` (Lemma 2: `T < 2 T_bar`).
+    pub thrust_max_ratio: f64,
+    /// Positions beyond this magnitude [m] are clamped at the input (flagged).
+    pub max_position_m: f64,
+    /// Gyro readings beyond this magnitude [rad/s] are clamped at the input (flagged).
+    pub max_body_rate_rad_s: f64,
+}
+
+impl Default for LimitsConfig {
+    fn default() -> Self {
+        Self {
+            tilt_limit_deg: 50.0,
+            thrust_min_ratio: 0.1,
+            thrust_max_ratio: 1.9,
+            max_position_m: 1.0e4,
+            max_body_rate_rad_s: 50.0,
+        }
+    }
+}
+
+/// The end-effector reference generator (Algorithm 1) and the approach phase.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct ReferenceConfig {
+    /// `cart` or `door`.
+    pub structure: StructureKind,
+    /// Forward-update rate `r_fwd` [m/s].
+    pub r_fwd_m_s: f64,
+    /// Backward-update rate `r_back` [m/s].
+    pub r_back_m_s: f64,
+    /// `kappa` [m^2/s]: `delta <= kappa / |p_s_dot|` while the structure moves.
+    pub kappa_m2_s: f64,
+    /// Rest threshold on the structure speed `v_rest` [m/s].
+    pub v_rest_m_s: f64,
+    /// Largest penetration `delta_max` [m].
+    pub delta_max_m: f64,
+    /// Door: yaw tolerance before the forward update [deg].
+    pub yaw_tol_deg: f64,
+    /// Whether `p_s_hat` follows the surface while the structure moves.
+    pub follow_surface_while_moving: bool,
+    /// Approach speed of the end-effector reference [m/s].
+    pub approach_speed_m_s: f64,
+    /// Contact is declared when the end-effector is this close to the surface [m].
+    pub contact_tolerance_m: f64,
+    /// Time constant of the structure-velocity filter [s].
+    pub structure_speed_filter_eps_s: f64,
+}
+
+impl Default for ReferenceConfig {
+    fn default() -> Self {
+        Self {
+            structure: StructureKind::Cart,
+            r_fwd_m_s: 0.12,
+            r_back_m_s: 0.2,
+            kappa_m2_s: 0.02,
+            v_rest_m_s: 0.01,
+            delta_max_m: 0.5,
+            yaw_tol_deg: 3.0,
+            follow_surface_while_moving: true,
+            approach_speed_m_s: 0.2,
+            contact_tolerance_m: 0.02,
+            structure_speed_filter_eps_s: 0.1,
+        }
+    }
+}
+
+/// Everything the controller is tuned with (the scenario file's `[controller]` table).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct ControllerConfig {
+    /// Period of the position loop (horizontal DOB, altitude DOB, reference generator) [s].
+    pub position_period_s: f64,
+    /// Period of the attitude loop (attitude DOB, P-PID, allocation) [s].
+    pub attitude_period_s: f64,
+    /// Horizontal PD of `Phi_0`.
+    pub horizontal: PdConfig,
+    /// Altitude PD of `T_0`.
+    pub altitude: PdConfig,
+    /// Attitude P-PID.
+    pub attitude: AttitudeConfig,
+    /// The `pid` baseline's cascade.
+    pub pid: PidConfig,
+    /// Disturbance observers.
+    pub dob: DobConfig,
+    /// Limits and input guards.
+    pub limits: LimitsConfig,
+    /// Reference generator.
+    pub reference: ReferenceConfig,
+    /// Time constant of the CoM velocity filter [s].
+    pub velocity_filter_eps_s: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            position_period_s: 0.01,
+            attitude_period_s: 0.004,
+            horizontal: PdConfig { kp_per_s2: 4.0, kd_per_s: 4.0 },
+            altitude: PdConfig { kp_per_s2: 16.0, kd_per_s: 8.0 },
+            attitude: AttitudeConfig::default(),
+            pid: PidConfig::default(),
+            dob: DobConfig::default(),
+            limits: LimitsConfig::default(),
+            reference: ReferenceConfig::default(),
+            velocity_filter_eps_s: 0.02,
+        }
+    }
+}
+
+/// One rotor as the flight software knows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
+pub struct RotorNominal {
+    /// Position along x_B [m].
+    pub x_m: f64,
+    /// Position along y_B [m].
+    pub y_m: f64,
+    /// Signed yaw coefficient [m]: this rotor's thrust `f` gives `yaw_m f` of torque about z_B.
+    pub yaw_m: f64,
+    /// Smallest thrust [N].
+    pub thrust_min_n: f64,
+    /// Largest thrust [N].
+    pub thrust_max_n: f64,
+}
+
+/// What the flight software knows about the vehicle (the nominal model).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
+pub struct VehicleNominal {
+    /// Total mass of the aerial manipulator `m_c` [kg].
+    pub mass_kg: f64,
+    /// Diagonal of the multirotor's inertia `J_B` [kg m^2].
+    pub inertia_kg_m2: [f64; 3],
+    /// The four rotors.
+    pub rotors: [RotorNominal; 4],
+}
+
+impl VehicleNominal {
+    /// The default S500 quad-X with its 2-DoF arm (PLANT.md): 2.7 kg, `J_B = diag(0.03, 0.03, 0.05)`,
+    /// rotors at 0.24 m from the centre on the diagonals, 0-20 N each, `k_m/k_f = 0.016 m`.
+    /// Rotors: 0 front-right and 1 back-left spin counter-clockwise (yaw coefficient `-0.016`),
+    /// 2 front-left and 3 back-right clockwise (`+0.016`).
+    pub fn s500() -> Self {
+        let a = 0.24 * core::f64::consts::FRAC_1_SQRT_2;
+        let r = |x_m: f64, y_m: f64, yaw_m: f64| RotorNominal {
+            x_m,
+            y_m,
+            yaw_m,
+            thrust_min_n: 0.0,
+            thrust_max_n: 20.0,
+        };
+        Self {
+            mass_kg: 2.7,
+            inertia_kg_m2: [0.03, 0.03, 0.05],
+            rotors: [r(a, -a, -0.016), r(-a, a, -0.016), r(a, a, 0.016), r(-a, -a, 0.016)],
+        }
+    }
+
+    /// Nominal hover thrust `T_bar = m_c g` [N].
+    pub fn hover_thrust_n(&self) -> f64 {
+        self.mass_kg * GRAVITY_M_S2
+    }
+}
+
+impl Default for VehicleNominal {
+    fn default() -> Self {
+        Self::s500()
+    }
+}
+
+/// Validated, read-only parameters of the whole controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerParams {
+    /// The configuration it was built from.
+    pub config: ControllerConfig,
+    /// The nominal vehicle.
+    pub nominal: VehicleNominal,
+    /// The variant.
+    pub variant: Variant,
+    /// `T_bar = m_c g` [N].
+    pub hover_thrust_n: f64,
+    /// Thrust range `[T_min, T_max]` [N].
+    pub thrust_range_n: [f64; 2],
+    /// Tilt limit [rad].
+    pub tilt_limit_rad: f64,
+    /// Horizontal PD.
+    pub horizontal: PdGains,
+    /// Altitude PD.
+    pub altitude: PdGains,
+    /// Attitude P-PID.
+    pub attitude: AttitudeGains,
+    /// `pid` cascade.
+    pub pid: CascadedPidGains,
+    /// Horizontal DOB (8).
+    pub dob_u: HorizontalDobParams,
+    /// Altitude channel of (22).
+    pub dob_z: AltitudeDobParams,
+    /// Attitude channels of (22).
+    pub dob_att: AttitudeDobParams,
+    /// CoM velocity filter at the position period.
+    pub velocity_filter: QFilterParams,
+    /// Reference generator.
+    pub reference: ReferenceParams,
+    /// Mixer.
+    pub mixer: Mixer,
+}
+
+fn positive3(name: &'static str, v: &Vec3) -> Result<(), ParamError> {
+    for x in v {
+        positive(name, *x)?;
+    }
+    Ok(())
+}
+
+fn non_negative3(name: &'static str, v: &Vec3) -> Result<(), ParamError> {
+    for x in v {
+        non_negative(name, *x)?;
+    }
+    Ok(())
+}
+
+impl ControllerParams {
+    /// Validates the configuration and the nominal vehicle for a variant.
+    pub fn new(
+        config: ControllerConfig,
+        nominal: VehicleNominal,
+        variant: Variant,
+    ) -> Result<Self, ParamError> {
+        let c = &config;
+        let hp = positive("position_period_s", c.position_period_s)?;
+        let ha = positive("attitude_period_s", c.attitude_period_s)?;
+        let m = positive("nominal.mass_kg", nominal.mass_kg)?;
+        positive3("nominal.inertia_kg_m2", &nominal.inertia_kg_m2)?;
+        let j = nominal.inertia_kg_m2;
+        let t_bar = m * GRAVITY_M_S2;
+
+        positive("horizontal.kp_per_s2", c.horizontal.kp_per_s2)?;
+        positive("horizontal.kd_per_s", c.horizontal.kd_per_s)?;
+        positive("altitude.kp_per_s2", c.altitude.kp_per_s2)?;
+        positive("altitude.kd_per_s", c.altitude.kd_per_s)?;
+        let a = &c.attitude;
+        positive3("attitude.kp_per_s", &a.kp_per_s)?;
+        positive3("attitude.rate_kp_per_s", &a.rate_kp_per_s)?;
+        non_negative3("attitude.rate_ki_per_s2", &a.rate_ki_per_s2)?;
+        non_negative3("attitude.rate_kd", &a.rate_kd)?;
+        non_negative("attitude.rate_integral_limit_rad_s2", a.rate_integral_limit_rad_s2)?;
+        positive3("attitude.max_rate_rad_s", &a.max_rate_rad_s)?;
+        let pd = &c.pid;
+        positive3("pid.pos_kp_per_s", &pd.pos_kp_per_s)?;
+        positive3("pid.vel_kp_per_s", &pd.vel_kp_per_s)?;
+        non_negative3("pid.vel_ki_per_s2", &pd.vel_ki_per_s2)?;
+        non_negative3("pid.vel_kd", &pd.vel_kd)?;
+        positive("pid.max_speed_xy_m_s", pd.max_speed_xy_m_s)?;
+        positive("pid.max_speed_z_m_s", pd.max_speed_z_m_s)?;
+        non_negative("pid.integral_limit_m_s2", pd.integral_limit_m_s2)?;
+
+        let d = &c.dob;
+        positive("dob.a0", d.a0)?;
+        positive("dob.a1", d.a1)?;
+        if !(d.a0 / (d.a1 * d.a1) < 0.5) {
+            return Err(ParamError::new(
+                "dob.a0/a1^2",
+                d.a0 / (d.a1 * d.a1),
+                "must be < 1/2 (Lemma 3, circle criterion)",
+            ));
+        }
+        positive("dob.eps_u_s", d.eps_u_s)?;
+        positive("dob.eps_z_s", d.eps_z_s)?;
+        positive("dob.eps_f_s", d.eps_f_s)?;
+        let sat_u = SmoothSaturation::named(
+            "dob.saturation_u_m_s2.linear",
+            "dob.saturation_u_m_s2.bound",
+            d.saturation_u_m_s2.linear,
+            d.saturation_u_m_s2.bound,
+        )?;
+        let sat_z = SmoothSaturation::named(
+            "dob.saturation_z_m_s2.linear",
+            "dob.saturation_z_m_s2.bound",
+            d.saturation_z_m_s2.linear,
+            d.saturation_z_m_s2.bound,
+        )?;
+        let sat_a = SmoothSaturation::named(
+            "dob.saturation_attitude_rad_s2.linear",
+            "dob.saturation_attitude_rad_s2.bound",
+            d.saturation_attitude_rad_s2.linear,
+            d.saturation_attitude_rad_s2.bound,
+        )?;
+
+        let l = &c.limits;
+        let tilt = positive("limits.tilt_limit_deg", l.tilt_limit_deg)?;
+        if tilt > 60.0 {
+            return Err(ParamError::new(
+                "limits.tilt_limit_deg",
+                tilt,
+                "must be in (0, 60] (Lemma 2: 0 < T < 2 T_bar)",
+            ));
+        }
+        let tmin = positive("limits.thrust_min_ratio", l.thrust_min_ratio)?;
+        if tmin >= 1.0 {
+            return Err(ParamError::new("limits.thrust_min_ratio", tmin, "must be in (0, 1)"));
+        }
+        let tmax = positive("limits.thrust_max_ratio", l.thrust_max_ratio)?;
+        if !(tmax > 1.0 && tmax <= 2.0) {
+            return Err(ParamError::new(
+                "limits.thrust_max_ratio",
+                tmax,
+                "must be in (1, 2] (Lemma 2: T < 2 T_bar)",
+            ));
+        }
+        positive("limits.max_position_m", l.max_position_m)?;
+        positive("limits.max_body_rate_rad_s", l.max_body_rate_rad_s)?;
+
+        let r = &c.reference;
+        positive("reference.r_fwd_m_s", r.r_fwd_m_s)?;
+        positive("reference.r_back_m_s", r.r_back_m_s)?;
+        positive("reference.kappa_m2_s", r.kappa_m2_s)?;
+        positive("reference.v_rest_m_s", r.v_rest_m_s)?;
+        positive("reference.delta_max_m", r.delta_max_m)?;
+        positive("reference.yaw_tol_deg", r.yaw_tol_deg)?;
+        positive("reference.approach_speed_m_s", r.approach_speed_m_s)?;
+        positive("reference.contact_tolerance_m", r.contact_tolerance_m)?;
+        positive("reference.structure_speed_filter_eps_s", r.structure_speed_filter_eps_s)?;
+        positive("velocity_filter_eps_s", c.velocity_filter_eps_s)?;
+
+        let mixer = Mixer::new(
+            core::array::from_fn(|i| nominal.rotors[i].x_m),
+            core::array::from_fn(|i| nominal.rotors[i].y_m),
+            core::array::from_fn(|i| nominal.rotors[i].yaw_m),
+            core::array::from_fn(|i| nominal.rotors[i].thrust_min_n),
+            core::array::from_fn(|i| nominal.rotors[i].thrust_max_n),
+        )?;
+        if !(mixer.max_collective_thrust_n() > t_bar) {
+            return Err(ParamError::new(
+                "nominal.rotors.thrust_max_n",
+                mixer.max_collective_thrust_n(),
+                "the rotors together must lift more than m_c g",
+            ));
+        }
+
+        let q = |eps: f64, h: f64, name: &'static str| {
+            QFilterParams::new(d.a0, d.a1, eps, h)
+                .map_err(|e| ParamError::new(name, e.value, e.requirement))
+        };
+        let lambda_z = sqrt(m);
+        let lambda_att = sqrt(j[0].min(j[1]).min(j[2]));
+        let vel_filter = QFilterParams::new(1.0, 2.0, c.velocity_filter_eps_s, hp)
+            .map_err(|e| ParamError::new("velocity_filter_eps_s", e.value, e.requirement))?;
+        let speed_filter = QFilterParams::new(1.0, 2.0, r.structure_speed_filter_eps_s, hp)
+            .map_err(|e| {
+                ParamError::new("reference.structure_speed_filter_eps_s", e.value, e.requirement)
+            })?;
+
+        Ok(Self {
+            config,
+            nominal,
+            variant,
+            hover_thrust_n: t_bar,
+            thrust_range_n: [tmin * t_bar, (tmax * t_bar).min(mixer.max_collective_thrust_n())],
+            tilt_limit_rad: tilt.to_radians(),
+            horizontal: PdGains {
+                kp_per_s2: c.horizontal.kp_per_s2,
+                kd_per_s: c.horizontal.kd_per_s,
+            },
+            altitude: PdGains { kp_per_s2: c.altitude.kp_per_s2, kd_per_s: c.altitude.kd_per_s },
+            attitude: AttitudeGains {
+                kp_per_s: a.kp_per_s,
+                rate_kp_per_s: a.rate_kp_per_s,
+                rate_ki_per_s2: a.rate_ki_per_s2,
+                rate_kd: a.rate_kd,
+                rate_integral_limit_rad_s2: a.rate_integral_limit_rad_s2,
+                max_rate_rad_s: a.max_rate_rad_s,
+            },
+            pid: CascadedPidGains {
+                pos_kp_per_s: pd.pos_kp_per_s,
+                vel_kp_per_s: pd.vel_kp_per_s,
+                vel_ki_per_s2: pd.vel_ki_per_s2,
+                vel_kd: pd.vel_kd,
+                max_speed_xy_m_s: pd.max_speed_xy_m_s,
+                max_speed_z_m_s: pd.max_speed_z_m_s,
+                integral_limit_m_s2: pd.integral_limit_m_s2,
+            },
+            dob_u: HorizontalDobParams {
+                filter: q(d.eps_u_s, hp, "dob.eps_u_s")?,
+                saturation: sat_u,
+                g_bar_m_s2: t_bar / m,
+            },
+            dob_z: AltitudeDobParams {
+                channel: FullyActuatedChannelParams {
+                    filter: q(d.eps_z_s, hp, "dob.eps_z_s")?,
+                    saturation: sat_z.scaled(lambda_z),
+                    lambda: lambda_z,
+                },
+                mass_kg: m,
+                gravity_m_s2: GRAVITY_M_S2,
+            },
+            dob_att: AttitudeDobParams {
+                channel: FullyActuatedChannelParams {
+                    filter: q(d.eps_f_s, ha, "dob.eps_f_s")?,
+                    saturation: sat_a.scaled(lambda_att),
+                    lambda: lambda_att,
+                },
+                inertia_kg_m2: j,
+            },
+            velocity_filter: vel_filter,
+            reference: ReferenceParams {
+                structure: r.structure,
+                r_fwd_m_s: r.r_fwd_m_s,
+                r_back_m_s: r.r_back_m_s,
+                kappa_m2_s: r.kappa_m2_s,
+                v_rest_m_s: r.v_rest_m_s,
+                delta_max_m: r.delta_max_m,
+                yaw_tol_rad: r.yaw_tol_deg.to_radians(),
+                follow_surface_while_moving: r.follow_surface_while_moving,
+                approach_speed_m_s: r.approach_speed_m_s,
+                contact_tolerance_m: r.contact_tolerance_m,
+                speed_filter,
+                period_s: hp,
+            },
+            mixer,
+        })
+    }
+}

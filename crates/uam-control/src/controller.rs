@@ -1,0 +1,433 @@
+//! The composed controller (CONTROL.md, "Controller variants"): two loops with their own periods.
+//!
+//! - [`Controller::position_tick`] (period `position_period_s`): CoM velocity estimate, reference
+//!   generator (approach + Algorithm 1), horizontal outer loop (`Phi_0`) and DOB (8) -> roll/pitch
+//!   references with the tilt limit; altitude outer loop (`T_0`) and the altitude channel of (22) ->
+//!   collective thrust `T`, kept in `[T_min, T_max]` within `(0, 2 T_bar]`.
+//! - [`Controller::attitude_tick`] (period `attitude_period_s`): P-PID -> `tau_0`, attitude channels of
+//!   (22) -> `tau`, quad-X allocation of `(T, tau)` to rotor thrusts.
+//!
+//! Inputs are measurements only (motion capture, gyro, encoders). Non-finite input is caught at the
+//! boundary: the tick returns its previous (finite) command with `nonfinite_input` set and leaves its
+//! state untouched; huge finite positions and rates are clamped (`input_clamped`). Nothing allocates.
+
+use crate::allocation::Allocation;
+use crate::arm::{joint_reference, yaw_reference};
+use crate::attitude::{AttitudeLoop, torque_from_angular_acceleration};
+use crate::config::{ControllerParams, Variant};
+use crate::dob_fully_actuated::{
+    AltitudeDob, AttitudeDob, ChannelCorrection, NominalAttitudeModel,
+};
+use crate::dob_horizontal::HorizontalDob;
+use crate::math::{
+    Vec3, all_finite, asin_clamped, clamp_abs, cos, norm2, quat_from_euler, sin, wrap_angle,
+};
+use crate::position::{
+    CascadedPid, MIN_THRUST_PROJECTION, altitude_pd, horizontal_pd, phi_from_acceleration,
+    thrust_for_vertical_acceleration,
+};
+use crate::push_reference::{Phase, PushReference, ReferenceInput, ReferenceOutput};
+use crate::velocity_estimator::VelocityEstimator;
+
+/// The structure's contact surface, from motion capture of the structure.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceMeasurement {
+    /// Target contact point on the structure's face [m] in W.
+    pub p_s_W: Vec3,
+    /// Yaw of the face's inward normal [rad]: the direction to push and the yaw the vehicle must take.
+    pub yaw_s_rad: f64,
+}
+
+/// What the position loop sees on one tick.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionMeasurement {
+    /// Measurement time [s] (for logs; the loop uses its fixed period).
+    pub t_s: f64,
+    /// Whole-system CoM [m] in W (motion capture + encoders through the nominal kinematics).
+    pub p_c_W: Vec3,
+    /// End-effector pad centre [m] in W.
+    pub p_e_W: Vec3,
+    /// Euler angles `[roll, pitch, yaw]` [rad] from motion capture.
+    pub euler_rad: Vec3,
+    /// The contact surface, if a structure is tracked.
+    pub surface: Option<SurfaceMeasurement>,
+}
+
+/// What the attitude loop sees on one tick.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeMeasurement {
+    /// Euler angles `[roll, pitch, yaw]` [rad] from the attitude estimate.
+    pub euler_rad: Vec3,
+    /// Gyro body rates [rad/s] in B.
+    pub omega_B_rad_s: Vec3,
+    /// Joint encoder angles [rad] (logged; the arm references do not need them).
+    pub joint_rad: [f64; 2],
+}
+
+/// Internals of the position loop, for logs.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PositionInternals {
+    /// Reference-generator phase.
+    pub phase: Phase,
+    /// Penetration `delta` [m].
+    pub delta_m: f64,
+    /// End-effector reference `p_e,r` [m] in W.
+    pub p_e_r_W: Vec3,
+    /// Horizontal CoM reference `q_u,r` [m].
+    pub q_u_r_m: [f64; 2],
+    /// CoM altitude reference [m].
+    pub z_r_m: f64,
+    /// Estimated CoM velocity [m/s] in W.
+    pub v_c_W_m_s: Vec3,
+    /// Outer-loop `Phi_0`.
+    pub phi_0: [f64; 2],
+    /// `Phi_r` before the tilt limit.
+    pub phi_r: [f64; 2],
+    /// `Phi` actually commanded (after the tilt limit).
+    pub phi_applied: [f64; 2],
+    /// Horizontal DOB `u_u` [m/s^2] (0 when the variant has no horizontal DOB).
+    pub u_u_m_s2: [f64; 2],
+    /// Estimated horizontal disturbance acceleration `-u_u` [m/s^2] in W.
+    pub d_u_hat_m_s2: [f64; 2],
+    /// `Pi_u` outside its linear range, per channel.
+    pub u_u_saturated: [bool; 2],
+    /// The tilt limit shaped the attitude reference.
+    pub tilt_limited: bool,
+    /// Nominal thrust `T_0` [N].
+    pub thrust_0_n: f64,
+    /// Altitude DOB `u_f,1` (Lambda-scaled) (0 without it).
+    pub u_z: f64,
+    /// Estimated vertical disturbance acceleration `-u_f,1 / Lambda_1` [m/s^2].
+    pub d_z_hat_m_s2: f64,
+    /// `Pi_f,1` outside its linear range.
+    pub u_z_saturated: bool,
+    /// The thrust was clamped to its range.
+    pub thrust_limited: bool,
+    /// Estimated horizontal structure speed [m/s].
+    pub structure_speed_m_s: f64,
+    /// Estimated horizontal structure velocity [m/s].
+    pub structure_velocity_m_s: [f64; 2],
+    /// Door: forward update deferred by the yaw test.
+    pub forward_deferred: bool,
+    /// `pid` variant: velocity-loop integrals [m/s^2].
+    pub pid_integral_m_s2: Vec3,
+    /// A measurement was not finite: the previous command was held.
+    pub nonfinite_input: bool,
+    /// A measurement was clamped to its guard.
+    pub input_clamped: bool,
+}
+
+/// Output of the position loop.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PositionOutput {
+    /// Attitude reference `[roll, pitch, yaw]` [rad].
+    pub attitude_ref_rad: Vec3,
+    /// Collective thrust `T` [N].
+    pub thrust_n: f64,
+    /// Arm joint references `[-roll, -pitch]` [rad] (from the measured attitude).
+    pub joint_ref_rad: [f64; 2],
+    /// Internals.
+    pub internals: PositionInternals,
+}
+
+/// Internals of the attitude loop, for logs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AttitudeInternals {
+    /// Rate setpoint [rad/s] in B.
+    pub omega_sp_rad_s: Vec3,
+    /// Commanded body angular acceleration [rad/s^2].
+    pub alpha_rad_s2: Vec3,
+    /// Nominal torque `tau_0` [N m].
+    pub tau_0_nm: Vec3,
+    /// Attitude DOB `u_f` (roll, pitch, yaw channels; Lambda-scaled) (0 without it).
+    pub u_f: Vec3,
+    /// Estimated Euler-acceleration disturbance `-u_f / Lambda` [rad/s^2].
+    pub d_f_hat_rad_s2: Vec3,
+    /// `Pi_f` outside its linear range, per channel.
+    pub u_f_saturated: [bool; 3],
+    /// The allocation had to give.
+    pub allocation_saturated: bool,
+    /// Fraction of the roll/pitch torque kept.
+    pub roll_pitch_scale: f64,
+    /// Fraction of the yaw torque kept.
+    pub yaw_scale: f64,
+    /// `[T, tau_x, tau_y, tau_z]` the rotors produce.
+    pub achieved_wrench: [f64; 4],
+    /// A measurement was not finite: the previous command was held.
+    pub nonfinite_input: bool,
+    /// A measurement was clamped to its guard.
+    pub input_clamped: bool,
+}
+
+/// Output of the attitude loop.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AttitudeOutput {
+    /// Rotor thrusts [N], within their limits.
+    pub rotor_thrust_n: [f64; 4],
+    /// Arm joint references `[-roll, -pitch]` [rad].
+    pub joint_ref_rad: [f64; 2],
+    /// Body torque commanded to the allocation [N m].
+    pub tau_B_nm: Vec3,
+    /// Internals.
+    pub internals: AttitudeInternals,
+}
+
+/// The controller: validated parameters plus the state of every block (`Copy`, no heap).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Controller {
+    params: ControllerParams,
+    vel: VelocityEstimator<3>,
+    reference: PushReference,
+    dob_u: HorizontalDob,
+    dob_z: AltitudeDob,
+    pid: CascadedPid,
+    att: AttitudeLoop,
+    dob_att: AttitudeDob,
+    last_position: PositionOutput,
+    last_attitude: AttitudeOutput,
+}
+
+impl Controller {
+    /// A controller at rest: level attitude reference, hover thrust, until the first position tick.
+    pub fn new(params: ControllerParams) -> Self {
+        let mut c = Self {
+            params,
+            vel: VelocityEstimator::new(),
+            reference: PushReference::new(),
+            dob_u: HorizontalDob::new(),
+            dob_z: AltitudeDob::new(),
+            pid: CascadedPid::new(),
+            att: AttitudeLoop::new(),
+            dob_att: AttitudeDob::new(),
+            last_position: PositionOutput::default(),
+            last_attitude: AttitudeOutput::default(),
+        };
+        c.reset();
+        c
+    }
+
+    /// Forgets all state (filters re-initialize at the next measurements).
+    pub fn reset(&mut self) {
+        let params = self.params;
+        self.vel = VelocityEstimator::new();
+        self.reference = PushReference::new();
+        self.dob_u = HorizontalDob::new();
+        self.dob_z = AltitudeDob::new();
+        self.pid = CascadedPid::new();
+        self.att = AttitudeLoop::new();
+        self.dob_att = AttitudeDob::new();
+        self.last_position =
+            PositionOutput { thrust_n: params.hover_thrust_n, ..PositionOutput::default() };
+        let alloc = params.mixer.allocate(params.hover_thrust_n, &[0.0; 3]);
+        self.last_attitude = AttitudeOutput {
+            rotor_thrust_n: alloc.rotor_thrust_n,
+            internals: AttitudeInternals {
+                achieved_wrench: alloc.achieved,
+                roll_pitch_scale: 1.0,
+                yaw_scale: 1.0,
+                ..AttitudeInternals::default()
+            },
+            ..AttitudeOutput::default()
+        };
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// The last position-loop output (held between ticks).
+    pub fn last_position_output(&self) -> &PositionOutput {
+        &self.last_position
+    }
+
+    /// The last attitude-loop output (held between ticks).
+    pub fn last_attitude_output(&self) -> &AttitudeOutput {
+        &self.last_attitude
+    }
+
+    /// One position-loop tick (call every `position_period_s`).
+    pub fn position_tick(&mut self, m: &PositionMeasurement) -> PositionOutput {
+        let surface_ok = m.surface.is_none_or(|s| all_finite(&s.p_s_W) && s.yaw_s_rad.is_finite());
+        if !(all_finite(&m.p_c_W) && all_finite(&m.p_e_W) && all_finite(&m.euler_rad) && surface_ok)
+        {
+            let mut out = self.last_position;
+            out.internals.nonfinite_input = true;
+            return out;
+        }
+        let p = self.params;
+        let lim = p.config.limits.max_position_m;
+        let (mut p_c, mut p_e) = (m.p_c_W, m.p_e_W);
+        let mut clamped = clamp_abs(&mut p_c, lim) | clamp_abs(&mut p_e, lim);
+        let surface = m.surface.map(|s| {
+            let mut ps = s.p_s_W;
+            clamped |= clamp_abs(&mut ps, lim);
+            (ps, s.yaw_s_rad)
+        });
+        let e =
+            [wrap_angle(m.euler_rad[0]), wrap_angle(m.euler_rad[1]), wrap_angle(m.euler_rad[2])];
+        let yaw = e[2];
+        let h = p.config.position_period_s;
+
+        let (v, a) = self.vel.update(&p.velocity_filter, &p_c);
+        let r: ReferenceOutput = self.reference.update(
+            &p.reference,
+            &ReferenceInput { surface, p_e_w: p_e, p_c_w: p_c, yaw_rad: yaw },
+        );
+        let g_bar = p.dob_u.g_bar_m_s2;
+        let cc = (cos(e[0]) * cos(e[1])).max(MIN_THRUST_PROJECTION);
+
+        let mut it = PositionInternals {
+            phase: r.phase,
+            delta_m: r.delta_m,
+            p_e_r_W: r.p_e_r_w,
+            q_u_r_m: r.q_u_r_m,
+            z_r_m: r.z_r_m,
+            v_c_W_m_s: v,
+            structure_speed_m_s: r.structure_speed_m_s,
+            structure_velocity_m_s: r.structure_velocity_m_s,
+            forward_deferred: r.forward_deferred,
+            input_clamped: clamped,
+            ..PositionInternals::default()
+        };
+
+        // Outer loops: Phi_0 and T_0.
+        let (phi_0, t_0) = if p.variant == Variant::Pid {
+            let acc = self.pid.update(&p.pid, h, [r.q_u_r_m[0], r.q_u_r_m[1], r.z_r_m], p_c, v, a);
+            it.pid_integral_m_s2 = self.pid.integral_m_s2();
+            (
+                phi_from_acceleration(g_bar, [acc[0], acc[1]], yaw),
+                thrust_for_vertical_acceleration(p.nominal.mass_kg, acc[2], cc),
+            )
+        } else {
+            let (phi_0, _) =
+                horizontal_pd(&p.horizontal, g_bar, r.q_u_r_m, [p_c[0], p_c[1]], [v[0], v[1]], yaw);
+            (phi_0, altitude_pd(&p.altitude, p.nominal.mass_kg, r.z_r_m, p_c[2], v[2], cc))
+        };
+        it.phi_0 = phi_0;
+        it.thrust_0_n = t_0;
+
+        // Horizontal DOB (8).
+        let phi_r = if p.variant.has_horizontal_dob() {
+            let c = self.dob_u.update(&p.dob_u, [p_c[0], p_c[1]], phi_0, yaw);
+            it.u_u_m_s2 = c.u_u_m_s2;
+            it.d_u_hat_m_s2 = [-c.u_u_m_s2[0], -c.u_u_m_s2[1]];
+            it.u_u_saturated = c.saturated;
+            c.phi_r
+        } else {
+            phi_0
+        };
+        it.phi_r = phi_r;
+
+        // Tilt limit: |Phi| = sin(tilt); scale Phi_r keeping its direction.
+        let s_max = sin(p.tilt_limit_rad);
+        let n = norm2(&phi_r);
+        let phi_lim = if n > s_max {
+            it.tilt_limited = true;
+            [phi_r[0] * s_max / n, phi_r[1] * s_max / n]
+        } else if n.is_finite() {
+            phi_r
+        } else {
+            it.tilt_limited = true;
+            [0.0, 0.0]
+        };
+        let roll_r = asin_clamped(phi_lim[1]).clamp(-p.tilt_limit_rad, p.tilt_limit_rad);
+        let pitch_r =
+            asin_clamped(phi_lim[0] / cos(roll_r)).clamp(-p.tilt_limit_rad, p.tilt_limit_rad);
+        let phi_applied = [cos(roll_r) * sin(pitch_r), sin(roll_r)];
+        it.phi_applied = phi_applied;
+        if p.variant.has_horizontal_dob() {
+            self.dob_u.commit(&p.dob_u, phi_applied, yaw);
+        }
+
+        // Altitude channel of (22).
+        let mut t = t_0;
+        if p.variant.has_fully_actuated_dob() {
+            let (c, dt): (ChannelCorrection, f64) = self.dob_z.update(&p.dob_z, p_c[2], cc);
+            it.u_z = c.u;
+            it.d_z_hat_m_s2 = -c.u / p.dob_z.channel.lambda;
+            it.u_z_saturated = c.saturated;
+            t += dt;
+        }
+        let [t_min, t_max] = p.thrust_range_n;
+        let t_cmd = if t.is_finite() { t.clamp(t_min, t_max) } else { p.hover_thrust_n };
+        it.thrust_limited = t_cmd != t;
+        if p.variant.has_fully_actuated_dob() {
+            self.dob_z.commit(&p.dob_z, t_cmd, cc);
+        }
+
+        let out = PositionOutput {
+            attitude_ref_rad: [roll_r, pitch_r, yaw_reference(r.yaw_r_rad)],
+            thrust_n: t_cmd,
+            joint_ref_rad: joint_reference(&e),
+            internals: it,
+        };
+        self.last_position = out;
+        out
+    }
+
+    /// One attitude-loop tick (call every `attitude_period_s`), tracking the latest position-loop
+    /// attitude reference and thrust.
+    pub fn attitude_tick(&mut self, m: &AttitudeMeasurement) -> AttitudeOutput {
+        if !(all_finite(&m.euler_rad) && all_finite(&m.omega_B_rad_s) && all_finite(&m.joint_rad)) {
+            let mut out = self.last_attitude;
+            out.internals.nonfinite_input = true;
+            return out;
+        }
+        let p = self.params;
+        let e =
+            [wrap_angle(m.euler_rad[0]), wrap_angle(m.euler_rad[1]), wrap_angle(m.euler_rad[2])];
+        let mut w = m.omega_B_rad_s;
+        let clamped = clamp_abs(&mut w, p.config.limits.max_body_rate_rad_s);
+        let j = p.nominal.inertia_kg_m2;
+        let h = p.config.attitude_period_s;
+        let q = quat_from_euler(&e);
+        let q_r = quat_from_euler(&self.last_position.attitude_ref_rad);
+        let lo = self.att.update(&p.attitude, h, &q, &q_r, &w);
+        let tau_0 = torque_from_angular_acceleration(&j, &w, &lo.alpha_rad_s2);
+        let mut it = AttitudeInternals {
+            omega_sp_rad_s: lo.omega_sp_rad_s,
+            alpha_rad_s2: lo.alpha_rad_s2,
+            tau_0_nm: tau_0,
+            input_clamped: clamped,
+            ..AttitudeInternals::default()
+        };
+        let mut tau = tau_0;
+        let model = if p.variant.has_fully_actuated_dob() {
+            let model = NominalAttitudeModel::new(&j, &e, &w);
+            let c = self.dob_att.update(&p.dob_att, &e, &model);
+            let inv_l = 1.0 / p.dob_att.channel.lambda;
+            for i in 0..3 {
+                it.u_f[i] = c.channels[i].u;
+                it.d_f_hat_rad_s2[i] = -c.channels[i].u * inv_l;
+                it.u_f_saturated[i] = c.channels[i].saturated;
+                tau[i] += c.torque_correction_nm[i];
+            }
+            Some(model)
+        } else {
+            None
+        };
+        let alloc: Allocation = p.mixer.allocate(self.last_position.thrust_n, &tau);
+        if let Some(model) = model {
+            let applied = [alloc.achieved[1], alloc.achieved[2], alloc.achieved[3]];
+            self.dob_att.commit(&p.dob_att, &model, &applied);
+        }
+        it.allocation_saturated = alloc.saturated;
+        it.roll_pitch_scale = alloc.roll_pitch_scale;
+        it.yaw_scale = alloc.yaw_scale;
+        it.achieved_wrench = alloc.achieved;
+        let out = AttitudeOutput {
+            rotor_thrust_n: alloc.rotor_thrust_n,
+            joint_ref_rad: joint_reference(&e),
+            tau_B_nm: tau,
+            internals: it,
+        };
+        self.last_attitude = out;
+        out
+    }
+}

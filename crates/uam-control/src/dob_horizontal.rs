@@ -1,0 +1,108 @@
+//! The underactuated (horizontal) disturbance observer, paper eq. (8), per channel `i = x, y`:
+//! ```text
+//! q_i^u' = A_u q_i^u + B_u q_u,i        (filters the measured CoM position)
+//! p_i^u' = A_u p_i^u + B_u Phi_2,i       (filters the nominal acceleration command)
+//! u_u,i  = p_i1^u - (q_i2^u)'            (filtered commanded minus filtered actual acceleration)
+//! Phi_2  = G_u_bar Phi_0 + Pi_u(u_u)     (acceleration units)
+//! Phi_r  = Phi_0 + G_u_bar^-1 Pi_u(u_u)  (what goes to the attitude loop)
+//! ```
+//! with `G_u_bar = (T_bar / m_c) Psi(yaw)` and `Psi^-1 = Psi`. For the plant `q_u'' = G_u Phi + d`,
+//! `u_u -> -Q[d']` where `d'` lumps `d` and the thrust error `(G_u - G_u_bar) Phi`: the estimate of
+//! the disturbance (acceleration) is `-u_u`.
+//!
+//! The position filter uses the first-order hold (the position is a sampled continuous signal), the
+//! command filter the zero-order hold (the command is held). The command filter is fed the command
+//! actually applied after the tilt limit, `Phi_2 = G_u_bar Phi_applied` (equal to eq. (8) whenever the
+//! tilt limit is inactive), which keeps the observer consistent and free of wind-up when it is.
+
+use crate::math::psi_times;
+use crate::q_filter::{QFilter, QFilterParams};
+use crate::saturation::SmoothSaturation;
+
+/// Read-only parameters of the horizontal DOB.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HorizontalDobParams {
+    /// Q-filter `Q_u` at the position-loop period (`eps_u`).
+    pub filter: QFilterParams,
+    /// `Pi_u` [m/s^2].
+    pub saturation: SmoothSaturation,
+    /// `T_bar / m_c` [m/s^2] (= g with the nominal thrust `T_bar = m_c g`).
+    pub g_bar_m_s2: f64,
+}
+
+/// The DOB's contribution on one tick, before the tilt limit.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HorizontalDobCorrection {
+    /// `u_u` [m/s^2] (x, y in W): minus the estimated disturbance acceleration.
+    pub u_u_m_s2: [f64; 2],
+    /// `Pi_u(u_u)` [m/s^2].
+    pub pi_u_m_s2: [f64; 2],
+    /// Whether `Pi_u` is outside its linear range, per channel.
+    pub saturated: [bool; 2],
+    /// `Phi_r = Phi_0 + G_u_bar^-1 Pi_u(u_u)` (dimensionless).
+    pub phi_r: [f64; 2],
+}
+
+/// State of the horizontal DOB (two channels, two filters each).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HorizontalDob {
+    q: [QFilter; 2],
+    p: [QFilter; 2],
+    initialized: bool,
+}
+
+impl HorizontalDob {
+    /// A DOB that initializes itself at its first measurement.
+    pub const fn new() -> Self {
+        Self { q: [QFilter::new(); 2], p: [QFilter::new(); 2], initialized: false }
+    }
+
+    /// Forgets everything (re-initializes at the next measurement).
+    pub fn reset(&mut self) {
+        *self = Self::new();
+    }
+
+    /// One tick: filters the measured CoM position `q_u_m` [m], and returns `Phi_r` for the outer-loop
+    /// command `phi_0` and the measured yaw `yaw_rad`. Call [`HorizontalDob::commit`] afterwards with the
+    /// command actually applied.
+    pub fn update(
+        &mut self,
+        p: &HorizontalDobParams,
+        q_u_m: [f64; 2],
+        phi_0: [f64; 2],
+        yaw_rad: f64,
+    ) -> HorizontalDobCorrection {
+        if !self.initialized {
+            // Consistent start: position filter at rest at the first measurement, zero command.
+            self.q = [QFilter::at_rest(q_u_m[0]), QFilter::at_rest(q_u_m[1])];
+            self.p = [QFilter::at_rest(0.0); 2];
+            self.initialized = true;
+        }
+        let mut u = [0.0; 2];
+        let mut pi = [0.0; 2];
+        let mut sat = [false; 2];
+        for i in 0..2 {
+            self.q[i].step_interpolated(&p.filter, q_u_m[i]);
+            let acc = p.filter.second_derivative(&self.q[i].state(), q_u_m[i]);
+            u[i] = self.p[i].output() - acc;
+            pi[i] = p.saturation.apply(u[i]);
+            sat[i] = p.saturation.is_active(u[i]);
+        }
+        let corr = psi_times(yaw_rad, &pi);
+        let inv_g = 1.0 / p.g_bar_m_s2;
+        HorizontalDobCorrection {
+            u_u_m_s2: u,
+            pi_u_m_s2: pi,
+            saturated: sat,
+            phi_r: [phi_0[0] + inv_g * corr[0], phi_0[1] + inv_g * corr[1]],
+        }
+    }
+
+    /// Advances the command filters with the applied `Phi` (after the tilt limit): `Phi_2 = G_u_bar Phi`.
+    pub fn commit(&mut self, p: &HorizontalDobParams, phi_applied: [f64; 2], yaw_rad: f64) {
+        let a = psi_times(yaw_rad, &phi_applied);
+        for i in 0..2 {
+            self.p[i].step_held(&p.filter, p.g_bar_m_s2 * a[i]);
+        }
+    }
+}

@@ -1,0 +1,255 @@
+//! The end-effector reference generator (Section IV, Algorithm 1 as reconstructed in CONTROL.md),
+//! with the approach phase before contact. Every reconstructed choice is a field of
+//! [`ReferenceParams`].
+//!
+//! Phases ([`Phase`]):
+//! - `Hover`: no surface measured; hold the CoM position and yaw where the vehicle was.
+//! - `Approach`: the end-effector reference moves toward the surface point along the inward normal
+//!   `n_s = [cos yaw_s, sin yaw_s, 0]` at `approach_speed_m_s`, at the contact height; switches to
+//!   `Push` once the measured end-effector is within `contact_tolerance_m` of the surface (along `n_s`).
+//! - `Push`, every tick of period `h`:
+//! ```text
+//! 1: if |p_s_dot| <= v_rest:                         structure at rest
+//! 2:     p_s_hat <- p_s ; n_s <- inward normal of the contact surface
+//! 2a:    [door] if |phi_z - phi_s,z| > yaw_tol: skip 3   (defer until orientation matches)
+//! 3:     delta <- min(delta + r_fwd h, delta_max)     forward update
+//! 4: else                                             structure moving
+//!        [follow_surface_while_moving] p_s_hat <- p_s ; n_s <- inward normal
+//! 5:     delta <- max(0, delta - r_back h)            backward update
+//! 6:     delta <- min(delta, kappa / |p_s_dot|)       inverse-proportional to speed
+//! 7: p_e,r <- p_s_hat + delta n_s ;  phi_z,r <- phi_s,z
+//! 8: q_u,r <- horizontal part of p_e,r - (p_e - p_c)
+//! ```
+//! The structure speed `|p_s_dot|` is the horizontal speed estimated from the surface measurements
+//! by a [`VelocityEstimator`]. The CoM altitude reference is the contact height `p_s,z` minus the
+//! end-effector's current height offset from the CoM, `p_e,z - p_c,z`.
+
+use crate::math::{Vec3, cos, norm2, sin, wrap_angle};
+use crate::q_filter::QFilterParams;
+use crate::velocity_estimator::VelocityEstimator;
+
+/// The kind of structure, which selects the variant of Algorithm 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(rename_all = "lowercase")
+)]
+pub enum StructureKind {
+    /// A rolling cart (or a wall): plain Algorithm 1.
+    #[default]
+    Cart,
+    /// A hinged door: the forward update waits until the yaw matches the surface (line 2a).
+    Door,
+}
+
+/// Phase of the reference generator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Phase {
+    /// No surface: hold position.
+    #[default]
+    Hover,
+    /// Bringing the end-effector to the surface.
+    Approach,
+    /// Algorithm 1.
+    Push,
+}
+
+impl Phase {
+    /// A small integer for logs: Hover 0, Approach 1, Push 2.
+    pub fn as_index(self) -> u8 {
+        match self {
+            Phase::Hover => 0,
+            Phase::Approach => 1,
+            Phase::Push => 2,
+        }
+    }
+}
+
+/// Read-only parameters of the reference generator (validated in `ControllerParams::new`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceParams {
+    /// Cart or door variant.
+    pub structure: StructureKind,
+    /// Forward-update rate `r_fwd` [m/s].
+    pub r_fwd_m_s: f64,
+    /// Backward-update rate `r_back` [m/s].
+    pub r_back_m_s: f64,
+    /// Speed-penetration constant `kappa` [m^2/s]: `delta <= kappa / |p_s_dot|` while moving.
+    pub kappa_m2_s: f64,
+    /// Structure speed below which it is at rest `v_rest` [m/s].
+    pub v_rest_m_s: f64,
+    /// Largest penetration `delta_max` [m].
+    pub delta_max_m: f64,
+    /// Door only: yaw tolerance of line 2a [rad].
+    pub yaw_tol_rad: f64,
+    /// Whether `p_s_hat`, `n_s` follow the surface while it moves (`true`) or hold the last rest pose.
+    pub follow_surface_while_moving: bool,
+    /// Approach speed of the end-effector reference [m/s].
+    pub approach_speed_m_s: f64,
+    /// Distance of the end-effector to the surface below which contact is declared [m].
+    pub contact_tolerance_m: f64,
+    /// Filter for the structure velocity (`eps` = `structure_speed_filter_eps_s`, position period).
+    pub speed_filter: QFilterParams,
+    /// The loop period `h` [s].
+    pub period_s: f64,
+}
+
+/// Inputs of the generator on one tick (measurements only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceInput {
+    /// Target contact point on the surface [m] in W and yaw of its inward normal [rad], if measured.
+    pub surface: Option<(Vec3, f64)>,
+    /// Measured end-effector pad centre [m] in W.
+    pub p_e_w: Vec3,
+    /// Measured whole-system CoM [m] in W.
+    pub p_c_w: Vec3,
+    /// Measured vehicle yaw [rad].
+    pub yaw_rad: f64,
+}
+
+/// Outputs of the generator on one tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReferenceOutput {
+    /// Phase after this tick.
+    pub phase: Phase,
+    /// Penetration `delta` [m] (0 outside `Push`).
+    pub delta_m: f64,
+    /// End-effector reference `p_e,r` [m] in W (in `Hover`, the held CoM position plus the current offset).
+    pub p_e_r_w: Vec3,
+    /// Horizontal CoM reference `q_u,r` [m].
+    pub q_u_r_m: [f64; 2],
+    /// CoM altitude reference [m].
+    pub z_r_m: f64,
+    /// Yaw reference [rad].
+    pub yaw_r_rad: f64,
+    /// Estimated horizontal structure velocity [m/s].
+    pub structure_velocity_m_s: [f64; 2],
+    /// Its norm [m/s].
+    pub structure_speed_m_s: f64,
+    /// Whether the structure counts as at rest (line 1).
+    pub structure_at_rest: bool,
+    /// Door only: whether the forward update is deferred by the yaw test (line 2a).
+    pub forward_deferred: bool,
+}
+
+/// State of the reference generator.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PushReference {
+    phase: Phase,
+    delta_m: f64,
+    standoff_m: f64,
+    p_s_hat_w: Vec3,
+    yaw_s_hat_rad: f64,
+    hover_p_c_w: Option<Vec3>,
+    hover_yaw_rad: f64,
+    speed: VelocityEstimator<2>,
+}
+
+impl PushReference {
+    /// Starts in `Hover` with nothing held.
+    pub const fn new() -> Self {
+        Self {
+            phase: Phase::Hover,
+            delta_m: 0.0,
+            standoff_m: 0.0,
+            p_s_hat_w: [0.0; 3],
+            yaw_s_hat_rad: 0.0,
+            hover_p_c_w: None,
+            hover_yaw_rad: 0.0,
+            speed: VelocityEstimator::new(),
+        }
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// One tick.
+    pub fn update(&mut self, p: &ReferenceParams, m: &ReferenceInput) -> ReferenceOutput {
+        let offset = [m.p_e_w[0] - m.p_c_w[0], m.p_e_w[1] - m.p_c_w[1], m.p_e_w[2] - m.p_c_w[2]];
+        let Some((p_s, yaw_s)) = m.surface else {
+            if self.phase != Phase::Hover || self.hover_p_c_w.is_none() {
+                self.phase = Phase::Hover;
+                self.hover_p_c_w = Some(m.p_c_w);
+                self.hover_yaw_rad = m.yaw_rad;
+                self.speed = VelocityEstimator::new();
+                self.delta_m = 0.0;
+            }
+            let h = self.hover_p_c_w.unwrap_or(m.p_c_w);
+            return ReferenceOutput {
+                phase: Phase::Hover,
+                p_e_r_w: [h[0] + offset[0], h[1] + offset[1], h[2] + offset[2]],
+                q_u_r_m: [h[0], h[1]],
+                z_r_m: h[2],
+                yaw_r_rad: self.hover_yaw_rad,
+                structure_at_rest: true,
+                ..ReferenceOutput::default()
+            };
+        };
+        let (v, _) = self.speed.update(&p.speed_filter, &[p_s[0], p_s[1]]);
+        let speed = norm2(&v);
+        let at_rest = speed <= p.v_rest_m_s;
+        let normal = |yaw: f64| [cos(yaw), sin(yaw)];
+        let n_now = normal(yaw_s);
+        // Signed distance from the end-effector to the surface along the inward normal.
+        let gap = (p_s[0] - m.p_e_w[0]) * n_now[0] + (p_s[1] - m.p_e_w[1]) * n_now[1];
+        if self.phase == Phase::Hover {
+            self.phase = Phase::Approach;
+            self.standoff_m = gap.max(0.0);
+            self.hover_p_c_w = None;
+        }
+        let mut deferred = false;
+        let p_e_r_xy;
+        match self.phase {
+            Phase::Approach => {
+                self.p_s_hat_w = p_s;
+                self.yaw_s_hat_rad = yaw_s;
+                self.standoff_m = (self.standoff_m - p.approach_speed_m_s * p.period_s).max(0.0);
+                p_e_r_xy =
+                    [p_s[0] - self.standoff_m * n_now[0], p_s[1] - self.standoff_m * n_now[1]];
+                if gap <= p.contact_tolerance_m {
+                    self.phase = Phase::Push;
+                    self.delta_m = 0.0;
+                }
+            }
+            _ => {
+                if at_rest {
+                    self.p_s_hat_w = p_s;
+                    self.yaw_s_hat_rad = yaw_s;
+                    deferred = p.structure == StructureKind::Door
+                        && wrap_angle(m.yaw_rad - yaw_s).abs() > p.yaw_tol_rad;
+                    if !deferred {
+                        self.delta_m = (self.delta_m + p.r_fwd_m_s * p.period_s).min(p.delta_max_m);
+                    }
+                } else {
+                    if p.follow_surface_while_moving {
+                        self.p_s_hat_w = p_s;
+                        self.yaw_s_hat_rad = yaw_s;
+                    }
+                    self.delta_m = (self.delta_m - p.r_back_m_s * p.period_s).max(0.0);
+                    self.delta_m = self.delta_m.min(p.kappa_m2_s / speed);
+                }
+                let n = normal(self.yaw_s_hat_rad);
+                p_e_r_xy = [
+                    self.p_s_hat_w[0] + self.delta_m * n[0],
+                    self.p_s_hat_w[1] + self.delta_m * n[1],
+                ];
+            }
+        }
+        let p_e_r = [p_e_r_xy[0], p_e_r_xy[1], p_s[2]];
+        ReferenceOutput {
+            phase: self.phase,
+            delta_m: if self.phase == Phase::Push { self.delta_m } else { 0.0 },
+            p_e_r_w: p_e_r,
+            q_u_r_m: [p_e_r[0] - offset[0], p_e_r[1] - offset[1]],
+            z_r_m: p_s[2] - offset[2],
+            yaw_r_rad: wrap_angle(yaw_s),
+            structure_velocity_m_s: v,
+            structure_speed_m_s: speed,
+            structure_at_rest: at_rest,
+            forward_deferred: deferred,
+        }
+    }
+}

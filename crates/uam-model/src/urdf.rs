@@ -40,84 +40,72 @@ pub(crate) fn load_urdf(path: &Path) -> Result<BodyTree, ModelError> {
         ));
     }
     let mut tree = BodyTree { name: robot.name.clone(), ..BodyTree::default() };
-    let mut body = Inertia::default();
-    let mut body_names: Vec<String> = Vec::new();
-    // Pose of the current URDF link in the current body frame.
-    let mut t_body_link = Placement::default();
-    let mut link = roots[0];
-    body_names.push(link.name.clone());
+    // Each body is a URDF link plus everything attached to it by fixed joints; at most one
+    // revolute joint may leave a body (a serial chain).
+    let mut body_link = roots[0];
+    let mut moving: Option<(&urdf_rs::Joint, Placement)> = None;
     loop {
-        // Add this link's inertial to the current body.
-        let f = |s: &str| format!("link `{}`.inertial.{s}", link.name);
-        let m = link.inertial.mass.value;
-        if !(m.is_finite() && m >= 0.0) {
-            return Err(ModelError::new(
-                &file,
-                f("mass"),
-                format!("{m} is negative or not finite"),
-                Some(">= 0"),
-            ));
-        }
-        let ii = &link.inertial.inertia;
-        let ic =
-            Matrix3::new(ii.ixx, ii.ixy, ii.ixz, ii.ixy, ii.iyy, ii.iyz, ii.ixz, ii.iyz, ii.izz);
-        if m > 0.0 {
-            check_inertia(&file, &f("inertia"), &ic)?;
-        } else if ic.norm() != 0.0 {
-            return Err(ModelError::new(
-                &file,
-                f("inertia"),
-                "non-zero inertia with zero mass",
-                Some("zero inertia for a massless link"),
-            ));
-        }
-        let io = pose(&link.inertial.origin);
-        let x = t_body_link.compose(&io);
-        let li = Inertia::from_com(m, Vector3::zeros(), ic).to_parent(&x);
-        body = body.add(&li);
-        let children: Vec<&urdf_rs::Joint> =
-            robot.joints.iter().filter(|j| j.parent.link == link.name).collect();
-        if children.len() > 1 {
-            return Err(ModelError::new(
-                &file,
-                format!("link `{}`", link.name),
-                format!("{} child joints (a branching tree)", children.len()),
-                Some("a serial chain: at most one child joint per link"),
-            ));
-        }
-        let Some(j) = children.first() else { break };
-        let origin = t_body_link.compose(&pose(&j.origin));
-        match j.joint_type {
-            urdf_rs::JointType::Fixed => t_body_link = origin,
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
-                let axis = a
-                    .try_normalize(1e-9)
-                    .filter(|v| v.iter().all(|x| x.is_finite()))
-                    .ok_or_else(|| {
+        let mut body = Inertia::default();
+        let mut stack: Vec<(&urdf_rs::Link, Placement)> = vec![(body_link, Placement::default())];
+        let mut next: Option<(&urdf_rs::Joint, Placement)> = None;
+        while let Some((link, t_body_link)) = stack.pop() {
+            body = body.add(&link_inertia(&file, link, &t_body_link)?);
+            for j in robot.joints.iter().filter(|j| j.parent.link == link.name) {
+                let origin = t_body_link.compose(&pose(&j.origin));
+                let child =
+                    robot.links.iter().find(|l| l.name == j.child.link).ok_or_else(|| {
                         ModelError::new(
                             &file,
-                            format!("joint `{}`.axis.xyz", j.name),
-                            "has zero length or is not finite",
-                            Some("a non-zero vector"),
+                            format!("joint `{}`.child", j.name),
+                            format!("link `{}` not found", j.child.link),
+                            None,
                         )
                     })?;
-                push_body(&file, &mut tree, &body, body_names.last().map_or("", |s| s))?;
-                tree.joints.push(JointParams { name: j.name.clone(), origin, axis });
-                body = Inertia::default();
-                t_body_link = Placement::default();
-                body_names.push(j.child.link.clone());
-            }
-            ref other => {
-                return Err(ModelError::new(
-                    &file,
-                    format!("joint `{}`.type", j.name),
-                    format!("{other:?} joints are not supported"),
-                    Some("revolute, continuous, fixed"),
-                ));
+                match j.joint_type {
+                    urdf_rs::JointType::Fixed => stack.push((child, origin)),
+                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                        if next.is_some() {
+                            return Err(ModelError::new(
+                                &file,
+                                format!("joint `{}`", j.name),
+                                format!(
+                                    "a second moving joint on body `{}` (a branching tree)",
+                                    body_link.name
+                                ),
+                                Some("a serial chain: at most one revolute joint per body"),
+                            ));
+                        }
+                        next = Some((j, origin));
+                    }
+                    ref other => {
+                        return Err(ModelError::new(
+                            &file,
+                            format!("joint `{}`.type", j.name),
+                            format!("{other:?} joints are not supported"),
+                            Some("revolute, continuous, fixed"),
+                        ));
+                    }
+                }
             }
         }
-        link = robot.links.iter().find(|l| l.name == j.child.link).ok_or_else(|| {
+        if let Some((j, origin)) = moving.take() {
+            let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
+            let axis = a
+                .try_normalize(1e-9)
+                .filter(|v| v.iter().all(|x| x.is_finite()))
+                .ok_or_else(|| {
+                    ModelError::new(
+                        &file,
+                        format!("joint `{}`.axis.xyz", j.name),
+                        "has zero length or is not finite",
+                        Some("a non-zero vector"),
+                    )
+                })?;
+            tree.joints.push(JointParams { name: j.name.clone(), origin, axis });
+        }
+        push_body(&file, &mut tree, &body, &body_link.name)?;
+        let Some((j, origin)) = next else { break };
+        body_link = robot.links.iter().find(|l| l.name == j.child.link).ok_or_else(|| {
             ModelError::new(
                 &file,
                 format!("joint `{}`.child", j.name),
@@ -125,9 +113,41 @@ pub(crate) fn load_urdf(path: &Path) -> Result<BodyTree, ModelError> {
                 None,
             )
         })?;
+        moving = Some((j, origin));
     }
-    push_body(&file, &mut tree, &body, body_names.last().map_or("", |s| s))?;
     Ok(tree)
+}
+
+/// A link's inertia about the body frame origin, given the link's pose in the body frame.
+fn link_inertia(
+    file: &str,
+    link: &urdf_rs::Link,
+    t_body_link: &Placement,
+) -> Result<Inertia, ModelError> {
+    let f = |s: &str| format!("link `{}`.inertial.{s}", link.name);
+    let m = link.inertial.mass.value;
+    if !(m.is_finite() && m >= 0.0) {
+        return Err(ModelError::new(
+            file,
+            f("mass"),
+            format!("{m} is negative or not finite"),
+            Some(">= 0"),
+        ));
+    }
+    let ii = &link.inertial.inertia;
+    let ic = Matrix3::new(ii.ixx, ii.ixy, ii.ixz, ii.ixy, ii.iyy, ii.iyz, ii.ixz, ii.iyz, ii.izz);
+    if m > 0.0 {
+        check_inertia(file, &f("inertia"), &ic)?;
+    } else if ic.norm() != 0.0 {
+        return Err(ModelError::new(
+            file,
+            f("inertia"),
+            "non-zero inertia with zero mass",
+            Some("zero inertia for a massless link"),
+        ));
+    }
+    let x = t_body_link.compose(&pose(&link.inertial.origin));
+    Ok(Inertia::from_com(m, Vector3::zeros(), ic).to_parent(&x))
 }
 
 fn push_body(

@@ -20,8 +20,11 @@
 //! [structure]
 //! kind = "cart"
 //! mass_kg = 42.0
-//! face_x_m = 0.0
+//! position_m = [0.4, 0.0]              # centre of mass on the floor
 //! ```
+//!
+//! Whether the vehicle starts in front of the face is checked when the run is set up
+//! ([`crate::runner::check`]), where the face geometry is known.
 
 use crate::error::{FieldError, LoadError, field_error_from_toml};
 use serde::{Deserialize, Serialize};
@@ -95,40 +98,32 @@ pub struct InitialSpec {
     pub yaw_deg: f64,
 }
 
-/// A static, immovable vertical wall. Its face is the plane `x = face_x_m`, facing -x.
+/// A static, immovable vertical wall facing -x (towards the vehicle).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
-    /// x of the face in W [m].
-    pub face_x_m: f64,
+    /// Centre of the face in W [m].
+    pub center_m: [f64; 3],
 }
 
-/// A rolling cart on the floor. Its contact face (at rest) is the plane `x = face_x_m`, facing -x,
-/// centred at `y = face_y_m`.
+/// A rolling cart on the floor, its contact face on its -x side (towards the vehicle).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CartSpec {
     /// Cart mass [kg] (the paper: 33 or 42).
     pub mass_kg: f64,
-    /// x of the contact face in W at t = 0 [m].
-    pub face_x_m: f64,
-    /// y of the centre of the contact face in W [m].
-    #[serde(default)]
-    pub face_y_m: f64,
+    /// Initial position of the cart's centre of mass on the floor, `[x, y]` in W [m].
+    pub position_m: [f64; 2],
 }
 
-/// A hinged door. Closed, its face is the plane `x = hinge_x_m` facing -x; the slab extends from the
-/// hinge towards -y; the pad pushes at `lever_arm_m` from the hinge, i.e. at
-/// `y = hinge_y_m - lever_arm_m` when closed. Pushing along +x opens it (yaw of the slab increases).
+/// A hinged door, closed at the start, its face towards -x; pushing along +x opens it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DoorSpec {
     /// Distance from the hinge to the contact point along the slab [m] (the paper: 0.95 or 0.85).
     pub lever_arm_m: f64,
-    /// x of the hinge (and of the closed face) in W [m].
-    pub hinge_x_m: f64,
-    /// y of the hinge in W [m].
-    pub hinge_y_m: f64,
+    /// Hinge position on the floor, `[x, y]` in W [m].
+    pub hinge_m: [f64; 2],
 }
 
 /// The structure pushed, tagged by `kind`.
@@ -344,27 +339,12 @@ impl Scenario {
             ));
         }
         let finite_geometry = match &f.structure {
-            StructureSpec::Wall(w) => w.face_x_m.is_finite(),
-            StructureSpec::Cart(c) => c.face_x_m.is_finite() && c.face_y_m.is_finite(),
-            StructureSpec::Door(d) => d.hinge_x_m.is_finite() && d.hinge_y_m.is_finite(),
+            StructureSpec::Wall(w) => w.center_m.iter().all(|v| v.is_finite()),
+            StructureSpec::Cart(c) => c.position_m.iter().all(|v| v.is_finite()),
+            StructureSpec::Door(d) => d.hinge_m.iter().all(|v| v.is_finite()),
         };
         if !finite_geometry {
             errs.push(FieldError::new("structure", "non-finite position", "finite numbers in m"));
-        }
-        let face_x = match &f.structure {
-            StructureSpec::Wall(w) => w.face_x_m,
-            StructureSpec::Cart(c) => c.face_x_m,
-            StructureSpec::Door(d) => d.hinge_x_m,
-        };
-        if finite3 && finite_geometry && f.initial.position_m[0] >= face_x {
-            errs.push(FieldError::new(
-                "initial.position_m",
-                format!(
-                    "the vehicle starts at x = {} m, not in front of the face at x = {face_x} m",
-                    f.initial.position_m[0]
-                ),
-                "x less than the structure's face x",
-            ));
         }
         let base = path.parent().unwrap_or(Path::new("."));
         let robot_path = base.join(&f.robot);
@@ -501,7 +481,7 @@ position_m = [-0.8, 0.0, 1.0]
 [structure]
 kind = "cart"
 mass_kg = 42.0
-face_x_m = 0.0
+position_m = [0.4, 0.0]
 "#;
 
     fn load(src: &str) -> Result<Scenario, LoadError> {
@@ -537,14 +517,14 @@ face_x_m = 0.0
             ("duration_s = 10.0", "duration_s = \"long\"", "duration_s", ""),
             (
                 "position_m = [-0.8, 0.0, 1.0]",
-                "position_m = [0.8, 0.0, 1.0]",
+                "position_m = [-0.8, 0.0, -1.0]",
                 "initial.position_m",
-                "in front",
+                "above",
             ),
-            ("face_x_m = 0.0", "face_x_m = 0.0\nwheels = 4", "structure.wheels", "mass_kg"),
+            ("[0.4, 0.0]", "[0.4, 0.0]\nwheels = 4", "structure.wheels", "mass_kg"),
             (
-                "face_x_m = 0.0",
-                "face_x_m = 0.0\n[timing]\nposition_period_s = 0.0105",
+                "[0.4, 0.0]",
+                "[0.4, 0.0]\n[timing]\nposition_period_s = 0.0105",
                 "timing.position_period_s",
                 "multiple",
             ),

@@ -66,13 +66,13 @@ pub(crate) fn check_range(
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContactParams {
-    /// Normal stiffness k [N/m].
+    /// Normal stiffness k \[N/m\].
     pub stiffness_n_per_m: f64,
-    /// Normal damping c [N s/m].
+    /// Normal damping c \[N s/m\].
     pub damping_n_s_per_m: f64,
-    /// Coulomb friction coefficient mu [-].
+    /// Coulomb friction coefficient mu \[-\].
     pub friction_mu: f64,
-    /// Regularization speed of the friction law v_eps [m/s].
+    /// Regularization speed of the friction law v_eps \[m/s\].
     pub v_eps_m_s: f64,
 }
 
@@ -115,15 +115,15 @@ impl ContactParams {
 /// `binormal_W() = normal_W x tangent_W`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Face {
-    /// Centre of the rectangle, world frame [m].
+    /// Centre of the rectangle, world frame \[m\].
     pub center_W: Vector3<f64>,
     /// Unit normal, pointing OUT of the structure (toward the vehicle), world frame.
     pub normal_W: Vector3<f64>,
     /// Unit tangent, horizontal, in the face plane, world frame.
     pub tangent_W: Vector3<f64>,
-    /// Half extent of the rectangle along `tangent_W` [m].
+    /// Half extent of the rectangle along `tangent_W` \[m\].
     pub half_width_m: f64,
-    /// Half extent of the rectangle along `binormal_W()` [m].
+    /// Half extent of the rectangle along `binormal_W()` \[m\].
     pub half_height_m: f64,
 }
 
@@ -133,7 +133,7 @@ impl Face {
         self.normal_W.cross(&self.tangent_W)
     }
 
-    /// Signed distance of `p_W` from the face plane, positive on the normal's side [m].
+    /// Signed distance of `p_W` from the face plane, positive on the normal's side \[m\].
     pub fn signed_distance_m(&self, p_W: &Vector3<f64>) -> f64 {
         self.normal_W.dot(&(p_W - self.center_W))
     }
@@ -145,7 +145,7 @@ impl Face {
             && self.binormal_W().dot(&r).abs() <= self.half_height_m
     }
 
-    /// Projection of `p_W` on the face plane [m].
+    /// Projection of `p_W` on the face plane \[m\].
     pub fn project(&self, p_W: &Vector3<f64>) -> Vector3<f64> {
         p_W - self.normal_W * self.signed_distance_m(p_W)
     }
@@ -156,17 +156,17 @@ impl Face {
 pub struct ContactResult {
     /// Geometric contact: `0 < d < 2 r` and the pad's projection inside the face.
     pub active: bool,
-    /// Penetration d [m] (0 when not active).
+    /// Penetration d \[m\] (0 when not active).
     pub penetration_m: f64,
-    /// Penetration rate d_dot [m/s] (0 when not active).
+    /// Penetration rate d_dot \[m/s\] (0 when not active).
     pub penetration_rate_m_s: f64,
-    /// Normal force magnitude F_n >= 0 [N].
+    /// Normal force magnitude F_n >= 0 \[N\].
     pub normal_force_n: f64,
-    /// Friction force on the pad, world frame [N] (tangent to the face).
+    /// Friction force on the pad, world frame \[N\] (tangent to the face).
     pub friction_force_W: Vector3<f64>,
-    /// Total force on the pad, `F_n n + F_t`, world frame [N]. The structure receives its negative.
+    /// Total force on the pad, `F_n n + F_t`, world frame \[N\]. The structure receives its negative.
     pub force_on_pad_W: Vector3<f64>,
-    /// Point where both forces act: the pad centre projected on the face plane, world frame [m].
+    /// Point where both forces act: the pad centre projected on the face plane, world frame \[m\].
     pub contact_point_W: Vector3<f64>,
 }
 
@@ -186,8 +186,8 @@ impl ContactResult {
 
 /// Contact force between a spherical pad of radius `pad_radius_m` and a face.
 ///
-/// `pad_center_W` and `pad_vel_W` are the pad centre's position [m] and velocity [m/s];
-/// `face_point_vel_W` is the velocity of the structure's material point under the pad [m/s]
+/// `pad_center_W` and `pad_vel_W` are the pad centre's position \[m\] and velocity \[m/s\];
+/// `face_point_vel_W` is the velocity of the structure's material point under the pad \[m/s\]
 /// (from the structure's `point_velocity`). All in the world frame. Returns zero force when there is
 /// no contact; never NaN for finite input.
 pub fn pad_contact(

@@ -1,0 +1,214 @@
+//! The movable (and immovable) structures the aerial manipulator pushes (PLANT.md, "Structures").
+//!
+//! - [`wall`]: a static vertical face (the paper's preliminary experiment).
+//! - [`cart`]: a rolling cart, a planar rigid body (x, y, yaw) on the floor with stick-slip floor
+//!   resistance (the paper's Figs. 3, 4: 33 kg and 42 kg).
+//! - [`door`]: a hinged door rotating about a vertical axis with hinge friction and an optional closer
+//!   spring (the paper's Figs. 5, 6: lever arms 0.95 m and 0.85 m).
+//!
+//! Parameters ([`StructureParams`], read-only, validated once) are apart from the state
+//! ([`StructureState`], fixed size, cheap to copy). The structure only gives derivatives; the runner
+//! integrates it together with the vehicle in one RK4 step ([`StructureState::add_scaled`]).
+//! The contact force on the structure is `-ContactResult::force_on_pad_W`, applied at
+//! `ContactResult::contact_point_W`.
+//!
+//! # Calibration (set once here, shared by every experiment, inside PLANT.md's ranges)
+//! The paper gives the cart masses (33, 42 kg), the door lever arms (0.95, 0.85 m) and, from the
+//! group's earlier door paper, the door's size, mass and hinge inertia. Friction is not given; it
+//! is chosen from one physical argument, never fitted to a plot: a 2.7 kg vehicle tilted by `phi`
+//! pushes about `m g tan(phi)` horizontally (30 deg: 15.3 N).
+//! - Cart break-away `mu_s = 0.038` (PLANT.md 0.035-0.04): 42 kg breaks away at 15.7 N, i.e. about
+//!   30.6 deg of tilt, the paper's "over 30 deg to push 42 kg"; 33 kg at 12.3 N (24.9 deg).
+//! - Cart rolling resistance `mu_k = 0.028` (PLANT.md about 0.028), lower than break-away as for any
+//!   caster; viscous `b = 2 N s/m`, a small speed-dependent part (0.6 N at 0.3 m/s).
+//! - Door hinge Coulomb friction 7 N m (PLANT.md 4-9 N m): 7.4 N at 0.95 m (about 16 deg of tilt)
+//!   and 8.2 N at 0.85 m (17 deg), so the shorter lever needs more force, as in the paper, and both
+//!   stay below the 20 deg pitch reference the paper reaches; hinge viscous 0.5 N m s/rad; closer
+//!   spring off (0 N m/rad) by default.
+//! - Stick bands: 1 mm/s for the cart, 2 mrad/s for the hinge, both below any motion the logs
+//!   resolve; residual-velocity time constant 0.02 s (20 physics steps at 1 ms).
+//!
+//! Frames: world W is ENU with z up and the floor at z = 0; every vector here is in W.
+
+// Frame-annotated names (`p_W`, `force_W`) are the house style (STYLE.md, point 7).
+#![allow(non_snake_case)]
+
+pub mod cart;
+pub mod door;
+pub mod friction;
+pub mod wall;
+
+pub use cart::CartParams;
+pub use door::DoorParams;
+pub use wall::WallParams;
+
+use crate::contact::{Face, ParamError};
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Deserialize;
+
+/// Gravitational acceleration used for floor loads \[m/s^2\].
+pub const GRAVITY_M_S2: f64 = 9.81;
+
+/// Number of generalized coordinates of the largest structure (the cart: x, y, yaw).
+pub const STRUCTURE_DOF: usize = 3;
+
+/// The state of a structure: generalized positions and velocities, fixed size.
+///
+/// - Wall: unused (all zero).
+/// - Cart: `q = [x_m, y_m, yaw_rad]` of its centre of mass (on the floor plane) in W,
+///   `v = [vx_m_s, vy_m_s, yaw_rate_rad_s]` in W.
+/// - Door: `q[0]` = opening angle \[rad\] (0 closed, positive opening, counter-clockwise about +z),
+///   `v[0]` its rate \[rad/s\]; the other entries are unused (zero).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StructureState {
+    /// Generalized positions (see the type's docs for their meaning and units).
+    pub q: [f64; STRUCTURE_DOF],
+    /// Generalized velocities (see the type's docs).
+    pub v: [f64; STRUCTURE_DOF],
+}
+
+/// Time derivative of a [`StructureState`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StructureStateDerivative {
+    /// `d q / d t`.
+    pub dq: [f64; STRUCTURE_DOF],
+    /// `d v / d t`.
+    pub dv: [f64; STRUCTURE_DOF],
+}
+
+impl StructureState {
+    /// `self + h * d`, the building block of an explicit integrator stage.
+    pub fn add_scaled(&self, d: &StructureStateDerivative, h: f64) -> Self {
+        let mut out = *self;
+        for i in 0..STRUCTURE_DOF {
+            out.q[i] += h * d.dq[i];
+            out.v[i] += h * d.dv[i];
+        }
+        out
+    }
+
+    /// Whether every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q.iter().chain(self.v.iter()).all(|x| x.is_finite())
+    }
+}
+
+/// A structure's parameters, tagged by kind in scenario files (`kind = "cart"`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum StructureParams {
+    /// A static wall.
+    Wall(WallParams),
+    /// A rolling cart.
+    Cart(CartParams),
+    /// A hinged door.
+    Door(DoorParams),
+}
+
+impl Default for StructureParams {
+    fn default() -> Self {
+        Self::Cart(CartParams::default())
+    }
+}
+
+impl StructureParams {
+    /// Check every field; the error names the field (`cart.mass_kg`, ...) and the allowed range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match self {
+            Self::Wall(p) => p.validate(),
+            Self::Cart(p) => p.validate(),
+            Self::Door(p) => p.validate(),
+        }
+    }
+
+    /// The state at the start of a run (cart at its initial pose at rest, door at its initial angle).
+    pub fn initial_state(&self) -> StructureState {
+        match self {
+            Self::Wall(_) => StructureState::default(),
+            Self::Cart(p) => p.initial_state(),
+            Self::Door(p) => p.initial_state(),
+        }
+    }
+
+    /// The contact face in the current state (the door's face turns with the door).
+    pub fn face(&self, s: &StructureState) -> Face {
+        match self {
+            Self::Wall(p) => p.face(),
+            Self::Cart(p) => p.face(s),
+            Self::Door(p) => p.face(s),
+        }
+    }
+
+    /// The point on the face the vehicle should push \[m, W\]: the wall's and cart's face centre, the
+    /// door's point at the lever arm from the hinge.
+    pub fn push_target_W(&self, s: &StructureState) -> Vector3<f64> {
+        match self {
+            Self::Wall(p) => p.face().center_W,
+            Self::Cart(p) => p.face(s).center_W,
+            Self::Door(p) => p.push_target_W(s),
+        }
+    }
+
+    /// Velocity of the structure's material point at `p_W` \[m/s, W\].
+    pub fn point_velocity(&self, s: &StructureState, p_W: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Self::Wall(_) => Vector3::zeros(),
+            Self::Cart(p) => p.point_velocity(s, p_W),
+            Self::Door(p) => p.point_velocity(s, p_W),
+        }
+    }
+
+    /// State derivative under the external force `force_W` \[N\] applied at `point_W` \[m\] (the
+    /// contact force on the structure, i.e. `-force_on_pad_W`, at the contact point).
+    pub fn derivative(
+        &self,
+        s: &StructureState,
+        force_W: &Vector3<f64>,
+        point_W: &Vector3<f64>,
+    ) -> StructureStateDerivative {
+        match self {
+            Self::Wall(_) => StructureStateDerivative::default(),
+            Self::Cart(p) => p.derivative(s, force_W, point_W),
+            Self::Door(p) => p.derivative(s, force_W, point_W),
+        }
+    }
+
+    /// Kinetic energy \[J\].
+    pub fn kinetic_energy(&self, s: &StructureState) -> f64 {
+        match self {
+            Self::Wall(_) => 0.0,
+            Self::Cart(p) => p.kinetic_energy(s),
+            Self::Door(p) => p.kinetic_energy(s),
+        }
+    }
+
+    /// Potential energy stored in the structure \[J\] (the door's closer spring; zero otherwise).
+    pub fn potential_energy(&self, s: &StructureState) -> f64 {
+        match self {
+            Self::Door(p) => p.potential_energy(s),
+            Self::Wall(_) | Self::Cart(_) => 0.0,
+        }
+    }
+
+    /// Pose of the structure's body frame for motion capture and logs: position \[m, W\] and
+    /// orientation (a yaw rotation) of the wall's face centre, the cart's centre of mass on the
+    /// floor, or the door's hinge on the floor (yaw along the door slab, from hinge to free edge).
+    pub fn pose_W(&self, s: &StructureState) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        let (p, yaw) = match self {
+            Self::Wall(p) => (p.face().center_W, p.normal_yaw_rad),
+            Self::Cart(_) => (Vector3::new(s.q[0], s.q[1], 0.0), s.q[2]),
+            Self::Door(p) => (Vector3::new(p.hinge_m[0], p.hinge_m[1], 0.0), p.slab_yaw_rad(s)),
+        };
+        (p, UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
+    }
+}
+
+/// Horizontal unit vector at `yaw_rad` from +x.
+pub(crate) fn horizontal(yaw_rad: f64) -> Vector3<f64> {
+    Vector3::new(yaw_rad.cos(), yaw_rad.sin(), 0.0)
+}
+
+/// z-component of `r x f` (the planar moment).
+pub(crate) fn moment_z(r: &Vector3<f64>, f: &Vector3<f64>) -> f64 {
+    r.x * f.y - r.y * f.x
+}

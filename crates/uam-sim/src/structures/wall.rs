@@ -1,0 +1,84 @@
+//! A static wall: an immovable vertical rectangular face (the paper's preliminary experiment).
+
+#![allow(non_snake_case)]
+
+use super::horizontal;
+use crate::contact::{Face, ParamError, check_range};
+use serde::Deserialize;
+
+/// Parameters of a static wall (read-only, validated).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WallParams {
+    /// Centre of the face, world frame \[m\].
+    pub center_m: [f64; 3],
+    /// Yaw of the face's outward normal (toward the vehicle) from +x \[rad\].
+    pub normal_yaw_rad: f64,
+    /// Half width of the face (horizontal) \[m\].
+    pub half_width_m: f64,
+    /// Half height of the face (vertical) \[m\].
+    pub half_height_m: f64,
+}
+
+impl Default for WallParams {
+    /// A 2 m x 2 m face at x = 1.5 m facing -x, centred 1 m above the floor.
+    fn default() -> Self {
+        Self {
+            center_m: [1.5, 0.0, 1.0],
+            normal_yaw_rad: core::f64::consts::PI,
+            half_width_m: 1.0,
+            half_height_m: 1.0,
+        }
+    }
+}
+
+impl WallParams {
+    /// Check every field; the error names the field and the allowed range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (field, value) in
+            [("wall.center_m[0]", self.center_m[0]), ("wall.center_m[1]", self.center_m[1])]
+        {
+            check_range(field, value, -1.0e3, 1.0e3, "finite, in [-1000, 1000] m")?;
+        }
+        check_range(
+            "wall.center_m[2]",
+            self.center_m[2],
+            0.0,
+            100.0,
+            "finite, in [0, 100] m (above the floor)",
+        )?;
+        check_range(
+            "wall.normal_yaw_rad",
+            self.normal_yaw_rad,
+            -10.0,
+            10.0,
+            "finite, in [-10, 10] rad",
+        )?;
+        check_range(
+            "wall.half_width_m",
+            self.half_width_m,
+            0.01,
+            100.0,
+            "finite, in [0.01, 100] m",
+        )?;
+        check_range(
+            "wall.half_height_m",
+            self.half_height_m,
+            0.01,
+            100.0,
+            "finite, in [0.01, 100] m",
+        )
+    }
+
+    /// The wall's face (constant).
+    pub fn face(&self) -> Face {
+        let normal_W = horizontal(self.normal_yaw_rad);
+        Face {
+            center_W: self.center_m.into(),
+            normal_W,
+            tangent_W: nalgebra::Vector3::z().cross(&normal_W),
+            half_width_m: self.half_width_m,
+            half_height_m: self.half_height_m,
+        }
+    }
+}

@@ -197,12 +197,12 @@ pub struct AttitudeDobCorrection {
     pub torque_correction_nm: Vec3,
 }
 
-/// The three attitude channels of (22). Yaw is unwrapped internally so the filters never see a
-/// 2 pi jump.
+/// The three attitude channels of (22). The Euler angles are unwrapped internally (roll and yaw wrap
+/// at +-pi) so the filters never see a 2 pi jump.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeDob {
     channels: [FullyActuatedChannel; 3],
-    yaw_unwrapped_rad: f64,
+    unwrapped_rad: Vec3,
     initialized: bool,
 }
 
@@ -211,7 +211,7 @@ impl AttitudeDob {
     pub const fn new() -> Self {
         Self {
             channels: [FullyActuatedChannel::new(); 3],
-            yaw_unwrapped_rad: 0.0,
+            unwrapped_rad: [0.0; 3],
             initialized: false,
         }
     }
@@ -224,12 +224,14 @@ impl AttitudeDob {
         model: &NominalAttitudeModel,
     ) -> AttitudeDobCorrection {
         if self.initialized {
-            self.yaw_unwrapped_rad += wrap_angle(e_rad[2] - wrap_angle(self.yaw_unwrapped_rad));
+            for i in 0..3 {
+                self.unwrapped_rad[i] += wrap_angle(e_rad[i] - self.unwrapped_rad[i]);
+            }
         } else {
-            self.yaw_unwrapped_rad = e_rad[2];
+            self.unwrapped_rad = *e_rad;
             self.initialized = true;
         }
-        let q_meas = [e_rad[0], e_rad[1], self.yaw_unwrapped_rad];
+        let q_meas = self.unwrapped_rad;
         let mut out = AttitudeDobCorrection::default();
         let mut pi = [0.0; 3];
         for i in 0..3 {

@@ -55,6 +55,26 @@ pub fn cholesky_solve(
     Some(x)
 }
 
+/// [`forward_dynamics`] under gravity `g_mps2` along -z of W instead of [`crate::GRAVITY_MPS2`]
+/// (0 for momentum-conservation checks).
+pub fn forward_dynamics_with_gravity(
+    robot: &RobotParams,
+    data: &mut Data,
+    q: &ConfigVector,
+    v: &VelocityVector,
+    tau: &VelocityVector,
+    ext: &[ExternalForce],
+    g_mps2: f64,
+) -> Option<VelocityVector> {
+    forward_kinematics(robot, data, q);
+    crba_pass(robot, data);
+    load_external(robot, data, ext);
+    let h = rnea_pass(robot, data, v, &VelocityVector::zeros(), g_mps2);
+    let rhs = tau - h;
+    let m = data.mass_matrix;
+    cholesky_solve(&m, &mut data.chol, &rhs, robot.nv())
+}
+
 /// Forward dynamics: the generalized acceleration for generalized force `tau` (base wrench in B,
 /// then joint torques; see [`VelocityVector`]) and external forces. `None` if the state is not
 /// finite (the mass matrix then fails to factorize). Allocation-free.
@@ -66,11 +86,5 @@ pub fn forward_dynamics(
     tau: &VelocityVector,
     ext: &[ExternalForce],
 ) -> Option<VelocityVector> {
-    forward_kinematics(robot, data, q);
-    crba_pass(robot, data);
-    load_external(robot, data, ext);
-    let h = rnea_pass(robot, data, v, &VelocityVector::zeros(), 1.0);
-    let rhs = tau - h;
-    let m = data.mass_matrix;
-    cholesky_solve(&m, &mut data.chol, &rhs, robot.nv())
+    forward_dynamics_with_gravity(robot, data, q, v, tau, ext, crate::GRAVITY_MPS2)
 }

@@ -47,18 +47,18 @@ pub(crate) fn load_external(robot: &RobotParams, data: &mut Data, ext: &[Externa
 }
 
 /// RNEA on the current kinematics (`data.x_parent`, `data.x_world[0]`) and `data.f_ext`:
-/// returns `M a + C v + g_scale * g - J^T f_ext`. Fills `data.vel`.
+/// returns `M a + C v + g - J^T f_ext` for gravity `g_mps2` along -z of W. Fills `data.vel`.
 pub(crate) fn rnea_pass(
     robot: &RobotParams,
     data: &mut Data,
     v: &VelocityVector,
     a: &VelocityVector,
-    gravity_scale: f64,
+    g_mps2: f64,
 ) -> VelocityVector {
     let n = robot.n_joints();
     let axes = robot.axes();
     // Gravity as a fictitious upward acceleration of the base: a_0 = a_base - g_B.
-    let g_B = data.x_world[0].rot.tr_mul(&Vector3::new(0.0, 0.0, -GRAVITY_MPS2 * gravity_scale));
+    let g_B = data.x_world[0].rot.tr_mul(&Vector3::new(0.0, 0.0, -g_mps2));
     data.vel[0] =
         Motion { lin: Vector3::new(v[0], v[1], v[2]), ang: Vector3::new(v[3], v[4], v[5]) };
     data.acc[0] =
@@ -113,7 +113,7 @@ pub fn inverse_dynamics(
 ) -> VelocityVector {
     forward_kinematics(robot, data, q);
     load_external(robot, data, ext);
-    rnea_pass(robot, data, v, a, 1.0)
+    rnea_pass(robot, data, v, a, GRAVITY_MPS2)
 }
 
 /// The bias `h(q, v) = C(q, v) v + g(q)` (Coriolis, centrifugal and gravity).

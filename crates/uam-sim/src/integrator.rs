@@ -1,1 +1,256 @@
-//! (placeholder: integrator)
+//! Fixed-step Runge-Kutta 4 on a product of vector spaces and rotation groups (Runge-Kutta-Munthe-
+//! Kaas, RKMK4): the plant gives derivatives, this module integrates them.
+//!
+//! A state `x` implements [`LieState`]: it moves along a tangent `delta` by [`LieState::retract`]
+//! (`x (+) delta`; for a vector part `x + delta`, for an attitude `R exp([delta]x)` with `delta` in
+//! the body frame), and [`LieState::dexp_inv`] maps a derivative evaluated at `x (+) theta` back to
+//! the tangent coordinates at `x` (the inverse right Jacobian of SO(3) for an attitude, the identity
+//! for a vector part). With that correction RK4 keeps its 4th order on the manifold; the quaternion
+//! is renormalized after each retraction.
+//!
+//! Combined states (vehicle + structure) are tuples `(A, B)`: both parts step together.
+// Frame-annotated names (p_WB, w_B, R_WB) follow the project's convention.
+#![allow(non_snake_case)]
+
+use nalgebra::{SVector, UnitQuaternion, Vector3};
+
+/// A tangent vector: a derivative or an increment of a [`LieState`].
+pub trait Tangent: Copy {
+    /// The zero tangent.
+    fn zero() -> Self;
+    /// `self += a * x`.
+    fn axpy(&mut self, a: f64, x: &Self);
+}
+
+/// A state that the integrator can advance.
+pub trait LieState: Clone {
+    /// Its tangent (derivative) type.
+    type Tangent: Tangent;
+    /// `self (+) delta`.
+    fn retract(&self, delta: &Self::Tangent) -> Self;
+    /// Maps a derivative `rate` evaluated at `self (+) theta` into tangent coordinates at `self`
+    /// (`d theta/dt`). Identity for vector spaces.
+    fn dexp_inv(theta: &Self::Tangent, rate: &Self::Tangent) -> Self::Tangent {
+        let _ = theta;
+        *rate
+    }
+}
+
+impl Tangent for f64 {
+    fn zero() -> Self {
+        0.0
+    }
+    fn axpy(&mut self, a: f64, x: &Self) {
+        *self += a * x;
+    }
+}
+
+impl LieState for f64 {
+    type Tangent = f64;
+    fn retract(&self, delta: &f64) -> f64 {
+        self + delta
+    }
+}
+
+impl<const N: usize> Tangent for SVector<f64, N> {
+    fn zero() -> Self {
+        SVector::zeros()
+    }
+    fn axpy(&mut self, a: f64, x: &Self) {
+        *self += x * a;
+    }
+}
+
+impl<const N: usize> LieState for SVector<f64, N> {
+    type Tangent = SVector<f64, N>;
+    fn retract(&self, delta: &Self) -> Self {
+        self + delta
+    }
+}
+
+impl<const N: usize> Tangent for [f64; N] {
+    fn zero() -> Self {
+        [0.0; N]
+    }
+    fn axpy(&mut self, a: f64, x: &Self) {
+        for (s, x) in self.iter_mut().zip(x) {
+            *s += a * x;
+        }
+    }
+}
+
+impl<const N: usize> LieState for [f64; N] {
+    type Tangent = [f64; N];
+    fn retract(&self, delta: &Self) -> Self {
+        let mut out = *self;
+        out.axpy(1.0, delta);
+        out
+    }
+}
+
+impl<A: Tangent, B: Tangent> Tangent for (A, B) {
+    fn zero() -> Self {
+        (A::zero(), B::zero())
+    }
+    fn axpy(&mut self, a: f64, x: &Self) {
+        self.0.axpy(a, &x.0);
+        self.1.axpy(a, &x.1);
+    }
+}
+
+impl<A: LieState, B: LieState> LieState for (A, B) {
+    type Tangent = (A::Tangent, B::Tangent);
+    fn retract(&self, d: &Self::Tangent) -> Self {
+        (self.0.retract(&d.0), self.1.retract(&d.1))
+    }
+    fn dexp_inv(theta: &Self::Tangent, rate: &Self::Tangent) -> Self::Tangent {
+        (A::dexp_inv(&theta.0, &rate.0), B::dexp_inv(&theta.1, &rate.1))
+    }
+}
+
+/// `q exp(theta)`: an attitude advanced by a body-frame rotation vector [rad], renormalized.
+pub fn so3_retract(q: &UnitQuaternion<f64>, theta_B: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let mut r = q * UnitQuaternion::from_scaled_axis(*theta_B);
+    r.renormalize();
+    r
+}
+
+/// Inverse right Jacobian of SO(3): `d theta/dt = J_r^-1(theta) w_B` for `R = R0 exp(theta)`.
+pub fn so3_dexp_inv(theta: &Vector3<f64>, w_B: &Vector3<f64>) -> Vector3<f64> {
+    let t2 = theta.norm_squared();
+    let t = t2.sqrt();
+    let c = if t < 1e-4 {
+        1.0 / 12.0 + t2 / 720.0
+    } else {
+        1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
+    };
+    let tw = theta.cross(w_B);
+    w_B + tw * 0.5 + theta.cross(&tw) * c
+}
+
+/// One RK4 (RKMK4) step of length `dt_s` with a fallible derivative `f` (an error aborts the step).
+pub fn try_rk4_step<S, E, F>(x: &S, dt_s: f64, mut f: F) -> Result<S, E>
+where
+    S: LieState,
+    F: FnMut(&S) -> Result<S::Tangent, E>,
+{
+    let h = dt_s;
+    let k1 = f(x)?;
+    let mut th = S::Tangent::zero();
+    th.axpy(0.5 * h, &k1);
+    let k2 = S::dexp_inv(&th, &f(&x.retract(&th))?);
+    let mut th = S::Tangent::zero();
+    th.axpy(0.5 * h, &k2);
+    let k3 = S::dexp_inv(&th, &f(&x.retract(&th))?);
+    let mut th = S::Tangent::zero();
+    th.axpy(h, &k3);
+    let k4 = S::dexp_inv(&th, &f(&x.retract(&th))?);
+    let mut d = S::Tangent::zero();
+    d.axpy(h / 6.0, &k1);
+    d.axpy(h / 3.0, &k2);
+    d.axpy(h / 3.0, &k3);
+    d.axpy(h / 6.0, &k4);
+    Ok(x.retract(&d))
+}
+
+/// One RK4 (RKMK4) step of length `dt_s` with derivative `f`.
+pub fn rk4_step<S, F>(x: &S, dt_s: f64, mut f: F) -> S
+where
+    S: LieState,
+    F: FnMut(&S) -> S::Tangent,
+{
+    match try_rk4_step::<S, core::convert::Infallible, _>(x, dt_s, |s| Ok(f(s))) {
+        Ok(s) => s,
+        Err(e) => match e {},
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An attitude alone, for the order tests.
+    #[derive(Clone)]
+    struct Att(UnitQuaternion<f64>);
+    impl LieState for Att {
+        type Tangent = SVector<f64, 3>;
+        fn retract(&self, d: &Self::Tangent) -> Self {
+            Att(so3_retract(&self.0, d))
+        }
+        fn dexp_inv(theta: &Self::Tangent, rate: &Self::Tangent) -> Self::Tangent {
+            so3_dexp_inv(theta, rate)
+        }
+    }
+
+    #[test]
+    fn exponential_decay_is_fourth_order() {
+        // x' = -x, x(0) = 1: x(1) = e^-1.
+        let err = |n: usize| {
+            let mut x = 1.0_f64;
+            for _ in 0..n {
+                x = rk4_step(&x, 1.0 / n as f64, |x| -x);
+            }
+            (x - (-1.0_f64).exp()).abs()
+        };
+        let r = err(10) / err(20);
+        assert!((14.0..18.0).contains(&r), "ratio {r}");
+    }
+
+    #[test]
+    fn rotation_with_time_varying_body_rate_is_fourth_order() {
+        // R' = R [w_B(t)]x with w_B(t) = (sin 2t, cos 3t, 0.5 + t): time rides along as a state
+        // (a tuple), and the error against a fine reference must fall ~16x per halving.
+        let run = |n: usize| {
+            let mut x = (Att(UnitQuaternion::identity()), 0.0_f64);
+            let h = 2.0 / n as f64;
+            for _ in 0..n {
+                x = rk4_step(&x, h, |(_, t)| {
+                    (Vector3::new((2.0 * t).sin(), (3.0 * t).cos(), 0.5 + t), 1.0)
+                });
+            }
+            x.0.0
+        };
+        let reference = run(20_000);
+        let (e1, e2) = (run(40).angle_to(&reference), run(80).angle_to(&reference));
+        assert!(e1 < 1e-4, "{e1}");
+        let r = e1 / e2;
+        assert!((13.0..19.5).contains(&r), "ratio {r} ({e1}, {e2})");
+        // Without the dexp^-1 correction the method drops to 2nd order: check the test can tell.
+        #[derive(Clone)]
+        struct Naive(UnitQuaternion<f64>);
+        impl LieState for Naive {
+            type Tangent = SVector<f64, 3>;
+            fn retract(&self, d: &Self::Tangent) -> Self {
+                Naive(so3_retract(&self.0, d))
+            }
+        }
+        let naive = |n: usize| {
+            let mut x = (Naive(UnitQuaternion::identity()), 0.0_f64);
+            for _ in 0..n {
+                x = rk4_step(&x, 2.0 / n as f64, |(_, t)| {
+                    (Vector3::new((2.0 * t).sin(), (3.0 * t).cos(), 0.5 + t), 1.0)
+                });
+            }
+            x.0.0.angle_to(&reference)
+        };
+        let rn = naive(40) / naive(80);
+        assert!(rn < 9.0, "naive ratio {rn}");
+    }
+
+    #[test]
+    fn dexp_inv_matches_series_and_inverts_right_jacobian() {
+        let th = Vector3::new(0.4, -0.7, 0.2);
+        let w = Vector3::new(1.0, 0.5, -2.0);
+        // J_r(theta) x = x - (1-cos t)/t^2 theta x x + (t - sin t)/t^3 theta x (theta x x).
+        let t = th.norm();
+        let x = so3_dexp_inv(&th, &w);
+        let tx = th.cross(&x);
+        let jr_x =
+            x - tx * ((1.0 - t.cos()) / (t * t)) + th.cross(&tx) * ((t - t.sin()) / (t * t * t));
+        assert!((jr_x - w).norm() < 1e-13);
+        let small = th * 1e-5;
+        let xs = so3_dexp_inv(&small, &w);
+        let tw = small.cross(&w);
+        assert!((xs - (w + tw * 0.5 + small.cross(&tw) / 12.0)).norm() < 1e-15);
+    }
+}

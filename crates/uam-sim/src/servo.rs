@@ -1,1 +1,55 @@
-//! (placeholder: servo)
+//! Joint servo model (Dynamixel-like): a cascaded position loop and velocity loop with a speed
+//! limit and a torque limit:
+//! `w_cmd = clamp(k_p (q_ref - q), +-w_max)`, `tau = clamp(k_v (w_cmd - q_dot), +-tau_max)`.
+//! At rest the servo holds a load torque `tau` with a position offset `tau / (k_p k_v)`
+//! ([`reference_for_holding_torque_rad`]).
+// Frame-annotated names (p_WB, w_B, R_WB) follow the project's convention.
+#![allow(non_snake_case)]
+
+use uam_model::ServoParams;
+
+/// The servo's joint torque [N m] for a position reference, joint angle and rate.
+pub fn servo_torque_nm(servo: &ServoParams, q_ref_rad: f64, q_rad: f64, q_dot_radps: f64) -> f64 {
+    let w = (servo.position_gain_per_s * (q_ref_rad - q_rad))
+        .clamp(-servo.speed_limit_radps, servo.speed_limit_radps);
+    (servo.velocity_gain_nm_s_per_rad * (w - q_dot_radps))
+        .clamp(-servo.torque_limit_nm, servo.torque_limit_nm)
+}
+
+/// The position reference at which the servo, at rest at `q_rad`, produces `torque_nm`; `None` if
+/// that torque is beyond the torque limit or needs a commanded speed beyond the speed limit.
+pub fn reference_for_holding_torque_rad(
+    servo: &ServoParams,
+    q_rad: f64,
+    torque_nm: f64,
+) -> Option<f64> {
+    let w = torque_nm / servo.velocity_gain_nm_s_per_rad;
+    (torque_nm.abs() < servo.torque_limit_nm && w.abs() < servo.speed_limit_radps)
+        .then(|| q_rad + w / servo.position_gain_per_s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_region_limits_and_holding_reference() {
+        let s = ServoParams::default();
+        // Linear region: tau = k_v (k_p e - q_dot).
+        let t = servo_torque_nm(&s, 0.01, 0.0, 0.05);
+        assert!(
+            (t - s.velocity_gain_nm_s_per_rad * (s.position_gain_per_s * 0.01 - 0.05)).abs()
+                < 1e-15
+        );
+        // Large error: speed-limited command, then the torque limit.
+        let t = servo_torque_nm(&s, 10.0, 0.0, 0.0);
+        assert!((t - s.velocity_gain_nm_s_per_rad * s.speed_limit_radps).abs() < 1e-12);
+        let t = servo_torque_nm(&s, 10.0, 0.0, -100.0);
+        assert_eq!(t, s.torque_limit_nm);
+        // A moving joint at the speed limit gets no more push.
+        assert!(servo_torque_nm(&s, 10.0, 0.0, s.speed_limit_radps).abs() < 1e-12);
+        let r = reference_for_holding_torque_rad(&s, 0.2, 0.3).unwrap();
+        assert!((servo_torque_nm(&s, r, 0.2, 0.0) - 0.3).abs() < 1e-12);
+        assert!(reference_for_holding_torque_rad(&s, 0.0, 5.0).is_none());
+    }
+}

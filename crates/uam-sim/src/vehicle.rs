@@ -1,1 +1,353 @@
-//! (placeholder: vehicle)
+//! The aerial-manipulator plant: floating-base multibody (uam-model) driven by rotors
+//! ([`crate::rotor`]), joint servos ([`crate::servo`]) and external (contact) forces. It gives the
+//! state derivative; [`crate::integrator`] integrates it (PLANT.md, "Aerial manipulator":
+//! `M(q) v_dot + h(q, v) = S^T tau + J_c^T F_c`).
+//!
+//! Tangent representation ([`VehicleTangent`]), used for both derivatives and increments:
+//! `dq = [p_dot_W (3, world frame); rotation rate / rotation vector in B (3); joint rates (n)]`,
+//! `dv` = generalized acceleration in the free-flyer convention of [`uam_model::VelocityVector`],
+//! `d_rotor_speed_radps` = rotor accelerations. Retraction: `p += dp`, `R_WB <- R_WB exp(dtheta)`
+//! (quaternion renormalized), joints, velocities and rotor speeds add.
+// Frame-annotated names (p_WB, w_B, R_WB) follow the project's convention.
+#![allow(non_snake_case)]
+
+use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
+use uam_model::{
+    ConfigVector, Data, EndEffectorState, ExternalForce, GRAVITY_MPS2, MAX_JOINTS, MAX_ROTORS,
+    RobotParams, VelocityVector,
+};
+
+use crate::integrator::{LieState, Tangent, so3_dexp_inv, so3_retract};
+use crate::{rotor, servo};
+
+/// What evolves: generalized position and velocity, rotor speeds. Fixed size, cheap to clone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleState {
+    /// Generalized position (free-flyer convention; quaternion x, y, z, w in `q[3..7]`).
+    pub q: ConfigVector,
+    /// Generalized velocity (base twist in B, then joint rates).
+    pub v: VelocityVector,
+    /// Rotor speeds [rad/s] (first `robot.rotors().len()` used).
+    pub rotor_speed_radps: [f64; MAX_ROTORS],
+}
+
+impl VehicleState {
+    /// The base attitude `R_WB`.
+    pub fn attitude(&self) -> UnitQuaternion<f64> {
+        uam_model::base_attitude(&self.q)
+    }
+    /// The base position `p_WB` [m].
+    pub fn position_W(&self) -> Vector3<f64> {
+        Vector3::new(self.q[0], self.q[1], self.q[2])
+    }
+    /// True if every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q
+            .iter()
+            .chain(self.v.iter())
+            .chain(self.rotor_speed_radps.iter())
+            .all(|x| x.is_finite())
+    }
+}
+
+/// A derivative of (or an increment to) a [`VehicleState`]; see the module docs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleTangent {
+    /// Configuration tangent `[p_dot_W; w_B; q_dot_joints]`.
+    pub dq: VelocityVector,
+    /// Generalized acceleration.
+    pub dv: VelocityVector,
+    /// Rotor accelerations [rad/s^2].
+    pub d_rotor_speed_radps: [f64; MAX_ROTORS],
+}
+
+impl Tangent for VehicleTangent {
+    fn zero() -> Self {
+        Self {
+            dq: VelocityVector::zeros(),
+            dv: VelocityVector::zeros(),
+            d_rotor_speed_radps: [0.0; MAX_ROTORS],
+        }
+    }
+    fn axpy(&mut self, a: f64, x: &Self) {
+        self.dq.axpy(a, &x.dq, 1.0);
+        self.dv.axpy(a, &x.dv, 1.0);
+        Tangent::axpy(&mut self.d_rotor_speed_radps, a, &x.d_rotor_speed_radps);
+    }
+}
+
+impl LieState for VehicleState {
+    type Tangent = VehicleTangent;
+    fn retract(&self, d: &VehicleTangent) -> Self {
+        let mut s = *self;
+        for k in 0..3 {
+            s.q[k] += d.dq[k];
+        }
+        let att = so3_retract(&self.attitude(), &Vector3::new(d.dq[3], d.dq[4], d.dq[5]));
+        let c = att.coords; // (x, y, z, w)
+        s.q[3] = c.x;
+        s.q[4] = c.y;
+        s.q[5] = c.z;
+        s.q[6] = c.w;
+        for j in 0..MAX_JOINTS {
+            s.q[7 + j] += d.dq[6 + j];
+        }
+        s.v += d.dv;
+        Tangent::axpy(&mut s.rotor_speed_radps, 1.0, &d.d_rotor_speed_radps);
+        s
+    }
+    fn dexp_inv(theta: &VehicleTangent, rate: &VehicleTangent) -> VehicleTangent {
+        let mut r = *rate;
+        let w = so3_dexp_inv(
+            &Vector3::new(theta.dq[3], theta.dq[4], theta.dq[5]),
+            &Vector3::new(rate.dq[3], rate.dq[4], rate.dq[5]),
+        );
+        r.dq[3] = w.x;
+        r.dq[4] = w.y;
+        r.dq[5] = w.z;
+        r
+    }
+}
+
+/// The plant's inputs, held over a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleInput {
+    /// Thrust command per rotor [N] (clamped to the rotor limits by the rotor model).
+    pub rotor_thrust_cmd_n: [f64; MAX_ROTORS],
+    /// Servo position references [rad].
+    pub joint_pos_ref_rad: [f64; MAX_JOINTS],
+}
+
+impl Default for VehicleInput {
+    fn default() -> Self {
+        Self { rotor_thrust_cmd_n: [0.0; MAX_ROTORS], joint_pos_ref_rad: [0.0; MAX_JOINTS] }
+    }
+}
+
+/// Actuator efforts at a state (for logs): rotor thrusts and servo torques.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorEfforts {
+    /// Rotor thrusts [N].
+    pub rotor_thrust_n: [f64; MAX_ROTORS],
+    /// Servo torques [N m].
+    pub joint_torque_nm: [f64; MAX_JOINTS],
+}
+
+/// Why a derivative could not be computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum PlantError {
+    /// The state or an input is not finite, or the mass matrix is not positive definite.
+    #[error(
+        "non-finite vehicle state or input (the multibody mass matrix could not be factorized)"
+    )]
+    NonFinite,
+}
+
+/// Why a hover state could not be found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HoverError {
+    /// The robot has no rotors, or they cannot produce the needed wrench.
+    #[error("the rotors cannot balance gravity: {0}")]
+    Rotors(String),
+    /// A servo cannot hold its joint against gravity.
+    #[error("servo {0} cannot hold its joint against gravity")]
+    Servo(usize),
+}
+
+/// The plant: read-only robot parameters plus the multibody workspace.
+#[derive(Debug, Clone)]
+pub struct VehiclePlant {
+    robot: RobotParams,
+    data: Data,
+    gravity_mps2: f64,
+}
+
+impl VehiclePlant {
+    /// A plant for a robot under standard gravity.
+    pub fn new(robot: RobotParams) -> Self {
+        Self { robot, data: Data::new(), gravity_mps2: GRAVITY_MPS2 }
+    }
+    /// The same plant under gravity `g_mps2` along -z of W (0 for conservation checks).
+    pub fn with_gravity(mut self, g_mps2: f64) -> Self {
+        self.gravity_mps2 = g_mps2;
+        self
+    }
+    /// The robot.
+    pub fn robot(&self) -> &RobotParams {
+        &self.robot
+    }
+    /// Gravity [m/s^2].
+    pub fn gravity_mps2(&self) -> f64 {
+        self.gravity_mps2
+    }
+
+    /// Actuator efforts at a state under an input.
+    pub fn efforts(&self, s: &VehicleState, u: &VehicleInput) -> ActuatorEfforts {
+        let mut e = ActuatorEfforts {
+            rotor_thrust_n: [0.0; MAX_ROTORS],
+            joint_torque_nm: [0.0; MAX_JOINTS],
+        };
+        for (k, r) in self.robot.rotors().iter().enumerate() {
+            e.rotor_thrust_n[k] = rotor::thrust_n(r, s.rotor_speed_radps[k]);
+        }
+        for (j, sv) in self.robot.servos().iter().enumerate() {
+            e.joint_torque_nm[j] =
+                servo::servo_torque_nm(sv, u.joint_pos_ref_rad[j], s.q[7 + j], s.v[6 + j]);
+        }
+        e
+    }
+
+    /// The state derivative under an input and external forces (contact). Allocation-free.
+    pub fn derivative(
+        &mut self,
+        s: &VehicleState,
+        u: &VehicleInput,
+        ext: &[ExternalForce],
+    ) -> Result<VehicleTangent, PlantError> {
+        let nr = self.robot.rotors().len();
+        let (f_B, m_B) = rotor::rotor_wrench_B(self.robot.rotors(), &s.rotor_speed_radps[..nr]);
+        let mut tau = VelocityVector::zeros();
+        for k in 0..3 {
+            tau[k] = f_B[k];
+            tau[3 + k] = m_B[k];
+        }
+        let e = self.efforts(s, u);
+        for j in 0..self.robot.n_joints() {
+            tau[6 + j] = e.joint_torque_nm[j];
+        }
+        let mut d = self.multibody_derivative(s, &tau, ext)?;
+        for (k, r) in self.robot.rotors().iter().enumerate() {
+            d.d_rotor_speed_radps[k] =
+                rotor::speed_derivative_radps2(r, s.rotor_speed_radps[k], u.rotor_thrust_cmd_n[k]);
+        }
+        Ok(d)
+    }
+
+    /// The derivative of the bare multibody under a generalized force `tau` (no rotors, no servos;
+    /// rotor speeds constant).
+    pub fn multibody_derivative(
+        &mut self,
+        s: &VehicleState,
+        tau: &VelocityVector,
+        ext: &[ExternalForce],
+    ) -> Result<VehicleTangent, PlantError> {
+        let dv = uam_model::forward_dynamics_with_gravity(
+            &self.robot,
+            &mut self.data,
+            &s.q,
+            &s.v,
+            tau,
+            ext,
+            self.gravity_mps2,
+        )
+        .filter(|a| a.iter().all(|x| x.is_finite()))
+        .ok_or(PlantError::NonFinite)?;
+        let mut dq = s.v;
+        let p_dot_W = s.attitude() * Vector3::new(s.v[0], s.v[1], s.v[2]);
+        for k in 0..3 {
+            dq[k] = p_dot_W[k];
+        }
+        Ok(VehicleTangent { dq, dv, d_rotor_speed_radps: [0.0; MAX_ROTORS] })
+    }
+
+    /// The end-effector pad's pose and velocity at a state.
+    pub fn end_effector(&mut self, s: &VehicleState) -> EndEffectorState {
+        uam_model::update_kinematics(&self.robot, &mut self.data, &s.q, &s.v);
+        uam_model::end_effector_state(&self.robot, &self.data)
+    }
+
+    /// Kinematics at a state, for callers that need more (link poses, CoM, Jacobians): returns the
+    /// updated workspace.
+    pub fn kinematics(&mut self, s: &VehicleState) -> &Data {
+        uam_model::update_kinematics(&self.robot, &mut self.data, &s.q, &s.v);
+        &self.data
+    }
+
+    /// Total mechanical energy (kinetic + potential) [J] at a state.
+    pub fn energy_J(&mut self, s: &VehicleState) -> f64 {
+        uam_model::update_kinematics(&self.robot, &mut self.data, &s.q, &s.v);
+        uam_model::kinetic_energy_J(&self.robot, &self.data)
+            + uam_model::potential_energy_J(&self.robot, &self.data, self.gravity_mps2)
+    }
+
+    /// The hover equilibrium: the base at `p_WB` with yaw `yaw_rad` and level, the joints at
+    /// `joint_angles_rad`, at rest; rotor speeds and thrust commands balance gravity (force and
+    /// moment, least-norm over the rotors), and servo references hold the joints against gravity.
+    pub fn hover(
+        &mut self,
+        p_WB: Vector3<f64>,
+        yaw_rad: f64,
+        joint_angles_rad: &[f64],
+    ) -> Result<(VehicleState, VehicleInput), HoverError> {
+        let n = self.robot.n_joints();
+        let mut q = ConfigVector::zeros();
+        for k in 0..3 {
+            q[k] = p_WB[k];
+        }
+        let att = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_rad);
+        q[3] = att.coords.x;
+        q[4] = att.coords.y;
+        q[5] = att.coords.z;
+        q[6] = att.coords.w;
+        for (j, a) in joint_angles_rad.iter().take(n).enumerate() {
+            q[7 + j] = *a;
+        }
+        let g = self.gravity_mps2;
+        // Generalized gravity under this plant's g: rest means tau = g(q).
+        let z = VelocityVector::zeros();
+        let tau = uam_model::forward_dynamics_with_gravity(
+            &self.robot,
+            &mut self.data,
+            &q,
+            &z,
+            &z,
+            &[],
+            g,
+        )
+        .map(|_| ())
+        .ok_or_else(|| HoverError::Rotors("non-finite configuration".into()));
+        tau?;
+        let grav = uam_model::inverse_dynamics(&self.robot, &mut self.data, &q, &z, &z, &[])
+            * (g / GRAVITY_MPS2);
+        let rotors = self.robot.rotors();
+        let nr = rotors.len();
+        if nr == 0 {
+            return Err(HoverError::Rotors("the robot has no rotors".into()));
+        }
+        // Rows: force z, torque x, y, z in B per newton of each rotor's thrust.
+        let mut a = DMatrix::zeros(4, nr);
+        for (k, r) in rotors.iter().enumerate() {
+            a[(0, k)] = 1.0;
+            a[(1, k)] = r.position_B_m.y;
+            a[(2, k)] = -r.position_B_m.x;
+            a[(3, k)] = rotor::drag_torque_nm(r, 1.0);
+        }
+        let b = DVector::from_vec(vec![grav[2], grav[3], grav[4], grav[5]]);
+        let f =
+            a.clone().pseudo_inverse(1e-12).map_err(|e| HoverError::Rotors(e.to_string()))? * &b;
+        if (&a * &f - &b).norm() > 1e-9 * b.norm().max(1.0)
+            || grav[0].abs() + grav[1].abs() > 1e-9 * b.norm()
+        {
+            return Err(HoverError::Rotors("the needed wrench is outside the rotors' span".into()));
+        }
+        let mut s =
+            VehicleState { q, v: VelocityVector::zeros(), rotor_speed_radps: [0.0; MAX_ROTORS] };
+        let mut u = VehicleInput::default();
+        for (k, r) in rotors.iter().enumerate() {
+            if f[k] < r.thrust_min_n || f[k] > r.thrust_max_n {
+                return Err(HoverError::Rotors(format!(
+                    "rotor {k} needs {:.3} N, outside its limits",
+                    f[k]
+                )));
+            }
+            u.rotor_thrust_cmd_n[k] = f[k];
+            s.rotor_speed_radps[k] = rotor::speed_for_thrust_radps(r, f[k]);
+        }
+        for (j, sv) in self.robot.servos().iter().enumerate() {
+            u.joint_pos_ref_rad[j] =
+                servo::reference_for_holding_torque_rad(sv, q[7 + j], grav[6 + j])
+                    .ok_or(HoverError::Servo(j))?;
+        }
+        Ok((s, u))
+    }
+}

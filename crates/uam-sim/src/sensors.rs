@@ -1,1 +1,370 @@
-//! (placeholder: sensors)
+//! Sensors (PLANT.md, "Sensors and timing"): what the controller sees instead of the truth.
+//!
+//! - [`MocapChannel`]: motion capture of one rigid body (the vehicle or the structure): captures
+//!   the true pose at its rate, adds position noise and a small random rotation, and delivers each
+//!   sample `latency_s` after its capture, from a fixed-capacity ring buffer (no allocation per step).
+//! - [`Gyro`]: body rates at its rate with white noise and a constant bias.
+//! - [`Encoder`]: one joint angle with noise and quantization.
+//!
+//! Every sensor draws from its own [`NoiseRng`] stream (ids in [`crate::noise`]), seeded from the
+//! scenario, so runs are bit-reproducible. Timing: sensors are fed the truth at physics time
+//! `t_s`; a sample due at `k / rate_hz` is taken at the first physics time at or after it, so its
+//! capture time is exact to one physics step. Times are compared with a tolerance of 1e-9 s, so
+//! `t = k dt` accumulated in floating point does not miss a sample.
+//!
+//! Calibration (PLANT.md's values, est.): motion capture 120 Hz, 7 ms latency (PLANT.md 5-10 ms),
+//! 0.2 mm and 0.1 deg noise; gyro 1 kHz, 0.003 rad/s white noise per sample (a MEMS gyro's
+//! 0.005 deg/s/sqrt(Hz) density over a 500 Hz band is 0.002 rad/s; rounded up for vibration) and a
+//! residual bias of about 0.06 deg/s; encoders of the Dynamixel XM430: 4096 counts per turn, no
+//! added noise beyond the quantization by default.
+
+// Frame-annotated names (`p_W`, `q_WB`, `w_B`) are the house style (STYLE.md, point 7).
+#![allow(non_snake_case)]
+
+use crate::contact::{ParamError, check_range};
+use crate::noise::NoiseRng;
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Deserialize;
+
+/// Tolerance of time comparisons [s].
+const TIME_EPS_S: f64 = 1.0e-9;
+
+/// Motion-capture parameters of one tracked body (read-only, validated).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MocapParams {
+    /// Capture rate \[Hz\] (PLANT.md: 120, configurable 100-360; accepted 10-1000).
+    pub rate_hz: f64,
+    /// Delay from capture to delivery \[s\] (accepted 0-0.1).
+    pub latency_s: f64,
+    /// Standard deviation of the position noise on each axis \[m\].
+    pub position_noise_m: f64,
+    /// Standard deviation of the attitude noise about each axis \[rad\] (a small random rotation).
+    pub attitude_noise_rad: f64,
+}
+
+impl Default for MocapParams {
+    fn default() -> Self {
+        Self {
+            rate_hz: 120.0,
+            latency_s: 0.007,
+            position_noise_m: 0.0002,
+            attitude_noise_rad: 0.1_f64.to_radians(),
+        }
+    }
+}
+
+impl MocapParams {
+    /// Check every field; the error names the field (`mocap.rate_hz`, ...) and the allowed range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.validate_named([
+            "mocap.rate_hz",
+            "mocap.latency_s",
+            "mocap.position_noise_m",
+            "mocap.attitude_noise_rad",
+        ])
+    }
+
+    /// [`Self::validate`] with the field names to report, in declaration order.
+    fn validate_named(&self, names: [&'static str; 4]) -> Result<(), ParamError> {
+        check_range(names[0], self.rate_hz, 10.0, 1000.0, "finite, in [10, 1000] Hz")?;
+        check_range(names[1], self.latency_s, 0.0, 0.1, "finite, in [0, 0.1] s")?;
+        check_range(names[2], self.position_noise_m, 0.0, 0.1, "finite, in [0, 0.1] m")?;
+        check_range(names[3], self.attitude_noise_rad, 0.0, 0.2, "finite, in [0, 0.2] rad")
+    }
+}
+
+/// Gyro parameters (read-only, validated).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GyroParams {
+    /// Sample rate \[Hz\] (accepted 10-10000).
+    pub rate_hz: f64,
+    /// Standard deviation of the white noise on each axis, per sample \[rad/s\].
+    pub noise_rad_s: f64,
+    /// Constant bias on each body axis (FLU) \[rad/s\].
+    pub bias_rad_s: [f64; 3],
+}
+
+impl Default for GyroParams {
+    fn default() -> Self {
+        Self { rate_hz: 1000.0, noise_rad_s: 0.003, bias_rad_s: [0.001, -0.001, 0.0005] }
+    }
+}
+
+impl GyroParams {
+    /// Check every field; the error names the field and the allowed range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_range("gyro.rate_hz", self.rate_hz, 10.0, 10_000.0, "finite, in [10, 10000] Hz")?;
+        check_range("gyro.noise_rad_s", self.noise_rad_s, 0.0, 1.0, "finite, in [0, 1] rad/s")?;
+        for (field, b) in [
+            ("gyro.bias_rad_s[0]", self.bias_rad_s[0]),
+            ("gyro.bias_rad_s[1]", self.bias_rad_s[1]),
+            ("gyro.bias_rad_s[2]", self.bias_rad_s[2]),
+        ] {
+            check_range(field, b, -1.0, 1.0, "finite, in [-1, 1] rad/s")?;
+        }
+        Ok(())
+    }
+}
+
+/// Joint-encoder parameters (read-only, validated).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EncoderParams {
+    /// Quantization step \[rad\] (0: no quantization). Default: 2 pi / 4096 (Dynamixel XM430).
+    pub resolution_rad: f64,
+    /// Standard deviation of the noise added before quantization \[rad\].
+    pub noise_rad: f64,
+}
+
+impl Default for EncoderParams {
+    fn default() -> Self {
+        Self { resolution_rad: core::f64::consts::TAU / 4096.0, noise_rad: 0.0 }
+    }
+}
+
+impl EncoderParams {
+    /// Check every field; the error names the field and the allowed range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_range(
+            "encoder.resolution_rad",
+            self.resolution_rad,
+            0.0,
+            0.1,
+            "finite, in [0, 0.1] rad",
+        )?;
+        check_range("encoder.noise_rad", self.noise_rad, 0.0, 0.1, "finite, in [0, 0.1] rad")
+    }
+}
+
+/// All sensor parameters of a scenario (the `[sensors]` table; every sub-table optional).
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorParams {
+    /// Motion capture of the vehicle.
+    pub mocap_vehicle: MocapParams,
+    /// Motion capture of the structure.
+    pub mocap_structure: MocapParams,
+    /// IMU gyro.
+    pub gyro: GyroParams,
+    /// Arm joint encoders (all joints alike).
+    pub encoder: EncoderParams,
+}
+
+impl SensorParams {
+    /// Check every sensor's parameters.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.mocap_vehicle.validate_named([
+            "sensors.mocap_vehicle.rate_hz",
+            "sensors.mocap_vehicle.latency_s",
+            "sensors.mocap_vehicle.position_noise_m",
+            "sensors.mocap_vehicle.attitude_noise_rad",
+        ])?;
+        self.mocap_structure.validate_named([
+            "sensors.mocap_structure.rate_hz",
+            "sensors.mocap_structure.latency_s",
+            "sensors.mocap_structure.position_noise_m",
+            "sensors.mocap_structure.attitude_noise_rad",
+        ])?;
+        self.gyro.validate()?;
+        self.encoder.validate()
+    }
+}
+
+/// One motion-capture sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseMeasurement {
+    /// Time the pose was captured \[s\] (it is delivered `latency_s` later).
+    pub t_capture_s: f64,
+    /// Measured position of the body frame's origin, world frame \[m\].
+    pub p_W: Vector3<f64>,
+    /// Measured attitude, body to world.
+    pub q_WB: UnitQuaternion<f64>,
+}
+
+/// Sample schedule of a periodic sensor: sample `k` is due at `k / rate_hz`.
+#[derive(Debug, Clone, Copy)]
+struct Schedule {
+    rate_hz: f64,
+    next_index: u64,
+}
+
+impl Schedule {
+    fn new(rate_hz: f64) -> Self {
+        Self { rate_hz, next_index: 0 }
+    }
+
+    /// Whether a sample is due at `t_s`; if so, schedules the next one after `t_s` (samples whose
+    /// time passed between two calls are skipped, never bunched).
+    fn due(&mut self, t_s: f64) -> bool {
+        if t_s + TIME_EPS_S < self.next_index as f64 / self.rate_hz {
+            return false;
+        }
+        // The first index strictly after t_s (within the tolerance); at least next_index + 1.
+        let after = ((t_s + TIME_EPS_S) * self.rate_hz).floor();
+        let after = if after.is_finite() && after >= 0.0 { after as u64 + 1 } else { 0 };
+        self.next_index = after.max(self.next_index + 1);
+        true
+    }
+}
+
+/// Motion capture of one rigid body: rate, latency and noise.
+#[derive(Debug, Clone)]
+pub struct MocapChannel {
+    latency_s: f64,
+    position_noise_m: f64,
+    attitude_noise_rad: f64,
+    schedule: Schedule,
+    rng: NoiseRng,
+    /// Ring buffer of captured samples, fixed capacity.
+    buffer: Vec<PoseMeasurement>,
+    /// Index where the next sample goes.
+    head: usize,
+    /// Number of valid samples.
+    len: usize,
+}
+
+impl MocapChannel {
+    /// A channel with validated `params`, drawing noise from `rng` (its own stream). The ring
+    /// buffer holds `ceil(latency rate) + 3` samples: every sample still in flight plus the newest
+    /// delivered one, with margin.
+    pub fn new(params: &MocapParams, rng: NoiseRng) -> Self {
+        let in_flight = (params.latency_s * params.rate_hz).ceil();
+        let capacity =
+            if in_flight.is_finite() && in_flight >= 0.0 { in_flight as usize + 3 } else { 3 };
+        let empty = PoseMeasurement {
+            t_capture_s: 0.0,
+            p_W: Vector3::zeros(),
+            q_WB: UnitQuaternion::identity(),
+        };
+        Self {
+            latency_s: params.latency_s,
+            position_noise_m: params.position_noise_m,
+            attitude_noise_rad: params.attitude_noise_rad,
+            schedule: Schedule::new(params.rate_hz),
+            rng,
+            buffer: vec![empty; capacity],
+            head: 0,
+            len: 0,
+        }
+    }
+
+    /// Number of samples the ring buffer holds (fixed at construction).
+    pub fn capacity(&self) -> usize {
+        self.buffer.len()
+    }
+
+    /// Feed the true pose at physics time `t_s` (call every physics step, times increasing);
+    /// captures a noisy sample when one is due. Returns whether a sample was captured.
+    pub fn observe(&mut self, t_s: f64, p_W: &Vector3<f64>, q_WB: &UnitQuaternion<f64>) -> bool {
+        if !self.schedule.due(t_s) {
+            return false;
+        }
+        let dp = Vector3::new(
+            self.rng.normal(self.position_noise_m),
+            self.rng.normal(self.position_noise_m),
+            self.rng.normal(self.position_noise_m),
+        );
+        let dtheta = Vector3::new(
+            self.rng.normal(self.attitude_noise_rad),
+            self.rng.normal(self.attitude_noise_rad),
+            self.rng.normal(self.attitude_noise_rad),
+        );
+        self.buffer[self.head] = PoseMeasurement {
+            t_capture_s: t_s,
+            p_W: p_W + dp,
+            q_WB: q_WB * UnitQuaternion::from_scaled_axis(dtheta),
+        };
+        self.head = (self.head + 1) % self.buffer.len();
+        self.len = (self.len + 1).min(self.buffer.len());
+        true
+    }
+
+    /// The newest sample delivered by time `t_s` (captured at or before `t_s - latency_s`), or
+    /// `None` before the first delivery.
+    pub fn latest(&self, t_s: f64) -> Option<PoseMeasurement> {
+        let n = self.buffer.len();
+        (1..=self.len)
+            .map(|k| self.buffer[(self.head + n - k) % n])
+            .find(|m| m.t_capture_s + self.latency_s <= t_s + TIME_EPS_S)
+    }
+}
+
+/// One gyro sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GyroMeasurement {
+    /// Sample time \[s\].
+    pub t_s: f64,
+    /// Measured body angular velocity, body frame (FLU) \[rad/s\].
+    pub w_B: Vector3<f64>,
+}
+
+/// A three-axis rate gyro: white noise plus constant bias, at its own rate.
+#[derive(Debug, Clone)]
+pub struct Gyro {
+    noise_rad_s: f64,
+    bias_rad_s: Vector3<f64>,
+    schedule: Schedule,
+    rng: NoiseRng,
+    last: Option<GyroMeasurement>,
+}
+
+impl Gyro {
+    /// A gyro with validated `params`, drawing noise from `rng`.
+    pub fn new(params: &GyroParams, rng: NoiseRng) -> Self {
+        Self {
+            noise_rad_s: params.noise_rad_s,
+            bias_rad_s: params.bias_rad_s.into(),
+            schedule: Schedule::new(params.rate_hz),
+            rng,
+            last: None,
+        }
+    }
+
+    /// Feed the true body rate `w_B` \[rad/s\] at physics time `t_s`; returns the new sample when
+    /// one is due.
+    pub fn observe(&mut self, t_s: f64, w_B: &Vector3<f64>) -> Option<GyroMeasurement> {
+        if !self.schedule.due(t_s) {
+            return None;
+        }
+        let noise = Vector3::new(
+            self.rng.normal(self.noise_rad_s),
+            self.rng.normal(self.noise_rad_s),
+            self.rng.normal(self.noise_rad_s),
+        );
+        let m = GyroMeasurement { t_s, w_B: w_B + self.bias_rad_s + noise };
+        self.last = Some(m);
+        Some(m)
+    }
+
+    /// The newest sample, if any.
+    pub fn latest(&self) -> Option<GyroMeasurement> {
+        self.last
+    }
+}
+
+/// One joint encoder: noise, then quantization to the resolution.
+#[derive(Debug, Clone)]
+pub struct Encoder {
+    resolution_rad: f64,
+    noise_rad: f64,
+    rng: NoiseRng,
+}
+
+impl Encoder {
+    /// An encoder with validated `params`, drawing noise from `rng`.
+    pub fn new(params: &EncoderParams, rng: NoiseRng) -> Self {
+        Self { resolution_rad: params.resolution_rad, noise_rad: params.noise_rad, rng }
+    }
+
+    /// The reading for the true angle `theta_rad` \[rad\]: `round((theta + n) / res) res`.
+    pub fn measure(&mut self, theta_rad: f64) -> f64 {
+        let noisy = theta_rad + self.rng.normal(self.noise_rad);
+        if self.resolution_rad > 0.0 {
+            (noisy / self.resolution_rad).round() * self.resolution_rad
+        } else {
+            noisy
+        }
+    }
+}

@@ -1,9 +1,9 @@
 //! The attitude loop (P on a quaternion error -> rate PID -> tau_0 through the nominal model (6)) and
 //! the attitude channels of the fully-actuated DOB (22), on a rigid-body toy plant.
 
-mod common_rigid_body;
+mod common;
 
-use common_rigid_body::{RigidBody, angle_between};
+use common::rigid_body::{RigidBody, angle_between};
 use uam_control::attitude::{AttitudeGains, AttitudeLoop, torque_from_angular_acceleration};
 use uam_control::dob_fully_actuated::{
     AttitudeDob, AttitudeDobParams, FullyActuatedChannelParams, NominalAttitudeModel,

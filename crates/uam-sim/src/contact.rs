@@ -17,6 +17,25 @@
 //!
 //! Frames: everything is in the world frame W (ENU); the paper's contact force on the vehicle is
 //! `force_on_pad_W`.
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use uam_sim::contact::{pad_contact, ContactParams, Face};
+//! // A vertical face at x = 1 facing -x; a 3 cm pad pressed 2 mm into it, at rest.
+//! let face = Face {
+//!     center_W: Vector3::new(1.0, 0.0, 1.0),
+//!     normal_W: -Vector3::x(),
+//!     tangent_W: -Vector3::y(),
+//!     half_width_m: 0.3,
+//!     half_height_m: 0.4,
+//! };
+//! let p = ContactParams::default();
+//! let pad = Vector3::new(1.0 - 0.03 + 0.002, 0.0, 1.0);
+//! let c = pad_contact(&p, &face, &pad, &Vector3::zeros(), &Vector3::zeros(), 0.03);
+//! // Hooke's law, 5000 N/m x 2 mm = 10 N, pushing the pad back toward -x.
+//! assert!((c.force_on_pad_W - Vector3::new(-10.0, 0.0, 0.0)).norm() < 1e-9);
+//! assert_eq!(face.approach_yaw_rad(), Some(0.0));
+//! ```
 
 // Frame-annotated names (`p_WE`, `normal_W`) are the house style (STYLE.md, point 7).
 #![allow(non_snake_case)]
@@ -143,6 +162,13 @@ impl Face {
         let r = p_W - self.center_W;
         self.tangent_W.dot(&r).abs() <= self.half_width_m
             && self.binormal_W().dot(&r).abs() <= self.half_height_m
+    }
+
+    /// Yaw \[rad\] of the horizontal direction into the face (`-normal_W`): the heading a vehicle
+    /// pushing the face straight on must hold. `None` for a horizontal face.
+    pub fn approach_yaw_rad(&self) -> Option<f64> {
+        let (x, y) = (-self.normal_W.x, -self.normal_W.y);
+        (x.hypot(y) > 1e-9).then(|| y.atan2(x))
     }
 
     /// Projection of `p_W` on the face plane \[m\].

@@ -268,6 +268,9 @@ fn door_face_turns_with_the_door_and_the_target_keeps_its_lever_arm() {
     let cos = f0.normal_W.dot(&f1.normal_W);
     assert!((cos - 30f64.to_radians().cos()).abs() < 1e-12);
     assert!(f0.normal_W.cross(&f1.normal_W).z > 0.0, "opens counter-clockwise");
+    // The heading the vehicle must match turns with the door: 0 closed, 30 deg at 30 deg open.
+    assert!(f0.approach_yaw_rad().unwrap().abs() < 1e-12);
+    assert!((f1.approach_yaw_rad().unwrap() - 30f64.to_radians()).abs() < 1e-12);
     let t1 = p.push_target_W(&open);
     let r = t1 - Vector3::new(d.hinge_m[0], d.hinge_m[1], d.push_height_m);
     // Along the slab: the lever arm; across: half the thickness.

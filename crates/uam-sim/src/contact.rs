@@ -197,6 +197,13 @@ pub struct ContactResult {
 }
 
 impl ContactResult {
+    /// Moment of the contact force on the pad about the point `p_W` (e.g. the vehicle's centre of
+    /// mass), `(contact_point - p) x force_on_pad`, world frame \[N m\]: with `force_on_pad_W`,
+    /// the true contact wrench that the logs set beside the DOB's estimate.
+    pub fn moment_on_pad_about_W(&self, p_W: &Vector3<f64>) -> Vector3<f64> {
+        (self.contact_point_W - p_W).cross(&self.force_on_pad_W)
+    }
+
     fn inactive(contact_point_W: Vector3<f64>) -> Self {
         Self {
             active: false,

@@ -44,6 +44,10 @@ fn static_penetration_gives_spring_force_along_the_normal() {
     assert_eq!(c.friction_force_W, zero());
     // The contact point lies on the face plane, under the pad centre.
     assert!((c.contact_point_W - Vector3::new(1.0, 0.1, 1.2)).norm() < 1e-12);
+    // Moment about a vehicle centre of mass 0.45 m in front of the face and 0.2 m above the contact
+    // point: r = (0.45, 0, -0.2), F = (-10, 0, 0), r x F = (0, 2, 0) N m.
+    let m = c.moment_on_pad_about_W(&Vector3::new(0.55, 0.1, 1.4));
+    assert!((m - Vector3::new(0.0, 2.0, 0.0)).norm() < 1e-9, "{m}");
 }
 
 #[test]

@@ -205,7 +205,10 @@ fn inertia_matrix(i: &InertiaFile) -> Matrix3<f64> {
 fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> ModelError {
     let mut field = String::from("(top level)");
     if let Some(span) = e.span() {
-        let upto = &text[..span.start.min(text.len())];
+        // Up to the end of the line the error starts on (it may start on a `[[table]]` header).
+        let start = span.start.min(text.len());
+        let end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+        let upto = &text[..end];
         let mut counts: Vec<(String, usize)> = Vec::new();
         for line in upto.lines() {
             let t = line.trim();
@@ -233,7 +236,7 @@ fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> ModelError {
         }
     }
     let line =
-        e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1)).unwrap_or(0);
+        e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1).unwrap_or(0);
     ModelError::new(file, field, format!("{} (line {line})", e.message()), None)
 }
 

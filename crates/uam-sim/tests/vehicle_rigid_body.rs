@@ -95,8 +95,9 @@ fn command(t: f64) -> [f64; 4] {
     ]
 }
 
-#[test]
-fn multibody_without_arm_follows_hand_written_newton_euler() {
+/// Runs both models for 3 s at step `dt`; returns the differences (position, velocity,
+/// attitude, body rate) and the hand model's final state.
+fn compare(dt: f64) -> ([f64; 4], Rigid) {
     let robot = quad();
     assert_eq!(robot.nv(), 6);
     let mut plant = VehiclePlant::new(robot.clone());
@@ -118,9 +119,8 @@ fn multibody_without_arm_follows_hand_written_newton_euler() {
         w_B: Vector3::new(0.2, 0.0, -0.4),
         rotor: [w0; 4],
     };
-    let dt = 1e-3;
     let mut u = VehicleInput::default();
-    for k in 0..3000 {
+    for k in 0..(3.0 / dt).round() as usize {
         let t = k as f64 * dt;
         let cmd = command((t / 0.02).floor() * 0.02);
         u.rotor_thrust_cmd_n[..4].copy_from_slice(&cmd);
@@ -132,13 +132,24 @@ fn multibody_without_arm_follows_hand_written_newton_euler() {
     let dv = (v_W - h.v_W).norm();
     let da = s.attitude().angle_to(&h.R_WB);
     let dw = (Vector3::new(s.v[3], s.v[4], s.v[5]) - h.w_B).norm();
+    ([dp, dv, da, dw], h)
+}
+
+#[test]
+fn multibody_without_arm_follows_hand_written_newton_euler() {
+    let (e1, h) = compare(1e-3);
+    let (e2, _) = compare(5e-4);
     println!(
-        "after 3 s: |dp| {dp:.2e} m, |dv| {dv:.2e} m/s, attitude {da:.2e} rad, |dw| {dw:.2e} rad/s"
+        "after 3 s at 1 ms: |dp| {:.2e} m, |dv| {:.2e} m/s, attitude {:.2e} rad, |dw| {:.2e} rad/s",
+        e1[0], e1[1], e1[2], e1[3]
     );
+    println!("after 3 s at 0.5 ms: |dp| {:.2e} m, |dv| {:.2e} m/s", e2[0], e2[1]);
     // The trajectory really moved (tilted and travelled) ...
     assert!(h.R_WB.angle() > 0.3 && (h.p_W - Vector3::new(0.0, 0.0, 1.0)).norm() > 0.5);
-    // ... and both models agree to integration round-off (different coordinates of the same ODE).
-    assert!(dp < 1e-8 && dv < 1e-8 && da < 1e-9 && dw < 1e-8);
+    // ... and both models agree: body- vs world-frame velocity coordinates of the same ODE differ
+    // only by the RK4 truncation error, which falls ~16x when the step halves.
+    assert!(e1.iter().all(|e| *e < 1e-7), "{e1:?}");
+    assert!(e1[0] / e2[0] > 10.0 && e1[1] / e2[1] > 10.0, "{e1:?} vs {e2:?}");
 }
 
 #[test]

@@ -18,6 +18,9 @@ pub struct Mixer {
     m: [[f64; 4]; 4],
     f_min_n: [f64; 4],
     f_max_n: [f64; 4],
+    /// `f_min_i / u_i` and `f_max_i / u_i` with `u = M^-1 e1` (precomputed for the allocation).
+    f_min_over_u: [f64; 4],
+    f_max_over_u: [f64; 4],
 }
 
 /// The result of one allocation.
@@ -122,7 +125,9 @@ impl Mixer {
                 ));
             }
         }
-        Ok(Self { m_inv, m, f_min_n, f_max_n })
+        let f_min_over_u = core::array::from_fn(|i| f_min_n[i] / m_inv[i][0]);
+        let f_max_over_u = core::array::from_fn(|i| f_max_n[i] / m_inv[i][0]);
+        Ok(Self { m_inv, m, f_min_n, f_max_n, f_min_over_u, f_max_over_u })
     }
 
     /// Rotor thrust limits `(min, max)` [N].
@@ -151,13 +156,16 @@ impl Mixer {
         let yw: [f64; 4] = core::array::from_fn(|i| self.m_inv[i][3] * tau[2]);
         // 1. Largest s in [0, 1] such that some collective c fits all rotors:
         //    (f_min_i - s rp_i)/u_i <= c <= (f_max_j - s rp_j)/u_j for all i, j.
+        let r: [f64; 4] = core::array::from_fn(|i| rp[i] / u[i]);
         let mut s: f64 = 1.0;
         for i in 0..4 {
             for j in 0..4 {
-                let k = rp[j] / u[j] - rp[i] / u[i];
+                let k = r[j] - r[i];
                 if k > 0.0 {
-                    let room = self.f_max_n[j] / u[j] - self.f_min_n[i] / u[i];
-                    s = s.min((room / k).max(0.0));
+                    let room = self.f_max_over_u[j] - self.f_min_over_u[i];
+                    if room < s * k {
+                        s = (room / k).max(0.0);
+                    }
                 }
             }
         }
@@ -165,8 +173,8 @@ impl Mixer {
         let mut lo = f64::NEG_INFINITY;
         let mut hi = f64::INFINITY;
         for i in 0..4 {
-            lo = lo.max((self.f_min_n[i] - s * rp[i]) / u[i]);
-            hi = hi.min((self.f_max_n[i] - s * rp[i]) / u[i]);
+            lo = lo.max(self.f_min_over_u[i] - s * r[i]);
+            hi = hi.min(self.f_max_over_u[i] - s * r[i]);
         }
         let c = if lo <= hi { t_n.clamp(lo, hi) } else { 0.5 * (lo + hi) };
         let f0: [f64; 4] = core::array::from_fn(|i| c * u[i] + s * rp[i]);

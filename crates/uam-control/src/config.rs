@@ -441,6 +441,8 @@ pub struct ControllerParams {
     pub thrust_range_n: [f64; 2],
     /// Tilt limit [rad].
     pub tilt_limit_rad: f64,
+    /// `sin(tilt_limit_rad)`: the bound on `|Phi|`.
+    pub sin_tilt_limit: f64,
     /// Horizontal PD.
     pub horizontal: PdGains,
     /// Altitude PD.
@@ -615,6 +617,7 @@ impl ControllerParams {
             hover_thrust_n: t_bar,
             thrust_range_n: [tmin * t_bar, (tmax * t_bar).min(mixer.max_collective_thrust_n())],
             tilt_limit_rad: tilt.to_radians(),
+            sin_tilt_limit: libm::sin(tilt.to_radians()),
             horizontal: PdGains {
                 kp_per_s2: c.horizontal.kp_per_s2,
                 kd_per_s: c.horizontal.kd_per_s,

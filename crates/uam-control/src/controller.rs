@@ -20,11 +20,11 @@ use crate::dob_fully_actuated::{
 };
 use crate::dob_horizontal::HorizontalDob;
 use crate::math::{
-    Vec3, all_finite, asin_clamped, clamp_abs, cos, norm2, quat_from_euler, sin, wrap_angle,
+    EulerTrig, Quat, Vec3, all_finite, asin_clamped, clamp_abs, norm2, sqrt, wrap_angle,
 };
 use crate::position::{
-    CascadedPid, MIN_THRUST_PROJECTION, altitude_pd, horizontal_pd, phi_from_acceleration,
-    thrust_for_vertical_acceleration,
+    CascadedPid, MIN_THRUST_PROJECTION, altitude_pd, horizontal_pd_acceleration,
+    phi_from_acceleration_sc, thrust_for_vertical_acceleration,
 };
 use crate::push_reference::{Phase, PushReference, ReferenceInput, ReferenceOutput};
 use crate::velocity_estimator::VelocityEstimator;
@@ -190,6 +190,8 @@ pub struct Controller {
     dob_att: AttitudeDob,
     last_position: PositionOutput,
     last_attitude: AttitudeOutput,
+    /// Quaternion of the last attitude reference.
+    q_ref: Quat,
 }
 
 impl Controller {
@@ -206,6 +208,7 @@ impl Controller {
             dob_att: AttitudeDob::new(),
             last_position: PositionOutput::default(),
             last_attitude: AttitudeOutput::default(),
+            q_ref: [1.0, 0.0, 0.0, 0.0],
         };
         c.reset();
         c
@@ -221,6 +224,7 @@ impl Controller {
         self.pid = CascadedPid::new();
         self.att = AttitudeLoop::new();
         self.dob_att = AttitudeDob::new();
+        self.q_ref = [1.0, 0.0, 0.0, 0.0];
         self.last_position =
             PositionOutput { thrust_n: params.hover_thrust_n, ..PositionOutput::default() };
         let alloc = params.mixer.allocate(params.hover_thrust_n, &[0.0; 3]);
@@ -260,7 +264,7 @@ impl Controller {
             out.internals.nonfinite_input = true;
             return out;
         }
-        let p = self.params;
+        let p = &self.params;
         let lim = p.config.limits.max_position_m;
         let (mut p_c, mut p_e) = (m.p_c_W, m.p_e_W);
         let mut clamped = clamp_abs(&mut p_c, lim) | clamp_abs(&mut p_e, lim);
@@ -272,6 +276,8 @@ impl Controller {
         let e =
             [wrap_angle(m.euler_rad[0]), wrap_angle(m.euler_rad[1]), wrap_angle(m.euler_rad[2])];
         let yaw = e[2];
+        let trig = EulerTrig::new(&e);
+        let (s_yaw, c_yaw) = (trig.s[2], trig.c[2]);
         let h = p.config.position_period_s;
 
         let (v, a) = self.vel.update(&p.velocity_filter, &p_c);
@@ -280,7 +286,7 @@ impl Controller {
             &ReferenceInput { surface, p_e_w: p_e, p_c_w: p_c, yaw_rad: yaw },
         );
         let g_bar = p.dob_u.g_bar_m_s2;
-        let cc = (cos(e[0]) * cos(e[1])).max(MIN_THRUST_PROJECTION);
+        let cc = (trig.c[0] * trig.c[1]).max(MIN_THRUST_PROJECTION);
 
         let mut it = PositionInternals {
             phase: r.phase,
@@ -301,12 +307,17 @@ impl Controller {
             let acc = self.pid.update(&p.pid, h, [r.q_u_r_m[0], r.q_u_r_m[1], r.z_r_m], p_c, v, a);
             it.pid_integral_m_s2 = self.pid.integral_m_s2();
             (
-                phi_from_acceleration(g_bar, [acc[0], acc[1]], yaw),
+                phi_from_acceleration_sc(g_bar, [acc[0], acc[1]], s_yaw, c_yaw),
                 thrust_for_vertical_acceleration(p.nominal.mass_kg, acc[2], cc),
             )
         } else {
-            let (phi_0, _) =
-                horizontal_pd(&p.horizontal, g_bar, r.q_u_r_m, [p_c[0], p_c[1]], [v[0], v[1]], yaw);
+            let acc = horizontal_pd_acceleration(
+                &p.horizontal,
+                r.q_u_r_m,
+                [p_c[0], p_c[1]],
+                [v[0], v[1]],
+            );
+            let phi_0 = phi_from_acceleration_sc(g_bar, acc, s_yaw, c_yaw);
             (phi_0, altitude_pd(&p.altitude, p.nominal.mass_kg, r.z_r_m, p_c[2], v[2], cc))
         };
         it.phi_0 = phi_0;
@@ -314,7 +325,7 @@ impl Controller {
 
         // Horizontal DOB (8).
         let phi_r = if p.variant.has_horizontal_dob() {
-            let c = self.dob_u.update(&p.dob_u, [p_c[0], p_c[1]], phi_0, yaw);
+            let c = self.dob_u.update_sc(&p.dob_u, [p_c[0], p_c[1]], phi_0, s_yaw, c_yaw);
             it.u_u_m_s2 = c.u_u_m_s2;
             it.d_u_hat_m_s2 = [-c.u_u_m_s2[0], -c.u_u_m_s2[1]];
             it.u_u_saturated = c.saturated;
@@ -325,7 +336,7 @@ impl Controller {
         it.phi_r = phi_r;
 
         // Tilt limit: |Phi| = sin(tilt); scale Phi_r keeping its direction.
-        let s_max = sin(p.tilt_limit_rad);
+        let s_max = p.sin_tilt_limit;
         let n = norm2(&phi_r);
         let phi_lim = if n > s_max {
             it.tilt_limited = true;
@@ -336,13 +347,18 @@ impl Controller {
             it.tilt_limited = true;
             [0.0, 0.0]
         };
-        let roll_r = asin_clamped(phi_lim[1]).clamp(-p.tilt_limit_rad, p.tilt_limit_rad);
-        let pitch_r =
-            asin_clamped(phi_lim[0] / cos(roll_r)).clamp(-p.tilt_limit_rad, p.tilt_limit_rad);
-        let phi_applied = [cos(roll_r) * sin(pitch_r), sin(roll_r)];
+        // phi_x,r = asin(Phi_2), phi_y,r = asin(Phi_1 / c(phi_x,r)); |Phi| <= sin(tilt) keeps both
+        // within the tilt limit, and the sines/cosines follow without more trigonometry.
+        let s_roll = phi_lim[1].clamp(-s_max, s_max);
+        let c_roll = sqrt(1.0 - s_roll * s_roll);
+        let s_pitch = (phi_lim[0] / c_roll).clamp(-s_max, s_max);
+        let c_pitch = sqrt(1.0 - s_pitch * s_pitch);
+        let roll_r = asin_clamped(s_roll);
+        let pitch_r = asin_clamped(s_pitch);
+        let phi_applied = [c_roll * s_pitch, s_roll];
         it.phi_applied = phi_applied;
         if p.variant.has_horizontal_dob() {
-            self.dob_u.commit(&p.dob_u, phi_applied, yaw);
+            self.dob_u.commit_sc(&p.dob_u, phi_applied, s_yaw, c_yaw);
         }
 
         // Altitude channel of (22).
@@ -361,8 +377,11 @@ impl Controller {
             self.dob_z.commit(&p.dob_z, t_cmd, cc);
         }
 
+        let yaw_r = yaw_reference(r.yaw_r_rad);
+        let (s_yr, c_yr) = libm::sincos(yaw_r);
+        self.q_ref = EulerTrig { s: [s_roll, s_pitch, s_yr], c: [c_roll, c_pitch, c_yr] }.quat();
         let out = PositionOutput {
-            attitude_ref_rad: [roll_r, pitch_r, yaw_reference(r.yaw_r_rad)],
+            attitude_ref_rad: [roll_r, pitch_r, yaw_r],
             thrust_n: t_cmd,
             joint_ref_rad: joint_reference(&e),
             internals: it,
@@ -379,15 +398,16 @@ impl Controller {
             out.internals.nonfinite_input = true;
             return out;
         }
-        let p = self.params;
+        let p = &self.params;
         let e =
             [wrap_angle(m.euler_rad[0]), wrap_angle(m.euler_rad[1]), wrap_angle(m.euler_rad[2])];
         let mut w = m.omega_B_rad_s;
         let clamped = clamp_abs(&mut w, p.config.limits.max_body_rate_rad_s);
         let j = p.nominal.inertia_kg_m2;
         let h = p.config.attitude_period_s;
-        let q = quat_from_euler(&e);
-        let q_r = quat_from_euler(&self.last_position.attitude_ref_rad);
+        let trig = EulerTrig::new(&e);
+        let q = trig.quat();
+        let q_r = self.q_ref;
         let lo = self.att.update(&p.attitude, h, &q, &q_r, &w);
         let tau_0 = torque_from_angular_acceleration(&j, &w, &lo.alpha_rad_s2);
         let mut it = AttitudeInternals {
@@ -399,7 +419,7 @@ impl Controller {
         };
         let mut tau = tau_0;
         let model = if p.variant.has_fully_actuated_dob() {
-            let model = NominalAttitudeModel::new(&j, &e, &w);
+            let model = NominalAttitudeModel::from_trig(&j, &trig, &w);
             let c = self.dob_att.update(&p.dob_att, &e, &model);
             let inv_l = 1.0 / p.dob_att.channel.lambda;
             for i in 0..3 {

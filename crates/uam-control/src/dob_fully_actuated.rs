@@ -17,8 +17,8 @@
 //! clamp or the rotor allocation), identical to (22) when nothing saturates.
 
 use crate::math::{
-    Mat3, Vec3, cross3, euler_rate_matrix, euler_rate_matrix_dot, euler_rate_matrix_inv,
-    mat3_mul_vec, wrap_angle,
+    EulerTrig, Mat3, Vec3, cross3, euler_rate_matrix_dot_trig, euler_rate_matrix_inv_trig,
+    euler_rate_matrix_trig, mat3_mul_vec, wrap_angle,
 };
 use crate::q_filter::{QFilter, QFilterParams};
 use crate::saturation::SmoothSaturation;
@@ -151,10 +151,15 @@ pub struct NominalAttitudeModel {
 impl NominalAttitudeModel {
     /// Evaluates the model at Euler angles `e_rad` and body rates `omega_b` with inertia diagonal `j_b`.
     pub fn new(j_b: &Vec3, e_rad: &Vec3, omega_b: &Vec3) -> Self {
-        let q = euler_rate_matrix(e_rad);
-        let q_inv = euler_rate_matrix_inv(e_rad);
+        Self::from_trig(j_b, &EulerTrig::new(e_rad), omega_b)
+    }
+
+    /// As [`NominalAttitudeModel::new`] from precomputed sines and cosines of the Euler angles.
+    pub fn from_trig(j_b: &Vec3, t: &EulerTrig, omega_b: &Vec3) -> Self {
+        let q = euler_rate_matrix_trig(t);
+        let q_inv = euler_rate_matrix_inv_trig(t);
         let e_dot = mat3_mul_vec(&q_inv, omega_b);
-        let q_dot = euler_rate_matrix_dot(e_rad, &e_dot);
+        let q_dot = euler_rate_matrix_dot_trig(t, &e_dot);
         let jw = [j_b[0] * omega_b[0], j_b[1] * omega_b[1], j_b[2] * omega_b[2]];
         let gyro = cross3(omega_b, &jw);
         let qd_ed = mat3_mul_vec(&q_dot, &e_dot);

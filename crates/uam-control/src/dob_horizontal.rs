@@ -15,7 +15,7 @@
 //! actually applied after the tilt limit, `Phi_2 = G_u_bar Phi_applied` (equal to eq. (8) whenever the
 //! tilt limit is inactive), which keeps the observer consistent and free of wind-up when it is.
 
-use crate::math::psi_times;
+use crate::math::psi_times_sc;
 use crate::q_filter::{QFilter, QFilterParams};
 use crate::saturation::SmoothSaturation;
 
@@ -72,6 +72,19 @@ impl HorizontalDob {
         phi_0: [f64; 2],
         yaw_rad: f64,
     ) -> HorizontalDobCorrection {
+        let (s, c) = libm::sincos(yaw_rad);
+        self.update_sc(p, q_u_m, phi_0, s, c)
+    }
+
+    /// [`HorizontalDob::update`] with `sin(yaw)`, `cos(yaw)` precomputed.
+    pub fn update_sc(
+        &mut self,
+        p: &HorizontalDobParams,
+        q_u_m: [f64; 2],
+        phi_0: [f64; 2],
+        sin_yaw: f64,
+        cos_yaw: f64,
+    ) -> HorizontalDobCorrection {
         if !self.initialized {
             // Consistent start: position filter at rest at the first measurement, zero command.
             self.q = [QFilter::at_rest(q_u_m[0]), QFilter::at_rest(q_u_m[1])];
@@ -88,7 +101,7 @@ impl HorizontalDob {
             pi[i] = p.saturation.apply(u[i]);
             sat[i] = p.saturation.is_active(u[i]);
         }
-        let corr = psi_times(yaw_rad, &pi);
+        let corr = psi_times_sc(sin_yaw, cos_yaw, &pi);
         let inv_g = 1.0 / p.g_bar_m_s2;
         HorizontalDobCorrection {
             u_u_m_s2: u,
@@ -100,7 +113,19 @@ impl HorizontalDob {
 
     /// Advances the command filters with the applied `Phi` (after the tilt limit): `Phi_2 = G_u_bar Phi`.
     pub fn commit(&mut self, p: &HorizontalDobParams, phi_applied: [f64; 2], yaw_rad: f64) {
-        let a = psi_times(yaw_rad, &phi_applied);
+        let (s, c) = libm::sincos(yaw_rad);
+        self.commit_sc(p, phi_applied, s, c);
+    }
+
+    /// [`HorizontalDob::commit`] with `sin(yaw)`, `cos(yaw)` precomputed.
+    pub fn commit_sc(
+        &mut self,
+        p: &HorizontalDobParams,
+        phi_applied: [f64; 2],
+        sin_yaw: f64,
+        cos_yaw: f64,
+    ) {
+        let a = psi_times_sc(sin_yaw, cos_yaw, &phi_applied);
         for i in 0..2 {
             self.p[i].step_held(&p.filter, p.g_bar_m_s2 * a[i]);
         }

@@ -56,10 +56,53 @@ pub fn asin_clamped(x: f64) -> f64 {
 /// Wraps an angle into `[-pi, pi]` [rad]. Non-finite input gives 0.
 #[inline]
 pub fn wrap_angle(a_rad: f64) -> f64 {
+    if abs(a_rad) <= core::f64::consts::PI {
+        return a_rad;
+    }
     if !a_rad.is_finite() {
         return 0.0;
     }
     libm::remainder(a_rad, 2.0 * core::f64::consts::PI)
+}
+
+/// Sines and cosines of the Euler angles, computed once per tick and shared by every block.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EulerTrig {
+    /// `[sin roll, sin pitch, sin yaw]`.
+    pub s: Vec3,
+    /// `[cos roll, cos pitch, cos yaw]`.
+    pub c: Vec3,
+}
+
+impl EulerTrig {
+    /// From the angles [rad].
+    #[inline]
+    pub fn new(e_rad: &Vec3) -> Self {
+        let (s0, c0) = libm::sincos(e_rad[0]);
+        let (s1, c1) = libm::sincos(e_rad[1]);
+        let (s2, c2) = libm::sincos(e_rad[2]);
+        Self { s: [s0, s1, s2], c: [c0, c1, c2] }
+    }
+
+    /// The unit quaternion `qz(yaw) qy(pitch) qx(roll)` from the full-angle sines and cosines
+    /// (half angles by the half-angle formulas, assuming angles in `[-pi, pi]`).
+    pub fn quat(&self) -> Quat {
+        let half = |s: f64, c: f64| -> (f64, f64) {
+            let ch = sqrt((0.5 * (1.0 + c)).max(0.0));
+            let sh =
+                if ch > 0.5 { 0.5 * s / ch } else { sqrt((0.5 * (1.0 - c)).max(0.0)).copysign(s) };
+            (sh, ch)
+        };
+        let (sr, cr) = half(self.s[0], self.c[0]);
+        let (sp, cp) = half(self.s[1], self.c[1]);
+        let (sy, cy) = half(self.s[2], self.c[2]);
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    }
 }
 
 /// Dot product.
@@ -74,10 +117,11 @@ pub fn cross3(a: &Vec3, b: &Vec3) -> Vec3 {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
-/// Euclidean norm of a 2-vector (overflow-safe).
+/// Euclidean norm of a 2-vector (overflow-safe: falls back to `hypot` only for huge entries).
 #[inline]
 pub fn norm2(a: &[f64; 2]) -> f64 {
-    libm::hypot(a[0], a[1])
+    let n2 = a[0] * a[0] + a[1] * a[1];
+    if n2 < 1e300 { sqrt(n2) } else { libm::hypot(a[0], a[1]) }
 }
 
 /// Matrix-vector product.
@@ -151,15 +195,23 @@ pub fn quat_conj(q: &Quat) -> Quat {
 
 /// The Euler-rate matrix `Q(phi)` of the paper: `omega_B = Q(phi) phi_dot`.
 pub fn euler_rate_matrix(e_rad: &Vec3) -> Mat3 {
-    let (sx, cx) = (sin(e_rad[0]), cos(e_rad[0]));
-    let (sy, cy) = (sin(e_rad[1]), cos(e_rad[1]));
+    euler_rate_matrix_trig(&EulerTrig::new(e_rad))
+}
+
+/// [`euler_rate_matrix`] from precomputed sines and cosines.
+pub fn euler_rate_matrix_trig(t: &EulerTrig) -> Mat3 {
+    let (sx, cx, sy, cy) = (t.s[0], t.c[0], t.s[1], t.c[1]);
     [[1.0, 0.0, -sy], [0.0, cx, sx * cy], [0.0, -sx, cx * cy]]
 }
 
 /// Time derivative `Q_dot(phi, phi_dot)` of the Euler-rate matrix.
 pub fn euler_rate_matrix_dot(e_rad: &Vec3, e_dot_rad_s: &Vec3) -> Mat3 {
-    let (sx, cx) = (sin(e_rad[0]), cos(e_rad[0]));
-    let (sy, cy) = (sin(e_rad[1]), cos(e_rad[1]));
+    euler_rate_matrix_dot_trig(&EulerTrig::new(e_rad), e_dot_rad_s)
+}
+
+/// [`euler_rate_matrix_dot`] from precomputed sines and cosines.
+pub fn euler_rate_matrix_dot_trig(t: &EulerTrig, e_dot_rad_s: &Vec3) -> Mat3 {
+    let (sx, cx, sy, cy) = (t.s[0], t.c[0], t.s[1], t.c[1]);
     let (dx, dy) = (e_dot_rad_s[0], e_dot_rad_s[1]);
     [
         [0.0, 0.0, -cy * dy],
@@ -171,9 +223,13 @@ pub fn euler_rate_matrix_dot(e_rad: &Vec3, e_dot_rad_s: &Vec3) -> Mat3 {
 /// `Q(phi)^-1` in closed form (`det Q = cos(pitch)`), with `|cos(pitch)|` kept at least
 /// [`MIN_COS_PITCH`] so the result is always finite.
 pub fn euler_rate_matrix_inv(e_rad: &Vec3) -> Mat3 {
-    let (sx, cx) = (sin(e_rad[0]), cos(e_rad[0]));
-    let sy = sin(e_rad[1]);
-    let mut cy = cos(e_rad[1]);
+    euler_rate_matrix_inv_trig(&EulerTrig::new(e_rad))
+}
+
+/// [`euler_rate_matrix_inv`] from precomputed sines and cosines.
+pub fn euler_rate_matrix_inv_trig(t: &EulerTrig) -> Mat3 {
+    let (sx, cx, sy) = (t.s[0], t.c[0], t.s[1]);
+    let mut cy = t.c[1];
     if abs(cy) < MIN_COS_PITCH {
         cy = if cy < 0.0 { -MIN_COS_PITCH } else { MIN_COS_PITCH };
     }
@@ -183,8 +239,14 @@ pub fn euler_rate_matrix_inv(e_rad: &Vec3) -> Mat3 {
 /// `Psi(yaw) = [[c, s], [s, -c]]` of the underactuated model (4); `Psi^-1 = Psi`.
 #[inline]
 pub fn psi_times(yaw_rad: f64, v: &[f64; 2]) -> [f64; 2] {
-    let (s, c) = (sin(yaw_rad), cos(yaw_rad));
-    [c * v[0] + s * v[1], s * v[0] - c * v[1]]
+    let (s, c) = libm::sincos(yaw_rad);
+    psi_times_sc(s, c, v)
+}
+
+/// [`psi_times`] from `sin(yaw)`, `cos(yaw)`.
+#[inline]
+pub fn psi_times_sc(sin_yaw: f64, cos_yaw: f64, v: &[f64; 2]) -> [f64; 2] {
+    [cos_yaw * v[0] + sin_yaw * v[1], sin_yaw * v[0] - cos_yaw * v[1]]
 }
 
 #[cfg(test)]
@@ -197,6 +259,17 @@ mod tests {
         let back = euler_from_quat(&quat_from_euler(&e));
         for i in 0..3 {
             assert!((back[i] - e[i]).abs() < 1e-12);
+        }
+        // The half-angle quaternion from full-angle trig equals the direct one, small to +-pi angles.
+        for e in [[0.3, -0.7, 2.5], [1e-9, -2e-9, 3.1], [3.14159, -1.5, -3.14159], [-2.9, 0.0, 0.0]]
+        {
+            let a = quat_from_euler(&e);
+            let b = EulerTrig::new(&e).quat();
+            let d: f64 = (0..4).map(|i| a[i] * b[i]).sum();
+            assert!((d.abs() - 1.0).abs() < 1e-14, "{e:?}: {a:?} vs {b:?}");
+            for i in 0..4 {
+                assert!((a[i] - b[i]).abs() < 1e-12, "{e:?}: {a:?} vs {b:?}");
+            }
         }
         let q = euler_rate_matrix(&e);
         let qi = euler_rate_matrix_inv(&e);

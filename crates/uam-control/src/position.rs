@@ -7,7 +7,7 @@
 //!
 //! The reference is a setpoint: its rate and acceleration feed-forward are zero.
 
-use crate::math::{GRAVITY_M_S2, psi_times};
+use crate::math::{GRAVITY_M_S2, psi_times, psi_times_sc};
 
 /// Minimum thrust projection `c(phi_x) c(phi_y)` used to divide by (Lemma 2: tilt below 60 deg
 /// keeps `T_0 < 2 T_bar`); keeps `T_0` finite at any measured attitude.
@@ -32,17 +32,40 @@ pub fn horizontal_pd(
     v: [f64; 2],
     yaw_rad: f64,
 ) -> ([f64; 2], [f64; 2]) {
-    let a = [
+    let a = horizontal_pd_acceleration(gains, q_r, q, v);
+    (phi_from_acceleration(g_bar_m_s2, a, yaw_rad), a)
+}
+
+/// The nominal closed-loop acceleration of the horizontal PD, `K_p (q_r - q) - K_d v` [m/s^2].
+#[inline]
+pub fn horizontal_pd_acceleration(
+    gains: &PdGains,
+    q_r: [f64; 2],
+    q: [f64; 2],
+    v: [f64; 2],
+) -> [f64; 2] {
+    [
         gains.kp_per_s2 * (q_r[0] - q[0]) - gains.kd_per_s * v[0],
         gains.kp_per_s2 * (q_r[1] - q[1]) - gains.kd_per_s * v[1],
-    ];
-    (phi_from_acceleration(g_bar_m_s2, a, yaw_rad), a)
+    ]
 }
 
 /// `Phi = G_u_bar^-1 a = (m_c / T_bar) Psi(yaw) a`.
 #[inline]
 pub fn phi_from_acceleration(g_bar_m_s2: f64, a_m_s2: [f64; 2], yaw_rad: f64) -> [f64; 2] {
     let p = psi_times(yaw_rad, &a_m_s2);
+    [p[0] / g_bar_m_s2, p[1] / g_bar_m_s2]
+}
+
+/// [`phi_from_acceleration`] with `sin(yaw)`, `cos(yaw)` precomputed.
+#[inline]
+pub fn phi_from_acceleration_sc(
+    g_bar_m_s2: f64,
+    a_m_s2: [f64; 2],
+    sin_yaw: f64,
+    cos_yaw: f64,
+) -> [f64; 2] {
+    let p = psi_times_sc(sin_yaw, cos_yaw, &a_m_s2);
     [p[0] / g_bar_m_s2, p[1] / g_bar_m_s2]
 }
 

@@ -24,7 +24,7 @@
 //! by a [`VelocityEstimator`]. The CoM altitude reference is the contact height `p_s,z` minus the
 //! end-effector's current height offset from the CoM, `p_e,z - p_c,z`.
 
-use crate::math::{Vec3, cos, norm2, sin, wrap_angle};
+use crate::math::{Vec3, norm2, wrap_angle};
 use crate::q_filter::QFilterParams;
 use crate::velocity_estimator::VelocityEstimator;
 
@@ -191,7 +191,10 @@ impl PushReference {
         let (v, _) = self.speed.update(&p.speed_filter, &[p_s[0], p_s[1]]);
         let speed = norm2(&v);
         let at_rest = speed <= p.v_rest_m_s;
-        let normal = |yaw: f64| [cos(yaw), sin(yaw)];
+        let normal = |yaw: f64| {
+            let (s, c) = libm::sincos(yaw);
+            [c, s]
+        };
         let n_now = normal(yaw_s);
         // Signed distance from the end-effector to the surface along the inward normal.
         let gap = (p_s[0] - m.p_e_w[0]) * n_now[0] + (p_s[1] - m.p_e_w[1]) * n_now[1];

@@ -3,6 +3,8 @@
 use std::fmt;
 
 /// An error that ends the `uam` command, with the exit code it maps to.
+///
+/// The message may hold several lines (one problem each); `main` prefixes each with `error: `.
 #[derive(Debug)]
 pub enum CliError {
     /// Bad input: a file, field or argument is wrong. Exit code 2.
@@ -30,3 +32,15 @@ impl fmt::Display for CliError {
 }
 
 impl std::error::Error for CliError {}
+
+impl From<uam_run::LoadError> for CliError {
+    fn from(e: uam_run::LoadError) -> Self {
+        CliError::BadInput(e.to_string())
+    }
+}
+
+/// An I/O error on an output path: the path and what went wrong (exit code 2: the output folder is
+/// part of the input).
+pub fn io_error(path: &std::path::Path, e: impl fmt::Display) -> CliError {
+    CliError::BadInput(format!("{}: cannot write: {e}", path.display()))
+}

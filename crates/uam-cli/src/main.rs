@@ -1,7 +1,17 @@
 //! `uam`: simulate an aerial manipulator pushing movable structures under the paper's DOB controller.
+//!
+//! Subcommands: `run` (one scenario), `reproduce` (the paper's five experiments and `report.md`),
+//! `check` (validate a scenario or robot file), `dynamics` (mass matrix and bias as JSON).
+//! Bad input prints `error: <file>: <field>: <problem> (allowed: ...)` on stderr and exits with 2;
+//! a run that ends early exits with 1.
 
+mod cmd_check;
 mod cmd_dynamics;
+mod cmd_reproduce;
+mod cmd_run;
 mod error;
+mod figure;
+mod output;
 
 use clap::{Parser, Subcommand};
 use error::CliError;
@@ -16,17 +26,29 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run one scenario; write log.csv, summary.json, figure.png and figure.svg.
+    Run(cmd_run::RunArgs),
+    /// Run the paper's five experiments; one folder each plus report.md.
+    Reproduce(cmd_reproduce::ReproduceArgs),
+    /// Validate a scenario or robot file and explain every problem.
+    Check(cmd_check::CheckArgs),
     /// Print the mass matrix, bias and gravity vectors of a robot at a state, as JSON.
     Dynamics(cmd_dynamics::DynamicsArgs),
+    // `compare` and `sweep` come with the next issue.
 }
 
 fn main() {
     let cli = Cli::parse();
     let result: Result<(), CliError> = match &cli.command {
+        Command::Run(a) => cmd_run::run(a),
+        Command::Reproduce(a) => cmd_reproduce::run(a),
+        Command::Check(a) => cmd_check::run(a),
         Command::Dynamics(a) => cmd_dynamics::run(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e}");
+        for line in e.to_string().lines() {
+            eprintln!("error: {line}");
+        }
         std::process::exit(e.exit_code());
     }
 }

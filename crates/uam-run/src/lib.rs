@@ -4,10 +4,13 @@
 //! (`uam-control`); neither depends on the other.
 
 pub mod error;
+pub mod estimator;
 pub mod log;
 pub mod metrics;
 pub mod outcome;
+pub mod plant;
 pub mod report;
+pub mod runner;
 pub mod scenario;
 
 pub use error::{FieldError, LoadError};

@@ -81,14 +81,16 @@ pub struct LogRow {
     pub structure_yaw_rad: f64,
     /// Speed of the contact surface [m/s].
     pub structure_speed_mps: f64,
-    /// Horizontal DOB estimate u_u (eq. 8) in W, x [m/s^2] (0 when the variant has none).
-    pub dob_u_x_mps2: f64,
-    /// Horizontal DOB estimate u_u in W, y [m/s^2].
-    pub dob_u_y_mps2: f64,
+    /// Horizontal DOB's disturbance estimate `-u_u` (eq. 8) in W, x [m/s^2] (0 without it).
+    pub d_u_hat_x_mps2: f64,
+    /// Horizontal DOB's disturbance estimate, y [m/s^2].
+    pub d_u_hat_y_mps2: f64,
     /// True horizontal disturbance acceleration from contact, f_contact / m_c, x [m/s^2].
-    pub true_u_x_mps2: f64,
+    pub d_u_true_x_mps2: f64,
     /// True horizontal disturbance acceleration from contact, y [m/s^2].
-    pub true_u_y_mps2: f64,
+    pub d_u_true_y_mps2: f64,
+    /// Phase of the controller's reference generator: 0 hover, 1 approach, 2 push.
+    pub ref_phase: u8,
     /// 1 while the pad touches the structure.
     pub in_contact: u8,
 }

@@ -140,7 +140,7 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
         .iter()
         .map(|r| {
             meta.vehicle_mass_kg
-                * (r.dob_u_x_mps2 - r.true_u_x_mps2).hypot(r.dob_u_y_mps2 - r.true_u_y_mps2)
+                * (r.d_u_hat_x_mps2 - r.d_u_true_x_mps2).hypot(r.d_u_hat_y_mps2 - r.d_u_true_y_mps2)
         })
         .collect();
     let late: Vec<f64> = push.iter().skip(push.len() / 2).map(|r| r.pe_x_m).collect();
@@ -258,8 +258,8 @@ mod tests {
                     contact_force_n: if push { 10.0 } else { 0.0 },
                     structure_x_m: x,
                     structure_speed_mps: if t > 3.0 { 0.1 } else { 0.0 },
-                    dob_u_x_mps2: 1.0,
-                    true_u_x_mps2: 1.5,
+                    d_u_hat_x_mps2: 1.0,
+                    d_u_true_x_mps2: 1.5,
                     ..LogRow::default()
                 }
             })

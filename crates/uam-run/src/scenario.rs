@@ -26,65 +26,24 @@
 //! Whether the vehicle starts in front of the face is checked when the run is set up
 //! ([`crate::runner::check`]), where the face geometry is known.
 
+#![allow(non_snake_case)]
+
 use crate::error::{FieldError, LoadError, field_error_from_toml};
 use serde::{Deserialize, Serialize};
-use std::fmt;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
-/// Controller variant names accepted in files and on the command line (CONTROL.md's variants).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-pub enum ControllerName {
-    /// Outer loops only, no DOB anywhere.
-    #[serde(rename = "pd")]
-    Pd,
-    /// PX4-style cascaded position/velocity loop with integral action, no DOB.
-    #[serde(rename = "pid")]
-    Pid,
-    /// DOB on the fully-actuated subsystem only, PD horizontally.
-    #[serde(rename = "dob-f")]
-    DobF,
-    /// The paper's controller: DOB on both subsystems.
-    #[default]
-    #[serde(rename = "dob")]
-    Dob,
-}
+/// Controller variant names accepted in files and on the command line (CONTROL.md's variants):
+/// the controller crate's own [`Variant`](uam_control::Variant).
+pub type ControllerName = uam_control::Variant;
 
-impl ControllerName {
-    /// All variants, in the order of CONTROL.md.
-    pub const ALL: [ControllerName; 4] =
-        [ControllerName::Pd, ControllerName::Pid, ControllerName::DobF, ControllerName::Dob];
-    /// The allowed names, for error messages.
-    pub const ALLOWED: &'static str = "pd, pid, dob-f, dob";
+/// The allowed controller names, for error messages.
+pub const CONTROLLER_NAMES: &str = "pd, pid, dob-f, dob";
 
-    /// The name as written in files.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ControllerName::Pd => "pd",
-            ControllerName::Pid => "pid",
-            ControllerName::DobF => "dob-f",
-            ControllerName::Dob => "dob",
-        }
-    }
-}
-
-impl fmt::Display for ControllerName {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for ControllerName {
-    type Err = FieldError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        ControllerName::ALL.into_iter().find(|c| c.as_str() == s).ok_or_else(|| {
-            FieldError::new(
-                "controller",
-                format!("unknown controller \"{s}\""),
-                ControllerName::ALLOWED,
-            )
-        })
-    }
+/// Parses a controller name; the error names `field` and the allowed names.
+pub fn parse_controller(name: &str, field: &str) -> Result<ControllerName, FieldError> {
+    name.parse::<ControllerName>().map_err(|_| {
+        FieldError::new(field, format!("unknown controller \"{name}\""), CONTROLLER_NAMES)
+    })
 }
 
 /// Where the vehicle starts (hovering at rest).
@@ -355,15 +314,15 @@ impl Scenario {
                 "a path to a robot TOML or URDF file, relative to the scenario file",
             ));
         }
-        if let Some(n) = &f.name {
-            if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-            {
-                errs.push(FieldError::new(
-                    "name",
-                    format!("got \"{n}\""),
-                    "letters, digits, '-' and '_'",
-                ));
-            }
+        if let Some(n) = &f.name
+            && (n.is_empty()
+                || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_'))
+        {
+            errs.push(FieldError::new(
+                "name",
+                format!("got \"{n}\""),
+                "letters, digits, '-' and '_'",
+            ));
         }
         if !errs.is_empty() {
             return Err(LoadError { file: path.to_path_buf(), errors: errs });

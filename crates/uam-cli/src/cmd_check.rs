@@ -1,0 +1,91 @@
+//! `uam check FILE`: validates a scenario or a robot file (chosen by content) and explains every
+//! problem. (Sweep files come with `uam sweep`.)
+
+use crate::error::CliError;
+use std::path::{Path, PathBuf};
+use uam_run::Scenario;
+
+/// Arguments of `uam check`.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// A scenario TOML, a robot TOML or a URDF.
+    pub file: PathBuf,
+}
+
+/// What a file is, judged by its content.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileKind {
+    /// A scenario (has `structure` or `duration_s`).
+    Scenario,
+    /// A robot description (TOML with `base`/`joints`/`rotors`, or a URDF).
+    Robot,
+}
+
+/// Decides the kind of a file from its text: URDF (XML) or robot TOML keys, else scenario keys.
+pub fn classify(path: &Path, text: &str) -> Result<FileKind, CliError> {
+    let t = text.trim_start();
+    if t.starts_with('<') || path.extension().is_some_and(|e| e == "urdf") {
+        return Ok(FileKind::Robot);
+    }
+    let table: toml::Table = toml::from_str(text).map_err(|e| {
+        CliError::BadInput(format!(
+            "{}: (file): not valid TOML: {}",
+            path.display(),
+            e.message().trim()
+        ))
+    })?;
+    if table.contains_key("structure")
+        || table.contains_key("duration_s")
+        || table.contains_key("robot")
+    {
+        Ok(FileKind::Scenario)
+    } else if table.contains_key("base")
+        || table.contains_key("joints")
+        || table.contains_key("rotors")
+    {
+        Ok(FileKind::Robot)
+    } else {
+        Err(CliError::BadInput(format!(
+            "{}: (file): cannot tell what kind of file this is (allowed: a scenario with `robot`, \
+             `duration_s` and `[structure]`, or a robot with `[base]`, `[[joints]]` and `[[rotors]]`, or a URDF)",
+            path.display()
+        )))
+    }
+}
+
+/// Runs `uam check`.
+pub fn run(a: &CheckArgs) -> Result<(), CliError> {
+    let text = std::fs::read_to_string(&a.file).map_err(|e| {
+        CliError::BadInput(format!(
+            "{}: (file): cannot read: {e} (allowed: a readable file)",
+            a.file.display()
+        ))
+    })?;
+    match classify(&a.file, &text)? {
+        FileKind::Scenario => {
+            let s = Scenario::from_str_at(&text, &a.file)?;
+            uam_run::runner::check(&s)?;
+            println!(
+                "{}: ok (scenario `{}`, {} {}, controller {})",
+                a.file.display(),
+                s.name,
+                s.structure.kind(),
+                s.duration_s,
+                s.controller
+            );
+        }
+        FileKind::Robot => {
+            let r = uam_model::RobotParams::from_file(&a.file)
+                .map_err(|e| CliError::BadInput(e.to_string()))?;
+            println!(
+                "{}: ok (robot `{}`, {:.3} kg, {} joints, {} rotors)",
+                a.file.display(),
+                r.name(),
+                r.total_mass_kg(),
+                r.n_joints(),
+                r.rotors().len()
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,58 @@
+//! `uam run SCENARIO.toml [--out DIR] [--controller pd|pid|dob-f|dob] [--seed N]`.
+
+use crate::error::CliError;
+use crate::output::{progress_bar, write_run};
+use std::path::PathBuf;
+use uam_run::Scenario;
+use uam_run::scenario::parse_controller;
+
+/// Arguments of `uam run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// Output folder (default `out/<scenario name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Controller variant, overriding the scenario's: pd, pid, dob-f or dob.
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Seed, overriding the scenario's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+/// Runs `uam run`.
+pub fn run(a: &RunArgs) -> Result<(), CliError> {
+    let mut scenario = Scenario::from_file(&a.scenario)?;
+    if let Some(c) = &a.controller {
+        scenario.controller =
+            parse_controller(c, "--controller").map_err(|e| CliError::BadInput(e.to_string()))?;
+    }
+    if let Some(s) = a.seed {
+        scenario.seed = s;
+    }
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let pb = progress_bar(&scenario.name);
+    let result = uam_run::runner::run(&scenario, &mut |f| pb.set_position((f * 1000.0) as u64))?;
+    pb.finish_and_clear();
+    write_run(&out, &result)?;
+    let s = &result.summary;
+    println!(
+        "{}: {} ({} s simulated in {:.3} s); wrote {}",
+        s.scenario,
+        s.outcome,
+        s.sim_time_s,
+        s.wall_time_s,
+        out.display()
+    );
+    if result.outcome.is_completed() {
+        Ok(())
+    } else {
+        Err(CliError::RunFailed(format!(
+            "{}: run ended early: {}",
+            a.scenario.display(),
+            s.outcome
+        )))
+    }
+}

@@ -1,0 +1,126 @@
+//! The plant the runner integrates: the vehicle (`uam_sim::vehicle`, multibody + rotor speeds) and
+//! the structure together, with the pad-on-face contact force computed inside the derivative (equal
+//! and opposite on the structure, at the contact point), so one RK4 (RKMK4) step sees one smooth
+//! right-hand side (`uam_sim::integrator`).
+//!
+//! Inputs are held over a step (zero-order hold): rotor thrust commands and servo references.
+
+#![allow(non_snake_case)]
+
+use nalgebra::Vector3;
+use uam_model::ExternalForce;
+use uam_sim::contact::{ContactParams, ContactResult, pad_contact};
+use uam_sim::integrator::{LieState, Tangent, try_rk4_step};
+use uam_sim::structures::{StructureParams, StructureState, StructureStateDerivative};
+use uam_sim::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
+
+/// Vehicle and structure state, stepped together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantState {
+    /// The aerial manipulator.
+    pub vehicle: VehicleState,
+    /// The structure.
+    pub structure: StructureState,
+}
+
+/// Tangent of a [`PlantState`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantTangent {
+    /// Vehicle part.
+    pub vehicle: VehicleTangent,
+    /// Structure part.
+    pub structure: StructureStateDerivative,
+}
+
+impl Tangent for PlantTangent {
+    fn zero() -> Self {
+        Self { vehicle: VehicleTangent::zero(), structure: StructureStateDerivative::default() }
+    }
+    fn axpy(&mut self, a: f64, x: &Self) {
+        self.vehicle.axpy(a, &x.vehicle);
+        for i in 0..self.structure.dq.len() {
+            self.structure.dq[i] += a * x.structure.dq[i];
+            self.structure.dv[i] += a * x.structure.dv[i];
+        }
+    }
+}
+
+impl LieState for PlantState {
+    type Tangent = PlantTangent;
+    fn retract(&self, d: &PlantTangent) -> Self {
+        Self {
+            vehicle: self.vehicle.retract(&d.vehicle),
+            structure: self.structure.add_scaled(&d.structure, 1.0),
+        }
+    }
+    fn dexp_inv(theta: &PlantTangent, rate: &PlantTangent) -> PlantTangent {
+        PlantTangent {
+            vehicle: VehicleState::dexp_inv(&theta.vehicle, &rate.vehicle),
+            structure: rate.structure,
+        }
+    }
+}
+
+impl PlantState {
+    /// Whether every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.vehicle.is_finite() && self.structure.is_finite()
+    }
+}
+
+/// The composed plant: vehicle, structure, contact law (read-only parameters; the vehicle holds
+/// its multibody workspace).
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// The robot (true model; the same as the vehicle plant's).
+    pub robot: uam_model::RobotParams,
+    /// The vehicle plant (true robot model).
+    pub vehicle: VehiclePlant,
+    /// The structure.
+    pub structure: StructureParams,
+    /// The contact law.
+    pub contact: ContactParams,
+}
+
+impl Plant {
+    /// The contact at a state (pad against the structure's face).
+    pub fn contact_at(&mut self, x: &PlantState) -> ContactResult {
+        let ee = self.vehicle.end_effector(&x.vehicle);
+        let face = self.structure.face(&x.structure);
+        let pad_r = self.vehicle.robot().end_effector().pad_radius_m;
+        let v_face = self.structure.point_velocity(&x.structure, &face.project(&ee.p_WE));
+        pad_contact(&self.contact, &face, &ee.p_WE, &ee.v_WE, &v_face, pad_r)
+    }
+
+    /// The state derivative under held input `u`, contact included.
+    pub fn derivative(
+        &mut self,
+        x: &PlantState,
+        u: &VehicleInput,
+    ) -> Result<PlantTangent, PlantError> {
+        let c = self.contact_at(x);
+        let link = self.vehicle.robot().end_effector().link;
+        let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
+        let n_ext = usize::from(c.active);
+        let vehicle = self.vehicle.derivative(&x.vehicle, u, &ext[..n_ext])?;
+        let structure =
+            self.structure.derivative(&x.structure, &(-c.force_on_pad_W), &c.contact_point_W);
+        Ok(PlantTangent { vehicle, structure })
+    }
+
+    /// One RK4 step of `dt_s` under held input `u`.
+    pub fn step(
+        &mut self,
+        x: &PlantState,
+        u: &VehicleInput,
+        dt_s: f64,
+    ) -> Result<PlantState, PlantError> {
+        try_rk4_step(x, dt_s, |s| self.derivative(s, u))
+    }
+
+    /// Position of the whole-system centre of mass [m, W].
+    pub fn com_W(&mut self, x: &PlantState) -> Vector3<f64> {
+        let data = self.vehicle.kinematics(&x.vehicle);
+        uam_model::com_position_W(&self.robot, data)
+    }
+}

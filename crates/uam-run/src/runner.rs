@@ -1,0 +1,557 @@
+//! The run loop: multi-rate scheduling of plant, sensors, estimator and the two controller loops.
+//!
+//! Every physics step `k` (time `t = k dt`, default 1 ms):
+//! 1. the sensors observe the truth at `t` (motion capture of vehicle and structure at their rate,
+//!    delivered after their latency; gyro; encoders when read), the estimator takes the samples;
+//! 2. every `position_period_s` (default 10 ms): the position loop runs on the newest delivered
+//!    measurements, and one [`LogRow`] is recorded;
+//! 3. every `attitude_period_s` (default 4 ms): the attitude loop runs and gives rotor thrusts and
+//!    servo references;
+//! 4. the plant (vehicle + structure + contact) advances one RK4 step with the commands held
+//!    (zero-order hold);
+//! 5. the run ends early if the state is non-finite, the tilt or altitude leaves its bounds, the
+//!    thrust stays saturated, or (if the scenario says so) contact stays lost.
+//!
+//! The run starts hovering at rest (the vehicle's hover helper) in front of the structure; until the
+//! first motion-capture sample is delivered the hover commands are held. The controller never sees
+//! the truth: only [`uam_control::PositionMeasurement`] and [`uam_control::AttitudeMeasurement`]
+//! built by [`crate::estimator`]. Same scenario and seed give bit-identical logs (no clocks, no hash
+//! maps, fixed call order; only `Summary::wall_time_s` differs).
+
+#![allow(non_snake_case)]
+
+use crate::error::{FieldError, LoadError, field_error_from_toml};
+use crate::estimator::{
+    AttitudeEstimator, com_and_pad_W, euler_zyx, structure_state_from_pose, surface_target,
+};
+use crate::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
+use crate::metrics::{RunMeta, Summary, summarize, tilt_of};
+use crate::outcome::Outcome;
+use crate::plant::{Plant, PlantState};
+use crate::scenario::{Scenario, StructureSpec, merge_overrides, period_steps};
+use nalgebra::Vector3;
+use uam_control::{
+    AttitudeMeasurement, Controller, ControllerConfig, ControllerParams, PositionMeasurement,
+    RotorNominal, StructureKind, SurfaceMeasurement, VehicleNominal,
+};
+use uam_model::{Data, RobotParams};
+use uam_sim::contact::ContactParams;
+use uam_sim::noise::{
+    NoiseRng, STREAM_ENCODER_0, STREAM_GYRO, STREAM_MOCAP_STRUCTURE, STREAM_MOCAP_VEHICLE,
+};
+use uam_sim::sensors::{Encoder, Gyro, MocapChannel, SensorParams};
+use uam_sim::structures::{CartParams, DoorParams, StructureParams, WallParams};
+use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
+
+/// Everything a run needs, validated: built once from a scenario by [`prepare`].
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The robot (true model; the controller's nominal model is derived from it).
+    pub robot: RobotParams,
+    /// The structure, with the shared calibration.
+    pub structure: StructureParams,
+    /// The contact law (shared calibration).
+    pub contact: ContactParams,
+    /// Sensors.
+    pub sensors: SensorParams,
+    /// Controller parameters.
+    pub controller: ControllerParams,
+    /// Physics steps per position-loop tick.
+    pub position_steps: u64,
+    /// Physics steps per attitude-loop tick.
+    pub attitude_steps: u64,
+    /// Number of physics steps.
+    pub n_steps: u64,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// One row per position-loop tick.
+    pub log: RunLog,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Metrics.
+    pub summary: Summary,
+}
+
+/// The structure's parameters: the simulator's defaults (the shared calibration: friction, sizes,
+/// inertia) with the scenario's geometry and mass.
+pub fn structure_params(spec: &StructureSpec) -> StructureParams {
+    match spec {
+        StructureSpec::Wall(w) => {
+            StructureParams::Wall(WallParams { center_m: w.center_m, ..WallParams::default() })
+        }
+        StructureSpec::Cart(c) => StructureParams::Cart(CartParams {
+            mass_kg: c.mass_kg,
+            position_m: c.position_m,
+            ..CartParams::default()
+        }),
+        StructureSpec::Door(d) => StructureParams::Door(DoorParams {
+            lever_arm_m: d.lever_arm_m,
+            hinge_m: d.hinge_m,
+            ..DoorParams::default()
+        }),
+    }
+}
+
+/// The controller's nominal vehicle, from the robot file (what the flight software is told).
+pub fn nominal_vehicle(robot: &RobotParams) -> Result<VehicleNominal, FieldError> {
+    let rotors = robot.rotors();
+    if rotors.len() != 4 {
+        return Err(FieldError::new(
+            "rotors",
+            format!("{} rotors", rotors.len()),
+            "exactly 4 (quad-X)",
+        ));
+    }
+    if robot.n_joints() != 2 {
+        return Err(FieldError::new(
+            "joints",
+            format!("{} joints", robot.n_joints()),
+            "exactly 2 (the paper's arm)",
+        ));
+    }
+    let j = robot.base_inertia_kg_m2();
+    let r = |i: usize| RotorNominal {
+        x_m: rotors[i].position_B_m.x,
+        y_m: rotors[i].position_B_m.y,
+        yaw_m: rotors[i].spin.drag_sign() * rotors[i].drag_to_thrust_m,
+        thrust_min_n: rotors[i].thrust_min_n,
+        thrust_max_n: rotors[i].thrust_max_n,
+    };
+    Ok(VehicleNominal {
+        mass_kg: robot.total_mass_kg(),
+        inertia_kg_m2: [j[(0, 0)], j[(1, 1)], j[(2, 2)]],
+        rotors: [r(0), r(1), r(2), r(3)],
+    })
+}
+
+fn sim_param_error(section: &str, e: &uam_sim::contact::ParamError) -> FieldError {
+    let leaf = e.field.split_once('.').map_or(e.field, |(_, l)| l);
+    FieldError::new(format!("{section}.{leaf}"), format!("got {}", e.value), e.allowed)
+}
+
+/// Deserializes a parameter struct whose fields all have defaults from an override table; errors
+/// name `section.field`.
+fn from_table<T: serde::de::DeserializeOwned>(
+    table: &toml::Table,
+    section: &str,
+) -> Result<T, FieldError> {
+    let text = toml::to_string(table).map_err(|e| FieldError::new(section, e.to_string(), ""))?;
+    toml::from_str::<T>(&text).map_err(|e| {
+        let mut fe = field_error_from_toml(&text, &e);
+        if let Some(i) = fe.problem.find(" (line ") {
+            fe.problem.truncate(i);
+        }
+        fe.field = if fe.field == "(file)" {
+            section.to_string()
+        } else {
+            format!("{section}.{}", fe.field)
+        };
+        fe
+    })
+}
+
+/// Validates everything a scenario refers to (robot file, controller configuration, sensors,
+/// geometry) and builds the run's parameters. Every problem names its file and field.
+pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
+    let robot = RobotParams::from_file(&s.robot_path).map_err(|e| LoadError {
+        file: e.file.clone().into(),
+        errors: vec![FieldError::new(
+            e.field.clone(),
+            e.problem.clone(),
+            e.allowed.clone().unwrap_or_default(),
+        )],
+    })?;
+    let mut errs = Vec::new();
+    let structure = structure_params(&s.structure);
+    if let Err(e) = structure.validate() {
+        errs.push(sim_param_error("structure", &e));
+    }
+    let sensors = match from_table::<SensorParams>(&s.sensors, "sensors") {
+        Ok(p) => {
+            if let Err(e) = p.validate() {
+                errs.push(FieldError::new(
+                    format!("sensors.{}", e.field),
+                    format!("got {}", e.value),
+                    e.allowed,
+                ));
+            }
+            p
+        }
+        Err(e) => {
+            errs.push(e);
+            SensorParams::default()
+        }
+    };
+    for key in ["position_period_s", "attitude_period_s"] {
+        if s.controller_config.contains_key(key) {
+            errs.push(FieldError::new(
+                format!("controller_config.{key}"),
+                "loop periods are set once, in [timing]",
+                format!("timing.{key}"),
+            ));
+        }
+    }
+    if s.controller_config
+        .get("reference")
+        .and_then(|r| r.as_table())
+        .is_some_and(|r| r.contains_key("structure"))
+    {
+        errs.push(FieldError::new(
+            "controller_config.reference.structure",
+            "the structure kind comes from [structure].kind",
+            "structure.kind",
+        ));
+    }
+    let mut config = match merge_overrides(
+        &ControllerConfig::default(),
+        &s.controller_config,
+        "controller_config",
+    ) {
+        Ok(c) => c,
+        Err(e) => {
+            errs.push(e);
+            ControllerConfig::default()
+        }
+    };
+    config.position_period_s = s.timing.position_period_s;
+    config.attitude_period_s = s.timing.attitude_period_s;
+    config.reference.structure = match s.structure {
+        StructureSpec::Door(_) => StructureKind::Door,
+        _ => StructureKind::Cart,
+    };
+    let nominal = match nominal_vehicle(&robot) {
+        Ok(n) => Some(n),
+        Err(e) => {
+            return Err(LoadError::one(&s.robot_path, e));
+        }
+    };
+    let controller = nominal.and_then(|n| match ControllerParams::new(config, n, s.controller) {
+        Ok(p) => Some(p),
+        Err(e) => {
+            errs.push(FieldError::new(
+                format!("controller_config.{}", e.parameter),
+                format!("got {}", e.value),
+                e.requirement,
+            ));
+            None
+        }
+    });
+    let dt = s.timing.physics_dt_s;
+    let position_steps = period_steps(s.timing.position_period_s, dt).unwrap_or(1);
+    let attitude_steps = period_steps(s.timing.attitude_period_s, dt).unwrap_or(1);
+    // Geometry: the pad must start in front of the face, not touching it.
+    if errs.is_empty() {
+        let mut vehicle = VehiclePlant::new(robot.clone());
+        match vehicle.hover(Vector3::from(s.p_WB0_m), s.yaw0_rad, &[0.0; 2]) {
+            Ok((x, _)) => {
+                let pad = vehicle.end_effector(&x).p_WE;
+                let face = structure.face(&structure.initial_state());
+                let gap = face.signed_distance_m(&pad) - robot.end_effector().pad_radius_m;
+                if gap <= 0.0 {
+                    errs.push(FieldError::new(
+                        "initial.position_m",
+                        format!(
+                            "the pad starts {:.3} m behind the structure's face (pad at {:?})",
+                            -gap,
+                            pad.as_slice()
+                        ),
+                        "a position with the pad in front of the face",
+                    ));
+                }
+            }
+            Err(e) => errs.push(FieldError::new(
+                "robot",
+                format!("cannot hover: {e}"),
+                "a robot that can hover",
+            )),
+        }
+    }
+    let Some(controller) = controller.filter(|_| errs.is_empty()) else {
+        return Err(LoadError { file: s.file.clone(), errors: errs });
+    };
+    Ok(Setup {
+        scenario: s.clone(),
+        robot,
+        structure,
+        contact: ContactParams::default(),
+        sensors,
+        controller,
+        position_steps,
+        attitude_steps,
+        n_steps: (s.duration_s / dt).round() as u64,
+    })
+}
+
+/// Validates a scenario and everything it refers to.
+pub fn check(s: &Scenario) -> Result<(), LoadError> {
+    prepare(s).map(|_| ())
+}
+
+/// Prepares and runs a scenario; `progress` receives the fraction of simulated time done.
+pub fn run(s: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, LoadError> {
+    let setup = prepare(s)?;
+    Ok(run_setup(&setup, progress))
+}
+
+/// Tracks how long a condition has held.
+#[derive(Debug, Clone, Copy, Default)]
+struct Timer {
+    since_s: Option<f64>,
+}
+
+impl Timer {
+    /// Updates with the condition at `t_s`; returns how long it has held.
+    fn update(&mut self, cond: bool, t_s: f64) -> f64 {
+        if !cond {
+            self.since_s = None;
+            return 0.0;
+        }
+        t_s - *self.since_s.get_or_insert(t_s)
+    }
+}
+
+/// Runs a prepared scenario.
+pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
+    let clock = std::time::Instant::now();
+    let sc = &setup.scenario;
+    let dt = sc.timing.physics_dt_s;
+    let robot = &setup.robot;
+    let pad_r = robot.end_effector().pad_radius_m;
+    let m_c = robot.total_mass_kg();
+    let mut plant = Plant {
+        robot: robot.clone(),
+        vehicle: VehiclePlant::new(robot.clone()),
+        structure: setup.structure.clone(),
+        contact: setup.contact.clone(),
+    };
+    let (vehicle0, hover_input) = plant
+        .vehicle
+        .hover(Vector3::from(sc.p_WB0_m), sc.yaw0_rad, &[0.0; 2])
+        .expect("hover was checked by prepare");
+    let mut x = PlantState { vehicle: vehicle0, structure: setup.structure.initial_state() };
+    let mut input: VehicleInput = hover_input;
+    // The servos hold the arm with a gravity offset; the controller's joint references are angles.
+    let servo_offset = [hover_input.joint_pos_ref_rad[0], hover_input.joint_pos_ref_rad[1]];
+
+    let seed = sc.seed;
+    let sp = &setup.sensors;
+    let mut mocap_v =
+        MocapChannel::new(&sp.mocap_vehicle, NoiseRng::new(seed, STREAM_MOCAP_VEHICLE));
+    let mut mocap_s =
+        MocapChannel::new(&sp.mocap_structure, NoiseRng::new(seed, STREAM_MOCAP_STRUCTURE));
+    let mut gyro = Gyro::new(&sp.gyro, NoiseRng::new(seed, STREAM_GYRO));
+    let mut enc = [
+        Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0)),
+        Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0 + 1)),
+    ];
+    let mut est = AttitudeEstimator::new(1.0 / sp.gyro.rate_hz);
+    let mut est_data = Data::new();
+
+    let mut controller = Controller::new(setup.controller);
+    let mut log =
+        RunLog { rows: Vec::with_capacity((setup.n_steps / setup.position_steps + 2) as usize) };
+    let mut first_contact: Option<f64> = None;
+    let (mut sat_timer, mut lost_timer) = (Timer::default(), Timer::default());
+    let mut saturated = false;
+    let mut outcome = Outcome::Completed;
+    let end = &sc.end;
+    let progress_every = (setup.n_steps / 100).max(1);
+    let mut last_pos_out = None;
+
+    for k in 0..=setup.n_steps {
+        let t = k as f64 * dt;
+        // 1. Sensors observe the truth.
+        let att_true = x.vehicle.attitude();
+        let p_WB = x.vehicle.position_W();
+        mocap_v.observe(t, &p_WB, &att_true);
+        let (p_S, q_S) = setup.structure.pose_W(&x.structure);
+        mocap_s.observe(t, &p_S, &q_S);
+        if let Some(g) =
+            gyro.observe(t, &Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]))
+        {
+            est.add_gyro(g);
+        }
+        if let Some(m) = mocap_v.latest(t) {
+            est.set_mocap(m);
+        }
+        let contact = plant.contact_at(&x);
+        if contact.active && first_contact.is_none() {
+            first_contact = Some(t);
+        }
+
+        // 2. Position loop (and the log).
+        if k % setup.position_steps == 0 {
+            if let (Some(mv), Some(att)) = (est.mocap(), est.attitude()) {
+                let joints = [enc[0].measure(x.vehicle.q[7]), enc[1].measure(x.vehicle.q[8])];
+                let (p_c, p_e) = com_and_pad_W(robot, &mut est_data, &mv.p_W, &att, &joints);
+                let surface = mocap_s.latest(t).map(|ms| {
+                    let s_meas = structure_state_from_pose(&setup.structure, &ms);
+                    let (p_s, yaw_s) = surface_target(&setup.structure, &s_meas, pad_r);
+                    SurfaceMeasurement { p_s_W: p_s.into(), yaw_s_rad: yaw_s }
+                });
+                let out = controller.position_tick(&PositionMeasurement {
+                    t_s: t,
+                    p_c_W: p_c.into(),
+                    p_e_W: p_e.into(),
+                    euler_rad: euler_zyx(&att),
+                    surface,
+                });
+                saturated = out.internals.thrust_limited;
+                last_pos_out = Some(out);
+            }
+            log.rows.push(log_row(
+                setup,
+                &mut plant,
+                &x,
+                t,
+                &contact,
+                first_contact,
+                last_pos_out.as_ref(),
+                m_c,
+            ));
+        }
+
+        // 3. Attitude loop.
+        if k % setup.attitude_steps == 0
+            && last_pos_out.is_some()
+            && let (Some(att), Some(g)) = (est.attitude(), est.gyro())
+        {
+            let joints = [enc[0].measure(x.vehicle.q[7]), enc[1].measure(x.vehicle.q[8])];
+            let out = controller.attitude_tick(&AttitudeMeasurement {
+                euler_rad: euler_zyx(&att),
+                omega_B_rad_s: g.w_B.into(),
+                joint_rad: joints,
+            });
+            input.rotor_thrust_cmd_n[..4].copy_from_slice(&out.rotor_thrust_n);
+            for j in 0..2 {
+                input.joint_pos_ref_rad[j] = out.joint_ref_rad[j] + servo_offset[j];
+            }
+            saturated |= out.internals.allocation_saturated;
+        }
+        if k == setup.n_steps {
+            break;
+        }
+        if k % progress_every == 0 {
+            progress(k as f64 / setup.n_steps as f64);
+        }
+
+        // 4. Plant step.
+        match plant.step(&x, &input, dt) {
+            Ok(n) if n.is_finite() => x = n,
+            _ => {
+                outcome = Outcome::NonFinite { t_s: t, what: "plant state".into() };
+                break;
+            }
+        }
+
+        // 5. End conditions (at t + dt).
+        let t1 = t + dt;
+        let r = x.vehicle.attitude().to_rotation_matrix();
+        let tilt = r[(2, 2)].clamp(-1.0, 1.0).acos().to_degrees();
+        if tilt > end.max_tilt_deg {
+            outcome =
+                Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
+            break;
+        }
+        if x.vehicle.q[2] < end.min_altitude_m {
+            outcome = Outcome::FloorCrash { t_s: t1, z_m: x.vehicle.q[2] };
+            break;
+        }
+        let sat_s = sat_timer.update(saturated, t1);
+        if sat_s > end.max_thrust_saturated_s {
+            outcome = Outcome::ThrustSaturated { t_s: t1, duration_s: sat_s };
+            break;
+        }
+        if end.lost_contact_fails && first_contact.is_some() {
+            let lost_s = lost_timer.update(!contact.active, t1);
+            if lost_s > end.max_lost_contact_s {
+                outcome = Outcome::LostContact { t_s: t1, duration_s: lost_s };
+                break;
+            }
+        }
+    }
+    progress(1.0);
+    let meta = RunMeta {
+        scenario: sc.name.clone(),
+        structure: sc.structure.kind().to_string(),
+        controller: sc.controller.to_string(),
+        seed: sc.seed,
+        has_horizontal_dob: sc.controller.has_horizontal_dob(),
+        vehicle_mass_kg: m_c,
+    };
+    let summary = summarize(&log, &meta, &outcome, clock.elapsed().as_secs_f64());
+    RunResult { log, outcome, summary }
+}
+
+/// One log row: the truth at `t` beside what the controller computed on this tick.
+fn log_row(
+    setup: &Setup,
+    plant: &mut Plant,
+    x: &PlantState,
+    t: f64,
+    contact: &uam_sim::contact::ContactResult,
+    first_contact: Option<f64>,
+    out: Option<&uam_control::PositionOutput>,
+    m_c: f64,
+) -> LogRow {
+    let v: &VehicleState = &x.vehicle;
+    let att = v.attitude();
+    let e = euler_zyx(&att);
+    let pad = plant.vehicle.end_effector(v).p_WE;
+    let p_c = plant.com_W(x);
+    let target = setup.structure.push_target_W(&x.structure);
+    let (p_S, q_S) = setup.structure.pose_W(&x.structure);
+    let speed = setup.structure.point_velocity(&x.structure, &target).norm();
+    let f = contact.force_on_pad_W;
+    let mut row = LogRow {
+        t_s: t,
+        phase: if first_contact.is_some() { PHASE_PUSH } else { PHASE_APPROACH },
+        pe_x_m: pad.x,
+        pe_y_m: pad.y,
+        pe_z_m: pad.z,
+        ps_x_m: target.x,
+        ps_y_m: target.y,
+        pc_x_m: p_c.x,
+        pc_y_m: p_c.y,
+        roll_rad: e[0],
+        pitch_rad: e[1],
+        yaw_rad: e[2],
+        tilt_rad: tilt_of(e[0], e[1]),
+        theta1_rad: v.q[7],
+        theta2_rad: v.q[8],
+        contact_force_n: f.norm(),
+        f_contact_x_n: f.x,
+        f_contact_y_n: f.y,
+        f_contact_z_n: f.z,
+        structure_x_m: p_S.x,
+        structure_y_m: p_S.y,
+        structure_yaw_rad: euler_zyx(&q_S)[2],
+        structure_speed_mps: speed,
+        d_u_true_x_mps2: f.x / m_c,
+        d_u_true_y_mps2: f.y / m_c,
+        in_contact: u8::from(contact.active),
+        ..LogRow::default()
+    };
+    if let Some(o) = out {
+        let it = &o.internals;
+        row.pe_ref_x_m = it.p_e_r_W[0];
+        row.pe_ref_y_m = it.p_e_r_W[1];
+        row.pe_ref_z_m = it.p_e_r_W[2];
+        row.roll_ref_rad = o.attitude_ref_rad[0];
+        row.pitch_ref_rad = o.attitude_ref_rad[1];
+        row.yaw_ref_rad = o.attitude_ref_rad[2];
+        row.theta1_ref_rad = o.joint_ref_rad[0];
+        row.theta2_ref_rad = o.joint_ref_rad[1];
+        row.thrust_n = o.thrust_n;
+        row.delta_m = it.delta_m;
+        row.d_u_hat_x_mps2 = it.d_u_hat_m_s2[0];
+        row.d_u_hat_y_mps2 = it.d_u_hat_m_s2[1];
+        row.ref_phase = it.phase.as_index();
+    }
+    row
+}

@@ -5,6 +5,7 @@
 //! 2. thrust: kept as commanded when possible, otherwise shifted as little as possible so that the
 //!    roll/pitch torque fits (PX4 "air-mode"-like);
 //! 3. yaw torque: scaled down to what is left.
+//!
 //! Every rotor thrust is finally within `[f_min_i, f_max_i]`.
 
 use crate::error::ParamError;
@@ -26,7 +27,7 @@ pub struct Mixer {
 /// The result of one allocation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Allocation {
-    /// Rotor thrusts [N], each within its limits.
+    /// Rotor thrusts \[N\], each within its limits.
     pub rotor_thrust_n: [f64; 4],
     /// The wrench `[T, tau_x, tau_y, tau_z]` the rotor thrusts produce [N, N m].
     pub achieved: [f64; 4],
@@ -77,8 +78,8 @@ fn invert4(a: &[[f64; 4]; 4]) -> Option<[[f64; 4]; 4]> {
 }
 
 impl Mixer {
-    /// Builds the mixer from rotor positions `x_m, y_m` [m] in B, yaw coefficients [m]
-    /// (`tau_z = sum yaw_i f_i`) and thrust limits [N]. Requires `M` invertible, `0 <= f_min < f_max`,
+    /// Builds the mixer from rotor positions `x_m, y_m` \[m\] in B, yaw coefficients \[m\]
+    /// (`tau_z = sum yaw_i f_i`) and thrust limits \[N\]. Requires `M` invertible, `0 <= f_min < f_max`,
     /// and a collective-thrust direction `M^-1 e1` with every entry positive.
     pub fn new(
         x_m: [f64; 4],
@@ -130,12 +131,12 @@ impl Mixer {
         Ok(Self { m_inv, m, f_min_n, f_max_n, f_min_over_u, f_max_over_u })
     }
 
-    /// Rotor thrust limits `(min, max)` [N].
+    /// Rotor thrust limits `(min, max)` \[N\].
     pub fn limits(&self) -> ([f64; 4], [f64; 4]) {
         (self.f_min_n, self.f_max_n)
     }
 
-    /// The largest collective thrust with zero torque [N].
+    /// The largest collective thrust with zero torque \[N\].
     pub fn max_collective_thrust_n(&self) -> f64 {
         (0..4).map(|i| self.f_max_n[i] / self.m_inv[i][0]).fold(f64::INFINITY, f64::min)
     }
@@ -145,7 +146,7 @@ impl Mixer {
         core::array::from_fn(|r| (0..4).map(|c| self.m[r][c] * f[c]).sum())
     }
 
-    /// Allocates thrust `t_n` [N] and body torque `tau_nm` [N m] with the priorities of the module doc.
+    /// Allocates thrust `t_n` \[N\] and body torque `tau_nm` [N m] with the priorities of the module doc.
     pub fn allocate(&self, t_n: f64, tau_nm: &[f64; 3]) -> Allocation {
         let t_n = if t_n.is_finite() { t_n } else { 0.0 };
         let tau: [f64; 3] =

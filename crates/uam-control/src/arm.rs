@@ -5,13 +5,13 @@
 
 use crate::math::wrap_angle;
 
-/// Joint references `[-roll, -pitch]` [rad] from the measured Euler angles `[roll, pitch, yaw]`.
+/// Joint references `[-roll, -pitch]` \[rad\] from the measured Euler angles `[roll, pitch, yaw]`.
 #[inline]
 pub fn joint_reference(euler_rad: &[f64; 3]) -> [f64; 2] {
     [-euler_rad[0], -euler_rad[1]]
 }
 
-/// Yaw reference [rad] from the yaw of the surface's inward normal `yaw_s_rad` (wrapped to `[-pi, pi]`).
+/// Yaw reference \[rad\] from the yaw of the surface's inward normal `yaw_s_rad` (wrapped to `[-pi, pi]`).
 #[inline]
 pub fn yaw_reference(yaw_s_rad: f64) -> f64 {
     wrap_angle(yaw_s_rad)

@@ -199,11 +199,11 @@ pub struct DobConfig {
     pub a0: f64,
     /// Q-filter coefficient `a1` (> 0), with `a0 / a1^2 < 1/2`.
     pub a1: f64,
-    /// Horizontal Q-filter time constant `eps_u` [s] (position loop).
+    /// Horizontal Q-filter time constant `eps_u` \[s\] (position loop).
     pub eps_u_s: f64,
-    /// Altitude Q-filter time constant [s] (the `z` channel of (22), position loop).
+    /// Altitude Q-filter time constant \[s\] (the `z` channel of (22), position loop).
     pub eps_z_s: f64,
-    /// Attitude Q-filter time constant `eps_f` [s] (attitude loop).
+    /// Attitude Q-filter time constant `eps_f` \[s\] (attitude loop).
     pub eps_f_s: f64,
     /// `Pi_u` [m/s^2]; the bound must exceed the acceleration needed to push the heaviest structure.
     pub saturation_u_m_s2: SaturationConfig,
@@ -236,13 +236,13 @@ impl Default for DobConfig {
     serde(deny_unknown_fields, default)
 )]
 pub struct LimitsConfig {
-    /// Largest tilt of the attitude reference [deg], in `(0, 60]` (Lemma 2).
+    /// Largest tilt of the attitude reference \[deg\], in `(0, 60]` (Lemma 2).
     pub tilt_limit_deg: f64,
     /// Smallest collective thrust as a fraction of `T_bar = m_c g`, in `(0, 1)`.
     pub thrust_min_ratio: f64,
     /// Largest collective thrust as a fraction of `T_bar`, in `(1, 2]` (Lemma 2: `T < 2 T_bar`).
     pub thrust_max_ratio: f64,
-    /// Positions beyond this magnitude [m] are clamped at the input (flagged).
+    /// Positions beyond this magnitude \[m\] are clamped at the input (flagged).
     pub max_position_m: f64,
     /// Gyro readings beyond this magnitude [rad/s] are clamped at the input (flagged).
     pub max_body_rate_rad_s: f64,
@@ -278,17 +278,17 @@ pub struct ReferenceConfig {
     pub kappa_m2_s: f64,
     /// Rest threshold on the structure speed `v_rest` [m/s].
     pub v_rest_m_s: f64,
-    /// Largest penetration `delta_max` [m].
+    /// Largest penetration `delta_max` \[m\].
     pub delta_max_m: f64,
-    /// Door: yaw tolerance before the forward update [deg].
+    /// Door: yaw tolerance before the forward update \[deg\].
     pub yaw_tol_deg: f64,
     /// Whether `p_s_hat` follows the surface while the structure moves.
     pub follow_surface_while_moving: bool,
     /// Approach speed of the end-effector reference [m/s].
     pub approach_speed_m_s: f64,
-    /// Contact is declared when the end-effector is this close to the surface [m].
+    /// Contact is declared when the end-effector is this close to the surface \[m\].
     pub contact_tolerance_m: f64,
-    /// Time constant of the structure-velocity filter [s].
+    /// Time constant of the structure-velocity filter \[s\].
     pub structure_speed_filter_eps_s: f64,
 }
 
@@ -318,9 +318,9 @@ impl Default for ReferenceConfig {
     serde(deny_unknown_fields, default)
 )]
 pub struct ControllerConfig {
-    /// Period of the position loop (horizontal DOB, altitude DOB, reference generator) [s].
+    /// Period of the position loop (horizontal DOB, altitude DOB, reference generator) \[s\].
     pub position_period_s: f64,
-    /// Period of the attitude loop (attitude DOB, P-PID, allocation) [s].
+    /// Period of the attitude loop (attitude DOB, P-PID, allocation) \[s\].
     pub attitude_period_s: f64,
     /// Horizontal PD of `Phi_0`.
     pub horizontal: PdConfig,
@@ -336,7 +336,7 @@ pub struct ControllerConfig {
     pub limits: LimitsConfig,
     /// Reference generator.
     pub reference: ReferenceConfig,
-    /// Time constant of the CoM velocity filter [s].
+    /// Time constant of the CoM velocity filter \[s\].
     pub velocity_filter_eps_s: f64,
 }
 
@@ -365,15 +365,15 @@ impl Default for ControllerConfig {
     serde(deny_unknown_fields)
 )]
 pub struct RotorNominal {
-    /// Position along x_B [m].
+    /// Position along x_B \[m\].
     pub x_m: f64,
-    /// Position along y_B [m].
+    /// Position along y_B \[m\].
     pub y_m: f64,
-    /// Signed yaw coefficient [m]: this rotor's thrust `f` gives `yaw_m f` of torque about z_B.
+    /// Signed yaw coefficient \[m\]: this rotor's thrust `f` gives `yaw_m f` of torque about z_B.
     pub yaw_m: f64,
-    /// Smallest thrust [N].
+    /// Smallest thrust \[N\].
     pub thrust_min_n: f64,
-    /// Largest thrust [N].
+    /// Largest thrust \[N\].
     pub thrust_max_n: f64,
 }
 
@@ -385,7 +385,7 @@ pub struct RotorNominal {
     serde(deny_unknown_fields)
 )]
 pub struct VehicleNominal {
-    /// Total mass of the aerial manipulator `m_c` [kg].
+    /// Total mass of the aerial manipulator `m_c` \[kg\].
     pub mass_kg: f64,
     /// Diagonal of the multirotor's inertia `J_B` [kg m^2].
     pub inertia_kg_m2: [f64; 3],
@@ -414,7 +414,7 @@ impl VehicleNominal {
         }
     }
 
-    /// Nominal hover thrust `T_bar = m_c g` [N].
+    /// Nominal hover thrust `T_bar = m_c g` \[N\].
     pub fn hover_thrust_n(&self) -> f64 {
         self.mass_kg * GRAVITY_M_S2
     }
@@ -435,11 +435,11 @@ pub struct ControllerParams {
     pub nominal: VehicleNominal,
     /// The variant.
     pub variant: Variant,
-    /// `T_bar = m_c g` [N].
+    /// `T_bar = m_c g` \[N\].
     pub hover_thrust_n: f64,
-    /// Thrust range `[T_min, T_max]` [N].
+    /// Thrust range `[T_min, T_max]` \[N\].
     pub thrust_range_n: [f64; 2],
-    /// Tilt limit [rad].
+    /// Tilt limit \[rad\].
     pub tilt_limit_rad: f64,
     /// `sin(tilt_limit_rad)`: the bound on `|Phi|`.
     pub sin_tilt_limit: f64,

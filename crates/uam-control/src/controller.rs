@@ -18,10 +18,8 @@ use crate::config::{ControllerParams, Variant};
 use crate::dob_fully_actuated::{
     AltitudeDob, AttitudeDob, ChannelCorrection, NominalAttitudeModel,
 };
-use crate::dob_horizontal::HorizontalDob;
-use crate::math::{
-    EulerTrig, Quat, Vec3, all_finite, asin_clamped, clamp_abs, norm2, sqrt, wrap_angle,
-};
+use crate::dob_horizontal::{HorizontalDob, tilt_reference};
+use crate::math::{EulerTrig, Quat, Vec3, all_finite, clamp_abs, wrap_angle};
 use crate::position::{
     CascadedPid, MIN_THRUST_PROJECTION, altitude_pd, horizontal_pd_acceleration,
     phi_from_acceleration_sc, thrust_for_vertical_acceleration,
@@ -33,9 +31,9 @@ use crate::velocity_estimator::VelocityEstimator;
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfaceMeasurement {
-    /// Target contact point on the structure's face [m] in W.
+    /// Target contact point on the structure's face \[m\] in W.
     pub p_s_W: Vec3,
-    /// Yaw of the face's inward normal [rad]: the direction to push and the yaw the vehicle must take.
+    /// Yaw of the face's inward normal \[rad\]: the direction to push and the yaw the vehicle must take.
     pub yaw_s_rad: f64,
 }
 
@@ -43,13 +41,13 @@ pub struct SurfaceMeasurement {
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PositionMeasurement {
-    /// Measurement time [s] (for logs; the loop uses its fixed period).
+    /// Measurement time \[s\] (for logs; the loop uses its fixed period).
     pub t_s: f64,
-    /// Whole-system CoM [m] in W (motion capture + encoders through the nominal kinematics).
+    /// Whole-system CoM \[m\] in W (motion capture + encoders through the nominal kinematics).
     pub p_c_W: Vec3,
-    /// End-effector pad centre [m] in W.
+    /// End-effector pad centre \[m\] in W.
     pub p_e_W: Vec3,
-    /// Euler angles `[roll, pitch, yaw]` [rad] from motion capture.
+    /// Euler angles `[roll, pitch, yaw]` \[rad\] from motion capture.
     pub euler_rad: Vec3,
     /// The contact surface, if a structure is tracked.
     pub surface: Option<SurfaceMeasurement>,
@@ -59,11 +57,11 @@ pub struct PositionMeasurement {
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttitudeMeasurement {
-    /// Euler angles `[roll, pitch, yaw]` [rad] from the attitude estimate.
+    /// Euler angles `[roll, pitch, yaw]` \[rad\] from the attitude estimate.
     pub euler_rad: Vec3,
     /// Gyro body rates [rad/s] in B.
     pub omega_B_rad_s: Vec3,
-    /// Joint encoder angles [rad] (logged; the arm references do not need them).
+    /// Joint encoder angles \[rad\] (logged; the arm references do not need them).
     pub joint_rad: [f64; 2],
 }
 
@@ -73,13 +71,13 @@ pub struct AttitudeMeasurement {
 pub struct PositionInternals {
     /// Reference-generator phase.
     pub phase: Phase,
-    /// Penetration `delta` [m].
+    /// Penetration `delta` \[m\].
     pub delta_m: f64,
-    /// End-effector reference `p_e,r` [m] in W.
+    /// End-effector reference `p_e,r` \[m\] in W.
     pub p_e_r_W: Vec3,
-    /// Horizontal CoM reference `q_u,r` [m].
+    /// Horizontal CoM reference `q_u,r` \[m\].
     pub q_u_r_m: [f64; 2],
-    /// CoM altitude reference [m].
+    /// CoM altitude reference \[m\].
     pub z_r_m: f64,
     /// Estimated CoM velocity [m/s] in W.
     pub v_c_W_m_s: Vec3,
@@ -97,7 +95,7 @@ pub struct PositionInternals {
     pub u_u_saturated: [bool; 2],
     /// The tilt limit shaped the attitude reference.
     pub tilt_limited: bool,
-    /// Nominal thrust `T_0` [N].
+    /// Nominal thrust `T_0` \[N\].
     pub thrust_0_n: f64,
     /// Altitude DOB `u_f,1` (Lambda-scaled) (0 without it).
     pub u_z: f64,
@@ -124,11 +122,11 @@ pub struct PositionInternals {
 /// Output of the position loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PositionOutput {
-    /// Attitude reference `[roll, pitch, yaw]` [rad].
+    /// Attitude reference `[roll, pitch, yaw]` \[rad\].
     pub attitude_ref_rad: Vec3,
-    /// Collective thrust `T` [N].
+    /// Collective thrust `T` \[N\].
     pub thrust_n: f64,
-    /// Arm joint references `[-roll, -pitch]` [rad] (from the measured attitude).
+    /// Arm joint references `[-roll, -pitch]` \[rad\] (from the measured attitude).
     pub joint_ref_rad: [f64; 2],
     /// Internals.
     pub internals: PositionInternals,
@@ -167,9 +165,9 @@ pub struct AttitudeInternals {
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeOutput {
-    /// Rotor thrusts [N], within their limits.
+    /// Rotor thrusts \[N\], within their limits.
     pub rotor_thrust_n: [f64; 4],
-    /// Arm joint references `[-roll, -pitch]` [rad].
+    /// Arm joint references `[-roll, -pitch]` \[rad\].
     pub joint_ref_rad: [f64; 2],
     /// Body torque commanded to the allocation [N m].
     pub tau_B_nm: Vec3,
@@ -335,27 +333,10 @@ impl Controller {
         };
         it.phi_r = phi_r;
 
-        // Tilt limit: |Phi| = sin(tilt); scale Phi_r keeping its direction.
-        let s_max = p.sin_tilt_limit;
-        let n = norm2(&phi_r);
-        let phi_lim = if n > s_max {
-            it.tilt_limited = true;
-            [phi_r[0] * s_max / n, phi_r[1] * s_max / n]
-        } else if n.is_finite() {
-            phi_r
-        } else {
-            it.tilt_limited = true;
-            [0.0, 0.0]
-        };
-        // phi_x,r = asin(Phi_2), phi_y,r = asin(Phi_1 / c(phi_x,r)); |Phi| <= sin(tilt) keeps both
-        // within the tilt limit, and the sines/cosines follow without more trigonometry.
-        let s_roll = phi_lim[1].clamp(-s_max, s_max);
-        let c_roll = sqrt(1.0 - s_roll * s_roll);
-        let s_pitch = (phi_lim[0] / c_roll).clamp(-s_max, s_max);
-        let c_pitch = sqrt(1.0 - s_pitch * s_pitch);
-        let roll_r = asin_clamped(s_roll);
-        let pitch_r = asin_clamped(s_pitch);
-        let phi_applied = [c_roll * s_pitch, s_roll];
+        let tr = tilt_reference(phi_r, p.sin_tilt_limit);
+        it.tilt_limited = tr.limited;
+        let (roll_r, pitch_r) = (tr.roll_rad, tr.pitch_rad);
+        let phi_applied = tr.phi_applied;
         it.phi_applied = phi_applied;
         if p.variant.has_horizontal_dob() {
             self.dob_u.commit_sc(&p.dob_u, phi_applied, s_yaw, c_yaw);
@@ -379,7 +360,8 @@ impl Controller {
 
         let yaw_r = yaw_reference(r.yaw_r_rad);
         let (s_yr, c_yr) = libm::sincos(yaw_r);
-        self.q_ref = EulerTrig { s: [s_roll, s_pitch, s_yr], c: [c_roll, c_pitch, c_yr] }.quat();
+        self.q_ref =
+            EulerTrig { s: [tr.sin[0], tr.sin[1], s_yr], c: [tr.cos[0], tr.cos[1], c_yr] }.quat();
         let out = PositionOutput {
             attitude_ref_rad: [roll_r, pitch_r, yaw_r],
             thrust_n: t_cmd,

@@ -97,7 +97,7 @@ pub struct AltitudeDob {
 pub struct AltitudeDobParams {
     /// The channel (`Lambda_1 = sqrt(m_c)`).
     pub channel: FullyActuatedChannelParams,
-    /// Total mass `m_c` [kg].
+    /// Total mass `m_c` \[kg\].
     pub mass_kg: f64,
     /// Gravity [m/s^2].
     pub gravity_m_s2: f64,
@@ -109,8 +109,8 @@ impl AltitudeDob {
         Self { channel: FullyActuatedChannel::new() }
     }
 
-    /// `u_f,1` from the measured height `z_m` [m]; `thrust_projection = c(phi_x) c(phi_y)` (> 0).
-    /// Returns the correction and the thrust increment `(Lambda_1 G_f_bar,1)^-1 Pi(u)` [N].
+    /// `u_f,1` from the measured height `z_m` \[m\]; `thrust_projection = c(phi_x) c(phi_y)` (> 0).
+    /// Returns the correction and the thrust increment `(Lambda_1 G_f_bar,1)^-1 Pi(u)` \[N\].
     pub fn update(
         &mut self,
         p: &AltitudeDobParams,
@@ -128,7 +128,7 @@ impl AltitudeDob {
         (c, c.pi_u / lg)
     }
 
-    /// Advances the command filter with the thrust actually commanded [N].
+    /// Advances the command filter with the thrust actually commanded \[N\].
     pub fn commit(&mut self, p: &AltitudeDobParams, thrust_n: f64, thrust_projection: f64) {
         let lg = p.channel.lambda * thrust_projection / p.mass_kg;
         self.channel.commit(&p.channel, lg * thrust_n);

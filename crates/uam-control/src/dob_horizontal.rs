@@ -15,7 +15,7 @@
 //! actually applied after the tilt limit, `Phi_2 = G_u_bar Phi_applied` (equal to eq. (8) whenever the
 //! tilt limit is inactive), which keeps the observer consistent and free of wind-up when it is.
 
-use crate::math::psi_times_sc;
+use crate::math::{asin_clamped, norm2, psi_times_sc, sqrt};
 use crate::q_filter::{QFilter, QFilterParams};
 use crate::saturation::SmoothSaturation;
 
@@ -62,7 +62,7 @@ impl HorizontalDob {
         *self = Self::new();
     }
 
-    /// One tick: filters the measured CoM position `q_u_m` [m], and returns `Phi_r` for the outer-loop
+    /// One tick: filters the measured CoM position `q_u_m` \[m\], and returns `Phi_r` for the outer-loop
     /// command `phi_0` and the measured yaw `yaw_rad`. Call [`HorizontalDob::commit`] afterwards with the
     /// command actually applied.
     pub fn update(
@@ -129,5 +129,52 @@ impl HorizontalDob {
         for i in 0..2 {
             self.p[i].step_held(&p.filter, p.g_bar_m_s2 * a[i]);
         }
+    }
+}
+
+/// Roll/pitch references extracted from `Phi_r` with the tilt limit.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TiltReference {
+    /// Roll reference `phi_x,r` [rad].
+    pub roll_rad: f64,
+    /// Pitch reference `phi_y,r` [rad].
+    pub pitch_rad: f64,
+    /// `[sin roll, sin pitch]` of the references.
+    pub sin: [f64; 2],
+    /// `[cos roll, cos pitch]`.
+    pub cos: [f64; 2],
+    /// `Phi = [c(phi_x,r) s(phi_y,r); s(phi_x,r)]` of the returned angles (what is applied).
+    pub phi_applied: [f64; 2],
+    /// Whether the tilt limit (or a non-finite `Phi_r`) changed `Phi_r`.
+    pub limited: bool,
+}
+
+/// `phi_x,r = asin(Phi_r,2)`, `phi_y,r = asin(Phi_r,1 / c(phi_x,r))` (CONTROL.md), with the tilt limit
+/// applied on `|Phi| = sin(tilt)` (the horizontal part of the thrust direction): `Phi_r` longer than
+/// `sin_tilt_limit` is scaled back keeping its direction, so the push direction is kept and both angles
+/// (and the total tilt `acos(c(phi_x) c(phi_y))`) stay within the limit. A non-finite `Phi_r` gives level.
+pub fn tilt_reference(phi_r: [f64; 2], sin_tilt_limit: f64) -> TiltReference {
+    let s_max = sin_tilt_limit;
+    let n = norm2(&phi_r);
+    let (phi, limited) = if n > s_max {
+        ([phi_r[0] * s_max / n, phi_r[1] * s_max / n], true)
+    } else if n.is_finite() {
+        (phi_r, false)
+    } else {
+        ([0.0, 0.0], true)
+    };
+    // |Phi| <= sin(tilt) keeps both angles within the limit; sines and cosines follow without more
+    // trigonometry.
+    let s_roll = phi[1].clamp(-s_max, s_max);
+    let c_roll = sqrt(1.0 - s_roll * s_roll);
+    let s_pitch = (phi[0] / c_roll).clamp(-s_max, s_max);
+    let c_pitch = sqrt(1.0 - s_pitch * s_pitch);
+    TiltReference {
+        roll_rad: asin_clamped(s_roll),
+        pitch_rad: asin_clamped(s_pitch),
+        sin: [s_roll, s_pitch],
+        cos: [c_roll, c_pitch],
+        phi_applied: [c_roll * s_pitch, s_roll],
+        limited,
     }
 }

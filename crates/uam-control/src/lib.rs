@@ -39,6 +39,8 @@
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
+// `!(x > 0.0)` is the deliberate NaN-rejecting form of every validation and guard in this crate.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod allocation;
 pub mod arm;

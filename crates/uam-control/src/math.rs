@@ -53,7 +53,7 @@ pub fn asin_clamped(x: f64) -> f64 {
     libm::asin(x.clamp(-1.0, 1.0))
 }
 
-/// Wraps an angle into `[-pi, pi]` [rad]. Non-finite input gives 0.
+/// Wraps an angle into `[-pi, pi]` \[rad\]. Non-finite input gives 0.
 #[inline]
 pub fn wrap_angle(a_rad: f64) -> f64 {
     if abs(a_rad) <= core::f64::consts::PI {
@@ -75,7 +75,7 @@ pub struct EulerTrig {
 }
 
 impl EulerTrig {
-    /// From the angles [rad].
+    /// From the angles \[rad\].
     #[inline]
     pub fn new(e_rad: &Vec3) -> Self {
         let (s0, c0) = libm::sincos(e_rad[0]);
@@ -149,7 +149,7 @@ pub fn clamp_abs<const N: usize>(v: &mut [f64; N], limit: f64) -> bool {
     clamped
 }
 
-/// Unit quaternion of the ZYX Euler angles `[roll, pitch, yaw]` [rad]: `q = qz(yaw) qy(pitch) qx(roll)`.
+/// Unit quaternion of the ZYX Euler angles `[roll, pitch, yaw]` \[rad\]: `q = qz(yaw) qy(pitch) qx(roll)`.
 pub fn quat_from_euler(e_rad: &Vec3) -> Quat {
     let (sr, cr) = (sin(0.5 * e_rad[0]), cos(0.5 * e_rad[0]));
     let (sp, cp) = (sin(0.5 * e_rad[1]), cos(0.5 * e_rad[1]));
@@ -162,7 +162,7 @@ pub fn quat_from_euler(e_rad: &Vec3) -> Quat {
     ]
 }
 
-/// ZYX Euler angles `[roll, pitch, yaw]` [rad] of a unit quaternion (normalized first; the zero
+/// ZYX Euler angles `[roll, pitch, yaw]` \[rad\] of a unit quaternion (normalized first; the zero
 /// quaternion gives zero angles).
 pub fn euler_from_quat(q: &Quat) -> Vec3 {
     let n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
@@ -261,8 +261,12 @@ mod tests {
             assert!((back[i] - e[i]).abs() < 1e-12);
         }
         // The half-angle quaternion from full-angle trig equals the direct one, small to +-pi angles.
-        for e in [[0.3, -0.7, 2.5], [1e-9, -2e-9, 3.1], [3.14159, -1.5, -3.14159], [-2.9, 0.0, 0.0]]
-        {
+        for e in [
+            [0.3, -0.7, 2.5],
+            [1e-9, -2e-9, 3.1],
+            [core::f64::consts::PI - 1e-6, -1.5, 1e-6 - core::f64::consts::PI],
+            [-2.9, 0.0, 0.0],
+        ] {
             let a = quat_from_euler(&e);
             let b = EulerTrig::new(&e).quat();
             let d: f64 = (0..4).map(|i| a[i] * b[i]).sum();

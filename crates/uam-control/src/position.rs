@@ -22,7 +22,7 @@ pub struct PdGains {
     pub kd_per_s: f64,
 }
 
-/// `Phi_0` for position error `q_r - q` [m] and velocity `v` [m/s] (reference at rest), measured yaw.
+/// `Phi_0` for position error `q_r - q` \[m\] and velocity `v` [m/s] (reference at rest), measured yaw.
 /// `g_bar_m_s2 = T_bar / m_c`. Returns `(Phi_0, commanded acceleration [m/s^2])`.
 pub fn horizontal_pd(
     gains: &PdGains,
@@ -69,7 +69,7 @@ pub fn phi_from_acceleration_sc(
     [p[0] / g_bar_m_s2, p[1] / g_bar_m_s2]
 }
 
-/// Thrust [N] giving vertical acceleration `a_z` [m/s^2] on the nominal model: `m_c (g + a_z) / (c c)`,
+/// Thrust \[N\] giving vertical acceleration `a_z` [m/s^2] on the nominal model: `m_c (g + a_z) / (c c)`,
 /// with the projection kept at least [`MIN_THRUST_PROJECTION`].
 #[inline]
 pub fn thrust_for_vertical_acceleration(
@@ -80,7 +80,7 @@ pub fn thrust_for_vertical_acceleration(
     mass_kg * (GRAVITY_M_S2 + a_z_m_s2) / thrust_projection.max(MIN_THRUST_PROJECTION)
 }
 
-/// Altitude PD: `T_0` [N] for height error `z_r - z` [m], vertical velocity `v_z` [m/s].
+/// Altitude PD: `T_0` \[N\] for height error `z_r - z` \[m\], vertical velocity `v_z` [m/s].
 pub fn altitude_pd(
     gains: &PdGains,
     mass_kg: f64,
@@ -130,7 +130,7 @@ impl CascadedPid {
     }
 
     /// One tick of period `dt_s`: returns the acceleration command [m/s^2] from the position error
-    /// `p_r - p` [m], velocity `v` [m/s] and acceleration `a` [m/s^2] estimates. Each integral is
+    /// `p_r - p` \[m\], velocity `v` [m/s] and acceleration `a` [m/s^2] estimates. Each integral is
     /// clamped to `+-integral_limit_m_s2` (anti-wind-up).
     pub fn update(
         &mut self,

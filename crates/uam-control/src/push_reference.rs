@@ -79,32 +79,32 @@ pub struct ReferenceParams {
     pub kappa_m2_s: f64,
     /// Structure speed below which it is at rest `v_rest` [m/s].
     pub v_rest_m_s: f64,
-    /// Largest penetration `delta_max` [m].
+    /// Largest penetration `delta_max` \[m\].
     pub delta_max_m: f64,
-    /// Door only: yaw tolerance of line 2a [rad].
+    /// Door only: yaw tolerance of line 2a \[rad\].
     pub yaw_tol_rad: f64,
     /// Whether `p_s_hat`, `n_s` follow the surface while it moves (`true`) or hold the last rest pose.
     pub follow_surface_while_moving: bool,
     /// Approach speed of the end-effector reference [m/s].
     pub approach_speed_m_s: f64,
-    /// Distance of the end-effector to the surface below which contact is declared [m].
+    /// Distance of the end-effector to the surface below which contact is declared \[m\].
     pub contact_tolerance_m: f64,
     /// Filter for the structure velocity (`eps` = `structure_speed_filter_eps_s`, position period).
     pub speed_filter: QFilterParams,
-    /// The loop period `h` [s].
+    /// The loop period `h` \[s\].
     pub period_s: f64,
 }
 
 /// Inputs of the generator on one tick (measurements only).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceInput {
-    /// Target contact point on the surface [m] in W and yaw of its inward normal [rad], if measured.
+    /// Target contact point on the surface \[m\] in W and yaw of its inward normal \[rad\], if measured.
     pub surface: Option<(Vec3, f64)>,
-    /// Measured end-effector pad centre [m] in W.
+    /// Measured end-effector pad centre \[m\] in W.
     pub p_e_w: Vec3,
-    /// Measured whole-system CoM [m] in W.
+    /// Measured whole-system CoM \[m\] in W.
     pub p_c_w: Vec3,
-    /// Measured vehicle yaw [rad].
+    /// Measured vehicle yaw \[rad\].
     pub yaw_rad: f64,
 }
 
@@ -113,15 +113,15 @@ pub struct ReferenceInput {
 pub struct ReferenceOutput {
     /// Phase after this tick.
     pub phase: Phase,
-    /// Penetration `delta` [m] (0 outside `Push`).
+    /// Penetration `delta` \[m\] (0 outside `Push`).
     pub delta_m: f64,
-    /// End-effector reference `p_e,r` [m] in W (in `Hover`, the held CoM position plus the current offset).
+    /// End-effector reference `p_e,r` \[m\] in W (in `Hover`, the held CoM position plus the current offset).
     pub p_e_r_w: Vec3,
-    /// Horizontal CoM reference `q_u,r` [m].
+    /// Horizontal CoM reference `q_u,r` \[m\].
     pub q_u_r_m: [f64; 2],
-    /// CoM altitude reference [m].
+    /// CoM altitude reference \[m\].
     pub z_r_m: f64,
-    /// Yaw reference [rad].
+    /// Yaw reference \[rad\].
     pub yaw_r_rad: f64,
     /// Estimated horizontal structure velocity [m/s].
     pub structure_velocity_m_s: [f64; 2],

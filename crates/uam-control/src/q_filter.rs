@@ -32,7 +32,7 @@ pub struct QFilterParams {
 }
 
 impl QFilterParams {
-    /// Discretizes `Q(s)` with coefficients `a0, a1`, time constant `eps_s` [s] at period `period_s` [s].
+    /// Discretizes `Q(s)` with coefficients `a0, a1`, time constant `eps_s` \[s\] at period `period_s` \[s\].
     /// Requires all four positive and finite and `a0 / a1^2 < 1/2` (Lemma 3's circle criterion).
     pub fn new(a0: f64, a1: f64, eps_s: f64, period_s: f64) -> Result<Self, ParamError> {
         positive("q_filter.a0", a0)?;
@@ -86,11 +86,11 @@ impl QFilterParams {
     pub fn a1(&self) -> f64 {
         self.a1
     }
-    /// Filter time constant `eps` [s].
+    /// Filter time constant `eps` \[s\].
     pub fn eps_s(&self) -> f64 {
         self.eps_s
     }
-    /// Discretization period `h` [s].
+    /// Discretization period `h` \[s\].
     pub fn period_s(&self) -> f64 {
         self.period_s
     }

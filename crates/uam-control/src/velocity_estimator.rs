@@ -30,7 +30,7 @@ impl<const N: usize> VelocityEstimator<N> {
         self.initialized
     }
 
-    /// Feeds the position sample `p` [m]; returns `(velocity [m/s], acceleration [m/s^2])` estimates.
+    /// Feeds the position sample `p` \[m\]; returns `(velocity [m/s], acceleration [m/s^2])` estimates.
     pub fn update(&mut self, params: &QFilterParams, p: &[f64; N]) -> ([f64; N], [f64; N]) {
         if !self.initialized {
             for i in 0..N {

@@ -11,7 +11,6 @@ use uam_control::velocity_estimator::VelocityEstimator;
 const H: f64 = 0.01; // position-loop period [s]
 const SUBSTEPS: usize = 10; // plant RK4 steps per control period
 const T_END: f64 = 12.0;
-const MASS: f64 = 2.7;
 const YAW: f64 = 0.6;
 const GAINS: PdGains = PdGains { kp_per_s2: 4.0, kd_per_s: 4.0 };
 

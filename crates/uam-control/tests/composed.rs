@@ -1,0 +1,147 @@
+//! The tilt-reference extraction, the `pid` baseline, variant switches, arm references and determinism
+//! of the composed controller.
+
+use proptest::prelude::*;
+use uam_control::dob_horizontal::tilt_reference;
+use uam_control::position::{CascadedPid, CascadedPidGains};
+use uam_control::q_filter::QFilterParams;
+use uam_control::velocity_estimator::VelocityEstimator;
+use uam_control::{
+    AttitudeMeasurement, Controller, ControllerConfig, ControllerParams, PositionMeasurement,
+    SurfaceMeasurement, Variant, VehicleNominal,
+};
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(20_000))]
+
+    /// Within the limit, the extracted angles reproduce Phi_r exactly (Phi = [c(r) s(p); s(r)]);
+    /// beyond it, Phi keeps its direction with |Phi| = sin(tilt); both angles and the total tilt
+    /// stay within the limit.
+    #[test]
+    fn tilt_extraction_inverts_phi_and_limits_tilt(p0 in -2.0f64..2.0, p1 in -2.0f64..2.0, deg in 5.0f64..60.0) {
+        let s_max = deg.to_radians().sin();
+        let t = tilt_reference([p0, p1], s_max);
+        let n = (p0 * p0 + p1 * p1).sqrt();
+        let expect = if n > s_max { [p0 * s_max / n, p1 * s_max / n] } else { [p0, p1] };
+        prop_assert_eq!(t.limited, n > s_max);
+        let (r, p) = (t.roll_rad, t.pitch_rad);
+        prop_assert!((r.cos() * p.sin() - expect[0]).abs() < 1e-12 && (r.sin() - expect[1]).abs() < 1e-12);
+        prop_assert!((t.phi_applied[0] - expect[0]).abs() < 1e-12 && (t.phi_applied[1] - expect[1]).abs() < 1e-12);
+        let lim = deg.to_radians() + 1e-12;
+        prop_assert!(r.abs() <= lim && p.abs() <= lim && (r.cos() * p.cos()).acos() <= lim + 1e-9);
+    }
+}
+
+/// GIVEN a double integrator with a constant disturbance, WHEN the PX4-style cascade runs, THEN its
+/// integral removes the steady-state error (a PD would keep d / kp), and the speed limit holds.
+#[test]
+fn pid_baseline_rejects_constant_disturbance_with_speed_limit() {
+    let g = CascadedPidGains {
+        pos_kp_per_s: [1.0, 1.0, 1.5],
+        vel_kp_per_s: [2.5, 2.5, 5.0],
+        vel_ki_per_s2: [1.0, 1.0, 2.0],
+        vel_kd: [0.0; 3],
+        max_speed_xy_m_s: 0.5,
+        max_speed_z_m_s: 0.7,
+        integral_limit_m_s2: 9.0,
+    };
+    let h = 0.01;
+    let vf = QFilterParams::new(1.0, 2.0, 0.02, h).unwrap();
+    let mut est = VelocityEstimator::<3>::new();
+    let mut pid = CascadedPid::new();
+    let (mut p, mut v) = ([0.0f64; 3], [0.0f64; 3]);
+    let d = [-2.0, 1.0, -3.0];
+    let goal = [3.0, -2.0, 1.0];
+    let mut max_xy_speed: f64 = 0.0;
+    for _ in 0..3000 {
+        let (v_hat, a_hat) = est.update(&vf, &p);
+        let a = pid.update(&g, h, goal, p, v_hat, a_hat);
+        for _ in 0..10 {
+            for i in 0..3 {
+                v[i] += 0.001 * (a[i] + d[i]);
+                p[i] += 0.001 * v[i];
+            }
+        }
+        max_xy_speed = max_xy_speed.max((v[0] * v[0] + v[1] * v[1]).sqrt());
+    }
+    for i in 0..3 {
+        assert!((p[i] - goal[i]).abs() < 1e-3, "axis {i}: {} vs {}", p[i], goal[i]);
+        assert!((pid.integral_m_s2()[i] + d[i]).abs() < 1e-3, "integral learns -d");
+    }
+    assert!(max_xy_speed < 0.5 * 1.3, "speed limit (with velocity-loop overshoot): {max_xy_speed}");
+}
+
+fn measurement(k: usize) -> (PositionMeasurement, AttitudeMeasurement) {
+    let t = k as f64 * 0.01;
+    let e = [0.02 * (3.0 * t).sin(), 0.1 + 0.05 * (2.0 * t).cos(), 0.3];
+    (
+        PositionMeasurement {
+            t_s: t,
+            p_c_W: [0.1 * t, 0.01 * t.sin(), 1.0],
+            p_e_W: [0.1 * t + 0.45, 0.0, 0.95],
+            euler_rad: e,
+            surface: Some(SurfaceMeasurement {
+                p_s_W: [1.0 + 0.01 * t, 0.0, 0.95],
+                yaw_s_rad: 0.05,
+            }),
+        },
+        AttitudeMeasurement {
+            euler_rad: e,
+            omega_B_rad_s: [0.1, -0.05, 0.01],
+            joint_rad: [-e[0], -e[1]],
+        },
+    )
+}
+
+/// Same inputs, same outputs, bit for bit (two controllers, and one controller after `reset`).
+#[test]
+fn deterministic_and_reset_restores_the_initial_state() {
+    let params =
+        ControllerParams::new(ControllerConfig::default(), VehicleNominal::s500(), Variant::Dob)
+            .unwrap();
+    let mut a = Controller::new(params);
+    let mut b = Controller::new(params);
+    let mut trace = Vec::new();
+    for k in 0..1000 {
+        let (pm, am) = measurement(k);
+        let (pa, pb) = (a.position_tick(&pm), b.position_tick(&pm));
+        assert_eq!(pa, pb);
+        let (aa, ab) = (a.attitude_tick(&am), b.attitude_tick(&am));
+        assert_eq!(aa, ab);
+        trace.push((pa.thrust_n.to_bits(), aa.rotor_thrust_n.map(f64::to_bits)));
+    }
+    a.reset();
+    for (k, t) in trace.iter().enumerate() {
+        let (pm, am) = measurement(k);
+        let p = a.position_tick(&pm);
+        let at = a.attitude_tick(&am);
+        assert_eq!((p.thrust_n.to_bits(), at.rotor_thrust_n.map(f64::to_bits)), *t);
+    }
+}
+
+/// The variants switch the observers as CONTROL.md says, and the arm references are -[roll, pitch].
+#[test]
+fn variants_switch_the_observers_and_arm_follows_attitude() {
+    for v in Variant::ALL {
+        let params =
+            ControllerParams::new(ControllerConfig::default(), VehicleNominal::s500(), v).unwrap();
+        let mut c = Controller::new(params);
+        let (mut any_u, mut any_z, mut any_f, mut any_i) = (false, false, false, false);
+        for k in 0..300 {
+            let (pm, am) = measurement(k);
+            let p = c.position_tick(&pm);
+            let a = c.attitude_tick(&am);
+            assert_eq!(p.joint_ref_rad, [-pm.euler_rad[0], -pm.euler_rad[1]]);
+            assert_eq!(a.joint_ref_rad, [-am.euler_rad[0], -am.euler_rad[1]]);
+            assert!((p.attitude_ref_rad[2] - 0.05).abs() < 1e-15, "yaw reference = surface yaw");
+            any_u |= p.internals.u_u_m_s2 != [0.0; 2];
+            any_z |= p.internals.u_z != 0.0;
+            any_f |= a.internals.u_f != [0.0; 3];
+            any_i |= p.internals.pid_integral_m_s2 != [0.0; 3];
+        }
+        assert_eq!(any_u, v == Variant::Dob, "{v}: horizontal DOB");
+        assert_eq!(any_z, matches!(v, Variant::Dob | Variant::DobF), "{v}: altitude DOB");
+        assert_eq!(any_f, matches!(v, Variant::Dob | Variant::DobF), "{v}: attitude DOB");
+        assert_eq!(any_i, v == Variant::Pid, "{v}: pid integral");
+    }
+}

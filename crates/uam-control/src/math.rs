@@ -87,11 +87,16 @@ impl EulerTrig {
     /// The unit quaternion `qz(yaw) qy(pitch) qx(roll)` from the full-angle sines and cosines
     /// (half angles by the half-angle formulas, assuming angles in `[-pi, pi]`).
     pub fn quat(&self) -> Quat {
+        // The half angle's cosine (>= 0) or sine from the better-conditioned of (1 + c) and (1 - c),
+        // the other from sin a = 2 sin(a/2) cos(a/2): accurate to rounding for every angle.
         let half = |s: f64, c: f64| -> (f64, f64) {
-            let ch = sqrt((0.5 * (1.0 + c)).max(0.0));
-            let sh =
-                if ch > 0.5 { 0.5 * s / ch } else { sqrt((0.5 * (1.0 - c)).max(0.0)).copysign(s) };
-            (sh, ch)
+            if c > -0.5 {
+                let ch = sqrt(0.5 * (1.0 + c));
+                (0.5 * s / ch, ch)
+            } else {
+                let sh = sqrt(0.5 * (1.0 - c)).copysign(s);
+                (sh, 0.5 * s / sh)
+            }
         };
         let (sr, cr) = half(self.s[0], self.c[0]);
         let (sp, cp) = half(self.s[1], self.c[1]);

@@ -36,8 +36,6 @@ pub struct Data {
     pub(crate) composite: [Inertia; MAX_BODIES],
     /// Last mass matrix.
     pub(crate) mass_matrix: MassMatrix,
-    /// Cholesky factor scratch.
-    pub(crate) chol: MassMatrix,
 }
 
 impl Default for Data {
@@ -58,7 +56,6 @@ impl Data {
             f_ext: [Force::default(); MAX_BODIES],
             composite: [Inertia::default(); MAX_BODIES],
             mass_matrix: MassMatrix::zeros(),
-            chol: MassMatrix::zeros(),
         }
     }
     /// Pose of body `i` in W (`rot = R_WL`, `pos = p_WL`) after [`crate::forward_kinematics`].

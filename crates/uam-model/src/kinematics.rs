@@ -15,9 +15,20 @@ pub fn base_attitude(q: &ConfigVector) -> UnitQuaternion<f64> {
 /// Rotation about a unit axis by `angle_rad` (Rodrigues).
 #[inline]
 pub(crate) fn axis_rotation(axis: &Vector3<f64>, angle_rad: f64) -> Matrix3<f64> {
+    // R = c I + s [a]x + (1 - c) a a^T.
     let (s, c) = angle_rad.sin_cos();
-    let k = crate::spatial::skew(axis);
-    Matrix3::identity() + k * s + k * k * (1.0 - c)
+    let a = axis * (1.0 - c);
+    let mut r = axis * a.transpose();
+    r[(0, 0)] += c;
+    r[(1, 1)] += c;
+    r[(2, 2)] += c;
+    r[(0, 1)] -= s * axis.z;
+    r[(1, 0)] += s * axis.z;
+    r[(0, 2)] += s * axis.y;
+    r[(2, 0)] -= s * axis.y;
+    r[(1, 2)] -= s * axis.x;
+    r[(2, 1)] += s * axis.x;
+    r
 }
 
 /// Computes every body's pose in its parent and in W at `q` (into `data`).
@@ -150,4 +161,18 @@ pub fn end_effector_jacobian_W(robot: &RobotParams, data: &Data) -> SMatrix<f64,
     let ee = robot.end_effector();
     let x = &data.x_world[ee.link];
     point_jacobian_W(robot, data, ee.link, &(x.pos + x.rot * ee.offset_m))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_rotation_matches_nalgebra() {
+        let a = Vector3::new(0.3, -0.5, 0.8).normalize();
+        for t in [-2.5, -0.3, 0.0, 0.7, 3.0] {
+            let want = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(a), t);
+            assert!((axis_rotation(&a, t) - want.matrix()).norm() < 1e-15);
+        }
+    }
 }

@@ -12,6 +12,7 @@ pub mod plant;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod sweep;
 
 pub use error::{FieldError, LoadError};
 pub use log::{LogRow, RunLog};

@@ -1,0 +1,155 @@
+//! The per-run numbers that `uam compare` tables and `uam sweep` rows report, from a run's log and
+//! summary: tracking error, peak tilt, time until the structure moves, displacement, contact
+//! fraction, outcome and success, and (optionally) the Theorem-1 deviation.
+
+use super::spec::SuccessCriteria;
+use super::theorem1::{self, Tick};
+use crate::log::{PHASE_PUSH, RunLog};
+use crate::metrics::{MOVING_SPEED_MPS, Summary};
+use serde::Serialize;
+
+/// The numbers of one run. Angles in degrees (an edge of the program).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunMetrics {
+    /// `"completed"` or the reason the run ended early.
+    pub outcome: String,
+    /// Whether the run met the success criteria.
+    pub success: bool,
+    /// RMS over the run of the horizontal end-effector error `|p_e,r - p_e|` [m] (while pushing it
+    /// includes the penetration of the reference into the surface, by design of Algorithm 1).
+    pub tracking_rms_m: f64,
+    /// RMS while pushing of the end-effector error along the contact surface (sideways slip) [m].
+    pub lateral_rms_m: Option<f64>,
+    /// Largest tilt [deg].
+    pub max_tilt_deg: f64,
+    /// Largest pitch [deg].
+    pub peak_pitch_deg: f64,
+    /// From first contact until the structure first moves faster than `v_rest` [s].
+    pub time_to_move_s: Option<f64>,
+    /// Cart displacement at the end [m].
+    pub structure_displacement_m: Option<f64>,
+    /// Door angle at the end [deg].
+    pub door_angle_deg: Option<f64>,
+    /// Fraction of the pushing phase in contact.
+    pub contact_fraction: f64,
+    /// Largest contact force [N].
+    pub max_contact_force_n: f64,
+    /// `sup_t |q_u - q_u_bar|` against the nominal closed loop (7) [m], when asked for.
+    pub theorem1_deviation_m: Option<f64>,
+    /// Simulated time reached [s].
+    pub sim_time_s: f64,
+}
+
+/// Names of the metric columns, in the order of [`RunMetrics::numbers`].
+pub const METRIC_COLUMNS: [&str; 12] = [
+    "tracking_rms_m",
+    "lateral_rms_m",
+    "max_tilt_deg",
+    "peak_pitch_deg",
+    "time_to_move_s",
+    "structure_displacement_m",
+    "door_angle_deg",
+    "contact_fraction",
+    "max_contact_force_n",
+    "theorem1_deviation_m",
+    "sim_time_s",
+    "success",
+];
+
+impl RunMetrics {
+    /// The metrics in the order of [`METRIC_COLUMNS`] (`success` as 0 or 1).
+    pub fn numbers(&self) -> [Option<f64>; 12] {
+        [
+            Some(self.tracking_rms_m),
+            self.lateral_rms_m,
+            Some(self.max_tilt_deg),
+            Some(self.peak_pitch_deg),
+            self.time_to_move_s,
+            self.structure_displacement_m,
+            self.door_angle_deg,
+            Some(self.contact_fraction),
+            Some(self.max_contact_force_n),
+            self.theorem1_deviation_m,
+            Some(self.sim_time_s),
+            Some(if self.success { 1.0 } else { 0.0 }),
+        ]
+    }
+}
+
+/// Horizontal PD gains of the outer loop, for the nominal closed loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NominalLoop {
+    /// `K_p` [1/s^2].
+    pub kp_per_s2: f64,
+    /// `K_d` [1/s].
+    pub kd_per_s: f64,
+}
+
+/// Whether a run succeeded: it went the full duration, the tilt stayed below the limit, contact
+/// was kept, and the structure moved (cart displacement or door angle; a wall only needs contact).
+pub fn is_success(s: &Summary, c: &SuccessCriteria) -> bool {
+    let moved = match s.structure.as_str() {
+        "cart" => s.structure_displacement_m.is_some_and(|d| d >= c.min_displacement_m),
+        "door" => s.door_angle_deg.is_some_and(|a| a >= c.min_door_angle_deg),
+        _ => s.first_contact_s.is_some(),
+    };
+    s.outcome_detail.is_completed()
+        && s.max_tilt_deg < c.max_tilt_deg
+        && s.first_contact_s.is_some()
+        && s.contact_fraction >= c.min_contact_fraction
+        && moved
+}
+
+fn rms(it: impl Iterator<Item = f64>) -> Option<f64> {
+    let (n, s) = it.fold((0usize, 0.0), |(n, s), x| (n + 1, s + x * x));
+    (n > 0).then(|| (s / n as f64).sqrt())
+}
+
+/// The metrics of a run. `nominal`: score the Theorem-1 deviation with these gains.
+pub fn run_metrics(
+    log: &RunLog,
+    s: &Summary,
+    c: &SuccessCriteria,
+    nominal: Option<NominalLoop>,
+) -> RunMetrics {
+    let rows = &log.rows;
+    let tracking =
+        rms(rows.iter().map(|r| (r.pe_ref_x_m - r.pe_x_m).hypot(r.pe_ref_y_m - r.pe_y_m)));
+    // Tangent of the surface: normal along the yaw reference (the pad faces the surface squarely).
+    let lateral = rms(rows.iter().filter(|r| r.phase == PHASE_PUSH).map(|r| {
+        let (sn, cs) = r.yaw_ref_rad.sin_cos();
+        -(r.pe_ref_x_m - r.pe_x_m) * sn + (r.pe_ref_y_m - r.pe_y_m) * cs
+    }));
+    let time_to_move_s = s.first_contact_s.and_then(|t0| {
+        rows.iter()
+            .find(|r| r.t_s >= t0 && r.structure_speed_mps > MOVING_SPEED_MPS)
+            .map(|r| r.t_s - t0)
+    });
+    let theorem1_deviation_m = nominal.map(|g| {
+        let ticks: Vec<Tick> = rows
+            .iter()
+            .map(|r| Tick {
+                t_s: r.t_s,
+                // Algorithm 1, line 8: q_u,r = p_e,r - (p_e - p_c), horizontal.
+                q_ref_m: [r.pe_ref_x_m - r.pe_x_m + r.pc_x_m, r.pe_ref_y_m - r.pe_y_m + r.pc_y_m],
+                q_m: [r.pc_x_m, r.pc_y_m],
+            })
+            .collect();
+        theorem1::deviation(&ticks, g.kp_per_s2, g.kd_per_s, 0.0)
+    });
+    RunMetrics {
+        outcome: s.outcome.clone(),
+        success: is_success(s, c),
+        tracking_rms_m: tracking.unwrap_or(0.0),
+        lateral_rms_m: lateral,
+        max_tilt_deg: s.max_tilt_deg,
+        peak_pitch_deg: s.peak_pitch_deg,
+        time_to_move_s,
+        structure_displacement_m: s.structure_displacement_m,
+        door_angle_deg: s.door_angle_deg,
+        contact_fraction: s.contact_fraction,
+        max_contact_force_n: s.max_contact_force_n,
+        theorem1_deviation_m,
+        sim_time_s: s.sim_time_s,
+    }
+}

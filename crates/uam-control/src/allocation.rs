@@ -155,6 +155,17 @@ impl Mixer {
         let rp: [f64; 4] =
             core::array::from_fn(|i| self.m_inv[i][1] * tau[0] + self.m_inv[i][2] * tau[1]);
         let yw: [f64; 4] = core::array::from_fn(|i| self.m_inv[i][3] * tau[2]);
+        // Fast path: the exact solution already fits every rotor.
+        let exact: [f64; 4] = core::array::from_fn(|i| t_n * u[i] + rp[i] + yw[i]);
+        if (0..4).all(|i| exact[i] >= self.f_min_n[i] && exact[i] <= self.f_max_n[i]) {
+            return Allocation {
+                rotor_thrust_n: exact,
+                achieved: self.wrench(&exact),
+                roll_pitch_scale: 1.0,
+                yaw_scale: 1.0,
+                saturated: false,
+            };
+        }
         // 1. Largest s in [0, 1] such that some collective c fits all rotors:
         //    (f_min_i - s rp_i)/u_i <= c <= (f_max_j - s rp_j)/u_j for all i, j.
         let r: [f64; 4] = core::array::from_fn(|i| rp[i] / u[i]);

@@ -426,7 +426,9 @@ impl Default for VehicleNominal {
     }
 }
 
-/// Validated, read-only parameters of the whole controller.
+/// Validated parameters of the whole controller, built only by [`ControllerParams::new`]. The fields
+/// are public for reading (logs, reports); treat them as read-only, since changing one after
+/// validation bypasses the checks.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerParams {
     /// The configuration it was built from.

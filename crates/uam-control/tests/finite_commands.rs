@@ -1,6 +1,7 @@
 //! For any finite inputs (and non-finite ones), every command is finite, the tilt reference within its
 //! limit, the thrust within (0, 2 T_bar], and the rotor commands within their limits (property test,
-//! 100,000+ cases of multi-tick sequences, including extreme values).
+//! 100,000 cases of finite multi-tick sequences including extreme values, plus 20,000 with NaN and
+//! infinities).
 
 use proptest::prelude::*;
 use uam_control::{
@@ -117,7 +118,7 @@ fn check(variant: Variant, door: bool, ticks: &[Tick]) -> Result<(), TestCaseErr
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 30_000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 40_000, ..ProptestConfig::default() })]
 
     /// Sequences of 4 ticks of arbitrary finite inputs, every variant.
     #[test]

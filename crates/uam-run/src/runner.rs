@@ -129,9 +129,15 @@ pub fn nominal_vehicle(robot: &RobotParams) -> Result<VehicleNominal, FieldError
     })
 }
 
+/// A simulator parameter error as a scenario field error: the simulator names fields
+/// `cart.mass_kg` or `sensors.gyro.rate_hz`; the scenario's section is `section`.
 fn sim_param_error(section: &str, e: &uam_sim::contact::ParamError) -> FieldError {
-    let leaf = e.field.split_once('.').map_or(e.field, |(_, l)| l);
-    FieldError::new(format!("{section}.{leaf}"), format!("got {}", e.value), e.allowed)
+    let field = if e.field.starts_with(&format!("{section}.")) {
+        e.field.to_string()
+    } else {
+        format!("{section}.{}", e.field.split_once('.').map_or(e.field, |(_, l)| l))
+    };
+    FieldError::new(field, format!("got {}", e.value), e.allowed)
 }
 
 /// Deserializes a parameter struct whose fields all have defaults from an override table; errors
@@ -174,11 +180,7 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
     let sensors = match from_table::<SensorParams>(&s.sensors, "sensors") {
         Ok(p) => {
             if let Err(e) = p.validate() {
-                errs.push(FieldError::new(
-                    format!("sensors.{}", e.field),
-                    format!("got {}", e.value),
-                    e.allowed,
-                ));
+                errs.push(sim_param_error("sensors", &e));
             }
             p
         }

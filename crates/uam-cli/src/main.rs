@@ -6,9 +6,11 @@
 //! a run that ends early exits with 1.
 
 mod cmd_check;
+mod cmd_compare;
 mod cmd_dynamics;
 mod cmd_reproduce;
 mod cmd_run;
+mod cmd_sweep;
 mod error;
 mod figure;
 mod output;
@@ -34,7 +36,10 @@ enum Command {
     Check(cmd_check::CheckArgs),
     /// Print the mass matrix, bias and gravity vectors of a robot at a state, as JSON.
     Dynamics(cmd_dynamics::DynamicsArgs),
-    // `compare` and `sweep` come with the next issue.
+    /// Run every controller variant on one scenario and seed; a table and an overlay figure.
+    Compare(cmd_compare::CompareArgs),
+    /// Monte Carlo / grid sweep (runs.csv, summary, figures); `uam sweep merge` joins shards.
+    Sweep(cmd_sweep::SweepArgs),
 }
 
 fn main() {
@@ -44,6 +49,8 @@ fn main() {
         Command::Reproduce(a) => cmd_reproduce::run(a),
         Command::Check(a) => cmd_check::run(a),
         Command::Dynamics(a) => cmd_dynamics::run(a),
+        Command::Compare(a) => cmd_compare::run(a),
+        Command::Sweep(a) => cmd_sweep::run(a),
     };
     if let Err(e) = result {
         for line in e.to_string().lines() {

@@ -12,6 +12,7 @@
 pub mod dist;
 pub mod metrics;
 pub mod path;
+pub mod run;
 pub mod space;
 pub mod spec;
 pub mod summary;
@@ -19,6 +20,7 @@ pub mod table;
 pub mod theorem1;
 
 pub use metrics::{METRIC_COLUMNS, NominalLoop, RunMetrics, run_metrics};
+pub use run::run_planned;
 pub use spec::{RunPlan, Shard, SuccessCriteria, SweepSpec};
 pub use table::RunsTable;
 

@@ -1,0 +1,179 @@
+//! `uam compare SCENARIO.toml [--controllers pd,pid,dob-f,dob] [--out DIR] [--seed N]`: every
+//! variant on the same scenario and seed; writes `compare.md`, `compare.csv`, the overlay figure
+//! `overlay.png/.svg` (end-effector x, pitch, structure motion against time, one colour per
+//! controller) and each run's files in `DIR/<controller>/`.
+
+use crate::cmd_sweep::{palette, register_font};
+use crate::error::{CliError, io_error};
+use crate::output::write_run;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use uam_run::compare::{CompareRun, compare, to_csv, to_markdown};
+use uam_run::sweep::SuccessCriteria;
+use uam_run::{ControllerName, LogRow, Scenario};
+
+/// Arguments of `uam compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// Comma-separated controller variants (pd, pid, dob-f, dob).
+    #[arg(long, default_value = "pd,pid,dob-f,dob")]
+    pub controllers: String,
+    /// Output folder (default `out/compare/<scenario name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seed, overriding the scenario's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+/// Parses `pd,dob` into variants; the error names `--controllers` and the allowed names.
+pub fn parse_controllers(list: &str) -> Result<Vec<ControllerName>, CliError> {
+    let mut out = Vec::new();
+    for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let c = uam_run::sweep::space::controller_named(name).ok_or_else(|| {
+            CliError::BadInput(format!(
+                "--controllers: unknown controller \"{name}\" (allowed: {})",
+                uam_run::sweep::spec::CONTROLLERS
+            ))
+        })?;
+        if !out.contains(&c) {
+            out.push(c);
+        }
+    }
+    if out.is_empty() {
+        return Err(CliError::BadInput(format!(
+            "--controllers: empty (allowed: a comma-separated list of {})",
+            uam_run::sweep::spec::CONTROLLERS
+        )));
+    }
+    Ok(out)
+}
+
+/// Runs `uam compare`.
+pub fn run(a: &CompareArgs) -> Result<(), CliError> {
+    let controllers = parse_controllers(&a.controllers)?;
+    let mut scenario = Scenario::from_file(&a.scenario)?;
+    if let Some(s) = a.seed {
+        scenario.seed = s;
+    }
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out/compare").join(&scenario.name));
+    let runs = compare(&scenario, &controllers, &SuccessCriteria::default())?;
+    std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
+    for r in &runs {
+        write_run(&out.join(r.controller.as_str()), &r.result)?;
+    }
+    let md = format!(
+        "# `{}`: controllers compared (seed {})\n\n{}",
+        scenario.name,
+        scenario.seed,
+        to_markdown(&runs)
+    );
+    for (name, text) in [("compare.md", md.clone()), ("compare.csv", to_csv(&runs))] {
+        let p = out.join(name);
+        std::fs::write(&p, text).map_err(|e| io_error(&p, e))?;
+    }
+    overlay(&runs, &scenario.name, &out.join("overlay.png"), &out.join("overlay.svg"))?;
+    print!("{md}");
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+type Get = fn(&LogRow, &LogRow) -> f64;
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    runs: &[CompareRun],
+    title: &str,
+) -> Result<(), String> {
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let (top, rest) = root.split_vertically(40);
+    top.titled(title, (crate::cmd_sweep::FONT_NAME, 22)).map_err(|x| e(&x))?;
+    let door = runs.first().is_some_and(|r| r.result.summary.structure == "door");
+    let panels: [(&str, Get); 3] = [
+        ("end-effector x [m]", |r, _| r.pe_x_m),
+        ("pitch [deg]", |r, _| r.pitch_rad.to_degrees()),
+        (
+            if door { "door angle [deg]" } else { "structure displacement [m]" },
+            if door {
+                |r, f| (r.structure_yaw_rad - f.structure_yaw_rad).abs().to_degrees()
+            } else {
+                |r, f| (r.structure_x_m - f.structure_x_m).hypot(r.structure_y_m - f.structure_y_m)
+            },
+        ),
+    ];
+    let areas = rest.split_evenly((3, 1));
+    let t_end = runs
+        .iter()
+        .filter_map(|r| r.result.log.rows.last().map(|x| x.t_s))
+        .fold(0.0, f64::max)
+        .max(1e-3);
+    for (k, (area, (label, get))) in areas.iter().zip(panels).enumerate() {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for r in runs {
+            let Some(f) = r.result.log.rows.first() else { continue };
+            for row in &r.result.log.rows {
+                let v = get(row, f);
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        if !lo.is_finite() {
+            lo = 0.0;
+            hi = 1.0;
+        }
+        let pad = ((hi - lo) * 0.05).max(1e-3);
+        let mut chart = ChartBuilder::on(area)
+            .margin(8)
+            .x_label_area_size(if k == 2 { 40 } else { 20 })
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
+            .map_err(|x| e(&x))?;
+        let mut mesh = chart.configure_mesh();
+        mesh.y_desc(label).label_style((crate::cmd_sweep::FONT_NAME, 13));
+        if k == 2 {
+            mesh.x_desc("t [s]");
+        }
+        mesh.draw().map_err(|x| e(&x))?;
+        for (i, r) in runs.iter().enumerate() {
+            let Some(f) = r.result.log.rows.first().copied() else { continue };
+            let c = palette(i);
+            chart
+                .draw_series(LineSeries::new(
+                    r.result.log.rows.iter().map(|row| (row.t_s, get(row, &f))),
+                    c.stroke_width(2),
+                ))
+                .map_err(|x| e(&x))?
+                .label(r.controller.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+        if k == 0 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font((crate::cmd_sweep::FONT_NAME, 13))
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()
+                .map_err(|x| e(&x))?;
+        }
+    }
+    Ok(())
+}
+
+fn overlay(runs: &[CompareRun], name: &str, png: &Path, svg: &Path) -> Result<(), CliError> {
+    register_font();
+    let title = format!("{name}: controllers on the same scenario and seed");
+    {
+        let root = BitMapBackend::new(png, (1000, 900)).into_drawing_area();
+        draw(&root, runs, &title).map_err(|e| io_error(png, e))?;
+        root.present().map_err(|e| io_error(png, e))?;
+    }
+    let root = SVGBackend::new(svg, (1000, 900)).into_drawing_area();
+    draw(&root, runs, &title).map_err(|e| io_error(svg, e))?;
+    root.present().map_err(|e| io_error(svg, e))
+}

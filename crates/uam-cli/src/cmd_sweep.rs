@@ -1,0 +1,431 @@
+//! `uam sweep SWEEP.toml [--out DIR] [--shard K/N] [--jobs J]` and
+//! `uam sweep merge --out DIR SHARD_DIR...`.
+//!
+//! A sweep writes `runs.csv` (one row per run, sorted by run index), `sweep.json` (what the folder
+//! holds), and for a whole sweep (or a merge) `summary.csv`, `summary.md` and the figures
+//! `success.png/.svg` and, if the sweep file asks for one, `plot.png/.svg`. A shard writes only
+//! `runs.csv` and `sweep.json`; `merge` checks that the shards are of one sweep and complete, and
+//! writes what the unsharded sweep would have written, row for row.
+
+use crate::error::{CliError, io_error};
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+use uam_run::sweep::summary::{self, GroupSummary};
+use uam_run::sweep::{RunsTable, Shard, SweepMeta, SweepSpec, execute, run_planned};
+
+/// Arguments of `uam sweep`.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    /// Sweep file.
+    #[arg(required = true)]
+    pub sweep: Option<PathBuf>,
+    /// Output folder (default `out/sweeps/<sweep name>`, with `-shard-K-of-N` for a shard).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only the runs i with i % N == K - 1 (1 <= K <= N).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// `merge`: join shards.
+    #[command(subcommand)]
+    pub merge: Option<SweepSub>,
+}
+
+/// `uam sweep merge`.
+#[derive(Debug, clap::Subcommand)]
+pub enum SweepSub {
+    /// Join the output folders of the shards of one sweep into one folder.
+    Merge {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// The shards' output folders (each with runs.csv and sweep.json).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
+}
+
+fn bad(e: impl std::fmt::Display) -> CliError {
+    CliError::BadInput(e.to_string())
+}
+
+/// Runs `uam sweep`.
+pub fn run(a: &SweepArgs) -> Result<(), CliError> {
+    if let Some(SweepSub::Merge { out, shards }) = &a.merge {
+        return merge(out, shards);
+    }
+    let Some(file) = &a.sweep else { return Err(bad("sweep: a sweep file is needed")) };
+    let spec = SweepSpec::from_file(file)?;
+    let shard = match &a.shard {
+        Some(s) => Shard::parse(s)
+            .map_err(|e| bad(format!("{}: {} (allowed: {})", e.field, e.problem, e.allowed)))?,
+        None => Shard::ALL,
+    };
+    if a.jobs == Some(0) {
+        return Err(bad("--jobs: 0 (allowed: at least 1)"));
+    }
+    let out = a.out.clone().unwrap_or_else(|| {
+        let name = if shard.n > 1 {
+            format!("{}-shard-{}-of-{}", spec.name, shard.k, shard.n)
+        } else {
+            spec.name.clone()
+        };
+        PathBuf::from("out/sweeps").join(name)
+    });
+    std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
+    let n = shard.indices(spec.total_runs()).len() as u64;
+    let pb = ProgressBar::new(n);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{prefix:>12} [{bar:40}] {pos}/{len} runs {elapsed} (eta {eta})",
+    ) {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb.set_prefix(spec.name.clone());
+    let clock = std::time::Instant::now();
+    let table =
+        execute(&spec, shard, a.jobs.unwrap_or(0), run_planned, &|| pb.inc(1)).map_err(bad)?;
+    pb.finish_and_clear();
+    let wall = clock.elapsed().as_secs_f64();
+    let meta = SweepMeta::of(&spec, shard);
+    write_outputs(&out, &table, &meta, shard.n == 1)?;
+    let errors = table
+        .rows
+        .iter()
+        .filter(|r| r[table.column("outcome").unwrap_or(0)].starts_with("error"))
+        .count();
+    println!(
+        "{}: {} runs{} in {wall:.1} s ({:.1} runs/s); wrote {}",
+        spec.name,
+        table.rows.len(),
+        if shard.n > 1 { format!(" (shard {shard})") } else { String::new() },
+        table.rows.len() as f64 / wall.max(1e-9),
+        out.display()
+    );
+    if errors > 0 {
+        return Err(CliError::RunFailed(format!(
+            "{errors} runs could not be set up (see the outcome column of runs.csv)"
+        )));
+    }
+    Ok(())
+}
+
+fn read_meta(dir: &Path) -> Result<SweepMeta, CliError> {
+    let p = dir.join("sweep.json");
+    let text = std::fs::read_to_string(&p).map_err(|e| {
+        bad(format!(
+            "{}: (file): cannot read: {e} (allowed: the output folder of `uam sweep`)",
+            p.display()
+        ))
+    })?;
+    serde_json::from_str(&text).map_err(|e| bad(format!("{}: (file): {e}", p.display())))
+}
+
+/// Runs `uam sweep merge`.
+fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
+    let mut metas = Vec::new();
+    let mut tables = Vec::new();
+    for d in shards {
+        metas.push(read_meta(d)?);
+        tables.push(RunsTable::read_csv(&d.join("runs.csv")).map_err(bad)?);
+    }
+    let first = metas[0].clone();
+    if let Some((d, _)) = shards.iter().zip(&metas).find(|(_, m)| !m.same_sweep(&first)) {
+        return Err(bad(format!(
+            "{}: not a shard of the sweep `{}` of {}",
+            d.display(),
+            first.name,
+            shards[0].display()
+        )));
+    }
+    let merged = RunsTable::merge(&tables, Some(first.total_runs)).map_err(bad)?;
+    std::fs::create_dir_all(out).map_err(|e| io_error(out, e))?;
+    let meta = SweepMeta { shard: Shard::ALL.to_string(), ..first };
+    write_outputs(out, &merged, &meta, true)?;
+    println!(
+        "{}: merged {} shards, {} runs; wrote {}",
+        meta.name,
+        shards.len(),
+        merged.rows.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// Metrics shown in `summary.md`.
+const SUMMARY_METRICS: [&str; 6] = [
+    "max_tilt_deg",
+    "time_to_move_s",
+    "structure_displacement_m",
+    "door_angle_deg",
+    "tracking_rms_m",
+    "theorem1_deviation_m",
+];
+
+fn write_outputs(
+    out: &Path,
+    table: &RunsTable,
+    meta: &SweepMeta,
+    whole: bool,
+) -> Result<(), CliError> {
+    let runs = out.join("runs.csv");
+    table.write_csv(&runs).map_err(bad)?;
+    let mp = out.join("sweep.json");
+    let json = serde_json::to_string_pretty(meta).map_err(|e| io_error(&mp, e))?;
+    std::fs::write(&mp, json + "\n").map_err(|e| io_error(&mp, e))?;
+    if !whole {
+        return Ok(());
+    }
+    let groups = summary::summarize(table, &meta.grid_axes).map_err(bad)?;
+    let write = |name: &str, text: String| {
+        let p = out.join(name);
+        std::fs::write(&p, text).map_err(|e| io_error(&p, e))
+    };
+    write("summary.csv", summary::to_csv(&groups, &meta.grid_axes))?;
+    // Show only metrics that some run has.
+    let shown: Vec<&str> = SUMMARY_METRICS
+        .iter()
+        .copied()
+        .filter(|m| groups.iter().any(|g| g.metric(m).is_some_and(|s| s.count > 0)))
+        .collect();
+    write(
+        "summary.md",
+        format!(
+            "# Sweep `{}` ({} runs)\n\n{}",
+            meta.name,
+            table.rows.len(),
+            summary::to_markdown(&groups, &meta.grid_axes, &shown)
+        ),
+    )?;
+    success_figure(&groups, &meta.name, &out.join("success.png"), &out.join("success.svg"))?;
+    if let Some(p) = &meta.plot {
+        line_figure(&groups, meta, p, &out.join("plot.png"), &out.join("plot.svg"))?;
+    }
+    Ok(())
+}
+
+/// Font family of the figures (the bundled DejaVu Sans).
+pub const FONT_NAME: &str = "sans-serif";
+const FONT_FAMILY: &str = FONT_NAME;
+static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+
+/// Registers the bundled font once (plotters looks fonts up by family name).
+pub fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT);
+    });
+}
+
+/// A categorical colour.
+pub fn palette(i: usize) -> RGBColor {
+    const C: [RGBColor; 8] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+    ];
+    C[i % C.len()]
+}
+
+fn group_label(g: &GroupSummary) -> String {
+    if g.grid.is_empty() {
+        g.controller.clone()
+    } else {
+        format!("{} {}", g.grid.join(" "), g.controller)
+    }
+}
+
+fn draw_success<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    groups: &[GroupSummary],
+    title: &str,
+) -> Result<(), String> {
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(format!("{title}: success rate"), (FONT_FAMILY, 22))
+        .margin(12)
+        .x_label_area_size(110)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..groups.len() as f64, 0.0..100.0)
+        .map_err(|x| e(&x))?;
+    let labels: Vec<String> = groups.iter().map(group_label).collect();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(groups.len().max(1))
+        .x_label_formatter(&|x| labels.get(x.floor() as usize).cloned().unwrap_or_default())
+        .x_label_style((FONT_FAMILY, 13).into_font().transform(FontTransform::Rotate90))
+        .y_desc("success [%]")
+        .label_style((FONT_FAMILY, 14))
+        .draw()
+        .map_err(|x| e(&x))?;
+    let ctrls: Vec<&str> = {
+        let mut v: Vec<&str> = Vec::new();
+        for g in groups {
+            if !v.contains(&g.controller.as_str()) {
+                v.push(&g.controller);
+            }
+        }
+        v
+    };
+    chart
+        .draw_series(groups.iter().enumerate().map(|(i, g)| {
+            let c = palette(ctrls.iter().position(|x| *x == g.controller).unwrap_or(0));
+            Rectangle::new(
+                [(i as f64 + 0.15, 0.0), (i as f64 + 0.85, 100.0 * g.success_rate())],
+                c.filled(),
+            )
+        }))
+        .map_err(|x| e(&x))?;
+    Ok(())
+}
+
+fn success_figure(
+    groups: &[GroupSummary],
+    title: &str,
+    png: &Path,
+    svg: &Path,
+) -> Result<(), CliError> {
+    register_font();
+    let w = (160 + 40 * groups.len() as u32).clamp(500, 2400);
+    {
+        let root = BitMapBackend::new(png, (w, 600)).into_drawing_area();
+        draw_success(&root, groups, title).map_err(|e| io_error(png, e))?;
+        root.present().map_err(|e| io_error(png, e))?;
+    }
+    let root = SVGBackend::new(svg, (w, 600)).into_drawing_area();
+    draw_success(&root, groups, title).map_err(|e| io_error(svg, e))?;
+    root.present().map_err(|e| io_error(svg, e))
+}
+
+/// One line per (other grid labels, controller): the median of `y` against the x axis's values,
+/// with the 25-75 % band as error bars.
+fn draw_lines<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    groups: &[GroupSummary],
+    meta: &SweepMeta,
+    p: &uam_run::sweep::spec::PlotSpec,
+) -> Result<(), String> {
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let xi = meta.grid_axes.iter().position(|a| *a == p.x).ok_or("plot.x is not a grid axis")?;
+    type Line = (String, Vec<(f64, f64, f64, f64)>);
+    let mut lines: Vec<Line> = Vec::new();
+    for g in groups {
+        let Ok(x) = g.grid[xi].parse::<f64>() else { continue };
+        let Some(st) = g.metric(&p.y) else { continue };
+        let (Some(lo), Some(mid), Some(hi)) = (st.quantiles[1], st.quantiles[2], st.quantiles[3])
+        else {
+            continue;
+        };
+        let mut others: Vec<String> =
+            g.grid.iter().enumerate().filter(|(i, _)| *i != xi).map(|(_, s)| s.clone()).collect();
+        others.push(g.controller.clone());
+        let name = others.join(" ");
+        match lines.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, pts)) => pts.push((x, mid, lo, hi)),
+            None => lines.push((name, vec![(x, mid, lo, hi)])),
+        }
+    }
+    let pts = lines.iter().flat_map(|(_, p)| p.iter());
+    let (mut x0, mut x1, mut y0, mut y1) =
+        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, _, lo, hi) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(lo);
+        y1 = y1.max(hi);
+    }
+    if !x0.is_finite() {
+        return Err(format!("no numeric grid values of {} with {}", p.x, p.y));
+    }
+    if p.log_y {
+        y0 = y0.max(1e-6);
+    }
+    let (x0, x1) = if x1 > x0 { (x0, x1) } else { (x0 * 0.5, x0 * 1.5 + 1e-9) };
+    let (y0, y1) = if y1 > y0 { (y0, y1) } else { (y0 - 1.0, y0 + 1.0) };
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let caption = format!("{}: median {} (bars 25-75 %)", meta.name, p.y);
+    macro_rules! body {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(&p.x)
+                .y_desc(&p.y)
+                .label_style((FONT_FAMILY, 14))
+                .draw()
+                .map_err(|x| e(&x))?;
+            for (k, (name, pts)) in lines.iter().enumerate() {
+                let c = palette(k);
+                chart
+                    .draw_series(LineSeries::new(pts.iter().map(|q| (q.0, q.1)), c.stroke_width(2)))
+                    .map_err(|x| e(&x))?
+                    .label(name.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
+                chart
+                    .draw_series(
+                        pts.iter().map(|q| {
+                            PathElement::new(vec![(q.0, q.2), (q.0, q.3)], c.stroke_width(1))
+                        }),
+                    )
+                    .map_err(|x| e(&x))?;
+                chart
+                    .draw_series(pts.iter().map(|q| Circle::new((q.0, q.1), 3, c.filled())))
+                    .map_err(|x| e(&x))?;
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font((FONT_FAMILY, 13))
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()
+                .map_err(|x| e(&x))?;
+        }};
+    }
+    let mut b = ChartBuilder::on(root);
+    b.caption(caption, (FONT_FAMILY, 20)).margin(12).x_label_area_size(45).y_label_area_size(70);
+    match (p.log_x, p.log_y) {
+        (true, true) => body!(
+            b.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()).map_err(|x| e(&x))?
+        ),
+        (true, false) => {
+            body!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(|x| e(&x))?)
+        }
+        (false, true) => {
+            body!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|x| e(&x))?)
+        }
+        (false, false) => body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(|x| e(&x))?),
+    }
+    Ok(())
+}
+
+fn line_figure(
+    groups: &[GroupSummary],
+    meta: &SweepMeta,
+    p: &uam_run::sweep::spec::PlotSpec,
+    png: &Path,
+    svg: &Path,
+) -> Result<(), CliError> {
+    register_font();
+    {
+        let root = BitMapBackend::new(png, (1000, 650)).into_drawing_area();
+        draw_lines(&root, groups, meta, p).map_err(|e| io_error(png, e))?;
+        root.present().map_err(|e| io_error(png, e))?;
+    }
+    let root = SVGBackend::new(svg, (1000, 650)).into_drawing_area();
+    draw_lines(&root, groups, meta, p).map_err(|e| io_error(svg, e))?;
+    root.present().map_err(|e| io_error(svg, e))
+}

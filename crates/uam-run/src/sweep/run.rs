@@ -1,0 +1,22 @@
+//! The run function of a sweep: set a run up from its plan, simulate it, score it.
+
+use super::metrics::{NominalLoop, RunMetrics, run_metrics};
+use super::space;
+use super::spec::{RunPlan, SweepSpec};
+use crate::runner;
+
+/// Runs one planned run of a sweep and returns its metrics; an `Err` is a run that could not be
+/// set up (it becomes a row with outcome `error: ...`). Deterministic: the same plan gives the same
+/// metrics on any thread.
+pub fn run_planned(spec: &SweepSpec, plan: &RunPlan) -> Result<RunMetrics, String> {
+    let prepared = spec
+        .space
+        .prepare(&spec.assignments(plan), plan.controller, plan.seed, "run")
+        .map_err(|e| e.to_string())?;
+    let setup = space::setup(&prepared)?;
+    let result = runner::run_setup(&setup, &mut |_| {});
+    let h = &setup.controller.config.horizontal;
+    let nominal =
+        spec.theorem1.then_some(NominalLoop { kp_per_s2: h.kp_per_s2, kd_per_s: h.kd_per_s });
+    Ok(run_metrics(&result.log, &result.summary, &spec.success, nominal))
+}

@@ -4,6 +4,7 @@
 //! (`uam-control`); neither depends on the other.
 
 pub mod compare;
+pub mod calibration;
 pub mod error;
 pub mod estimator;
 pub mod log;

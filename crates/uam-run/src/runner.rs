@@ -31,8 +31,8 @@ use crate::plant::{Plant, PlantState};
 use crate::scenario::{Scenario, StructureSpec, merge_overrides, period_steps};
 use nalgebra::Vector3;
 use uam_control::{
-    AttitudeMeasurement, Controller, ControllerConfig, ControllerParams, PositionMeasurement,
-    RotorNominal, StructureKind, SurfaceMeasurement, VehicleNominal,
+    AttitudeMeasurement, Controller, ControllerParams, PositionMeasurement, RotorNominal,
+    StructureKind, SurfaceMeasurement, VehicleNominal,
 };
 use uam_model::{Data, RobotParams};
 use uam_sim::contact::ContactParams;
@@ -210,14 +210,14 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
         ));
     }
     let mut config = match merge_overrides(
-        &ControllerConfig::default(),
+        &crate::calibration::controller_config(),
         &s.controller_config,
         "controller_config",
     ) {
         Ok(c) => c,
         Err(e) => {
             errs.push(e);
-            ControllerConfig::default()
+            crate::calibration::controller_config()
         }
     };
     config.position_period_s = s.timing.position_period_s;

@@ -1,0 +1,47 @@
+//! The shared calibration of the controller: set once here, the same for every experiment, applied
+//! before a scenario's own `[controller_config]` overrides (which the paper's five scenarios do
+//! not use). The plant's calibration (friction, contact stiffness) is the simulator's defaults
+//! (`uam_sim::structures`, `uam_sim::contact`), which scenario files cannot override.
+//!
+//! Only what the paper does not give is set, each with its physical reason:
+//! - `dob.saturation_attitude_rad_s2 = {linear 200, bound 300}` rad/s^2. The pad pushes 0.1 m
+//!   (0.14 m at 45 deg of pitch) below the centre of mass, so a 30 N push is a 3-4 N m pitching
+//!   moment, 100-140 rad/s^2 on `J_m = 0.03 kg m^2`. The attitude DOB must be able to cancel it
+//!   (CONTROL.md makes the same remark for the horizontal bound); with the controller crate's
+//!   generic 60 rad/s^2 bound (1.8 N m) the pitch ran away past 70 deg on both carts. The bound
+//!   300 rad/s^2 (9 N m) is above the rotors' pitch authority (about 6.8 N m), so the allocation,
+//!   not the observer, is the limit.
+//! - `limits.tilt_limit_deg = 45`: the attitude reference's tilt limit, inside CONTROL.md's
+//!   `(0, 60]` and below the paper's observed "tilt under 50 deg" by the attitude loop's tracking
+//!   margin; 45 deg still leaves room for the 42 kg cart's break-away tilt (about 31 deg).
+
+use uam_control::ControllerConfig;
+
+/// The controller configuration every experiment starts from.
+pub fn controller_config() -> ControllerConfig {
+    let mut c = ControllerConfig::default();
+    c.dob.saturation_attitude_rad_s2.linear = 200.0;
+    c.dob.saturation_attitude_rad_s2.bound = 300.0;
+    c.limits.tilt_limit_deg = 45.0;
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use uam_control::{ControllerParams, Variant, VehicleNominal};
+
+    #[test]
+    fn calibration_is_valid_for_every_variant() {
+        for v in Variant::ALL {
+            ControllerParams::new(controller_config(), VehicleNominal::s500(), v).unwrap();
+        }
+    }
+
+    #[test]
+    fn attitude_bound_covers_the_contact_moment_of_a_30_n_push() {
+        // 30 N at 0.14 m below the CoM on J_m = 0.03 kg m^2.
+        let needed = 30.0 * 0.14 / 0.03;
+        assert!(controller_config().dob.saturation_attitude_rad_s2.linear > needed);
+    }
+}

@@ -76,8 +76,9 @@ pub fn forward_dynamics_with_gravity(
 }
 
 /// Forward dynamics: the generalized acceleration for generalized force `tau` (base wrench in B,
-/// then joint torques; see [`VelocityVector`]) and external forces. `None` if the state is not
-/// finite (the mass matrix then fails to factorize). Allocation-free.
+/// then joint torques; see [`VelocityVector`]) and external forces. `None` if the mass matrix is
+/// not positive definite (e.g. a non-finite `q`); a non-finite `v` or `tau` gives a non-finite
+/// result, which the caller checks once at its boundary. Allocation-free.
 pub fn forward_dynamics(
     robot: &RobotParams,
     data: &mut Data,

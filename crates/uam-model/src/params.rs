@@ -444,6 +444,26 @@ impl RobotParams {
         })
     }
 
+    /// A one-line description for `uam check`: name, joints, dimensions, mass, rotors and the
+    /// thrust-to-weight ratio, the end-effector body.
+    pub fn summary(&self) -> String {
+        let max_thrust: f64 = self.rotors.iter().map(|r| r.thrust_max_n).sum();
+        let weight = self.total_mass_kg() * GRAVITY_MPS2;
+        format!(
+            "{}: {} joints (nq {}, nv {}), total mass {:.3} kg, {} rotors (max thrust {:.1} N, thrust/weight {:.2}), end-effector on body {} (pad radius {} m)",
+            self.name,
+            self.n_joints,
+            self.nq(),
+            self.nv(),
+            self.total_mass_kg(),
+            self.rotors.len(),
+            max_thrust,
+            max_thrust / weight,
+            self.end_effector.link,
+            self.end_effector.pad_radius_m
+        )
+    }
+
     /// Robot name.
     pub fn name(&self) -> &str {
         &self.name

@@ -189,6 +189,7 @@ fn default_robot_numbers() {
     let r = default_robot();
     assert_eq!((r.n_joints(), r.nq(), r.nv(), r.rotors().len(), r.servos().len()), (2, 9, 8, 4, 2));
     assert!((r.total_mass_kg() - 2.51).abs() < 1e-12);
+    assert!(r.summary().contains("s500-2dof: 2 joints (nq 9, nv 8), total mass 2.510 kg, 4 rotors (max thrust 80.0 N, thrust/weight 3.25)"), "{}", r.summary());
     assert!((r.base_mass_kg() - 2.3).abs() < 1e-12);
     assert!(
         (r.base_inertia_kg_m2()

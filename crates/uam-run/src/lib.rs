@@ -3,8 +3,8 @@
 //! The runner is the one place that wires the simulator (`uam-sim`) to the controller
 //! (`uam-control`); neither depends on the other.
 
-pub mod compare;
 pub mod calibration;
+pub mod compare;
 pub mod error;
 pub mod estimator;
 pub mod log;

@@ -1,0 +1,190 @@
+//! Bad input: every case ends with exit code 2, an `error:` line naming the file, the field and what
+//! is allowed, and never a panic (table-driven).
+
+mod common;
+use common::*;
+
+/// (case, scenario edit (from, to), expected field, expected part of the allowed text)
+const CASES: &[(&str, &str, &str, &str, &str)] = &[
+    ("negative mass", "mass_kg = 42.0", "mass_kg = -5.0", "structure.mass_kg", "(0, 1000] kg"),
+    ("unknown kind", "kind = \"cart\"", "kind = \"boat\"", "structure.kind", "wall, cart, door"),
+    (
+        "unknown controller",
+        "controller = \"dob\"",
+        "controller = \"lqr\"",
+        "controller",
+        "pd, pid, dob-f, dob",
+    ),
+    ("unknown top-level field", "seed = 42", "seed = 42\ncolour = \"red\"", "colour", "robot"),
+    (
+        "unknown structure field",
+        "mass_kg = 42.0",
+        "mass_kg = 42.0\nwheels = 4",
+        "structure.wheels",
+        "position_m",
+    ),
+    ("wrong type", "duration_s = 10.0", "duration_s = \"long\"", "duration_s", ""),
+    ("zero duration", "duration_s = 10.0", "duration_s = 0.0", "duration_s", "(0, 3600] s"),
+    (
+        "missing robot file",
+        "s500-2dof.toml\"",
+        "no-such-robot.toml\"",
+        "robot",
+        "relative to the scenario file",
+    ),
+    (
+        "period not a multiple of the step",
+        "position_m = [1.0, 0.0]",
+        "position_m = [1.0, 0.0]\n[timing]\nattitude_period_s = 0.0045",
+        "timing.attitude_period_s",
+        "whole multiple",
+    ),
+    (
+        "unknown controller_config field",
+        "position_m = [1.0, 0.0]",
+        "position_m = [1.0, 0.0]\n[controller_config.dob]\nepsilon = 0.1",
+        "controller_config.dob.epsilon",
+        "eps_u_s",
+    ),
+    (
+        "invalid controller value",
+        "position_m = [1.0, 0.0]",
+        "position_m = [1.0, 0.0]\n[controller_config.dob]\na0 = 3.0",
+        "controller_config.dob.a0/a1^2",
+        "Lemma 3",
+    ),
+    (
+        "unknown sensor field",
+        "position_m = [1.0, 0.0]",
+        "position_m = [1.0, 0.0]\n[sensors.gyro]\nrate = 5.0",
+        "sensors.gyro.rate",
+        "rate_hz",
+    ),
+    (
+        "sensor out of range",
+        "position_m = [1.0, 0.0]",
+        "position_m = [1.0, 0.0]\n[sensors.mocap_vehicle]\nrate_hz = 1.0",
+        "sensors.mocap_vehicle.rate_hz",
+        "[10, 1000] Hz",
+    ),
+    (
+        "vehicle starts behind the face",
+        "position_m = [0.0, 0.0, 1.0]",
+        "position_m = [0.5, 0.0, 1.0]",
+        "initial.position_m",
+        "in front of the face",
+    ),
+];
+
+fn assert_clean_error(
+    out: &std::process::Output,
+    file: &str,
+    field: &str,
+    allowed: &str,
+    case: &str,
+) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{case}: exit code; stderr: {stderr}");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"),
+        "{case}: panic: {stderr}"
+    );
+    let line = stderr
+        .lines()
+        .find(|l| l.contains(&format!(": {field}:")))
+        .unwrap_or_else(|| panic!("{case}: no line naming field {field}: {stderr}"));
+    assert!(line.starts_with("error: "), "{case}: {line}");
+    assert!(line.contains(file), "{case}: file {file} not named: {line}");
+    assert!(line.contains(allowed), "{case}: allowed {allowed:?} missing: {line}");
+}
+
+#[test]
+fn bad_scenarios_name_file_field_and_allowed_with_exit_code_2() {
+    let dir = scratch("bad");
+    let good = scenario_text("cart-42kg");
+    for (case, from, to, field, allowed) in CASES {
+        assert!(good.contains(from), "{case}: the template lacks {from}");
+        let path = dir.join(format!("{}.toml", case.replace(' ', "-")));
+        std::fs::write(&path, good.replacen(from, to, 1)).unwrap();
+        let p = path.to_str().unwrap();
+        for args in [vec!["check", p], vec!["run", p, "--out", dir.join("out").to_str().unwrap()]] {
+            let out = uam(&args);
+            assert_clean_error(&out, p, field, allowed, &format!("{case} ({})", args[0]));
+        }
+    }
+}
+
+#[test]
+fn unknown_controller_flag_is_bad_input() {
+    let out =
+        uam(&["run", "scenarios/cart-42kg.toml", "--controller", "mpc", "--out", "/tmp/never"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.starts_with(
+            "error: --controller: unknown controller \"mpc\" (allowed: pd, pid, dob-f, dob)"
+        ),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn unreadable_and_unparsable_files_are_bad_input() {
+    let dir = scratch("unparsable");
+    let missing = dir.join("missing.toml");
+    let garbage = dir.join("garbage.toml");
+    std::fs::write(&garbage, "this is = = not toml").unwrap();
+    let neither = dir.join("neither.toml");
+    std::fs::write(&neither, "answer = 42\n").unwrap();
+    for (path, field) in [(&missing, "(file)"), (&garbage, "(file)"), (&neither, "(file)")] {
+        let p = path.to_str().unwrap();
+        let out = uam(&["check", p]);
+        assert_clean_error(&out, p, field, "", p);
+    }
+    let out = uam(&["run", missing.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn bad_robot_file_is_named_by_check_and_by_a_scenario_using_it() {
+    let dir = scratch("badrobot");
+    let robot = std::fs::read_to_string(repo().join("robots/s500-2dof.toml")).unwrap();
+    let bad = dir.join("robot.toml");
+    std::fs::write(&bad, robot.replacen("mass_kg = 2.3", "mass_kg = -2.3", 1)).unwrap();
+    let out = uam(&["check", bad.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.starts_with("error: ")
+            && stderr.contains(bad.to_str().unwrap())
+            && stderr.contains("mass_kg"),
+        "{stderr}"
+    );
+    let scn = dir.join("s.toml");
+    std::fs::write(
+        &scn,
+        scenario_text("cart-42kg")
+            .replace(repo().join("robots/s500-2dof.toml").to_str().unwrap(), bad.to_str().unwrap()),
+    )
+    .unwrap();
+    let out = uam(&["check", scn.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(bad.to_str().unwrap()) && stderr.contains("mass_kg"), "{stderr}");
+}
+
+#[test]
+fn good_files_check_ok() {
+    for f in [
+        "scenarios/wall.toml",
+        "scenarios/cart-33kg.toml",
+        "scenarios/cart-42kg.toml",
+        "scenarios/door-95cm.toml",
+        "scenarios/door-85cm.toml",
+        "robots/s500-2dof.toml",
+    ] {
+        let out = uam(&["check", f]);
+        assert_eq!(out.status.code(), Some(0), "{f}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stdout).contains(": ok ("), "{f}");
+    }
+}

@@ -34,7 +34,8 @@ pub struct RunMetrics {
     pub contact_fraction: f64,
     /// Largest contact force [N].
     pub max_contact_force_n: f64,
-    /// `sup_t |q_u - q_u_bar|` against the nominal closed loop (7) [m], when asked for.
+    /// `sup_t |q_u - q_u_bar|` against the nominal closed loop (7) [m], when asked for and the run
+    /// went the full duration.
     pub theorem1_deviation_m: Option<f64>,
     /// Simulated time reached [s].
     pub sim_time_s: f64,
@@ -125,7 +126,9 @@ pub fn run_metrics(
             .find(|r| r.t_s >= t0 && r.structure_speed_mps > MOVING_SPEED_MPS)
             .map(|r| r.t_s - t0)
     });
-    let theorem1_deviation_m = nominal.map(|g| {
+    // A run that ended early has left the operating set: the theorem says nothing about it, and its
+    // deviation up to the end would understate it, so it has none.
+    let theorem1_deviation_m = nominal.filter(|_| s.outcome_detail.is_completed()).map(|g| {
         let ticks: Vec<Tick> = rows
             .iter()
             .map(|r| Tick {

@@ -14,6 +14,11 @@
 //! - `limits.tilt_limit_deg = 45`: the attitude reference's tilt limit, inside CONTROL.md's
 //!   `(0, 60]` and below the paper's observed "tilt under 50 deg" by the attitude loop's tracking
 //!   margin; 45 deg still leaves room for the 42 kg cart's break-away tilt (about 31 deg).
+//! - Yaw: `attitude.kp_per_s[2] = 6`, `attitude.rate_kp_per_s[2] = 16` (the crate's generic 3 and
+//!   8, doubled). Pushing through a pad 0.4 m ahead of the CoM is a negative yaw spring of about
+//!   `0.4 F` N m/rad (10 N m/rad at 25 N) while the rotors' drag gives only about 0.6 N m of yaw
+//!   torque, so yaw must be held tightly before it grows; with the generic gains the 42 kg cart's
+//!   yaw diverged once the cart moved. Roll and pitch keep the crate's values.
 
 use uam_control::ControllerConfig;
 
@@ -23,6 +28,8 @@ pub fn controller_config() -> ControllerConfig {
     c.dob.saturation_attitude_rad_s2.linear = 200.0;
     c.dob.saturation_attitude_rad_s2.bound = 300.0;
     c.limits.tilt_limit_deg = 45.0;
+    c.attitude.kp_per_s[2] = 6.0;
+    c.attitude.rate_kp_per_s[2] = 16.0;
     c
 }
 

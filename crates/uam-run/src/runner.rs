@@ -4,7 +4,7 @@
 //! 1. the sensors observe the truth at `t` (motion capture of vehicle and structure at their rate,
 //!    delivered after their latency; gyro; encoders when read), the estimator takes the samples;
 //! 2. every `position_period_s` (default 10 ms): the position loop runs on the newest delivered
-//!    measurements, and one [`LogRow`] is recorded;
+//!    measurements, and one [`LogRow`] is recorded (from the first tick with a measurement on);
 //! 3. every `attitude_period_s` (default 4 ms): the attitude loop runs and gives rotor thrusts and
 //!    servo references;
 //! 4. the plant (vehicle + structure + contact) advances one RK4 step with the commands held
@@ -406,16 +406,10 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
                 saturated = out.internals.thrust_limited;
                 last_pos_out = Some(out);
             }
-            log.rows.push(log_row(
-                setup,
-                &mut plant,
-                &x,
-                t,
-                &contact,
-                first_contact,
-                last_pos_out.as_ref(),
-                m_c,
-            ));
+            // Rows start with the controller's first tick (the first motion-capture delivery).
+            if let Some(out) = &last_pos_out {
+                log.rows.push(log_row(setup, &mut plant, &x, t, &contact, first_contact, out, m_c));
+            }
         }
 
         // 3. Attitude loop.
@@ -498,7 +492,7 @@ fn log_row(
     t: f64,
     contact: &uam_sim::contact::ContactResult,
     first_contact: Option<f64>,
-    out: Option<&uam_control::PositionOutput>,
+    o: &uam_control::PositionOutput,
     m_c: f64,
 ) -> LogRow {
     let v: &VehicleState = &x.vehicle;
@@ -510,7 +504,8 @@ fn log_row(
     let (p_S, q_S) = setup.structure.pose_W(&x.structure);
     let speed = setup.structure.point_velocity(&x.structure, &target).norm();
     let f = contact.force_on_pad_W;
-    let mut row = LogRow {
+    let it = &o.internals;
+    LogRow {
         t_s: t,
         phase: if first_contact.is_some() { PHASE_PUSH } else { PHASE_APPROACH },
         pe_x_m: pad.x,
@@ -537,23 +532,18 @@ fn log_row(
         d_u_true_x_mps2: f.x / m_c,
         d_u_true_y_mps2: f.y / m_c,
         in_contact: u8::from(contact.active),
-        ..LogRow::default()
-    };
-    if let Some(o) = out {
-        let it = &o.internals;
-        row.pe_ref_x_m = it.p_e_r_W[0];
-        row.pe_ref_y_m = it.p_e_r_W[1];
-        row.pe_ref_z_m = it.p_e_r_W[2];
-        row.roll_ref_rad = o.attitude_ref_rad[0];
-        row.pitch_ref_rad = o.attitude_ref_rad[1];
-        row.yaw_ref_rad = o.attitude_ref_rad[2];
-        row.theta1_ref_rad = o.joint_ref_rad[0];
-        row.theta2_ref_rad = o.joint_ref_rad[1];
-        row.thrust_n = o.thrust_n;
-        row.delta_m = it.delta_m;
-        row.d_u_hat_x_mps2 = it.d_u_hat_m_s2[0];
-        row.d_u_hat_y_mps2 = it.d_u_hat_m_s2[1];
-        row.ref_phase = it.phase.as_index();
+        pe_ref_x_m: it.p_e_r_W[0],
+        pe_ref_y_m: it.p_e_r_W[1],
+        pe_ref_z_m: it.p_e_r_W[2],
+        roll_ref_rad: o.attitude_ref_rad[0],
+        pitch_ref_rad: o.attitude_ref_rad[1],
+        yaw_ref_rad: o.attitude_ref_rad[2],
+        theta1_ref_rad: o.joint_ref_rad[0],
+        theta2_ref_rad: o.joint_ref_rad[1],
+        thrust_n: o.thrust_n,
+        delta_m: it.delta_m,
+        d_u_hat_x_mps2: it.d_u_hat_m_s2[0],
+        d_u_hat_y_mps2: it.d_u_hat_m_s2[1],
+        ref_phase: it.phase.as_index(),
     }
-    row
 }

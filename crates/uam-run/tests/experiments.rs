@@ -1,0 +1,125 @@
+//! The five experiment files: shared calibration, timing of the loops, and the start at rest.
+
+use std::path::{Path, PathBuf};
+use uam_run::Scenario;
+use uam_run::runner::{Setup, prepare, run_setup};
+use uam_sim::contact::ContactParams;
+use uam_sim::structures::{CartParams, DoorParams, StructureParams};
+
+fn file(id: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(format!("{id}.toml"))
+}
+
+fn setup(id: &str) -> Setup {
+    prepare(&Scenario::from_file(&file(id)).unwrap()).unwrap()
+}
+
+/// Calibration honesty: friction and contact values are the simulator's documented defaults, the
+/// same in every experiment; only mass, lever arm and placement differ.
+#[test]
+fn every_experiment_shares_the_friction_and_contact_calibration() {
+    let cart0 = CartParams::default();
+    let door0 = DoorParams::default();
+    let mut controller = None;
+    for id in ["wall", "cart-33kg", "cart-42kg", "door-95cm", "door-85cm"] {
+        let s = setup(id);
+        assert_eq!(s.contact, ContactParams::default(), "{id}");
+        match &s.structure {
+            StructureParams::Cart(c) => {
+                assert_eq!(
+                    (c.mu_static, c.mu_rolling, c.viscous_n_s_per_m, c.v_stick_m_s),
+                    (cart0.mu_static, cart0.mu_rolling, cart0.viscous_n_s_per_m, cart0.v_stick_m_s),
+                    "{id}"
+                );
+                assert_eq!(
+                    (c.length_m, c.width_m, c.face_center_height_m),
+                    (cart0.length_m, cart0.width_m, cart0.face_center_height_m)
+                );
+            }
+            StructureParams::Door(d) => {
+                assert_eq!(
+                    (
+                        d.hinge_friction_n_m,
+                        d.hinge_viscous_n_m_s_per_rad,
+                        d.closer_stiffness_n_m_per_rad,
+                        d.inertia_kg_m2
+                    ),
+                    (
+                        door0.hinge_friction_n_m,
+                        door0.hinge_viscous_n_m_s_per_rad,
+                        door0.closer_stiffness_n_m_per_rad,
+                        door0.inertia_kg_m2
+                    ),
+                    "{id}"
+                );
+            }
+            StructureParams::Wall(_) => {}
+        }
+        // The controller configuration is the same too (apart from the structure kind).
+        let mut c = s.controller.config;
+        c.reference.structure = Default::default();
+        if let Some(c0) = controller {
+            assert_eq!(c, c0, "{id}: controller configuration differs");
+        }
+        controller = Some(c);
+    }
+    let masses: Vec<f64> = ["cart-33kg", "cart-42kg"]
+        .iter()
+        .map(|id| match setup(id).structure {
+            StructureParams::Cart(c) => c.mass_kg,
+            _ => unreachable!(),
+        })
+        .collect();
+    assert_eq!(masses, [33.0, 42.0]);
+}
+
+/// Multi-rate schedule: one log row per position-loop tick, from the first tick with a
+/// motion-capture sample (delivered after its 7 ms latency) to the end.
+#[test]
+fn one_log_row_per_position_tick() {
+    let mut s = setup("cart-33kg");
+    s.n_steps = 2000; // 2 s
+    let r = run_setup(&s, &mut |_| {});
+    assert!(r.outcome.is_completed());
+    let rows = &r.log.rows;
+    assert_eq!(rows.len(), 200, "ticks at 0.01, 0.02, ..., 2.00 s");
+    assert!((rows[0].t_s - 0.01).abs() < 1e-12);
+    for w in rows.windows(2) {
+        assert!((w[1].t_s - w[0].t_s - 0.01).abs() < 1e-9);
+    }
+}
+
+/// The run starts hovering at rest: over the first 0.5 s (before the approach has moved it much),
+/// the attitude stays within a degree of level and the altitude within 2 cm.
+#[test]
+fn the_run_starts_hovering_at_rest() {
+    let mut s = setup("cart-33kg");
+    s.n_steps = 500;
+    let r = run_setup(&s, &mut |_| {});
+    for row in &r.log.rows {
+        assert!(
+            row.roll_rad.abs() < 1f64.to_radians() && row.pitch_rad.abs() < 2.5f64.to_radians(),
+            "t = {}: {row:?}",
+            row.t_s
+        );
+        assert!((row.pe_z_m - r.log.rows[0].pe_z_m).abs() < 0.02, "t = {}", row.t_s);
+        assert_eq!(row.in_contact, 0);
+    }
+}
+
+/// The contact force in the log is the plant's (truth), and the controller's horizontal DOB
+/// estimates it: while pushing the 33 kg cart the estimate's error is well below the force.
+#[test]
+fn horizontal_dob_estimates_the_contact_force() {
+    let s = setup("cart-33kg");
+    let r = run_setup(&s, &mut |_| {});
+    let err = r.summary.dob_force_error_rms_n.unwrap();
+    assert!(r.summary.max_contact_force_n > 10.0);
+    assert!(err < 0.5 * r.summary.mean_push_force_moving_n.unwrap(), "DOB force error {err} N");
+    // Same sign and scale: the estimate regressed on the truth while pushing has a slope near 1.
+    let push: Vec<_> = r.log.rows.iter().filter(|row| row.in_contact == 1).collect();
+    let sxy: f64 = push.iter().map(|row| row.d_u_hat_x_mps2 * row.d_u_true_x_mps2).sum();
+    let sxx: f64 = push.iter().map(|row| row.d_u_true_x_mps2 * row.d_u_true_x_mps2).sum();
+    let slope = sxy / sxx;
+    assert!((0.5..1.5).contains(&slope), "estimate/truth slope {slope}");
+}

@@ -221,9 +221,19 @@ pub fn register_font() {
     });
 }
 
+/// A number for an axis label: 3 significant digits, no trailing zeros.
+fn compact(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
 /// A categorical colour.
 pub fn palette(i: usize) -> RGBColor {
-    const C: [RGBColor; 8] = [
+    const C: [RGBColor; 12] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),
         RGBColor(44, 160, 44),
@@ -232,6 +242,10 @@ pub fn palette(i: usize) -> RGBColor {
         RGBColor(140, 86, 75),
         RGBColor(227, 119, 194),
         RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
+        RGBColor(23, 190, 207),
+        RGBColor(0, 0, 0),
+        RGBColor(255, 187, 120),
     ];
     C[i % C.len()]
 }
@@ -336,6 +350,7 @@ fn draw_lines<DB: DrawingBackend>(
             None => lines.push((name, vec![(x, mid, lo, hi)])),
         }
     }
+    lines.sort_by(|a, b| a.0.cmp(&b.0));
     let pts = lines.iter().flat_map(|(_, p)| p.iter());
     let (mut x0, mut x1, mut y0, mut y1) =
         (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
@@ -362,6 +377,8 @@ fn draw_lines<DB: DrawingBackend>(
                 .configure_mesh()
                 .x_desc(&p.x)
                 .y_desc(&p.y)
+                .x_label_formatter(&|v| compact(*v))
+                .y_label_formatter(&|v| compact(*v))
                 .label_style((FONT_FAMILY, 14))
                 .draw()
                 .map_err(|x| e(&x))?;

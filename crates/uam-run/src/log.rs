@@ -93,6 +93,10 @@ pub struct LogRow {
     pub ref_phase: u8,
     /// 1 while the pad touches the structure.
     pub in_contact: u8,
+    /// 1 when the last attitude tick's allocation had to give (a rotor at a limit).
+    pub alloc_saturated: u8,
+    /// Fraction of the commanded yaw torque the allocation kept on the last attitude tick.
+    pub yaw_torque_kept: f64,
 }
 
 /// The samples of one run, in time order.

@@ -408,7 +408,11 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
             }
             // Rows start with the controller's first tick (the first motion-capture delivery).
             if let Some(out) = &last_pos_out {
-                log.rows.push(log_row(setup, &mut plant, &x, t, &contact, first_contact, out, m_c));
+                let mut row = log_row(setup, &mut plant, &x, t, &contact, first_contact, out, m_c);
+                let att = controller.last_attitude_output().internals;
+                row.alloc_saturated = u8::from(att.allocation_saturated);
+                row.yaw_torque_kept = att.yaw_scale;
+                log.rows.push(row);
             }
         }
 
@@ -545,5 +549,6 @@ fn log_row(
         d_u_hat_x_mps2: it.d_u_hat_m_s2[0],
         d_u_hat_y_mps2: it.d_u_hat_m_s2[1],
         ref_phase: it.phase.as_index(),
+        ..LogRow::default()
     }
 }

@@ -164,3 +164,13 @@ fn contact_kept_while_pushing_carts_and_doors() {
         assert!(c > 0.9, "{id}: contact fraction {c}");
     }
 }
+
+#[test]
+#[ignore = "the doors' peak penetration is about 30 cm against the carts' 36-39 cm: the yaw test of line 2a defers little because the vehicle's yaw follows the door closely"]
+fn doors_have_only_a_little_penetrating_reference() {
+    let cart = f(&s("cart-33kg"), "max_delta_m").min(f(&s("cart-42kg"), "max_delta_m"));
+    for id in ["door-95cm", "door-85cm"] {
+        let d = f(&s(id), "max_delta_m");
+        assert!(d < 0.5 * cart, "{id}: {d} m vs carts' {cart} m");
+    }
+}

@@ -198,13 +198,13 @@ pub fn observations(runs: &[(&str, &Summary)]) -> Vec<Observation> {
         obs(
             &format!("{door} vs carts"),
             "only a little penetrating reference on the door (forward update deferred until yaw matches)",
-            "door's peak penetration below both carts'",
+            "door's peak penetration below half of either cart's",
             format!(
                 "door {:.1} cm, carts' smallest {:.1} cm",
                 d.max_delta_m * 100.0,
                 min_cart_delta * 100.0
             ),
-            min_cart_delta.is_finite() && d.max_delta_m < min_cart_delta,
+            min_cart_delta.is_finite() && d.max_delta_m < 0.5 * min_cart_delta,
         );
     }
     if let Some((d95, d85)) = pair("door-95cm", "door-85cm") {

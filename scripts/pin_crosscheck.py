@@ -34,13 +34,25 @@ def inertia3(d):
     return np.array([[d["xx"], xy, xz], [xy, d["yy"], yz], [xz, yz, d["zz"]]])
 
 
+# Armature of uam's default servo (uam_model::DEFAULT_SERVO_ARMATURE_KG_M2), used when a robot
+# gives no [[servos]] (a bare URDF).
+DEFAULT_ARMATURE = 0.005
+
+
+def set_armature(model, servos):
+    for k in range(model.nv - 6):
+        model.armature[6 + k] = servos[k].get("armature_kg_m2", 0.0) if servos else DEFAULT_ARMATURE
+    return model
+
+
 def model_from_file(path):
     if path.endswith(".urdf"):
-        return pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+        return set_armature(pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()), None)
     with open(path, "rb") as f:
         d = tomllib.load(f)
     if "urdf" in d:
-        return pin.buildModelFromUrdf(os.path.join(os.path.dirname(path), d["urdf"]), pin.JointModelFreeFlyer())
+        model = pin.buildModelFromUrdf(os.path.join(os.path.dirname(path), d["urdf"]), pin.JointModelFreeFlyer())
+        return set_armature(model, d.get("servos"))
     model = pin.Model()
     parent = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
     b = d["base"]
@@ -54,7 +66,8 @@ def model_from_file(path):
         ln = j["link"]
         model.appendBodyToJoint(jid, pin.Inertia(ln["mass_kg"], np.array(ln["com_m"], dtype=float), inertia3(ln["inertia_kg_m2"])), pin.SE3.Identity())
         parent = jid
-    return model
+    # Servo armature (reflected rotor inertia) on the joint diagonal of M, as uam reads it.
+    return set_armature(model, d.get("servos"))
 
 
 def uam_dynamics(uam, robot, q, v):

@@ -24,7 +24,7 @@ pub(crate) fn crba_pass(robot: &RobotParams, data: &mut Data) {
         // F = I_c S with S = (0, s).
         let mut f = Force { lin: s.cross(&ci.h), ang: ci.rot_o * s };
         let col = 5 + i;
-        m[(col, col)] = s.dot(&f.ang);
+        m[(col, col)] = s.dot(&f.ang) + robot.armature_kg_m2(i - 1);
         let mut j = i;
         while j > 0 {
             f = data.x_parent[j].force_to_parent(&f);

@@ -5,15 +5,25 @@ use nalgebra::Vector3;
 use crate::data::Data;
 use crate::params::RobotParams;
 
-/// Kinetic energy `1/2 sum_i v_i^T I_i v_i = 1/2 v^T M v` [J], after [`crate::update_kinematics`].
+/// Kinetic energy `1/2 v^T M v` [J], after [`crate::update_kinematics`]: the bodies'
+/// `1/2 sum_i v_i^T I_i v_i` plus the servos' armature `1/2 sum_k I_a,k qdot_k^2` (the joint rate
+/// recovered from the body twists as `s_k . (w_k - w_parent in k)`).
 pub fn kinetic_energy_J(robot: &RobotParams, data: &Data) -> f64 {
-    (0..robot.n_bodies())
+    let bodies: f64 = (0..robot.n_bodies())
         .map(|i| {
             let v = &data.vel[i];
             let h = robot.body_inertia(i).mul_motion(v);
             0.5 * (v.lin.dot(&h.lin) + v.ang.dot(&h.ang))
         })
-        .sum()
+        .sum();
+    let armature: f64 = (1..robot.n_bodies())
+        .map(|i| {
+            let w_parent = data.x_parent[i].motion_to_child(&data.vel[i - 1]).ang;
+            let q_dot = robot.axes()[i - 1].dot(&(data.vel[i].ang - w_parent));
+            0.5 * robot.armature_kg_m2(i - 1) * q_dot * q_dot
+        })
+        .sum();
+    bodies + armature
 }
 
 /// Gravitational potential energy `m g z_com` [J] for gravity `g_mps2` along -z of W, after

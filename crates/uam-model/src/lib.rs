@@ -42,8 +42,8 @@ pub use kinematics::{
     update_kinematics,
 };
 pub use params::{
-    EndEffectorParams, GRAVITY_MPS2, JointParams, MAX_BODIES, MAX_JOINTS, MAX_NQ, MAX_NV,
-    MAX_ROTORS, RobotParams, RotorParams, ServoParams, Spin,
+    DEFAULT_SERVO_ARMATURE_KG_M2, EndEffectorParams, GRAVITY_MPS2, JointParams, MAX_BODIES,
+    MAX_JOINTS, MAX_NQ, MAX_NV, MAX_ROTORS, RobotParams, RotorParams, ServoParams, Spin,
 };
 pub use rnea::{ExternalForce, bias, gravity, inverse_dynamics};
 pub use spatial::{Force, Inertia, Motion, Placement};

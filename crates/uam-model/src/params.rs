@@ -76,16 +76,25 @@ pub struct ServoParams {
     pub torque_limit_nm: f64,
     /// Speed limit [rad/s].
     pub speed_limit_radps: f64,
+    /// Reflected motor-rotor inertia through the gearbox [kg m^2] (`armature`): it adds to the
+    /// joint's diagonal entry of `M` and sets how fast the servo loop can act on a light link.
+    pub armature_kg_m2: f64,
 }
 
+/// Armature of the default servo [kg m^2]: an XM430's motor rotor (about 4e-8 kg m^2, est.)
+/// reflected through its 353.5:1 gearbox.
+pub const DEFAULT_SERVO_ARMATURE_KG_M2: f64 = 0.005;
+
 impl Default for ServoParams {
-    /// Dynamixel XM430-W350-like defaults (stall 4.1 N m, 4.8 rad/s no-load speed).
+    /// Dynamixel XM430-W350-like defaults (stall 4.1 N m, 4.8 rad/s no-load speed, velocity gain
+    /// = stall torque / no-load speed, armature [`DEFAULT_SERVO_ARMATURE_KG_M2`]).
     fn default() -> Self {
         Self {
-            position_gain_per_s: 30.0,
-            velocity_gain_nm_s_per_rad: 0.2,
+            position_gain_per_s: 50.0,
+            velocity_gain_nm_s_per_rad: 0.85,
             torque_limit_nm: 4.1,
             speed_limit_radps: 4.8,
+            armature_kg_m2: DEFAULT_SERVO_ARMATURE_KG_M2,
         }
     }
 }
@@ -512,6 +521,10 @@ impl RobotParams {
     pub(crate) fn axes(&self) -> &[Vector3<f64>; MAX_JOINTS] {
         &self.axes
     }
+    /// Armature (reflected rotor inertia) of joint `k` (0-based) [kg m^2]; 0 without a servo.
+    pub fn armature_kg_m2(&self, k: usize) -> f64 {
+        self.servos.get(k).map_or(0.0, |s| s.armature_kg_m2)
+    }
     /// The rotors.
     pub fn rotors(&self) -> &[RotorParams] {
         &self.rotors
@@ -557,6 +570,14 @@ fn validate_servos(
                 )?,
                 torque_limit_nm: positive(file, &f("torque_limit_nm"), s.torque_limit_nm)?,
                 speed_limit_radps: positive(file, &f("speed_limit_radps"), s.speed_limit_radps)?,
+                armature_kg_m2: check_range(
+                    file,
+                    &f("armature_kg_m2"),
+                    s.armature_kg_m2,
+                    0.0,
+                    1.0e3,
+                    ">= 0 kg m^2",
+                )?,
             })
         })
         .collect()

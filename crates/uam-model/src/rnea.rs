@@ -88,7 +88,8 @@ pub(crate) fn rnea_pass(
     let mut tau = VelocityVector::zeros();
     for i in (1..=n).rev() {
         let f = data.force[i];
-        tau[5 + i] = axes[i - 1].dot(&f.ang);
+        // The armature (reflected rotor inertia) acts on the joint acceleration alone.
+        tau[5 + i] = axes[i - 1].dot(&f.ang) + robot.armature_kg_m2(i - 1) * a[5 + i];
         let fp = data.x_parent[i].force_to_parent(&f);
         data.force[i - 1].lin += fp.lin;
         data.force[i - 1].ang += fp.ang;

@@ -131,6 +131,10 @@ pub struct ServoFile {
     pub torque_limit_nm: f64,
     /// Speed limit [rad/s].
     pub speed_limit_radps: f64,
+    /// Reflected inertia of the servo's motor rotor through its gearbox (`armature`, as Pinocchio
+    /// and MuJoCo call it) [kg m^2], added to the joint's diagonal of the mass matrix. Default 0.
+    #[serde(default)]
+    pub armature_kg_m2: f64,
 }
 
 /// The end-effector pad.

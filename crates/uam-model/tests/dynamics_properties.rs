@@ -202,18 +202,36 @@ fn default_robot_numbers() {
         assert_eq!((rot.thrust_min_n, rot.thrust_max_n, rot.time_constant_s), (0.0, 20.0, 0.03));
         assert_eq!(rot.drag_to_thrust_m, 0.016);
     }
-    // At q = 0 the pad is 0.10 + 0.30 m ahead of B's origin, 0.10 m below it.
+    // At q = 0 the pad is 0.10 + 0.05 + 0.30 = 0.45 m ahead of B's origin (PLANT.md: "about
+    // 0.45 m ahead"), at joint 1's height, 0.05 m below it.
     let mut d = Data::new();
     let mut q = ConfigVector::zeros();
     q[6] = 1.0;
     update_kinematics(&r, &mut d, &q, &VelocityVector::zeros());
     let e = end_effector_state(&r, &d);
-    assert!((e.p_WE - Vector3::new(0.40, 0.0, -0.10)).norm() < 1e-15);
+    assert!((e.p_WE - Vector3::new(0.45, 0.0, -0.05)).norm() < 1e-15, "{}", e.p_WE);
     assert_eq!(r.end_effector().pad_radius_m, 0.03);
-    // Joint 1 (about x_B) at +90 deg takes -z to +y: joint 2, 0.05 m below joint 1, moves to
-    // y = +0.05 at joint 1's height; the pad stays 0.30 m ahead of joint 2.
+    // Joint 1 (about x_B) at +90 deg: the arm lies along joint 1's axis, so the pad stays put.
     q[7] = std::f64::consts::FRAC_PI_2;
     update_kinematics(&r, &mut d, &q, &VelocityVector::zeros());
     let e = end_effector_state(&r, &d);
-    assert!((e.p_WE - Vector3::new(0.40, 0.05, -0.05)).norm() < 1e-12, "{}", e.p_WE);
+    assert!((e.p_WE - Vector3::new(0.45, 0.0, -0.05)).norm() < 1e-12, "{}", e.p_WE);
+    // Joint 2 (about y) at +90 deg takes x to -z: the pad hangs 0.30 m below joint 2 at x = 0.15.
+    q[7] = 0.0;
+    q[8] = std::f64::consts::FRAC_PI_2;
+    update_kinematics(&r, &mut d, &q, &VelocityVector::zeros());
+    let e = end_effector_state(&r, &d);
+    assert!((e.p_WE - Vector3::new(0.15, 0.0, -0.35)).norm() < 1e-12, "{}", e.p_WE);
+    // The servos' armature sits on the joint diagonal of M only.
+    let m = mass_matrix(&r, &mut d, &q);
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/s500-2dof.toml"
+    ))
+    .unwrap();
+    let bare = RobotParams::from_toml_str(&text.replace("armature_kg_m2 = 0.005", "")).unwrap();
+    let m0 = mass_matrix(&bare, &mut d, &q);
+    let diff = m - m0;
+    assert!((diff[(6, 6)] - 0.005).abs() < 1e-15 && (diff[(7, 7)] - 0.005).abs() < 1e-15);
+    assert!(diff.abs().sum() - 0.010 < 1e-15);
 }

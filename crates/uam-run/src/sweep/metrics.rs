@@ -156,3 +156,87 @@ pub fn run_metrics(
         sim_time_s: s.sim_time_s,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::log::LogRow;
+    use crate::metrics::{RunMeta, summarize};
+    use crate::outcome::Outcome;
+
+    /// A synthetic cart push: contact at 1 s, the reference 0.1 m into the face (x) and 0.02 m to the
+    /// side (y), yaw reference 90 deg from 2 s (so x becomes the lateral axis), the cart moving from
+    /// 3 s at 0.2 m/s; the CoM at rest and its reference 1 m ahead.
+    fn log() -> RunLog {
+        let rows = (0..=1000)
+            .map(|i| {
+                let t = i as f64 * 0.01;
+                let push = t >= 1.0;
+                LogRow {
+                    t_s: t,
+                    phase: push as u8,
+                    pe_ref_x_m: 0.1,
+                    pe_ref_y_m: 0.02,
+                    yaw_ref_rad: if t >= 2.0 { std::f64::consts::FRAC_PI_2 } else { 0.0 },
+                    in_contact: push as u8,
+                    structure_x_m: if t > 3.0 { 0.2 * (t - 3.0) } else { 0.0 },
+                    structure_speed_mps: if t > 3.0 { 0.2 } else { 0.0 },
+                    tilt_rad: 0.3,
+                    ..LogRow::default()
+                }
+            })
+            .collect();
+        RunLog { rows }
+    }
+
+    fn summary(log: &RunLog, outcome: Outcome) -> Summary {
+        let meta = RunMeta {
+            scenario: "s".into(),
+            structure: "cart".into(),
+            controller: "dob".into(),
+            seed: 1,
+            has_horizontal_dob: true,
+            vehicle_mass_kg: 2.7,
+        };
+        summarize(log, &meta, &outcome, 0.0)
+    }
+
+    #[test]
+    fn metrics_match_the_synthetic_push() {
+        let l = log();
+        let s = summary(&l, Outcome::Completed);
+        let m = run_metrics(
+            &l,
+            &s,
+            &SuccessCriteria::default(),
+            Some(NominalLoop { kp_per_s2: 4.0, kd_per_s: 4.0 }),
+        );
+        assert!((m.tracking_rms_m - 0.1f64.hypot(0.02)).abs() < 1e-12);
+        // Lateral: the y error (0.02) while the yaw reference is 0 (1-2 s), the x error (-0.1 along
+        // the tangent (-1, 0)) from 2 s: RMS over 101 + 800 push rows.
+        let lat = ((100.0 * 0.02f64.powi(2) + 801.0 * 0.1f64.powi(2)) / 901.0).sqrt();
+        assert!((m.lateral_rms_m.unwrap() - lat).abs() < 1e-3, "{:?} vs {lat}", m.lateral_rms_m);
+        assert!((m.time_to_move_s.unwrap() - 2.01).abs() < 1e-9, "{:?}", m.time_to_move_s);
+        assert!((m.structure_displacement_m.unwrap() - 1.4).abs() < 1e-9);
+        assert!(m.success, "{m:?}");
+        // The CoM stays at 0 while its reference is p_e,r - p_e + p_c = (0.1, 0.02): the nominal loop
+        // settles there, so the deviation is that distance.
+        assert!((m.theorem1_deviation_m.unwrap() - 0.1f64.hypot(0.02)).abs() < 1e-4);
+        assert_eq!(m.numbers()[11], Some(1.0));
+    }
+
+    #[test]
+    fn success_needs_every_criterion() {
+        let l = log();
+        let c = SuccessCriteria::default();
+        let early =
+            summary(&l, Outcome::TiltExceeded { t_s: 5.0, tilt_deg: 71.0, limit_deg: 70.0 });
+        let m = run_metrics(&l, &early, &c, Some(NominalLoop { kp_per_s2: 4.0, kd_per_s: 4.0 }));
+        assert!(!m.success);
+        assert_eq!(m.theorem1_deviation_m, None, "an early end has no deviation");
+        let s = summary(&l, Outcome::Completed);
+        assert!(!is_success(&s, &SuccessCriteria { min_displacement_m: 2.0, ..c.clone() }));
+        assert!(!is_success(&s, &SuccessCriteria { max_tilt_deg: 10.0, ..c.clone() }));
+        assert!(is_success(&s, &c));
+    }
+}

@@ -62,7 +62,6 @@ fn carts_and_doors_complete() {
 }
 
 #[test]
-#[ignore = "the wall run's yaw diverges after ~5 s pinned at the 45 deg tilt limit (see the runner's report)"]
 fn wall_completes_and_holds_contact() {
     let v = s("wall");
     assert_eq!(v["outcome"], "completed");
@@ -112,7 +111,7 @@ fn doors_open_over_15_deg_within_30_s() {
 }
 
 #[test]
-#[ignore = "the doors' pitch reference reaches 20 deg about 2.0 s after contact, like the carts' (paper: over 5 s)"]
+#[ignore = "the doors' pitch reference reaches 20 deg about 1.5 s after contact, like the carts' (paper: over 5 s)"]
 fn doors_pitch_reference_rises_slower_than_the_carts() {
     let cart = f(&s("cart-33kg"), "time_to_pitch_ref_20deg_s")
         .max(f(&s("cart-42kg"), "time_to_pitch_ref_20deg_s"));
@@ -142,7 +141,7 @@ fn tilt_and_tilt_reference_under_50_deg_on_carts_and_doors() {
 
 #[test]
 fn arm_joints_track_minus_roll_and_minus_pitch() {
-    for id in ["cart-33kg", "door-95cm", "door-85cm"] {
+    for id in EXPERIMENTS {
         let v = s(id);
         assert!(f(&v, "arm_tracking_rms_deg") < 2.0, "{id}: RMS {}", v["arm_tracking_rms_deg"]);
         assert!(f(&v, "arm_tracking_max_deg") < 6.0, "{id}: max {}", v["arm_tracking_max_deg"]);
@@ -150,11 +149,11 @@ fn arm_joints_track_minus_roll_and_minus_pitch() {
 }
 
 #[test]
-#[ignore = "42 kg cart: yaw and roll excursions after break-away (arm RMS about 8 deg); wall: yaw divergence"]
-fn arm_tracking_on_the_42_kg_cart_and_the_wall() {
-    for id in ["cart-42kg", "wall"] {
-        assert!(f(&s(id), "arm_tracking_rms_deg") < 2.0, "{id}");
-    }
+#[ignore = "wall: the pitch overshoots the 45 deg reference limit to about 52 deg (rotors at their limits)"]
+fn wall_tilt_under_50_deg() {
+    let v = s("wall");
+    assert!(f(&v, "max_tilt_deg") < 50.0, "tilt {}", v["max_tilt_deg"]);
+    assert!(f(&v, "max_tilt_ref_deg") < 50.0);
 }
 
 #[test]

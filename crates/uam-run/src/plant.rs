@@ -99,6 +99,16 @@ impl Plant {
         u: &VehicleInput,
     ) -> Result<PlantTangent, PlantError> {
         let c = self.contact_at(x);
+        self.derivative_with_contact(x, u, &c)
+    }
+
+    /// The state derivative with the contact at `x` already computed (by [`Plant::contact_at`]).
+    pub fn derivative_with_contact(
+        &mut self,
+        x: &PlantState,
+        u: &VehicleInput,
+        c: &ContactResult,
+    ) -> Result<PlantTangent, PlantError> {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
@@ -118,9 +128,81 @@ impl Plant {
         try_rk4_step(x, dt_s, |s| self.derivative(s, u))
     }
 
+    /// One RK4 step of `dt_s` from `x`, whose contact `c_x` the caller already computed (it is
+    /// reused for the first stage instead of being computed again).
+    pub fn step_from(
+        &mut self,
+        x: &PlantState,
+        c_x: &ContactResult,
+        u: &VehicleInput,
+        dt_s: f64,
+    ) -> Result<PlantState, PlantError> {
+        let mut first = true;
+        try_rk4_step(x, dt_s, |s| {
+            if std::mem::take(&mut first) {
+                self.derivative_with_contact(s, u, c_x)
+            } else {
+                self.derivative(s, u)
+            }
+        })
+    }
+
     /// Position of the whole-system centre of mass [m, W].
     pub fn com_W(&mut self, x: &PlantState) -> Vector3<f64> {
         let data = self.vehicle.kinematics(&x.vehicle);
         uam_model::com_position_W(&self.robot, data)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use uam_sim::structures::{CartParams, StructureParams};
+
+    fn plant() -> Plant {
+        let robot = uam_model::RobotParams::from_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/s500-2dof.toml"
+        ))
+        .unwrap();
+        Plant {
+            robot: robot.clone(),
+            vehicle: VehiclePlant::new(robot),
+            structure: StructureParams::Cart(CartParams {
+                position_m: [0.82, 0.0],
+                ..CartParams::default()
+            }),
+            contact: ContactParams::default(),
+        }
+    }
+
+    /// Reusing the first stage's contact gives the same step, bit for bit.
+    #[test]
+    fn step_from_equals_step() {
+        let mut p = plant();
+        let (v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let mut x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        // Push the vehicle into the cart face so the contact is active.
+        x.vehicle.v[0] = 0.3;
+        let c = p.contact_at(&x);
+        let a = p.step(&x, &u, 1e-3).unwrap();
+        let b = p.step_from(&x, &c, &u, 1e-3).unwrap();
+        assert_eq!(a, b);
+    }
+
+    /// Contact is equal and opposite: the vehicle's and the cart's momentum change balance the
+    /// contact impulse. Over one short step in contact with gravity and rotors balanced at hover,
+    /// the cart (at rest, stuck) gets no motion below break-away, and the pad force pushes back.
+    #[test]
+    fn pad_touching_the_cart_pushes_the_vehicle_back() {
+        let mut p = plant();
+        let (v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        let c = p.contact_at(&x);
+        // The cart face is at 0.82 - 0.4 = 0.42 m; the pad centre at 0.40 m with radius 0.03: 1 cm in.
+        assert!(c.active, "{c:?}");
+        assert!(c.force_on_pad_W.x < 0.0, "the face pushes the pad back along -x");
+        let d = p.derivative(&x, &u).unwrap();
+        assert!(d.vehicle.dv[0] < 0.0, "the base decelerates along x_B");
     }
 }

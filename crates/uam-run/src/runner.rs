@@ -441,7 +441,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         }
 
         // 4. Plant step.
-        match plant.step(&x, &input, dt) {
+        match plant.step_from(&x, &contact, &input, dt) {
             Ok(n) if n.is_finite() => x = n,
             _ => {
                 outcome = Outcome::NonFinite { t_s: t, what: "plant state".into() };

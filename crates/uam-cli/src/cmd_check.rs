@@ -66,25 +66,19 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
             let s = Scenario::from_str_at(&text, &a.file)?;
             uam_run::runner::check(&s)?;
             println!(
-                "{}: ok (scenario `{}`, {} {}, controller {})",
+                "{}: ok (scenario `{}`: {}, {} s, controller {}, seed {})",
                 a.file.display(),
                 s.name,
                 s.structure.kind(),
                 s.duration_s,
-                s.controller
+                s.controller,
+                s.seed
             );
         }
         FileKind::Robot => {
             let r = uam_model::RobotParams::from_file(&a.file)
                 .map_err(|e| CliError::BadInput(e.to_string()))?;
-            println!(
-                "{}: ok (robot `{}`, {:.3} kg, {} joints, {} rotors)",
-                a.file.display(),
-                r.name(),
-                r.total_mass_kg(),
-                r.n_joints(),
-                r.rotors().len()
-            );
+            println!("{}: ok (robot {})", a.file.display(), r.summary());
         }
     }
     Ok(())

@@ -265,22 +265,26 @@ fn draw_success<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     root.fill(&WHITE).map_err(|x| e(&x))?;
+    let n = groups.len().max(1) as u32;
     let mut chart = ChartBuilder::on(root)
         .caption(format!("{title}: success rate"), (FONT_FAMILY, 22))
         .margin(12)
-        .x_label_area_size(110)
+        .x_label_area_size(40)
         .y_label_area_size(50)
-        .build_cartesian_2d(0.0..groups.len() as f64, 0.0..100.0)
+        .build_cartesian_2d((0..(n - 1).max(1)).into_segmented(), 0.0..105.0)
         .map_err(|x| e(&x))?;
     let labels: Vec<String> = groups.iter().map(group_label).collect();
+    let small = groups.len() > 12;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(groups.len().max(1))
-        .x_label_formatter(&|x| labels.get(x.floor() as usize).cloned().unwrap_or_default())
-        .x_label_style((FONT_FAMILY, 13).into_font().transform(FontTransform::Rotate90))
+        .x_label_formatter(&|v| match v {
+            SegmentValue::CenterOf(i) => labels.get(*i as usize).cloned().unwrap_or_default(),
+            _ => String::new(),
+        })
         .y_desc("success [%]")
-        .label_style((FONT_FAMILY, 14))
+        .label_style((FONT_FAMILY, if small { 9 } else { 14 }))
         .draw()
         .map_err(|x| e(&x))?;
     let ctrls: Vec<&str> = {
@@ -295,12 +299,34 @@ fn draw_success<DB: DrawingBackend>(
     chart
         .draw_series(groups.iter().enumerate().map(|(i, g)| {
             let c = palette(ctrls.iter().position(|x| *x == g.controller).unwrap_or(0));
-            Rectangle::new(
-                [(i as f64 + 0.15, 0.0), (i as f64 + 0.85, 100.0 * g.success_rate())],
+            let mut bar = Rectangle::new(
+                [
+                    (SegmentValue::Exact(i as u32), 0.0),
+                    (SegmentValue::Exact(i as u32 + 1), 100.0 * g.success_rate()),
+                ],
                 c.filled(),
-            )
+            );
+            bar.set_margin(0, 0, 6, 6);
+            bar
         }))
         .map_err(|x| e(&x))?;
+    if !small {
+        let font = (FONT_FAMILY, 14).into_font().into_text_style(root).pos(
+            plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Bottom,
+            ),
+        );
+        chart
+            .draw_series(groups.iter().enumerate().map(|(i, g)| {
+                Text::new(
+                    format!("{:.1} %", 100.0 * g.success_rate()),
+                    (SegmentValue::CenterOf(i as u32), 100.0 * g.success_rate() + 1.0),
+                    font.clone(),
+                )
+            }))
+            .map_err(|x| e(&x))?;
+    }
     Ok(())
 }
 

@@ -284,6 +284,9 @@ pub struct ReferenceConfig {
     pub yaw_tol_deg: f64,
     /// Whether `p_s_hat` follows the surface while the structure moves.
     pub follow_surface_while_moving: bool,
+    /// Line 8: turn the measured end-effector-to-CoM offset to the yaw reference (`true`) or use
+    /// it as measured (`false`). See [`ReferenceParams::offset_at_yaw_reference`].
+    pub offset_at_yaw_reference: bool,
     /// Approach speed of the end-effector reference [m/s].
     pub approach_speed_m_s: f64,
     /// Contact is declared when the end-effector is this close to the surface \[m\].
@@ -303,6 +306,7 @@ impl Default for ReferenceConfig {
             delta_max_m: 0.5,
             yaw_tol_deg: 3.0,
             follow_surface_while_moving: true,
+            offset_at_yaw_reference: true,
             approach_speed_m_s: 0.2,
             contact_tolerance_m: 0.02,
             structure_speed_filter_eps_s: 0.1,
@@ -674,6 +678,7 @@ impl ControllerParams {
                 delta_max_m: r.delta_max_m,
                 yaw_tol_rad: r.yaw_tol_deg.to_radians(),
                 follow_surface_while_moving: r.follow_surface_while_moving,
+                offset_at_yaw_reference: r.offset_at_yaw_reference,
                 approach_speed_m_s: r.approach_speed_m_s,
                 contact_tolerance_m: r.contact_tolerance_m,
                 speed_filter,

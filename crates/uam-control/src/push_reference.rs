@@ -85,6 +85,15 @@ pub struct ReferenceParams {
     pub yaw_tol_rad: f64,
     /// Whether `p_s_hat`, `n_s` follow the surface while it moves (`true`) or hold the last rest pose.
     pub follow_surface_while_moving: bool,
+    /// Line 8 (reconstructed choice): the CoM reference is `p_e,r` minus the end-effector-to-CoM
+    /// offset of the current arm configuration. With `true` that offset is turned about z to the
+    /// yaw reference (its length and height stay as measured), so the CoM reference lies on the
+    /// line through `p_e,r` along the inward normal: a yaw error then moves the CoM off that line
+    /// and the position loop, acting through the pinned pad, turns the vehicle back. With `false`
+    /// the offset is used as measured and follows any yaw error, which leaves the yaw about the
+    /// contact point to the weak drag-torque yaw loop alone (pushing through a lever ahead of the
+    /// CoM is a negative yaw spring).
+    pub offset_at_yaw_reference: bool,
     /// Approach speed of the end-effector reference [m/s].
     pub approach_speed_m_s: f64,
     /// Distance of the end-effector to the surface below which contact is declared \[m\].
@@ -242,6 +251,12 @@ impl PushReference {
             }
         }
         let p_e_r = [p_e_r_xy[0], p_e_r_xy[1], p_s[2]];
+        let offset = if p.offset_at_yaw_reference {
+            let (s, c) = libm::sincos(wrap_angle(yaw_s - m.yaw_rad));
+            [c * offset[0] - s * offset[1], s * offset[0] + c * offset[1], offset[2]]
+        } else {
+            offset
+        };
         ReferenceOutput {
             phase: self.phase,
             delta_m: if self.phase == Phase::Push { self.delta_m } else { 0.0 },

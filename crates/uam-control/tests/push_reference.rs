@@ -17,6 +17,7 @@ fn params(structure: StructureKind) -> ReferenceParams {
         delta_max_m: 0.5,
         yaw_tol_rad: 3f64.to_radians(),
         follow_surface_while_moving: true,
+        offset_at_yaw_reference: true,
         approach_speed_m_s: 0.2,
         contact_tolerance_m: 0.02,
         speed_filter: QFilterParams::new(1.0, 2.0, 0.1, H).unwrap(),
@@ -203,4 +204,31 @@ fn approach_moves_along_the_normal_at_bounded_speed_then_pushes() {
     assert_eq!(o.phase, Phase::Hover);
     assert_eq!(o.q_u_r_m, [none.p_c_w[0], none.p_c_w[1]]);
     assert_eq!(o.z_r_m, none.p_c_w[2]);
+}
+
+/// GIVEN the vehicle yawed 0.3 rad off the surface yaw with its pad on the surface (the arm's
+/// offset turned with the vehicle), THEN with `offset_at_yaw_reference` the CoM reference lies on
+/// the inward normal through `p_e,r`, at the offset's horizontal length behind it; without it the
+/// CoM reference follows the measured (turned) offset.
+#[test]
+fn line_8_offset_turned_to_the_yaw_reference() {
+    let yaw_s: f64 = 0.7;
+    let yaw = yaw_s + 0.3;
+    let p_s = [2.0, 1.0, 1.2];
+    // Pad on the surface point; CoM 0.45 m behind the pad along the VEHICLE's heading.
+    let p_e = p_s;
+    let p_c = [p_e[0] - 0.45 * yaw.cos(), p_e[1] - 0.45 * yaw.sin(), p_e[2] + 0.1];
+    let m = ReferenceInput { surface: Some((p_s, yaw_s)), p_e_w: p_e, p_c_w: p_c, yaw_rad: yaw };
+    for turned in [true, false] {
+        let p = ReferenceParams { offset_at_yaw_reference: turned, ..params(StructureKind::Cart) };
+        let mut rg = PushReference::new();
+        let o = rg.update(&p, &m);
+        assert_eq!(o.phase, Phase::Push);
+        let d = [o.p_e_r_w[0] - o.q_u_r_m[0], o.p_e_r_w[1] - o.q_u_r_m[1]];
+        let heading = if turned { yaw_s } else { yaw };
+        assert!((d[0] - 0.45 * heading.cos()).abs() < 1e-12, "{turned}: {d:?}");
+        assert!((d[1] - 0.45 * heading.sin()).abs() < 1e-12, "{turned}: {d:?}");
+        // The altitude reference keeps the measured height offset either way.
+        assert!((o.z_r_m - (p_s[2] + 0.1)).abs() < 1e-12);
+    }
 }

@@ -181,26 +181,46 @@ mod tests {
     fn step_from_equals_step() {
         let mut p = plant();
         let (v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let pad = p.vehicle.end_effector(&v).p_WE;
+        let r = p.robot.end_effector().pad_radius_m;
+        let cart = CartParams::default();
+        p.structure = StructureParams::Cart(CartParams {
+            position_m: [pad.x + r - 0.005 + cart.length_m / 2.0, pad.y],
+            ..cart
+        });
         let mut x = PlantState { vehicle: v, structure: p.structure.initial_state() };
-        // Push the vehicle into the cart face so the contact is active.
-        x.vehicle.v[0] = 0.3;
+        x.vehicle.v[0] = 0.3; // moving into the face
         let c = p.contact_at(&x);
+        assert!(c.active);
         let a = p.step(&x, &u, 1e-3).unwrap();
         let b = p.step_from(&x, &c, &u, 1e-3).unwrap();
         assert_eq!(a, b);
     }
 
-    /// Contact is equal and opposite: the vehicle's and the cart's momentum change balance the
-    /// contact impulse. Over one short step in contact with gravity and rotors balanced at hover,
-    /// the cart (at rest, stuck) gets no motion below break-away, and the pad force pushes back.
+    /// A pad pressed 1 cm into the cart's face: the face pushes the pad (and the base) back along
+    /// -x, and the cart receives the opposite force (it would accelerate forward if free).
     #[test]
-    fn pad_touching_the_cart_pushes_the_vehicle_back() {
+    fn pad_pressed_into_the_cart_is_pushed_back() {
         let mut p = plant();
         let (v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let pad = p.vehicle.end_effector(&v).p_WE;
+        let r = p.robot.end_effector().pad_radius_m;
+        let cart = CartParams::default();
+        // Face (the cart's rear side) 1 cm inside the pad's front surface.
+        let face_x = pad.x + r - 0.01;
+        p.structure = StructureParams::Cart(CartParams {
+            position_m: [face_x + cart.length_m / 2.0, pad.y],
+            ..cart
+        });
         let x = PlantState { vehicle: v, structure: p.structure.initial_state() };
         let c = p.contact_at(&x);
-        // The cart face is at 0.82 - 0.4 = 0.42 m; the pad centre at 0.40 m with radius 0.03: 1 cm in.
         assert!(c.active, "{c:?}");
+        let k = p.contact.stiffness_n_per_m;
+        assert!(
+            (c.normal_force_n - k * 0.01).abs() < 1e-6 * k,
+            "F_n = k d at rest: {}",
+            c.normal_force_n
+        );
         assert!(c.force_on_pad_W.x < 0.0, "the face pushes the pad back along -x");
         let d = p.derivative(&x, &u).unwrap();
         assert!(d.vehicle.dv[0] < 0.0, "the base decelerates along x_B");

@@ -15,12 +15,12 @@
 //! seed = 1
 //! controller = "dob"                  # pd | pid | dob-f | dob
 //! [initial]
-//! position_m = [-0.75, 0.0, 1.0]      # multirotor CoM in W
+//! position_m = [0.0, 0.0, 1.0]        # multirotor CoM in W
 //! yaw_deg = 0.0
 //! [structure]
 //! kind = "cart"
 //! mass_kg = 42.0
-//! position_m = [0.4, 0.0]              # centre of mass on the floor
+//! position_m = [1.0, 0.0]              # cart CoM on the floor (its face at x = 0.6 m)
 //! ```
 //!
 //! Whether the vehicle starts in front of the face is checked when the run is set up

@@ -42,6 +42,9 @@ fn prints_mass_matrix_bias_and_gravity() {
     assert_eq!(j["bias"], j["gravity"]);
 }
 
+/// A bad-input case: name, file name, contents (None: missing file), q, v, expected fragments.
+type BadCase<'a> = (&'a str, &'a str, Option<String>, &'a str, &'a str, Vec<&'a str>);
+
 #[test]
 fn bad_input_exits_2_naming_file_and_field() {
     let dir = std::env::temp_dir().join(format!("uam-cli-dynamics-{}", std::process::id()));
@@ -50,7 +53,7 @@ fn bad_input_exits_2_naming_file_and_field() {
     let q9 = "0,0,0,0,0,0,1,0,0";
     let v8 = "0,0,0,0,0,0,0,0";
     // (case, file name, contents or None for a missing file, q, v, expected fragments)
-    let cases: Vec<(&str, &str, Option<String>, &str, &str, Vec<&str>)> = vec![
+    let cases: Vec<BadCase> = vec![
         (
             "negative mass",
             "neg.toml",

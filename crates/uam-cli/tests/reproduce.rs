@@ -62,7 +62,6 @@ fn carts_and_doors_complete() {
 }
 
 #[test]
-#[ignore = "wall: pinned at the 45 deg tilt limit the rotors saturate, yaw torque is dropped first and yaw diverges at ~8 s"]
 fn wall_completes_and_holds_contact() {
     let v = s("wall");
     assert_eq!(v["outcome"], "completed");
@@ -112,7 +111,7 @@ fn doors_open_over_15_deg_within_30_s() {
 }
 
 #[test]
-#[ignore = "the doors' pitch reference reaches 20 deg about 1.5 s after contact, like the carts' (paper: over 5 s)"]
+#[ignore = "not reproduced: the doors' pitch reference reaches 20 deg about 1.5 s after contact, like the carts' (paper: over 5 s); before break-away the vehicle's yaw already matches the closed door, so line 2a never defers"]
 fn doors_pitch_reference_rises_slower_than_the_carts() {
     let cart = f(&s("cart-33kg"), "time_to_pitch_ref_20deg_s")
         .max(f(&s("cart-42kg"), "time_to_pitch_ref_20deg_s"));
@@ -123,7 +122,6 @@ fn doors_pitch_reference_rises_slower_than_the_carts() {
 }
 
 #[test]
-#[ignore = "the doors lose contact part of the time (yaw drift while following the turning face), which inflates the 95 cm door's mean force (20.5 N vs 16.7 N)"]
 fn door_85_cm_needs_a_larger_push_than_95_cm() {
     let (a, b) = (
         f(&s("door-85cm"), "mean_push_force_moving_n"),
@@ -151,7 +149,6 @@ fn arm_joints_track_minus_roll_and_minus_pitch_on_the_carts() {
 }
 
 #[test]
-#[ignore = "wall: the pitch overshoots the 45 deg reference limit to about 52 deg (rotors at their limits)"]
 fn wall_tilt_under_50_deg() {
     let v = s("wall");
     assert!(f(&v, "max_tilt_deg") < 50.0, "tilt {}", v["max_tilt_deg"]);
@@ -159,7 +156,6 @@ fn wall_tilt_under_50_deg() {
 }
 
 #[test]
-#[ignore = "wall and doors: yaw excursions (wall divergence; doors following the turning face) give arm errors of 10-23 deg"]
 fn arm_joints_track_minus_roll_and_minus_pitch_on_the_wall_and_doors() {
     for id in ["wall", "door-95cm", "door-85cm"] {
         let v = s(id);
@@ -169,7 +165,6 @@ fn arm_joints_track_minus_roll_and_minus_pitch_on_the_wall_and_doors() {
 }
 
 #[test]
-#[ignore = "the doors keep contact only 41 % (95 cm) and 53 % (85 cm) of the pushing phase"]
 fn contact_kept_while_pushing_the_doors() {
     for id in ["door-95cm", "door-85cm"] {
         let c = f(&s(id), "contact_fraction");
@@ -186,7 +181,7 @@ fn contact_kept_while_pushing_the_carts() {
 }
 
 #[test]
-#[ignore = "the doors' peak penetration is about 30 cm against the carts' 36-39 cm: the yaw test of line 2a defers little because the vehicle's yaw follows the door closely"]
+#[ignore = "not reproduced: the doors' peak penetration is about 30-32 cm against the carts' 37 cm; line 2a defers little because the yaw follows the door closely"]
 fn doors_have_only_a_little_penetrating_reference() {
     let cart = f(&s("cart-33kg"), "max_delta_m").min(f(&s("cart-42kg"), "max_delta_m"));
     for id in ["door-95cm", "door-85cm"] {

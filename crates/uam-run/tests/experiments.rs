@@ -90,7 +90,8 @@ fn one_log_row_per_position_tick() {
 }
 
 /// The run starts hovering at rest: over the first 0.5 s (before the approach has moved it much),
-/// the attitude stays within a degree of level and the altitude within 2 cm.
+/// the attitude stays within a degree of level and the altitude within 6 cm (the pad starts 5 cm
+/// above the 0.9 m contact height, to which the altitude reference brings it).
 #[test]
 fn the_run_starts_hovering_at_rest() {
     let mut s = setup("cart-33kg");
@@ -102,7 +103,7 @@ fn the_run_starts_hovering_at_rest() {
             "t = {}: {row:?}",
             row.t_s
         );
-        assert!((row.pe_z_m - r.log.rows[0].pe_z_m).abs() < 0.02, "t = {}", row.t_s);
+        assert!((row.pe_z_m - r.log.rows[0].pe_z_m).abs() < 0.06, "t = {}", row.t_s);
         assert_eq!(row.in_contact, 0);
     }
 }

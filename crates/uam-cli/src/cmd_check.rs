@@ -1,5 +1,5 @@
-//! `uam check FILE`: validates a scenario or a robot file (chosen by content) and explains every
-//! problem. (Sweep files come with `uam sweep`.)
+//! `uam check FILE`: validates a scenario, a robot or a sweep file (chosen by content) and explains
+//! every problem.
 
 use crate::error::CliError;
 use std::path::{Path, PathBuf};
@@ -8,7 +8,7 @@ use uam_run::Scenario;
 /// Arguments of `uam check`.
 #[derive(Debug, clap::Args)]
 pub struct CheckArgs {
-    /// A scenario TOML, a robot TOML or a URDF.
+    /// A scenario TOML, a robot TOML, a URDF, or a sweep TOML.
     pub file: PathBuf,
 }
 
@@ -19,6 +19,8 @@ pub enum FileKind {
     Scenario,
     /// A robot description (TOML with `base`/`joints`/`rotors`, or a URDF).
     Robot,
+    /// A sweep (has `scenario` and `param`, `grid`, `samples` or `controllers`).
+    Sweep,
 }
 
 /// Decides the kind of a file from its text: URDF (XML) or robot TOML keys, else scenario keys.
@@ -34,7 +36,11 @@ pub fn classify(path: &Path, text: &str) -> Result<FileKind, CliError> {
             e.message().trim()
         ))
     })?;
-    if table.contains_key("structure")
+    if table.contains_key("scenario")
+        && ["param", "grid", "samples", "controllers"].iter().any(|k| table.contains_key(*k))
+    {
+        Ok(FileKind::Sweep)
+    } else if table.contains_key("structure")
         || table.contains_key("duration_s")
         || table.contains_key("robot")
     {
@@ -47,7 +53,8 @@ pub fn classify(path: &Path, text: &str) -> Result<FileKind, CliError> {
     } else {
         Err(CliError::BadInput(format!(
             "{}: (file): cannot tell what kind of file this is (allowed: a scenario with `robot`, \
-             `duration_s` and `[structure]`, or a robot with `[base]`, `[[joints]]` and `[[rotors]]`, or a URDF)",
+             `duration_s` and `[structure]`, a robot with `[base]`, `[[joints]]` and `[[rotors]]`, a URDF, \
+             or a sweep with `scenario` and `[[param]]`/`[[grid]]`)",
             path.display()
         )))
     }
@@ -79,6 +86,15 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
             let r = uam_model::RobotParams::from_file(&a.file)
                 .map_err(|e| CliError::BadInput(e.to_string()))?;
             println!("{}: ok (robot {})", a.file.display(), r.summary());
+        }
+        FileKind::Sweep => {
+            let sw = uam_run::sweep::SweepSpec::from_file(&a.file)?;
+            println!(
+                "{}: ok (sweep: {} runs, controllers {})",
+                a.file.display(),
+                sw.total_runs(),
+                sw.controllers.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
+            );
         }
     }
     Ok(())

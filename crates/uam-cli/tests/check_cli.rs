@@ -1,0 +1,49 @@
+//! `uam check` tells a scenario, a robot and a sweep file apart by content, accepts every shipped
+//! file, and rejects a bad one with exit code 2 and an error naming the file and the field.
+
+mod common;
+use common::{repo, scratch, uam};
+
+#[test]
+fn every_shipped_file_checks_ok_as_its_kind() {
+    let mut files: Vec<(String, &str)> = vec![("robots/s500-2dof.toml".into(), "robot")];
+    for dir in ["scenarios", "scenarios/sweeps"] {
+        let kind = if dir.ends_with("sweeps") { "sweep" } else { "scenario" };
+        let mut names: Vec<_> = std::fs::read_dir(repo().join(dir))
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        names.sort();
+        for p in names {
+            files.push((p.strip_prefix(repo()).unwrap().display().to_string(), kind));
+        }
+    }
+    assert!(files.len() >= 1 + 5 + 3, "{files:?}");
+    for (f, kind) in files {
+        let out = uam(&["check", &f]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(0), "{f}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(stdout.contains(&format!("ok ({kind}")), "{f}: {stdout}");
+    }
+}
+
+#[test]
+fn a_sweep_with_a_path_that_names_nothing_is_rejected_with_the_field() {
+    let dir = scratch("check-sweep");
+    let scenario = repo().join("scenarios/cart-33kg.toml");
+    let text = format!(
+        "name = \"bad\"\nscenario = {:?}\nseed = 1\nsamples = 2\ncontrollers = [\"dob\"]\n\n\
+         [[param]]\npath = \"structure.no_such_field\"\nkind = \"uniform\"\nlow = 1.0\nhigh = 2.0\n",
+        scenario.display().to_string()
+    );
+    let f = dir.join("bad-sweep.toml");
+    std::fs::write(&f, text).unwrap();
+    let out = uam(&["check", f.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    assert!(stderr.contains("bad-sweep.toml") && stderr.contains("no_such_field"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

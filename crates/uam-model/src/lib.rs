@@ -35,7 +35,9 @@ pub use crba::mass_matrix;
 pub use data::{ConfigVector, Data, MassMatrix, VelocityVector};
 pub use energy::{kinetic_energy_J, momentum_W, potential_energy_J};
 pub use error::ModelError;
-pub use forward_dynamics::{forward_dynamics, forward_dynamics_with_gravity};
+pub use forward_dynamics::{
+    forward_dynamics, forward_dynamics_on_kinematics, forward_dynamics_with_gravity,
+};
 pub use kinematics::{
     EndEffectorState, base_attitude, com_position_W, com_velocity_W, end_effector_jacobian_W,
     end_effector_state, forward_kinematics, forward_velocity, point_jacobian_W, point_velocity_W,

@@ -155,22 +155,43 @@ pub enum HoverError {
 }
 
 /// The plant: read-only robot parameters plus the multibody workspace.
+///
+/// The workspace remembers the configuration its link poses were computed at, so that the
+/// kinematics of one state are computed once however many queries (contact, dynamics, logs) follow.
 #[derive(Debug, Clone)]
 pub struct VehiclePlant {
     robot: RobotParams,
     data: Data,
+    /// The configuration `data`'s link poses (forward kinematics) hold, if any.
+    kinematics_q: Option<ConfigVector>,
     gravity_mps2: f64,
 }
 
 impl VehiclePlant {
     /// A plant for a robot under standard gravity.
     pub fn new(robot: RobotParams) -> Self {
-        Self { robot, data: Data::new(), gravity_mps2: GRAVITY_MPS2 }
+        Self { robot, data: Data::new(), kinematics_q: None, gravity_mps2: GRAVITY_MPS2 }
     }
     /// The same plant under gravity `g_mps2` along -z of W (0 for conservation checks).
     pub fn with_gravity(mut self, g_mps2: f64) -> Self {
         self.gravity_mps2 = g_mps2;
         self
+    }
+    /// Forward kinematics at `q` into the workspace, unless it already holds them (same bits).
+    #[inline]
+    fn ensure_kinematics(&mut self, q: &ConfigVector) {
+        let same =
+            |k: &ConfigVector| k.iter().zip(q.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
+        if !self.kinematics_q.as_ref().is_some_and(same) {
+            uam_model::forward_kinematics(&self.robot, &mut self.data, q);
+            self.kinematics_q = Some(*q);
+        }
+    }
+    /// Link poses and twists at a state into the workspace.
+    #[inline]
+    fn ensure_kinematics_and_velocity(&mut self, s: &VehicleState) {
+        self.ensure_kinematics(&s.q);
+        uam_model::forward_velocity(&self.robot, &mut self.data, &s.v);
     }
     /// The robot.
     pub fn robot(&self) -> &RobotParams {
@@ -231,10 +252,10 @@ impl VehiclePlant {
         tau: &VelocityVector,
         ext: &[ExternalForce],
     ) -> Result<VehicleTangent, PlantError> {
-        let dv = uam_model::forward_dynamics_with_gravity(
+        self.ensure_kinematics(&s.q);
+        let dv = uam_model::forward_dynamics_on_kinematics(
             &self.robot,
             &mut self.data,
-            &s.q,
             &s.v,
             tau,
             ext,
@@ -252,20 +273,20 @@ impl VehiclePlant {
 
     /// The end-effector pad's pose and velocity at a state.
     pub fn end_effector(&mut self, s: &VehicleState) -> EndEffectorState {
-        uam_model::update_kinematics(&self.robot, &mut self.data, &s.q, &s.v);
+        self.ensure_kinematics_and_velocity(s);
         uam_model::end_effector_state(&self.robot, &self.data)
     }
 
     /// Kinematics at a state, for callers that need more (link poses, CoM, Jacobians): returns the
     /// updated workspace.
     pub fn kinematics(&mut self, s: &VehicleState) -> &Data {
-        uam_model::update_kinematics(&self.robot, &mut self.data, &s.q, &s.v);
+        self.ensure_kinematics_and_velocity(s);
         &self.data
     }
 
     /// Total mechanical energy (kinetic + potential) [J] at a state.
     pub fn energy_J(&mut self, s: &VehicleState) -> f64 {
-        uam_model::update_kinematics(&self.robot, &mut self.data, &s.q, &s.v);
+        self.ensure_kinematics_and_velocity(s);
         uam_model::kinetic_energy_J(&self.robot, &self.data)
             + uam_model::potential_energy_J(&self.robot, &self.data, self.gravity_mps2)
     }
@@ -293,6 +314,8 @@ impl VehiclePlant {
             q[7 + j] = *a;
         }
         let g = self.gravity_mps2;
+        // The calls below compute kinematics at this configuration behind the cache's back.
+        self.kinematics_q = None;
         // Generalized gravity under this plant's g: rest means tau = g(q).
         let z = VelocityVector::zeros();
         let tau = uam_model::forward_dynamics_with_gravity(
@@ -349,5 +372,70 @@ impl VehiclePlant {
                     .ok_or(HoverError::Servo(j))?;
         }
         Ok((s, u))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot() -> RobotParams {
+        RobotParams::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/s500-2dof.toml"))
+            .unwrap()
+    }
+
+    /// A moving, tilted state with the arm bent, `k` selecting one of a few.
+    fn state(p: &mut VehiclePlant, k: usize) -> (VehicleState, VehicleInput) {
+        let (mut s, u) = p.hover(Vector3::new(0.1, -0.2, 1.0), 0.3, &[0.2, -0.4]).unwrap();
+        let a = k as f64;
+        let att = UnitQuaternion::from_euler_angles(0.1 * a, -0.05 * a, 0.3 + 0.2 * a);
+        s.q[3] = att.coords.x;
+        s.q[4] = att.coords.y;
+        s.q[5] = att.coords.z;
+        s.q[6] = att.coords.w;
+        s.q[7] += 0.1 * a;
+        s.q[8] -= 0.07 * a;
+        for i in 0..8 {
+            s.v[i] = 0.1 * (i as f64 + 1.0) * (a - 1.0);
+        }
+        (s, u)
+    }
+
+    /// The kinematics cache never serves stale poses: whatever was queried before (other states,
+    /// the end effector, hover), the derivative and the pad state equal a fresh plant's, bit for
+    /// bit, and equal uam-model's forward dynamics from scratch.
+    #[test]
+    fn cached_kinematics_give_the_same_results_as_fresh() {
+        let mut p = VehiclePlant::new(robot());
+        let ext =
+            [ExternalForce::at_point(2, Vector3::new(0.6, 0.0, 1.0), Vector3::new(-3.0, 0.5, 0.2))];
+        let order = [0, 1, 1, 2, 0, 0, 3, 1];
+        for (n, &k) in order.iter().enumerate() {
+            if n == 5 {
+                // hover computes kinematics at its own configuration: the next query repeats the
+                // previous state, which must not be served from the overwritten workspace.
+                p.hover(Vector3::new(0.0, 0.0, 2.0), -1.0, &[0.5, 0.5]).unwrap();
+            }
+            let (s, u) = state(&mut VehiclePlant::new(robot()), k);
+            let ee = p.end_effector(&s);
+            let d = p.derivative(&s, &u, &ext).unwrap();
+            let mut fresh = VehiclePlant::new(robot());
+            assert_eq!(d, fresh.derivative(&s, &u, &ext).unwrap(), "state {k} (call {n})");
+            assert_eq!(ee, VehiclePlant::new(robot()).end_effector(&s), "state {k} (call {n})");
+            // Against the model crate computing its own kinematics.
+            let mut tau = VelocityVector::zeros();
+            let nr = p.robot().rotors().len();
+            let (f_B, m_B) = rotor::rotor_wrench_B(p.robot().rotors(), &s.rotor_speed_radps[..nr]);
+            for i in 0..3 {
+                tau[i] = f_B[i];
+                tau[3 + i] = m_B[i];
+            }
+            let e = p.efforts(&s, &u);
+            tau[6] = e.joint_torque_nm[0];
+            tau[7] = e.joint_torque_nm[1];
+            let mut data = Data::new();
+            let dv = uam_model::forward_dynamics(p.robot(), &mut data, &s.q, &s.v, &tau, &ext);
+            assert_eq!(Some(d.dv), dv, "state {k} (call {n})");
+        }
     }
 }

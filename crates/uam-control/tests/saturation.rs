@@ -17,9 +17,13 @@ proptest! {
         prop_assert!(y.abs() <= u.abs());
         prop_assert_eq!(y.signum(), u.signum());
         // Slope in (0, 1]: monotone and 1-Lipschitz.
-        let y2 = s.apply(u + du);
+        // Compare against the increment the input actually got (u + du is rounded), allowing the
+        // rounding of the two outputs (a few ulps of |y|).
+        let u2 = u + du;
+        let du_eff = u2 - u;
+        let y2 = s.apply(u2);
         prop_assert!(y2 >= y);
-        prop_assert!(y2 - y <= du * (1.0 + 1e-12));
+        prop_assert!(y2 - y <= du_eff * (1.0 + 1e-12) + 4.0 * f64::EPSILON * y.abs().max(y2.abs()));
         let sl = s.slope(u);
         prop_assert!(sl > 0.0 || u.abs() > l + 18.0 * w);
         prop_assert!(sl <= 1.0);

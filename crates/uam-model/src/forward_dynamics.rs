@@ -97,6 +97,7 @@ pub fn forward_dynamics_with_gravity(
 /// [`forward_dynamics_with_gravity`] on kinematics already computed: `data` must hold
 /// [`forward_kinematics`] at the configuration `q` of interest (for a caller that needs the link
 /// poses anyway, e.g. for the contact, and so computes them once). Same result, bit for bit.
+#[inline]
 pub fn forward_dynamics_on_kinematics(
     robot: &RobotParams,
     data: &mut Data,

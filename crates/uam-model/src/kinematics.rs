@@ -8,6 +8,7 @@ use crate::params::{MAX_NV, RobotParams};
 use crate::spatial::{Motion, Placement};
 
 /// The base attitude `R_WB` from `q[3..7]` (x, y, z, w), normalized.
+#[inline]
 pub fn base_attitude(q: &ConfigVector) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]))
 }
@@ -32,6 +33,7 @@ pub(crate) fn axis_rotation(axis: &Vector3<f64>, angle_rad: f64) -> Matrix3<f64>
 }
 
 /// Computes every body's pose in its parent and in W at `q` (into `data`).
+#[inline]
 pub fn forward_kinematics(robot: &RobotParams, data: &mut Data, q: &ConfigVector) {
     data.x_world[0] = Placement {
         rot: base_attitude(q).to_rotation_matrix().into_inner(),
@@ -48,6 +50,7 @@ pub fn forward_kinematics(robot: &RobotParams, data: &mut Data, q: &ConfigVector
 }
 
 /// Computes body twists (in body frames) from `v`, after [`forward_kinematics`].
+#[inline]
 pub fn forward_velocity(robot: &RobotParams, data: &mut Data, v: &VelocityVector) {
     data.vel[0] =
         Motion { lin: Vector3::new(v[0], v[1], v[2]), ang: Vector3::new(v[3], v[4], v[5]) };
@@ -93,6 +96,7 @@ pub fn com_velocity_W(robot: &RobotParams, data: &Data) -> Vector3<f64> {
 }
 
 /// World velocity [m/s] of a point fixed on body `link`, given in W, after [`update_kinematics`].
+#[inline]
 pub fn point_velocity_W(data: &Data, link: usize, point_W: &Vector3<f64>) -> Vector3<f64> {
     let x = &data.x_world[link];
     let v = &data.vel[link];
@@ -114,6 +118,7 @@ pub struct EndEffectorState {
 }
 
 /// The end-effector pad's state, after [`update_kinematics`].
+#[inline]
 pub fn end_effector_state(robot: &RobotParams, data: &Data) -> EndEffectorState {
     let ee = robot.end_effector();
     let x = &data.x_world[ee.link];

@@ -36,6 +36,7 @@ pub enum Spin {
 
 impl Spin {
     /// Sign of the drag torque on the body along z_B: -1 for ccw, +1 for cw.
+    #[inline]
     pub fn drag_sign(self) -> f64 {
         match self {
             Spin::Ccw => -1.0,
@@ -474,30 +475,37 @@ impl RobotParams {
     }
 
     /// Robot name.
+    #[inline]
     pub fn name(&self) -> &str {
         &self.name
     }
     /// Number of arm joints n.
+    #[inline]
     pub fn n_joints(&self) -> usize {
         self.n_joints
     }
     /// Number of bodies, n + 1.
+    #[inline]
     pub fn n_bodies(&self) -> usize {
         self.n_joints + 1
     }
     /// Generalized position dimension, 7 + n.
+    #[inline]
     pub fn nq(&self) -> usize {
         7 + self.n_joints
     }
     /// Generalized velocity dimension, 6 + n.
+    #[inline]
     pub fn nv(&self) -> usize {
         6 + self.n_joints
     }
     /// Inertia of body `i` about its frame origin, in its frame (0 = base).
+    #[inline]
     pub fn body_inertia(&self, i: usize) -> &Inertia {
         &self.bodies[i]
     }
     /// Base mass [kg].
+    #[inline]
     pub fn base_mass_kg(&self) -> f64 {
         self.bodies[0].mass_kg
     }
@@ -506,10 +514,12 @@ impl RobotParams {
         self.bodies[0].inertia_com_kg_m2().unwrap_or_else(Matrix3::zeros)
     }
     /// Total mass of base and links [kg].
+    #[inline]
     pub fn total_mass_kg(&self) -> f64 {
         self.bodies[..self.n_bodies()].iter().map(|b| b.mass_kg).sum()
     }
     /// The joints, joint 1 first.
+    #[inline]
     pub fn joints(&self) -> &[JointParams] {
         &self.joints
     }
@@ -522,18 +532,22 @@ impl RobotParams {
         &self.axes
     }
     /// Armature (reflected rotor inertia) of joint `k` (0-based) [kg m^2]; 0 without a servo.
+    #[inline]
     pub fn armature_kg_m2(&self, k: usize) -> f64 {
         self.servos.get(k).map_or(0.0, |s| s.armature_kg_m2)
     }
     /// The rotors.
+    #[inline]
     pub fn rotors(&self) -> &[RotorParams] {
         &self.rotors
     }
     /// The servos, one per joint.
+    #[inline]
     pub fn servos(&self) -> &[ServoParams] {
         &self.servos
     }
     /// The end-effector pad.
+    #[inline]
     pub fn end_effector(&self) -> &EndEffectorParams {
         &self.end_effector
     }

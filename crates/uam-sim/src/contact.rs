@@ -148,16 +148,19 @@ pub struct Face {
 
 impl Face {
     /// Second in-plane axis, `normal_W x tangent_W` (upward for a vertical face).
+    #[inline]
     pub fn binormal_W(&self) -> Vector3<f64> {
         self.normal_W.cross(&self.tangent_W)
     }
 
     /// Signed distance of `p_W` from the face plane, positive on the normal's side \[m\].
+    #[inline]
     pub fn signed_distance_m(&self, p_W: &Vector3<f64>) -> f64 {
         self.normal_W.dot(&(p_W - self.center_W))
     }
 
     /// Whether the projection of `p_W` on the face plane lies inside the rectangle (edges included).
+    #[inline]
     pub fn contains_projection(&self, p_W: &Vector3<f64>) -> bool {
         let r = p_W - self.center_W;
         self.tangent_W.dot(&r).abs() <= self.half_width_m
@@ -172,6 +175,7 @@ impl Face {
     }
 
     /// Projection of `p_W` on the face plane \[m\].
+    #[inline]
     pub fn project(&self, p_W: &Vector3<f64>) -> Vector3<f64> {
         p_W - self.normal_W * self.signed_distance_m(p_W)
     }
@@ -223,6 +227,7 @@ impl ContactResult {
 /// `face_point_vel_W` is the velocity of the structure's material point under the pad \[m/s\]
 /// (from the structure's `point_velocity`). All in the world frame. Returns zero force when there is
 /// no contact; never NaN for finite input.
+#[inline]
 pub fn pad_contact(
     p: &ContactParams,
     face: &Face,

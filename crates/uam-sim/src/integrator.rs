@@ -109,6 +109,7 @@ impl<A: LieState, B: LieState> LieState for (A, B) {
 }
 
 /// `q exp(theta)`: an attitude advanced by a body-frame rotation vector [rad], renormalized.
+#[inline]
 pub fn so3_retract(q: &UnitQuaternion<f64>, theta_B: &Vector3<f64>) -> UnitQuaternion<f64> {
     let mut r = q * UnitQuaternion::from_scaled_axis(*theta_B);
     r.renormalize();
@@ -116,6 +117,7 @@ pub fn so3_retract(q: &UnitQuaternion<f64>, theta_B: &Vector3<f64>) -> UnitQuate
 }
 
 /// Inverse right Jacobian of SO(3): `d theta/dt = J_r^-1(theta) w_B` for `R = R0 exp(theta)`.
+#[inline]
 pub fn so3_dexp_inv(theta: &Vector3<f64>, w_B: &Vector3<f64>) -> Vector3<f64> {
     let t2 = theta.norm_squared();
     let t = t2.sqrt();

@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 use uam_model::RotorParams;
 
 /// Commanded thrust clamped to the rotor's limits [N] (a non-finite command maps to the minimum).
+#[inline]
 pub fn clamp_thrust_n(rotor: &RotorParams, thrust_cmd_n: f64) -> f64 {
     if thrust_cmd_n.is_nan() {
         return rotor.thrust_min_n;
@@ -17,26 +18,31 @@ pub fn clamp_thrust_n(rotor: &RotorParams, thrust_cmd_n: f64) -> f64 {
 }
 
 /// Rotor speed that gives a thrust [rad/s] (after clamping to the limits).
+#[inline]
 pub fn speed_for_thrust_radps(rotor: &RotorParams, thrust_n: f64) -> f64 {
     (clamp_thrust_n(rotor, thrust_n) / rotor.k_f).sqrt()
 }
 
 /// Thrust at a rotor speed [N].
+#[inline]
 pub fn thrust_n(rotor: &RotorParams, speed_radps: f64) -> f64 {
     rotor.k_f * speed_radps * speed_radps
 }
 
 /// Drag torque on the body along z_B for a thrust [N m].
+#[inline]
 pub fn drag_torque_nm(rotor: &RotorParams, thrust_n: f64) -> f64 {
     rotor.spin.drag_sign() * rotor.drag_to_thrust_m * thrust_n
 }
 
 /// Rotor-speed derivative [rad/s^2] under a thrust command.
+#[inline]
 pub fn speed_derivative_radps2(rotor: &RotorParams, speed_radps: f64, thrust_cmd_n: f64) -> f64 {
     (speed_for_thrust_radps(rotor, thrust_cmd_n) - speed_radps) / rotor.time_constant_s
 }
 
 /// Total rotor wrench on the base in B: force [N] and torque about B's origin [N m].
+#[inline]
 pub fn rotor_wrench_B(
     rotors: &[RotorParams],
     speeds_radps: &[f64],

@@ -9,6 +9,7 @@
 use uam_model::ServoParams;
 
 /// The servo's joint torque [N m] for a position reference, joint angle and rate.
+#[inline]
 pub fn servo_torque_nm(servo: &ServoParams, q_ref_rad: f64, q_rad: f64, q_dot_radps: f64) -> f64 {
     let w = (servo.position_gain_per_s * (q_ref_rad - q_rad))
         .clamp(-servo.speed_limit_radps, servo.speed_limit_radps);

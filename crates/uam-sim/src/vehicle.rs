@@ -33,14 +33,17 @@ pub struct VehicleState {
 
 impl VehicleState {
     /// The base attitude `R_WB`.
+    #[inline]
     pub fn attitude(&self) -> UnitQuaternion<f64> {
         uam_model::base_attitude(&self.q)
     }
     /// The base position `p_WB` [m].
+    #[inline]
     pub fn position_W(&self) -> Vector3<f64> {
         Vector3::new(self.q[0], self.q[1], self.q[2])
     }
     /// True if every entry is finite.
+    #[inline]
     pub fn is_finite(&self) -> bool {
         self.q
             .iter()
@@ -62,6 +65,7 @@ pub struct VehicleTangent {
 }
 
 impl Tangent for VehicleTangent {
+    #[inline]
     fn zero() -> Self {
         Self {
             dq: VelocityVector::zeros(),
@@ -69,6 +73,7 @@ impl Tangent for VehicleTangent {
             d_rotor_speed_radps: [0.0; MAX_ROTORS],
         }
     }
+    #[inline]
     fn axpy(&mut self, a: f64, x: &Self) {
         self.dq.axpy(a, &x.dq, 1.0);
         self.dv.axpy(a, &x.dv, 1.0);
@@ -78,6 +83,7 @@ impl Tangent for VehicleTangent {
 
 impl LieState for VehicleState {
     type Tangent = VehicleTangent;
+    #[inline]
     fn retract(&self, d: &VehicleTangent) -> Self {
         let mut s = *self;
         for k in 0..3 {
@@ -96,6 +102,7 @@ impl LieState for VehicleState {
         Tangent::axpy(&mut s.rotor_speed_radps, 1.0, &d.d_rotor_speed_radps);
         s
     }
+    #[inline]
     fn dexp_inv(theta: &VehicleTangent, rate: &VehicleTangent) -> VehicleTangent {
         let mut r = *rate;
         let w = so3_dexp_inv(
@@ -194,6 +201,7 @@ impl VehiclePlant {
         uam_model::forward_velocity(&self.robot, &mut self.data, &s.v);
     }
     /// The robot.
+    #[inline]
     pub fn robot(&self) -> &RobotParams {
         &self.robot
     }
@@ -203,6 +211,7 @@ impl VehiclePlant {
     }
 
     /// Actuator efforts at a state under an input.
+    #[inline]
     pub fn efforts(&self, s: &VehicleState, u: &VehicleInput) -> ActuatorEfforts {
         let mut e = ActuatorEfforts {
             rotor_thrust_n: [0.0; MAX_ROTORS],
@@ -272,6 +281,7 @@ impl VehiclePlant {
     }
 
     /// The end-effector pad's pose and velocity at a state.
+    #[inline]
     pub fn end_effector(&mut self, s: &VehicleState) -> EndEffectorState {
         self.ensure_kinematics_and_velocity(s);
         uam_model::end_effector_state(&self.robot, &self.data)
@@ -279,6 +289,7 @@ impl VehiclePlant {
 
     /// Kinematics at a state, for callers that need more (link poses, CoM, Jacobians): returns the
     /// updated workspace.
+    #[inline]
     pub fn kinematics(&mut self, s: &VehicleState) -> &Data {
         self.ensure_kinematics_and_velocity(s);
         &self.data

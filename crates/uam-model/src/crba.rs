@@ -2,13 +2,20 @@
 //! `M(q)` of `M v_dot + h = tau`.
 
 use crate::data::{ConfigVector, Data, MassMatrix};
+use crate::dispatch::with_joint_count;
 use crate::kinematics::forward_kinematics;
 use crate::params::RobotParams;
 use crate::spatial::{Force, skew};
 
 /// CRBA on the current kinematics (`data.x_parent`), into `data.mass_matrix`.
 pub(crate) fn crba_pass(robot: &RobotParams, data: &mut Data) {
-    let n = robot.n_joints();
+    with_joint_count!(robot.n_joints(), crba_pass_n(robot, data))
+}
+
+/// [`crba_pass`] for a robot of `N` joints.
+#[inline]
+fn crba_pass_n<const N: usize>(robot: &RobotParams, data: &mut Data) {
+    let n = N;
     let axes = robot.axes();
     for i in 0..=n {
         data.composite[i] = *robot.body_inertia(i);

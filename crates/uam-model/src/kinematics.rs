@@ -4,6 +4,7 @@
 use nalgebra::{Matrix3, Quaternion, SMatrix, UnitQuaternion, Vector3};
 
 use crate::data::{ConfigVector, Data, VelocityVector};
+use crate::dispatch::with_joint_count;
 use crate::params::{MAX_NV, RobotParams};
 use crate::spatial::{Motion, Placement};
 
@@ -35,13 +36,19 @@ pub(crate) fn axis_rotation(axis: &Vector3<f64>, angle_rad: f64) -> Matrix3<f64>
 /// Computes every body's pose in its parent and in W at `q` (into `data`).
 #[inline]
 pub fn forward_kinematics(robot: &RobotParams, data: &mut Data, q: &ConfigVector) {
+    with_joint_count!(robot.n_joints(), forward_kinematics_n(robot, data, q))
+}
+
+/// [`forward_kinematics`] for a robot of `N` joints.
+#[inline]
+fn forward_kinematics_n<const N: usize>(robot: &RobotParams, data: &mut Data, q: &ConfigVector) {
     data.x_world[0] = Placement {
         rot: base_attitude(q).to_rotation_matrix().into_inner(),
         pos: Vector3::new(q[0], q[1], q[2]),
     };
     let origins = robot.origins();
     let axes = robot.axes();
-    for i in 1..=robot.n_joints() {
+    for i in 1..=N {
         let o = &origins[i - 1];
         let x = Placement { rot: o.rot * axis_rotation(&axes[i - 1], q[6 + i]), pos: o.pos };
         data.x_parent[i] = x;
@@ -52,10 +59,16 @@ pub fn forward_kinematics(robot: &RobotParams, data: &mut Data, q: &ConfigVector
 /// Computes body twists (in body frames) from `v`, after [`forward_kinematics`].
 #[inline]
 pub fn forward_velocity(robot: &RobotParams, data: &mut Data, v: &VelocityVector) {
+    with_joint_count!(robot.n_joints(), forward_velocity_n(robot, data, v))
+}
+
+/// [`forward_velocity`] for a robot of `N` joints.
+#[inline]
+fn forward_velocity_n<const N: usize>(robot: &RobotParams, data: &mut Data, v: &VelocityVector) {
     data.vel[0] =
         Motion { lin: Vector3::new(v[0], v[1], v[2]), ang: Vector3::new(v[3], v[4], v[5]) };
     let axes = robot.axes();
-    for i in 1..=robot.n_joints() {
+    for i in 1..=N {
         let mut m = data.x_parent[i].motion_to_child(&data.vel[i - 1]);
         m.ang += axes[i - 1] * v[5 + i];
         data.vel[i] = m;

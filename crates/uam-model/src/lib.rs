@@ -21,6 +21,7 @@
 
 pub mod crba;
 pub mod data;
+mod dispatch;
 pub mod energy;
 pub mod error;
 pub mod forward_dynamics;

@@ -5,6 +5,7 @@
 use nalgebra::Vector3;
 
 use crate::data::{ConfigVector, Data, VelocityVector};
+use crate::dispatch::with_joint_count;
 use crate::kinematics::forward_kinematics;
 use crate::params::{GRAVITY_MPS2, RobotParams};
 use crate::spatial::{Force, Motion};
@@ -55,7 +56,19 @@ pub(crate) fn rnea_pass(
     a: &VelocityVector,
     g_mps2: f64,
 ) -> VelocityVector {
-    let n = robot.n_joints();
+    with_joint_count!(robot.n_joints(), rnea_pass_n(robot, data, v, a, g_mps2))
+}
+
+/// [`rnea_pass`] for a robot of `N` joints.
+#[inline]
+fn rnea_pass_n<const N: usize>(
+    robot: &RobotParams,
+    data: &mut Data,
+    v: &VelocityVector,
+    a: &VelocityVector,
+    g_mps2: f64,
+) -> VelocityVector {
+    let n = N;
     let axes = robot.axes();
     // Gravity as a fictitious upward acceleration of the base: a_0 = a_base - g_B.
     let g_B = data.x_world[0].rot.tr_mul(&Vector3::new(0.0, 0.0, -g_mps2));

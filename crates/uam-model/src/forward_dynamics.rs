@@ -41,18 +41,15 @@ fn ldlt_solve_fixed<const N: usize>(m: &MassMatrix, b: &VelocityVector) -> Optio
     let mut d_inv = [0.0_f64; N];
     let mut w = [0.0_f64; N];
     for i in 0..N {
+        let (rows_above, rows_below) = l.split_at_mut(i);
+        let l_i = &mut rows_below[0];
         for j in 0..i {
-            let mut s = m[(i, j)];
-            for k in 0..j {
-                s -= w[k] * l[j][k];
-            }
+            // s = M[i][j] - sum_k w[k] L[j][k], subtracted in order k = 0, 1, ...
+            let s = w[..j].iter().zip(&rows_above[j][..j]).fold(m[(i, j)], |s, (a, b)| s - a * b);
             w[j] = s;
-            l[i][j] = s * d_inv[j];
+            l_i[j] = s * d_inv[j];
         }
-        let mut d = m[(i, i)];
-        for k in 0..i {
-            d -= w[k] * l[i][k];
-        }
+        let d = w[..i].iter().zip(&l_i[..i]).fold(m[(i, i)], |d, (a, b)| d - a * b);
         if !(d > 0.0 && d.is_finite()) {
             return None;
         }
@@ -60,10 +57,7 @@ fn ldlt_solve_fixed<const N: usize>(m: &MassMatrix, b: &VelocityVector) -> Optio
     }
     let mut x = VelocityVector::zeros();
     for i in 0..N {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i][k] * x[k];
-        }
+        let s = l[i][..i].iter().zip(x.iter()).fold(b[i], |s, (a, b)| s - a * b);
         x[i] = s;
     }
     for i in 0..N {

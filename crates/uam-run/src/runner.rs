@@ -48,8 +48,12 @@ use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
 pub struct Setup {
     /// The scenario.
     pub scenario: Scenario,
-    /// The robot (true model; the controller's nominal model is derived from it).
+    /// The robot the plant simulates (the truth).
     pub robot: RobotParams,
+    /// The robot as the flight software knows it (the robot file): the controller's nominal model
+    /// and the estimator's kinematics (CoM and pad from measured pose and encoders) come from it.
+    /// Equal to `robot` unless a sweep perturbs the true robot.
+    pub nominal_robot: RobotParams,
     /// The structure, with the shared calibration.
     pub structure: StructureParams,
     /// The contact law (shared calibration).
@@ -278,6 +282,7 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
     };
     Ok(Setup {
         scenario: s.clone(),
+        nominal_robot: robot.clone(),
         robot,
         structure,
         contact: ContactParams::default(),
@@ -390,7 +395,8 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         if k % setup.position_steps == 0 {
             if let (Some(mv), Some(att)) = (est.mocap(), est.attitude()) {
                 let joints = [enc[0].measure(x.vehicle.q[7]), enc[1].measure(x.vehicle.q[8])];
-                let (p_c, p_e) = com_and_pad_W(robot, &mut est_data, &mv.p_W, &att, &joints);
+                let (p_c, p_e) =
+                    com_and_pad_W(&setup.nominal_robot, &mut est_data, &mv.p_W, &att, &joints);
                 let surface = mocap_s.latest(t).map(|ms| {
                     let s_meas = structure_state_from_pose(&setup.structure, &ms);
                     let (p_s, yaw_s) = surface_target(&setup.structure, &s_meas, pad_r);

@@ -124,3 +124,34 @@ fn horizontal_dob_estimates_the_contact_force() {
     let slope = sxy / sxx;
     assert!((0.5..1.5).contains(&slope), "estimate/truth slope {slope}");
 }
+
+/// Plant apart from flight software: the estimator's kinematics (CoM and pad from the measured pose
+/// and encoders) use the robot the flight software knows (`nominal_robot`), not the simulated
+/// truth. A nominal robot whose arm link is 50 g heavier (a wrong CoM estimate) changes the run; a
+/// heavier TRUE link with the nominal robot unchanged changes it too (different physics), and
+/// neither touches the other's field.
+#[test]
+fn the_estimator_uses_the_nominal_robot_not_the_true_one() {
+    let heavier_link = || {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/s500-2dof.toml");
+        let text = std::fs::read_to_string(path).unwrap();
+        let text = text.replacen("mass_kg = 0.12", "mass_kg = 0.17", 1);
+        uam_model::RobotParams::from_toml_str(&text).unwrap()
+    };
+    let mut base = setup("cart-33kg");
+    base.n_steps = 3000;
+    let r0 = run_setup(&base, &mut |_| {});
+    let mut wrong_nominal = base.clone();
+    wrong_nominal.nominal_robot = heavier_link();
+    let r1 = run_setup(&wrong_nominal, &mut |_| {});
+    let mut wrong_truth = base.clone();
+    wrong_truth.robot = heavier_link();
+    let r2 = run_setup(&wrong_truth, &mut |_| {});
+    let pc =
+        |r: &uam_run::runner::RunResult| r.log.rows.iter().map(|x| x.pc_x_m).collect::<Vec<_>>();
+    assert_ne!(pc(&r0), pc(&r1), "the nominal robot must reach the estimator");
+    assert_ne!(pc(&r0), pc(&r2));
+    assert_ne!(pc(&r1), pc(&r2));
+    // Same inputs, same result.
+    assert_eq!(pc(&r0), pc(&run_setup(&base, &mut |_| {})));
+}

@@ -322,6 +322,34 @@ impl Timer {
     }
 }
 
+/// The per-step tilt limit check, `acos(R_WB[2][2]) > limit` [deg], without an `acos` on the steps
+/// that are clearly inside the limit: there `cos(tilt) = R_WB[2][2]` exceeds `cos(limit)` by a margin
+/// (1e-9, so the tilt is below the limit by at least 1e-9 rad) far above the rounding of the exact
+/// check, which runs on every other step; both give the same decision and the same reported tilt.
+#[derive(Debug, Clone, Copy)]
+struct TiltCheck {
+    limit_deg: f64,
+    /// `cos(limit) + margin`, for limits where the margin argument holds (0.01 to 179 deg).
+    cos_clear: Option<f64>,
+}
+
+impl TiltCheck {
+    fn new(limit_deg: f64) -> Self {
+        let cos_clear =
+            (limit_deg > 0.01 && limit_deg < 179.0).then(|| limit_deg.to_radians().cos() + 1e-9);
+        Self { limit_deg, cos_clear }
+    }
+    /// The tilt [deg] if it exceeds the limit, from `R_WB[2][2]`.
+    #[inline]
+    fn exceeded_deg(&self, r22: f64) -> Option<f64> {
+        if self.cos_clear.is_some_and(|c| r22 > c) {
+            return None;
+        }
+        let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
+        (tilt > self.limit_deg).then_some(tilt)
+    }
+}
+
 /// Runs a prepared scenario.
 pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     let clock = std::time::Instant::now();
@@ -368,6 +396,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     let mut outcome = Outcome::Completed;
     let end = &sc.end;
     let progress_every = (setup.n_steps / 100).max(1);
+    let tilt_check = TiltCheck::new(end.max_tilt_deg);
     let mut last_pos_out = None;
 
     for k in 0..=setup.n_steps {
@@ -458,8 +487,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
         let r = x.vehicle.attitude().to_rotation_matrix();
-        let tilt = r[(2, 2)].clamp(-1.0, 1.0).acos().to_degrees();
-        if tilt > end.max_tilt_deg {
+        if let Some(tilt) = tilt_check.exceeded_deg(r[(2, 2)]) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
             break;
@@ -556,5 +584,39 @@ fn log_row(
         d_u_hat_y_mps2: it.d_u_hat_m_s2[1],
         ref_phase: it.phase.as_index(),
         ..LogRow::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shortcut never changes the decision or the reported tilt: a dense sweep of `R_WB[2][2]`
+    /// around `cos(limit)` (every float within 4000 ulps and a wider grid) and over `[-1, 1]`,
+    /// for several limits, against the exact check.
+    #[test]
+    fn tilt_check_matches_the_exact_acos_check() {
+        for limit_deg in [0.005, 0.5, 10.0, 40.0, 45.0, 89.9, 120.0, 178.9, 179.5, 180.0] {
+            let check = TiltCheck::new(limit_deg);
+            let exact = |r22: f64| {
+                let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
+                (tilt > limit_deg).then_some(tilt)
+            };
+            let c = limit_deg.to_radians().cos();
+            let mut values: Vec<f64> = (-4000_i64..=4000)
+                .map(|k| f64::from_bits((c.to_bits() as i64 + k) as u64))
+                .collect();
+            values.extend((-2000..=2000).map(|k| c + k as f64 * 1e-12));
+            values.extend((0..=20_000).map(|k| -1.0 + k as f64 * 1e-4));
+            values.extend([1.0 + 1e-15, -1.0 - 1e-15]);
+            let mut exceeded = 0;
+            for r22 in values {
+                assert_eq!(check.exceeded_deg(r22), exact(r22), "limit {limit_deg}, r22 {r22:e}");
+                exceeded += usize::from(exact(r22).is_some());
+            }
+            if limit_deg < 180.0 {
+                assert!(exceeded > 0, "the sweep reaches past the limit {limit_deg}");
+            }
+        }
     }
 }

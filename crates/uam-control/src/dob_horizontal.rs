@@ -135,9 +135,9 @@ impl HorizontalDob {
 /// Roll/pitch references extracted from `Phi_r` with the tilt limit.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TiltReference {
-    /// Roll reference `phi_x,r` [rad].
+    /// Roll reference `phi_x,r` \[rad\].
     pub roll_rad: f64,
-    /// Pitch reference `phi_y,r` [rad].
+    /// Pitch reference `phi_y,r` \[rad\].
     pub pitch_rad: f64,
     /// `[sin roll, sin pitch]` of the references.
     pub sin: [f64; 2],

@@ -66,7 +66,7 @@ impl Data {
     pub fn link_twist(&self, i: usize) -> &Motion {
         &self.vel[i]
     }
-    /// The mass matrix of the last [`crate::mass_matrix`] or [`crate::forward_dynamics`] call.
+    /// The mass matrix of the last [`crate::mass_matrix`] or [`crate::forward_dynamics()`] call.
     pub fn last_mass_matrix(&self) -> &MassMatrix {
         &self.mass_matrix
     }

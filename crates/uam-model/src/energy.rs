@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use crate::data::Data;
 use crate::params::RobotParams;
 
-/// Kinetic energy `1/2 v^T M v` [J], after [`crate::update_kinematics`]: the bodies'
+/// Kinetic energy `1/2 v^T M v` \[J\], after [`crate::update_kinematics`]: the bodies'
 /// `1/2 sum_i v_i^T I_i v_i` plus the servos' armature `1/2 sum_k I_a,k qdot_k^2` (the joint rate
 /// recovered from the body twists as `s_k . (w_k - w_parent in k)`).
 pub fn kinetic_energy_J(robot: &RobotParams, data: &Data) -> f64 {
@@ -26,7 +26,7 @@ pub fn kinetic_energy_J(robot: &RobotParams, data: &Data) -> f64 {
     bodies + armature
 }
 
-/// Gravitational potential energy `m g z_com` [J] for gravity `g_mps2` along -z of W, after
+/// Gravitational potential energy `m g z_com` \[J\] for gravity `g_mps2` along -z of W, after
 /// [`crate::forward_kinematics`].
 pub fn potential_energy_J(robot: &RobotParams, data: &Data, g_mps2: f64) -> f64 {
     robot.total_mass_kg() * g_mps2 * crate::kinematics::com_position_W(robot, data).z

@@ -86,7 +86,7 @@ pub fn update_kinematics(
     forward_velocity(robot, data, v);
 }
 
-/// Whole-system centre of mass in W [m], after [`forward_kinematics`].
+/// Whole-system centre of mass in W \[m\], after [`forward_kinematics`].
 pub fn com_position_W(robot: &RobotParams, data: &Data) -> Vector3<f64> {
     let mut s = Vector3::zeros();
     for i in 0..robot.n_bodies() {
@@ -120,7 +120,7 @@ pub fn point_velocity_W(data: &Data, link: usize, point_W: &Vector3<f64>) -> Vec
 /// The end-effector pad's pose and velocity in W.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EndEffectorState {
-    /// Pad centre in W [m].
+    /// Pad centre in W \[m\].
     pub p_WE: Vector3<f64>,
     /// Pad centre velocity in W [m/s].
     pub v_WE: Vector3<f64>,

@@ -49,19 +49,19 @@ impl Spin {
 /// drag_to_thrust_m * f` along z_B, rotor speed with a first-order lag.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RotorParams {
-    /// Hub position in B [m].
+    /// Hub position in B \[m\].
     pub position_B_m: Vector3<f64>,
     /// Spin direction.
     pub spin: Spin,
     /// Thrust coefficient k_f [N/(rad/s)^2].
     pub k_f: f64,
-    /// k_m / k_f [m].
+    /// k_m / k_f \[m\].
     pub drag_to_thrust_m: f64,
-    /// Lowest thrust [N].
+    /// Lowest thrust \[N\].
     pub thrust_min_n: f64,
-    /// Highest thrust [N].
+    /// Highest thrust \[N\].
     pub thrust_max_n: f64,
-    /// Rotor-speed lag time constant [s].
+    /// Rotor-speed lag time constant \[s\].
     pub time_constant_s: f64,
 }
 
@@ -105,9 +105,9 @@ impl Default for ServoParams {
 pub struct EndEffectorParams {
     /// Body carrying the pad (0 = base).
     pub link: usize,
-    /// Pad centre in that body's frame [m].
+    /// Pad centre in that body's frame \[m\].
     pub offset_m: Vector3<f64>,
-    /// Pad radius [m].
+    /// Pad radius \[m\].
     pub pad_radius_m: f64,
 }
 
@@ -504,7 +504,7 @@ impl RobotParams {
     pub fn body_inertia(&self, i: usize) -> &Inertia {
         &self.bodies[i]
     }
-    /// Base mass [kg].
+    /// Base mass \[kg\].
     #[inline]
     pub fn base_mass_kg(&self) -> f64 {
         self.bodies[0].mass_kg
@@ -513,7 +513,7 @@ impl RobotParams {
     pub fn base_inertia_kg_m2(&self) -> Matrix3<f64> {
         self.bodies[0].inertia_com_kg_m2().unwrap_or_else(Matrix3::zeros)
     }
-    /// Total mass of base and links [kg].
+    /// Total mass of base and links \[kg\].
     #[inline]
     pub fn total_mass_kg(&self) -> f64 {
         self.bodies[..self.n_bodies()].iter().map(|b| b.mass_kg).sum()

@@ -16,9 +16,9 @@ use crate::spatial::{Force, Motion};
 pub struct ExternalForce {
     /// Body it acts on (0 = base, i = link after joint i).
     pub link: usize,
-    /// Point of application in W [m].
+    /// Point of application in W \[m\].
     pub point_W: Vector3<f64>,
-    /// Force in W [N].
+    /// Force in W \[N\].
     pub force_W: Vector3<f64>,
     /// Additional pure torque in W [N m] (zero for a point contact).
     pub torque_W: Vector3<f64>,

@@ -54,7 +54,7 @@ pub struct InertiaFile {
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BaseFile {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass_kg: f64,
     /// Inertia about the centre of mass in B [kg m^2].
     pub inertia_kg_m2: InertiaFile,
@@ -64,9 +64,9 @@ pub struct BaseFile {
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkFile {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass_kg: f64,
-    /// Centre of mass in the link frame [m].
+    /// Centre of mass in the link frame \[m\].
     pub com_m: [f64; 3],
     /// Inertia about the centre of mass, link axes [kg m^2].
     pub inertia_kg_m2: InertiaFile,
@@ -78,9 +78,9 @@ pub struct LinkFile {
 pub struct JointFile {
     /// Joint name.
     pub name: String,
-    /// Joint origin in the parent link frame [m].
+    /// Joint origin in the parent link frame \[m\].
     pub origin_xyz_m: [f64; 3],
-    /// Joint origin orientation, URDF roll-pitch-yaw [rad].
+    /// Joint origin orientation, URDF roll-pitch-yaw \[rad\].
     #[serde(default)]
     pub origin_rpy_rad: [f64; 3],
     /// Rotation axis in the joint frame (normalized on load; must not be zero).
@@ -103,19 +103,19 @@ pub enum SpinFile {
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RotorFile {
-    /// Rotor hub position in B [m].
+    /// Rotor hub position in B \[m\].
     pub position_m: [f64; 3],
     /// Spin direction seen from above.
     pub spin: SpinFile,
     /// Thrust coefficient k_f in f = k_f w^2 [N/(rad/s)^2].
     pub thrust_coefficient_n_per_radps2: f64,
-    /// Drag torque to thrust ratio k_m/k_f [m].
+    /// Drag torque to thrust ratio k_m/k_f \[m\].
     pub drag_to_thrust_m: f64,
-    /// Lowest thrust [N].
+    /// Lowest thrust \[N\].
     pub thrust_min_n: f64,
-    /// Highest thrust [N].
+    /// Highest thrust \[N\].
     pub thrust_max_n: f64,
-    /// First-order lag time constant of the rotor speed [s].
+    /// First-order lag time constant of the rotor speed \[s\].
     pub time_constant_s: f64,
 }
 
@@ -143,8 +143,8 @@ pub struct ServoFile {
 pub struct EndEffectorFile {
     /// Link carrying the pad (0 = base, i = after joint i).
     pub link: usize,
-    /// Pad centre in that link's frame [m].
+    /// Pad centre in that link's frame \[m\].
     pub offset_m: [f64; 3],
-    /// Pad radius [m].
+    /// Pad radius \[m\].
     pub pad_radius_m: f64,
 }

@@ -18,7 +18,7 @@ pub struct Motion {
 /// A spatial force (wrench) about a frame's origin, in that frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Force {
-    /// Force [N].
+    /// Force \[N\].
     pub lin: Vector3<f64>,
     /// Torque about the frame origin [N m].
     pub ang: Vector3<f64>,
@@ -46,7 +46,7 @@ impl Motion {
 pub struct Placement {
     /// Rotation child to parent.
     pub rot: Matrix3<f64>,
-    /// Child origin in the parent frame [m].
+    /// Child origin in the parent frame \[m\].
     pub pos: Vector3<f64>,
 }
 
@@ -82,7 +82,7 @@ impl Placement {
 /// rotational inertia about the origin `I_O = I_c - m [c]x^2`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inertia {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass_kg: f64,
     /// First moment of mass `m c` [kg m].
     pub h: Vector3<f64>,
@@ -103,7 +103,7 @@ impl Inertia {
         let shift = Matrix3::identity() * c.norm_squared() - c * c.transpose();
         Self { mass_kg, h: c * mass_kg, rot_o: inertia_com_kg_m2 + shift * mass_kg }
     }
-    /// Centre of mass in this frame [m] (`None` for a massless inertia).
+    /// Centre of mass in this frame \[m\] (`None` for a massless inertia).
     pub fn com_m(&self) -> Option<Vector3<f64>> {
         (self.mass_kg > 0.0).then(|| self.h / self.mass_kg)
     }

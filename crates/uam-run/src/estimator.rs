@@ -87,7 +87,7 @@ impl AttitudeEstimator {
     }
 }
 
-/// ZYX Euler angles `[roll, pitch, yaw]` of `R = Rz(yaw) Ry(pitch) Rx(roll)` [rad].
+/// ZYX Euler angles `[roll, pitch, yaw]` of `R = Rz(yaw) Ry(pitch) Rx(roll)` \[rad\].
 pub fn euler_zyx(q: &UnitQuaternion<f64>) -> [f64; 3] {
     let (r, p, y) = q.euler_angles();
     [r, p, y]
@@ -132,7 +132,7 @@ pub fn structure_state_from_pose(params: &StructureParams, m: &PoseMeasurement) 
 }
 
 /// The controller's view of the surface from a structure state: the point where the pad centre
-/// touches the face at zero penetration [m, W] and the yaw of the face's inward normal [rad].
+/// touches the face at zero penetration [m, W] and the yaw of the face's inward normal \[rad\].
 pub fn surface_target(
     params: &StructureParams,
     s: &StructureState,

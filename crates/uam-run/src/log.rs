@@ -15,69 +15,69 @@ pub const PHASE_PUSH: u8 = 1;
 /// references and estimates are what the controller computed at that tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct LogRow {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub t_s: f64,
     /// [`PHASE_APPROACH`] before first contact, [`PHASE_PUSH`] after.
     pub phase: u8,
-    /// End-effector (pad centre) position in W, x [m].
+    /// End-effector (pad centre) position in W, x \[m\].
     pub pe_x_m: f64,
-    /// End-effector position in W, y [m].
+    /// End-effector position in W, y \[m\].
     pub pe_y_m: f64,
-    /// End-effector position in W, z [m].
+    /// End-effector position in W, z \[m\].
     pub pe_z_m: f64,
-    /// End-effector reference p_e,r in W, x [m] (Algorithm 1, line 7).
+    /// End-effector reference p_e,r in W, x \[m\] (Algorithm 1, line 7).
     pub pe_ref_x_m: f64,
-    /// End-effector reference, y [m].
+    /// End-effector reference, y \[m\].
     pub pe_ref_y_m: f64,
-    /// End-effector reference, z [m].
+    /// End-effector reference, z \[m\].
     pub pe_ref_z_m: f64,
-    /// Contact-surface target point p_s in W, x [m].
+    /// Contact-surface target point p_s in W, x \[m\].
     pub ps_x_m: f64,
-    /// Contact-surface target point p_s in W, y [m].
+    /// Contact-surface target point p_s in W, y \[m\].
     pub ps_y_m: f64,
-    /// Whole-system centre of mass p_c in W, x [m].
+    /// Whole-system centre of mass p_c in W, x \[m\].
     pub pc_x_m: f64,
-    /// Whole-system centre of mass p_c in W, y [m].
+    /// Whole-system centre of mass p_c in W, y \[m\].
     pub pc_y_m: f64,
-    /// Roll phi_x (ZYX Euler) [rad].
+    /// Roll phi_x (ZYX Euler) \[rad\].
     pub roll_rad: f64,
-    /// Pitch phi_y [rad].
+    /// Pitch phi_y \[rad\].
     pub pitch_rad: f64,
-    /// Yaw phi_z [rad].
+    /// Yaw phi_z \[rad\].
     pub yaw_rad: f64,
-    /// Roll reference phi_x,r [rad].
+    /// Roll reference phi_x,r \[rad\].
     pub roll_ref_rad: f64,
-    /// Pitch reference phi_y,r [rad].
+    /// Pitch reference phi_y,r \[rad\].
     pub pitch_ref_rad: f64,
-    /// Yaw reference phi_z,r [rad].
+    /// Yaw reference phi_z,r \[rad\].
     pub yaw_ref_rad: f64,
-    /// Tilt: angle between body z and world z [rad].
+    /// Tilt: angle between body z and world z \[rad\].
     pub tilt_rad: f64,
-    /// Arm joint 1 angle [rad].
+    /// Arm joint 1 angle \[rad\].
     pub theta1_rad: f64,
-    /// Arm joint 2 angle [rad].
+    /// Arm joint 2 angle \[rad\].
     pub theta2_rad: f64,
-    /// Arm joint 1 reference (-roll) [rad].
+    /// Arm joint 1 reference (-roll) \[rad\].
     pub theta1_ref_rad: f64,
-    /// Arm joint 2 reference (-pitch) [rad].
+    /// Arm joint 2 reference (-pitch) \[rad\].
     pub theta2_ref_rad: f64,
-    /// Total thrust commanded [N].
+    /// Total thrust commanded \[N\].
     pub thrust_n: f64,
-    /// Penetration delta of Algorithm 1 [m].
+    /// Penetration delta of Algorithm 1 \[m\].
     pub delta_m: f64,
-    /// Magnitude of the true contact force on the pad [N].
+    /// Magnitude of the true contact force on the pad \[N\].
     pub contact_force_n: f64,
-    /// True contact force on the vehicle in W, x [N].
+    /// True contact force on the vehicle in W, x \[N\].
     pub f_contact_x_n: f64,
-    /// True contact force on the vehicle in W, y [N].
+    /// True contact force on the vehicle in W, y \[N\].
     pub f_contact_y_n: f64,
-    /// True contact force on the vehicle in W, z [N].
+    /// True contact force on the vehicle in W, z \[N\].
     pub f_contact_z_n: f64,
-    /// Structure reference point (cart face centre, door hinge, wall face) in W, x [m].
+    /// Structure reference point (cart face centre, door hinge, wall face) in W, x \[m\].
     pub structure_x_m: f64,
-    /// Structure reference point in W, y [m].
+    /// Structure reference point in W, y \[m\].
     pub structure_y_m: f64,
-    /// Structure yaw (door angle for the door) [rad].
+    /// Structure yaw (door angle for the door) \[rad\].
     pub structure_yaw_rad: f64,
     /// Speed of the contact surface [m/s].
     pub structure_speed_mps: f64,

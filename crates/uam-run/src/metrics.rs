@@ -23,52 +23,52 @@ pub struct Summary {
     pub outcome: String,
     /// The outcome, typed.
     pub outcome_detail: Outcome,
-    /// Simulated time reached [s].
+    /// Simulated time reached \[s\].
     pub sim_time_s: f64,
-    /// Wall-clock time of the run [s] (the only non-deterministic field).
+    /// Wall-clock time of the run \[s\] (the only non-deterministic field).
     pub wall_time_s: f64,
-    /// Time of first contact [s], if any.
+    /// Time of first contact \[s\], if any.
     pub first_contact_s: Option<f64>,
-    /// Peak pitch [deg].
+    /// Peak pitch \[deg\].
     pub peak_pitch_deg: f64,
-    /// Peak pitch reference [deg].
+    /// Peak pitch reference \[deg\].
     pub peak_pitch_ref_deg: f64,
-    /// Time of the peak pitch reference [s].
+    /// Time of the peak pitch reference \[s\].
     pub peak_pitch_ref_t_s: f64,
-    /// Maximum tilt [deg].
+    /// Maximum tilt \[deg\].
     pub max_tilt_deg: f64,
-    /// Maximum tilt of the attitude reference [deg].
+    /// Maximum tilt of the attitude reference \[deg\].
     pub max_tilt_ref_deg: f64,
-    /// From first contact until the pitch reference first reaches 20 deg [s]; null if never.
+    /// From first contact until the pitch reference first reaches 20 deg \[s\]; null if never.
     pub time_to_pitch_ref_20deg_s: Option<f64>,
     /// Number of separate pitch-reference build-ups (rises of at least 5 deg from a trough).
     pub pitch_ref_buildups: u32,
-    /// Horizontal displacement of the structure from its initial position [m] (cart), else null.
+    /// Horizontal displacement of the structure from its initial position \[m\] (cart), else null.
     pub structure_displacement_m: Option<f64>,
-    /// When the cart had moved 0.3 m [s], null if never or not a cart.
+    /// When the cart had moved 0.3 m \[s\], null if never or not a cart.
     pub time_to_move_0p3m_s: Option<f64>,
-    /// Final door angle [deg] (door), else null.
+    /// Final door angle \[deg\] (door), else null.
     pub door_angle_deg: Option<f64>,
-    /// When the door had opened 15 deg [s], null if never or not a door.
+    /// When the door had opened 15 deg \[s\], null if never or not a door.
     pub time_to_open_15deg_s: Option<f64>,
-    /// Maximum contact force magnitude [N].
+    /// Maximum contact force magnitude \[N\].
     pub max_contact_force_n: f64,
-    /// Mean contact force while the structure moves [N]; null if it never moved in contact.
+    /// Mean contact force while the structure moves \[N\]; null if it never moved in contact.
     pub mean_push_force_moving_n: Option<f64>,
     /// Fraction of the pushing phase (after first contact) spent in contact.
     pub contact_fraction: f64,
-    /// Peak penetration delta of Algorithm 1 [m].
+    /// Peak penetration delta of Algorithm 1 \[m\].
     pub max_delta_m: f64,
-    /// Time of the peak penetration, from first contact [s].
+    /// Time of the peak penetration, from first contact \[s\].
     pub delta_peak_after_contact_s: Option<f64>,
-    /// RMS of the arm's tracking of -roll and -pitch [deg] (both joints pooled).
+    /// RMS of the arm's tracking of -roll and -pitch \[deg\] (both joints pooled).
     pub arm_tracking_rms_deg: f64,
-    /// Max of the arm's tracking error [deg].
+    /// Max of the arm's tracking error \[deg\].
     pub arm_tracking_max_deg: f64,
     /// RMS error of the horizontal DOB estimate against the true contact disturbance while
-    /// pushing, in force units (`m_c * |u_u - f_c/m_c|`) [N]; null without DOB or contact.
+    /// pushing, in force units (`m_c * |u_u - f_c/m_c|`) \[N\]; null without DOB or contact.
     pub dob_force_error_rms_n: Option<f64>,
-    /// Standard deviation of the end-effector x over the second half of the pushing phase [m].
+    /// Standard deviation of the end-effector x over the second half of the pushing phase \[m\].
     pub pe_x_std_late_m: Option<f64>,
 }
 
@@ -85,7 +85,7 @@ pub struct RunMeta {
     pub seed: u64,
     /// Whether the controller has a horizontal DOB (for the estimator error).
     pub has_horizontal_dob: bool,
-    /// Total vehicle mass m_c [kg] (turns accelerations into forces).
+    /// Total vehicle mass m_c \[kg\] (turns accelerations into forces).
     pub vehicle_mass_kg: f64,
 }
 

@@ -10,39 +10,39 @@ pub enum Outcome {
     Completed,
     /// The tilt exceeded the limit.
     TiltExceeded {
-        /// When [s].
+        /// When \[s\].
         t_s: f64,
-        /// Tilt reached [deg].
+        /// Tilt reached \[deg\].
         tilt_deg: f64,
-        /// Limit [deg].
+        /// Limit \[deg\].
         limit_deg: f64,
     },
     /// The multirotor fell below the minimum altitude.
     FloorCrash {
-        /// When [s].
+        /// When \[s\].
         t_s: f64,
-        /// Height of the multirotor's CoM [m].
+        /// Height of the multirotor's CoM \[m\].
         z_m: f64,
     },
     /// A state or command became NaN or infinite.
     NonFinite {
-        /// When [s].
+        /// When \[s\].
         t_s: f64,
         /// What was non-finite.
         what: String,
     },
     /// All rotors sat at a thrust limit for too long.
     ThrustSaturated {
-        /// When [s].
+        /// When \[s\].
         t_s: f64,
-        /// For how long [s].
+        /// For how long \[s\].
         duration_s: f64,
     },
     /// Contact was lost for too long after first contact.
     LostContact {
-        /// When [s].
+        /// When \[s\].
         t_s: f64,
-        /// For how long [s].
+        /// For how long \[s\].
         duration_s: f64,
     },
 }

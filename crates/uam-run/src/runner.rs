@@ -322,7 +322,7 @@ impl Timer {
     }
 }
 
-/// The per-step tilt limit check, `acos(R_WB[2][2]) > limit` [deg], without an `acos` on the steps
+/// The per-step tilt limit check, `acos(R_WB[2][2]) > limit` \[deg\], without an `acos` on the steps
 /// that are clearly inside the limit: there `cos(tilt) = R_WB[2][2]` exceeds `cos(limit)` by a margin
 /// (1e-9, so the tilt is below the limit by at least 1e-9 rad) far above the rounding of the exact
 /// check, which runs on every other step; both give the same decision and the same reported tilt.
@@ -339,7 +339,7 @@ impl TiltCheck {
             (limit_deg > 0.01 && limit_deg < 179.0).then(|| limit_deg.to_radians().cos() + 1e-9);
         Self { limit_deg, cos_clear }
     }
-    /// The tilt [deg] if it exceeds the limit, from `R_WB[2][2]`.
+    /// The tilt \[deg\] if it exceeds the limit, from `R_WB[2][2]`.
     #[inline]
     fn exceeded_deg(&self, r22: f64) -> Option<f64> {
         if self.cos_clear.is_some_and(|c| r22 > c) {

@@ -50,9 +50,9 @@ pub fn parse_controller(name: &str, field: &str) -> Result<ControllerName, Field
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialSpec {
-    /// Multirotor centre of mass in W [m].
+    /// Multirotor centre of mass in W \[m\].
     pub position_m: [f64; 3],
-    /// Initial yaw [deg] (degrees at the edge; stored in radians after validation).
+    /// Initial yaw \[deg\] (degrees at the edge; stored in radians after validation).
     #[serde(default)]
     pub yaw_deg: f64,
 }
@@ -61,7 +61,7 @@ pub struct InitialSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
-    /// Centre of the face in W [m].
+    /// Centre of the face in W \[m\].
     pub center_m: [f64; 3],
 }
 
@@ -69,9 +69,9 @@ pub struct WallSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CartSpec {
-    /// Cart mass [kg] (the paper: 33 or 42).
+    /// Cart mass \[kg\] (the paper: 33 or 42).
     pub mass_kg: f64,
-    /// Initial position of the cart's centre of mass on the floor, `[x, y]` in W [m].
+    /// Initial position of the cart's centre of mass on the floor, `[x, y]` in W \[m\].
     pub position_m: [f64; 2],
 }
 
@@ -79,9 +79,9 @@ pub struct CartSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DoorSpec {
-    /// Distance from the hinge to the contact point along the slab [m] (the paper: 0.95 or 0.85).
+    /// Distance from the hinge to the contact point along the slab \[m\] (the paper: 0.95 or 0.85).
     pub lever_arm_m: f64,
-    /// Hinge position on the floor, `[x, y]` in W [m].
+    /// Hinge position on the floor, `[x, y]` in W \[m\].
     pub hinge_m: [f64; 2],
 }
 
@@ -113,11 +113,11 @@ impl StructureSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TimingSpec {
-    /// Physics (RK4) step [s].
+    /// Physics (RK4) step \[s\].
     pub physics_dt_s: f64,
-    /// Position loop, horizontal and z DOB, reference generator [s] (100 Hz).
+    /// Position loop, horizontal and z DOB, reference generator \[s\] (100 Hz).
     pub position_period_s: f64,
-    /// Attitude loop and attitude DOB [s] (250 Hz).
+    /// Attitude loop and attitude DOB \[s\] (250 Hz).
     pub attitude_period_s: f64,
 }
 
@@ -131,15 +131,15 @@ impl Default for TimingSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EndSpec {
-    /// Tilt (angle between body z and world z) that ends the run [deg].
+    /// Tilt (angle between body z and world z) that ends the run \[deg\].
     pub max_tilt_deg: f64,
-    /// Lowest allowed multirotor CoM height [m]; below it the run ends as a floor crash.
+    /// Lowest allowed multirotor CoM height \[m\]; below it the run ends as a floor crash.
     pub min_altitude_m: f64,
-    /// How long all four rotors may sit at a thrust limit before the run ends [s].
+    /// How long all four rotors may sit at a thrust limit before the run ends \[s\].
     pub max_thrust_saturated_s: f64,
     /// Whether losing contact while pushing ends the run.
     pub lost_contact_fails: bool,
-    /// How long contact may be lost after first contact before the run ends (if it fails) [s].
+    /// How long contact may be lost after first contact before the run ends (if it fails) \[s\].
     pub max_lost_contact_s: f64,
 }
 
@@ -164,7 +164,7 @@ pub struct ScenarioFile {
     pub name: Option<String>,
     /// Robot file, relative to the scenario file.
     pub robot: PathBuf,
-    /// Simulated duration [s].
+    /// Simulated duration \[s\].
     pub duration_s: f64,
     /// Seed of every noise stream of the run.
     pub seed: u64,
@@ -198,15 +198,15 @@ pub struct Scenario {
     pub name: String,
     /// Robot file, resolved against the scenario's folder.
     pub robot_path: PathBuf,
-    /// Simulated duration [s].
+    /// Simulated duration \[s\].
     pub duration_s: f64,
     /// Seed of every noise stream.
     pub seed: u64,
     /// Controller variant.
     pub controller: ControllerName,
-    /// Initial multirotor CoM in W [m].
+    /// Initial multirotor CoM in W \[m\].
     pub p_WB0_m: [f64; 3],
-    /// Initial yaw [rad].
+    /// Initial yaw \[rad\].
     pub yaw0_rad: f64,
     /// The structure.
     pub structure: StructureSpec,

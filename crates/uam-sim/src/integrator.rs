@@ -108,7 +108,7 @@ impl<A: LieState, B: LieState> LieState for (A, B) {
     }
 }
 
-/// `q exp(theta)`: an attitude advanced by a body-frame rotation vector [rad], renormalized.
+/// `q exp(theta)`: an attitude advanced by a body-frame rotation vector \[rad\], renormalized.
 #[inline]
 pub fn so3_retract(q: &UnitQuaternion<f64>, theta_B: &Vector3<f64>) -> UnitQuaternion<f64> {
     let mut r = q * UnitQuaternion::from_scaled_axis(*theta_B);

@@ -8,7 +8,7 @@
 use nalgebra::Vector3;
 use uam_model::RotorParams;
 
-/// Commanded thrust clamped to the rotor's limits [N] (a non-finite command maps to the minimum).
+/// Commanded thrust clamped to the rotor's limits \[N\] (a non-finite command maps to the minimum).
 #[inline]
 pub fn clamp_thrust_n(rotor: &RotorParams, thrust_cmd_n: f64) -> f64 {
     if thrust_cmd_n.is_nan() {
@@ -23,7 +23,7 @@ pub fn speed_for_thrust_radps(rotor: &RotorParams, thrust_n: f64) -> f64 {
     (clamp_thrust_n(rotor, thrust_n) / rotor.k_f).sqrt()
 }
 
-/// Thrust at a rotor speed [N].
+/// Thrust at a rotor speed \[N\].
 #[inline]
 pub fn thrust_n(rotor: &RotorParams, speed_radps: f64) -> f64 {
     rotor.k_f * speed_radps * speed_radps
@@ -41,7 +41,7 @@ pub fn speed_derivative_radps2(rotor: &RotorParams, speed_radps: f64, thrust_cmd
     (speed_for_thrust_radps(rotor, thrust_cmd_n) - speed_radps) / rotor.time_constant_s
 }
 
-/// Total rotor wrench on the base in B: force [N] and torque about B's origin [N m].
+/// Total rotor wrench on the base in B: force \[N\] and torque about B's origin [N m].
 #[inline]
 pub fn rotor_wrench_B(
     rotors: &[RotorParams],

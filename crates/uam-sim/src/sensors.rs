@@ -26,7 +26,7 @@ use crate::noise::NoiseRng;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Deserialize;
 
-/// Tolerance of time comparisons [s].
+/// Tolerance of time comparisons \[s\].
 const TIME_EPS_S: f64 = 1.0e-9;
 
 /// Motion-capture parameters of one tracked body (read-only, validated).

@@ -37,7 +37,7 @@ impl VehicleState {
     pub fn attitude(&self) -> UnitQuaternion<f64> {
         uam_model::base_attitude(&self.q)
     }
-    /// The base position `p_WB` [m].
+    /// The base position `p_WB` \[m\].
     #[inline]
     pub fn position_W(&self) -> Vector3<f64> {
         Vector3::new(self.q[0], self.q[1], self.q[2])
@@ -119,9 +119,9 @@ impl LieState for VehicleState {
 /// The plant's inputs, held over a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VehicleInput {
-    /// Thrust command per rotor [N] (clamped to the rotor limits by the rotor model).
+    /// Thrust command per rotor \[N\] (clamped to the rotor limits by the rotor model).
     pub rotor_thrust_cmd_n: [f64; MAX_ROTORS],
-    /// Servo position references [rad].
+    /// Servo position references \[rad\].
     pub joint_pos_ref_rad: [f64; MAX_JOINTS],
 }
 
@@ -134,7 +134,7 @@ impl Default for VehicleInput {
 /// Actuator efforts at a state (for logs): rotor thrusts and servo torques.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ActuatorEfforts {
-    /// Rotor thrusts [N].
+    /// Rotor thrusts \[N\].
     pub rotor_thrust_n: [f64; MAX_ROTORS],
     /// Servo torques [N m].
     pub joint_torque_nm: [f64; MAX_JOINTS],
@@ -295,7 +295,7 @@ impl VehiclePlant {
         &self.data
     }
 
-    /// Total mechanical energy (kinetic + potential) [J] at a state.
+    /// Total mechanical energy (kinetic + potential) \[J\] at a state.
     pub fn energy_J(&mut self, s: &VehicleState) -> f64 {
         self.ensure_kinematics_and_velocity(s);
         uam_model::kinetic_energy_J(&self.robot, &self.data)

@@ -48,7 +48,7 @@ impl RigidBody {
     }
 }
 
-/// Rotation angle [rad] between two unit quaternions.
+/// Rotation angle \[rad\] between two unit quaternions.
 pub fn angle_between(a: &Quat, b: &Quat) -> f64 {
     let d = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]).abs().min(1.0);
     2.0 * d.acos()

@@ -15,29 +15,29 @@ pub struct RunMetrics {
     pub outcome: String,
     /// Whether the run met the success criteria.
     pub success: bool,
-    /// RMS over the run of the horizontal end-effector error `|p_e,r - p_e|` [m] (while pushing it
+    /// RMS over the run of the horizontal end-effector error `|p_e,r - p_e|` \[m\] (while pushing it
     /// includes the penetration of the reference into the surface, by design of Algorithm 1).
     pub tracking_rms_m: f64,
-    /// RMS while pushing of the end-effector error along the contact surface (sideways slip) [m].
+    /// RMS while pushing of the end-effector error along the contact surface (sideways slip) \[m\].
     pub lateral_rms_m: Option<f64>,
-    /// Largest tilt [deg].
+    /// Largest tilt \[deg\].
     pub max_tilt_deg: f64,
-    /// Largest pitch [deg].
+    /// Largest pitch \[deg\].
     pub peak_pitch_deg: f64,
-    /// From first contact until the structure first moves faster than `v_rest` [s].
+    /// From first contact until the structure first moves faster than `v_rest` \[s\].
     pub time_to_move_s: Option<f64>,
-    /// Cart displacement at the end [m].
+    /// Cart displacement at the end \[m\].
     pub structure_displacement_m: Option<f64>,
-    /// Door angle at the end [deg].
+    /// Door angle at the end \[deg\].
     pub door_angle_deg: Option<f64>,
     /// Fraction of the pushing phase in contact.
     pub contact_fraction: f64,
-    /// Largest contact force [N].
+    /// Largest contact force \[N\].
     pub max_contact_force_n: f64,
-    /// `sup_t |q_u - q_u_bar|` against the nominal closed loop (7) [m], when asked for and the run
+    /// `sup_t |q_u - q_u_bar|` against the nominal closed loop (7) \[m\], when asked for and the run
     /// went the full duration.
     pub theorem1_deviation_m: Option<f64>,
-    /// Simulated time reached [s].
+    /// Simulated time reached \[s\].
     pub sim_time_s: f64,
 }
 

@@ -93,11 +93,11 @@ struct GridFile {
 #[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SuccessCriteria {
-    /// The cart must have moved at least this far [m].
+    /// The cart must have moved at least this far \[m\].
     pub min_displacement_m: f64,
-    /// The door must have opened at least this far [deg].
+    /// The door must have opened at least this far \[deg\].
     pub min_door_angle_deg: f64,
-    /// The tilt must have stayed below this [deg] (the paper: under 50 deg).
+    /// The tilt must have stayed below this \[deg\] (the paper: under 50 deg).
     pub max_tilt_deg: f64,
     /// Fraction of the pushing phase in contact, at least.
     pub min_contact_fraction: f64,

@@ -11,11 +11,11 @@
 /// One position-loop tick of a run: time, the CoM reference `q_u,r` and the actual CoM `q_u`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tick {
-    /// Time [s].
+    /// Time \[s\].
     pub t_s: f64,
-    /// Horizontal CoM reference `q_u,r` [m].
+    /// Horizontal CoM reference `q_u,r` \[m\].
     pub q_ref_m: [f64; 2],
-    /// Actual horizontal CoM `q_u` [m].
+    /// Actual horizontal CoM `q_u` \[m\].
     pub q_m: [f64; 2],
 }
 
@@ -39,7 +39,7 @@ pub fn nominal_trajectory(ticks: &[Tick], kp: f64, kd: f64) -> Vec<[f64; 2]> {
     out
 }
 
-/// `sup_k |q_u(t_k) - q_u_bar(t_k)|` over the ticks with `t >= from_s` [m] (0 for no ticks).
+/// `sup_k |q_u(t_k) - q_u_bar(t_k)|` over the ticks with `t >= from_s` \[m\] (0 for no ticks).
 pub fn deviation(ticks: &[Tick], kp: f64, kd: f64, from_s: f64) -> f64 {
     nominal_trajectory(ticks, kp, kd)
         .iter()

@@ -19,8 +19,8 @@
 //!   so 40 deg keeps the tilt under the paper's 50 deg; it still leaves room for the 42 kg cart's
 //!   break-away tilt (about 31 deg).
 //! - Yaw: `attitude.kp_per_s[2] = 6`, `attitude.rate_kp_per_s[2] = 16` (the crate's generic 3 and
-//!   8, doubled). Pushing through a pad 0.4 m ahead of the CoM is a negative yaw spring of about
-//!   `0.4 F` N m/rad (10 N m/rad at 25 N) while the rotors' drag gives only about 0.6 N m of yaw
+//!   8, doubled). Pushing through a pad 0.45 m ahead of the CoM is a negative yaw spring of about
+//!   `0.45 F` N m/rad (11 N m/rad at 25 N) while the rotors' drag gives only about 0.6 N m of yaw
 //!   torque, so yaw must be held tightly before it grows; with the generic gains the 42 kg cart's
 //!   yaw diverged once the cart moved. Roll and pitch keep the crate's values.
 

@@ -66,7 +66,8 @@ impl Data {
     pub fn link_twist(&self, i: usize) -> &Motion {
         &self.vel[i]
     }
-    /// The mass matrix of the last [`crate::mass_matrix`] or [`crate::forward_dynamics()`] call.
+    /// The mass matrix of the last [`crate::mass_matrix`] call ([`crate::forward_dynamics()`]
+    /// solves with the matrix's blocks and does not assemble it).
     pub fn last_mass_matrix(&self) -> &MassMatrix {
         &self.mass_matrix
     }

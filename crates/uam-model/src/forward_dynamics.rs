@@ -1,12 +1,14 @@
-//! Forward dynamics `v_dot = M(q)^-1 (tau - h(q, v) + sum_i J_i^T f_i)` by CRBA + RNEA and an
-//! `L D L^T` factorization of the active `nv x nv` block (PLANT.md: `M v_dot + h = S^T tau + J_c^T F_c`).
+//! Forward dynamics `v_dot = M(q)^-1 (tau - h(q, v) + sum_i J_i^T f_i)` (PLANT.md:
+//! `M v_dot + h = S^T tau + J_c^T F_c`), computed in one pass in the base frame with a structured
+//! solve of the mass matrix ([`crate::base_frame`]). The dense `L D L^T` of the active `nv x nv`
+//! block ([`ldlt_solve`]) on CRBA's `M` and RNEA's bias is the reference it is tested against.
 
-use crate::crba::crba_pass;
+use crate::base_frame::forward_dynamics_base_frame;
 use crate::data::{ConfigVector, Data, MassMatrix, VelocityVector};
 use crate::kinematics::forward_kinematics;
 use crate::params::MAX_NV;
 use crate::params::RobotParams;
-use crate::rnea::{ExternalForce, load_external, rnea_pass};
+use crate::rnea::ExternalForce;
 
 /// Solves `M x = b` on the top-left `n x n` block by an `L D L^T` factorization (unit lower
 /// triangular `L`, no square roots, held on the stack); `None` if `M` is not positive definite
@@ -100,11 +102,7 @@ pub fn forward_dynamics_on_kinematics(
     ext: &[ExternalForce],
     g_mps2: f64,
 ) -> Option<VelocityVector> {
-    crba_pass(robot, data);
-    load_external(robot, data, ext);
-    let h = rnea_pass(robot, data, v, &VelocityVector::zeros(), g_mps2);
-    let rhs = tau - h;
-    ldlt_solve(&data.mass_matrix, &rhs, robot.nv())
+    forward_dynamics_base_frame(robot, data, v, tau, ext, g_mps2)
 }
 
 /// Forward dynamics: the generalized acceleration for generalized force `tau` (base wrench in B,

@@ -19,6 +19,7 @@
 #![allow(non_snake_case)]
 #![warn(missing_docs)]
 
+pub mod base_frame;
 pub mod crba;
 pub mod data;
 mod dispatch;

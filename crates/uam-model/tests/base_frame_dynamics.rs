@@ -1,0 +1,148 @@
+//! The base-frame forward dynamics (`forward_dynamics`, one pass in B with a structured solve)
+//! against the reference path: CRBA's mass matrix, RNEA's bias with the external forces and the
+//! dense `L D L^T` solve, on robots of 0 to 6 joints with skewed axes, rotated joint origins,
+//! off-axis centres of mass, products of inertia and servo armature, at random states.
+#![allow(non_snake_case)]
+
+mod common;
+
+use common::{Rng, default_robot, urdf_robot};
+use nalgebra::Vector3;
+use uam_model::forward_dynamics::ldlt_solve;
+use uam_model::*;
+
+/// A TOML robot of `n` joints whose geometry and inertias are drawn from `rng` (skewed axes,
+/// rotated origins, off-axis CoMs, products of inertia, armature).
+fn random_robot(n: usize, rng: &mut Rng) -> RobotParams {
+    let mut t = String::from(
+        "name = \"random\"\n[base]\nmass_kg = 2.2\ninertia_kg_m2 = { xx = 0.031, yy = 0.027, zz = 0.052, xy = 0.001, xz = -0.0007, yz = 0.0004 }\n",
+    );
+    for k in 0..n {
+        let mut u = |lo: f64, hi: f64| rng.uniform(lo, hi);
+        let (ox, oy, oz) = (u(-0.15, 0.15), u(-0.1, 0.1), u(-0.12, 0.05));
+        let (rr, rp, ry) = (u(-0.6, 0.6), u(-0.6, 0.6), u(-0.6, 0.6));
+        let (ax, ay, az) = (u(-1.0, 1.0), u(-1.0, 1.0), u(0.2, 1.0));
+        let mass = u(0.05, 0.4);
+        let (cx, cy, cz) = (u(-0.1, 0.2), u(-0.05, 0.05), u(-0.05, 0.05));
+        let d = u(1e-5, 1e-3);
+        t += &format!(
+            "[[joints]]\nname = \"j{k}\"\norigin_xyz_m = [{ox}, {oy}, {oz}]\norigin_rpy_rad = [{rr}, {rp}, {ry}]\naxis = [{ax}, {ay}, {az}]\nlink = {{ mass_kg = {mass}, com_m = [{cx}, {cy}, {cz}], inertia_kg_m2 = {{ xx = {}, yy = {}, zz = {}, xy = {}, xz = {}, yz = {} }} }}\n",
+            2.0 * d,
+            2.2 * d,
+            2.5 * d,
+            0.1 * d,
+            -0.05 * d,
+            0.08 * d
+        );
+    }
+    t += "[[rotors]]\nposition_m = [0.17, -0.17, 0.0]\nspin = \"ccw\"\nthrust_coefficient_n_per_radps2 = 2.0e-5\ndrag_to_thrust_m = 0.016\nthrust_min_n = 0.0\nthrust_max_n = 20.0\ntime_constant_s = 0.03\n";
+    for k in 0..n {
+        let arm = 0.001 * (k as f64 + 1.0);
+        t += &format!(
+            "[[servos]]\nposition_gain_per_s = 50.0\nvelocity_gain_nm_s_per_rad = 0.85\ntorque_limit_nm = 4.1\nspeed_limit_radps = 4.8\narmature_kg_m2 = {arm}\n"
+        );
+    }
+    t += &format!("[end_effector]\nlink = {n}\noffset_m = [0.1, 0.0, 0.0]\npad_radius_m = 0.03\n");
+    RobotParams::from_toml_str(&t).unwrap()
+}
+
+/// The reference: `M^-1 (tau - (C v + g - J^T f_ext))` by CRBA, RNEA and the dense `L D L^T`.
+fn reference(
+    robot: &RobotParams,
+    q: &ConfigVector,
+    v: &VelocityVector,
+    tau: &VelocityVector,
+    ext: &[ExternalForce],
+) -> VelocityVector {
+    let mut d = Data::new();
+    let m = mass_matrix(robot, &mut d, q);
+    let h = inverse_dynamics(robot, &mut d, q, v, &VelocityVector::zeros(), ext);
+    ldlt_solve(&m, &(tau - h), robot.nv()).unwrap()
+}
+
+fn check_robot(robot: &RobotParams, rng: &mut Rng, states: usize) {
+    let mut d = Data::new();
+    let n = robot.n_joints();
+    for _ in 0..states {
+        let (q, v) = rng.state(robot);
+        let mut tau = VelocityVector::zeros();
+        for k in 0..robot.nv() {
+            tau[k] = rng.uniform(-5.0, 5.0);
+        }
+        tau[2] += 25.0;
+        // Forces on the last link, the base and (when there is one) the first link, plus one on
+        // a body the robot does not have (ignored by both paths).
+        let mut ext = vec![
+            ExternalForce::at_point(
+                n,
+                Vector3::new(rng.uniform(-1.0, 1.0), 0.2, 0.5),
+                Vector3::new(-5.0, rng.uniform(-2.0, 2.0), 1.5),
+            ),
+            ExternalForce {
+                link: 0,
+                point_W: Vector3::new(-1.0, 0.4, 0.1),
+                force_W: Vector3::new(0.5, 2.0, -1.5),
+                torque_W: Vector3::new(0.1, -0.2, 0.3),
+            },
+            ExternalForce::at_point(n + 1, Vector3::zeros(), Vector3::new(100.0, 0.0, 0.0)),
+        ];
+        if n > 0 {
+            ext.push(ExternalForce {
+                link: 1,
+                point_W: Vector3::new(0.3, -0.6, 0.9),
+                force_W: Vector3::new(-1.0, 0.7, 2.0),
+                torque_W: Vector3::new(0.05, 0.02, -0.04),
+            });
+        }
+        let want = reference(robot, &q, &v, &tau, &ext);
+        let got = forward_dynamics(robot, &mut d, &q, &v, &tau, &ext).unwrap();
+        let err = (got - want).norm();
+        assert!(err <= 1e-12 * want.norm(), "{n} joints: |error| {err:e} vs |a| {}", want.norm());
+        assert_eq!(got.rows(robot.nv(), MAX_NV - robot.nv()).norm(), 0.0);
+        // The kinematics-sharing entry point gives the same bits.
+        forward_kinematics(robot, &mut d, &q);
+        let again = forward_dynamics_on_kinematics(robot, &mut d, &v, &tau, &ext, GRAVITY_MPS2);
+        assert_eq!(again, Some(got));
+    }
+}
+
+#[test]
+fn base_frame_forward_dynamics_matches_crba_rnea_ldlt_for_0_to_6_joints() {
+    let mut rng = Rng(71);
+    for n in 0..=MAX_JOINTS {
+        for _ in 0..4 {
+            let robot = random_robot(n, &mut rng);
+            check_robot(&robot, &mut rng, 25);
+        }
+    }
+}
+
+#[test]
+fn base_frame_forward_dynamics_matches_reference_on_shipped_robots() {
+    let mut rng = Rng(72);
+    check_robot(&default_robot(), &mut rng, 200);
+    check_robot(&urdf_robot(), &mut rng, 200);
+}
+
+#[test]
+fn base_frame_forward_dynamics_rejects_non_finite_configurations() {
+    let mut rng = Rng(73);
+    let robot = urdf_robot();
+    let mut d = Data::new();
+    let (q, v) = rng.state(&robot);
+    let tau = VelocityVector::zeros();
+    assert!(forward_dynamics(&robot, &mut d, &q, &v, &tau, &[]).is_some());
+    for k in 0..robot.nq() {
+        let mut bad = q;
+        bad[k] = f64::NAN;
+        // M depends on the joint angles only: a NaN angle makes it indefinite (None); a NaN
+        // attitude reaches the result through gravity (non-finite, checked by the caller); the
+        // position does not enter without external forces.
+        let a = forward_dynamics(&robot, &mut d, &bad, &v, &tau, &[]);
+        match k {
+            0..3 => assert!(a.is_some_and(|a| a.iter().all(|x| x.is_finite())), "q[{k}]"),
+            3..7 => assert!(a.is_some_and(|a| a.iter().any(|x| !x.is_finite())), "q[{k}]"),
+            _ => assert!(a.is_none(), "q[{k}]"),
+        }
+    }
+}

@@ -14,6 +14,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 use uam_model::{ConfigVector, Data, RobotParams};
+use uam_sim::integrator::so3_exp;
 use uam_sim::sensors::{GyroMeasurement, PoseMeasurement};
 use uam_sim::structures::{StructureParams, StructureState};
 
@@ -51,7 +52,7 @@ impl AttitudeEstimator {
         self.head = (self.head + 1) % GYRO_HISTORY;
         self.len = (self.len + 1).min(GYRO_HISTORY);
         if let Some(q) = self.estimate {
-            self.estimate = Some(q * UnitQuaternion::from_scaled_axis(m.w_B * self.gyro_dt_s));
+            self.estimate = Some(q * so3_exp(&(m.w_B * self.gyro_dt_s)));
         }
     }
 
@@ -65,7 +66,7 @@ impl AttitudeEstimator {
         for k in (1..=self.len).rev() {
             let g = self.history[(self.head + GYRO_HISTORY - k) % GYRO_HISTORY];
             if g.t_s >= m.t_capture_s {
-                q *= UnitQuaternion::from_scaled_axis(g.w_B * self.gyro_dt_s);
+                q *= so3_exp(&(g.w_B * self.gyro_dt_s));
             }
         }
         self.estimate = Some(q);

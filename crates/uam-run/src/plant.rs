@@ -9,7 +9,7 @@
 
 use nalgebra::Vector3;
 use uam_model::ExternalForce;
-use uam_sim::contact::{ContactParams, ContactResult, pad_contact};
+use uam_sim::contact::{ContactParams, ContactResult, pad_contact_with};
 use uam_sim::integrator::{LieState, Tangent, try_rk4_step};
 use uam_sim::structures::{StructureParams, StructureState, StructureStateDerivative};
 use uam_sim::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
@@ -85,11 +85,14 @@ pub struct Plant {
 impl Plant {
     /// The contact at a state (pad against the structure's face).
     pub fn contact_at(&mut self, x: &PlantState) -> ContactResult {
-        let ee = self.vehicle.end_effector(&x.vehicle);
+        // The velocity kinematics only when the pad touches the face.
+        let p_WE = self.vehicle.pad_position_W(&x.vehicle);
         let face = self.structure.face(&x.structure);
         let pad_r = self.vehicle.robot().end_effector().pad_radius_m;
-        let v_face = self.structure.point_velocity(&x.structure, &face.project(&ee.p_WE));
-        pad_contact(&self.contact, &face, &ee.p_WE, &ee.v_WE, &v_face, pad_r)
+        pad_contact_with(&self.contact, &face, &p_WE, pad_r, |contact_point_W| {
+            let v_WE = self.vehicle.end_effector(&x.vehicle).v_WE;
+            (v_WE, self.structure.point_velocity(&x.structure, contact_point_W))
+        })
     }
 
     /// The state derivative under held input `u`, contact included.
@@ -195,6 +198,40 @@ mod tests {
         let a = p.step(&x, &u, 1e-3).unwrap();
         let b = p.step_from(&x, &c, &u, 1e-3).unwrap();
         assert_eq!(a, b);
+    }
+
+    /// The lazy contact (velocities only when touching) equals the full law on the full
+    /// end-effector state, bit for bit, touching or not, moving cart and vehicle.
+    #[test]
+    fn contact_at_equals_the_full_contact_law() {
+        let mut p = plant();
+        let (v, _) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.1, &[0.1, -0.2]).unwrap();
+        let pad = p.vehicle.end_effector(&v).p_WE;
+        let r = p.robot.end_effector().pad_radius_m;
+        let cart = CartParams::default();
+        let mut active = 0;
+        for k in 0..40 {
+            let gap = -0.02 + 0.001 * k as f64; // pressed 2 cm in .. 2 cm away
+            p.structure = StructureParams::Cart(CartParams {
+                position_m: [pad.x + r - gap + cart.length_m / 2.0, pad.y + 0.01],
+                yaw_rad: 0.05,
+                ..cart.clone()
+            });
+            let mut x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+            x.vehicle.v[0] = 0.3;
+            x.vehicle.v[4] = -0.2;
+            x.vehicle.v[7] = 0.4;
+            x.structure.v = [0.05, -0.01, 0.02];
+            let c = p.contact_at(&x);
+            let ee = p.vehicle.end_effector(&x.vehicle);
+            let face = p.structure.face(&x.structure);
+            let v_face = p.structure.point_velocity(&x.structure, &face.project(&ee.p_WE));
+            let want =
+                uam_sim::contact::pad_contact(&p.contact, &face, &ee.p_WE, &ee.v_WE, &v_face, r);
+            assert_eq!(c, want, "gap {gap}");
+            active += usize::from(c.active);
+        }
+        assert!(active > 5 && active < 35, "both cases covered: {active} active");
     }
 
     /// A pad pressed 1 cm into the cart's face: the face pushes the pad (and the base) back along

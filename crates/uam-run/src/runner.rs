@@ -350,6 +350,14 @@ impl TiltCheck {
     }
 }
 
+/// `R_WB[2][2]` of a unit quaternion, the entry nalgebra's `to_rotation_matrix` gives (same
+/// operations), without the other eight.
+#[inline]
+fn r22(q: &nalgebra::UnitQuaternion<f64>) -> f64 {
+    let (i, j, k, w) = (q.i, q.j, q.k, q.w);
+    w * w - i * i - j * j + k * k
+}
+
 /// Runs a prepared scenario.
 pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     let clock = std::time::Instant::now();
@@ -402,11 +410,9 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     for k in 0..=setup.n_steps {
         let t = k as f64 * dt;
         // 1. Sensors observe the truth.
-        let att_true = x.vehicle.attitude();
-        let p_WB = x.vehicle.position_W();
-        mocap_v.observe(t, &p_WB, &att_true);
-        let (p_S, q_S) = setup.structure.pose_W(&x.structure);
-        mocap_s.observe(t, &p_S, &q_S);
+        // (The true poses are computed only on the steps a motion-capture sample is due.)
+        mocap_v.observe_with(t, || (x.vehicle.position_W(), x.vehicle.attitude()));
+        mocap_s.observe_with(t, || setup.structure.pose_W(&x.structure));
         if let Some(g) =
             gyro.observe(t, &Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]))
         {
@@ -486,8 +492,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
 
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
-        let r = x.vehicle.attitude().to_rotation_matrix();
-        if let Some(tilt) = tilt_check.exceeded_deg(r[(2, 2)]) {
+        if let Some(tilt) = tilt_check.exceeded_deg(r22(&x.vehicle.attitude())) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
             break;
@@ -590,6 +595,20 @@ fn log_row(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `r22` is the rotation matrix's entry, bit for bit, over many attitudes.
+    #[test]
+    fn r22_equals_the_rotation_matrix_entry() {
+        for k in 0..500 {
+            let a = k as f64;
+            let q = nalgebra::UnitQuaternion::from_euler_angles(
+                0.013 * a - 3.0,
+                (0.7 * a).sin() * 1.5,
+                0.031 * a,
+            );
+            assert_eq!(r22(&q).to_bits(), q.to_rotation_matrix()[(2, 2)].to_bits(), "{q:?}");
+        }
+    }
 
     /// The shortcut never changes the decision or the reported tilt: a dense sweep of `R_WB[2][2]`
     /// around `cos(limit)` (every float within 4000 ulps and a wider grid) and over `[-1, 1]`,

@@ -236,6 +236,22 @@ pub fn pad_contact(
     face_point_vel_W: &Vector3<f64>,
     pad_radius_m: f64,
 ) -> ContactResult {
+    pad_contact_with(p, face, pad_center_W, pad_radius_m, |_| (*pad_vel_W, *face_point_vel_W))
+}
+
+/// [`pad_contact`] with the velocities computed only when the pad touches the face: `velocities`
+/// receives the contact point (the pad centre projected on the face plane, W) and returns the pad
+/// centre's velocity and the velocity of the structure's material point there \[m/s, W\]. Without
+/// contact it is not called (the caller skips the kinematics of velocities); the result is
+/// [`pad_contact`]'s, bit for bit.
+#[inline]
+pub fn pad_contact_with(
+    p: &ContactParams,
+    face: &Face,
+    pad_center_W: &Vector3<f64>,
+    pad_radius_m: f64,
+    velocities: impl FnOnce(&Vector3<f64>) -> (Vector3<f64>, Vector3<f64>),
+) -> ContactResult {
     let s = face.signed_distance_m(pad_center_W);
     let contact_point_W = pad_center_W - face.normal_W * s;
     let d = pad_radius_m - s;
@@ -243,6 +259,7 @@ pub fn pad_contact(
     if !touching {
         return ContactResult::inactive(contact_point_W);
     }
+    let (pad_vel_W, face_point_vel_W) = velocities(&contact_point_W);
     let v_rel = pad_vel_W - face_point_vel_W;
     let v_n = face.normal_W.dot(&v_rel);
     let d_dot = -v_n;

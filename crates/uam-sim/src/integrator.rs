@@ -12,7 +12,7 @@
 // Frame-annotated names (p_WB, w_B, R_WB) follow the project's convention.
 #![allow(non_snake_case)]
 
-use nalgebra::{SVector, UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, SVector, UnitQuaternion, Vector3};
 
 /// A tangent vector: a derivative or an increment of a [`LieState`].
 pub trait Tangent: Copy {
@@ -108,22 +108,53 @@ impl<A: LieState, B: LieState> LieState for (A, B) {
     }
 }
 
+/// Below this squared angle \[rad^2\] (|theta| < 0.05 rad) the exponential map and its inverse
+/// Jacobian use their Taylor series (error below 1e-18, no trigonometric calls); RK4 increments at
+/// 1 ms are far smaller unless the body spins faster than 50 rad/s.
+const SERIES_ANGLE_SQ_RAD2: f64 = 0.05 * 0.05;
+
+/// `exp(theta)` as a unit quaternion: a body-frame rotation vector \[rad\] to the rotation it
+/// generates, `(cos(t/2), sin(t/2) theta / t)` with `t = |theta|`. Small angles use the Taylor
+/// series of `cos(t/2)` and `sin(t/2) / t` in `t^2` (truncation below 1e-18), larger ones
+/// nalgebra's `from_scaled_axis`.
+#[inline]
+pub fn so3_exp(theta_B: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let x = theta_B.norm_squared();
+    if x < SERIES_ANGLE_SQ_RAD2 {
+        // cos(t/2) = 1 - x/8 + x^2/384 - x^3/46080; sin(t/2)/t = 1/2 - x/48 + x^2/3840 - x^3/645120.
+        let w = 1.0 + x * (-1.0 / 8.0 + x * (1.0 / 384.0 - x * (1.0 / 46080.0)));
+        let s = 0.5 + x * (-1.0 / 48.0 + x * (1.0 / 3840.0 - x * (1.0 / 645_120.0)));
+        UnitQuaternion::new_unchecked(Quaternion::new(
+            w,
+            s * theta_B.x,
+            s * theta_B.y,
+            s * theta_B.z,
+        ))
+    } else {
+        UnitQuaternion::from_scaled_axis(*theta_B)
+    }
+}
+
 /// `q exp(theta)`: an attitude advanced by a body-frame rotation vector \[rad\], renormalized.
 #[inline]
 pub fn so3_retract(q: &UnitQuaternion<f64>, theta_B: &Vector3<f64>) -> UnitQuaternion<f64> {
-    let mut r = q * UnitQuaternion::from_scaled_axis(*theta_B);
+    let mut r = q * so3_exp(theta_B);
     r.renormalize();
     r
 }
 
 /// Inverse right Jacobian of SO(3): `d theta/dt = J_r^-1(theta) w_B` for `R = R0 exp(theta)`.
+///
+/// `J_r^-1 w = w + theta x w / 2 + c(t) theta x (theta x w)` with
+/// `c(t) = 1/t^2 - (1 + cos t) / (2 t sin t) = 1/12 + t^2/720 + t^4/30240 + t^6/1209600 + ...`
+/// (the series below |theta| = 0.05 rad, truncation below 1e-19).
 #[inline]
 pub fn so3_dexp_inv(theta: &Vector3<f64>, w_B: &Vector3<f64>) -> Vector3<f64> {
     let t2 = theta.norm_squared();
-    let t = t2.sqrt();
-    let c = if t < 1e-4 {
-        1.0 / 12.0 + t2 / 720.0
+    let c = if t2 < SERIES_ANGLE_SQ_RAD2 {
+        1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0 + t2 * (1.0 / 1_209_600.0)))
     } else {
+        let t = t2.sqrt();
         1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
     };
     let tw = theta.cross(w_B);
@@ -237,6 +268,47 @@ mod tests {
         };
         let rn = naive(40) / naive(80);
         assert!(rn < 9.0, "naive ratio {rn}");
+    }
+
+    /// The series exponential equals nalgebra's closed form (sin/cos) to round-off on both sides
+    /// of the switch, and stays unit; for large angles it is the closed form itself.
+    #[test]
+    fn so3_exp_matches_closed_form_across_the_series_switch() {
+        let axis = Vector3::new(0.3, -0.8, 0.52).normalize();
+        for t in [0.0, 1e-12, 1e-6, 1e-3, 0.01, 0.03, 0.0499, 0.049_999_999, 0.05, 0.2, 2.0, 3.1] {
+            let th = axis * t;
+            let q = so3_exp(&th);
+            let want = UnitQuaternion::from_scaled_axis(th);
+            assert!((q.coords - want.coords).norm() < 4e-16, "t = {t}: {q:?} vs {want:?}");
+            assert!((q.coords.norm() - 1.0).abs() < 4e-16, "t = {t}");
+        }
+        // An error in a series coefficient shows: x^3 / 46080 alone is 3e-13 at t = 0.049.
+        let th = axis * 0.049;
+        let x = th.norm_squared();
+        assert!(x * x * x / 46080.0 > 100.0 * 4e-16);
+    }
+
+    /// The inverse right Jacobian's series and its closed form agree at the switch (to the
+    /// closed form's cancellation error), and the series inverts the closed-form J_r below it.
+    #[test]
+    fn dexp_inv_series_agrees_with_closed_form_and_inverts_j_r() {
+        let w = Vector3::new(1.0, 0.5, -2.0);
+        let dir = Vector3::new(0.4, -0.7, 0.2).normalize();
+        for t in [1e-3, 0.01, 0.03, 0.0499] {
+            let th = dir * t;
+            let x = so3_dexp_inv(&th, &w);
+            let tx = th.cross(&x);
+            let jr_x = x - tx * ((1.0 - t.cos()) / (t * t))
+                + th.cross(&tx) * ((t - t.sin()) / (t * t * t));
+            assert!((jr_x - w).norm() < 1e-13, "t = {t}: {}", (jr_x - w).norm());
+        }
+        // Just below the switch, against the closed form the other side uses.
+        let th = dir * 0.049_999_999;
+        let t = th.norm();
+        let c = 1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin());
+        let tw = th.cross(&w);
+        let closed = w + tw * 0.5 + th.cross(&tw) * c;
+        assert!((so3_dexp_inv(&th, &w) - closed).norm() < 1e-14);
     }
 
     #[test]

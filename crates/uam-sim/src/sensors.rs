@@ -22,6 +22,7 @@
 #![allow(non_snake_case)]
 
 use crate::contact::{ParamError, check_range};
+use crate::integrator::so3_exp;
 use crate::noise::NoiseRng;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Deserialize;
@@ -258,9 +259,20 @@ impl MocapChannel {
     /// Feed the true pose at physics time `t_s` (call every physics step, times increasing);
     /// captures a noisy sample when one is due. Returns whether a sample was captured.
     pub fn observe(&mut self, t_s: f64, p_W: &Vector3<f64>, q_WB: &UnitQuaternion<f64>) -> bool {
+        self.observe_with(t_s, || (*p_W, *q_WB))
+    }
+
+    /// [`Self::observe`] with the true pose computed only when a sample is due: `pose` returns the
+    /// position \[m, W\] and attitude, and is not called on the physics steps between samples.
+    pub fn observe_with(
+        &mut self,
+        t_s: f64,
+        pose: impl FnOnce() -> (Vector3<f64>, UnitQuaternion<f64>),
+    ) -> bool {
         if !self.schedule.due(t_s) {
             return false;
         }
+        let (p_W, q_WB) = pose();
         let dp = Vector3::new(
             self.rng.normal(self.position_noise_m),
             self.rng.normal(self.position_noise_m),
@@ -271,11 +283,8 @@ impl MocapChannel {
             self.rng.normal(self.attitude_noise_rad),
             self.rng.normal(self.attitude_noise_rad),
         );
-        self.buffer[self.head] = PoseMeasurement {
-            t_capture_s: t_s,
-            p_W: p_W + dp,
-            q_WB: q_WB * UnitQuaternion::from_scaled_axis(dtheta),
-        };
+        self.buffer[self.head] =
+            PoseMeasurement { t_capture_s: t_s, p_W: p_W + dp, q_WB: q_WB * so3_exp(&dtheta) };
         self.head = (self.head + 1) % self.buffer.len();
         self.len = (self.len + 1).min(self.buffer.len());
         true

@@ -287,6 +287,16 @@ impl VehiclePlant {
         uam_model::end_effector_state(&self.robot, &self.data)
     }
 
+    /// The end-effector pad centre `p_WE` \[m, W\] at a state: [`Self::end_effector`]'s position
+    /// (the same bits) from the link poses alone, without the velocity kinematics.
+    #[inline]
+    pub fn pad_position_W(&mut self, s: &VehicleState) -> Vector3<f64> {
+        self.ensure_kinematics(&s.q);
+        let ee = self.robot.end_effector();
+        let x = self.data.link_pose_W(ee.link);
+        x.pos + x.rot * ee.offset_m
+    }
+
     /// Kinematics at a state, for callers that need more (link poses, CoM, Jacobians): returns the
     /// updated workspace.
     #[inline]

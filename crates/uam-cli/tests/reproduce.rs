@@ -1,8 +1,7 @@
 //! `uam reproduce` end to end: the paper's observations (EXPERIMENTS.md) asserted from each
 //! experiment's summary.json, with the `dob` controller. The five runs happen once per test binary.
 //!
-//! Observations that the simulation does not reproduce yet are `#[ignore]`d with the measured
-//! reason, so `cargo test -- --ignored` shows them; `report.md` lists every one with PASS/FAIL.
+//! Every observation of `report.md` is asserted here too (none is `#[ignore]`d).
 
 mod common;
 use common::*;
@@ -111,13 +110,12 @@ fn doors_open_over_15_deg_within_30_s() {
 }
 
 #[test]
-#[ignore = "not reproduced: the doors' pitch reference reaches 20 deg about 1.5 s after contact, like the carts' (paper: over 5 s); before break-away the vehicle's yaw already matches the closed door, so line 2a never defers"]
 fn doors_pitch_reference_rises_slower_than_the_carts() {
     let cart = f(&s("cart-33kg"), "time_to_pitch_ref_20deg_s")
         .max(f(&s("cart-42kg"), "time_to_pitch_ref_20deg_s"));
     for id in ["door-95cm", "door-85cm"] {
-        let t = s(id)["time_to_pitch_ref_20deg_s"].as_f64();
-        assert!(t.is_none_or(|t| t > cart && t > 5.0), "{id}: {t:?} s vs carts' {cart} s");
+        let t = f(&s(id), "time_to_pitch_ref_20deg_s");
+        assert!(t > cart && t > 5.0, "{id}: {t} s vs carts' {cart} s");
     }
 }
 
@@ -181,7 +179,6 @@ fn contact_kept_while_pushing_the_carts() {
 }
 
 #[test]
-#[ignore = "not reproduced: the doors' peak penetration is about 30-32 cm against the carts' 37 cm; line 2a defers little because the yaw follows the door closely"]
 fn doors_have_only_a_little_penetrating_reference() {
     let cart = f(&s("cart-33kg"), "max_delta_m").min(f(&s("cart-42kg"), "max_delta_m"));
     for id in ["door-95cm", "door-85cm"] {

@@ -282,6 +282,12 @@ pub struct ReferenceConfig {
     pub delta_max_m: f64,
     /// Door: yaw tolerance before the forward update \[deg\].
     pub yaw_tol_deg: f64,
+    /// Door: forward-update rate of the door variant [m/s]. See
+    /// [`ReferenceParams::r_fwd_door_m_s`]. The paper gives no value; the default 0.015 m/s (an
+    /// eighth of the cart's 0.12 m/s) is the one number inferred from its door runs: with it the
+    /// blocked build-up of the pitch reference from 0 to 20 deg takes 5.6-5.9 s in simulation
+    /// (paper: over 5 s), while the cart's rate gives 1.5 s (paper: about 2 s).
+    pub r_fwd_door_m_s: f64,
     /// Whether `p_s_hat` follows the surface while the structure moves.
     pub follow_surface_while_moving: bool,
     /// Line 8: turn the measured end-effector-to-CoM offset to the yaw reference (`true`) or use
@@ -305,6 +311,7 @@ impl Default for ReferenceConfig {
             v_rest_m_s: 0.01,
             delta_max_m: 0.5,
             yaw_tol_deg: 3.0,
+            r_fwd_door_m_s: 0.015,
             follow_surface_while_moving: true,
             offset_at_yaw_reference: true,
             approach_speed_m_s: 0.2,
@@ -583,6 +590,7 @@ impl ControllerParams {
         positive("reference.v_rest_m_s", r.v_rest_m_s)?;
         positive("reference.delta_max_m", r.delta_max_m)?;
         positive("reference.yaw_tol_deg", r.yaw_tol_deg)?;
+        positive("reference.r_fwd_door_m_s", r.r_fwd_door_m_s)?;
         positive("reference.approach_speed_m_s", r.approach_speed_m_s)?;
         positive("reference.contact_tolerance_m", r.contact_tolerance_m)?;
         positive("reference.structure_speed_filter_eps_s", r.structure_speed_filter_eps_s)?;
@@ -677,6 +685,7 @@ impl ControllerParams {
                 v_rest_m_s: r.v_rest_m_s,
                 delta_max_m: r.delta_max_m,
                 yaw_tol_rad: r.yaw_tol_deg.to_radians(),
+                r_fwd_door_m_s: r.r_fwd_door_m_s,
                 follow_surface_while_moving: r.follow_surface_while_moving,
                 offset_at_yaw_reference: r.offset_at_yaw_reference,
                 approach_speed_m_s: r.approach_speed_m_s,

@@ -12,7 +12,7 @@
 //! 1: if |p_s_dot| <= v_rest:                         structure at rest
 //! 2:     p_s_hat <- p_s ; n_s <- inward normal of the contact surface
 //! 2a:    [door] if |phi_z - phi_s,z| > yaw_tol: skip 3   (defer until orientation matches)
-//! 3:     delta <- min(delta + r_fwd h, delta_max)     forward update
+//! 3:     delta <- min(delta + r_fwd h, delta_max)     forward update (door: r_fwd_door)
 //! 4: else                                             structure moving
 //!        [follow_surface_while_moving] p_s_hat <- p_s ; n_s <- inward normal
 //! 5:     delta <- max(0, delta - r_back h)            backward update
@@ -83,6 +83,12 @@ pub struct ReferenceParams {
     pub delta_max_m: f64,
     /// Door only: yaw tolerance of line 2a \[rad\].
     pub yaw_tol_rad: f64,
+    /// Door only: the forward-update rate of line 3 [m/s], used in place of `r_fwd_m_s`. The
+    /// paper (Section V-C): "we update the penetration level more conservatively (i.e. smaller) by
+    /// inserting an if statement between the line number 2 and 3 in Algorithm 1", with the result
+    /// that "only little penetrating reference can be found" and the pitch reference takes over
+    /// 5 s to reach 20 deg on the door against about 2 s on the cart.
+    pub r_fwd_door_m_s: f64,
     /// Whether `p_s_hat`, `n_s` follow the surface while it moves (`true`) or hold the last rest pose.
     pub follow_surface_while_moving: bool,
     /// Line 8 (reconstructed choice): the CoM reference is `p_e,r` minus the end-effector-to-CoM
@@ -233,7 +239,11 @@ impl PushReference {
                     deferred = p.structure == StructureKind::Door
                         && wrap_angle(m.yaw_rad - yaw_s).abs() > p.yaw_tol_rad;
                     if !deferred {
-                        self.delta_m = (self.delta_m + p.r_fwd_m_s * p.period_s).min(p.delta_max_m);
+                        let r_fwd = match p.structure {
+                            StructureKind::Cart => p.r_fwd_m_s,
+                            StructureKind::Door => p.r_fwd_door_m_s,
+                        };
+                        self.delta_m = (self.delta_m + r_fwd * p.period_s).min(p.delta_max_m);
                     }
                 } else {
                     if p.follow_surface_while_moving {

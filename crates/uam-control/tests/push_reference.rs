@@ -16,6 +16,7 @@ fn params(structure: StructureKind) -> ReferenceParams {
         v_rest_m_s: 0.01,
         delta_max_m: 0.5,
         yaw_tol_rad: 3f64.to_radians(),
+        r_fwd_door_m_s: 0.04,
         follow_surface_while_moving: true,
         offset_at_yaw_reference: true,
         approach_speed_m_s: 0.2,
@@ -163,8 +164,27 @@ fn door_holds_delta_while_yaw_error_exceeds_tolerance() {
         let o = rg.update(&p, &input(p_s, yaw_s, 0.0, yaw_s + 0.5 * p.yaw_tol_rad));
         assert!(!o.forward_deferred);
         if kind == StructureKind::Door {
-            assert!((o.delta_m - (held + p.r_fwd_m_s * H)).abs() < 1e-12);
+            assert!((o.delta_m - (held + p.r_fwd_door_m_s * H)).abs() < 1e-12);
         }
+    }
+}
+
+/// GIVEN a structure at rest with the yaw matched, THEN the door variant's penetration grows at
+/// its own, smaller forward rate `r_fwd_door` (the paper's "more conservatively"), the cart's at
+/// `r_fwd`, both linearly in time.
+#[test]
+fn door_forward_update_uses_its_own_rate() {
+    for (kind, rate) in [(StructureKind::Door, 0.04), (StructureKind::Cart, 0.12)] {
+        let p = params(kind);
+        let mut rg = PushReference::new();
+        let (p_s, yaw_s) = ([0.3, -0.2, 1.0], -0.7);
+        in_contact(&mut rg, &p, p_s, yaw_s);
+        let d0 = rg.update(&p, &input(p_s, yaw_s, 0.0, yaw_s)).delta_m;
+        let mut d = d0;
+        for _ in 0..200 {
+            d = rg.update(&p, &input(p_s, yaw_s, 0.0, yaw_s)).delta_m;
+        }
+        assert!((d - d0 - rate * 200.0 * H).abs() < 1e-12, "{kind:?}: {d} {d0}");
     }
 }
 

@@ -154,9 +154,9 @@ pub fn observations(runs: &[(&str, &Summary)]) -> Vec<Observation> {
                 obs(
                     id,
                     "pitch reference 0 -> 20 deg takes over 5 s",
-                    "time from first contact to a 20 deg pitch reference > 5 s, or never",
+                    "the pitch reference reaches 20 deg, more than 5 s after first contact",
                     fmt_opt(s.time_to_pitch_ref_20deg_s, "s"),
-                    s.time_to_pitch_ref_20deg_s.is_none_or(|t| t > 5.0),
+                    s.time_to_pitch_ref_20deg_s.is_some_and(|t| t > 5.0),
                 );
             }
         }
@@ -188,9 +188,13 @@ pub fn observations(runs: &[(&str, &Summary)]) -> Vec<Observation> {
         obs(
             &format!("{door} vs carts"),
             "slower 0 -> 20 deg pitch-reference rise on the door than on the carts",
-            "door's time to 20 deg (or never) longer than both carts'",
-            format!("door {}, carts {:?} s", fmt_opt(d.time_to_pitch_ref_20deg_s, "s"), carts),
-            carts.len() == 2 && d.time_to_pitch_ref_20deg_s.is_none_or(|t| t > slowest_cart),
+            "the door reaches a 20 deg pitch reference later after contact than both carts",
+            format!(
+                "door {}, carts {}",
+                fmt_opt(d.time_to_pitch_ref_20deg_s, "s"),
+                carts.iter().map(|t| format!("{t:.2} s")).collect::<Vec<_>>().join(", ")
+            ),
+            carts.len() == 2 && d.time_to_pitch_ref_20deg_s.is_some_and(|t| t > slowest_cart),
         );
         let cart_delta =
             ["cart-33kg", "cart-42kg"].iter().filter_map(|c| get(c)).map(|c| c.max_delta_m);
@@ -335,13 +339,16 @@ mod tests {
         runs[1].1.max_tilt_ref_deg = 51.0; // 33 kg reference over 50 deg
         runs[4].1.mean_push_force_moving_n = Some(7.0); // 85 cm door needing less than 95 cm
         runs[3].1.time_to_pitch_ref_20deg_s = Some(1.5); // door faster than carts
+        runs[4].1.time_to_pitch_ref_20deg_s = None; // 85 cm door never reaching 20 deg
         let refs: Vec<(&str, &Summary)> = runs.iter().map(|(n, s)| (*n, s)).collect();
         let failed: Vec<String> = observations(&refs)
             .into_iter()
             .filter(|o| !o.pass)
             .map(|o| format!("{} / {}", o.experiment, o.paper))
             .collect();
-        assert_eq!(failed.len(), 5, "{failed:#?}");
+        assert_eq!(failed.len(), 7, "{failed:#?}");
+        assert!(failed.iter().any(|f| f.starts_with("door-85cm vs carts / slower")));
+        assert!(failed.iter().any(|f| f.starts_with("door-85cm / pitch reference")));
         assert!(failed.iter().any(|f| f.starts_with("cart-42kg vs cart-33kg")));
         assert!(failed.iter().any(|f| f.starts_with("cart-33kg / tilt")));
         assert!(failed.iter().any(|f| f.starts_with("door-85cm vs door-95cm")));

@@ -40,12 +40,14 @@ fn every_experiment_shares_the_friction_and_contact_calibration() {
                 assert_eq!(
                     (
                         d.hinge_friction_n_m,
+                        d.hinge_breakaway_ratio,
                         d.hinge_viscous_n_m_s_per_rad,
                         d.closer_stiffness_n_m_per_rad,
                         d.inertia_kg_m2
                     ),
                     (
                         door0.hinge_friction_n_m,
+                        door0.hinge_breakaway_ratio,
                         door0.hinge_viscous_n_m_s_per_rad,
                         door0.closer_stiffness_n_m_per_rad,
                         door0.inertia_kg_m2

@@ -230,7 +230,10 @@ fn door_holds_below_hinge_breakaway_and_opens_above_it() {
     for (lever, label) in [(0.95, "95 cm"), (0.85, "85 cm")] {
         let dl = DoorParams { lever_arm_m: lever, ..d.clone() };
         let pl = door(dl.clone());
-        let hold = 0.95 * dl.hinge_friction_n_m / lever;
+        // Between the sliding level T_c and the break-away level: a door at rest stays at rest.
+        assert!(dl.hinge_breakaway_n_m() > dl.hinge_friction_n_m);
+        let hold = 0.95 * dl.hinge_breakaway_n_m() / lever;
+        assert!(hold * lever > dl.hinge_friction_n_m);
         let push = |s: &StructureState| (-pl.face(s).normal_W * hold, pl.push_target_W(s));
         let mut s = pl.initial_state();
         for _ in 0..5000 {
@@ -250,6 +253,31 @@ fn door_holds_below_hinge_breakaway_and_opens_above_it() {
     let alpha = p.derivative(&s, &force, &at).dv[0];
     let expected =
         (f * d.lever_arm_m - d.hinge_friction_n_m - d.hinge_viscous_n_m_s_per_rad * s.v[0])
+            / d.inertia_kg_m2;
+    assert!((alpha - expected).abs() < 1e-12, "{alpha} vs {expected}");
+}
+
+/// GIVEN a door already turning, THEN a push between the sliding and the break-away level keeps
+/// it turning, decelerated by the sliding level only: `alpha = (F L - T_c - b w) / I`; a door at
+/// rest under the same push does not move (static friction above sliding friction).
+#[test]
+fn a_turning_door_needs_only_the_sliding_friction() {
+    let d = DoorParams::default();
+    let p = door(d.clone());
+    let f = 0.5 * (d.hinge_friction_n_m + d.hinge_breakaway_n_m()) / d.lever_arm_m;
+    let push = |s: &StructureState| (-p.face(s).normal_W * f, p.push_target_W(s));
+    let mut rest = p.initial_state();
+    let mut turning = StructureState { v: [0.2, 0.0, 0.0], ..p.initial_state() };
+    for _ in 0..2000 {
+        rest = rk4(&p, &rest, 1e-3, &push);
+        turning = rk4(&p, &turning, 1e-3, &push);
+    }
+    assert!(rest.q[0].abs() < 1e-12, "door at rest crept to {} rad", rest.q[0]);
+    assert!(turning.v[0] > 0.2, "a push above T_c accelerates a turning door: {}", turning.v[0]);
+    let (force, at) = push(&turning);
+    let alpha = p.derivative(&turning, &force, &at).dv[0];
+    let expected =
+        (f * d.lever_arm_m - d.hinge_friction_n_m - d.hinge_viscous_n_m_s_per_rad * turning.v[0])
             / d.inertia_kg_m2;
     assert!((alpha - expected).abs() < 1e-12, "{alpha} vs {expected}");
 }
@@ -385,6 +413,8 @@ fn defaults_are_inside_the_spec_ranges_and_validate() {
     assert!(c.mu_rolling < c.mu_static);
     let d = DoorParams::default();
     assert!((4.0..=9.0).contains(&d.hinge_friction_n_m), "PLANT.md: hinge 4-9 N m");
+    assert!((4.0..=9.0).contains(&d.hinge_breakaway_n_m()), "PLANT.md: hinge 4-9 N m");
+    assert!(d.hinge_breakaway_ratio >= 1.0);
     assert_eq!((d.width_m, d.height_m, d.mass_kg, d.inertia_kg_m2), (1.2, 1.6, 11.0, 5.28));
     // 5.28 kg m^2 is a uniform 11 kg, 1.2 m slab about its edge, m W^2 / 3.
     assert!((d.mass_kg * d.width_m.powi(2) / 3.0 - d.inertia_kg_m2).abs() < 1e-12);

@@ -6,7 +6,7 @@
 //!   controller's nominal model stays the one built from the file, which is how the nominal-model
 //!   errors of EXPERIMENTS.md (mass, inertia, centre of mass) are swept.
 //! - `plant.structure.X`: a calibration constant of the simulated structure that scenarios cannot
-//!   set (cart `mu_static`, `mu_rolling`, `viscous_n_s_per_m`; door `hinge_friction_n_m`,
+//!   set (cart `mu_static`, `mu_rolling`, `viscous_n_s_per_m`; door `hinge_friction_n_m`, `hinge_breakaway_ratio`,
 //!   `hinge_viscous_n_m_s_per_rad`, `closer_stiffness_n_m_per_rad`, `mass_kg`), for friction
 //!   uncertainty.
 //! - `controller.X`: short for `controller_config.X` (the scenario's `controller` key is the variant).
@@ -138,6 +138,7 @@ fn structure_knobs(s: &mut StructureParams) -> Vec<(&'static str, &mut f64)> {
         StructureParams::Door(d) => vec![
             ("mass_kg", &mut d.mass_kg),
             ("hinge_friction_n_m", &mut d.hinge_friction_n_m),
+            ("hinge_breakaway_ratio", &mut d.hinge_breakaway_ratio),
             ("hinge_viscous_n_m_s_per_rad", &mut d.hinge_viscous_n_m_s_per_rad),
             ("closer_stiffness_n_m_per_rad", &mut d.closer_stiffness_n_m_per_rad),
         ],

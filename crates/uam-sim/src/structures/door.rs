@@ -2,8 +2,9 @@
 //!
 //! Equation of motion about the hinge (opening angle `theta`, counter-clockwise about +z):
 //! `I theta_ddot = ((p - p_hinge) x F)_z - k_closer theta + tau_hinge`, with `tau_hinge` Karnopp
-//! stick-slip hinge friction ([`super::friction`]): break-away and Coulomb level `T_c`, plus the
-//! viscous term `b theta_dot` while moving. The hinge reacts every other force and moment.
+//! stick-slip hinge friction ([`super::friction`]): break-away level `r_s T_c` (`r_s >= 1`, static
+//! above sliding friction as in any real hinge) and Coulomb level `T_c` plus the viscous term
+//! `b theta_dot` while moving. The hinge reacts every other force and moment.
 //!
 //! Geometry: the slab leaves the hinge along `u = (cos psi, sin psi, 0)`, `psi = closed_yaw + theta`.
 //! The pushed face is the slab side whose outward normal is `n = u x z`, so pushing it (force
@@ -39,8 +40,11 @@ pub struct DoorParams {
     pub mass_kg: f64,
     /// Moment of inertia about the hinge axis \[kg m^2\]; between `m (W/2)^2` and `m W^2`.
     pub inertia_kg_m2: f64,
-    /// Hinge Coulomb friction, also the break-away level \[N m\].
+    /// Hinge Coulomb (sliding) friction `T_c` \[N m\].
     pub hinge_friction_n_m: f64,
+    /// Break-away (static) hinge friction as a multiple of `T_c` (at least 1): a door at rest
+    /// starts to turn once the applied hinge torque exceeds `hinge_breakaway_ratio * T_c`.
+    pub hinge_breakaway_ratio: f64,
     /// Hinge viscous friction \[N m s/rad\].
     pub hinge_viscous_n_m_s_per_rad: f64,
     /// Closer spring stiffness about the closed angle \[N m/rad\] (0: no closer).
@@ -71,6 +75,7 @@ impl Default for DoorParams {
             mass_kg: 11.0,
             inertia_kg_m2: 5.28,
             hinge_friction_n_m: 7.0,
+            hinge_breakaway_ratio: 1.25,
             hinge_viscous_n_m_s_per_rad: 0.5,
             closer_stiffness_n_m_per_rad: 0.0,
             lever_arm_m: 0.95,
@@ -124,6 +129,13 @@ impl DoorParams {
             "finite, in [0, 1000] N m",
         )?;
         check_range(
+            "door.hinge_breakaway_ratio",
+            self.hinge_breakaway_ratio,
+            1.0,
+            3.0,
+            "finite, in [1, 3] (static friction is at least the sliding friction)",
+        )?;
+        check_range(
             "door.hinge_viscous_n_m_s_per_rad",
             self.hinge_viscous_n_m_s_per_rad,
             0.0,
@@ -166,6 +178,11 @@ impl DoorParams {
             1.0,
             "finite, in [1e-3, 1] s (at least 0.4 physics steps; 20 recommended)",
         )
+    }
+
+    /// Break-away hinge torque `hinge_breakaway_ratio * T_c` \[N m\].
+    pub fn hinge_breakaway_n_m(&self) -> f64 {
+        self.hinge_breakaway_ratio * self.hinge_friction_n_m
     }
 
     /// At rest at the initial angle.
@@ -225,7 +242,7 @@ impl DoorParams {
         point_W: &Vector3<f64>,
     ) -> StructureStateDerivative {
         let hinge = StickSlip {
-            breakaway: self.hinge_friction_n_m,
+            breakaway: self.hinge_breakaway_n_m(),
             kinetic: self.hinge_friction_n_m,
             viscous: self.hinge_viscous_n_m_s_per_rad,
             v_stick: self.w_stick_rad_s,

@@ -21,10 +21,13 @@
 //!   30.6 deg of tilt, the paper's "over 30 deg to push 42 kg"; 33 kg at 12.3 N (24.9 deg).
 //! - Cart rolling resistance `mu_k = 0.028` (PLANT.md about 0.028), lower than break-away as for any
 //!   caster; viscous `b = 2 N s/m`, a small speed-dependent part (0.6 N at 0.3 m/s).
-//! - Door hinge Coulomb friction 7 N m (PLANT.md 4-9 N m): 7.4 N at 0.95 m (about 16 deg of tilt)
-//!   and 8.2 N at 0.85 m (17 deg), so the shorter lever needs more force, as in the paper, and both
-//!   stay below the 20 deg pitch reference the paper reaches; hinge viscous 0.5 N m s/rad; closer
-//!   spring off (0 N m/rad) by default.
+//! - Door hinge Coulomb (sliding) friction 7 N m and break-away 1.25 times that, 8.75 N m (both in
+//!   PLANT.md's 4-9 N m; static above sliding friction as for the cart, whose ratio is 1.36). A
+//!   door at rest breaks away at 9.2 N pushed at 0.95 m (about 19 deg of tilt) and 10.3 N at
+//!   0.85 m (21 deg), so the shorter lever needs more force, as in the paper, and the pitch
+//!   reference must build up to about the 20 deg the paper quotes before the door moves; once
+//!   turning it needs 7.4 N and 8.2 N. Hinge viscous 0.5 N m s/rad; closer spring off
+//!   (0 N m/rad) by default.
 //! - Stick bands: 1 mm/s for the cart, 2 mrad/s for the hinge, both below any motion the logs
 //!   resolve; residual-velocity time constant 0.02 s (20 physics steps at 1 ms).
 //!

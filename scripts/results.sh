@@ -23,7 +23,7 @@ for s in wall cart-33kg cart-42kg door-95cm door-85cm; do
   cp "$OUT/compare/$s/overlay.png" "docs/figures/compare-$s.png"
 done
 
-for sw in throughput-cart robustness-cart robustness-door theorem1; do
+for sw in throughput-cart robustness-cart robustness-door theorem1 theorem1-attitude; do
   start=$(date +%s.%N)
   "$UAM" sweep "scenarios/sweeps/$sw.toml" --out "$OUT/sweeps/$sw" "${jobs_arg[@]}" || true
   end=$(date +%s.%N)
@@ -174,11 +174,36 @@ for rate, sens, best, meds in trend:
     above = [m for e, m in meds if e >= best[0]]
     mono = all(above[i] <= above[i + 1] + 1e-12 for i in range(len(above) - 1))
     smaller = [e for e, _ in meds if e < best[0]]
-    tail = (f"; below it (eps_u = {', '.join(str(e) for e in smaller)}) the deviation grows again: sampling, "
-            "noise and delay take over") if smaller else "; no smaller eps_u completed or it kept shrinking"
+    tail = (f"; below it (eps_u = {', '.join(str(e) for e in smaller)}) the deviation grows again "
+            "(section 4b: the attitude loop's lag)") if smaller else "; no smaller eps_u completed or it kept shrinking"
     print(f"- {rate}, {sens}: smallest at eps_u = {best[0]} s ({best[1]:.4f} m); "
           f"{'monotone' if mono else 'not monotone'} from 0.8 s down to it{tail}.")
 print()
+print("## 4b. What sets the smallest useful eps_u: the attitude loop\n")
+d = f"{out}/sweeps/theorem1-attitude"
+runs = rows(f"{d}/runs.csv")
+print("The horizontal DOB's input is the attitude REFERENCE, so the attitude loop's lag is part of the lumped "
+      "disturbance Delta_u = G_u (Phi - Phi_r) + delta_u (CONTROL.md (3)/(4)); Theorem 1's singular-perturbation "
+      "argument takes that loop as fast. Once 1/eps_u approaches the roll/pitch loop's bandwidth (attitude P "
+      "6 1/s, PX4-like), the DOB fights the lag and the vehicle falls into a limit cycle (pitch reference "
+      "swinging to the tilt limit while it approaches the cart), which is what the non-monotone points of "
+      f"section 4 are. `uam sweep scenarios/sweeps/theorem1-attitude.toml` ({len(runs)} runs, 100 Hz, ideal "
+      "sensors) repeats the sweep with the shared roll/pitch gains and with gains twice as fast:\n")
+epss = sorted({float(x["eps_u_s"]) for x in runs})
+print("| roll/pitch gains (attitude P, rate P) | " + " | ".join(f"eps_u = {e}" for e in epss) + " |")
+print("|---|" + "---|" * len(epss))
+for lab in dict.fromkeys(x["attitude"] for x in runs):
+    cells = []
+    for e in epss:
+        dev = [float(x["theorem1_deviation_m"]) for x in runs
+               if x["attitude"] == lab and float(x["eps_u_s"]) == e and x["theorem1_deviation_m"]]
+        cells.append(f"{statistics.median(dev):.3f} m" if dev else "-")
+    print(f"| {lab} | " + " | ".join(cells) + " |")
+print()
+print("![theorem1-attitude](figures/theorem1-attitude.png)\n")
+print("With the faster attitude loop the deviation keeps shrinking down to a smaller eps_u: the attitude "
+      "loop, more than the 100 Hz sampling, bounds how far the DOB can be sped up. The shipped calibration "
+      "keeps eps_u = 0.2 s, inside CONTROL.md's 0.1-0.3 s.\n")
 print("## How to read these results\n")
 print("- Success rates and distributions are of this simulator with its single calibration (uam-sim "
       "structures and contact), not of the paper's hardware; they rank controllers under the same "

@@ -212,12 +212,22 @@ fn forward_dynamics_n<const N: usize>(
         *slot = add_force(slot, &f);
     }
     // Bias h = C v + g (RNEA with v_dot = 0): gravity as an upward acceleration of the base.
-    let g_B = x_WB.rot.tr_mul(&Vector3::new(0.0, 0.0, -g_mps2));
+    // a_0 = -g_B = g R_WB^T z_W (g times the third row of R_WB).
+    let r = &x_WB.rot;
+    let a_base = Motion {
+        lin: Vector3::new(r[(2, 0)], r[(2, 1)], r[(2, 2)]) * g_mps2,
+        ang: Vector3::zeros(),
+    };
     let v_base =
         Motion { lin: Vector3::new(v[0], v[1], v[2]), ang: Vector3::new(v[3], v[4], v[5]) };
-    let a_base = Motion { lin: -g_B, ang: Vector3::zeros() };
     let body0 = robot.body_inertia(0);
-    let mut f_base = body_force(body0, &v_base, &a_base, &f_ext_base);
+    // The base's I a_0 with a_0 purely linear is (m a, h x a).
+    let h0 = body0.mul_motion(&v_base);
+    let vxh0 = v_base.cross_force(&h0);
+    let mut f_base = Force {
+        lin: a_base.lin * body0.mass_kg + vxh0.lin - f_ext_base.lin,
+        ang: body0.h.cross(&a_base.lin) + vxh0.ang - f_ext_base.ang,
+    };
     let mut f = [Force::default(); N];
     let (mut v_i, mut a_i) = (v_base, a_base);
     for i in 0..N {
@@ -226,7 +236,8 @@ fn forward_dynamics_n<const N: usize>(
         v_i = add_motion(&v_i, &s_qd);
         f[i] = body_force(&inertia_B[i], &v_i, &a_i, &f_ext[i]);
     }
-    // Leaf to root: subtree forces (the joint rows of the bias) and composite inertias.
+    // Leaf to root: subtree forces (the joint rows of the bias) and composite inertias (in
+    // place: `composite[i]` becomes the inertia of bodies i+1..=N).
     let mut rhs_joint = [0.0_f64; N];
     let mut composite = inertia_B;
     for i in (0..N).rev() {

@@ -15,7 +15,7 @@ pub fn base_attitude(q: &ConfigVector) -> UnitQuaternion<f64> {
 }
 
 /// Rotation about a unit axis by `angle_rad` (Rodrigues).
-#[inline]
+#[cfg(test)]
 pub(crate) fn axis_rotation(axis: &Vector3<f64>, angle_rad: f64) -> Matrix3<f64> {
     // R = c I + s [a]x + (1 - c) a a^T.
     let (s, c) = angle_rad.sin_cos();
@@ -33,6 +33,36 @@ pub(crate) fn axis_rotation(axis: &Vector3<f64>, angle_rad: f64) -> Matrix3<f64>
     r
 }
 
+/// A revolute joint's rotation in its parent, `R_origin Rot(a, q)`, split by Rodrigues'
+/// formula `Rot(a, q) = a a^T + cos q (1 - a a^T) + sin q [a]x` into constant parts:
+/// `R_origin Rot(a, q) = P + cos q Q + sin q W` with `P = R_origin a a^T`, `Q = R_origin - P`,
+/// `W = R_origin [a]x` (built once per robot; 18 multiplications per evaluation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct JointRotation {
+    p: Matrix3<f64>,
+    q: Matrix3<f64>,
+    w: Matrix3<f64>,
+}
+
+impl Default for JointRotation {
+    fn default() -> Self {
+        Self::new(&Matrix3::identity(), &Vector3::z())
+    }
+}
+
+impl JointRotation {
+    /// For a joint with origin rotation `origin_rot` and unit axis `axis` (in the joint frame).
+    pub(crate) fn new(origin_rot: &Matrix3<f64>, axis: &Vector3<f64>) -> Self {
+        let p = (origin_rot * axis) * axis.transpose();
+        Self { p, q: origin_rot - p, w: origin_rot * crate::spatial::skew(axis) }
+    }
+    /// `R_origin Rot(a, q)` from `(sin q, cos q)`.
+    #[inline(always)]
+    pub(crate) fn at(&self, sin_q: f64, cos_q: f64) -> Matrix3<f64> {
+        self.p + self.q * cos_q + self.w * sin_q
+    }
+}
+
 /// Computes every body's pose in its parent and in W at `q` (into `data`).
 #[inline]
 pub fn forward_kinematics(robot: &RobotParams, data: &mut Data, q: &ConfigVector) {
@@ -47,10 +77,10 @@ fn forward_kinematics_n<const N: usize>(robot: &RobotParams, data: &mut Data, q:
         pos: Vector3::new(q[0], q[1], q[2]),
     };
     let origins = robot.origins();
-    let axes = robot.axes();
+    let rotations = robot.joint_rotations();
     for i in 1..=N {
-        let o = &origins[i - 1];
-        let x = Placement { rot: o.rot * axis_rotation(&axes[i - 1], q[6 + i]), pos: o.pos };
+        let (sin_q, cos_q) = q[6 + i].sin_cos();
+        let x = Placement { rot: rotations[i - 1].at(sin_q, cos_q), pos: origins[i - 1].pos };
         data.x_parent[i] = x;
         data.x_world[i] = data.x_world[i - 1].compose(&x);
     }
@@ -191,6 +221,22 @@ mod tests {
         for t in [-2.5, -0.3, 0.0, 0.7, 3.0] {
             let want = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(a), t);
             assert!((axis_rotation(&a, t) - want.matrix()).norm() < 1e-15);
+        }
+    }
+
+    /// The split form equals the origin rotation times Rodrigues' rotation, for skewed axes and
+    /// rotated origins over a full turn.
+    #[test]
+    fn joint_rotation_matches_origin_times_axis_rotation() {
+        let o = nalgebra::Rotation3::from_euler_angles(0.2, -0.7, 1.3).into_inner();
+        for a in [Vector3::x(), -Vector3::y(), Vector3::new(0.3, -0.5, 0.8).normalize()] {
+            let j = JointRotation::new(&o, &a);
+            for t in [-3.1, -1.0, 0.0, 0.4, 2.0, 3.1] {
+                let want = o * axis_rotation(&a, t);
+                let got = j.at(t.sin(), t.cos());
+                assert!((got - want).norm() < 1e-15, "{a} {t}");
+                assert!((got.transpose() * got - Matrix3::identity()).norm() < 1e-15);
+            }
         }
     }
 }

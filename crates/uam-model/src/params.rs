@@ -9,6 +9,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::error::ModelError;
+use crate::kinematics::JointRotation;
 use crate::robot_file::{EndEffectorFile, InertiaFile, RobotFile, RotorFile, ServoFile, SpinFile};
 use crate::spatial::{Inertia, Placement};
 
@@ -134,6 +135,8 @@ pub struct RobotParams {
     joints: Vec<JointParams>,
     origins: [Placement; MAX_JOINTS],
     axes: [Vector3<f64>; MAX_JOINTS],
+    /// Joint rotations in the parent split for evaluation (from `origins` and `axes`).
+    joint_rotations: [JointRotation; MAX_JOINTS],
     rotors: Vec<RotorParams>,
     servos: Vec<ServoParams>,
     end_effector: EndEffectorParams,
@@ -437,9 +440,11 @@ impl RobotParams {
         bodies[..=n].copy_from_slice(&tree.bodies);
         let mut origins = [Placement::default(); MAX_JOINTS];
         let mut axes = [Vector3::zeros(); MAX_JOINTS];
+        let mut joint_rotations = [JointRotation::default(); MAX_JOINTS];
         for (k, j) in tree.joints.iter().enumerate() {
             origins[k] = j.origin;
             axes[k] = j.axis;
+            joint_rotations[k] = JointRotation::new(&j.origin.rot, &j.axis);
         }
         Ok(Self {
             name: tree.name,
@@ -448,6 +453,7 @@ impl RobotParams {
             joints: tree.joints,
             origins,
             axes,
+            joint_rotations,
             rotors: rs,
             servos: servos.to_vec(),
             end_effector,
@@ -530,6 +536,11 @@ impl RobotParams {
     /// Joint axes (fixed-size, first n used).
     pub(crate) fn axes(&self) -> &[Vector3<f64>; MAX_JOINTS] {
         &self.axes
+    }
+    /// Joint rotations in the parent, split for evaluation (fixed-size, first n used).
+    #[inline]
+    pub(crate) fn joint_rotations(&self) -> &[JointRotation; MAX_JOINTS] {
+        &self.joint_rotations
     }
     /// Armature (reflected rotor inertia) of joint `k` (0-based) [kg m^2]; 0 without a servo.
     #[inline]

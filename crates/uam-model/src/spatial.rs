@@ -51,6 +51,7 @@ pub struct Placement {
 }
 
 impl Default for Placement {
+    #[inline]
     fn default() -> Self {
         Self { rot: Matrix3::identity(), pos: Vector3::zeros() }
     }
@@ -91,6 +92,7 @@ pub struct Inertia {
 }
 
 impl Default for Inertia {
+    #[inline]
     fn default() -> Self {
         Self { mass_kg: 0.0, h: Vector3::zeros(), rot_o: Matrix3::zeros() }
     }
@@ -128,16 +130,34 @@ impl Inertia {
     pub fn add(&self, o: &Inertia) -> Inertia {
         Inertia { mass_kg: self.mass_kg + o.mass_kg, h: self.h + o.h, rot_o: self.rot_o + o.rot_o }
     }
-    /// This inertia (given in the child frame of `x`) expressed in the parent frame.
+    /// This inertia (given in the child frame of `x`) expressed in the parent frame:
+    /// `h' = R h + m p`, `I' = R I_O R^T + 2 (p . u) 1 - (u p^T + p u^T)` with `u = R h + m p / 2`
+    /// (the parallel-axis shift of the rotated inertia), computed on the symmetric half.
     #[inline]
     pub fn to_parent(&self, x: &Placement) -> Inertia {
-        let hr = x.rot * self.h;
+        let r = &x.rot;
+        let hr = r * self.h;
         let p = x.pos;
         let m = self.mass_kg;
-        let rot = x.rot * self.rot_o * x.rot.transpose();
-        let s = 2.0 * p.dot(&hr) + m * p.norm_squared();
-        let cross = hr * p.transpose() + p * hr.transpose() + p * p.transpose() * m;
-        Inertia { mass_kg: m, h: hr + p * m, rot_o: rot + Matrix3::identity() * s - cross }
+        // T = R I_O, then the lower half of T R^T.
+        let t = r * self.rot_o;
+        let rir = |i: usize, k: usize| {
+            t[(i, 0)] * r[(k, 0)] + t[(i, 1)] * r[(k, 1)] + t[(i, 2)] * r[(k, 2)]
+        };
+        let u = hr + p * (0.5 * m);
+        let s = 2.0 * p.dot(&u);
+        let shift = |i: usize, k: usize| u[i] * p[k] + p[i] * u[k];
+        let d0 = rir(0, 0) + s - shift(0, 0);
+        let d1 = rir(1, 1) + s - shift(1, 1);
+        let d2 = rir(2, 2) + s - shift(2, 2);
+        let o10 = rir(1, 0) - shift(1, 0);
+        let o20 = rir(2, 0) - shift(2, 0);
+        let o21 = rir(2, 1) - shift(2, 1);
+        Inertia {
+            mass_kg: m,
+            h: hr + p * m,
+            rot_o: Matrix3::new(d0, o10, o20, o10, d1, o21, o20, o21, d2),
+        }
     }
 }
 

@@ -10,7 +10,7 @@
 use nalgebra::Vector3;
 use uam_model::ExternalForce;
 use uam_sim::contact::{ContactParams, ContactResult, pad_contact_with};
-use uam_sim::integrator::{LieState, Tangent, try_rk4_step};
+use uam_sim::integrator::{LieState, Tangent, try_rk4_step_into};
 use uam_sim::structures::{StructureParams, StructureState, StructureStateDerivative};
 use uam_sim::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
 
@@ -47,17 +47,29 @@ impl Tangent for PlantTangent {
 
 impl LieState for PlantState {
     type Tangent = PlantTangent;
+    #[inline]
     fn retract(&self, d: &PlantTangent) -> Self {
-        Self {
-            vehicle: self.vehicle.retract(&d.vehicle),
-            structure: self.structure.add_scaled(&d.structure, 1.0),
+        let mut out = *self;
+        self.retract_into(d, &mut out);
+        out
+    }
+    #[inline]
+    fn retract_into(&self, d: &PlantTangent, out: &mut Self) {
+        self.vehicle.retract_into(&d.vehicle, &mut out.vehicle);
+        for i in 0..self.structure.q.len() {
+            out.structure.q[i] = self.structure.q[i] + d.structure.dq[i];
+            out.structure.v[i] = self.structure.v[i] + d.structure.dv[i];
         }
     }
+    #[inline]
     fn dexp_inv(theta: &PlantTangent, rate: &PlantTangent) -> PlantTangent {
-        PlantTangent {
-            vehicle: VehicleState::dexp_inv(&theta.vehicle, &rate.vehicle),
-            structure: rate.structure,
-        }
+        let mut r = *rate;
+        Self::dexp_inv_in_place(theta, &mut r);
+        r
+    }
+    #[inline]
+    fn dexp_inv_in_place(theta: &PlantTangent, rate: &mut PlantTangent) {
+        VehicleState::dexp_inv_in_place(&theta.vehicle, &mut rate.vehicle);
     }
 }
 
@@ -112,13 +124,27 @@ impl Plant {
         u: &VehicleInput,
         c: &ContactResult,
     ) -> Result<PlantTangent, PlantError> {
+        let mut d = PlantTangent::zero();
+        self.derivative_into(x, u, c, &mut d)?;
+        Ok(d)
+    }
+
+    /// [`Plant::derivative_with_contact`] written into `d` (every entry; on error unspecified).
+    #[inline]
+    fn derivative_into(
+        &mut self,
+        x: &PlantState,
+        u: &VehicleInput,
+        c: &ContactResult,
+        d: &mut PlantTangent,
+    ) -> Result<(), PlantError> {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
-        let vehicle = self.vehicle.derivative(&x.vehicle, u, &ext[..n_ext])?;
-        let structure =
+        self.vehicle.derivative_into(&x.vehicle, u, &ext[..n_ext], &mut d.vehicle)?;
+        d.structure =
             self.structure.derivative(&x.structure, &(-c.force_on_pad_W), &c.contact_point_W);
-        Ok(PlantTangent { vehicle, structure })
+        Ok(())
     }
 
     /// One RK4 step of `dt_s` under held input `u`.
@@ -128,7 +154,12 @@ impl Plant {
         u: &VehicleInput,
         dt_s: f64,
     ) -> Result<PlantState, PlantError> {
-        try_rk4_step(x, dt_s, |s| self.derivative(s, u))
+        let mut out = *x;
+        try_rk4_step_into(x, dt_s, &mut out, |s, d| {
+            let c = self.contact_at(s);
+            self.derivative_into(s, u, &c, d)
+        })?;
+        Ok(out)
     }
 
     /// One RK4 step of `dt_s` from `x`, whose contact `c_x` the caller already computed (it is
@@ -140,12 +171,28 @@ impl Plant {
         u: &VehicleInput,
         dt_s: f64,
     ) -> Result<PlantState, PlantError> {
+        let mut out = *x;
+        self.step_from_into(x, c_x, u, dt_s, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Plant::step_from`] written into `out` (no state copies; on error `out` is unspecified).
+    #[inline]
+    pub fn step_from_into(
+        &mut self,
+        x: &PlantState,
+        c_x: &ContactResult,
+        u: &VehicleInput,
+        dt_s: f64,
+        out: &mut PlantState,
+    ) -> Result<(), PlantError> {
         let mut first = true;
-        try_rk4_step(x, dt_s, |s| {
+        try_rk4_step_into(x, dt_s, out, |s, d| {
             if std::mem::take(&mut first) {
-                self.derivative_with_contact(s, u, c_x)
+                self.derivative_into(s, u, c_x, d)
             } else {
-                self.derivative(s, u)
+                let c = self.contact_at(s);
+                self.derivative_into(s, u, &c, d)
             }
         })
     }

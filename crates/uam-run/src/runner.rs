@@ -377,6 +377,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         .hover(Vector3::from(sc.p_WB0_m), sc.yaw0_rad, &[0.0; 2])
         .expect("hover was checked by prepare");
     let mut x = PlantState { vehicle: vehicle0, structure: setup.structure.initial_state() };
+    let mut x_next = x;
     let mut input: VehicleInput = hover_input;
     // The servos hold the arm with a gravity offset; the controller's joint references are angles.
     let servo_offset = [hover_input.joint_pos_ref_rad[0], hover_input.joint_pos_ref_rad[1]];
@@ -482,8 +483,8 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         }
 
         // 4. Plant step.
-        match plant.step_from(&x, &contact, &input, dt) {
-            Ok(n) if n.is_finite() => x = n,
+        match plant.step_from_into(&x, &contact, &input, dt, &mut x_next) {
+            Ok(()) if x_next.is_finite() => std::mem::swap(&mut x, &mut x_next),
             _ => {
                 outcome = Outcome::NonFinite { t_s: t, what: "plant state".into() };
                 break;

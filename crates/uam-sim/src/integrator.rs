@@ -20,6 +20,12 @@ pub trait Tangent: Copy {
     fn zero() -> Self;
     /// `self += a * x`.
     fn axpy(&mut self, a: f64, x: &Self);
+    /// `self = a * x` (the same bits as `zero()` then `axpy(a, x)`, up to the sign of zeros).
+    #[inline]
+    fn set_scaled(&mut self, a: f64, x: &Self) {
+        *self = Self::zero();
+        self.axpy(a, x);
+    }
 }
 
 /// A state that the integrator can advance.
@@ -28,11 +34,21 @@ pub trait LieState: Clone {
     type Tangent: Tangent;
     /// `self (+) delta`.
     fn retract(&self, delta: &Self::Tangent) -> Self;
+    /// `*out = self (+) delta`, written in place (large states override it to skip the copy).
+    #[inline]
+    fn retract_into(&self, delta: &Self::Tangent, out: &mut Self) {
+        *out = self.retract(delta);
+    }
     /// Maps a derivative `rate` evaluated at `self (+) theta` into tangent coordinates at `self`
     /// (`d theta/dt`). Identity for vector spaces.
     fn dexp_inv(theta: &Self::Tangent, rate: &Self::Tangent) -> Self::Tangent {
         let _ = theta;
         *rate
+    }
+    /// `*rate = dexp_inv(theta, rate)`, in place.
+    #[inline]
+    fn dexp_inv_in_place(theta: &Self::Tangent, rate: &mut Self::Tangent) {
+        *rate = Self::dexp_inv(theta, rate);
     }
 }
 
@@ -161,29 +177,58 @@ pub fn so3_dexp_inv(theta: &Vector3<f64>, w_B: &Vector3<f64>) -> Vector3<f64> {
     w_B + tw * 0.5 + theta.cross(&tw) * c
 }
 
-/// One RK4 (RKMK4) step of length `dt_s` with a fallible derivative `f` (an error aborts the step).
+/// One RK4 (RKMK4) step of length `dt_s` from `x` into `out`, with a fallible derivative `f` that
+/// writes the rate at a state into its second argument (every entry; an error aborts the step and
+/// leaves `out` unspecified). Allocation-free and copy-free: one stage state (`out` itself) and
+/// three tangents, reused across the stages.
+///
+/// Stages `k1 = f(x)`, `k2 = dexp^-1(h k1 / 2, f(x (+) h k1 / 2))`, `k3` likewise from `h k2 / 2`,
+/// `k4` from `h k3`; `out = x (+) h (k1 + 2 k2 + 2 k3 + k4) / 6`, summed in that order.
+#[inline]
+pub fn try_rk4_step_into<S, E, F>(x: &S, dt_s: f64, out: &mut S, mut f: F) -> Result<(), E>
+where
+    S: LieState,
+    F: FnMut(&S, &mut S::Tangent) -> Result<(), E>,
+{
+    let h = dt_s;
+    let mut k = S::Tangent::zero();
+    let mut th = S::Tangent::zero();
+    let mut d = S::Tangent::zero();
+    f(x, &mut k)?;
+    d.set_scaled(h / 6.0, &k);
+    th.set_scaled(0.5 * h, &k);
+    x.retract_into(&th, out);
+    f(out, &mut k)?;
+    S::dexp_inv_in_place(&th, &mut k);
+    d.axpy(h / 3.0, &k);
+    th.set_scaled(0.5 * h, &k);
+    x.retract_into(&th, out);
+    f(out, &mut k)?;
+    S::dexp_inv_in_place(&th, &mut k);
+    d.axpy(h / 3.0, &k);
+    th.set_scaled(h, &k);
+    x.retract_into(&th, out);
+    f(out, &mut k)?;
+    S::dexp_inv_in_place(&th, &mut k);
+    d.axpy(h / 6.0, &k);
+    x.retract_into(&d, out);
+    Ok(())
+}
+
+/// One RK4 (RKMK4) step of length `dt_s` with a fallible derivative `f` (an error aborts the step):
+/// [`try_rk4_step_into`] for derivatives returned by value.
+#[inline]
 pub fn try_rk4_step<S, E, F>(x: &S, dt_s: f64, mut f: F) -> Result<S, E>
 where
     S: LieState,
     F: FnMut(&S) -> Result<S::Tangent, E>,
 {
-    let h = dt_s;
-    let k1 = f(x)?;
-    let mut th = S::Tangent::zero();
-    th.axpy(0.5 * h, &k1);
-    let k2 = S::dexp_inv(&th, &f(&x.retract(&th))?);
-    let mut th = S::Tangent::zero();
-    th.axpy(0.5 * h, &k2);
-    let k3 = S::dexp_inv(&th, &f(&x.retract(&th))?);
-    let mut th = S::Tangent::zero();
-    th.axpy(h, &k3);
-    let k4 = S::dexp_inv(&th, &f(&x.retract(&th))?);
-    let mut d = S::Tangent::zero();
-    d.axpy(h / 6.0, &k1);
-    d.axpy(h / 3.0, &k2);
-    d.axpy(h / 3.0, &k3);
-    d.axpy(h / 6.0, &k4);
-    Ok(x.retract(&d))
+    let mut out = x.clone();
+    try_rk4_step_into(x, dt_s, &mut out, |s, k| {
+        *k = f(s)?;
+        Ok(())
+    })?;
+    Ok(out)
 }
 
 /// One RK4 (RKMK4) step of length `dt_s` with derivative `f`.
@@ -212,6 +257,42 @@ mod tests {
         }
         fn dexp_inv(theta: &Self::Tangent, rate: &Self::Tangent) -> Self::Tangent {
             so3_dexp_inv(theta, rate)
+        }
+    }
+
+    /// The in-place step equals a textbook by-value RKMK4 step, bit for bit, on a rotation with
+    /// a time-varying body rate (the attitude part exercises retract and dexp^-1).
+    #[test]
+    fn in_place_step_equals_the_textbook_step() {
+        type S = (Att, f64);
+        let f = |(_, t): &S| (Vector3::new((2.0 * t).sin(), (3.0 * t).cos(), 0.5 + t), 1.0);
+        let textbook = |x: &S, h: f64| -> S {
+            let k1 = f(x);
+            let mut th = <S as LieState>::Tangent::zero();
+            th.axpy(0.5 * h, &k1);
+            let k2 = S::dexp_inv(&th, &f(&x.retract(&th)));
+            let mut th = <S as LieState>::Tangent::zero();
+            th.axpy(0.5 * h, &k2);
+            let k3 = S::dexp_inv(&th, &f(&x.retract(&th)));
+            let mut th = <S as LieState>::Tangent::zero();
+            th.axpy(h, &k3);
+            let k4 = S::dexp_inv(&th, &f(&x.retract(&th)));
+            let mut d = <S as LieState>::Tangent::zero();
+            d.axpy(h / 6.0, &k1);
+            d.axpy(h / 3.0, &k2);
+            d.axpy(h / 3.0, &k3);
+            d.axpy(h / 6.0, &k4);
+            x.retract(&d)
+        };
+        let (mut a, mut b): (S, S) =
+            ((Att(UnitQuaternion::identity()), 0.0), (Att(UnitQuaternion::identity()), 0.0));
+        for h in [1e-3, 0.01, 0.1, 0.3] {
+            for _ in 0..20 {
+                a = rk4_step(&a, h, f);
+                b = textbook(&b, h);
+                assert_eq!(a.0.0.coords.map(f64::to_bits), b.0.0.coords.map(f64::to_bits));
+                assert_eq!(a.1.to_bits(), b.1.to_bits());
+            }
         }
     }
 

@@ -86,8 +86,13 @@ impl LieState for VehicleState {
     #[inline]
     fn retract(&self, d: &VehicleTangent) -> Self {
         let mut s = *self;
+        self.retract_into(d, &mut s);
+        s
+    }
+    #[inline]
+    fn retract_into(&self, d: &VehicleTangent, s: &mut Self) {
         for k in 0..3 {
-            s.q[k] += d.dq[k];
+            s.q[k] = self.q[k] + d.dq[k];
         }
         let att = so3_retract(&self.attitude(), &Vector3::new(d.dq[3], d.dq[4], d.dq[5]));
         let c = att.coords; // (x, y, z, w)
@@ -96,23 +101,28 @@ impl LieState for VehicleState {
         s.q[5] = c.z;
         s.q[6] = c.w;
         for j in 0..MAX_JOINTS {
-            s.q[7 + j] += d.dq[6 + j];
+            s.q[7 + j] = self.q[7 + j] + d.dq[6 + j];
         }
-        s.v += d.dv;
-        Tangent::axpy(&mut s.rotor_speed_radps, 1.0, &d.d_rotor_speed_radps);
-        s
+        s.v = self.v + d.dv;
+        for k in 0..MAX_ROTORS {
+            s.rotor_speed_radps[k] = self.rotor_speed_radps[k] + d.d_rotor_speed_radps[k];
+        }
     }
     #[inline]
     fn dexp_inv(theta: &VehicleTangent, rate: &VehicleTangent) -> VehicleTangent {
         let mut r = *rate;
+        Self::dexp_inv_in_place(theta, &mut r);
+        r
+    }
+    #[inline]
+    fn dexp_inv_in_place(theta: &VehicleTangent, r: &mut VehicleTangent) {
         let w = so3_dexp_inv(
             &Vector3::new(theta.dq[3], theta.dq[4], theta.dq[5]),
-            &Vector3::new(rate.dq[3], rate.dq[4], rate.dq[5]),
+            &Vector3::new(r.dq[3], r.dq[4], r.dq[5]),
         );
         r.dq[3] = w.x;
         r.dq[4] = w.y;
         r.dq[5] = w.z;
-        r
     }
 }
 
@@ -228,12 +238,28 @@ impl VehiclePlant {
     }
 
     /// The state derivative under an input and external forces (contact). Allocation-free.
+    #[inline]
     pub fn derivative(
         &mut self,
         s: &VehicleState,
         u: &VehicleInput,
         ext: &[ExternalForce],
     ) -> Result<VehicleTangent, PlantError> {
+        let mut d = VehicleTangent::zero();
+        self.derivative_into(s, u, ext, &mut d)?;
+        Ok(d)
+    }
+
+    /// [`Self::derivative`] written into `d` (every entry), for integrators that keep their stage
+    /// buffers; on error `d` is unspecified.
+    #[inline]
+    pub fn derivative_into(
+        &mut self,
+        s: &VehicleState,
+        u: &VehicleInput,
+        ext: &[ExternalForce],
+        d: &mut VehicleTangent,
+    ) -> Result<(), PlantError> {
         let nr = self.robot.rotors().len();
         let (f_B, m_B) = rotor::rotor_wrench_B(self.robot.rotors(), &s.rotor_speed_radps[..nr]);
         let mut tau = VelocityVector::zeros();
@@ -241,28 +267,42 @@ impl VehiclePlant {
             tau[k] = f_B[k];
             tau[3 + k] = m_B[k];
         }
-        let e = self.efforts(s, u);
-        for j in 0..self.robot.n_joints() {
-            tau[6 + j] = e.joint_torque_nm[j];
+        for (j, sv) in self.robot.servos().iter().enumerate().take(self.robot.n_joints()) {
+            tau[6 + j] = servo::servo_torque_nm(sv, u.joint_pos_ref_rad[j], s.q[7 + j], s.v[6 + j]);
         }
-        let mut d = self.multibody_derivative(s, &tau, ext)?;
+        self.multibody_derivative_into(s, &tau, ext, d)?;
         for (k, r) in self.robot.rotors().iter().enumerate() {
             d.d_rotor_speed_radps[k] =
                 rotor::speed_derivative_radps2(r, s.rotor_speed_radps[k], u.rotor_thrust_cmd_n[k]);
         }
-        Ok(d)
+        Ok(())
     }
 
     /// The derivative of the bare multibody under a generalized force `tau` (no rotors, no servos;
     /// rotor speeds constant).
+    #[inline]
     pub fn multibody_derivative(
         &mut self,
         s: &VehicleState,
         tau: &VelocityVector,
         ext: &[ExternalForce],
     ) -> Result<VehicleTangent, PlantError> {
+        let mut d = VehicleTangent::zero();
+        self.multibody_derivative_into(s, tau, ext, &mut d)?;
+        Ok(d)
+    }
+
+    /// [`Self::multibody_derivative`] written into `d` (every entry; on error unspecified).
+    #[inline]
+    pub fn multibody_derivative_into(
+        &mut self,
+        s: &VehicleState,
+        tau: &VelocityVector,
+        ext: &[ExternalForce],
+        d: &mut VehicleTangent,
+    ) -> Result<(), PlantError> {
         self.ensure_kinematics(&s.q);
-        let dv = uam_model::forward_dynamics_on_kinematics(
+        d.dv = uam_model::forward_dynamics_on_kinematics(
             &self.robot,
             &mut self.data,
             &s.v,
@@ -272,12 +312,13 @@ impl VehiclePlant {
         )
         .filter(|a| a.iter().all(|x| x.is_finite()))
         .ok_or(PlantError::NonFinite)?;
-        let mut dq = s.v;
+        d.dq = s.v;
         let p_dot_W = s.attitude() * Vector3::new(s.v[0], s.v[1], s.v[2]);
         for k in 0..3 {
-            dq[k] = p_dot_W[k];
+            d.dq[k] = p_dot_W[k];
         }
-        Ok(VehicleTangent { dq, dv, d_rotor_speed_radps: [0.0; MAX_ROTORS] })
+        d.d_rotor_speed_radps = [0.0; MAX_ROTORS];
+        Ok(())
     }
 
     /// The end-effector pad's pose and velocity at a state.

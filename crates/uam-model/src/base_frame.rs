@@ -58,6 +58,12 @@ fn dot(m: &Motion, f: &Force) -> f64 {
     m.lin.dot(&f.lin) + m.ang.dot(&f.ang)
 }
 
+/// `x > 0` and finite (false for NaN), without branches.
+#[inline(always)]
+fn positive_finite(x: f64) -> bool {
+    (x > 0.0) & (x < f64::INFINITY)
+}
+
 /// The Newton-Euler force `I a + v x* (I v) - f_ext` of one body (all in one frame).
 #[inline(always)]
 fn body_force(i: &Inertia, v: &Motion, a: &Motion, f_ext: &Force) -> Force {
@@ -84,9 +90,6 @@ impl RigidBodySolve {
     #[inline(always)]
     fn new(a: &Inertia) -> Option<Self> {
         let m = a.mass_kg;
-        if !(m > 0.0 && m.is_finite()) {
-            return None;
-        }
         let inv_mass = 1.0 / m;
         let c = a.h * inv_mass;
         let hc = a.h.dot(&c);
@@ -98,23 +101,17 @@ impl RigidBodySolve {
         let i20 = i[(2, 0)] + a.h.z * c.x;
         let i21 = i[(2, 1)] + a.h.z * c.y;
         let i22 = i[(2, 2)] + a.h.z * c.z - hc;
-        let pivot_ok = |d: f64| d > 0.0 && d.is_finite();
         let d0 = i00;
-        if !pivot_ok(d0) {
-            return None;
-        }
         let d0_inv = 1.0 / d0;
         let l10 = i10 * d0_inv;
         let l20 = i20 * d0_inv;
         let d1 = i11 - l10 * i10;
-        if !pivot_ok(d1) {
-            return None;
-        }
         let d1_inv = 1.0 / d1;
         let w21 = i21 - l20 * i10;
         let l21 = w21 * d1_inv;
         let d2 = i22 - l20 * i20 - l21 * w21;
-        if !pivot_ok(d2) {
+        // One branch for all pivots (a bad pivot only spoils numbers computed after it).
+        if !(positive_finite(m) & positive_finite(d0) & positive_finite(d1) & positive_finite(d2)) {
             return None;
         }
         Some(Self { inv_mass, c, l10, l20, l21, d_inv: [d0_inv, d1_inv, 1.0 / d2] })
@@ -142,6 +139,7 @@ fn ldlt_solve_lower<const N: usize>(s: &[[f64; N]; N], r: &[f64; N]) -> Option<[
     let mut l = [[0.0_f64; N]; N];
     let mut d_inv = [0.0_f64; N];
     let mut w = [0.0_f64; N];
+    let mut pivots_ok = true;
     for i in 0..N {
         for j in 0..i {
             let mut x = s[i][j];
@@ -155,10 +153,11 @@ fn ldlt_solve_lower<const N: usize>(s: &[[f64; N]; N], r: &[f64; N]) -> Option<[
         for k in 0..i {
             d -= w[k] * l[i][k];
         }
-        if !(d > 0.0 && d.is_finite()) {
-            return None;
-        }
+        pivots_ok &= positive_finite(d);
         d_inv[i] = 1.0 / d;
+    }
+    if !pivots_ok {
+        return None;
     }
     let mut x = *r;
     for i in 0..N {
@@ -296,4 +295,83 @@ fn forward_dynamics_n<const N: usize>(
         out[3 + k] = x_base.ang[k];
     }
     Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix3, Rotation3};
+
+    fn body() -> Inertia {
+        let ic = Matrix3::new(0.03, 0.001, -0.002, 0.001, 0.02, 0.003, -0.002, 0.003, 0.05);
+        let r = Rotation3::from_euler_angles(0.3, -0.2, 0.9).into_inner();
+        Inertia::from_com(2.4, Vector3::new(0.05, -0.03, 0.08), r * ic * r.transpose())
+    }
+
+    /// The closed-form solve inverts `I x` (the spatial inertia's product) for several wrenches.
+    #[test]
+    fn rigid_body_solve_inverts_the_spatial_inertia() {
+        let a = body();
+        let solver = RigidBodySolve::new(&a).unwrap();
+        for f in [
+            Force { lin: Vector3::new(1.0, -2.0, 0.5), ang: Vector3::new(0.1, 0.3, -0.2) },
+            Force { lin: Vector3::zeros(), ang: Vector3::new(0.0, 0.0, 1.0) },
+            Force { lin: Vector3::new(0.0, 30.0, 0.0), ang: Vector3::zeros() },
+        ] {
+            let x = solver.solve(&f);
+            let back = a.mul_motion(&x);
+            let err = (back.lin - f.lin).norm() + (back.ang - f.ang).norm();
+            assert!(err < 1e-14 * (1.0 + f.lin.norm() + f.ang.norm()), "{err:e}");
+        }
+    }
+
+    /// A massless, non-finite or rotationally indefinite inertia is rejected.
+    #[test]
+    fn rigid_body_solve_rejects_bad_inertias() {
+        let good = body();
+        let mut zero_mass = good;
+        zero_mass.mass_kg = 0.0;
+        let mut nan = good;
+        nan.rot_o[(1, 1)] = f64::NAN;
+        let mut inf = good;
+        inf.rot_o[(2, 2)] = f64::INFINITY;
+        // Rotational inertia about the CoM with a negative principal value.
+        let c = good.com_m().unwrap();
+        let bad_ic = Matrix3::from_diagonal(&Vector3::new(0.03, -0.01, 0.05));
+        let indefinite = Inertia::from_com(good.mass_kg, c, bad_ic);
+        for (name, i) in [("mass", zero_mass), ("nan", nan), ("inf", inf), ("indef", indefinite)] {
+            assert!(RigidBodySolve::new(&i).is_none(), "{name}");
+        }
+    }
+
+    /// The small `L D L^T` solves every size from 1 to 6 and rejects a non-positive pivot.
+    #[test]
+    fn lower_ldlt_solves_and_rejects() {
+        fn check<const N: usize>() {
+            let mut s = [[0.0; N]; N];
+            let mut r = [0.0; N];
+            for i in 0..N {
+                for j in 0..=i {
+                    s[i][j] = 1.0 / (1.0 + (i + j) as f64) + if i == j { 0.5 } else { 0.0 };
+                }
+                r[i] = i as f64 - 1.5;
+            }
+            let x = ldlt_solve_lower(&s, &r).unwrap();
+            for i in 0..N {
+                let row: f64 = (0..N).map(|j| s[i.max(j)][i.min(j)] * x[j]).sum();
+                assert!((row - r[i]).abs() < 1e-13, "N = {N}, row {i}");
+            }
+            let mut bad = s;
+            bad[N - 1][N - 1] = -1.0;
+            assert!(ldlt_solve_lower(&bad, &r).is_none(), "N = {N}");
+            bad[N - 1][N - 1] = f64::NAN;
+            assert!(ldlt_solve_lower(&bad, &r).is_none(), "N = {N}");
+        }
+        check::<1>();
+        check::<2>();
+        check::<3>();
+        check::<4>();
+        check::<5>();
+        check::<6>();
+    }
 }

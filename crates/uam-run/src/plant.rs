@@ -76,7 +76,10 @@ impl LieState for PlantState {
 impl PlantState {
     /// Whether every entry is finite.
     pub fn is_finite(&self) -> bool {
-        self.vehicle.is_finite() && self.structure.is_finite()
+        // As the vehicle's check: `x * 0` is 0 for finite `x`, NaN otherwise.
+        let s = &self.structure;
+        let sum = s.q.iter().chain(s.v.iter()).fold(0.0, |a, x| a + x * 0.0);
+        self.vehicle.is_finite() && sum == 0.0
     }
 }
 
@@ -207,6 +210,7 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use uam_model::MAX_ROTORS;
     use uam_sim::structures::{CartParams, StructureParams};
 
     fn plant() -> Plant {
@@ -279,6 +283,35 @@ mod tests {
             active += usize::from(c.active);
         }
         assert!(active > 5 && active < 35, "both cases covered: {active} active");
+    }
+
+    /// The branch-free finiteness check flags a NaN or an infinity in any single entry (vehicle
+    /// configuration, velocity, rotor speeds, structure), and passes finite states, huge or tiny.
+    #[test]
+    fn is_finite_flags_every_entry() {
+        let mut p = plant();
+        let (v, _) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        assert!(x.is_finite());
+        let mut big = x;
+        big.vehicle.v[0] = 1e300;
+        big.structure.v[1] = -1e-310;
+        assert!(big.is_finite());
+        let n = x.vehicle.q.len() + x.vehicle.v.len() + x.vehicle.rotor_speed_radps.len() + 6;
+        for i in 0..n {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut y = x;
+                let (nq, nv, nr) = (y.vehicle.q.len(), y.vehicle.v.len(), MAX_ROTORS);
+                match i {
+                    i if i < nq => y.vehicle.q[i] = bad,
+                    i if i < nq + nv => y.vehicle.v[i - nq] = bad,
+                    i if i < nq + nv + nr => y.vehicle.rotor_speed_radps[i - nq - nv] = bad,
+                    i if i < nq + nv + nr + 3 => y.structure.q[i - nq - nv - nr] = bad,
+                    i => y.structure.v[i - nq - nv - nr - 3] = bad,
+                }
+                assert!(!y.is_finite(), "entry {i} = {bad}");
+            }
+        }
     }
 
     /// A pad pressed 1 cm into the cart's face: the face pushes the pad (and the base) back along

@@ -45,11 +45,12 @@ impl VehicleState {
     /// True if every entry is finite.
     #[inline]
     pub fn is_finite(&self) -> bool {
-        self.q
-            .iter()
-            .chain(self.v.iter())
-            .chain(self.rotor_speed_radps.iter())
-            .all(|x| x.is_finite())
+        // `x * 0` is 0 for a finite `x` and NaN otherwise: one branch-free sum over every entry.
+        let zero = |a: f64, x: &f64| a + x * 0.0;
+        let sum = self.q.iter().fold(0.0, zero)
+            + self.v.iter().fold(0.0, zero)
+            + self.rotor_speed_radps.iter().fold(0.0, zero);
+        sum == 0.0
     }
 }
 

@@ -175,7 +175,7 @@ impl CartParams {
 
     /// The contact face: the rear side (body -x), turning with the cart's yaw.
     pub fn face(&self, s: &StructureState) -> Face {
-        let x_body = horizontal(s.q[2]);
+        let x_body = body_x_axis_W(s.q[2]);
         let normal_W = -x_body;
         Face {
             center_W: Vector3::new(s.q[0], s.q[1], self.face_center_height_m)
@@ -236,5 +236,49 @@ impl CartParams {
     pub fn kinetic_energy(&self, s: &StructureState) -> f64 {
         0.5 * self.mass_kg * (s.v[0].powi(2) + s.v[1].powi(2))
             + 0.5 * self.yaw_inertia_kg_m2() * s.v[2].powi(2)
+    }
+}
+
+/// Below this yaw \[rad\] [`body_x_axis_W`] uses the Taylor series (truncation below 1e-19).
+const SERIES_YAW_RAD: f64 = 0.05;
+
+/// The body x axis in W at `yaw_rad`, `(cos yaw, sin yaw, 0)`: by the Taylor series for the small
+/// yaws of a cart pushed straight (no trigonometric call per RK4 stage), else by `sin_cos`.
+#[inline]
+pub(crate) fn body_x_axis_W(yaw_rad: f64) -> Vector3<f64> {
+    if yaw_rad.abs() < SERIES_YAW_RAD {
+        let x = yaw_rad * yaw_rad;
+        // cos = 1 - x/2 + x^2/24 - x^3/720 + x^4/40320; sin / yaw = 1 - x/6 + x^2/120 - x^3/5040 + x^4/362880.
+        let c = 1.0 + x * (-0.5 + x * (1.0 / 24.0 + x * (-1.0 / 720.0 + x * (1.0 / 40320.0))));
+        let s = yaw_rad
+            * (1.0
+                + x * (-1.0 / 6.0
+                    + x * (1.0 / 120.0 + x * (-1.0 / 5040.0 + x * (1.0 / 362_880.0)))));
+        Vector3::new(c, s, 0.0)
+    } else {
+        horizontal(yaw_rad)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The series axis equals `(cos, sin)` to round-off on both sides of the switch, is a unit
+    /// vector, and the face it gives turns with the yaw as the closed form's does.
+    #[test]
+    fn body_x_axis_matches_cos_sin() {
+        for yaw in [0.0, 1e-9, -1e-4, 0.003, -0.02, 0.049_999, -0.05, 0.05, 0.3, -2.0, 3.1] {
+            let a = body_x_axis_W(yaw);
+            let (s, c) = f64::sin_cos(yaw);
+            assert!((a.x - c).abs() <= 2.0 * f64::EPSILON, "cos at {yaw}: {} vs {c}", a.x);
+            assert!((a.y - s).abs() <= 2.0 * f64::EPSILON * s.abs().max(1e-300), "sin at {yaw}");
+            assert!((a.norm() - 1.0).abs() < 4e-16 && a.z == 0.0);
+        }
+        let cart = CartParams::default();
+        let s = StructureState { q: [1.0, 0.2, 0.01], v: [0.0; 3] };
+        let f = cart.face(&s);
+        let want = -Vector3::new(0.01_f64.cos(), 0.01_f64.sin(), 0.0);
+        assert!((f.normal_W - want).norm() < 1e-16);
     }
 }

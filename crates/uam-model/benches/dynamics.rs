@@ -37,9 +37,18 @@ fn bench(c: &mut Criterion) {
         nalgebra::Vector3::new(0.7, 0.0, 1.1),
         nalgebra::Vector3::new(-5.0, 0.0, 0.0),
     )];
-    c.bench_function("forward_dynamics (M + bias + LDLt solve), 8 DoF", |b| {
+    c.bench_function("forward_dynamics (base-frame pass, structured solve), 8 DoF", |b| {
         b.iter(|| {
             forward_dynamics(&robot, &mut data, black_box(&q), black_box(&v), black_box(&tau), &[])
+        })
+    });
+    // The reference path the base-frame pass replaced: CRBA, RNEA (each computing the kinematics)
+    // and the dense 8x8 LDL^T.
+    c.bench_function("reference forward dynamics (CRBA + RNEA + LDLt), 8 DoF", |b| {
+        b.iter(|| {
+            let m = mass_matrix(&robot, &mut data, black_box(&q));
+            let h = bias(&robot, &mut data, black_box(&q), black_box(&v));
+            uam_model::forward_dynamics::ldlt_solve(&m, &(black_box(tau) - h), 8)
         })
     });
     c.bench_function("forward_dynamics with a pad contact force, 8 DoF", |b| {

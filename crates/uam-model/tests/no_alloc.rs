@@ -1,9 +1,12 @@
 //! The per-call path (kinematics, CRBA, RNEA, forward dynamics with external forces) allocates
-//! nothing: a counting global allocator sees zero allocations over many calls.
+//! nothing: a counting global allocator sees zero allocations over many calls. Only the test's own
+//! thread is counted (the test harness's threads may allocate at any time, e.g. when a loaded
+//! machine schedules them late).
 // A `GlobalAlloc` implementation needs `unsafe`; it only forwards to the system allocator.
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector3;
@@ -11,10 +14,16 @@ use uam_model::*;
 
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Whether allocations on this thread are counted (const-initialized, no destructor).
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        if COUNTED.try_with(Cell::get).unwrap_or(false) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -41,6 +50,7 @@ fn dynamics_calls_do_not_allocate() {
     tau[2] = 25.0;
     let ext =
         [ExternalForce::at_point(2, Vector3::new(0.4, 0.0, -0.1), Vector3::new(-3.0, 0.0, 0.0))];
+    COUNTED.with(|c| c.set(true));
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let mut acc = 0.0;
     for k in 0..1000 {
@@ -58,6 +68,7 @@ fn dynamics_calls_do_not_allocate() {
     // The counter does see allocations.
     let probe = std::hint::black_box(vec![1u8; 16]);
     assert!(ALLOCATIONS.load(Ordering::SeqCst) > after && probe.len() == 16);
+    COUNTED.with(|c| c.set(false));
     assert!(acc.is_finite());
     assert_eq!(after - before, 0, "{} allocations in the per-call path", after - before);
 }

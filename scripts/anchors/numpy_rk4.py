@@ -168,8 +168,7 @@ class Plant:
 
     def __init__(self, robot):
         self.arm = Arm(robot)
-        A = c.allocation_matrix(robot)
-        self.alloc = A
+        self.alloc = c.allocation_matrix(robot)
         self.tau_rotor = np.array([r["time_constant_s"] for r in robot["rotors"]])
         self.servo_limit = np.array([s["torque_limit_nm"] for s in robot["servos"]])
         self.pad_r = robot["end_effector"]["pad_radius_m"]
@@ -178,8 +177,7 @@ class Plant:
 
     def pad(self, x, R_WB, R_B, p_B):
         """Pad centre in B and its velocity in W."""
-        a, n = self.arm, self.arm.n
-        k = a.ee_link
+        a, k = self.arm, self.arm.ee_link
         pad_B = p_B[k] + R_B[k] @ a.ee_offset
         v = x[9:17]
         vel_B = v[:3] + np.cross(v[3:6], pad_B)

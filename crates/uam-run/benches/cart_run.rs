@@ -1,13 +1,19 @@
 //! A 10 s cart run (1 ms RK4 physics with contact, sensors, both controller loops, logging):
-//! the goal is at least 1000x faster than real time on one core (EXPERIMENTS.md).
+//! the goal is at least 1000x faster than real time on one core (EXPERIMENTS.md). Beside it, one
+//! plant step (RK4, four derivatives with the pad pressed on the cart's face), to tell the loop's
+//! cost from the plant's.
 //!
 //! `cargo bench -p uam-run --bench cart_run -- --warm-up-time 1 --measurement-time 2`
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Vector3;
 use std::hint::black_box;
 use std::path::Path;
 use uam_run::Scenario;
+use uam_run::plant::{Plant, PlantState};
 use uam_run::runner::{prepare, run_setup};
+use uam_sim::structures::{CartParams, StructureParams};
+use uam_sim::vehicle::VehiclePlant;
 
 fn cart_run(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/cart-33kg.toml");
@@ -24,5 +30,38 @@ fn cart_run(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, cart_run);
+fn plant_step(c: &mut Criterion) {
+    let robot = uam_model::RobotParams::from_file(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/s500-2dof.toml"),
+    )
+    .expect("robot");
+    let mut plant = Plant {
+        robot: robot.clone(),
+        vehicle: VehiclePlant::new(robot.clone()),
+        structure: StructureParams::default(),
+        contact: Default::default(),
+    };
+    let (v, u) = plant.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).expect("hover");
+    let pad = plant.vehicle.end_effector(&v).p_WE;
+    let cart = CartParams::default();
+    // The cart's face 5 mm inside the pad: in contact, as while pushing.
+    let face_x = pad.x + robot.end_effector().pad_radius_m - 0.005;
+    plant.structure = StructureParams::Cart(CartParams {
+        position_m: [face_x + cart.length_m / 2.0, pad.y],
+        ..cart
+    });
+    let mut x = PlantState { vehicle: v, structure: plant.structure.initial_state() };
+    x.vehicle.v[0] = 0.1;
+    let contact = plant.contact_at(&x);
+    assert!(contact.active);
+    let mut out = x;
+    c.bench_function("plant step in contact (RK4, 1 ms)", |b| {
+        b.iter(|| {
+            plant.step_from_into(black_box(&x), &contact, &u, 1e-3, &mut out).expect("step");
+            black_box(out.vehicle.q[0])
+        })
+    });
+}
+
+criterion_group!(benches, cart_run, plant_step);
 criterion_main!(benches);

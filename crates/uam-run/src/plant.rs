@@ -105,7 +105,7 @@ impl Plant {
         let face = self.structure.face(&x.structure);
         let pad_r = self.vehicle.robot().end_effector().pad_radius_m;
         pad_contact_with(&self.contact, &face, &p_WE, pad_r, |contact_point_W| {
-            let v_WE = self.vehicle.end_effector(&x.vehicle).v_WE;
+            let v_WE = self.vehicle.pad_velocity_W(&x.vehicle);
             (v_WE, self.structure.point_velocity(&x.structure, contact_point_W))
         })
     }

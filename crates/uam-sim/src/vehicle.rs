@@ -311,10 +311,13 @@ impl VehiclePlant {
             ext,
             self.gravity_mps2,
         )
-        .filter(|a| a.iter().all(|x| x.is_finite()))
+        // Branch-free finiteness check (`x * 0` is 0 for finite `x`, NaN otherwise).
+        .filter(|a| a.iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0)
         .ok_or(PlantError::NonFinite)?;
         d.dq = s.v;
-        let p_dot_W = s.attitude() * Vector3::new(s.v[0], s.v[1], s.v[2]);
+        // `R_WB v_B` with the rotation matrix the kinematics hold (the same normalized quaternion's
+        // matrix; no second normalization and quaternion rotation).
+        let p_dot_W = self.data.link_pose_W(0).rot * Vector3::new(s.v[0], s.v[1], s.v[2]);
         for k in 0..3 {
             d.dq[k] = p_dot_W[k];
         }
@@ -327,6 +330,17 @@ impl VehiclePlant {
     pub fn end_effector(&mut self, s: &VehicleState) -> EndEffectorState {
         self.ensure_kinematics_and_velocity(s);
         uam_model::end_effector_state(&self.robot, &self.data)
+    }
+
+    /// The end-effector pad centre's velocity `v_WE` [m/s, W] at a state: [`Self::end_effector`]'s
+    /// velocity (the same bits) without the pad's position, orientation and angular velocity.
+    #[inline]
+    pub fn pad_velocity_W(&mut self, s: &VehicleState) -> Vector3<f64> {
+        self.ensure_kinematics_and_velocity(s);
+        let ee = self.robot.end_effector();
+        let x = self.data.link_pose_W(ee.link);
+        let v = self.data.link_twist(ee.link);
+        x.rot * (v.lin + v.ang.cross(&ee.offset_m))
     }
 
     /// The end-effector pad centre `p_WE` \[m, W\] at a state: [`Self::end_effector`]'s position
@@ -485,6 +499,8 @@ mod tests {
             let mut fresh = VehiclePlant::new(robot());
             assert_eq!(d, fresh.derivative(&s, &u, &ext).unwrap(), "state {k} (call {n})");
             assert_eq!(ee, VehiclePlant::new(robot()).end_effector(&s), "state {k} (call {n})");
+            assert_eq!(ee.v_WE, VehiclePlant::new(robot()).pad_velocity_W(&s), "state {k}");
+            assert_eq!(ee.p_WE, VehiclePlant::new(robot()).pad_position_W(&s), "state {k}");
             // Against the model crate computing its own kinematics.
             let mut tau = VelocityVector::zeros();
             let nr = p.robot().rotors().len();

@@ -10,6 +10,8 @@
 //!   accelerations `a_i = a_{i-1} + v_{i-1} x S_i qd_i`, forces and composite inertias summed
 //!   leaf to root without transforms; each body's inertia is moved to B once and shared by the
 //!   bias (RNEA) and the mass matrix (CRBA); the mass matrix's joint entries are `S_j . (C_i S_i)`.
+//! - The first arm body's inertia in B is evaluated from its joint angle's `(sin, cos)` in a form
+//!   split once per robot (`joint_inertia.rs`) instead of being rotated and shifted.
 //! - The mass matrix is solved by its structure `M = [[A, B], [B^T, D]]` (Schur complement of the
 //!   joint block): `A` is the whole robot's composite rigid-body inertia in B, inverted in closed
 //!   form through its centre of mass (`A [v; w] = [f; n]` gives `I_c w = n - c x f`,
@@ -196,7 +198,13 @@ fn forward_dynamics_n<const N: usize>(
         x_Bi = if i == 0 { data.x_parent[1] } else { x_Bi.compose(&data.x_parent[i + 1]) };
         let a = x_Bi.rot * axes[i];
         s_B[i] = Motion { lin: x_Bi.pos.cross(&a), ang: a };
-        inertia_B[i] = robot.body_inertia(i + 1).to_parent(&x_Bi);
+        inertia_B[i] = if i == 0 {
+            // Body 1 is on the base: its inertia in B from the joint angle's (sin, cos).
+            let (sin_q, cos_q) = data.joint_sin_cos[1];
+            robot.joint_inertias()[0].at(sin_q, cos_q)
+        } else {
+            robot.body_inertia(i + 1).to_parent(&x_Bi)
+        };
     }
     // External forces as wrenches about B's origin, in B.
     let mut f_ext_base = Force::default();

@@ -24,6 +24,8 @@ pub struct Data {
     pub(crate) x_parent: [Placement; MAX_BODIES],
     /// Pose of body i in the world frame W.
     pub(crate) x_world: [Placement; MAX_BODIES],
+    /// `(sin q_i, cos q_i)` of joint i (body i's joint) at the current q (slot 0 unused).
+    pub(crate) joint_sin_cos: [(f64, f64); MAX_BODIES],
     /// Twist of body i in its frame.
     pub(crate) vel: [Motion; MAX_BODIES],
     /// Spatial acceleration of body i in its frame (RNEA scratch).
@@ -50,6 +52,7 @@ impl Data {
         Self {
             x_parent: [Placement::default(); MAX_BODIES],
             x_world: [Placement::default(); MAX_BODIES],
+            joint_sin_cos: [(0.0, 1.0); MAX_BODIES],
             vel: [Motion::default(); MAX_BODIES],
             acc: [Motion::default(); MAX_BODIES],
             force: [Force::default(); MAX_BODIES],

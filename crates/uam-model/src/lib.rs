@@ -26,6 +26,7 @@ mod dispatch;
 pub mod energy;
 pub mod error;
 pub mod forward_dynamics;
+mod joint_inertia;
 pub mod kinematics;
 pub mod params;
 pub mod rnea;

@@ -9,6 +9,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::error::ModelError;
+use crate::joint_inertia::JointInertia;
 use crate::kinematics::JointRotation;
 use crate::robot_file::{EndEffectorFile, InertiaFile, RobotFile, RotorFile, ServoFile, SpinFile};
 use crate::spatial::{Inertia, Placement};
@@ -137,6 +138,9 @@ pub struct RobotParams {
     axes: [Vector3<f64>; MAX_JOINTS],
     /// Joint rotations in the parent split for evaluation (from `origins` and `axes`).
     joint_rotations: [JointRotation; MAX_JOINTS],
+    /// Body k+1's inertia in body k's frame split for evaluation (from `bodies`, `origins` and
+    /// `axes`).
+    joint_inertias: [JointInertia; MAX_JOINTS],
     rotors: Vec<RotorParams>,
     servos: Vec<ServoParams>,
     end_effector: EndEffectorParams,
@@ -446,6 +450,11 @@ impl RobotParams {
             axes[k] = j.axis;
             joint_rotations[k] = JointRotation::new(&j.origin.rot, &j.axis);
         }
+        let mut joint_inertias = [JointInertia::default(); MAX_JOINTS];
+        for (k, j) in tree.joints.iter().enumerate() {
+            joint_inertias[k] =
+                JointInertia::new(&bodies[k + 1], &j.origin.rot, &j.origin.pos, &j.axis);
+        }
         Ok(Self {
             name: tree.name,
             n_joints: n,
@@ -454,6 +463,7 @@ impl RobotParams {
             origins,
             axes,
             joint_rotations,
+            joint_inertias,
             rotors: rs,
             servos: servos.to_vec(),
             end_effector,
@@ -541,6 +551,12 @@ impl RobotParams {
     #[inline]
     pub(crate) fn joint_rotations(&self) -> &[JointRotation; MAX_JOINTS] {
         &self.joint_rotations
+    }
+    /// Body k+1's inertia in body k's frame as a function of joint k's angle (fixed-size, first n
+    /// used).
+    #[inline]
+    pub(crate) fn joint_inertias(&self) -> &[JointInertia; MAX_JOINTS] {
+        &self.joint_inertias
     }
     /// Armature (reflected rotor inertia) of joint `k` (0-based) [kg m^2]; 0 without a servo.
     #[inline]

@@ -47,15 +47,17 @@ pub fn rotor_wrench_B(
     rotors: &[RotorParams],
     speeds_radps: &[f64],
 ) -> (Vector3<f64>, Vector3<f64>) {
-    let mut f = Vector3::zeros();
-    let mut m = Vector3::zeros();
+    // Each rotor's force is (0, 0, t): its moment `r x (0, 0, t) = (r_y t, -r_x t, 0)` written
+    // without the products by zero (the same values as the full cross product).
+    let (mut f_z, mut m_x, mut m_y, mut m_z) = (0.0, 0.0, 0.0, 0.0);
     for (r, &w) in rotors.iter().zip(speeds_radps) {
         let t = thrust_n(r, w);
-        let fz = Vector3::new(0.0, 0.0, t);
-        f += fz;
-        m += r.position_B_m.cross(&fz) + Vector3::new(0.0, 0.0, drag_torque_nm(r, t));
+        f_z += t;
+        m_x += r.position_B_m.y * t;
+        m_y -= r.position_B_m.x * t;
+        m_z += drag_torque_nm(r, t);
     }
-    (f, m)
+    (Vector3::new(0.0, 0.0, f_z), Vector3::new(m_x, m_y, m_z))
 }
 
 #[cfg(test)]
@@ -73,6 +75,33 @@ mod tests {
             thrust_max_n: 20.0,
             time_constant_s: 0.03,
         }
+    }
+
+    /// The wrench equals the sum of each rotor's force `(0, 0, t)` and moment
+    /// `r x (0, 0, t) + (0, 0, drag)` with the full cross product, value for value, for rotors
+    /// off-centre in x, y and z, both spins and unequal speeds.
+    #[test]
+    fn wrench_equals_the_sum_of_force_and_moment_cross_products() {
+        let mut rotors = Vec::new();
+        for (k, (x, y, z)) in
+            [(0.17, -0.17, 0.02), (-0.2, 0.15, -0.01), (0.1, 0.23, 0.0), (-0.13, -0.21, 0.03)]
+                .into_iter()
+                .enumerate()
+        {
+            let spin = if k % 2 == 0 { Spin::Ccw } else { Spin::Cw };
+            rotors.push(RotorParams { position_B_m: Vector3::new(x, y, z), ..rotor(spin) });
+        }
+        let speeds = [610.0, 420.5, 880.25, 0.0];
+        let (f, m) = rotor_wrench_B(&rotors, &speeds);
+        let (mut f_want, mut m_want) = (Vector3::zeros(), Vector3::zeros());
+        for (r, &w) in rotors.iter().zip(&speeds) {
+            let fz = Vector3::new(0.0, 0.0, thrust_n(r, w));
+            f_want += fz;
+            m_want += r.position_B_m.cross(&fz) + Vector3::new(0.0, 0.0, drag_torque_nm(r, fz.z));
+        }
+        assert_eq!(f, f_want);
+        assert_eq!(m, m_want);
+        assert!(m.x.abs() > 1e-3 && m.y.abs() > 1e-3 && m.z.abs() > 1e-4, "{m}");
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! A body's spatial inertia in its parent's frame as a function of its revolute joint's angle,
 //! split into constant parts (built once per robot), for the base-frame dynamics
 //! ([`crate::base_frame`]): the first arm body's inertia in B is evaluated from `(sin q, cos q)`
-//! with 12 products per entry set instead of rotating and shifting it ([`Inertia::to_parent`]).
+//! in 32 multiplications instead of being rotated and shifted ([`Inertia::to_parent`]).
 //!
 //! With the joint rotation `R(q) = P + cos q Q + sin q W` ([`crate::kinematics`]) and the joint
 //! origin `p` (constant), [`Inertia::to_parent`] gives `h' = R h + m p` and

@@ -91,6 +91,9 @@ pub struct LogRow {
     pub d_u_true_y_mps2: f64,
     /// Phase of the controller's reference generator: 0 hover, 1 approach, 2 push.
     pub ref_phase: u8,
+    /// 1 when the door variant's yaw test (Algorithm 1, line 2a) deferred the forward update on
+    /// this position tick.
+    pub forward_deferred: u8,
     /// 1 while the pad touches the structure.
     pub in_contact: u8,
     /// 1 when the last attitude tick's allocation had to give (a rotor at a limit).

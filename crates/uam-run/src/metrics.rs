@@ -59,6 +59,9 @@ pub struct Summary {
     pub contact_fraction: f64,
     /// Peak penetration delta of Algorithm 1 \[m\].
     pub max_delta_m: f64,
+    /// Fraction of the pushing phase's position ticks on which the door variant's yaw test
+    /// (Algorithm 1, line 2a) deferred the forward update (0 for a cart or wall); null before contact.
+    pub forward_deferred_fraction: Option<f64>,
     /// Time of the peak penetration, from first contact \[s\].
     pub delta_peak_after_contact_s: Option<f64>,
     /// RMS of the arm's tracking of -roll and -pitch \[deg\] (both joints pooled).
@@ -169,6 +172,9 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
         mean_push_force_moving_n: mean(&moving),
         contact_fraction,
         max_delta_m: max_delta,
+        forward_deferred_fraction: (!push.is_empty()).then(|| {
+            push.iter().filter(|r| r.forward_deferred != 0).count() as f64 / push.len() as f64
+        }),
         delta_peak_after_contact_s: first_contact
             .filter(|_| max_delta > 0.0)
             .map(|t0| delta_peak_t - t0),
@@ -287,6 +293,24 @@ mod tests {
         assert!((s.dob_force_error_rms_n.unwrap() - 1.0).abs() < 1e-12);
         assert_eq!(s.pitch_ref_buildups, 1);
         assert_eq!(s.outcome, "completed");
+        assert_eq!(s.forward_deferred_fraction, Some(0.0));
+    }
+
+    /// The deferral fraction counts the pushing phase's ticks only: 1 in 4 of them deferred.
+    #[test]
+    fn forward_deferred_fraction_over_the_pushing_phase() {
+        let mut log = ramp_log();
+        for (i, r) in log.rows.iter_mut().enumerate() {
+            // Deferred every 4th tick, before contact too (which must not count).
+            r.forward_deferred = u8::from(i % 4 == 0);
+        }
+        let s = summarize(&log, &meta("door"), &Outcome::Completed, 0.1);
+        // Pushing from t = 1.00 s (tick 100) to tick 1000: 901 ticks, 226 of them multiples of 4.
+        assert_eq!(s.forward_deferred_fraction, Some(226.0 / 901.0));
+        let mut early = ramp_log();
+        early.rows.iter_mut().for_each(|r| r.phase = 0);
+        let s = summarize(&early, &meta("door"), &Outcome::Completed, 0.1);
+        assert_eq!(s.forward_deferred_fraction, None);
     }
 
     #[test]

@@ -204,9 +204,12 @@ pub fn observations(runs: &[(&str, &Summary)]) -> Vec<Observation> {
             "only a little penetrating reference on the door (forward update deferred until yaw matches)",
             "door's peak penetration below half of either cart's",
             format!(
-                "door {:.1} cm, carts' smallest {:.1} cm",
+                "door {:.1} cm, carts' smallest {:.1} cm; forward update deferred on {} of the door's pushing ticks",
                 d.max_delta_m * 100.0,
-                min_cart_delta * 100.0
+                min_cart_delta * 100.0,
+                d.forward_deferred_fraction
+                    .map(|f| format!("{:.1} %", 100.0 * f))
+                    .unwrap_or_else(|| "none".into())
             ),
             min_cart_delta.is_finite() && d.max_delta_m < 0.5 * min_cart_delta,
         );
@@ -289,6 +292,7 @@ mod tests {
             mean_push_force_moving_n: Some(15.0),
             contact_fraction: 1.0,
             max_delta_m: 0.2,
+            forward_deferred_fraction: Some(0.0),
             delta_peak_after_contact_s: Some(3.0),
             arm_tracking_rms_deg: 0.5,
             arm_tracking_max_deg: 1.0,

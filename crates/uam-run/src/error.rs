@@ -53,6 +53,16 @@ impl LoadError {
         Self { file: file.to_path_buf(), errors: vec![error] }
     }
 
+    /// Reads a TOML file's text; a file that cannot be read is a one-problem error naming it.
+    pub fn read_toml_text(path: &Path) -> Result<String, LoadError> {
+        std::fs::read_to_string(path).map_err(|e| {
+            LoadError::one(
+                path,
+                FieldError::new("(file)", format!("cannot read: {e}"), "a readable TOML file"),
+            )
+        })
+    }
+
     /// Each problem as one line `FILE: FIELD: PROBLEM (allowed: ...)`.
     pub fn lines(&self) -> Vec<String> {
         self.errors.iter().map(|e| format!("{}: {e}", self.file.display())).collect()

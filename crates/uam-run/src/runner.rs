@@ -20,7 +20,7 @@
 
 #![allow(non_snake_case)]
 
-use crate::error::{FieldError, LoadError, field_error_from_toml};
+use crate::error::{FieldError, LoadError};
 use crate::estimator::{
     AttitudeEstimator, com_and_pad_W, euler_zyx, structure_state_from_pose, surface_target,
 };
@@ -151,18 +151,7 @@ fn from_table<T: serde::de::DeserializeOwned>(
     section: &str,
 ) -> Result<T, FieldError> {
     let text = toml::to_string(table).map_err(|e| FieldError::new(section, e.to_string(), ""))?;
-    toml::from_str::<T>(&text).map_err(|e| {
-        let mut fe = field_error_from_toml(&text, &e);
-        if let Some(i) = fe.problem.find(" (line ") {
-            fe.problem.truncate(i);
-        }
-        fe.field = if fe.field == "(file)" {
-            section.to_string()
-        } else {
-            format!("{section}.{}", fe.field)
-        };
-        fe
-    })
+    crate::scenario::section_from_text(&text, section)
 }
 
 /// Validates everything a scenario refers to (robot file, controller configuration, sensors,

@@ -223,12 +223,7 @@ pub struct Scenario {
 impl Scenario {
     /// Reads, parses and validates a scenario file.
     pub fn from_file(path: &Path) -> Result<Scenario, LoadError> {
-        let src = std::fs::read_to_string(path).map_err(|e| {
-            LoadError::one(
-                path,
-                FieldError::new("(file)", format!("cannot read: {e}"), "a readable TOML file"),
-            )
-        })?;
+        let src = LoadError::read_toml_text(path)?;
         Self::from_str_at(&src, path)
     }
 
@@ -371,9 +366,18 @@ where
         .map_err(|e| FieldError::new(section, format!("cannot serialize defaults: {e}"), ""))?;
     merge_table(&mut base, overrides);
     let text = toml::to_string(&base).map_err(|e| FieldError::new(section, format!("{e}"), ""))?;
-    toml::from_str::<T>(&text).map_err(|e| {
-        let mut fe = field_error_from_toml(&text, &e);
-        // Line numbers refer to the merged text, not the user's file: drop them.
+    section_from_text(&text, section)
+}
+
+/// Deserializes generated TOML text (a merged or re-serialized table, not a user's file) as the
+/// contents of `section`; errors name `section.field`.
+pub(crate) fn section_from_text<T: serde::de::DeserializeOwned>(
+    text: &str,
+    section: &str,
+) -> Result<T, FieldError> {
+    toml::from_str::<T>(text).map_err(|e| {
+        let mut fe = field_error_from_toml(text, &e);
+        // Line numbers refer to the generated text, not the user's file: drop them.
         if let Some(i) = fe.problem.find(" (line ") {
             fe.problem.truncate(i);
         }

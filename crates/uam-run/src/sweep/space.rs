@@ -167,9 +167,7 @@ impl ParamSpace {
     pub fn load(scenario_path: &Path) -> Result<ParamSpace, LoadError> {
         let base = Scenario::from_file(scenario_path)?;
         let read = |p: &Path| -> Result<Value, LoadError> {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                LoadError::one(p, FieldError::new("(file)", format!("cannot read: {e}"), ""))
-            })?;
+            let text = LoadError::read_toml_text(p)?;
             toml::from_str(&text).map_err(|e| {
                 LoadError::one(p, FieldError::new("(file)", e.message().to_string(), ""))
             })

@@ -332,12 +332,7 @@ impl SweepSpec {
     /// robot), every distribution must be possible, and the scenario must stay valid at the edges of
     /// every distribution. Collects every problem.
     pub fn from_file(path: &Path) -> Result<SweepSpec, LoadError> {
-        let src = std::fs::read_to_string(path).map_err(|e| {
-            LoadError::one(
-                path,
-                FieldError::new("(file)", format!("cannot read: {e}"), "a readable TOML file"),
-            )
-        })?;
+        let src = LoadError::read_toml_text(path)?;
         Self::from_str_at(&src, path)
     }
 

@@ -185,10 +185,10 @@ runs = rows(f"{d}/runs.csv")
 print("The horizontal DOB's input is the attitude REFERENCE, so the attitude loop's lag is part of the lumped "
       "disturbance Delta_u = G_u (Phi - Phi_r) + delta_u (CONTROL.md (3)/(4)); Theorem 1's singular-perturbation "
       "argument takes that loop as fast. Once 1/eps_u approaches the roll/pitch loop's bandwidth (attitude P "
-      "6 1/s, PX4-like), the DOB fights the lag and the vehicle falls into a limit cycle (pitch reference "
+      "6 1/s, rate P 20 1/s), the DOB fights the lag and the vehicle falls into a limit cycle (pitch reference "
       "swinging to the tilt limit while it approaches the cart), which is what the non-monotone points of "
       f"section 4 are. `uam sweep scenarios/sweeps/theorem1-attitude.toml` ({len(runs)} runs, 100 Hz, ideal "
-      "sensors) repeats the sweep with the shared roll/pitch gains and with gains twice as fast:\n")
+      "sensors) repeats the sweep with the shared roll/pitch gains and with a faster attitude loop (attitude P doubled, rate P 1.5x):\n")
 epss = sorted({float(x["eps_u_s"]) for x in runs})
 print("| roll/pitch gains (attitude P, rate P) | " + " | ".join(f"eps_u = {e}" for e in epss) + " |")
 print("|---|" + "---|" * len(epss))

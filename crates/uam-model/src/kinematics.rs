@@ -8,10 +8,28 @@ use crate::dispatch::with_joint_count;
 use crate::params::{MAX_NV, RobotParams};
 use crate::spatial::{Motion, Placement};
 
-/// The base attitude `R_WB` from `q[3..7]` (x, y, z, w), normalized.
+/// The base attitude `R_WB` from `q[3..7]` (x, y, z, w), normalized by [`normalize_quaternion`].
 #[inline]
 pub fn base_attitude(q: &ConfigVector) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]))
+    normalize_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]))
+}
+
+/// Within this of 1, `|q|^2` is normalized by one Newton step (relative error `3/8 e^2`, below
+/// 4e-17 here, under the step's own round-off).
+const NEWTON_NORM_SQ_TOL: f64 = 1e-8;
+
+/// `q / |q|`. A state's quaternion is unit to round-off (every retraction normalizes it), so the
+/// usual case `| |q|^2 - 1 | < 1e-8` takes one Newton step for `1/sqrt(n)`, `q (3 - n) / 2`, whose
+/// error `3/8 (n - 1)^2` is below round-off, with no square root or division on the integrator's
+/// critical path; any other `q` is divided by its norm (`nalgebra`'s `from_quaternion`).
+#[inline]
+pub fn normalize_quaternion(q: Quaternion<f64>) -> UnitQuaternion<f64> {
+    let n = q.norm_squared();
+    if (n - 1.0).abs() < NEWTON_NORM_SQ_TOL {
+        UnitQuaternion::new_unchecked(q * (0.5 * (3.0 - n)))
+    } else {
+        UnitQuaternion::from_quaternion(q)
+    }
 }
 
 /// Rotation about a unit axis by `angle_rad` (Rodrigues).
@@ -215,6 +233,32 @@ pub fn end_effector_jacobian_W(robot: &RobotParams, data: &Data) -> SMatrix<f64,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Near unit norm the Newton step agrees with the division to round-off and its output is
+    /// unit to round-off; far from it the division is used (exactly nalgebra's result); and a
+    /// million products of unit quaternions, each normalized so, stay unit.
+    #[test]
+    fn quaternion_normalization_is_unit_to_round_off() {
+        let base = Quaternion::new(0.3, -0.5, 0.7, 0.1).normalize();
+        for eps in [0.0, 1e-16, -3e-16, 1e-12, -1e-10, 4e-9, -4.9e-9] {
+            let q = base * (1.0 + eps);
+            let fast = normalize_quaternion(q);
+            let exact = UnitQuaternion::from_quaternion(q);
+            assert!((fast.coords - exact.coords).norm() < 4e-16, "eps {eps:e}");
+            assert!((fast.norm() - 1.0).abs() < 4e-16, "eps {eps:e}");
+        }
+        for scale in [2.0, 1e-3, 1.0 + 1e-7, 1.0 - 1e-7, 1e8] {
+            let q = base * scale;
+            let a = normalize_quaternion(q).coords.map(f64::to_bits);
+            assert_eq!(a, UnitQuaternion::from_quaternion(q).coords.map(f64::to_bits), "{scale}");
+        }
+        let step = Quaternion::new(0.999_999_5, 0.000_7, -0.000_4, 0.000_5).normalize();
+        let mut q = UnitQuaternion::identity();
+        for _ in 0..1_000_000 {
+            q = normalize_quaternion((q * UnitQuaternion::new_unchecked(step)).into_inner());
+        }
+        assert!((q.norm() - 1.0).abs() < 1e-15, "{:e}", q.norm() - 1.0);
+    }
 
     #[test]
     fn axis_rotation_matches_nalgebra() {

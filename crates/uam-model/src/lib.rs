@@ -43,8 +43,8 @@ pub use forward_dynamics::{
 };
 pub use kinematics::{
     EndEffectorState, base_attitude, com_position_W, com_velocity_W, end_effector_jacobian_W,
-    end_effector_state, forward_kinematics, forward_velocity, point_jacobian_W, point_velocity_W,
-    update_kinematics,
+    end_effector_state, forward_kinematics, forward_velocity, normalize_quaternion,
+    point_jacobian_W, point_velocity_W, update_kinematics,
 };
 pub use params::{
     DEFAULT_SERVO_ARMATURE_KG_M2, EndEffectorParams, GRAVITY_MPS2, JointParams, MAX_BODIES,

@@ -151,12 +151,11 @@ pub fn so3_exp(theta_B: &Vector3<f64>) -> UnitQuaternion<f64> {
     }
 }
 
-/// `q exp(theta)`: an attitude advanced by a body-frame rotation vector \[rad\], renormalized.
+/// `q exp(theta)`: an attitude advanced by a body-frame rotation vector \[rad\], renormalized
+/// ([`uam_model::normalize_quaternion`]: one Newton step, as the product is unit to round-off).
 #[inline]
 pub fn so3_retract(q: &UnitQuaternion<f64>, theta_B: &Vector3<f64>) -> UnitQuaternion<f64> {
-    let mut r = q * so3_exp(theta_B);
-    r.renormalize();
-    r
+    uam_model::normalize_quaternion((q * so3_exp(theta_B)).into_inner())
 }
 
 /// Inverse right Jacobian of SO(3): `d theta/dt = J_r^-1(theta) w_B` for `R = R0 exp(theta)`.

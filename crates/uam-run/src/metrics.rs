@@ -103,7 +103,7 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
         if r.pitch_ref_rad > m { (r.t_s, r.pitch_ref_rad) } else { (t, m) }
     });
     let time_to_20 = first_contact.and_then(|t0| {
-        push.iter().find(|r| r.pitch_ref_rad >= 20f64.to_radians()).map(|r| r.t_s - t0)
+        push.iter().find(|r| r.pitch_ref_rad >= 20f64.to_radians()).map(|r| elapsed_s(r.t_s, t0))
     });
     let first = rows.first().copied().unwrap_or_default();
     let last = rows.last().copied().unwrap_or_default();
@@ -177,7 +177,7 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
         }),
         delta_peak_after_contact_s: first_contact
             .filter(|_| max_delta > 0.0)
-            .map(|t0| delta_peak_t - t0),
+            .map(|t0| elapsed_s(delta_peak_t, t0)),
         arm_tracking_rms_deg: deg(rms(&arm_err).unwrap_or(0.0)),
         arm_tracking_max_deg: deg(arm_err.iter().fold(0.0_f64, |m, e| m.max(e.abs()))),
         dob_force_error_rms_n: if meta.has_horizontal_dob { rms(&dob_err) } else { None },
@@ -214,6 +214,13 @@ pub fn count_buildups(signal: impl Iterator<Item = f64>, min_rise: f64) -> u32 {
         }
     }
     count
+}
+
+/// `t1 - t0` between two log times, rounded to 1 ns. Log times are whole numbers of physics steps
+/// (`k dt`), so their difference is too; the rounding removes the subtraction's round-off, and the
+/// summary says 5.61 s rather than 5.6099999999999.
+fn elapsed_s(t1_s: f64, t0_s: f64) -> f64 {
+    ((t1_s - t0_s) * 1e9).round() / 1e9
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
@@ -271,6 +278,20 @@ mod tests {
             })
             .collect();
         RunLog { rows }
+    }
+
+    /// Durations between log times carry no subtraction round-off: 7.34 s - 1.73 s (steps of
+    /// 1 ms, `k as f64 * 0.001`) is the double nearest 5.61, which prints as 5.61.
+    #[test]
+    fn elapsed_time_between_log_times_is_exact_to_the_step() {
+        let (t1, t0) = (7340_f64 * 0.001, 1730_f64 * 0.001);
+        assert_ne!(t1 - t0, 5.61, "the plain difference carries round-off");
+        assert_eq!(elapsed_s(t1, t0), 5.61);
+        assert_eq!(format!("{}", elapsed_s(t1, t0)), "5.61");
+        for k in 0..20_000_u32 {
+            let (a, b) = (f64::from(k + 1234) * 0.001, f64::from(k) * 0.001);
+            assert_eq!(elapsed_s(a, b), 1.234, "{k}");
+        }
     }
 
     #[test]

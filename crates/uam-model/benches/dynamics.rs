@@ -63,6 +63,16 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
+    // Chained calls (each input depends on the last output, as in an integrator's stages): the
+    // latency of one call rather than the throughput of overlapped ones.
+    let mut q_chain = q;
+    c.bench_function("forward_dynamics, 8 DoF, chained", |b| {
+        b.iter(|| {
+            let a = forward_dynamics(&robot, &mut data, &q_chain, &v, &tau, &[]).expect("fd");
+            q_chain[7] = depend(q[7], a[0]);
+            black_box(q_chain[7])
+        })
+    });
     c.bench_function("forward_kinematics, 8 DoF", |b| {
         b.iter(|| forward_kinematics(&robot, &mut data, black_box(&q)))
     });
@@ -76,6 +86,12 @@ fn bench(c: &mut Criterion) {
     c.bench_function("bias (RNEA), 8 DoF", |b| {
         b.iter(|| bias(&robot, &mut data, black_box(&q), black_box(&v)))
     });
+}
+
+/// `value`, with a data dependency on `on` through an integer mask the compiler cannot see is 0
+/// (a floating-point `value + 0 * on` could create subnormals, which are slow on x86).
+fn depend(value: f64, on: f64) -> f64 {
+    f64::from_bits(value.to_bits() | (on.to_bits() & black_box(0)))
 }
 
 criterion_group!(benches, bench);

@@ -1,7 +1,8 @@
 //! A 10 s cart run (1 ms RK4 physics with contact, sensors, both controller loops, logging):
 //! the goal is at least 1000x faster than real time on one core (EXPERIMENTS.md). Beside it, one
 //! plant step (RK4, four derivatives with the pad pressed on the cart's face), to tell the loop's
-//! cost from the plant's.
+//! cost from the plant's; and that step chained (each from the last one's result), to show the
+//! run's dependent steps cost what independent ones do.
 //!
 //! `cargo bench -p uam-run --bench cart_run -- --warm-up-time 1 --measurement-time 2`
 
@@ -61,6 +62,22 @@ fn plant_step(c: &mut Criterion) {
             black_box(out.vehicle.q[0])
         })
     });
+    // The same step chained, each from the last one's result as in a run (the steps above are
+    // independent, so the CPU may overlap them); the input stays the same bits.
+    let mut chained = x;
+    c.bench_function("plant step in contact, chained", |b| {
+        b.iter(|| {
+            plant.step_from_into(&chained, &contact, &u, 1e-3, &mut out).expect("step");
+            chained.vehicle.q[7] = depend(x.vehicle.q[7], out.vehicle.q[0]);
+            black_box(chained.vehicle.q[7])
+        })
+    });
+}
+
+/// `value`, with a data dependency on `on` through an integer mask the compiler cannot see is 0
+/// (a floating-point `value + 0 * on` could create subnormals, which are slow on x86).
+fn depend(value: f64, on: f64) -> f64 {
+    f64::from_bits(value.to_bits() | (on.to_bits() & black_box(0)))
 }
 
 criterion_group!(benches, cart_run, plant_step);

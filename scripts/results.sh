@@ -62,6 +62,64 @@ for s in ["wall", "cart-33kg", "cart-42kg", "door-95cm", "door-85cm"]:
 print("Successful controllers per experiment: " + "; ".join(
     f"`{s}`: {', '.join(w) if w else 'none'}" for s, w in wins) + ".\n")
 
+TOP_SENSITIVITY = []
+
+def where_it_breaks(runs, controllers, rate):
+    """Success rate by tercile of each sampled parameter, for `dob` and the best baseline."""
+    cols = list(runs[0].keys())
+    params = cols[cols.index("seed") + 1:cols.index("outcome")]
+    base = max((c for c in controllers if c != "dob"), key=lambda c: rate[c][0], default=None)
+    shown = [c for c in ["dob", base] if c in controllers]
+    by_sample = {}
+    for x in runs:
+        by_sample.setdefault(x["sample_index"], x)
+    samples = list(by_sample.values())
+    print(f"Where it breaks: the success rate in the low, middle and high third of each sampled value "
+          f"({len(samples)} draws; every controller meets the same draws), for `dob` and the best baseline "
+          f"`{base}`. A large spread between thirds names what the controller is sensitive to.\n")
+    print("| parameter | range | " + " | ".join(f"`{c}` low / mid / high" for c in shown) + " |")
+    print("|---|---|" + "---|" * len(shown))
+    spread = []
+    for prm in params:
+        vals = sorted(float(x[prm]) for x in samples)
+        if vals[0] == vals[-1]:
+            continue
+        cut1, cut2 = vals[len(vals) // 3], vals[2 * len(vals) // 3]
+        def third(v):
+            return 0 if v < cut1 else (1 if v < cut2 else 2)
+        cells = []
+        for c in shown:
+            n, ok = [0, 0, 0], [0, 0, 0]
+            for x in runs:
+                if x["controller"] == c:
+                    k = third(float(x[prm]))
+                    n[k] += 1
+                    ok[k] += x["success"] == "1"
+            r = [100.0 * ok[k] / max(n[k], 1) for k in range(3)]
+            cells.append(" / ".join(f"{v:.0f} %" for v in r))
+            if c == "dob":
+                spread.append((max(r) - min(r), prm, r))
+        print(f"| `{prm}` | {vals[0]:.4g} to {vals[-1]:.4g} | " + " | ".join(cells) + " |")
+    print()
+    spread.sort(reverse=True)
+    if spread:
+        print("`dob` is most sensitive to " + "; ".join(
+            f"`{p}` ({r[0]:.0f} % / {r[1]:.0f} % / {r[2]:.0f} %)" for _, p, r in spread[:3]) + ".\n")
+        _, prm, r = spread[0]
+        best = max(range(3), key=lambda k: r[k])
+        vals = sorted(float(x[prm]) for x in samples)
+        cuts = [float("-inf"), vals[len(vals) // 3], vals[2 * len(vals) // 3], float("inf")]
+        inside = [x for x in runs if cuts[best] <= float(x[prm]) < cuts[best + 1]]
+        lo = min(float(x[prm]) for x in inside)
+        hi = max(float(x[prm]) for x in inside)
+        rates = []
+        for c in controllers:
+            rs = [x for x in inside if x["controller"] == c]
+            rates.append(f"`{c}` {100.0 * sum(x['success'] == '1' for x in rs) / max(len(rs), 1):.1f} %")
+        print(f"In `dob`'s best third of `{prm}` ({lo:.4g} to {hi:.4g}), every controller on the same draws: "
+              + ", ".join(rates) + ".\n")
+        TOP_SENSITIVITY.append(prm)
+
 def sweep_section(name, title):
     d = f"{out}/sweeps/{name}"
     meta = json.load(open(f"{d}/sweep.json"))
@@ -95,6 +153,7 @@ def sweep_section(name, title):
             if c in why:
                 print(f"- `{c}`: " + "; ".join(f"{k}: {v}" for k, v in sorted(why[c].items(), key=lambda kv: -kv[1])))
         print()
+    where_it_breaks(runs, meta["controllers"], rate)
     body = read(f"{d}/summary.md").split("\n", 2)[2]
     print("Metric distributions (median [5 %, 95 %] over all runs of a controller, failures included):\n")
     print(body)
@@ -205,6 +264,12 @@ print("With the faster attitude loop the deviation keeps shrinking down to a sma
       "loop, more than the 100 Hz sampling, bounds how far the DOB can be sped up. The shipped calibration "
       "keeps eps_u = 0.2 s, inside CONTROL.md's 0.1-0.3 s.\n")
 print("## How to read these results\n")
+lags = sorted({p for p in TOP_SENSITIVITY if "time_constant" in p or "latency" in p})
+if lags:
+    print("- The uncertainty the paper's controller is most sensitive to (section 3, \"where it breaks\") is a "
+          "lag: " + ", ".join(f"`{p}`" for p in lags) + ". A lag (slow rotors, late measurements) lengthens the inner "
+          "loop that the horizontal DOB's attitude-reference input includes, the same lag that bounds eps_u in "
+          "section 4b; Theorem 1 takes that loop as fast.")
 print("- Success rates and distributions are of this simulator with its single calibration (uam-sim "
       "structures and contact), not of the paper's hardware; they rank controllers under the same "
       "uncertainties rather than predict flight results.\n"

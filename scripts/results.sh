@@ -62,10 +62,18 @@ for s in ["wall", "cart-33kg", "cart-42kg", "door-95cm", "door-85cm"]:
 print("Successful controllers per experiment: " + "; ".join(
     f"`{s}`: {', '.join(w) if w else 'none'}" for s, w in wins) + ".\n")
 
-TOP_SENSITIVITY = []
+def tercile_cuts(samples, prm):
+    """Boundaries of the low, middle and high third of a sampled value: third k is
+    cuts[k] <= v < cuts[k + 1]."""
+    vals = sorted(float(x[prm]) for x in samples)
+    return [float("-inf"), vals[len(vals) // 3], vals[2 * len(vals) // 3], float("inf")]
+
+def tercile(v, cuts):
+    return 0 if v < cuts[1] else (1 if v < cuts[2] else 2)
 
 def where_it_breaks(runs, controllers, rate):
-    """Success rate by tercile of each sampled parameter, for `dob` and the best baseline."""
+    """Success rate by tercile of each sampled parameter, for `dob` and the best baseline; returns
+    the parameter `dob` is most sensitive to (or None)."""
     cols = list(runs[0].keys())
     params = cols[cols.index("seed") + 1:cols.index("outcome")]
     base = max((c for c in controllers if c != "dob"), key=lambda c: rate[c][0], default=None)
@@ -84,15 +92,13 @@ def where_it_breaks(runs, controllers, rate):
         vals = sorted(float(x[prm]) for x in samples)
         if vals[0] == vals[-1]:
             continue
-        cut1, cut2 = vals[len(vals) // 3], vals[2 * len(vals) // 3]
-        def third(v):
-            return 0 if v < cut1 else (1 if v < cut2 else 2)
+        cuts = tercile_cuts(samples, prm)
         cells = []
         for c in shown:
             n, ok = [0, 0, 0], [0, 0, 0]
             for x in runs:
                 if x["controller"] == c:
-                    k = third(float(x[prm]))
+                    k = tercile(float(x[prm]), cuts)
                     n[k] += 1
                     ok[k] += x["success"] == "1"
             r = [100.0 * ok[k] / max(n[k], 1) for k in range(3)]
@@ -107,9 +113,8 @@ def where_it_breaks(runs, controllers, rate):
             f"`{p}` ({r[0]:.0f} % / {r[1]:.0f} % / {r[2]:.0f} %)" for _, p, r in spread[:3]) + ".\n")
         _, prm, r = spread[0]
         best = max(range(3), key=lambda k: r[k])
-        vals = sorted(float(x[prm]) for x in samples)
-        cuts = [float("-inf"), vals[len(vals) // 3], vals[2 * len(vals) // 3], float("inf")]
-        inside = [x for x in runs if cuts[best] <= float(x[prm]) < cuts[best + 1]]
+        cuts = tercile_cuts(samples, prm)
+        inside = [x for x in runs if tercile(float(x[prm]), cuts) == best]
         lo = min(float(x[prm]) for x in inside)
         hi = max(float(x[prm]) for x in inside)
         rates = []
@@ -118,7 +123,8 @@ def where_it_breaks(runs, controllers, rate):
             rates.append(f"`{c}` {100.0 * sum(x['success'] == '1' for x in rs) / max(len(rs), 1):.1f} %")
         print(f"In `dob`'s best third of `{prm}` ({lo:.4g} to {hi:.4g}), every controller on the same draws: "
               + ", ".join(rates) + ".\n")
-        TOP_SENSITIVITY.append(prm)
+        return prm
+    return None
 
 def sweep_section(name, title):
     d = f"{out}/sweeps/{name}"
@@ -153,7 +159,7 @@ def sweep_section(name, title):
             if c in why:
                 print(f"- `{c}`: " + "; ".join(f"{k}: {v}" for k, v in sorted(why[c].items(), key=lambda kv: -kv[1])))
         print()
-    where_it_breaks(runs, meta["controllers"], rate)
+    top = where_it_breaks(runs, meta["controllers"], rate)
     body = read(f"{d}/summary.md").split("\n", 2)[2]
     print("Metric distributions (median [5 %, 95 %] over all runs of a controller, failures included):\n")
     print(body)
@@ -169,7 +175,7 @@ def sweep_section(name, title):
         if best:
             print(f"`dob` has the highest success rate ({100.0*dob[0]/max(dob[1],1):.1f} %; best baseline `{best}` "
                   f"{100.0*rate[best][0]/max(rate[best][1],1):.1f} %).\n")
-    return rate
+    return top
 
 print("## 2. Throughput\n")
 d = f"{out}/sweeps/throughput-cart"
@@ -188,8 +194,8 @@ print("Uncertainties (EXPERIMENTS.md), drawn per run: the TRUE robot's base mass
       "centre-of-mass offset of +-1.5 cm in x and y (the controller keeps the nominal model of the robot file), "
       "motor lag 20-60 ms, motion-capture rate 100-240 Hz, latency 0-20 ms, position and attitude noise, gyro noise; "
       "cart mass 20-60 kg and friction +-50 %; door lever arm 0.80-1.00 m and hinge friction +-50 %.\n")
-rc = sweep_section("robustness-cart", "3a. Cart (10 s per run)")
-rd = sweep_section("robustness-door", "3b. Door (30 s per run)")
+top_sensitivity = [sweep_section("robustness-cart", "3a. Cart (10 s per run)"),
+                   sweep_section("robustness-door", "3b. Door (30 s per run)")]
 
 print("## 4. Theorem 1: deviation from the nominal closed loop against eps_u\n")
 d = f"{out}/sweeps/theorem1"
@@ -264,7 +270,7 @@ print("With the faster attitude loop the deviation keeps shrinking down to a sma
       "loop, more than the 100 Hz sampling, bounds how far the DOB can be sped up. The shipped calibration "
       "keeps eps_u = 0.2 s, inside CONTROL.md's 0.1-0.3 s.\n")
 print("## How to read these results\n")
-lags = sorted({p for p in TOP_SENSITIVITY if "time_constant" in p or "latency" in p})
+lags = sorted({p for p in top_sensitivity if p and ("time_constant" in p or "latency" in p)})
 if lags:
     print("- The uncertainty the paper's controller is most sensitive to (section 3, \"where it breaks\") is a "
           "lag: " + ", ".join(f"`{p}`" for p in lags) + ". A lag (slow rotors, late measurements) lengthens the inner "

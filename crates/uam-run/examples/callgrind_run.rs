@@ -8,7 +8,8 @@
 //!     $CARGO_TARGET_DIR/release/examples/callgrind_run
 //! callgrind_annotate /tmp/run.cg | head -40
 //! ```
-//! An optional argument runs it that many times (for a sampling profiler).
+//! An optional argument runs it that many times (for sampling profilers such as
+//! `perf record -e cpu-clock`).
 //! Prints the number of log rows and the final pad x, so the work cannot be optimized away.
 
 use std::path::Path;
@@ -17,12 +18,9 @@ fn main() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/cart-33kg.toml");
     let scenario = uam_run::Scenario::from_file(&path).expect("the shipped scenario loads");
     let setup = uam_run::runner::prepare(&scenario).expect("the shipped scenario prepares");
-    // An optional count of runs (for sampling profilers such as `perf record -e cpu-clock`).
     let runs: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1);
-    let mut r = uam_run::runner::run_setup(std::hint::black_box(&setup), &mut |_| {});
-    for _ in 1..runs {
-        r = uam_run::runner::run_setup(std::hint::black_box(&setup), &mut |_| {});
-    }
+    let run = || uam_run::runner::run_setup(std::hint::black_box(&setup), &mut |_| {});
+    let r = (1..runs).fold(run(), |_, _| run());
     let last = r.log.rows.last().map_or(f64::NAN, |row| row.pe_x_m);
     println!("{} rows, final x {last:.6} m", r.log.rows.len());
 }

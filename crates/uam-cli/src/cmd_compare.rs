@@ -3,9 +3,9 @@
 //! `overlay.png/.svg` (end-effector x, pitch, structure motion against time, one colour per
 //! controller) and each run's files in `DIR/<controller>/`.
 
-use crate::cmd_sweep::{palette, register_font};
 use crate::error::{CliError, io_error};
 use crate::output::write_run;
+use crate::plot::{FONT_FAMILY, palette, register_font};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use uam_run::compare::{CompareRun, compare, to_csv, to_markdown};
@@ -90,7 +90,7 @@ fn draw<DB: DrawingBackend>(
     let e = |e: &dyn std::fmt::Display| e.to_string();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let (top, rest) = root.split_vertically(40);
-    top.titled(title, (crate::cmd_sweep::FONT_NAME, 22)).map_err(|x| e(&x))?;
+    top.titled(title, (FONT_FAMILY, 22)).map_err(|x| e(&x))?;
     let door = runs.first().is_some_and(|r| r.result.summary.structure == "door");
     let panels: [(&str, Get); 3] = [
         ("end-effector x [m]", |r, _| r.pe_x_m),
@@ -132,7 +132,7 @@ fn draw<DB: DrawingBackend>(
             .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
             .map_err(|x| e(&x))?;
         let mut mesh = chart.configure_mesh();
-        mesh.y_desc(label).label_style((crate::cmd_sweep::FONT_NAME, 13));
+        mesh.y_desc(label).label_style((FONT_FAMILY, 13));
         if k == 2 {
             mesh.x_desc("t [s]");
         }
@@ -156,7 +156,7 @@ fn draw<DB: DrawingBackend>(
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
-                .label_font((crate::cmd_sweep::FONT_NAME, 13))
+                .label_font((FONT_FAMILY, 13))
                 .position(SeriesLabelPosition::UpperLeft)
                 .draw()
                 .map_err(|x| e(&x))?;
@@ -166,7 +166,7 @@ fn draw<DB: DrawingBackend>(
 }
 
 fn overlay(runs: &[CompareRun], name: &str, png: &Path, svg: &Path) -> Result<(), CliError> {
-    register_font();
+    register_font().map_err(|e| io_error(png, e))?;
     let title = format!("{name}: controllers on the same scenario and seed");
     {
         let root = BitMapBackend::new(png, (1000, 900)).into_drawing_area();

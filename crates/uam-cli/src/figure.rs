@@ -4,28 +4,14 @@
 //! middle: roll, pitch, yaw with their references; bottom: the two arm joint angles with their
 //! references. Angles in degrees (an edge of the program). Written to PNG and SVG.
 //!
-//! Text is drawn with a bundled DejaVu Sans through plotters' `ab_glyph` feature, so figures render
-//! on a machine without fontconfig or system fonts.
+//! Text is drawn with the bundled DejaVu Sans of [`crate::plot`], so figures render on a machine
+//! without fontconfig or system fonts.
 
+use crate::plot::{FONT_FAMILY, register_font};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
-use std::sync::Once;
 use uam_run::{LogRow, RunLog};
-
-const FONT_FAMILY: &str = "sans-serif";
-static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
-
-/// Registers the bundled font once per process (plotters looks fonts up by family name).
-fn register_font() -> Result<(), String> {
-    static ONCE: Once = Once::new();
-    let mut result = Ok(());
-    ONCE.call_once(|| {
-        result = plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT)
-            .map_err(|_| "the bundled DejaVu Sans font is invalid".to_string());
-    });
-    result
-}
 
 /// Size of the figure in pixels (PNG) or user units (SVG).
 pub const FIGURE_SIZE: (u32, u32) = (1000, 1100);

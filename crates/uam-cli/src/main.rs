@@ -14,6 +14,7 @@ mod cmd_sweep;
 mod error;
 mod figure;
 mod output;
+mod plot;
 
 use clap::{Parser, Subcommand};
 use error::CliError;

@@ -6,7 +6,7 @@ robots/s500-2dof.toml with a compact numpy CRBA (mass matrix) and RNEA (bias C v
 frames, Pinocchio's free-flyer convention (q = [p_WB, quaternion x y z w, q1, q2], v = [v_B, w_B,
 qd1, qd2]); rotor thrusts with their first-order lag; servo PD torques (reference from the
 controller, clipped at the stall torque); a penalty contact of the pad on the cart face
-(PLANT.md: F_n = max(0, k d + c d_dot), k = 5 kN/m, c = 100 N s/m, regularized Coulomb mu = 0.5);
+(docs/MODEL.md: F_n = max(0, k d + c d_dot), k = 5 kN/m, c = 100 N s/m, regularized Coulomb mu = 0.5);
 the cart as a 1-D 33 kg mass with stick-slip Coulomb floor friction (break-away 0.038 M g, sliding
 0.028 M g + 2 N s/m). Controller: the Python PD hover/push of common.py at 100 Hz.
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Peer-simulator anchors for the performance table (EXPERIMENTS.md, "Performance goals"): MuJoCo,
+# Peer-simulator anchors for the performance table (docs/EXPERIMENTS.md, "Performance goals"): MuJoCo,
 # RotorPy and a numpy RK4 on the cart-33kg scenario at 1 ms steps, on this machine.
 #
 #     scripts/anchors/run.sh          # about 3-4 minutes; prints one line per anchor
@@ -13,7 +13,7 @@ if [ ! -x "$VENV/bin/python" ]; then
   "${PYTHON:-python3}" -m venv "$VENV"
 fi
 PY="$VENV/bin/python"
-# Pinned as in CRATES.md (mujoco 4.1.0 lacks its core wheel); fall back to what installs.
+# Pinned versions that install here (mujoco 4.1.0 lacks its core wheel); fall back to what installs.
 if ! "$PY" -m pip install -q mujoco==4.0.1 rotorpy==3.0.0 numpy scipy; then
   echo "WARNING: mujoco==4.0.1 / rotorpy==3.0.0 did not install; trying unpinned versions" >&2
   "$PY" -m pip install -q mujoco rotorpy numpy scipy

@@ -1,7 +1,9 @@
 //! `uam`: simulate an aerial manipulator pushing movable structures under the paper's DOB controller.
 //!
 //! Subcommands: `run` (one scenario), `reproduce` (the paper's five experiments and `report.md`),
-//! `check` (validate a scenario or robot file), `dynamics` (mass matrix and bias as JSON).
+//! `compare` (every controller variant on one scenario and seed), `sweep` (Monte Carlo and grid
+//! sweeps, sharded and merged with `sweep merge`), `check` (validate a scenario, robot or sweep
+//! file), `dynamics` (mass matrix, bias and gravity as JSON). Architecture: `docs/ARCHITECTURE.md`.
 //! Bad input prints `error: <file>: <field>: <problem> (allowed: ...)` on stderr and exits with 2;
 //! a run that ends early exits with 1.
 

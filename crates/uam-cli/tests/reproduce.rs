@@ -1,4 +1,4 @@
-//! `uam reproduce` end to end: the paper's observations (EXPERIMENTS.md) asserted from each
+//! `uam reproduce` end to end: the paper's observations (docs/EXPERIMENTS.md) asserted from each
 //! experiment's summary.json, with the `dob` controller. The five runs happen once per test binary.
 //!
 //! Every observation of `report.md` is asserted here too (none is `#[ignore]`d).

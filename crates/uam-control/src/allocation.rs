@@ -1,6 +1,6 @@
 //! Quad-X control allocation: `[T; tau_x; tau_y; tau_z] = M f` with `T = sum f_i`,
 //! `tau_x = sum y_i f_i`, `tau_y = -sum x_i f_i`, `tau_z = sum yaw_i f_i`, inverted once when the
-//! parameters are built, then clipped to each rotor's range with priorities (CONTROL.md):
+//! parameters are built, then clipped to each rotor's range with priorities (docs/CONTROLLER.md):
 //! 1. roll/pitch torque: scaled down only when the spread between rotors cannot fit in their ranges;
 //! 2. thrust: kept as commanded when possible, otherwise shifted as little as possible so that the
 //!    roll/pitch torque fits (PX4 "air-mode"-like);

@@ -1,4 +1,4 @@
-//! References of the exogenous arm controller and of the yaw (CONTROL.md, "Arm"; Section IV):
+//! References of the exogenous arm controller and of the yaw (docs/CONTROLLER.md, "Arm and yaw"; Section V-A):
 //! `theta_1,d = -phi_x`, `theta_2,d = -phi_y` keep the end-effector level so its pad stays flat on a
 //! vertical surface (joint 1 about x_B, joint 2 about y_B), and the yaw reference is the yaw of the
 //! contact surface's inward normal, so the end-effector faces it squarely.

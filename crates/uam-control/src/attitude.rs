@@ -1,5 +1,5 @@
 //! The attitude loop: a cascaded P-PID (PX4 style) turned into the nominal torque through the
-//! nominal model (6) (CONTROL.md, "Outer loops").
+//! nominal model (6) (docs/CONTROLLER.md, "Outer loops").
 //!
 //! 1. Attitude P on a quaternion error, well defined for any error up to 180 deg:
 //!    `q_e = q^-1 q_r` (shortest rotation, `w >= 0`), rate setpoint `omega_sp = 2 K_p vec(q_e)` [rad/s]

@@ -17,7 +17,7 @@ use crate::push_reference::{ReferenceParams, StructureKind};
 use crate::q_filter::QFilterParams;
 use crate::saturation::SmoothSaturation;
 
-/// The controller variants compared in the project (CONTROL.md, "Controller variants").
+/// The controller variants compared in the project (docs/CONTROLLER.md, "Controller variants").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
 pub enum Variant {
@@ -285,8 +285,8 @@ pub struct ReferenceConfig {
     /// Door: forward-update rate of the door variant [m/s]. See
     /// [`ReferenceParams::r_fwd_door_m_s`]. The paper gives no value; the default 0.015 m/s (an
     /// eighth of the cart's 0.12 m/s) is the one number inferred from its door runs: with it the
-    /// blocked build-up of the pitch reference from 0 to 20 deg takes 5.6-5.9 s in simulation
-    /// (paper: over 5 s), while the cart's rate gives 1.5 s (paper: about 2 s).
+    /// blocked build-up of the pitch reference from 0 to 20 deg takes over 5 s as in the paper
+    /// (measured values: docs/EXPERIMENTS.md, "Measured values"), the cart's rate about 2 s.
     pub r_fwd_door_m_s: f64,
     /// Whether `p_s_hat` follows the surface while the structure moves.
     pub follow_surface_while_moving: bool,
@@ -405,7 +405,7 @@ pub struct VehicleNominal {
 }
 
 impl VehicleNominal {
-    /// The default S500 quad-X with its 2-DoF arm (PLANT.md): 2.7 kg, `J_B = diag(0.03, 0.03, 0.05)`,
+    /// The default S500 quad-X with its 2-DoF arm (docs/MODEL.md): 2.7 kg, `J_B = diag(0.03, 0.03, 0.05)`,
     /// rotors at 0.24 m from the centre on the diagonals, 0-20 N each, `k_m/k_f = 0.016 m`.
     /// Rotors: 0 front-right and 1 back-left spin counter-clockwise (yaw coefficient `-0.016`),
     /// 2 front-left and 3 back-right clockwise (`+0.016`).

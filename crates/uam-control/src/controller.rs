@@ -1,4 +1,4 @@
-//! The composed controller (CONTROL.md, "Controller variants"): two loops with their own periods.
+//! The composed controller (docs/CONTROLLER.md, "Controller variants"): two loops with their own periods.
 //!
 //! - [`Controller::position_tick`] (period `position_period_s`): CoM velocity estimate, reference
 //!   generator (approach + Algorithm 1), horizontal outer loop (`Phi_0`) and DOB (8) -> roll/pitch

@@ -149,7 +149,7 @@ pub struct TiltReference {
     pub limited: bool,
 }
 
-/// `phi_x,r = asin(Phi_r,2)`, `phi_y,r = asin(Phi_r,1 / c(phi_x,r))` (CONTROL.md), with the tilt limit
+/// `phi_x,r = asin(Phi_r,2)`, `phi_y,r = asin(Phi_r,1 / c(phi_x,r))` (docs/CONTROLLER.md), with the tilt limit
 /// applied on `|Phi| = sin(tilt)` (the horizontal part of the thrust direction): `Phi_r` longer than
 /// `sin_tilt_limit` is scaled back keeping its direction, so the push direction is kept and both angles
 /// (and the total tilt `acos(c(phi_x) c(phi_y))`) stay within the limit. A non-finite `Phi_r` gives level.

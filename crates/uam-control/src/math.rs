@@ -1,7 +1,7 @@
 //! Small no_std maths shared by the blocks: libm wrappers, 3-vectors, unit quaternions, ZYX Euler
 //! angles and the Euler-rate matrix `Q(phi)` of the paper (`omega_B = Q(phi) phi_dot`).
 //!
-//! Conventions (CONTROL.md): world frame W is ENU, body frame B is FLU, `phi = [roll, pitch, yaw]`
+//! Conventions (docs/CONTROLLER.md, "Frames and symbols"): world frame W is ENU, body frame B is FLU, `phi = [roll, pitch, yaw]`
 //! are ZYX Euler angles with `R_WB = Rz(yaw) Ry(pitch) Rx(roll)`. Quaternions are `[w, x, y, z]`.
 
 /// A 3-vector `[x, y, z]`.
@@ -11,7 +11,7 @@ pub type Mat3 = [[f64; 3]; 3];
 /// A unit quaternion `[w, x, y, z]`.
 pub type Quat = [f64; 4];
 
-/// Standard gravity [m/s^2] (CONTROL.md).
+/// Standard gravity [m/s^2] (docs/CONTROLLER.md).
 pub const GRAVITY_M_S2: f64 = 9.81;
 
 /// Smallest `|cos(pitch)|` used when inverting `Q(phi)`: keeps `Q^-1` finite near the Euler

@@ -1,4 +1,4 @@
-//! Outer position loops designed on the nominal models (7) (CONTROL.md, "Outer loops"):
+//! Outer position loops designed on the nominal models (7) (docs/CONTROLLER.md, "Outer loops"):
 //! - horizontal PD: `Phi_0 = G_u_bar^-1 (q_u,r_ddot + K_p (q_u,r - q_u) + K_d (q_u,r_dot - q_u_dot))`,
 //!   so that the nominal closed loop is `q_u'' = q_u,r'' + K_p e + K_d e'`;
 //! - altitude PD: `T_0 = (g + z_r_ddot + k_p e_z + k_d e_z_dot) / (c(phi_x) c(phi_y) / m_c)`;

@@ -1,4 +1,4 @@
-//! The end-effector reference generator (Section IV, Algorithm 1 as reconstructed in CONTROL.md),
+//! The end-effector reference generator (Section IV, Algorithm 1 as reconstructed in docs/CONTROLLER.md),
 //! with the approach phase before contact. Every reconstructed choice is a field of
 //! [`ReferenceParams`].
 //!

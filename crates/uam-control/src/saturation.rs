@@ -1,4 +1,4 @@
-//! The saturation `Pi` of both disturbance observers (CONTROL.md, "Saturation Pi"): a globally
+//! The saturation `Pi` of both disturbance observers (docs/CONTROLLER.md, "Saturation Pi"): a globally
 //! bounded C^1 function, identity on the operating set `|u| <= L`, and
 //! `sign(u) (L + (U - L) tanh((|u| - L) / (U - L)))` outside it, bounded by `U`, with slope
 //! `1 - tanh^2 <= 1`. Applied per component (so the Jacobian norm bound of the paper holds).

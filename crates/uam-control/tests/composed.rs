@@ -119,7 +119,7 @@ fn deterministic_and_reset_restores_the_initial_state() {
     }
 }
 
-/// The variants switch the observers as CONTROL.md says, and the arm references are -[roll, pitch].
+/// The variants switch the observers as docs/CONTROLLER.md says, and the arm references are -[roll, pitch].
 #[test]
 fn variants_switch_the_observers_and_arm_follows_attitude() {
     for v in Variant::ALL {

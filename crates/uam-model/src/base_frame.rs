@@ -1,6 +1,6 @@
 //! Forward dynamics of the floating base plus a serial arm of revolute joints in one pass, with
 //! every spatial quantity expressed in the base frame B (Featherstone 2008, sec. 5.3 and 6.2, in a
-//! common frame): `M(q) v_dot = tau - h(q, v) + sum_i J_i^T f_i` (PLANT.md,
+//! common frame): `M(q) v_dot = tau - h(q, v) + sum_i J_i^T f_i` (docs/MODEL.md,
 //! `M v_dot + h = S^T tau + J_c^T F_c`), the same equation as CRBA + RNEA + `L D L^T`
 //! ([`crate::crba`], [`crate::rnea`], [`crate::forward_dynamics::ldlt_solve`]), which stay the
 //! reference it is tested against.

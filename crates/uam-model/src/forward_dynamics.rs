@@ -1,4 +1,4 @@
-//! Forward dynamics `v_dot = M(q)^-1 (tau - h(q, v) + sum_i J_i^T f_i)` (PLANT.md:
+//! Forward dynamics `v_dot = M(q)^-1 (tau - h(q, v) + sum_i J_i^T f_i)` (docs/MODEL.md:
 //! `M v_dot + h = S^T tau + J_c^T F_c`), computed in one pass in the base frame with a structured
 //! solve of the mass matrix ([`crate::base_frame`]). The dense `L D L^T` of the active `nv x nv`
 //! block ([`ldlt_solve`]) on CRBA's `M` and RNEA's bias is the reference it is tested against.

@@ -1,5 +1,5 @@
 //! Robot description, kinematics and floating-base multibody dynamics of an aerial manipulator
-//! (a multirotor base with a serial arm of n revolute joints), as in PLANT.md.
+//! (a multirotor base with a serial arm of n revolute joints), as in docs/MODEL.md.
 //!
 //! Conventions (used in every name): world frame W is ENU with gravity along -z; the base frame B is
 //! FLU with its origin at the multirotor's centre of mass; `p_WE` is the end-effector pad centre in

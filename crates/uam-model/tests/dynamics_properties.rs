@@ -202,7 +202,7 @@ fn default_robot_numbers() {
         assert_eq!((rot.thrust_min_n, rot.thrust_max_n, rot.time_constant_s), (0.0, 20.0, 0.03));
         assert_eq!(rot.drag_to_thrust_m, 0.016);
     }
-    // At q = 0 the pad is 0.10 + 0.05 + 0.30 = 0.45 m ahead of B's origin (PLANT.md: "about
+    // At q = 0 the pad is 0.10 + 0.05 + 0.30 = 0.45 m ahead of B's origin (docs/MODEL.md: "about
     // 0.45 m ahead"), at joint 1's height, 0.05 m below it.
     let mut d = Data::new();
     let mut q = ConfigVector::zeros();

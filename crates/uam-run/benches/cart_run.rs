@@ -1,5 +1,5 @@
 //! A 10 s cart run (1 ms RK4 physics with contact, sensors, both controller loops, logging):
-//! the goal is at least 1000x faster than real time on one core (EXPERIMENTS.md). Beside it, one
+//! the goal is at least 1000x faster than real time on one core (docs/EXPERIMENTS.md). Beside it, one
 //! plant step (RK4, four derivatives with the pad pressed on the cart's face), to tell the loop's
 //! cost from the plant's; and that step chained (each from the last one's result), to show the
 //! run's dependent steps cost what independent ones do.

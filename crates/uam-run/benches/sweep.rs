@@ -1,4 +1,4 @@
-//! Sweep throughput (EXPERIMENTS.md: 1000 cart runs of 10 s in under a minute on 2 cores).
+//! Sweep throughput (docs/EXPERIMENTS.md, "Performance goals": 1000 cart runs of 10 s in under a minute on 2 cores).
 //!
 //! One iteration runs a batch of 16 full-length 10 s cart runs (42 kg cart, `dob-f`, which flies the
 //! whole 10 s) through [`uam_run::sweep::execute`] on 2 threads, with the robustness sweep's

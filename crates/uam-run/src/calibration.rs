@@ -7,15 +7,15 @@
 //! - `dob.saturation_attitude_rad_s2 = {linear 200, bound 300}` rad/s^2. The pad pushes 0.45 m
 //!   ahead of and 0.05 m below the centre of mass (more below once the vehicle pitches), and its
 //!   friction acts at the 0.45 m lever, so a 30 N push is a pitching moment of a few N m, over
-//!   100 rad/s^2 on `J_m = 0.03 kg m^2`. The attitude DOB must be able to cancel it (CONTROL.md
+//!   100 rad/s^2 on `J_m = 0.03 kg m^2`. The attitude DOB must be able to cancel it (docs/CONTROLLER.md
 //!   makes the same remark for the horizontal bound); with the controller crate's generic
 //!   60 rad/s^2 bound (1.8 N m) the pitch ran away past 70 deg on both carts. The bound
 //!   300 rad/s^2 (9 N m) is above the rotors' pitch authority (about 6.8 N m), so the allocation,
 //!   not the observer, is the limit.
-//! - `limits.tilt_limit_deg = 40`: the attitude reference's tilt limit, inside CONTROL.md's
+//! - `limits.tilt_limit_deg = 40`: the attitude reference's tilt limit, inside docs/CONTROLLER.md's
 //!   `(0, 60]`. Against a face that does not give way (the wall, or a cart before break-away) the
 //!   horizontal DOB drives the reference to this limit and the pitch then overshoots it by about
-//!   5 deg under the contact moment (measured: wall 45.5 deg at a 40 deg limit, 52.5 deg at 45),
+//!   5 deg under the contact moment (measured in docs/CONTROLLER.md, "Calibration"),
 //!   so 40 deg keeps the tilt under the paper's 50 deg; it still leaves room for the 42 kg cart's
 //!   break-away tilt (about 31 deg).
 //! - Yaw: `attitude.kp_per_s[2] = 6`, `attitude.rate_kp_per_s[2] = 16` (the crate's generic 3 and

@@ -1,6 +1,6 @@
 //! The run log: one typed sample per position-loop tick, written to `log.csv` outside the loop.
 //!
-//! Column names are the field names of [`LogRow`] (EXPERIMENTS.md's list plus the estimator's
+//! Column names are the field names of [`LogRow`] (listed in docs/CHANGELOG.md; the paper's plus the estimator's
 //! internals): SI units and radians, frames in the names (`_x` etc. are world-frame axes).
 
 use serde::{Deserialize, Serialize};

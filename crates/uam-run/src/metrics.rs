@@ -1,11 +1,11 @@
-//! Metrics of a run computed from its log, and `summary.json` (EXPERIMENTS.md's fields and more).
+//! Metrics of a run computed from its log, and `summary.json` (fields in docs/CHANGELOG.md).
 
 use crate::log::{LogRow, PHASE_PUSH, RunLog};
 use crate::outcome::Outcome;
 use serde::{Deserialize, Serialize};
 
 /// Speed of the contact surface above which the structure counts as moving [m/s]
-/// (CONTROL.md's `v_rest`).
+/// (docs/CONTROLLER.md, Algorithm 1's `v_rest`).
 pub const MOVING_SPEED_MPS: f64 = 0.01;
 
 /// The summary of one run (`summary.json`). Angles in degrees (an edge of the program).

@@ -1,4 +1,4 @@
-//! How a run ended: completed, or early with a reason (PLANT.md, "Run outcome").
+//! How a run ended: completed, or early with a reason (docs/MODEL.md, "Run outcome").
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,4 @@
-//! The paper's observations (EXPERIMENTS.md's table) checked against measured summaries.
+//! The paper's observations (docs/EXPERIMENTS.md) checked against measured summaries.
 //!
 //! [`observations`] turns the summaries of the five experiments into one [`Observation`] per claim:
 //! the paper's words, the quantitative test used here, the measured value and pass/fail.
@@ -7,7 +7,7 @@
 use crate::metrics::Summary;
 use std::fmt::Write;
 
-/// The experiment ids of EXPERIMENTS.md, in order.
+/// The experiment ids of docs/EXPERIMENTS.md, in order.
 pub const EXPERIMENTS: [&str; 5] = ["wall", "cart-33kg", "cart-42kg", "door-95cm", "door-85cm"];
 
 /// One observation of the paper, measured.

@@ -32,7 +32,7 @@ use crate::error::{FieldError, LoadError, field_error_from_toml};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Controller variant names accepted in files and on the command line (CONTROL.md's variants):
+/// Controller variant names accepted in files and on the command line (docs/CONTROLLER.md, variants):
 /// the controller crate's own [`Variant`](uam_control::Variant).
 pub type ControllerName = uam_control::Variant;
 
@@ -108,7 +108,7 @@ impl StructureSpec {
     }
 }
 
-/// Loop periods (PLANT.md / CONTROL.md defaults). Every period must be a whole multiple of the
+/// Loop periods (docs/CONTROLLER.md, "Loop rates"). Every period must be a whole multiple of the
 /// physics step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -127,7 +127,7 @@ impl Default for TimingSpec {
     }
 }
 
-/// When a run ends early (PLANT.md, "Run outcome").
+/// When a run ends early (docs/MODEL.md, "Run outcome").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EndSpec {

@@ -1,6 +1,6 @@
 //! Contact between the end-effector pad and a bounded rectangular face of a structure.
 //!
-//! Model (PLANT.md, "Contact"): a compliant, unilateral normal force and regularized Coulomb
+//! Model (docs/MODEL.md, "Contact"): a compliant, unilateral normal force and regularized Coulomb
 //! friction, applied to the pad; the structure receives the equal and opposite force at the
 //! contact point.
 //!
@@ -37,7 +37,7 @@
 //! assert_eq!(face.approach_yaw_rad(), Some(0.0));
 //! ```
 
-// Frame-annotated names (`p_WE`, `normal_W`) are the house style (STYLE.md, point 7).
+// Frame-annotated names (`p_WE`, `normal_W`) are the house style (docs/MODEL.md, "Conventions").
 #![allow(non_snake_case)]
 
 use nalgebra::Vector3;
@@ -74,12 +74,12 @@ pub(crate) fn check_range(
 
 /// Contact law parameters (read-only, validated once).
 ///
-/// Calibration (set once, shared by every experiment, inside PLANT.md's ranges):
-/// - `stiffness_n_per_m = 5000`: PLANT.md's "about 5 kN/m" (a rubber pad on a rigid face); a 15 N
+/// Calibration (set once, shared by every experiment; docs/MODEL.md, "Calibration"):
+/// - `stiffness_n_per_m = 5000`: the estimated "about 5 kN/m" (a rubber pad on a rigid face); a 15 N
 ///   push then penetrates 3 mm, well below the 0.03 m pad radius.
-/// - `damping_n_s_per_m = 100`: PLANT.md's "about 100 N s/m"; with the vehicle's 2.7 kg this is a
+/// - `damping_n_s_per_m = 100`: the estimated "about 100 N s/m"; with the vehicle's 2.7 kg this is a
 ///   damping ratio of about 0.4 for the pad-on-face mode (`k / m` gives about 43 rad/s).
-/// - `friction_mu = 0.5`: rubber pad on painted wood or metal, PLANT.md's "about 0.5".
+/// - `friction_mu = 0.5`: rubber pad on painted wood or metal, the estimated "about 0.5".
 /// - `v_eps_m_s = 0.01`: friction reaches 70 % of `mu F_n` at 1 cm/s of sliding, small beside the
 ///   vehicle's 0.1-1 m/s motions, large enough for a 1 ms RK4 step.
 #[derive(Debug, Clone, PartialEq, Deserialize)]

@@ -1,4 +1,4 @@
-//! Sensors (PLANT.md, "Sensors and timing"): what the controller sees instead of the truth.
+//! Sensors (docs/MODEL.md, "Sensors and the estimator"): what the controller sees instead of the truth.
 //!
 //! - [`MocapChannel`]: motion capture of one rigid body (the vehicle or the structure): captures
 //!   the true pose at its rate, adds position noise and a small random rotation, and delivers each
@@ -12,13 +12,13 @@
 //! capture time is exact to one physics step. Times are compared with a tolerance of 1e-9 s, so
 //! `t = k dt` accumulated in floating point does not miss a sample.
 //!
-//! Calibration (PLANT.md's values, est.): motion capture 120 Hz, 7 ms latency (PLANT.md 5-10 ms),
+//! Calibration (docs/MODEL.md, estimates): motion capture 120 Hz, 7 ms latency (estimated 5-10 ms),
 //! 0.2 mm and 0.1 deg noise; gyro 1 kHz, 0.003 rad/s white noise per sample (a MEMS gyro's
 //! 0.005 deg/s/sqrt(Hz) density over a 500 Hz band is 0.002 rad/s; rounded up for vibration) and a
 //! residual bias of about 0.06 deg/s; encoders of the Dynamixel XM430: 4096 counts per turn, no
 //! added noise beyond the quantization by default.
 
-// Frame-annotated names (`p_W`, `q_WB`, `w_B`) are the house style (STYLE.md, point 7).
+// Frame-annotated names (`p_W`, `q_WB`, `w_B`) are the house style (docs/MODEL.md, "Conventions").
 #![allow(non_snake_case)]
 
 use crate::contact::{ParamError, check_range};
@@ -34,7 +34,7 @@ const TIME_EPS_S: f64 = 1.0e-9;
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MocapParams {
-    /// Capture rate \[Hz\] (PLANT.md: 120, configurable 100-360; accepted 10-1000).
+    /// Capture rate \[Hz\] (default 120, typical 100-360; accepted 10-1000).
     pub rate_hz: f64,
     /// Delay from capture to delivery \[s\] (accepted 0-0.1).
     pub latency_s: f64,

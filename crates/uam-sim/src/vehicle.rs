@@ -1,6 +1,6 @@
 //! The aerial-manipulator plant: floating-base multibody (uam-model) driven by rotors
 //! ([`crate::rotor`]), joint servos ([`crate::servo`]) and external (contact) forces. It gives the
-//! state derivative; [`crate::integrator`] integrates it (PLANT.md, "Aerial manipulator":
+//! state derivative; [`crate::integrator`] integrates it (docs/MODEL.md, "Aerial manipulator":
 //! `M(q) v_dot + h(q, v) = S^T tau + J_c^T F_c`).
 //!
 //! Tangent representation ([`VehicleTangent`]), used for both derivatives and increments:

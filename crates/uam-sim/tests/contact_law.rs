@@ -1,4 +1,4 @@
-//! Tests of the pad-on-face contact law (PLANT.md, "Contact").
+//! Tests of the pad-on-face contact law (docs/MODEL.md, "Contact").
 
 #![allow(non_snake_case)]
 

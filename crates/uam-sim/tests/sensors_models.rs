@@ -221,7 +221,7 @@ fn sensor_defaults_validate_and_bad_values_name_the_field() {
     let s = SensorParams::default();
     s.validate().unwrap();
     assert_eq!(s.mocap_vehicle.rate_hz, 120.0);
-    assert!((0.005..=0.010).contains(&s.mocap_vehicle.latency_s), "PLANT.md: 5-10 ms");
+    assert!((0.005..=0.010).contains(&s.mocap_vehicle.latency_s), "docs/MODEL.md: 5-10 ms");
     let bad = SensorParams {
         mocap_structure: MocapParams { rate_hz: 5.0, ..MocapParams::default() },
         ..SensorParams::default()

@@ -408,12 +408,12 @@ fn pad_pushing_a_cart_through_the_contact_law_moves_it_at_the_pad_speed() {
 #[test]
 fn defaults_are_inside_the_spec_ranges_and_validate() {
     let c = CartParams::default();
-    assert!((0.035..=0.04).contains(&c.mu_static), "PLANT.md: mu_s 0.035-0.04");
-    assert!((c.mu_rolling - 0.028).abs() < 1e-12, "PLANT.md: mu_k about 0.028");
+    assert!((0.035..=0.04).contains(&c.mu_static), "docs/MODEL.md: mu_s 0.035-0.04");
+    assert!((c.mu_rolling - 0.028).abs() < 1e-12, "docs/MODEL.md: mu_k about 0.028");
     assert!(c.mu_rolling < c.mu_static);
     let d = DoorParams::default();
-    assert!((4.0..=9.0).contains(&d.hinge_friction_n_m), "PLANT.md: hinge 4-9 N m");
-    assert!((4.0..=9.0).contains(&d.hinge_breakaway_n_m()), "PLANT.md: hinge 4-9 N m");
+    assert!((4.0..=9.0).contains(&d.hinge_friction_n_m), "docs/MODEL.md: hinge 4-9 N m");
+    assert!((4.0..=9.0).contains(&d.hinge_breakaway_n_m()), "docs/MODEL.md: hinge 4-9 N m");
     assert!(d.hinge_breakaway_ratio >= 1.0);
     assert_eq!((d.width_m, d.height_m, d.mass_kg, d.inertia_kg_m2), (1.2, 1.6, 11.0, 5.28));
     // 5.28 kg m^2 is a uniform 11 kg, 1.2 m slab about its edge, m W^2 / 3.

@@ -4,7 +4,7 @@
 //! Paths:
 //! - `robot.X`: field `X` of the robot file (TOML robots). It changes the TRUE robot only: the
 //!   controller's nominal model stays the one built from the file, which is how the nominal-model
-//!   errors of EXPERIMENTS.md (mass, inertia, centre of mass) are swept.
+//!   errors of docs/EXPERIMENTS.md (mass, inertia, centre of mass) are swept.
 //! - `plant.structure.X`: a calibration constant of the simulated structure that scenarios cannot
 //!   set (cart `mu_static`, `mu_rolling`, `viscous_n_s_per_m`; door `hinge_friction_n_m`, `hinge_breakaway_ratio`,
 //!   `hinge_viscous_n_m_s_per_rad`, `closer_stiffness_n_m_per_rad`, `mass_kg`), for friction

@@ -1,7 +1,7 @@
 //! The Theorem-1 check: the deviation `sup_t |q_u(t) - q_u_bar(t)|` of the actual closed loop from
 //! the nominal closed loop (7) driven by the same reference history.
 //!
-//! With the horizontal PD of CONTROL.md (the reference is a setpoint, no feed-forward), the nominal
+//! With the horizontal PD of docs/CONTROLLER.md (the reference is a setpoint, no feed-forward), the nominal
 //! closed loop is `q_u_bar'' = G_u_bar Phi_0 = K_p (q_u,r - q_u_bar) - K_d q_u_bar'`. It is simulated
 //! at the position-loop ticks of the run with the command held between ticks (zero-order hold, the
 //! double integrator integrated exactly), from the run's initial CoM at rest, so the comparison

@@ -1,4 +1,4 @@
-//! The movable (and immovable) structures the aerial manipulator pushes (PLANT.md, "Structures").
+//! The movable (and immovable) structures the aerial manipulator pushes (docs/MODEL.md, "Structures").
 //!
 //! - [`wall`]: a static vertical face (the paper's preliminary experiment).
 //! - [`cart`]: a rolling cart, a planar rigid body (x, y, yaw) on the floor with stick-slip floor
@@ -12,17 +12,17 @@
 //! The contact force on the structure is `-ContactResult::force_on_pad_W`, applied at
 //! `ContactResult::contact_point_W`.
 //!
-//! # Calibration (set once here, shared by every experiment, inside PLANT.md's ranges)
+//! # Calibration (set once here, shared by every experiment; docs/MODEL.md, "Calibration")
 //! The paper gives the cart masses (33, 42 kg), the door lever arms (0.95, 0.85 m) and, from the
 //! group's earlier door paper, the door's size, mass and hinge inertia. Friction is not given; it
 //! is chosen from one physical argument, never fitted to a plot: a 2.7 kg vehicle tilted by `phi`
 //! pushes about `m g tan(phi)` horizontally (30 deg: 15.3 N).
-//! - Cart break-away `mu_s = 0.038` (PLANT.md 0.035-0.04): 42 kg breaks away at 15.7 N, i.e. about
+//! - Cart break-away `mu_s = 0.038` (estimated range 0.035-0.04): 42 kg breaks away at 15.7 N, i.e. about
 //!   30.6 deg of tilt, the paper's "over 30 deg to push 42 kg"; 33 kg at 12.3 N (24.9 deg).
-//! - Cart rolling resistance `mu_k = 0.028` (PLANT.md about 0.028), lower than break-away as for any
+//! - Cart rolling resistance `mu_k = 0.028` (estimated about 0.028), lower than break-away as for any
 //!   caster; viscous `b = 2 N s/m`, a small speed-dependent part (0.6 N at 0.3 m/s).
 //! - Door hinge Coulomb (sliding) friction 7 N m and break-away 1.25 times that, 8.75 N m (both in
-//!   PLANT.md's 4-9 N m; static above sliding friction as for the cart, whose ratio is 1.36). A
+//!   the estimated 4-9 N m; static above sliding friction as for the cart, whose ratio is 1.36). A
 //!   door at rest breaks away at 9.2 N pushed at 0.95 m (about 19 deg of tilt) and 10.3 N at
 //!   0.85 m (21 deg), so the shorter lever needs more force, as in the paper, and the pitch
 //!   reference must build up to about the 20 deg the paper quotes before the door moves; once
@@ -33,7 +33,7 @@
 //!
 //! Frames: world W is ENU with z up and the floor at z = 0; every vector here is in W.
 
-// Frame-annotated names (`p_W`, `force_W`) are the house style (STYLE.md, point 7).
+// Frame-annotated names (`p_W`, `force_W`) are the house style (docs/MODEL.md, "Conventions").
 #![allow(non_snake_case)]
 
 pub mod cart;

@@ -22,54 +22,79 @@ use uam_sim::structures::{StructureParams, StructureState};
 pub const GYRO_HISTORY: usize = 64;
 
 /// Attitude estimate from delayed motion capture and the gyro.
+///
+/// Each gyro sample's rate is held (zero-order hold) from its sample time until the next sample's;
+/// the estimate is the attitude at the newest gyro sample's time (or at the capture time if no
+/// sample is newer). The newest sample's rate is not integrated until the next sample arrives:
+/// integrating it at once would put the estimate one gyro period ahead of the present.
 #[derive(Debug, Clone)]
 pub struct AttitudeEstimator {
     history: [GyroMeasurement; GYRO_HISTORY],
     head: usize,
     len: usize,
-    gyro_dt_s: f64,
     base: Option<PoseMeasurement>,
     estimate: Option<UnitQuaternion<f64>>,
+    /// The time the estimate refers to \[s\].
+    estimate_t_s: f64,
 }
 
 impl AttitudeEstimator {
-    /// An estimator for a gyro sampled every `gyro_dt_s`.
+    /// An estimator for a gyro sampled every `gyro_dt_s` (the sample times themselves set the
+    /// integration intervals; the period is kept for the interface).
     pub fn new(gyro_dt_s: f64) -> Self {
+        let _ = gyro_dt_s;
         let zero = GyroMeasurement { t_s: f64::NEG_INFINITY, w_B: Vector3::zeros() };
         Self {
             history: [zero; GYRO_HISTORY],
             head: 0,
             len: 0,
-            gyro_dt_s,
             base: None,
             estimate: None,
+            estimate_t_s: f64::NEG_INFINITY,
         }
     }
 
-    /// Adds a gyro sample (times increasing) and propagates the estimate by one gyro period.
+    /// The `k`-th newest gyro sample (`k = 1` is the newest), `k <= len`.
+    fn nth_newest(&self, k: usize) -> GyroMeasurement {
+        self.history[(self.head + GYRO_HISTORY - k) % GYRO_HISTORY]
+    }
+
+    /// Adds a gyro sample (times increasing) and propagates the estimate to its time with the
+    /// previous sample's rate.
     pub fn add_gyro(&mut self, m: GyroMeasurement) {
+        let prev = self.gyro();
         self.history[self.head] = m;
         self.head = (self.head + 1) % GYRO_HISTORY;
         self.len = (self.len + 1).min(GYRO_HISTORY);
-        if let Some(q) = self.estimate {
-            self.estimate = Some(q * so3_exp(&(m.w_B * self.gyro_dt_s)));
+        if let (Some(q), Some(p)) = (self.estimate, prev) {
+            let h = m.t_s - self.estimate_t_s.max(p.t_s);
+            if h > 0.0 {
+                self.estimate = Some(q * so3_exp(&(p.w_B * h)));
+                self.estimate_t_s = m.t_s;
+            }
         }
     }
 
-    /// Sets the newest delivered motion-capture sample (if it is new) and re-propagates from it.
+    /// Sets the newest delivered motion-capture sample (if it is new) and re-propagates from it to
+    /// the newest gyro sample's time.
     pub fn set_mocap(&mut self, m: PoseMeasurement) {
         if self.base.is_some_and(|b| b.t_capture_s == m.t_capture_s) {
             return;
         }
         self.base = Some(m);
         let mut q = m.q_WB;
-        for k in (1..=self.len).rev() {
-            let g = self.history[(self.head + GYRO_HISTORY - k) % GYRO_HISTORY];
-            if g.t_s >= m.t_capture_s {
-                q *= so3_exp(&(g.w_B * self.gyro_dt_s));
+        let mut t = m.t_capture_s;
+        // Sample k holds from its time to the next (newer) sample's time; the newest holds nothing.
+        for k in (2..=self.len).rev() {
+            let (g, next) = (self.nth_newest(k), self.nth_newest(k - 1));
+            let h = next.t_s - g.t_s.max(t);
+            if h > 0.0 {
+                q *= so3_exp(&(g.w_B * h));
+                t = next.t_s;
             }
         }
         self.estimate = Some(q);
+        self.estimate_t_s = t;
     }
 
     /// The attitude estimate `R_WB`, once motion capture has delivered.
@@ -84,7 +109,13 @@ impl AttitudeEstimator {
 
     /// The newest gyro sample.
     pub fn gyro(&self) -> Option<GyroMeasurement> {
-        (self.len > 0).then(|| self.history[(self.head + GYRO_HISTORY - 1) % GYRO_HISTORY])
+        (self.len > 0).then(|| self.nth_newest(1))
+    }
+
+    /// The time the attitude estimate refers to \[s\]: the newest gyro sample's (or the capture
+    /// time if no gyro sample is newer).
+    pub fn attitude_time_s(&self) -> Option<f64> {
+        self.estimate.map(|_| self.estimate_t_s)
     }
 }
 
@@ -168,11 +199,50 @@ mod tests {
             p_W: Vector3::zeros(),
             q_WB: UnitQuaternion::identity(),
         });
-        // Ten gyro periods after the capture: yaw 0.01 rad.
+        // The newest gyro sample is at 9 ms: the estimate is the attitude at 9 ms, yaw 0.009 rad.
         let yaw = euler_zyx(&e.attitude().unwrap())[2];
-        assert!((yaw - 0.01).abs() < 1e-12, "{yaw}");
+        assert!((yaw - 0.009).abs() < 1e-12, "{yaw}");
+        assert!((e.attitude_time_s().unwrap() - 0.009).abs() < 1e-15);
         e.add_gyro(GyroMeasurement { t_s: 0.010, w_B: w });
-        assert!((euler_zyx(&e.attitude().unwrap())[2] - 0.011).abs() < 1e-12);
+        assert!((euler_zyx(&e.attitude().unwrap())[2] - 0.010).abs() < 1e-12);
+    }
+
+    /// The estimate is the attitude at the present (the newest gyro sample's time), not one gyro
+    /// period ahead: with a varying rate `w(t) = a t` the true yaw is `a t^2 / 2`, and the
+    /// zero-order-hold estimate at `t` is `a dt^2 n (n - 1) / 2` (samples `0..n-1` each held one
+    /// period), for every latency and for captures between gyro samples.
+    #[test]
+    fn estimate_is_at_the_newest_gyro_time_not_one_period_ahead() {
+        let (a, dt) = (2.0, 0.001);
+        for n in [5usize, 12, 40] {
+            for capture_k in [0.0, 1.0, 2.5] {
+                let mut e = AttitudeEstimator::new(dt);
+                for k in 0..=n {
+                    let t = k as f64 * dt;
+                    e.add_gyro(GyroMeasurement { t_s: t, w_B: Vector3::new(0.0, 0.0, a * t) });
+                }
+                // The capture's attitude is the truth under the same hold at its time.
+                let t_c = capture_k * dt;
+                let k_c = capture_k.floor();
+                let yaw_c = a * dt * dt * k_c * (k_c - 1.0) / 2.0 + a * k_c * dt * (t_c - k_c * dt);
+                e.set_mocap(PoseMeasurement {
+                    t_capture_s: t_c,
+                    p_W: Vector3::zeros(),
+                    q_WB: UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_c),
+                });
+                let t_now = n as f64 * dt;
+                let expect = a * dt * dt * (n * (n - 1)) as f64 / 2.0;
+                let yaw = euler_zyx(&e.attitude().unwrap())[2];
+                assert!((yaw - expect).abs() < 1e-12, "n {n}, t_c {t_c}: {yaw} vs {expect}");
+                assert!((e.attitude_time_s().unwrap() - t_now).abs() < 1e-15);
+                // One more sample: the estimate follows it to its time.
+                let t1 = t_now + dt;
+                e.add_gyro(GyroMeasurement { t_s: t1, w_B: Vector3::new(0.0, 0.0, a * t1) });
+                let expect1 = expect + a * t_now * dt;
+                let yaw1 = euler_zyx(&e.attitude().unwrap())[2];
+                assert!((yaw1 - expect1).abs() < 1e-12, "{yaw1} vs {expect1}");
+            }
+        }
     }
 
     #[test]

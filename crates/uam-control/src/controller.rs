@@ -3,7 +3,10 @@
 //! - [`Controller::position_tick`] (period `position_period_s`): CoM velocity estimate, reference
 //!   generator (approach + Algorithm 1), horizontal outer loop (`Phi_0`) and DOB (8) -> roll/pitch
 //!   references with the tilt limit; altitude outer loop (`T_0`) and the altitude channel of (22) ->
-//!   collective thrust `T`, kept in `[T_min, T_max]` within `(0, 2 T_bar]`.
+//!   collective thrust `T`, kept in `[T_min, T_max]` within `(0, 2 T_bar]`. The altitude channel's
+//!   command filter is fed the collective thrust the allocation achieved (its mean over the attitude
+//!   ticks of the last period, which the air-mode may shift from `T`), as the attitude channels are
+//!   fed the achieved torque.
 //! - [`Controller::attitude_tick`] (period `attitude_period_s`): P-PID -> `tau_0`, attitude channels of
 //!   (22) -> `tau`, quad-X allocation of `(T, tau)` to rotor thrusts.
 //!
@@ -190,6 +193,14 @@ pub struct Controller {
     last_attitude: AttitudeOutput,
     /// Quaternion of the last attitude reference.
     q_ref: Quat,
+    /// The altitude DOB's command-filter step still to take: the thrust projection of the last
+    /// position tick. It is taken at the next position tick with the collective thrust the
+    /// allocation achieved over the period (as the attitude channels are fed the achieved torque).
+    dob_z_pending_cc: Option<f64>,
+    /// Sum of the achieved collective thrusts \[N\] of the attitude ticks since the last position tick.
+    achieved_collective_sum_n: f64,
+    /// Number of attitude ticks since the last position tick.
+    achieved_collective_count: u32,
 }
 
 impl Controller {
@@ -207,6 +218,9 @@ impl Controller {
             last_position: PositionOutput::default(),
             last_attitude: AttitudeOutput::default(),
             q_ref: [1.0, 0.0, 0.0, 0.0],
+            dob_z_pending_cc: None,
+            achieved_collective_sum_n: 0.0,
+            achieved_collective_count: 0,
         };
         c.reset();
         c
@@ -223,6 +237,9 @@ impl Controller {
         self.att = AttitudeLoop::new();
         self.dob_att = AttitudeDob::new();
         self.q_ref = [1.0, 0.0, 0.0, 0.0];
+        self.dob_z_pending_cc = None;
+        self.achieved_collective_sum_n = 0.0;
+        self.achieved_collective_count = 0;
         self.last_position =
             PositionOutput { thrust_n: params.hover_thrust_n, ..PositionOutput::default() };
         let alloc = params.mixer.allocate(params.hover_thrust_n, &[0.0; 3]);
@@ -342,9 +359,19 @@ impl Controller {
             self.dob_u.commit_sc(&p.dob_u, phi_applied, s_yaw, c_yaw);
         }
 
-        // Altitude channel of (22).
+        // Altitude channel of (22). First the command filter's step over the last period, fed the
+        // collective thrust the allocation achieved then (its mean over the period's attitude ticks;
+        // the commanded thrust if no attitude tick ran), then the new correction.
         let mut t = t_0;
         if p.variant.has_fully_actuated_dob() {
+            if let Some(cc_prev) = self.dob_z_pending_cc {
+                let applied = if self.achieved_collective_count > 0 {
+                    self.achieved_collective_sum_n / f64::from(self.achieved_collective_count)
+                } else {
+                    self.last_position.thrust_n
+                };
+                self.dob_z.commit(&p.dob_z, applied, cc_prev);
+            }
             let (c, dt): (ChannelCorrection, f64) = self.dob_z.update(&p.dob_z, p_c[2], cc);
             it.u_z = c.u;
             it.d_z_hat_m_s2 = -c.u / p.dob_z.channel.lambda;
@@ -355,8 +382,10 @@ impl Controller {
         let t_cmd = if t.is_finite() { t.clamp(t_min, t_max) } else { p.hover_thrust_n };
         it.thrust_limited = t_cmd != t;
         if p.variant.has_fully_actuated_dob() {
-            self.dob_z.commit(&p.dob_z, t_cmd, cc);
+            self.dob_z_pending_cc = Some(cc);
         }
+        self.achieved_collective_sum_n = 0.0;
+        self.achieved_collective_count = 0;
 
         let yaw_r = yaw_reference(r.yaw_r_rad);
         let (s_yr, c_yr) = libm::sincos(yaw_r);
@@ -419,6 +448,8 @@ impl Controller {
             let applied = [alloc.achieved[1], alloc.achieved[2], alloc.achieved[3]];
             self.dob_att.commit(&p.dob_att, &model, &applied);
         }
+        self.achieved_collective_sum_n += alloc.achieved[0];
+        self.achieved_collective_count += 1;
         it.allocation_saturated = alloc.saturated;
         it.roll_pitch_scale = alloc.roll_pitch_scale;
         it.yaw_scale = alloc.yaw_scale;

@@ -128,7 +128,9 @@ impl AltitudeDob {
         (c, c.pi_u / lg)
     }
 
-    /// Advances the command filter with the thrust actually commanded \[N\].
+    /// Advances the command filter with the collective thrust actually applied over the last period
+    /// \[N\] (the allocation's achieved collective, after the thrust clamp and the air-mode) and
+    /// that period's thrust projection.
     pub fn commit(&mut self, p: &AltitudeDobParams, thrust_n: f64, thrust_projection: f64) {
         let lg = p.channel.lambda * thrust_projection / p.mass_kg;
         self.channel.commit(&p.channel, lg * thrust_n);

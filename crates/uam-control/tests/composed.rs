@@ -145,3 +145,65 @@ fn variants_switch_the_observers_and_arm_follows_attitude() {
         assert_eq!(any_i, v == Variant::Pid, "{v}: pid integral");
     }
 }
+
+/// The altitude DOB's command filter is fed the collective thrust the allocation achieved, as the
+/// attitude channels are fed the achieved torque: GIVEN a vertical plant `m z'' = T_achieved - m g +
+/// m d` (level, true mass = nominal) and a one-second burst of roll error so large that the
+/// allocation's air-mode moves the collective away from the commanded thrust, THEN the altitude
+/// DOB's estimate stays on the true disturbance `d` throughout (fed the commanded thrust instead,
+/// it reads the allocation's shift as a disturbance: an error of `(T_achieved - T) / m`, 7.4 m/s^2
+/// here, against 0.04 m/s^2 during the burst and 0.0007 after it when fed the achieved thrust).
+#[test]
+fn altitude_dob_is_fed_the_achieved_collective_thrust() {
+    // Rotors of 10 N (hover 6.6 N each): a 4.5 N m roll torque cannot be met at the hover collective.
+    let mut vehicle = VehicleNominal::s500();
+    for r in &mut vehicle.rotors {
+        r.thrust_max_n = 10.0;
+    }
+    let params = ControllerParams::new(ControllerConfig::default(), vehicle, Variant::Dob).unwrap();
+    let (pos_steps, att_steps) = (
+        (params.config.position_period_s / 0.001).round() as usize,
+        (params.config.attitude_period_s / 0.001).round() as usize,
+    );
+    let m = params.nominal.mass_kg;
+    let g = uam_control::math::GRAVITY_M_S2;
+    let d = -0.8;
+    let mut c = Controller::new(params);
+    let (mut z, mut vz) = (1.0f64, 0.0f64);
+    let mut t_achieved = params.hover_thrust_n;
+    let (mut max_err_burst, mut max_shift, mut max_err_after): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    for k in 0..8000 {
+        let t = k as f64 * 0.001;
+        if k % pos_steps == 0 {
+            let p = c.position_tick(&PositionMeasurement {
+                t_s: t,
+                p_c_W: [0.0, 0.0, z],
+                p_e_W: [0.45, 0.0, z - 0.05],
+                euler_rad: [0.0; 3],
+                surface: None,
+            });
+            let err = (p.internals.d_z_hat_m_s2 - d).abs();
+            if (3.0..4.0).contains(&t) {
+                max_err_burst = max_err_burst.max(err);
+            } else if t > 6.0 {
+                max_err_after = max_err_after.max(err);
+            }
+        }
+        if k % att_steps == 0 {
+            let burst = (3.0..4.0).contains(&t);
+            let (roll, rate) = if burst { (0.8, -8.0) } else { (0.0, 0.0) };
+            let a = c.attitude_tick(&AttitudeMeasurement {
+                euler_rad: [roll, 0.0, 0.0],
+                omega_B_rad_s: [rate, 0.0, 0.0],
+                joint_rad: [0.0; 2],
+            });
+            t_achieved = a.internals.achieved_wrench[0];
+            max_shift = max_shift.max((t_achieved - c.last_position_output().thrust_n).abs());
+        }
+        vz += 0.001 * (t_achieved / m - g + d);
+        z += 0.001 * vz;
+    }
+    assert!(max_shift > 5.0, "the burst shifts the collective: {max_shift} N");
+    assert!(max_err_burst < 0.1, "estimate during the burst: error {max_err_burst} m/s^2");
+    assert!(max_err_after < 0.005, "estimate after it: error {max_err_after} m/s^2");
+}

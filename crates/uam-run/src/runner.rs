@@ -10,7 +10,8 @@
 //! 4. the plant (vehicle + structure + contact) advances one RK4 step with the commands held
 //!    (zero-order hold);
 //! 5. the run ends early if the state is non-finite, the tilt or altitude leaves its bounds, the
-//!    thrust stays saturated, or (if the scenario says so) contact stays lost.
+//!    thrust stays saturated (the collective thrust clamped, or not delivered by the allocation:
+//!    `ThrustSaturation`), or (if the scenario says so) contact stays lost.
 //!
 //! The run starts hovering at rest (the vehicle's hover helper) in front of the structure; until the
 //! first motion-capture sample is delivered the hover commands are held. The controller never sees
@@ -311,6 +312,33 @@ impl Timer {
     }
 }
 
+/// Whether the thrust is saturated (the `end.max_thrust_saturated_s` condition): the vehicle does
+/// not get the collective thrust the controller asks for, because the position loop clamped its
+/// thrust command to `[T_min, T_max]`, or the allocation delivered another collective (the air-mode
+/// moved it to fit the torque, or rotors sit at their limits). Each loop's flag holds from its tick
+/// to its next tick, so the condition is defined at every physics step whatever the two periods.
+/// A torque the allocation scales down at the commanded collective is not thrust saturation.
+#[derive(Debug, Clone, Copy, Default)]
+struct ThrustSaturation {
+    command_clamped: bool,
+    collective_short: bool,
+}
+
+impl ThrustSaturation {
+    /// After a position tick: was the thrust command clamped?
+    fn position_tick(&mut self, thrust_limited: bool) {
+        self.command_clamped = thrust_limited;
+    }
+    /// After an attitude tick: the collective the allocation achieved against the command \[N\].
+    fn attitude_tick(&mut self, achieved_n: f64, commanded_n: f64) {
+        self.collective_short =
+            (achieved_n - commanded_n).abs() > 1e-9 * commanded_n.abs().max(1.0);
+    }
+    fn active(&self) -> bool {
+        self.command_clamped || self.collective_short
+    }
+}
+
 /// The per-step tilt limit check, `acos(R_WB[2][2]) > limit` \[deg\], without an `acos` on the steps
 /// that are clearly inside the limit: there `cos(tilt) = R_WB[2][2]` exceeds `cos(limit)` by a margin
 /// (1e-9, so the tilt is below the limit by at least 1e-9 rad) far above the rounding of the exact
@@ -390,7 +418,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         RunLog { rows: Vec::with_capacity((setup.n_steps / setup.position_steps + 2) as usize) };
     let mut first_contact: Option<f64> = None;
     let (mut sat_timer, mut lost_timer) = (Timer::default(), Timer::default());
-    let mut saturated = false;
+    let mut saturation = ThrustSaturation::default();
     let mut outcome = Outcome::Completed;
     let end = &sc.end;
     let progress_every = (setup.n_steps / 100).max(1);
@@ -434,7 +462,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
                     euler_rad: euler_zyx(&att),
                     surface,
                 });
-                saturated = out.internals.thrust_limited;
+                saturation.position_tick(out.internals.thrust_limited);
                 last_pos_out = Some(out);
             }
             // Rows start with the controller's first tick (the first motion-capture delivery).
@@ -462,7 +490,10 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
             for j in 0..2 {
                 input.joint_pos_ref_rad[j] = out.joint_ref_rad[j] + servo_offset[j];
             }
-            saturated |= out.internals.allocation_saturated;
+            saturation.attitude_tick(
+                out.internals.achieved_wrench[0],
+                controller.last_position_output().thrust_n,
+            );
         }
         if k == setup.n_steps {
             break;
@@ -491,7 +522,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
             outcome = Outcome::FloorCrash { t_s: t1, z_m: x.vehicle.q[2] };
             break;
         }
-        let sat_s = sat_timer.update(saturated, t1);
+        let sat_s = sat_timer.update(saturation.active(), t1);
         if sat_s > end.max_thrust_saturated_s {
             outcome = Outcome::ThrustSaturated { t_s: t1, duration_s: sat_s };
             break;
@@ -586,6 +617,37 @@ fn log_row(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The saturation condition holds at every physics step while the allocation keeps falling short
+    /// of the commanded collective, with the default 1 ms / 10 ms / 4 ms schedule (before, the
+    /// position tick reset the flag on steps without an attitude tick, every 20 ms); it clears at
+    /// the first attitude tick that delivers; a clamped command alone also holds it.
+    #[test]
+    fn thrust_saturation_holds_across_the_two_loop_schedules() {
+        let mut s = ThrustSaturation::default();
+        let mut timer = Timer::default();
+        for k in 0..=1000u64 {
+            let t = k as f64 * 0.001;
+            if k % 10 == 0 {
+                s.position_tick(false);
+            }
+            if k % 4 == 0 {
+                s.attitude_tick(if k < 800 { 30.0 } else { 26.0 }, 26.0);
+            }
+            let held = timer.update(s.active(), t + 0.001);
+            if k < 800 {
+                assert!(s.active(), "step {k}");
+                assert!((held - t).abs() < 1e-12, "step {k}: held {held}");
+            } else {
+                assert!(!s.active() && held == 0.0, "step {k}");
+            }
+        }
+        s.position_tick(true);
+        assert!(s.active());
+        s.position_tick(false);
+        s.attitude_tick(26.0 * (1.0 + 1e-12), 26.0);
+        assert!(!s.active(), "rounding in the allocation's wrench is not saturation");
+    }
 
     /// `r22` is the rotation matrix's entry, bit for bit, over many attitudes.
     #[test]

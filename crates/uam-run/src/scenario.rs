@@ -135,7 +135,10 @@ pub struct EndSpec {
     pub max_tilt_deg: f64,
     /// Lowest allowed multirotor CoM height \[m\]; below it the run ends as a floor crash.
     pub min_altitude_m: f64,
-    /// How long all four rotors may sit at a thrust limit before the run ends \[s\].
+    /// How long the thrust may stay saturated before the run ends \[s\]: the controller's collective
+    /// thrust command clamped to its range, or the rotor allocation delivering another collective
+    /// (air-mode shift, rotors at their limits). A torque scaled down at the commanded collective
+    /// does not count.
     pub max_thrust_saturated_s: f64,
     /// Whether losing contact while pushing ends the run.
     pub lost_contact_fails: bool,

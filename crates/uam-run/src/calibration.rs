@@ -17,7 +17,7 @@
 //!   horizontal DOB drives the reference to this limit and the pitch then overshoots it by about
 //!   5 deg under the contact moment (measured: wall 45.5 deg at a 40 deg limit, 52.5 deg at 45),
 //!   so 40 deg keeps the tilt under the paper's 50 deg; it still leaves room for the 42 kg cart's
-//!   break-away tilt (about 31 deg).
+//!   break-away tilt (about 32 deg with the robot file's 2.51 kg: `uam_sim::structures`).
 //! - Yaw: `attitude.kp_per_s[2] = 6`, `attitude.rate_kp_per_s[2] = 16` (the crate's generic 3 and
 //!   8, doubled). Pushing through a pad 0.45 m ahead of the CoM is a negative yaw spring of about
 //!   `0.45 F` N m/rad (11 N m/rad at 25 N) while the rotors' drag gives only about 0.6 N m of yaw

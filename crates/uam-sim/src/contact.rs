@@ -77,8 +77,9 @@ pub(crate) fn check_range(
 /// Calibration (set once, shared by every experiment, inside PLANT.md's ranges):
 /// - `stiffness_n_per_m = 5000`: PLANT.md's "about 5 kN/m" (a rubber pad on a rigid face); a 15 N
 ///   push then penetrates 3 mm, well below the 0.03 m pad radius.
-/// - `damping_n_s_per_m = 100`: PLANT.md's "about 100 N s/m"; with the vehicle's 2.7 kg this is a
-///   damping ratio of about 0.4 for the pad-on-face mode (`k / m` gives about 43 rad/s).
+/// - `damping_n_s_per_m = 100`: PLANT.md's "about 100 N s/m"; with the robot file's 2.51 kg this
+///   is a damping ratio `c / (2 sqrt(k m))` of about 0.45 for the pad-on-face mode
+///   (`sqrt(k / m)` about 45 rad/s).
 /// - `friction_mu = 0.5`: rubber pad on painted wood or metal, PLANT.md's "about 0.5".
 /// - `v_eps_m_s = 0.01`: friction reaches 70 % of `mu F_n` at 1 cm/s of sliding, small beside the
 ///   vehicle's 0.1-1 m/s motions, large enough for a 1 ms RK4 step.

@@ -251,3 +251,18 @@ proptest! {
         }
     }
 }
+
+/// Calibration check: the default contact's damping ratio for the pad-on-face mode with the robot
+/// file's mass (computed, 2.51 kg) is about 0.45, its natural frequency about 45 rad/s.
+#[test]
+fn calibration_check_contact_damping_ratio_from_the_robot_mass() {
+    let robot = uam_model::RobotParams::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/s500-2dof.toml"
+    ))
+    .unwrap();
+    let (p, m) = (ContactParams::default(), robot.total_mass_kg());
+    let zeta = p.damping_n_s_per_m / (2.0 * (p.stiffness_n_per_m * m).sqrt());
+    let w = (p.stiffness_n_per_m / m).sqrt();
+    assert!((zeta - 0.446).abs() < 0.001 && (w - 44.6).abs() < 0.1, "zeta {zeta}, w {w}");
+}

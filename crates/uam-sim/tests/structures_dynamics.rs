@@ -418,10 +418,6 @@ fn defaults_are_inside_the_spec_ranges_and_validate() {
     assert_eq!((d.width_m, d.height_m, d.mass_kg, d.inertia_kg_m2), (1.2, 1.6, 11.0, 5.28));
     // 5.28 kg m^2 is a uniform 11 kg, 1.2 m slab about its edge, m W^2 / 3.
     assert!((d.mass_kg * d.width_m.powi(2) / 3.0 - d.inertia_kg_m2).abs() < 1e-12);
-    // The paper's "over 30 deg to push 42 kg": break-away at a tilt of 30-31 deg for 2.7 kg.
-    let c42 = CartParams { mass_kg: 42.0, ..c.clone() };
-    let tilt = (c42.breakaway_force_n() / (2.7 * GRAVITY_M_S2)).atan().to_degrees();
-    assert!((30.0..32.0).contains(&tilt), "tilt {tilt}");
     for p in [
         StructureParams::Wall(WallParams::default()),
         StructureParams::Cart(c),
@@ -498,4 +494,29 @@ proptest! {
         let hinge = dd.dv[0] * dp.inertia_kg_m2 - applied;
         prop_assert!(hinge * ds.v[0] <= 1e-12, "hinge friction power {}", hinge * ds.v[0]);
     }
+}
+
+/// Calibration check (the argument the friction was chosen from, not a prediction): with the robot
+/// file's mass (2.51 kg, computed from its bodies, not a hard-coded 2.7 kg) a vehicle tilted by
+/// `phi` pushes `m g tan(phi)`; the 42 kg cart breaks away at a tilt over the paper's 30 deg and
+/// under the attitude reference's 40 deg limit (32.4 deg), the 33 kg cart lower (26.5 deg); the
+/// doors break away at about 20.5 deg (0.95 m) and 22.7 deg (0.85 m), the shorter lever higher.
+#[test]
+fn calibration_check_breakaway_tilts_from_the_robot_mass() {
+    let robot = uam_model::RobotParams::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/s500-2dof.toml"
+    ))
+    .unwrap();
+    let m = robot.total_mass_kg();
+    assert!((m - 2.51).abs() < 1e-9, "robot mass {m}");
+    let tilt = |force_n: f64| (force_n / (m * GRAVITY_M_S2)).atan().to_degrees();
+    let cart = |mass_kg| CartParams { mass_kg, ..CartParams::default() };
+    let (t42, t33) = (tilt(cart(42.0).breakaway_force_n()), tilt(cart(33.0).breakaway_force_n()));
+    assert!((30.0..40.0).contains(&t42), "42 kg: {t42} deg");
+    assert!((t42 - 32.45).abs() < 0.05 && (t33 - 26.55).abs() < 0.05, "{t42} {t33}");
+    let door = |lever_arm_m| DoorParams { lever_arm_m, ..DoorParams::default() };
+    let d = |l: f64| tilt(door(l).hinge_breakaway_n_m() / l);
+    let (d95, d85) = (d(0.95), d(0.85));
+    assert!(d85 > d95 && (d95 - 20.5).abs() < 0.1 && (d85 - 22.7).abs() < 0.1, "{d95} {d85}");
 }

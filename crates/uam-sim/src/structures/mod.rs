@@ -15,16 +15,19 @@
 //! # Calibration (set once here, shared by every experiment, inside PLANT.md's ranges)
 //! The paper gives the cart masses (33, 42 kg), the door lever arms (0.95, 0.85 m) and, from the
 //! group's earlier door paper, the door's size, mass and hinge inertia. Friction is not given; it
-//! is chosen from one physical argument, never fitted to a plot: a 2.7 kg vehicle tilted by `phi`
-//! pushes about `m g tan(phi)` horizontally (30 deg: 15.3 N).
+//! is chosen from one physical argument, never fitted to a plot: a vehicle of mass `m` (the robot
+//! file's, `robots/s500-2dof.toml`: 2.51 kg) tilted by `phi` pushes about `m g tan(phi)`
+//! horizontally (30 deg: 14.2 N). The test `calibration_check_breakaway_tilts_from_the_robot_mass`
+//! computes the tilts below from the robot file.
 //! - Cart break-away `mu_s = 0.038` (PLANT.md 0.035-0.04): 42 kg breaks away at 15.7 N, i.e. about
-//!   30.6 deg of tilt, the paper's "over 30 deg to push 42 kg"; 33 kg at 12.3 N (24.9 deg).
+//!   32.4 deg of tilt, the paper's "over 30 deg to push 42 kg" and under the attitude reference's
+//!   40 deg limit; 33 kg at 12.3 N (26.5 deg).
 //! - Cart rolling resistance `mu_k = 0.028` (PLANT.md about 0.028), lower than break-away as for any
 //!   caster; viscous `b = 2 N s/m`, a small speed-dependent part (0.6 N at 0.3 m/s).
 //! - Door hinge Coulomb (sliding) friction 7 N m and break-away 1.25 times that, 8.75 N m (both in
 //!   PLANT.md's 4-9 N m; static above sliding friction as for the cart, whose ratio is 1.36). A
-//!   door at rest breaks away at 9.2 N pushed at 0.95 m (about 19 deg of tilt) and 10.3 N at
-//!   0.85 m (21 deg), so the shorter lever needs more force, as in the paper, and the pitch
+//!   door at rest breaks away at 9.2 N pushed at 0.95 m (about 20.5 deg of tilt) and 10.3 N
+//!   at 0.85 m (22.7 deg), so the shorter lever needs more force, as in the paper, and the pitch
 //!   reference must build up to about the 20 deg the paper quotes before the door moves; once
 //!   turning it needs 7.4 N and 8.2 N. Hinge viscous 0.5 N m s/rad; closer spring off
 //!   (0 N m/rad) by default.

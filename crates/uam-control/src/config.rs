@@ -13,7 +13,7 @@ use crate::dob_horizontal::HorizontalDobParams;
 use crate::error::{ParamError, non_negative, positive};
 use crate::math::{GRAVITY_M_S2, Vec3, sqrt};
 use crate::position::{CascadedPidGains, PdGains};
-use crate::push_reference::{ReferenceParams, StructureKind};
+use crate::push_reference::{EnvelopeParams, ReferenceParams, StructureKind};
 use crate::q_filter::QFilterParams;
 use crate::saturation::SmoothSaturation;
 
@@ -299,6 +299,75 @@ pub struct ReferenceConfig {
     pub contact_tolerance_m: f64,
     /// Time constant of the structure-velocity filter \[s\].
     pub structure_speed_filter_eps_s: f64,
+    /// The safety envelope of the push (`[reference.envelope]`).
+    pub envelope: EnvelopeConfig,
+}
+
+/// The safety envelope of the push ([`crate::push_reference`], E1/E2; docs/HEADING.md). Defaults
+/// and their physical reasons:
+/// - `tilt_margin_deg = 2`: the forward update stops 2 deg below the tilt limit. Against a face that
+///   does not give way the horizontal DOB integrates the position error, so a penetration that keeps
+///   growing only winds the demand further past the limit (delta ran to `delta_max` on the wall);
+///   2 deg is twice the demand's noise. The push keeps rising to the limit through the DOB's own
+///   integration, so a structure that breaks away below the limit still moves (the 42 kg cart at a
+///   38 deg demand).
+/// - `tilt_backoff_above_limit_deg = 4`: the push backs off once the measured tilt exceeds the tilt
+///   limit by 4 deg: the contact's pitching moment makes the tilt overshoot a reference held at the
+///   limit by about 5 deg (wall, 40 deg limit), so the push is pared down to what keeps it within
+///   4 deg; with the calibration's 40 deg limit that is 44 deg, 6 deg under the paper's 50 deg.
+/// - `heading_hold_deg = 3` / `heading_backoff_deg = 6`: the push through a pad 0.45 m ahead of the
+///   CoM is a negative yaw spring of `0.45 F` N m/rad, and the rotors' drag torque is about 0.6 N m:
+///   at a 25 N push the drag torque balances it only up to about 3 deg; beyond 6 deg the push must
+///   fall for the heading to come back (docs/HEADING.md).
+/// - `yaw_authority_min = 0.9`, `yaw_authority_tau_s = 0.2`: once the allocation drops more than a
+///   tenth of the yaw torque for longer than a fraction of a second (the rotors are at their limits
+///   under thrust and the contact's pitching moment), yaw is unheld and the push backs off. Single
+///   ticks of yaw saturation (the tight yaw loop on noise) happen at any push and are filtered out;
+///   a persistent cut preceded every fly-away measured (docs/HEADING.md).
+/// - `r_backoff_m_s = 0.2`: the backward-update rate `r_back`.
+/// - `backoff_max_m = 0.1`: the reference goes at most 10 cm in front of the surface, so the pad
+///   stays close (well within 0.3 m) while the force winds down.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
+pub struct EnvelopeConfig {
+    /// Whether the envelope acts (`false`: the paper's Algorithm 1 alone).
+    pub enabled: bool,
+    /// E1: forward update only while the demanded tilt is below `tilt_limit_deg - this` \[deg\].
+    pub tilt_margin_deg: f64,
+    /// E2: back off while the measured tilt exceeds `tilt_limit_deg + this` \[deg\].
+    pub tilt_backoff_above_limit_deg: f64,
+    /// E1: forward update only while the heading error is below this \[deg\].
+    pub heading_hold_deg: f64,
+    /// E2: back off while the heading error exceeds this \[deg\].
+    pub heading_backoff_deg: f64,
+    /// E2: fraction of the commanded yaw torque the allocation must keep (low-passed) \[1\].
+    pub yaw_authority_min: f64,
+    /// Time constant of that low-pass filter \[s\].
+    pub yaw_authority_tau_s: f64,
+    /// E2: back-off rate of the reference [m/s].
+    pub r_backoff_m_s: f64,
+    /// E2: largest distance of the reference in front of the surface \[m\].
+    pub backoff_max_m: f64,
+}
+
+impl Default for EnvelopeConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            tilt_margin_deg: 2.0,
+            tilt_backoff_above_limit_deg: 4.0,
+            heading_hold_deg: 3.0,
+            heading_backoff_deg: 6.0,
+            yaw_authority_min: 0.9,
+            yaw_authority_tau_s: 0.2,
+            r_backoff_m_s: 0.2,
+            backoff_max_m: 0.1,
+        }
+    }
 }
 
 impl Default for ReferenceConfig {
@@ -317,6 +386,7 @@ impl Default for ReferenceConfig {
             approach_speed_m_s: 0.2,
             contact_tolerance_m: 0.02,
             structure_speed_filter_eps_s: 0.1,
+            envelope: EnvelopeConfig::default(),
         }
     }
 }
@@ -594,6 +664,41 @@ impl ControllerParams {
         positive("reference.approach_speed_m_s", r.approach_speed_m_s)?;
         positive("reference.contact_tolerance_m", r.contact_tolerance_m)?;
         positive("reference.structure_speed_filter_eps_s", r.structure_speed_filter_eps_s)?;
+        let ev = &r.envelope;
+        positive("reference.envelope.tilt_margin_deg", ev.tilt_margin_deg)?;
+        positive("reference.envelope.heading_hold_deg", ev.heading_hold_deg)?;
+        positive("reference.envelope.r_backoff_m_s", ev.r_backoff_m_s)?;
+        non_negative("reference.envelope.yaw_authority_tau_s", ev.yaw_authority_tau_s)?;
+        positive("reference.envelope.backoff_max_m", ev.backoff_max_m)?;
+        if !(ev.tilt_margin_deg < l.tilt_limit_deg) {
+            return Err(ParamError::new(
+                "reference.envelope.tilt_margin_deg",
+                ev.tilt_margin_deg,
+                "below limits.tilt_limit_deg",
+            ));
+        }
+        let backoff_deg = l.tilt_limit_deg + ev.tilt_backoff_above_limit_deg;
+        if !(ev.tilt_backoff_above_limit_deg > -ev.tilt_margin_deg && backoff_deg < 90.0) {
+            return Err(ParamError::new(
+                "reference.envelope.tilt_backoff_above_limit_deg",
+                ev.tilt_backoff_above_limit_deg,
+                "above -tilt_margin_deg, with limits.tilt_limit_deg + it below 90",
+            ));
+        }
+        if !(ev.heading_backoff_deg >= ev.heading_hold_deg && ev.heading_backoff_deg < 180.0) {
+            return Err(ParamError::new(
+                "reference.envelope.heading_backoff_deg",
+                ev.heading_backoff_deg,
+                "at least heading_hold_deg and below 180",
+            ));
+        }
+        if !(0.0..=1.0).contains(&ev.yaw_authority_min) {
+            return Err(ParamError::new(
+                "reference.envelope.yaw_authority_min",
+                ev.yaw_authority_min,
+                "in [0, 1]",
+            ));
+        }
         positive("velocity_filter_eps_s", c.velocity_filter_eps_s)?;
 
         let mixer = Mixer::new(
@@ -692,6 +797,22 @@ impl ControllerParams {
                 contact_tolerance_m: r.contact_tolerance_m,
                 speed_filter,
                 period_s: hp,
+                envelope: if r.envelope.enabled {
+                    EnvelopeParams {
+                        enabled: true,
+                        tilt_hold_rad: (l.tilt_limit_deg - r.envelope.tilt_margin_deg).to_radians(),
+                        tilt_backoff_rad: (l.tilt_limit_deg + r.envelope.tilt_backoff_above_limit_deg)
+                            .to_radians(),
+                        heading_hold_rad: r.envelope.heading_hold_deg.to_radians(),
+                        heading_backoff_rad: r.envelope.heading_backoff_deg.to_radians(),
+                        yaw_authority_min: r.envelope.yaw_authority_min,
+                        yaw_authority_tau_s: r.envelope.yaw_authority_tau_s,
+                        r_backoff_m_s: r.envelope.r_backoff_m_s,
+                        backoff_max_m: r.envelope.backoff_max_m,
+                    }
+                } else {
+                    EnvelopeParams::OFF
+                },
             },
             mixer,
         })

@@ -19,12 +19,12 @@ use crate::dob_fully_actuated::{
     AltitudeDob, AttitudeDob, ChannelCorrection, NominalAttitudeModel,
 };
 use crate::dob_horizontal::{HorizontalDob, tilt_reference};
-use crate::math::{EulerTrig, Quat, Vec3, all_finite, clamp_abs, wrap_angle};
+use crate::math::{EulerTrig, Quat, Vec3, all_finite, clamp_abs, norm2, wrap_angle};
 use crate::position::{
     CascadedPid, MIN_THRUST_PROJECTION, altitude_pd, horizontal_pd_acceleration,
     phi_from_acceleration_sc, thrust_for_vertical_acceleration,
 };
-use crate::push_reference::{Phase, PushReference, ReferenceInput, ReferenceOutput};
+use crate::push_reference::{EnvelopeState, Phase, PushReference, ReferenceInput, ReferenceOutput};
 use crate::velocity_estimator::VelocityEstimator;
 
 /// The structure's contact surface, from motion capture of the structure.
@@ -111,6 +111,8 @@ pub struct PositionInternals {
     pub structure_velocity_m_s: [f64; 2],
     /// Door: forward update deferred by the yaw test.
     pub forward_deferred: bool,
+    /// What the push's safety envelope did.
+    pub envelope: EnvelopeState,
     /// `pid` variant: velocity-loop integrals [m/s^2].
     pub pid_integral_m_s2: Vec3,
     /// A measurement was not finite: the previous command was held.
@@ -190,6 +192,8 @@ pub struct Controller {
     last_attitude: AttitudeOutput,
     /// Quaternion of the last attitude reference.
     q_ref: Quat,
+    /// Least `yaw_scale` of the attitude ticks since the last position tick.
+    yaw_kept_since_tick: f64,
 }
 
 impl Controller {
@@ -207,6 +211,7 @@ impl Controller {
             last_position: PositionOutput::default(),
             last_attitude: AttitudeOutput::default(),
             q_ref: [1.0, 0.0, 0.0, 0.0],
+            yaw_kept_since_tick: 1.0,
         };
         c.reset();
         c
@@ -223,6 +228,7 @@ impl Controller {
         self.att = AttitudeLoop::new();
         self.dob_att = AttitudeDob::new();
         self.q_ref = [1.0, 0.0, 0.0, 0.0];
+        self.yaw_kept_since_tick = 1.0;
         self.last_position =
             PositionOutput { thrust_n: params.hover_thrust_n, ..PositionOutput::default() };
         let alloc = params.mixer.allocate(params.hover_thrust_n, &[0.0; 3]);
@@ -279,9 +285,23 @@ impl Controller {
         let h = p.config.position_period_s;
 
         let (v, a) = self.vel.update(&p.velocity_filter, &p_c);
+        // The envelope's inputs: the measured tilt, the last tick's tilt demand (before the tilt
+        // limit) and the least yaw torque the allocation kept since then.
+        let tilt = libm::acos((trig.c[0] * trig.c[1]).clamp(-1.0, 1.0));
+        let demand = libm::asin(norm2(&self.last_position.internals.phi_r).min(1.0));
+        let yaw_kept = self.yaw_kept_since_tick;
+        self.yaw_kept_since_tick = 1.0;
         let r: ReferenceOutput = self.reference.update(
             &p.reference,
-            &ReferenceInput { surface, p_e_w: p_e, p_c_w: p_c, yaw_rad: yaw },
+            &ReferenceInput {
+                surface,
+                p_e_w: p_e,
+                p_c_w: p_c,
+                yaw_rad: yaw,
+                tilt_rad: tilt,
+                tilt_demand_rad: if demand.is_finite() { demand } else { 0.0 },
+                yaw_torque_kept: yaw_kept,
+            },
         );
         let g_bar = p.dob_u.g_bar_m_s2;
         let cc = (trig.c[0] * trig.c[1]).max(MIN_THRUST_PROJECTION);
@@ -296,6 +316,7 @@ impl Controller {
             structure_speed_m_s: r.structure_speed_m_s,
             structure_velocity_m_s: r.structure_velocity_m_s,
             forward_deferred: r.forward_deferred,
+            envelope: r.envelope,
             input_clamped: clamped,
             ..PositionInternals::default()
         };
@@ -422,6 +443,7 @@ impl Controller {
         it.allocation_saturated = alloc.saturated;
         it.roll_pitch_scale = alloc.roll_pitch_scale;
         it.yaw_scale = alloc.yaw_scale;
+        self.yaw_kept_since_tick = self.yaw_kept_since_tick.min(alloc.yaw_scale);
         it.achieved_wrench = alloc.achieved;
         let out = AttitudeOutput {
             rotor_thrust_n: alloc.rotor_thrust_n,

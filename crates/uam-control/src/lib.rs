@@ -58,7 +58,7 @@ pub mod saturation;
 pub mod velocity_estimator;
 
 pub use config::{
-    AttitudeConfig, ControllerConfig, ControllerParams, DobConfig, LimitsConfig, PdConfig,
+    AttitudeConfig, ControllerConfig, ControllerParams, DobConfig, EnvelopeConfig, LimitsConfig, PdConfig,
     PidConfig, ReferenceConfig, RotorNominal, SaturationConfig, UnknownVariant, Variant,
     VehicleNominal,
 };
@@ -67,4 +67,4 @@ pub use controller::{
     PositionMeasurement, PositionOutput, SurfaceMeasurement,
 };
 pub use error::ParamError;
-pub use push_reference::{Phase, StructureKind};
+pub use push_reference::{EnvelopeState, Phase, StructureKind};

@@ -20,6 +20,19 @@
 //! 7: p_e,r <- p_s_hat + delta n_s ;  phi_z,r <- phi_s,z
 //! 8: q_u,r <- horizontal part of p_e,r - (p_e - p_c)
 //! ```
+//! Safety envelope (every structure; docs/HEADING.md), applied on top of lines 1-6 while pushing:
+//! ```text
+//! E1: forward update (line 3) only while the demanded tilt < tilt_limit - tilt_margin,
+//!     |phi_z - phi_s,z| < heading_hold                        (else: delta holds)
+//! E2: back off if |phi_z - phi_s,z| > heading_backoff, the measured tilt > tilt_backoff,
+//!     or the yaw torque the allocation kept (low-passed, yaw_authority_tau) < yaw_authority_min:
+//!     delta <- max(min(delta, pen) - r_backoff h, -backoff_max)   (pen: measured penetration)
+//! ```
+//! Holding stops the growth of the penetration; backing off first puts the reference at the pad
+//! (`delta = pen`: the position error, and with it the horizontal DOB's integration, stops) and then
+//! moves it out of the surface, so the push force falls. Carts and doors that break away inside the
+//! envelope see the paper's Algorithm 1 unchanged.
+//!
 //! The structure speed `|p_s_dot|` is the horizontal speed estimated from the surface measurements
 //! by a [`VelocityEstimator`]. The CoM altitude reference is the contact height `p_s,z` minus the
 //! end-effector's current height offset from the CoM, `p_e,z - p_c,z`.
@@ -66,6 +79,70 @@ impl Phase {
     }
 }
 
+/// The safety envelope of the push (module docs, E1/E2; docs/HEADING.md for the physics).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvelopeParams {
+    /// Whether the envelope acts (`false`: the paper's Algorithm 1 alone).
+    pub enabled: bool,
+    /// E1: the forward update stops once the demanded tilt (the horizontal DOB's `Phi_r` before the
+    /// tilt limit) exceeds this \[rad\] (the tilt limit minus a margin).
+    pub tilt_hold_rad: f64,
+    /// E2: back off while the measured tilt exceeds this \[rad\].
+    pub tilt_backoff_rad: f64,
+    /// E1: the forward update stops while the heading error exceeds this \[rad\].
+    pub heading_hold_rad: f64,
+    /// E2: back off while the heading error exceeds this \[rad\].
+    pub heading_backoff_rad: f64,
+    /// E1/E2: fraction of the commanded yaw torque the allocation must keep (below it the rotors
+    /// have no yaw authority left against the push's negative yaw stiffness) \[1\].
+    pub yaw_authority_min: f64,
+    /// Time constant of the first-order filter on the kept yaw-torque fraction \[s\]: single ticks
+    /// of yaw saturation under noise are not a loss of authority, a persistent cut is.
+    pub yaw_authority_tau_s: f64,
+    /// E2: rate at which the reference moves out of the surface [m/s].
+    pub r_backoff_m_s: f64,
+    /// E2: the reference goes at most this far in front of the surface \[m\].
+    pub backoff_max_m: f64,
+}
+
+impl EnvelopeParams {
+    /// No envelope: the paper's Algorithm 1.
+    pub const OFF: EnvelopeParams = EnvelopeParams {
+        enabled: false,
+        tilt_hold_rad: f64::INFINITY,
+        tilt_backoff_rad: f64::INFINITY,
+        heading_hold_rad: f64::INFINITY,
+        heading_backoff_rad: f64::INFINITY,
+        yaw_authority_min: 0.0,
+        yaw_authority_tau_s: 0.0,
+        r_backoff_m_s: 0.0,
+        backoff_max_m: 0.0,
+    };
+}
+
+/// What the envelope did on a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EnvelopeState {
+    /// Inside the envelope: Algorithm 1 as is.
+    #[default]
+    Free,
+    /// E1: the forward update is held.
+    Hold,
+    /// E2: the reference backs off.
+    BackOff,
+}
+
+impl EnvelopeState {
+    /// A small integer for logs: Free 0, Hold 1, BackOff 2.
+    pub fn as_index(self) -> u8 {
+        match self {
+            EnvelopeState::Free => 0,
+            EnvelopeState::Hold => 1,
+            EnvelopeState::BackOff => 2,
+        }
+    }
+}
+
 /// Read-only parameters of the reference generator (validated in `ControllerParams::new`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceParams {
@@ -108,6 +185,8 @@ pub struct ReferenceParams {
     pub speed_filter: QFilterParams,
     /// The loop period `h` \[s\].
     pub period_s: f64,
+    /// The safety envelope.
+    pub envelope: EnvelopeParams,
 }
 
 /// Inputs of the generator on one tick (measurements only).
@@ -121,6 +200,12 @@ pub struct ReferenceInput {
     pub p_c_w: Vec3,
     /// Measured vehicle yaw \[rad\].
     pub yaw_rad: f64,
+    /// Measured tilt (angle of body z from world z) \[rad\].
+    pub tilt_rad: f64,
+    /// Tilt the horizontal loop demanded on the last tick, before the tilt limit \[rad\].
+    pub tilt_demand_rad: f64,
+    /// Smallest fraction of the commanded yaw torque the allocation kept since the last tick \[1\].
+    pub yaw_torque_kept: f64,
 }
 
 /// Outputs of the generator on one tick.
@@ -146,6 +231,8 @@ pub struct ReferenceOutput {
     pub structure_at_rest: bool,
     /// Door only: whether the forward update is deferred by the yaw test (line 2a).
     pub forward_deferred: bool,
+    /// What the safety envelope did.
+    pub envelope: EnvelopeState,
 }
 
 /// State of the reference generator.
@@ -159,6 +246,7 @@ pub struct PushReference {
     hover_p_c_w: Option<Vec3>,
     hover_yaw_rad: f64,
     speed: VelocityEstimator<2>,
+    yaw_kept_lp: f64,
 }
 
 impl PushReference {
@@ -173,6 +261,7 @@ impl PushReference {
             hover_p_c_w: None,
             hover_yaw_rad: 0.0,
             speed: VelocityEstimator::new(),
+            yaw_kept_lp: 1.0,
         }
     }
 
@@ -219,6 +308,7 @@ impl PushReference {
             self.hover_p_c_w = None;
         }
         let mut deferred = false;
+        let mut envelope = EnvelopeState::Free;
         let p_e_r_xy;
         match self.phase {
             Phase::Approach => {
@@ -233,12 +323,25 @@ impl PushReference {
                 }
             }
             _ => {
+                let e = &p.envelope;
+                let heading_err = wrap_angle(m.yaw_rad - yaw_s).abs();
+                let kept = if m.yaw_torque_kept.is_finite() { m.yaw_torque_kept } else { 0.0 };
+                self.yaw_kept_lp +=
+                    p.period_s / (e.yaw_authority_tau_s + p.period_s) * (kept - self.yaw_kept_lp);
+                let backoff = e.enabled
+                    && (heading_err > e.heading_backoff_rad
+                        || m.tilt_rad > e.tilt_backoff_rad
+                        || self.yaw_kept_lp < e.yaw_authority_min);
+                let hold = e.enabled
+                    && (heading_err > e.heading_hold_rad || m.tilt_demand_rad > e.tilt_hold_rad);
                 if at_rest {
                     self.p_s_hat_w = p_s;
                     self.yaw_s_hat_rad = yaw_s;
                     deferred = p.structure == StructureKind::Door
                         && wrap_angle(m.yaw_rad - yaw_s).abs() > p.yaw_tol_rad;
-                    if !deferred {
+                    if (hold || backoff) && !deferred {
+                        envelope = EnvelopeState::Hold;
+                    } else if !deferred {
                         let r_fwd = match p.structure {
                             StructureKind::Cart => p.r_fwd_m_s,
                             StructureKind::Door => p.r_fwd_door_m_s,
@@ -250,8 +353,18 @@ impl PushReference {
                         self.p_s_hat_w = p_s;
                         self.yaw_s_hat_rad = yaw_s;
                     }
-                    self.delta_m = (self.delta_m - p.r_back_m_s * p.period_s).max(0.0);
+                    if self.delta_m > 0.0 {
+                        self.delta_m = (self.delta_m - p.r_back_m_s * p.period_s).max(0.0);
+                    }
                     self.delta_m = self.delta_m.min(p.kappa_m2_s / speed);
+                }
+                if backoff {
+                    envelope = EnvelopeState::BackOff;
+                    // Measured penetration of the pad beyond the surface point, along the normal.
+                    let pen = -gap;
+                    self.delta_m = (self.delta_m.min(pen) - e.r_backoff_m_s * p.period_s)
+                        .max(-e.backoff_max_m)
+                        .min(self.delta_m);
                 }
                 let n = normal(self.yaw_s_hat_rad);
                 p_e_r_xy = [
@@ -278,6 +391,7 @@ impl PushReference {
             structure_speed_m_s: speed,
             structure_at_rest: at_rest,
             forward_deferred: deferred,
+            envelope,
         }
     }
 }

@@ -94,6 +94,8 @@ pub struct LogRow {
     /// 1 when the door variant's yaw test (Algorithm 1, line 2a) deferred the forward update on
     /// this position tick.
     pub forward_deferred: u8,
+    /// The push's safety envelope: 0 free, 1 forward update held, 2 backing off.
+    pub envelope: u8,
     /// 1 while the pad touches the structure.
     pub in_contact: u8,
     /// 1 when the last attitude tick's allocation had to give (a rotor at a limit).

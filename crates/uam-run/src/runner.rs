@@ -579,6 +579,7 @@ fn log_row(
         d_u_hat_y_mps2: it.d_u_hat_m_s2[1],
         ref_phase: it.phase.as_index(),
         forward_deferred: u8::from(it.forward_deferred),
+        envelope: it.envelope.as_index(),
         ..LogRow::default()
     }
 }

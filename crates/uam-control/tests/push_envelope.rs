@@ -1,0 +1,190 @@
+//! The push's safety envelope (E1/E2 of `push_reference`): the forward update holds past the tilt
+//! margin, the heading tolerance or a loss of yaw authority; the reference backs off past the back-off
+//! thresholds, never further than `backoff_max_m` in front of the surface; inside the envelope the
+//! generator is Algorithm 1 unchanged.
+
+use uam_control::push_reference::{
+    EnvelopeParams, EnvelopeState, Phase, PushReference, ReferenceInput, ReferenceParams,
+    StructureKind,
+};
+use uam_control::q_filter::QFilterParams;
+use uam_control::{ControllerConfig, ControllerParams, Variant, VehicleNominal};
+
+const H: f64 = 0.01;
+
+/// The envelope the controller builds from its defaults with a 40 deg tilt limit.
+fn envelope() -> EnvelopeParams {
+    let mut c = ControllerConfig::default();
+    c.limits.tilt_limit_deg = 40.0;
+    ControllerParams::new(c, VehicleNominal::s500(), Variant::Dob).unwrap().reference.envelope
+}
+
+fn params(structure: StructureKind, envelope: EnvelopeParams) -> ReferenceParams {
+    ReferenceParams {
+        structure,
+        r_fwd_m_s: 0.12,
+        r_back_m_s: 0.2,
+        kappa_m2_s: 0.02,
+        v_rest_m_s: 0.01,
+        delta_max_m: 0.5,
+        yaw_tol_rad: 3f64.to_radians(),
+        r_fwd_door_m_s: 0.015,
+        follow_surface_while_moving: true,
+        offset_at_yaw_reference: true,
+        approach_speed_m_s: 0.2,
+        contact_tolerance_m: 0.02,
+        speed_filter: QFilterParams::new(1.0, 2.0, 0.1, H).unwrap(),
+        period_s: H,
+        envelope,
+    }
+}
+
+/// Pad `pen` beyond a surface at x = 1 m facing -x (normal +x), CoM 0.45 m behind it.
+fn input(pen: f64, yaw: f64, tilt_deg: f64, demand_deg: f64, kept: f64) -> ReferenceInput {
+    let p_s = [1.0, 0.0, 1.0];
+    let p_e = [1.0 + pen, 0.0, 1.0];
+    ReferenceInput {
+        surface: Some((p_s, 0.0)),
+        p_e_w: p_e,
+        p_c_w: [p_e[0] - 0.45, 0.0, 1.1],
+        yaw_rad: yaw,
+        tilt_rad: tilt_deg.to_radians(),
+        tilt_demand_rad: demand_deg.to_radians(),
+        yaw_torque_kept: kept,
+    }
+}
+
+/// In contact, then `n` ticks at rest with the given input; returns the last output.
+fn push(
+    p: &ReferenceParams,
+    rg: &mut PushReference,
+    n: usize,
+    m: &ReferenceInput,
+) -> uam_control::push_reference::ReferenceOutput {
+    let mut o = rg.update(p, m);
+    for _ in 1..n {
+        o = rg.update(p, m);
+    }
+    o
+}
+
+#[test]
+fn defaults_have_their_documented_values() {
+    let e = envelope();
+    assert!(e.enabled);
+    assert!((e.tilt_hold_rad.to_degrees() - 38.0).abs() < 1e-12);
+    assert!((e.tilt_backoff_rad.to_degrees() - 44.0).abs() < 1e-12);
+    assert!((e.heading_hold_rad.to_degrees() - 3.0).abs() < 1e-12);
+    assert!((e.heading_backoff_rad.to_degrees() - 6.0).abs() < 1e-12);
+    // The back-off keeps the paper's 50 deg in reach of the contact moment's 5 deg overshoot.
+    assert!(e.tilt_backoff_rad.to_degrees() + 5.0 < 50.0);
+}
+
+/// Inside the envelope the generator is bit for bit the paper's Algorithm 1 (envelope off).
+#[test]
+fn inside_the_envelope_algorithm_1_is_unchanged() {
+    for kind in [StructureKind::Cart, StructureKind::Door] {
+        let (pa, pb) = (params(kind, envelope()), params(kind, EnvelopeParams::OFF));
+        let (mut a, mut b) = (PushReference::new(), PushReference::new());
+        for k in 0..600 {
+            let m = input(0.001 * (k % 7) as f64, 0.01, 20.0, 30.0, 1.0);
+            let (oa, ob) = (a.update(&pa, &m), b.update(&pb, &m));
+            assert_eq!(oa.delta_m.to_bits(), ob.delta_m.to_bits(), "{kind:?} tick {k}");
+            assert_eq!(oa.envelope, EnvelopeState::Free);
+        }
+    }
+}
+
+/// E1: past the tilt margin, the heading tolerance, or with the yaw torque cut, delta holds.
+#[test]
+fn forward_update_holds_past_the_margins() {
+    let p = params(StructureKind::Cart, envelope());
+    for (yaw_deg, demand_deg) in [(0.0_f64, 38.5), (4.0, 20.0), (-4.0, 20.0)] {
+        let mut rg = PushReference::new();
+        let free = push(&p, &mut rg, 100, &input(0.0, 0.0, 20.0, 20.0, 1.0));
+        assert_eq!(free.phase, Phase::Push);
+        assert!(free.delta_m > 0.1, "grows inside the envelope: {}", free.delta_m);
+        let held = push(&p, &mut rg, 100, &input(0.0, yaw_deg.to_radians(), 30.0, demand_deg, 1.0));
+        assert_eq!(held.envelope, EnvelopeState::Hold, "yaw {yaw_deg}, demand {demand_deg}");
+        assert_eq!(held.delta_m, free.delta_m, "held from the first tick past the margin");
+    }
+}
+
+/// E2: past the back-off thresholds the reference goes to the pad at once (no more push), then out
+/// of the surface at `r_backoff_m_s`, never beyond `backoff_max_m`; the door and the cart alike.
+#[test]
+fn backs_off_to_the_pad_then_out_of_the_surface() {
+    for kind in [StructureKind::Cart, StructureKind::Door] {
+        let e = envelope();
+        let p = params(kind, e);
+        for bad in [
+            input(0.01, 7f64.to_radians(), 30.0, 30.0, 1.0),
+            input(0.01, 0.0, 45.0, 38.0, 1.0),
+        ] {
+            let mut rg = PushReference::new();
+            let grown = push(&p, &mut rg, 300, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+            assert!(grown.delta_m > 0.03, "{kind:?}: {}", grown.delta_m);
+            let o = rg.update(&p, &bad);
+            assert_eq!(o.envelope, EnvelopeState::BackOff);
+            assert!((o.delta_m - (0.01 - e.r_backoff_m_s * H)).abs() < 1e-12, "{}", o.delta_m);
+            let o2 = rg.update(&p, &bad);
+            assert!((o2.delta_m - (o.delta_m - e.r_backoff_m_s * H)).abs() < 1e-12);
+            let far = push(&p, &mut rg, 500, &bad);
+            assert_eq!(far.delta_m, -e.backoff_max_m);
+            // The reference is then in front of the surface point by backoff_max_m.
+            assert!((far.p_e_r_w[0] - (1.0 - e.backoff_max_m)).abs() < 1e-12);
+            // Back inside the envelope the forward update resumes from there.
+            let back = rg.update(&p, &input(0.0, 0.0, 20.0, 20.0, 1.0));
+            let r_fwd = if kind == StructureKind::Cart { 0.12 } else { 0.015 };
+            assert!((back.delta_m - (far.delta_m + r_fwd * H)).abs() < 1e-12);
+            assert_eq!(back.envelope, EnvelopeState::Free);
+        }
+    }
+}
+
+/// A blocked push in a toy closed loop: the demanded tilt integrates the position error (as the
+/// horizontal DOB does against a face that does not give way) and the measured tilt overshoots it
+/// by 3 deg (the contact moment). Algorithm 1 alone winds the demand to any level; with the
+/// envelope the measured tilt stays at the back-off threshold and delta never runs to delta_max.
+#[test]
+fn blocked_push_stays_inside_the_envelope() {
+    let run = |env: EnvelopeParams| {
+        let p = params(StructureKind::Cart, env);
+        let mut rg = PushReference::new();
+        let (mut demand_deg, mut max_demand, mut max_delta) = (0.0_f64, 0.0_f64, 0.0_f64);
+        for _ in 0..3000 {
+            let o = rg.update(&p, &input(0.0, 0.0, demand_deg + 3.0, demand_deg, 1.0));
+            // 40 deg/s of demand per metre of position error (kp/(2 eps) g-scaled, roughly).
+            demand_deg += 40.0 * o.delta_m * H;
+            max_demand = max_demand.max(demand_deg + 3.0);
+            max_delta = max_delta.max(o.delta_m);
+        }
+        (max_demand, max_delta)
+    };
+    let (d_off, delta_off) = run(EnvelopeParams::OFF);
+    assert!(d_off > 200.0 && delta_off == 0.5, "{d_off} {delta_off}");
+    let (d_on, delta_on) = run(envelope());
+    assert!(d_on < 44.5, "measured tilt {d_on}");
+    assert!(delta_on < 0.5, "delta {delta_on}");
+}
+
+/// E2 on yaw authority: a single tick of cut yaw torque (noise on the tight yaw loop) is not a loss
+/// of authority; a persistent cut backs off once the filtered fraction falls below the minimum.
+#[test]
+fn persistent_loss_of_yaw_authority_backs_off() {
+    let e = envelope();
+    let p = params(StructureKind::Cart, e);
+    let mut rg = PushReference::new();
+    push(&p, &mut rg, 100, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+    let o = rg.update(&p, &input(0.01, 0.0, 20.0, 20.0, 0.0));
+    assert_eq!(o.envelope, EnvelopeState::Free, "one tick");
+    push(&p, &mut rg, 100, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+    // Ticks until the filtered fraction (1 - a)^n drops below the minimum.
+    let a = H / (e.yaw_authority_tau_s + H);
+    let n = ((e.yaw_authority_min).ln() / (1.0 - a).ln()).ceil() as usize;
+    for k in 1..=n {
+        let o = rg.update(&p, &input(0.01, 0.0, 20.0, 20.0, 0.0));
+        let want = if k < n { EnvelopeState::Free } else { EnvelopeState::BackOff };
+        assert_eq!(o.envelope, want, "tick {k} of {n}");
+    }
+}

@@ -18,6 +18,20 @@ pub struct ReproduceArgs {
     /// default `scenarios` in the current folder, else the repository's.
     #[arg(long)]
     pub scenarios: Option<PathBuf>,
+    /// Noise seeds per experiment: the scenario's and N-1 derived from it (default 1: the
+    /// scenario's only). With N > 1, report.md gives each observation's pass rate and spread.
+    #[arg(long, default_value_t = 1)]
+    pub seeds: u64,
+    /// Use derived seeds only (sets 1..=N), never the scenarios' own: a check on seeds nobody
+    /// tuned for.
+    #[arg(long)]
+    pub skip_shipped: bool,
+    /// Physics step [s], overriding every scenario's `[timing] physics_dt_s`.
+    #[arg(long)]
+    pub physics_dt_s: Option<f64>,
+    /// With N > 1: fail (exit 1) if an observation passes on fewer than this fraction of the seeds.
+    #[arg(long, default_value_t = 0.95)]
+    pub min_pass_rate: f64,
 }
 
 fn scenario_dir(given: &Option<PathBuf>) -> PathBuf {
@@ -45,6 +59,28 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     }
     if !problems.is_empty() {
         return Err(CliError::BadInput(problems.join("\n")));
+    }
+    if let Some(dt) = a.physics_dt_s {
+        for s in &mut scenarios {
+            s.timing.physics_dt_s = dt;
+            let ok = dt.is_finite()
+                && dt > 0.0
+                && dt <= 0.01
+                && uam_run::scenario::period_steps(s.timing.position_period_s, dt).is_some()
+                && uam_run::scenario::period_steps(s.timing.attitude_period_s, dt).is_some();
+            if !ok {
+                return Err(CliError::BadInput(format!(
+                    "--physics-dt-s: got {dt}; allowed: a step in (0, 0.01] s that divides {}'s loop periods",
+                    s.name
+                )));
+            }
+        }
+    }
+    if a.seeds == 0 {
+        return Err(CliError::BadInput("--seeds: got 0; allowed: 1 or more".into()));
+    }
+    if a.seeds > 1 || a.skip_shipped {
+        return run_seeds(a, &dir, &scenarios);
     }
     let multi = MultiProgress::new();
     let results: Vec<_> = scenarios
@@ -84,4 +120,110 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
         .map(|(n, r)| format!("{n}: run ended early: {}", r.summary.outcome))
         .collect();
     if failed.is_empty() { Ok(()) } else { Err(CliError::RunFailed(failed.join("\n"))) }
+}
+
+/// `uam reproduce --seeds N`: every experiment over N seed sets, pass rates and spreads.
+fn run_seeds(a: &ReproduceArgs, dir: &Path, scenarios: &[Scenario]) -> Result<(), CliError> {
+    use uam_run::seeds::{derived_seed, rates, render_rates_markdown};
+    let first = u64::from(a.skip_shipped);
+    let sets: Vec<u64> = (first..first + a.seeds).collect();
+    let jobs: Vec<(u64, Scenario)> = sets
+        .iter()
+        .flat_map(|&i| {
+            scenarios.iter().map(move |s| {
+                let mut s = s.clone();
+                s.seed = derived_seed(s.seed, i);
+                (i, s)
+            })
+        })
+        .collect();
+    let pb = indicatif::ProgressBar::new(jobs.len() as u64);
+    let results: Vec<_> = jobs
+        .par_iter()
+        .map(|(_, s)| {
+            let r = uam_run::runner::run(s, &mut |_| {});
+            pb.inc(1);
+            r
+        })
+        .collect();
+    pb.finish_and_clear();
+    let mut runs = Vec::new();
+    for ((i, s), r) in jobs.iter().zip(results) {
+        let r = r?;
+        // Set `first`'s runs in full (log, figures), every run's summary.
+        let d = a.out.join(&s.name);
+        if *i == first {
+            write_run(&d, &r)?;
+        }
+        let sd = d.join("seeds");
+        std::fs::create_dir_all(&sd).map_err(|e| io_error(&sd, e))?;
+        let p = sd.join(format!("summary-{}.json", s.seed));
+        let json = serde_json::to_string_pretty(&r.summary).map_err(|e| io_error(&p, e))?;
+        std::fs::write(&p, json + "\n").map_err(|e| io_error(&p, e))?;
+        runs.push((*i, s.name.clone(), r.summary));
+    }
+    let per_set: Vec<(Vec<uam_run::report::Observation>, Vec<(&str, &uam_run::Summary)>)> = sets
+        .iter()
+        .map(|&i| {
+            let pairs: Vec<(&str, &uam_run::Summary)> = runs
+                .iter()
+                .filter(|(j, _, _)| *j == i)
+                .map(|(_, n, s)| (n.as_str(), s))
+                .collect();
+            (observations(&pairs), pairs)
+        })
+        .collect();
+    let r = rates(&per_set);
+    let dt = scenarios.first().map(|s| s.timing.physics_dt_s).unwrap_or(0.0);
+    let header = format!(
+        "Scenarios from `{}`, {} noise seeds each ({}; derived seeds: `uam_run::seeds::derived_seed`), physics step {} s. Set {first}'s runs in full under `{}/<experiment>/`, every run's summary in `<experiment>/seeds/`. Command: `uam reproduce --seeds {}{}{}`.",
+        dir.display(),
+        a.seeds,
+        if a.skip_shipped { "derived only, not the shipped seeds" } else { "the scenario's and derived" },
+        dt,
+        a.out.display(),
+        a.seeds,
+        if a.skip_shipped { " --skip-shipped" } else { "" },
+        a.physics_dt_s.map(|d| format!(" --physics-dt-s {d}")).unwrap_or_default(),
+    );
+    let mut md = render_rates_markdown(&r, &header, a.min_pass_rate);
+    md.push_str("\n## Outcomes of every run\n\n| experiment | seed | outcome | max tilt [deg] | max pad distance [m] |\n|---|---|---|---|---|\n");
+    for (_, n, s) in &runs {
+        md.push_str(&format!(
+            "| {n} | {} | {} | {:.1} | {} |\n",
+            s.seed,
+            s.outcome.replace('|', "/"),
+            s.max_tilt_deg,
+            s.max_pad_distance_m.map(|d| format!("{d:.3}")).unwrap_or_else(|| "-".into())
+        ));
+    }
+    std::fs::create_dir_all(&a.out).map_err(|e| io_error(&a.out, e))?;
+    let report = a.out.join("report.md");
+    std::fs::write(&report, &md).map_err(|e| io_error(&report, e))?;
+    for o in &r {
+        let spread = o
+            .spread()
+            .map(|(lo, m, hi)| format!("median {m:.3} (5-95 %: {lo:.3}-{hi:.3})"))
+            .unwrap_or_default();
+        println!(
+            "{:>24} {:>5.1} % {}  {spread}",
+            o.experiment,
+            100.0 * o.rate(),
+            o.paper
+        );
+    }
+    let below: Vec<String> = r
+        .iter()
+        .filter(|o| o.rate() < a.min_pass_rate)
+        .map(|o| format!("{}: \"{}\" passes on {}/{}", o.experiment, o.paper, o.passed, o.total))
+        .collect();
+    println!(
+        "{} of {} observations pass on at least {:.0} % of {} seed sets; wrote {}",
+        r.len() - below.len(),
+        r.len(),
+        100.0 * a.min_pass_rate,
+        a.seeds,
+        report.display()
+    );
+    if below.is_empty() { Ok(()) } else { Err(CliError::RunFailed(below.join("\n"))) }
 }

@@ -315,15 +315,18 @@ pub struct ReferenceConfig {
 ///   limit by 4 deg: the contact's pitching moment makes the tilt overshoot a reference held at the
 ///   limit by about 5 deg (wall, 40 deg limit), so the push is pared down to what keeps it within
 ///   4 deg; with the calibration's 40 deg limit that is 44 deg, 6 deg under the paper's 50 deg.
-/// - `heading_hold_deg = 3` / `heading_backoff_deg = 6`: the push through a pad 0.45 m ahead of the
-///   CoM is a negative yaw spring of `0.45 F` N m/rad, and the rotors' drag torque is about 0.6 N m:
-///   at a 25 N push the drag torque balances it only up to about 3 deg; beyond 6 deg the push must
-///   fall for the heading to come back (docs/HEADING.md).
-/// - `yaw_authority_min = 0.9`, `yaw_authority_tau_s = 0.2`: once the allocation drops more than a
-///   tenth of the yaw torque for longer than a fraction of a second (the rotors are at their limits
-///   under thrust and the contact's pitching moment), yaw is unheld and the push backs off. Single
-///   ticks of yaw saturation (the tight yaw loop on noise) happen at any push and are filtered out;
-///   a persistent cut preceded every fly-away measured (docs/HEADING.md).
+/// - `heading_hold_deg = 3` / `heading_backoff_deg = 10`: the push through a pad 0.45 m ahead of
+///   the CoM is a negative yaw spring of `0.45 F` N m/rad, and the rotors' drag torque is about
+///   0.6 N m: at a 25 N push the drag torque balances it only up to about 3 deg, so the push stops
+///   growing there (the door's line 2a, for every structure); beyond 10 deg with the structure at
+///   rest the push must fall for the heading to come back (docs/HEADING.md). While the structure
+///   moves the heading test does not back off: a turning door face makes the yaw reference run
+///   ahead (errors of 6-7 deg measured on the doors) and lines 5-6 already shrink the penetration.
+/// - `yaw_authority_min = 0` (off), `yaw_authority_tau_s = 0.2`: optionally back off when the
+///   allocation keeps less than this fraction of the yaw torque (low-passed) while the heading is
+///   past `heading_hold_deg`. Off by default: the yaw loop saturates in ordinary yaw corrections
+///   (the doors' catch-up), and on the wall the tilt back-off alone prevented every fly-away
+///   measured (docs/HEADING.md).
 /// - `r_backoff_m_s = 0.2`: the backward-update rate `r_back`.
 /// - `backoff_max_m = 0.1`: the reference goes at most 10 cm in front of the surface, so the pad
 ///   stays close (well within 0.3 m) while the force winds down.
@@ -361,8 +364,8 @@ impl Default for EnvelopeConfig {
             tilt_margin_deg: 2.0,
             tilt_backoff_above_limit_deg: 4.0,
             heading_hold_deg: 3.0,
-            heading_backoff_deg: 6.0,
-            yaw_authority_min: 0.9,
+            heading_backoff_deg: 10.0,
+            yaw_authority_min: 0.0,
             yaw_authority_tau_s: 0.2,
             r_backoff_m_s: 0.2,
             backoff_max_m: 0.1,

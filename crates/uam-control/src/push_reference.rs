@@ -24,8 +24,9 @@
 //! ```text
 //! E1: forward update (line 3) only while the demanded tilt < tilt_limit - tilt_margin,
 //!     |phi_z - phi_s,z| < heading_hold                        (else: delta holds)
-//! E2: back off if |phi_z - phi_s,z| > heading_backoff, the measured tilt > tilt_backoff,
-//!     or the yaw torque the allocation kept (low-passed, yaw_authority_tau) < yaw_authority_min:
+//! E2: back off if the measured tilt > tilt_backoff, or, with the structure at rest,
+//!     |phi_z - phi_s,z| > heading_backoff or the yaw torque the allocation kept (low-passed,
+//!     yaw_authority_tau) < yaw_authority_min while |phi_z - phi_s,z| > heading_hold:
 //!     delta <- max(min(delta, pen) - r_backoff h, -backoff_max)   (pen: measured penetration)
 //! ```
 //! Holding stops the growth of the penetration; backing off first puts the reference at the pad
@@ -328,10 +329,16 @@ impl PushReference {
                 let kept = if m.yaw_torque_kept.is_finite() { m.yaw_torque_kept } else { 0.0 };
                 self.yaw_kept_lp +=
                     p.period_s / (e.yaw_authority_tau_s + p.period_s) * (kept - self.yaw_kept_lp);
+                // Heading-driven back-off only while the structure is at rest (the pad pinned by
+                // friction: the push is a negative yaw spring); while it moves (a door turning its
+                // face) a heading error is the lag of the yaw reference and lines 5-6 already
+                // reduce the penetration.
                 let backoff = e.enabled
-                    && (heading_err > e.heading_backoff_rad
-                        || m.tilt_rad > e.tilt_backoff_rad
-                        || self.yaw_kept_lp < e.yaw_authority_min);
+                    && (m.tilt_rad > e.tilt_backoff_rad
+                        || (at_rest
+                            && (heading_err > e.heading_backoff_rad
+                                || (self.yaw_kept_lp < e.yaw_authority_min
+                                    && heading_err > e.heading_hold_rad))));
                 let hold = e.enabled
                     && (heading_err > e.heading_hold_rad || m.tilt_demand_rad > e.tilt_hold_rad);
                 if at_rest {

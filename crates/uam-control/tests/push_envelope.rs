@@ -75,7 +75,8 @@ fn defaults_have_their_documented_values() {
     assert!((e.tilt_hold_rad.to_degrees() - 38.0).abs() < 1e-12);
     assert!((e.tilt_backoff_rad.to_degrees() - 44.0).abs() < 1e-12);
     assert!((e.heading_hold_rad.to_degrees() - 3.0).abs() < 1e-12);
-    assert!((e.heading_backoff_rad.to_degrees() - 6.0).abs() < 1e-12);
+    assert!((e.heading_backoff_rad.to_degrees() - 10.0).abs() < 1e-12);
+    assert_eq!(e.yaw_authority_min, 0.0);
     // The back-off keeps the paper's 50 deg in reach of the contact moment's 5 deg overshoot.
     assert!(e.tilt_backoff_rad.to_degrees() + 5.0 < 50.0);
 }
@@ -118,7 +119,7 @@ fn backs_off_to_the_pad_then_out_of_the_surface() {
         let e = envelope();
         let p = params(kind, e);
         for bad in [
-            input(0.01, 7f64.to_radians(), 30.0, 30.0, 1.0),
+            input(0.01, 11f64.to_radians(), 30.0, 30.0, 1.0),
             input(0.01, 0.0, 45.0, 38.0, 1.0),
         ] {
             let mut rg = PushReference::new();
@@ -169,22 +170,55 @@ fn blocked_push_stays_inside_the_envelope() {
 }
 
 /// E2 on yaw authority: a single tick of cut yaw torque (noise on the tight yaw loop) is not a loss
-/// of authority; a persistent cut backs off once the filtered fraction falls below the minimum.
+/// of authority, nor a persistent cut while the heading is within the hold tolerance; a persistent
+/// cut with the heading past it backs off once the filtered fraction falls below the minimum.
 #[test]
 fn persistent_loss_of_yaw_authority_backs_off() {
-    let e = envelope();
+    let e = EnvelopeParams { yaw_authority_min: 0.9, ..envelope() };
     let p = params(StructureKind::Cart, e);
     let mut rg = PushReference::new();
     push(&p, &mut rg, 100, &input(0.01, 0.0, 20.0, 20.0, 1.0));
-    let o = rg.update(&p, &input(0.01, 0.0, 20.0, 20.0, 0.0));
-    assert_eq!(o.envelope, EnvelopeState::Free, "one tick");
-    push(&p, &mut rg, 100, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+    let o = push(&p, &mut rg, 300, &input(0.01, 0.0, 20.0, 20.0, 0.0));
+    assert_eq!(o.envelope, EnvelopeState::Free, "heading within tolerance");
+    push(&p, &mut rg, 300, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+    let yaw = 4f64.to_radians();
+    let o = rg.update(&p, &input(0.01, yaw, 20.0, 20.0, 0.0));
+    assert_eq!(o.envelope, EnvelopeState::Hold, "one tick: only the heading hold");
+    push(&p, &mut rg, 300, &input(0.01, yaw, 20.0, 20.0, 1.0));
     // Ticks until the filtered fraction (1 - a)^n drops below the minimum.
     let a = H / (e.yaw_authority_tau_s + H);
     let n = ((e.yaw_authority_min).ln() / (1.0 - a).ln()).ceil() as usize;
     for k in 1..=n {
-        let o = rg.update(&p, &input(0.01, 0.0, 20.0, 20.0, 0.0));
-        let want = if k < n { EnvelopeState::Free } else { EnvelopeState::BackOff };
+        let o = rg.update(&p, &input(0.01, yaw, 20.0, 20.0, 0.0));
+        let want = if k < n { EnvelopeState::Hold } else { EnvelopeState::BackOff };
         assert_eq!(o.envelope, want, "tick {k} of {n}");
     }
+}
+
+/// While the structure moves (a door turning its face) a heading error does not back off: only the
+/// backward update of lines 5-6 acts; the same error at rest backs off.
+#[test]
+fn heading_backs_off_only_at_rest() {
+    let p = params(StructureKind::Cart, envelope());
+    let mut rg = PushReference::new();
+    push(&p, &mut rg, 200, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+    let yaw = 12f64.to_radians();
+    let mut o = rg.update(&p, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+    for k in 1..200 {
+        // The surface (and the pad on it) moves along +x at 0.1 m/s.
+        let x = 0.001 * k as f64;
+        let mut m = input(0.01, yaw, 20.0, 20.0, 1.0);
+        m.surface = Some(([1.0 + x, 0.0, 1.0], 0.0));
+        m.p_e_w[0] += x;
+        m.p_c_w[0] += x;
+        o = rg.update(&p, &m);
+        if k > 50 {
+            assert!(!o.structure_at_rest);
+            assert_ne!(o.envelope, EnvelopeState::BackOff, "tick {k}");
+        }
+    }
+    assert!(o.delta_m >= 0.0);
+    let mut rg = PushReference::new();
+    push(&p, &mut rg, 200, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+    assert_eq!(rg.update(&p, &input(0.01, yaw, 20.0, 20.0, 1.0)).envelope, EnvelopeState::BackOff);
 }

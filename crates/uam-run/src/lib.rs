@@ -37,6 +37,7 @@ pub mod plant;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod seeds;
 pub mod sweep;
 
 pub use error::{FieldError, LoadError};

@@ -73,7 +73,23 @@ pub struct Summary {
     pub dob_force_error_rms_n: Option<f64>,
     /// Standard deviation of the end-effector x over the second half of the pushing phase \[m\].
     pub pe_x_std_late_m: Option<f64>,
+    /// Largest horizontal distance of the pad from the structure's push target after first
+    /// contact \[m\]; null before contact.
+    #[serde(default)]
+    pub max_pad_distance_m: Option<f64>,
+    /// Whether the structure moved (cart over 5 cm, door over 2 deg; a wall never).
+    #[serde(default)]
+    pub structure_moved: bool,
+    /// For a structure that never moved: the median contact force over the second half of the
+    /// pushing phase, the force it was held with \[N\]; null otherwise.
+    #[serde(default)]
+    pub hold_force_n: Option<f64>,
 }
+
+/// A cart displaced less than this has not moved \[m\].
+pub const MOVED_DISPLACEMENT_M: f64 = 0.05;
+/// A door opened less than this has not moved \[deg\].
+pub const MOVED_DOOR_DEG: f64 = 2.0;
 
 /// What the metrics need besides the log.
 #[derive(Debug, Clone)]
@@ -147,6 +163,18 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
         })
         .collect();
     let late: Vec<f64> = push.iter().skip(push.len() / 2).map(|r| r.pe_x_m).collect();
+    let max_pad_distance_m = (!push.is_empty()).then(|| {
+        push.iter().map(|r| (r.pe_x_m - r.ps_x_m).hypot(r.pe_y_m - r.ps_y_m)).fold(0.0, f64::max)
+    });
+    let structure_moved = rows.iter().any(|r| disp(r) > MOVED_DISPLACEMENT_M && meta.structure == "cart")
+        || rows.iter().any(|r| door_angle(r) > MOVED_DOOR_DEG.to_radians() && meta.structure == "door");
+    let hold_force_n = if structure_moved || push.is_empty() {
+        None
+    } else {
+        let mut f: Vec<f64> = push.iter().skip(push.len() / 2).map(|r| r.contact_force_n).collect();
+        f.sort_by(f64::total_cmp);
+        f.get(f.len() / 2).copied()
+    };
     Summary {
         scenario: meta.scenario.clone(),
         structure: meta.structure.clone(),
@@ -182,6 +210,9 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
         arm_tracking_max_deg: deg(arm_err.iter().fold(0.0_f64, |m, e| m.max(e.abs()))),
         dob_force_error_rms_n: if meta.has_horizontal_dob { rms(&dob_err) } else { None },
         pe_x_std_late_m: std_dev(&late),
+        max_pad_distance_m,
+        structure_moved,
+        hold_force_n,
     }
 }
 

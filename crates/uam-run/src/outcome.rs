@@ -45,6 +45,24 @@ pub enum Outcome {
         /// For how long \[s\].
         duration_s: f64,
     },
+    /// After first contact the heading error exceeded the limit (the vehicle turned away).
+    HeadingLost {
+        /// When \[s\].
+        t_s: f64,
+        /// Heading error \[deg\].
+        heading_error_deg: f64,
+        /// Limit \[deg\].
+        limit_deg: f64,
+    },
+    /// After first contact the pad went farther than the limit from the face or its reference.
+    LeftSurface {
+        /// When \[s\].
+        t_s: f64,
+        /// Distance \[m\].
+        distance_m: f64,
+        /// Limit \[m\].
+        limit_m: f64,
+    },
 }
 
 impl Outcome {
@@ -70,6 +88,12 @@ impl Outcome {
             Outcome::LostContact { t_s, duration_s } => {
                 format!("lost contact for {duration_s:.2} s at t = {t_s:.2} s")
             }
+            Outcome::HeadingLost { t_s, heading_error_deg, limit_deg } => format!(
+                "heading lost: {heading_error_deg:.1} deg off the structure (limit {limit_deg} deg) at t = {t_s:.2} s"
+            ),
+            Outcome::LeftSurface { t_s, distance_m, limit_m } => format!(
+                "left the surface: pad {distance_m:.2} m away (limit {limit_m} m) at t = {t_s:.2} s"
+            ),
         }
     }
 }
@@ -84,5 +108,9 @@ mod tests {
         let o = Outcome::TiltExceeded { t_s: 3.414, tilt_deg: 71.23, limit_deg: 70.0 };
         assert_eq!(o.reason(), "tilt 71.2 deg over the 70 deg limit at t = 3.41 s");
         assert!(!o.is_completed());
+        let o = Outcome::LeftSurface { t_s: 4.0, distance_m: 0.61, limit_m: 0.5 };
+        assert_eq!(o.reason(), "left the surface: pad 0.61 m away (limit 0.5 m) at t = 4.00 s");
+        let o = Outcome::HeadingLost { t_s: 4.0, heading_error_deg: 46.0, limit_deg: 45.0 };
+        assert!(o.reason().starts_with("heading lost: 46.0 deg"));
     }
 }

@@ -298,6 +298,9 @@ mod tests {
             arm_tracking_max_deg: 1.0,
             dob_force_error_rms_n: Some(1.0),
             pe_x_std_late_m: Some(0.001),
+            max_pad_distance_m: Some(0.02),
+            structure_moved: true,
+            hold_force_n: None,
         }
     }
 

@@ -437,6 +437,30 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
                 saturated = out.internals.thrust_limited;
                 last_pos_out = Some(out);
             }
+            // Loss of control after first contact (truth): heading, pad far from face/reference.
+            if let (Some(out), Some(_)) = (&last_pos_out, first_contact) {
+                let yaw = euler_zyx(&x.vehicle.attitude())[2];
+                let err = uam_control::math::wrap_angle(yaw - out.attitude_ref_rad[2]).abs().to_degrees();
+                if err > end.max_heading_error_deg {
+                    outcome = Outcome::HeadingLost {
+                        t_s: t,
+                        heading_error_deg: err,
+                        limit_deg: end.max_heading_error_deg,
+                    };
+                }
+                let pad = plant.vehicle.end_effector(&x.vehicle).p_WE;
+                let face = setup.structure.face(&x.structure).signed_distance_m(&pad).abs();
+                let r = out.internals.p_e_r_W;
+                let to_ref = (pad - Vector3::new(r[0], r[1], r[2])).norm();
+                let d = face.max(to_ref);
+                if d > end.max_pad_distance_m && outcome.is_completed() {
+                    outcome = Outcome::LeftSurface {
+                        t_s: t,
+                        distance_m: d,
+                        limit_m: end.max_pad_distance_m,
+                    };
+                }
+            }
             // Rows start with the controller's first tick (the first motion-capture delivery).
             if let Some(out) = &last_pos_out {
                 let mut row = log_row(setup, &mut plant, &x, t, &contact, first_contact, out, m_c);
@@ -444,6 +468,9 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
                 row.alloc_saturated = u8::from(att.allocation_saturated);
                 row.yaw_torque_kept = att.yaw_scale;
                 log.rows.push(row);
+            }
+            if !outcome.is_completed() {
+                break;
             }
         }
 

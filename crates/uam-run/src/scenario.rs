@@ -141,6 +141,12 @@ pub struct EndSpec {
     pub lost_contact_fails: bool,
     /// How long contact may be lost after first contact before the run ends (if it fails) \[s\].
     pub max_lost_contact_s: f64,
+    /// After first contact, a heading error (vehicle yaw against the yaw reference) beyond this ends
+    /// the run as `heading_lost` \[deg\]: the vehicle no longer faces the structure.
+    pub max_heading_error_deg: f64,
+    /// After first contact, the pad farther than this from the structure's face plane (either side)
+    /// or from the end-effector reference ends the run as `left_surface` \[m\].
+    pub max_pad_distance_m: f64,
 }
 
 impl Default for EndSpec {
@@ -149,8 +155,10 @@ impl Default for EndSpec {
             max_tilt_deg: 70.0,
             min_altitude_m: 0.1,
             max_thrust_saturated_s: 1.0,
-            lost_contact_fails: false,
+            lost_contact_fails: true,
             max_lost_contact_s: 2.0,
+            max_heading_error_deg: 45.0,
+            max_pad_distance_m: 0.5,
         }
     }
 }
@@ -254,6 +262,8 @@ impl Scenario {
         positive("end.max_tilt_deg", f.end.max_tilt_deg, 180.0, "deg");
         positive("end.max_thrust_saturated_s", f.end.max_thrust_saturated_s, 3600.0, "s");
         positive("end.max_lost_contact_s", f.end.max_lost_contact_s, 3600.0, "s");
+        positive("end.max_heading_error_deg", f.end.max_heading_error_deg, 180.0, "deg");
+        positive("end.max_pad_distance_m", f.end.max_pad_distance_m, 100.0, "m");
         match &f.structure {
             StructureSpec::Cart(c) => positive("structure.mass_kg", c.mass_kg, 1000.0, "kg"),
             StructureSpec::Door(d) => {

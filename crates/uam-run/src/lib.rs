@@ -28,6 +28,7 @@
 
 pub mod calibration;
 pub mod compare;
+pub mod convergence;
 pub mod error;
 pub mod estimator;
 pub mod log;

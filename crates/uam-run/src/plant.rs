@@ -7,7 +7,7 @@
 
 #![allow(non_snake_case)]
 
-use nalgebra::Vector3;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use uam_model::ExternalForce;
 use uam_sim::contact::{ContactParams, ContactResult, pad_contact_with};
 use uam_sim::integrator::{LieState, Tangent, try_rk4_step_into};
@@ -198,6 +198,60 @@ impl Plant {
                 self.derivative_into(s, u, &c, d)
             }
         })
+    }
+
+    /// The true poses at `t0 + s h`, `s` in \[0, 1\], inside a step of `h_s` from `x0` to `x1`:
+    /// the base position `p_WB` \[m\], the base attitude `q_WB` and the structure's pose (position
+    /// \[m, W\] and attitude), by cubic Hermite interpolation on the step's end states and their
+    /// rates (the base's world velocity `R_WB v_B`, the quaternion rate `q (0, w_B / 2)`, the
+    /// structure's `q_dot = v`): error O(h^4), so a sample taken at an instant between two physics
+    /// steps is as accurate as the step itself (docs/ACCURACY.md). `s = 0` and `s = 1` give the end
+    /// states exactly.
+    pub fn poses_between(
+        &self,
+        x0: &PlantState,
+        x1: &PlantState,
+        h_s: f64,
+        s: f64,
+    ) -> (Vector3<f64>, UnitQuaternion<f64>, (Vector3<f64>, UnitQuaternion<f64>)) {
+        if s <= 0.0 {
+            return (x0.vehicle.position_W(), x0.vehicle.attitude(), self.structure.pose_W(&x0.structure));
+        }
+        if s >= 1.0 {
+            return (x1.vehicle.position_W(), x1.vehicle.attitude(), self.structure.pose_W(&x1.structure));
+        }
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let (h00, h10, h01, h11) =
+            (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, 3.0 * s2 - 2.0 * s3, s3 - s2);
+        let (a, b) = (h10 * h_s, h11 * h_s);
+        let (q0, mut q1) = (x0.vehicle.attitude(), x1.vehicle.attitude());
+        let v_W = |q: &UnitQuaternion<f64>, x: &PlantState| {
+            q * Vector3::new(x.vehicle.v[0], x.vehicle.v[1], x.vehicle.v[2])
+        };
+        let p = x0.vehicle.position_W() * h00
+            + v_W(&q0, x0) * a
+            + x1.vehicle.position_W() * h01
+            + v_W(&q1, x1) * b;
+        let w = |x: &PlantState| Quaternion::new(0.0, x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]) * 0.5;
+        let (w0, mut w1) = (w(x0), w(x1));
+        let (c0, mut c1) = (*q0.quaternion(), *q1.quaternion());
+        if c0.dot(&c1) < 0.0 {
+            c1 = -c1;
+            w1 = -w1;
+            q1 = UnitQuaternion::new_unchecked(c1);
+        }
+        let _ = q1;
+        let qc = c0 * h00 + (c0 * w0) * a + c1 * h01 + (c1 * w1) * b;
+        let q = UnitQuaternion::new_normalize(qc);
+        let mut st = x0.structure;
+        for i in 0..st.q.len() {
+            st.q[i] = x0.structure.q[i] * h00
+                + x0.structure.v[i] * a
+                + x1.structure.q[i] * h01
+                + x1.structure.v[i] * b;
+        }
+        (p, q, self.structure.pose_W(&st))
     }
 
     /// Position of the whole-system centre of mass [m, W].

@@ -401,8 +401,12 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         let t = k as f64 * dt;
         // 1. Sensors observe the truth.
         // (The true poses are computed only on the steps a motion-capture sample is due.)
-        mocap_v.observe_with(t, || (x.vehicle.position_W(), x.vehicle.attitude()));
-        mocap_s.observe_with(t, || setup.structure.pose_W(&x.structure));
+        if uam_sim::exp("oldgrid") {
+            mocap_v.observe_with(t, || (x.vehicle.position_W(), x.vehicle.attitude()));
+            mocap_s.observe_with(t, || setup.structure.pose_W(&x.structure));
+        } else if k == 0 {
+            capture_due(&mut mocap_v, &mut mocap_s, &plant, &x, &x, t, 0.0);
+        }
         if let Some(g) =
             gyro.observe(t, &Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]))
         {
@@ -482,6 +486,9 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
 
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
+        if !uam_sim::exp("oldgrid") {
+            capture_due(&mut mocap_v, &mut mocap_s, &plant, &x_next, &x, t, dt);
+        }
         if let Some(tilt) = tilt_check.exceeded_deg(r22(&x.vehicle.attitude())) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
@@ -515,6 +522,32 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     };
     let summary = summarize(&log, &meta, &outcome, clock.elapsed().as_secs_f64());
     RunResult { log, outcome, summary }
+}
+
+/// Motion-capture samples due in `(t_s, t_s + h_s]` (at `t_s` itself on the first call), each
+/// captured at its exact due time from the poses interpolated inside the step from `x0` to `x1`
+/// ([`Plant::poses_between`]): capture instants are not rounded to the physics step
+/// (docs/ACCURACY.md).
+fn capture_due(
+    mocap_v: &mut MocapChannel,
+    mocap_s: &mut MocapChannel,
+    plant: &Plant,
+    x0: &PlantState,
+    x1: &PlantState,
+    t_s: f64,
+    h_s: f64,
+) {
+    const EPS_S: f64 = 1e-9;
+    let frac = |t_due: f64| if h_s > 0.0 { (t_due - t_s) / h_s } else { 0.0 };
+    let snap = |s: f64| if s < EPS_S / h_s { 0.0 } else if s > 1.0 - EPS_S / h_s { 1.0 } else { s };
+    while mocap_v.next_due_s() <= t_s + h_s + EPS_S {
+        let (p, q, _) = plant.poses_between(x0, x1, h_s, snap(frac(mocap_v.next_due_s())));
+        mocap_v.capture_due(&p, &q);
+    }
+    while mocap_s.next_due_s() <= t_s + h_s + EPS_S {
+        let (_, _, (p, q)) = plant.poses_between(x0, x1, h_s, snap(frac(mocap_s.next_due_s())));
+        mocap_s.capture_due(&p, &q);
+    }
 }
 
 /// One log row: the truth at `t` beside what the controller computed on this tick.

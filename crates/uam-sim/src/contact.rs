@@ -263,11 +263,19 @@ pub fn pad_contact_with(
     let v_rel = pad_vel_W - face_point_vel_W;
     let v_n = face.normal_W.dot(&v_rel);
     let d_dot = -v_n;
-    let normal_force_n = (p.stiffness_n_per_m * d + p.damping_n_s_per_m * d_dot).max(0.0);
+    let c_eff = if crate::exp("nodamp") {
+        0.0
+    } else if crate::exp("hc") {
+        p.damping_n_s_per_m * (d / 1e-3).min(1.0)
+    } else {
+        p.damping_n_s_per_m
+    };
+    let normal_force_n = (p.stiffness_n_per_m * d + c_eff * d_dot).max(0.0);
+    let mu = if crate::exp("nopadfric") { 0.0 } else { p.friction_mu };
     let v_t = v_rel - face.normal_W * v_n;
     let denom = (v_t.norm_squared() + p.v_eps_m_s * p.v_eps_m_s).sqrt();
     let friction_force_W = if denom > 0.0 {
-        v_t * (-p.friction_mu * normal_force_n / denom)
+        v_t * (-mu * normal_force_n / denom)
     } else {
         Vector3::zeros()
     };

@@ -273,6 +273,28 @@ impl MocapChannel {
             return false;
         }
         let (p_W, q_WB) = pose();
+        self.record(t_s, &p_W, &q_WB);
+        true
+    }
+
+    /// Time \[s\] the next sample is due, `k / rate_hz` (exact, not quantized to a physics step).
+    #[inline]
+    pub fn next_due_s(&self) -> f64 {
+        self.schedule.next_index as f64 / self.schedule.rate_hz
+    }
+
+    /// Captures the sample due at [`Self::next_due_s`] from the true pose at that instant
+    /// (`p_W` \[m\], `q_WB`), which the caller computed there (e.g. interpolated inside a physics
+    /// step); its capture time is the due time itself, so what the controller receives and when
+    /// does not depend on the physics step (docs/ACCURACY.md). Same noise draws as
+    /// [`Self::observe`].
+    pub fn capture_due(&mut self, p_W: &Vector3<f64>, q_WB: &UnitQuaternion<f64>) {
+        let t_s = self.next_due_s();
+        self.schedule.next_index += 1;
+        self.record(t_s, p_W, q_WB);
+    }
+
+    fn record(&mut self, t_s: f64, p_W: &Vector3<f64>, q_WB: &UnitQuaternion<f64>) {
         let dp = Vector3::new(
             self.rng.normal(self.position_noise_m),
             self.rng.normal(self.position_noise_m),
@@ -287,7 +309,6 @@ impl MocapChannel {
             PoseMeasurement { t_capture_s: t_s, p_W: p_W + dp, q_WB: q_WB * so3_exp(&dtheta) };
         self.head = (self.head + 1) % self.buffer.len();
         self.len = (self.len + 1).min(self.buffer.len());
-        true
     }
 
     /// The newest sample delivered by time `t_s` (captured at or before `t_s - latency_s`), or

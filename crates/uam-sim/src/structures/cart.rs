@@ -223,9 +223,9 @@ impl CartParams {
         };
         let f_h = Vector2::new(force_W.x, force_W.y);
         let v = Vector2::new(s.v[0], s.v[1]);
-        let f_floor = translation.force_2d(&f_h, &v);
+        let f_floor = translation.force_2d_exp(&f_h, &v, crate::exp("cartsmooth"));
         let torque = moment_z(&(point_W - Vector3::new(s.q[0], s.q[1], 0.0)), force_W);
-        let torque_floor = rotation.force_1d(torque, s.v[2]);
+        let torque_floor = rotation.force_1d_exp(torque, s.v[2], crate::exp("cartsmooth"));
         StructureStateDerivative {
             dq: s.v,
             dv: [(f_h.x + f_floor.x) / m, (f_h.y + f_floor.y) / m, (torque + torque_floor) / i_z],

@@ -251,7 +251,7 @@ impl DoorParams {
         };
         let applied = moment_z(&(point_W - self.hinge_W()), force_W)
             - self.closer_stiffness_n_m_per_rad * s.q[0];
-        let friction = hinge.force_1d(applied, s.v[0]);
+        let friction = hinge.force_1d_exp(applied, s.v[0], crate::exp("doorsmooth"));
         StructureStateDerivative {
             dq: [s.v[0], 0.0, 0.0],
             dv: [(applied + friction) / self.inertia_kg_m2, 0.0, 0.0],

@@ -41,7 +41,17 @@ impl StickSlip {
     /// Friction force on a body moving in a plane with velocity `v` under the applied force
     /// `applied` (both 2-D vectors in the same frame).
     pub fn force_2d(&self, applied: &Vector2<f64>, v: &Vector2<f64>) -> Vector2<f64> {
+        self.force_2d_exp(applied, v, false)
+    }
+    /// TEMPORARY: smooth variant when `smooth`.
+    pub fn force_2d_exp(&self, applied: &Vector2<f64>, v: &Vector2<f64>, smooth: bool) -> Vector2<f64> {
         let speed = v.norm();
+        if smooth {
+            // tanh-regularized Coulomb at the kinetic level plus viscous: smooth everywhere.
+            let vs = 0.01;
+            let s = (speed * speed + 1e-12).sqrt();
+            return v * (-(self.kinetic * (s / vs).tanh() + self.viscous * s) / s);
+        }
         if speed >= self.v_stick {
             return v * (-(self.kinetic + self.viscous * speed) / speed);
         }
@@ -61,5 +71,9 @@ impl StickSlip {
     /// Friction force (or torque) on a body moving along one axis: the 1-D case of [`Self::force_2d`].
     pub fn force_1d(&self, applied: f64, v: f64) -> f64 {
         self.force_2d(&Vector2::new(applied, 0.0), &Vector2::new(v, 0.0)).x
+    }
+    /// TEMPORARY.
+    pub fn force_1d_exp(&self, applied: f64, v: f64, smooth: bool) -> f64 {
+        self.force_2d_exp(&Vector2::new(applied, 0.0), &Vector2::new(v, 0.0), smooth).x
     }
 }

@@ -1,0 +1,67 @@
+//! Step convergence of shipped scenarios (docs/ACCURACY.md): each scenario at the listed physics
+//! steps against its run at the reference step (same seed), the worst deviation over the logged
+//! rows and the wall time of each run.
+//!
+//! ```text
+//! cargo run --release -p uam-run --example convergence -- [--ref DT] [--repeat N] SCENARIO.toml... -- DT...
+//! ```
+//! Prints one line per (scenario, step): `scenario dt_s ee_mm structure_mm attitude_deg t_worst_s
+//! rows same_length wall_s` (wall: the fastest of `--repeat` runs).
+
+use std::path::Path;
+use uam_run::convergence::deviation;
+use uam_run::runner::{prepare, run_setup};
+
+fn main() {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut take = |flag: &str, default: f64| -> f64 {
+        match args.iter().position(|a| a == flag) {
+            Some(i) => {
+                let v = args[i + 1].parse().expect("a number");
+                args.drain(i..i + 2);
+                v
+            }
+            None => default,
+        }
+    };
+    let dt_ref = take("--ref", 0.0000625);
+    let repeat = take("--repeat", 1.0) as usize;
+    let split = args.iter().position(|a| a == "--").unwrap_or(args.len());
+    let (files, dts) = args.split_at(split);
+    let dts: Vec<f64> = dts.iter().skip(1).map(|d| d.parse().expect("a step")).collect();
+    for file in files {
+        let mut s = uam_run::Scenario::from_file(Path::new(file)).expect("scenario loads");
+        let run = |s: &uam_run::Scenario, dt: f64, n: usize| {
+            let mut s = s.clone();
+            s.timing.physics_dt_s = dt;
+            let setup = prepare(&s).expect("scenario prepares");
+            let mut best = f64::INFINITY;
+            let mut out = None;
+            for _ in 0..n.max(1) {
+                let t = std::time::Instant::now();
+                let r = run_setup(&setup, &mut |_| {});
+                best = best.min(t.elapsed().as_secs_f64());
+                out = Some(r);
+            }
+            (out.expect("one run"), best)
+        };
+        let (reference, _) = run(&s, dt_ref, 1);
+        for &dt in &dts {
+            let (r, wall) = run(&s, dt, repeat);
+            let d = deviation(&r.log, &reference.log);
+            println!(
+                "{} {dt} {:.3} {:.3} {:.3} {:.2} {} {} {:.4} {}",
+                s.name,
+                d.end_effector_m * 1e3,
+                d.structure_m * 1e3,
+                d.attitude_rad.to_degrees(),
+                d.t_end_effector_s,
+                d.rows,
+                d.same_length,
+                wall,
+                r.outcome.is_completed(),
+            );
+        }
+        s.timing.physics_dt_s = dt_ref;
+    }
+}

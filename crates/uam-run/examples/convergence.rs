@@ -5,6 +5,8 @@
 //! ```text
 //! cargo run --release -p uam-run --example convergence -- [--ref DT] [--repeat N] SCENARIO.toml... -- DT...
 //! ```
+//! `--perturb DX` offsets the compared runs' initial x by DX \[m\] (sensitivity to a tiny
+//! perturbation); `--duration S` shortens every run.
 //! Prints one line per (scenario, step): `scenario dt_s ee_mm structure_mm attitude_deg t_worst_s
 //! rows same_length wall_s` (wall: the fastest of `--repeat` runs).
 
@@ -26,15 +28,30 @@ fn main() {
     };
     let dt_ref = take("--ref", 0.0000625);
     let repeat = take("--repeat", 1.0) as usize;
+    // Initial x offset [m] of the compared runs (not the reference): the trajectory's sensitivity.
+    let perturb = take("--perturb", 0.0);
+    let duration = take("--duration", 0.0);
     let split = args.iter().position(|a| a == "--").unwrap_or(args.len());
     let (files, dts) = args.split_at(split);
     let dts: Vec<f64> = dts.iter().skip(1).map(|d| d.parse().expect("a step")).collect();
     for file in files {
         let mut s = uam_run::Scenario::from_file(Path::new(file)).expect("scenario loads");
+        if duration > 0.0 {
+            s.duration_s = duration;
+        }
         let run = |s: &uam_run::Scenario, dt: f64, n: usize| {
             let mut s = s.clone();
             s.timing.physics_dt_s = dt;
-            let setup = prepare(&s).expect("scenario prepares");
+            let mut setup = prepare(&s).expect("scenario prepares");
+            // Contact-law overrides for experiments (docs/ACCURACY.md): CONVERGENCE_CONTACT =
+            // "k,c,mu,v_eps".
+            if let Ok(c) = std::env::var("CONVERGENCE_CONTACT") {
+                let v: Vec<f64> = c.split(',').map(|x| x.parse().expect("number")).collect();
+                setup.contact.stiffness_n_per_m = v[0];
+                setup.contact.damping_n_s_per_m = v[1];
+                setup.contact.friction_mu = v[2];
+                setup.contact.v_eps_m_s = v[3];
+            }
             let mut best = f64::INFINITY;
             let mut out = None;
             for _ in 0..n.max(1) {
@@ -47,8 +64,15 @@ fn main() {
         };
         let (reference, _) = run(&s, dt_ref, 1);
         for &dt in &dts {
-            let (r, wall) = run(&s, dt, repeat);
+            let mut sp = s.clone();
+            sp.p_WB0_m[0] += perturb;
+            let (r, wall) = run(&sp, dt, repeat);
             let d = deviation(&r.log, &reference.log);
+            if let Ok(dir) = std::env::var("CONVERGENCE_DUMP") {
+                let f = |n: String| std::fs::File::create(Path::new(&dir).join(n)).expect("dump");
+                r.log.write_csv(f(format!("{}-{dt}.csv", s.name))).expect("csv");
+                reference.log.write_csv(f(format!("{}-ref.csv", s.name))).expect("csv");
+            }
             println!(
                 "{} {dt} {:.3} {:.3} {:.3} {:.2} {} {} {:.4} {}",
                 s.name,

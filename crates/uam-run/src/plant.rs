@@ -14,6 +14,16 @@ use uam_sim::integrator::{LieState, Tangent, try_rk4_step_into};
 use uam_sim::structures::{StructureParams, StructureState, StructureStateDerivative};
 use uam_sim::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
 
+/// How many times a step that contains an event (a change of [`Plant::mode_of`]) is halved: the
+/// event is located to `dt / 2^EVENT_DEPTH` (1 ms / 64 = 16 us at the default step).
+pub const EVENT_DEPTH: u32 = 6;
+
+/// The contact's part of [`Plant::mode_of`].
+#[inline]
+fn contact_mode(c: &ContactResult) -> u32 {
+    u32::from(c.active) | (u32::from(c.active && c.normal_force_n == 0.0) << 1)
+}
+
 /// Vehicle and structure state, stepped together.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlantState {
@@ -132,7 +142,8 @@ impl Plant {
         Ok(d)
     }
 
-    /// [`Plant::derivative_with_contact`] written into `d` (every entry; on error unspecified).
+    /// [`Plant::derivative_with_contact`] written into `d` (every entry; on error unspecified);
+    /// returns the mode of the plant's switched laws there ([`Plant::mode_of`]).
     #[inline]
     fn derivative_into(
         &mut self,
@@ -140,28 +151,94 @@ impl Plant {
         u: &VehicleInput,
         c: &ContactResult,
         d: &mut PlantTangent,
-    ) -> Result<(), PlantError> {
+    ) -> Result<u32, PlantError> {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
         self.vehicle.derivative_into(&x.vehicle, u, &ext[..n_ext], &mut d.vehicle)?;
-        d.structure =
-            self.structure.derivative(&x.structure, &(-c.force_on_pad_W), &c.contact_point_W);
+        let (ds, mode) = self.structure.derivative_with_mode(
+            &x.structure,
+            &(-c.force_on_pad_W),
+            &c.contact_point_W,
+        );
+        d.structure = ds;
+        Ok(contact_mode(c) | (mode << 2))
+    }
+
+    /// The mode of the plant's switched laws at `x` (no dynamics evaluated): bit 0 the pad
+    /// touches the face, bit 1 the normal law `k d + c d_dot` is clamped at zero, higher bits the
+    /// structure's friction mode. The force jumps or kinks where the mode changes.
+    pub fn mode_of(&mut self, x: &PlantState) -> u32 {
+        let c = self.contact_at(x);
+        let (_, mode) = self.structure.derivative_with_mode(
+            &x.structure,
+            &(-c.force_on_pad_W),
+            &c.contact_point_W,
+        );
+        contact_mode(&c) | (mode << 2)
+    }
+
+    /// One RK4 step from `x` into `out` (the first stage's contact `c_x` when given); returns
+    /// whether every stage and the end state saw one mode (no event inside the step).
+    #[inline]
+    fn rk4_one_mode(
+        &mut self,
+        x: &PlantState,
+        c_x: Option<&ContactResult>,
+        u: &VehicleInput,
+        h_s: f64,
+        out: &mut PlantState,
+    ) -> Result<bool, PlantError> {
+        let mut first = c_x;
+        let mut mode0 = None;
+        let mut uniform = true;
+        try_rk4_step_into(x, h_s, out, |s, d| {
+            let m = match first.take() {
+                Some(c) => self.derivative_into(s, u, c, d)?,
+                None => {
+                    let c = self.contact_at(s);
+                    self.derivative_into(s, u, &c, d)?
+                }
+            };
+            uniform &= *mode0.get_or_insert(m) == m;
+            Ok(())
+        })?;
+        Ok(uniform && mode0 == Some(self.mode_of(out)))
+    }
+
+    /// A step of `h_s` that contains an event: two half steps, each split again while it still
+    /// contains one, down to `h_s / 2^depth` (the event is then located to that interval and the
+    /// steps on either side see one smooth law each; docs/ACCURACY.md).
+    fn step_bisected(
+        &mut self,
+        x: &PlantState,
+        u: &VehicleInput,
+        h_s: f64,
+        out: &mut PlantState,
+        depth: u32,
+    ) -> Result<(), PlantError> {
+        let h = 0.5 * h_s;
+        let mut mid = *x;
+        if !self.rk4_one_mode(x, None, u, h, &mut mid)? && depth > 1 {
+            self.step_bisected(x, u, h, &mut mid, depth - 1)?;
+        }
+        if !self.rk4_one_mode(&mid, None, u, h, out)? && depth > 1 {
+            self.step_bisected(&mid, u, h, out, depth - 1)?;
+        }
         Ok(())
     }
 
-    /// One RK4 step of `dt_s` under held input `u`.
+    /// One step of `dt_s` under held input `u`: RK4, split where a switched law changes mode
+    /// ([`Plant::step_from_into`]).
     pub fn step(
         &mut self,
         x: &PlantState,
         u: &VehicleInput,
         dt_s: f64,
     ) -> Result<PlantState, PlantError> {
+        let c = self.contact_at(x);
         let mut out = *x;
-        try_rk4_step_into(x, dt_s, &mut out, |s, d| {
-            let c = self.contact_at(s);
-            self.derivative_into(s, u, &c, d)
-        })?;
+        self.step_from_into(x, &c, u, dt_s, &mut out)?;
         Ok(out)
     }
 
@@ -180,6 +257,11 @@ impl Plant {
     }
 
     /// [`Plant::step_from`] written into `out` (no state copies; on error `out` is unspecified).
+    ///
+    /// One RK4 step; if its stages or its end state see more than one mode of the switched laws
+    /// (contact onset or release, the normal law's clamp, the structure's stick-slip branches),
+    /// the step is redone in halves, recursively ([`EVENT_DEPTH`]), so the jump or kink falls in a
+    /// sub-step of `dt / 64` instead of spoiling the whole step's order (docs/ACCURACY.md).
     #[inline]
     pub fn step_from_into(
         &mut self,
@@ -189,15 +271,10 @@ impl Plant {
         dt_s: f64,
         out: &mut PlantState,
     ) -> Result<(), PlantError> {
-        let mut first = true;
-        try_rk4_step_into(x, dt_s, out, |s, d| {
-            if std::mem::take(&mut first) {
-                self.derivative_into(s, u, c_x, d)
-            } else {
-                let c = self.contact_at(s);
-                self.derivative_into(s, u, &c, d)
-            }
-        })
+        if self.rk4_one_mode(x, Some(c_x), u, dt_s, out)? {
+            return Ok(());
+        }
+        self.step_bisected(x, u, dt_s, out, EVENT_DEPTH)
     }
 
     /// The true poses at `t0 + s h`, `s` in \[0, 1\], inside a step of `h_s` from `x0` to `x1`:

@@ -401,10 +401,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         let t = k as f64 * dt;
         // 1. Sensors observe the truth.
         // (The true poses are computed only on the steps a motion-capture sample is due.)
-        if uam_sim::exp("oldgrid") {
-            mocap_v.observe_with(t, || (x.vehicle.position_W(), x.vehicle.attitude()));
-            mocap_s.observe_with(t, || setup.structure.pose_W(&x.structure));
-        } else if k == 0 {
+        if k == 0 {
             capture_due(&mut mocap_v, &mut mocap_s, &plant, &x, &x, t, 0.0);
         }
         if let Some(g) =
@@ -486,9 +483,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
 
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
-        if !uam_sim::exp("oldgrid") {
-            capture_due(&mut mocap_v, &mut mocap_s, &plant, &x_next, &x, t, dt);
-        }
+        capture_due(&mut mocap_v, &mut mocap_s, &plant, &x_next, &x, t, dt);
         if let Some(tilt) = tilt_check.exceeded_deg(r22(&x.vehicle.attitude())) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };

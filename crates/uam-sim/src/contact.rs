@@ -80,8 +80,11 @@ pub(crate) fn check_range(
 /// - `damping_n_s_per_m = 100`: PLANT.md's "about 100 N s/m"; with the vehicle's 2.7 kg this is a
 ///   damping ratio of about 0.4 for the pad-on-face mode (`k / m` gives about 43 rad/s).
 /// - `friction_mu = 0.5`: rubber pad on painted wood or metal, PLANT.md's "about 0.5".
-/// - `v_eps_m_s = 0.01`: friction reaches 70 % of `mu F_n` at 1 cm/s of sliding, small beside the
-///   vehicle's 0.1-1 m/s motions, large enough for a 1 ms RK4 step.
+/// - `v_eps_m_s = 0.05`: friction reaches 70 % of `mu F_n` at 5 cm/s of sliding. The law's slope
+///   at zero slip, `mu F_n / v_eps`, acts on the pad's small effective mass (the light arm), and
+///   at 0.01 m/s (the first calibration) it made the 1 ms RK4 step lose its accuracy: the cart run
+///   differed from its 1/16 ms reference by 86 mm; at 0.05 m/s by 2 mm (docs/ACCURACY.md, with the
+///   change's effect on every paper observation).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContactParams {
@@ -101,7 +104,7 @@ impl Default for ContactParams {
             stiffness_n_per_m: 5000.0,
             damping_n_s_per_m: 100.0,
             friction_mu: 0.5,
-            v_eps_m_s: 0.01,
+            v_eps_m_s: 0.05,
         }
     }
 }
@@ -263,19 +266,11 @@ pub fn pad_contact_with(
     let v_rel = pad_vel_W - face_point_vel_W;
     let v_n = face.normal_W.dot(&v_rel);
     let d_dot = -v_n;
-    let c_eff = if crate::exp("nodamp") {
-        0.0
-    } else if crate::exp("hc") {
-        p.damping_n_s_per_m * (d / 1e-3).min(1.0)
-    } else {
-        p.damping_n_s_per_m
-    };
-    let normal_force_n = (p.stiffness_n_per_m * d + c_eff * d_dot).max(0.0);
-    let mu = if crate::exp("nopadfric") { 0.0 } else { p.friction_mu };
+    let normal_force_n = (p.stiffness_n_per_m * d + p.damping_n_s_per_m * d_dot).max(0.0);
     let v_t = v_rel - face.normal_W * v_n;
     let denom = (v_t.norm_squared() + p.v_eps_m_s * p.v_eps_m_s).sqrt();
     let friction_force_W = if denom > 0.0 {
-        v_t * (-mu * normal_force_n / denom)
+        v_t * (-p.friction_mu * normal_force_n / denom)
     } else {
         Vector3::zeros()
     };

@@ -13,9 +13,3 @@ pub mod contact;
 pub mod noise;
 pub mod sensors;
 pub mod structures;
-
-/// TEMPORARY experiment switches (UAM_EXP env var), for docs/ACCURACY.md's isolation table.
-pub fn exp(flag: &str) -> bool {
-    static S: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    S.get_or_init(|| std::env::var("UAM_EXP").unwrap_or_default()).split(',').any(|f| f == flag)
-}

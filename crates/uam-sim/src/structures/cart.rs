@@ -201,6 +201,17 @@ impl CartParams {
         force_W: &Vector3<f64>,
         point_W: &Vector3<f64>,
     ) -> StructureStateDerivative {
+        self.derivative_with_mode(s, force_W, point_W).0
+    }
+
+    /// [`Self::derivative`] and the friction modes (translation, then rotation three bits higher;
+    /// [`super::friction::StickSlip::force_2d_with_mode`]).
+    pub fn derivative_with_mode(
+        &self,
+        s: &StructureState,
+        force_W: &Vector3<f64>,
+        point_W: &Vector3<f64>,
+    ) -> (StructureStateDerivative, u32) {
         let m = self.mass_kg;
         let i_z = self.yaw_inertia_kg_m2();
         let r_f = self.friction_radius_m();
@@ -223,13 +234,14 @@ impl CartParams {
         };
         let f_h = Vector2::new(force_W.x, force_W.y);
         let v = Vector2::new(s.v[0], s.v[1]);
-        let f_floor = translation.force_2d_exp(&f_h, &v, crate::exp("cartsmooth"));
+        let (f_floor, mode_t) = translation.force_2d_with_mode(&f_h, &v);
         let torque = moment_z(&(point_W - Vector3::new(s.q[0], s.q[1], 0.0)), force_W);
-        let torque_floor = rotation.force_1d_exp(torque, s.v[2], crate::exp("cartsmooth"));
-        StructureStateDerivative {
+        let (torque_floor, mode_r) = rotation.force_1d_with_mode(torque, s.v[2]);
+        let d = StructureStateDerivative {
             dq: s.v,
             dv: [(f_h.x + f_floor.x) / m, (f_h.y + f_floor.y) / m, (torque + torque_floor) / i_z],
-        }
+        };
+        (d, mode_t | (mode_r << 3))
     }
 
     /// Kinetic energy `M |v|^2 / 2 + I_z yaw_rate^2 / 2` \[J\].

@@ -241,6 +241,17 @@ impl DoorParams {
         force_W: &Vector3<f64>,
         point_W: &Vector3<f64>,
     ) -> StructureStateDerivative {
+        self.derivative_with_mode(s, force_W, point_W).0
+    }
+
+    /// [`Self::derivative`] and the hinge friction's mode
+    /// ([`super::friction::StickSlip::force_2d_with_mode`]).
+    pub fn derivative_with_mode(
+        &self,
+        s: &StructureState,
+        force_W: &Vector3<f64>,
+        point_W: &Vector3<f64>,
+    ) -> (StructureStateDerivative, u32) {
         let hinge = StickSlip {
             breakaway: self.hinge_breakaway_n_m(),
             kinetic: self.hinge_friction_n_m,
@@ -251,11 +262,12 @@ impl DoorParams {
         };
         let applied = moment_z(&(point_W - self.hinge_W()), force_W)
             - self.closer_stiffness_n_m_per_rad * s.q[0];
-        let friction = hinge.force_1d_exp(applied, s.v[0], crate::exp("doorsmooth"));
-        StructureStateDerivative {
+        let (friction, mode) = hinge.force_1d_with_mode(applied, s.v[0]);
+        let d = StructureStateDerivative {
             dq: [s.v[0], 0.0, 0.0],
             dv: [(applied + friction) / self.inertia_kg_m2, 0.0, 0.0],
-        }
+        };
+        (d, mode)
     }
 
     /// Kinetic energy `I theta_dot^2 / 2` \[J\].

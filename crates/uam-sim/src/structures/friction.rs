@@ -19,6 +19,16 @@
 
 use nalgebra::Vector2;
 
+/// Mode of the law: slipping (`|v| >= v_stick`).
+pub const MODE_SLIP: u32 = 0;
+/// Mode of the law: in the stick band, holding the body.
+pub const MODE_STICK: u32 = 1;
+/// Mode of the law: in the stick band, limited to the break-away force (a flag).
+pub const MODE_BREAKAWAY: u32 = 2;
+/// Mode of the law: in the stick band, the holding force's part along the velocity removed (an
+/// applied force already brakes the body; the force jumps where this starts).
+pub const MODE_STICK_BRAKED: u32 = 5;
+
 /// Levels of a stick-slip friction law, in consistent units (N, N s/m, m/s, s, kg; or the
 /// rotational counterparts N m, N m s/rad, rad/s, s, kg m^2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,39 +51,43 @@ impl StickSlip {
     /// Friction force on a body moving in a plane with velocity `v` under the applied force
     /// `applied` (both 2-D vectors in the same frame).
     pub fn force_2d(&self, applied: &Vector2<f64>, v: &Vector2<f64>) -> Vector2<f64> {
-        self.force_2d_exp(applied, v, false)
+        self.force_2d_with_mode(applied, v).0
     }
-    /// TEMPORARY: smooth variant when `smooth`.
-    pub fn force_2d_exp(&self, applied: &Vector2<f64>, v: &Vector2<f64>, smooth: bool) -> Vector2<f64> {
+
+    /// [`Self::force_2d`] and which branch of the law gave it: [`MODE_SLIP`], [`MODE_STICK`] or
+    /// [`MODE_STICK_BRAKED`], with the flag [`MODE_BREAKAWAY`] (the stick band's force limited to
+    /// the break-away force). The force jumps
+    /// between slip and the band and has a kink at the break-away limit, so a step that sees two
+    /// modes contains an event (docs/ACCURACY.md).
+    pub fn force_2d_with_mode(&self, applied: &Vector2<f64>, v: &Vector2<f64>) -> (Vector2<f64>, u32) {
         let speed = v.norm();
-        if smooth {
-            // tanh-regularized Coulomb at the kinetic level plus viscous: smooth everywhere.
-            let vs = 0.01;
-            let s = (speed * speed + 1e-12).sqrt();
-            return v * (-(self.kinetic * (s / vs).tanh() + self.viscous * s) / s);
-        }
         if speed >= self.v_stick {
-            return v * (-(self.kinetic + self.viscous * speed) / speed);
+            return (v * (-(self.kinetic + self.viscous * speed) / speed), MODE_SLIP);
         }
         let mut f = -applied - v * (self.inertia / self.tau);
         let along = f.dot(v);
+        let mut mode = MODE_STICK;
         if along > 0.0 {
             // `along > 0` implies `v != 0`.
             f -= v * (along / v.norm_squared());
+            mode = MODE_STICK_BRAKED;
         }
         let magnitude = f.norm();
         if magnitude > self.breakaway {
             f *= self.breakaway / magnitude;
+            return (f, mode | MODE_BREAKAWAY);
         }
-        f
+        (f, mode)
     }
 
     /// Friction force (or torque) on a body moving along one axis: the 1-D case of [`Self::force_2d`].
     pub fn force_1d(&self, applied: f64, v: f64) -> f64 {
-        self.force_2d(&Vector2::new(applied, 0.0), &Vector2::new(v, 0.0)).x
+        self.force_1d_with_mode(applied, v).0
     }
-    /// TEMPORARY.
-    pub fn force_1d_exp(&self, applied: f64, v: f64, smooth: bool) -> f64 {
-        self.force_2d_exp(&Vector2::new(applied, 0.0), &Vector2::new(v, 0.0), smooth).x
+
+    /// [`Self::force_1d`] and its mode ([`Self::force_2d_with_mode`]).
+    pub fn force_1d_with_mode(&self, applied: f64, v: f64) -> (f64, u32) {
+        let (f, m) = self.force_2d_with_mode(&Vector2::new(applied, 0.0), &Vector2::new(v, 0.0));
+        (f.x, m)
     }
 }

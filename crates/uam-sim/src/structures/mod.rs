@@ -176,6 +176,22 @@ impl StructureParams {
         }
     }
 
+    /// [`Self::derivative`] and the mode of the structure's friction law (0 for a wall; the
+    /// cart's and the door's `derivative_with_mode`): a change of mode inside a physics step is an
+    /// event the plant's step locates (docs/ACCURACY.md).
+    pub fn derivative_with_mode(
+        &self,
+        s: &StructureState,
+        force_W: &Vector3<f64>,
+        point_W: &Vector3<f64>,
+    ) -> (StructureStateDerivative, u32) {
+        match self {
+            Self::Wall(_) => (StructureStateDerivative::default(), 0),
+            Self::Cart(p) => p.derivative_with_mode(s, force_W, point_W),
+            Self::Door(p) => p.derivative_with_mode(s, force_W, point_W),
+        }
+    }
+
     /// Kinetic energy \[J\].
     pub fn kinetic_energy(&self, s: &StructureState) -> f64 {
         match self {

@@ -162,20 +162,36 @@ impl Plant {
             &c.contact_point_W,
         );
         d.structure = ds;
-        Ok(contact_mode(c) | (mode << 2))
+        Ok(contact_mode(c) | (mode << 2) | (self.servo_mode(x, u) << 8))
+    }
+
+    /// The servos' clamps at `x` under `u` (per joint: speed command and torque, each below,
+    /// inside or above its limit; two bits each): the torque has kinks where they change.
+    #[inline]
+    fn servo_mode(&self, x: &PlantState, u: &VehicleInput) -> u32 {
+        let side = |v: f64, lim: f64| u32::from(v > lim) | (u32::from(v < -lim) << 1);
+        let mut m = 0;
+        for (j, sv) in self.robot.servos().iter().enumerate().take(self.robot.n_joints().min(6)) {
+            let w = sv.position_gain_per_s * (u.joint_pos_ref_rad[j] - x.vehicle.q[7 + j]);
+            let wc = w.clamp(-sv.speed_limit_radps, sv.speed_limit_radps);
+            let tau = sv.velocity_gain_nm_s_per_rad * (wc - x.vehicle.v[6 + j]);
+            let bits = side(w, sv.speed_limit_radps) | (side(tau, sv.torque_limit_nm) << 2);
+            m |= bits << (4 * j);
+        }
+        m
     }
 
     /// The mode of the plant's switched laws at `x` (no dynamics evaluated): bit 0 the pad
-    /// touches the face, bit 1 the normal law `k d + c d_dot` is clamped at zero, higher bits the
-    /// structure's friction mode. The force jumps or kinks where the mode changes.
-    pub fn mode_of(&mut self, x: &PlantState) -> u32 {
+    /// touches the face, bit 1 the normal law `k d + c d_dot` is clamped at zero, bits 2-7 the
+    /// structure's friction mode, bits 8 on the servos' clamps (speed command, torque). The force jumps or kinks where the mode changes.
+    pub fn mode_of(&mut self, x: &PlantState, u: &VehicleInput) -> u32 {
         let c = self.contact_at(x);
         let (_, mode) = self.structure.derivative_with_mode(
             &x.structure,
             &(-c.force_on_pad_W),
             &c.contact_point_W,
         );
-        contact_mode(&c) | (mode << 2)
+        contact_mode(&c) | (mode << 2) | (self.servo_mode(x, u) << 8)
     }
 
     /// One RK4 step from `x` into `out` (the first stage's contact `c_x` when given); returns
@@ -203,7 +219,7 @@ impl Plant {
             uniform &= *mode0.get_or_insert(m) == m;
             Ok(())
         })?;
-        Ok(uniform && mode0 == Some(self.mode_of(out)))
+        Ok(uniform && mode0 == Some(self.mode_of(out, u)))
     }
 
     /// A step of `h_s` that contains an event: two half steps, each split again while it still

@@ -80,11 +80,12 @@ pub(crate) fn check_range(
 /// - `damping_n_s_per_m = 100`: PLANT.md's "about 100 N s/m"; with the vehicle's 2.7 kg this is a
 ///   damping ratio of about 0.4 for the pad-on-face mode (`k / m` gives about 43 rad/s).
 /// - `friction_mu = 0.5`: rubber pad on painted wood or metal, PLANT.md's "about 0.5".
-/// - `v_eps_m_s = 0.05`: friction reaches 70 % of `mu F_n` at 5 cm/s of sliding. The law's slope
-///   at zero slip, `mu F_n / v_eps`, acts on the pad's small effective mass (the light arm), and
-///   at 0.01 m/s (the first calibration) it made the 1 ms RK4 step lose its accuracy: the cart run
-///   differed from its 1/16 ms reference by 86 mm; at 0.05 m/s by 2 mm (docs/ACCURACY.md, with the
-///   change's effect on every paper observation).
+/// - `v_eps_m_s = 0.08`: friction reaches 70 % of `mu F_n` at 8 cm/s of sliding. The law's slope
+///   at zero slip, `mu F_n / v_eps`, acts on the pad's small effective mass (the light arm); at
+///   0.01 m/s (the first calibration) the 1 ms RK4 step did not resolve it and a run's answer
+///   depended on the step (cart-42kg 86 mm from its 1/16 ms run; at 0.05 m/s 1.2 mm and the
+///   wall 1.6 deg; at 0.08 m/s 0.01 mm and 0.01 deg). docs/ACCURACY.md has the measurements and
+///   the change's effect on every paper observation.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContactParams {
@@ -104,7 +105,7 @@ impl Default for ContactParams {
             stiffness_n_per_m: 5000.0,
             damping_n_s_per_m: 100.0,
             friction_mu: 0.5,
-            v_eps_m_s: 0.05,
+            v_eps_m_s: 0.08,
         }
     }
 }

@@ -7,12 +7,22 @@
 
 #![allow(non_snake_case)]
 
-use nalgebra::Vector3;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use uam_model::ExternalForce;
 use uam_sim::contact::{ContactParams, ContactResult, pad_contact_with};
 use uam_sim::integrator::{LieState, Tangent, try_rk4_step_into};
 use uam_sim::structures::{StructureParams, StructureState, StructureStateDerivative};
 use uam_sim::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
+
+/// How many times a step that contains an event (a change of [`Plant::mode_of`]) is halved: the
+/// event is located to `dt / 2^EVENT_DEPTH` (1 ms / 64 = 16 us at the default step).
+pub const EVENT_DEPTH: u32 = 6;
+
+/// The contact's part of [`Plant::mode_of`].
+#[inline]
+fn contact_mode(c: &ContactResult) -> u32 {
+    u32::from(c.active) | (u32::from(c.active && c.normal_force_n == 0.0) << 1)
+}
 
 /// Vehicle and structure state, stepped together.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -132,7 +142,8 @@ impl Plant {
         Ok(d)
     }
 
-    /// [`Plant::derivative_with_contact`] written into `d` (every entry; on error unspecified).
+    /// [`Plant::derivative_with_contact`] written into `d` (every entry; on error unspecified);
+    /// returns the mode of the plant's switched laws there ([`Plant::mode_of`]).
     #[inline]
     fn derivative_into(
         &mut self,
@@ -140,28 +151,110 @@ impl Plant {
         u: &VehicleInput,
         c: &ContactResult,
         d: &mut PlantTangent,
-    ) -> Result<(), PlantError> {
+    ) -> Result<u32, PlantError> {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
         self.vehicle.derivative_into(&x.vehicle, u, &ext[..n_ext], &mut d.vehicle)?;
-        d.structure =
-            self.structure.derivative(&x.structure, &(-c.force_on_pad_W), &c.contact_point_W);
+        let (ds, mode) = self.structure.derivative_with_mode(
+            &x.structure,
+            &(-c.force_on_pad_W),
+            &c.contact_point_W,
+        );
+        d.structure = ds;
+        Ok(contact_mode(c) | (mode << 2) | (self.servo_mode(x, u) << 8))
+    }
+
+    /// The servos' clamps at `x` under `u` (per joint: speed command and torque, each below,
+    /// inside or above its limit; two bits each): the torque has kinks where they change.
+    #[inline]
+    fn servo_mode(&self, x: &PlantState, u: &VehicleInput) -> u32 {
+        let side = |v: f64, lim: f64| u32::from(v > lim) | (u32::from(v < -lim) << 1);
+        let mut m = 0;
+        for (j, sv) in self.robot.servos().iter().enumerate().take(self.robot.n_joints().min(6)) {
+            let w = sv.position_gain_per_s * (u.joint_pos_ref_rad[j] - x.vehicle.q[7 + j]);
+            let wc = w.clamp(-sv.speed_limit_radps, sv.speed_limit_radps);
+            let tau = sv.velocity_gain_nm_s_per_rad * (wc - x.vehicle.v[6 + j]);
+            let bits = side(w, sv.speed_limit_radps) | (side(tau, sv.torque_limit_nm) << 2);
+            m |= bits << (4 * j);
+        }
+        m
+    }
+
+    /// The mode of the plant's switched laws at `x` (no dynamics evaluated): bit 0 the pad
+    /// touches the face, bit 1 the normal law `k d + c d_dot` is clamped at zero, bits 2-7 the
+    /// structure's friction mode, bits 8 on the servos' clamps (speed command, torque). The force jumps or kinks where the mode changes.
+    pub fn mode_of(&mut self, x: &PlantState, u: &VehicleInput) -> u32 {
+        let c = self.contact_at(x);
+        let (_, mode) = self.structure.derivative_with_mode(
+            &x.structure,
+            &(-c.force_on_pad_W),
+            &c.contact_point_W,
+        );
+        contact_mode(&c) | (mode << 2) | (self.servo_mode(x, u) << 8)
+    }
+
+    /// One RK4 step from `x` into `out` (the first stage's contact `c_x` when given); returns
+    /// whether every stage and the end state saw one mode (no event inside the step).
+    #[inline]
+    fn rk4_one_mode(
+        &mut self,
+        x: &PlantState,
+        c_x: Option<&ContactResult>,
+        u: &VehicleInput,
+        h_s: f64,
+        out: &mut PlantState,
+    ) -> Result<bool, PlantError> {
+        let mut first = c_x;
+        let mut mode0 = None;
+        let mut uniform = true;
+        try_rk4_step_into(x, h_s, out, |s, d| {
+            let m = match first.take() {
+                Some(c) => self.derivative_into(s, u, c, d)?,
+                None => {
+                    let c = self.contact_at(s);
+                    self.derivative_into(s, u, &c, d)?
+                }
+            };
+            uniform &= *mode0.get_or_insert(m) == m;
+            Ok(())
+        })?;
+        Ok(uniform && mode0 == Some(self.mode_of(out, u)))
+    }
+
+    /// A step of `h_s` that contains an event: two half steps, each split again while it still
+    /// contains one, down to `h_s / 2^depth` (the event is then located to that interval and the
+    /// steps on either side see one smooth law each; docs/ACCURACY.md).
+    fn step_bisected(
+        &mut self,
+        x: &PlantState,
+        u: &VehicleInput,
+        h_s: f64,
+        out: &mut PlantState,
+        depth: u32,
+    ) -> Result<(), PlantError> {
+        let h = 0.5 * h_s;
+        let mut mid = *x;
+        if !self.rk4_one_mode(x, None, u, h, &mut mid)? && depth > 1 {
+            self.step_bisected(x, u, h, &mut mid, depth - 1)?;
+        }
+        if !self.rk4_one_mode(&mid, None, u, h, out)? && depth > 1 {
+            self.step_bisected(&mid, u, h, out, depth - 1)?;
+        }
         Ok(())
     }
 
-    /// One RK4 step of `dt_s` under held input `u`.
+    /// One step of `dt_s` under held input `u`: RK4, split where a switched law changes mode
+    /// ([`Plant::step_from_into`]).
     pub fn step(
         &mut self,
         x: &PlantState,
         u: &VehicleInput,
         dt_s: f64,
     ) -> Result<PlantState, PlantError> {
+        let c = self.contact_at(x);
         let mut out = *x;
-        try_rk4_step_into(x, dt_s, &mut out, |s, d| {
-            let c = self.contact_at(s);
-            self.derivative_into(s, u, &c, d)
-        })?;
+        self.step_from_into(x, &c, u, dt_s, &mut out)?;
         Ok(out)
     }
 
@@ -180,6 +273,11 @@ impl Plant {
     }
 
     /// [`Plant::step_from`] written into `out` (no state copies; on error `out` is unspecified).
+    ///
+    /// One RK4 step; if its stages or its end state see more than one mode of the switched laws
+    /// (contact onset or release, the normal law's clamp, the structure's stick-slip branches),
+    /// the step is redone in halves, recursively ([`EVENT_DEPTH`]), so the jump or kink falls in a
+    /// sub-step of `dt / 64` instead of spoiling the whole step's order (docs/ACCURACY.md).
     #[inline]
     pub fn step_from_into(
         &mut self,
@@ -189,15 +287,64 @@ impl Plant {
         dt_s: f64,
         out: &mut PlantState,
     ) -> Result<(), PlantError> {
-        let mut first = true;
-        try_rk4_step_into(x, dt_s, out, |s, d| {
-            if std::mem::take(&mut first) {
-                self.derivative_into(s, u, c_x, d)
-            } else {
-                let c = self.contact_at(s);
-                self.derivative_into(s, u, &c, d)
-            }
-        })
+        if self.rk4_one_mode(x, Some(c_x), u, dt_s, out)? {
+            return Ok(());
+        }
+        self.step_bisected(x, u, dt_s, out, EVENT_DEPTH)
+    }
+
+    /// The true poses at `t0 + s h`, `s` in \[0, 1\], inside a step of `h_s` from `x0` to `x1`:
+    /// the base position `p_WB` \[m\], the base attitude `q_WB` and the structure's pose (position
+    /// \[m, W\] and attitude), by cubic Hermite interpolation on the step's end states and their
+    /// rates (the base's world velocity `R_WB v_B`, the quaternion rate `q (0, w_B / 2)`, the
+    /// structure's `q_dot = v`): error O(h^4), so a sample taken at an instant between two physics
+    /// steps is as accurate as the step itself (docs/ACCURACY.md). `s = 0` and `s = 1` give the end
+    /// states exactly.
+    pub fn poses_between(
+        &self,
+        x0: &PlantState,
+        x1: &PlantState,
+        h_s: f64,
+        s: f64,
+    ) -> (Vector3<f64>, UnitQuaternion<f64>, (Vector3<f64>, UnitQuaternion<f64>)) {
+        if s <= 0.0 {
+            return (x0.vehicle.position_W(), x0.vehicle.attitude(), self.structure.pose_W(&x0.structure));
+        }
+        if s >= 1.0 {
+            return (x1.vehicle.position_W(), x1.vehicle.attitude(), self.structure.pose_W(&x1.structure));
+        }
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let (h00, h10, h01, h11) =
+            (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, 3.0 * s2 - 2.0 * s3, s3 - s2);
+        let (a, b) = (h10 * h_s, h11 * h_s);
+        let (q0, mut q1) = (x0.vehicle.attitude(), x1.vehicle.attitude());
+        let v_W = |q: &UnitQuaternion<f64>, x: &PlantState| {
+            q * Vector3::new(x.vehicle.v[0], x.vehicle.v[1], x.vehicle.v[2])
+        };
+        let p = x0.vehicle.position_W() * h00
+            + v_W(&q0, x0) * a
+            + x1.vehicle.position_W() * h01
+            + v_W(&q1, x1) * b;
+        let w = |x: &PlantState| Quaternion::new(0.0, x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]) * 0.5;
+        let (w0, mut w1) = (w(x0), w(x1));
+        let (c0, mut c1) = (*q0.quaternion(), *q1.quaternion());
+        if c0.dot(&c1) < 0.0 {
+            c1 = -c1;
+            w1 = -w1;
+            q1 = UnitQuaternion::new_unchecked(c1);
+        }
+        let _ = q1;
+        let qc = c0 * h00 + (c0 * w0) * a + c1 * h01 + (c1 * w1) * b;
+        let q = UnitQuaternion::new_normalize(qc);
+        let mut st = x0.structure;
+        for i in 0..st.q.len() {
+            st.q[i] = x0.structure.q[i] * h00
+                + x0.structure.v[i] * a
+                + x1.structure.q[i] * h01
+                + x1.structure.v[i] * b;
+        }
+        (p, q, self.structure.pose_W(&st))
     }
 
     /// Position of the whole-system centre of mass [m, W].

@@ -28,6 +28,7 @@
 
 pub mod calibration;
 pub mod compare;
+pub mod convergence;
 pub mod error;
 pub mod estimator;
 pub mod log;
@@ -37,6 +38,7 @@ pub mod plant;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod seeds;
 pub mod sweep;
 
 pub use error::{FieldError, LoadError};

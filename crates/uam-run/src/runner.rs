@@ -429,8 +429,9 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         let t = k as f64 * dt;
         // 1. Sensors observe the truth.
         // (The true poses are computed only on the steps a motion-capture sample is due.)
-        mocap_v.observe_with(t, || (x.vehicle.position_W(), x.vehicle.attitude()));
-        mocap_s.observe_with(t, || setup.structure.pose_W(&x.structure));
+        if k == 0 {
+            capture_due(&mut mocap_v, &mut mocap_s, &plant, &x, &x, t, 0.0);
+        }
         if let Some(g) =
             gyro.observe(t, &Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]))
         {
@@ -465,6 +466,30 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
                 saturation.position_tick(out.internals.thrust_limited);
                 last_pos_out = Some(out);
             }
+            // Loss of control after first contact (truth): heading, pad far from face/reference.
+            if let (Some(out), Some(_)) = (&last_pos_out, first_contact) {
+                let yaw = euler_zyx(&x.vehicle.attitude())[2];
+                let err = uam_control::math::wrap_angle(yaw - out.attitude_ref_rad[2]).abs().to_degrees();
+                if err > end.max_heading_error_deg {
+                    outcome = Outcome::HeadingLost {
+                        t_s: t,
+                        heading_error_deg: err,
+                        limit_deg: end.max_heading_error_deg,
+                    };
+                }
+                let pad = plant.vehicle.end_effector(&x.vehicle).p_WE;
+                let face = setup.structure.face(&x.structure).signed_distance_m(&pad).abs();
+                let r = out.internals.p_e_r_W;
+                let to_ref = (pad - Vector3::new(r[0], r[1], r[2])).norm();
+                let d = face.max(to_ref);
+                if d > end.max_pad_distance_m && outcome.is_completed() {
+                    outcome = Outcome::LeftSurface {
+                        t_s: t,
+                        distance_m: d,
+                        limit_m: end.max_pad_distance_m,
+                    };
+                }
+            }
             // Rows start with the controller's first tick (the first motion-capture delivery).
             if let Some(out) = &last_pos_out {
                 let mut row = log_row(setup, &mut plant, &x, t, &contact, first_contact, out, m_c);
@@ -472,6 +497,9 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
                 row.alloc_saturated = u8::from(att.allocation_saturated);
                 row.yaw_torque_kept = att.yaw_scale;
                 log.rows.push(row);
+            }
+            if !outcome.is_completed() {
+                break;
             }
         }
 
@@ -513,6 +541,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
 
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
+        capture_due(&mut mocap_v, &mut mocap_s, &plant, &x_next, &x, t, dt);
         if let Some(tilt) = tilt_check.exceeded_deg(r22(&x.vehicle.attitude())) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
@@ -546,6 +575,32 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     };
     let summary = summarize(&log, &meta, &outcome, clock.elapsed().as_secs_f64());
     RunResult { log, outcome, summary }
+}
+
+/// Motion-capture samples due in `(t_s, t_s + h_s]` (at `t_s` itself on the first call), each
+/// captured at its exact due time from the poses interpolated inside the step from `x0` to `x1`
+/// ([`Plant::poses_between`]): capture instants are not rounded to the physics step
+/// (docs/ACCURACY.md).
+fn capture_due(
+    mocap_v: &mut MocapChannel,
+    mocap_s: &mut MocapChannel,
+    plant: &Plant,
+    x0: &PlantState,
+    x1: &PlantState,
+    t_s: f64,
+    h_s: f64,
+) {
+    const EPS_S: f64 = 1e-9;
+    let frac = |t_due: f64| if h_s > 0.0 { (t_due - t_s) / h_s } else { 0.0 };
+    let snap = |s: f64| if s < EPS_S / h_s { 0.0 } else if s > 1.0 - EPS_S / h_s { 1.0 } else { s };
+    while mocap_v.next_due_s() <= t_s + h_s + EPS_S {
+        let (p, q, _) = plant.poses_between(x0, x1, h_s, snap(frac(mocap_v.next_due_s())));
+        mocap_v.capture_due(&p, &q);
+    }
+    while mocap_s.next_due_s() <= t_s + h_s + EPS_S {
+        let (_, _, (p, q)) = plant.poses_between(x0, x1, h_s, snap(frac(mocap_s.next_due_s())));
+        mocap_s.capture_due(&p, &q);
+    }
 }
 
 /// One log row: the truth at `t` beside what the controller computed on this tick.
@@ -610,6 +665,7 @@ fn log_row(
         d_u_hat_y_mps2: it.d_u_hat_m_s2[1],
         ref_phase: it.phase.as_index(),
         forward_deferred: u8::from(it.forward_deferred),
+        envelope: it.envelope.as_index(),
         ..LogRow::default()
     }
 }

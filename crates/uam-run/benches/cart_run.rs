@@ -41,6 +41,7 @@ fn plant_step(c: &mut Criterion) {
         vehicle: VehiclePlant::new(robot.clone()),
         structure: StructureParams::default(),
         contact: Default::default(),
+        ground: None,
     };
     let (v, u) = plant.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).expect("hover");
     let pad = plant.vehicle.end_effector(&v).p_WE;

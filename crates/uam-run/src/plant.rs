@@ -95,6 +95,9 @@ pub struct Plant {
     pub structure: StructureParams,
     /// The contact law.
     pub contact: ContactParams,
+    /// The floor under the landing gear (`uam_sim::ground`); `None` (the runner's default) keeps
+    /// the plant without ground, bit for bit as before.
+    pub ground: Option<uam_sim::ground::GroundParams>,
 }
 
 impl Plant {
@@ -144,7 +147,13 @@ impl Plant {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
-        self.vehicle.derivative_into(&x.vehicle, u, &ext[..n_ext], &mut d.vehicle)?;
+        if let Some(g) = &self.ground {
+            let ext = [ext[0], g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W())];
+            let ext = if c.active { &ext[..] } else { &ext[1..] };
+            self.vehicle.derivative_into(&x.vehicle, u, ext, &mut d.vehicle)?;
+        } else {
+            self.vehicle.derivative_into(&x.vehicle, u, &ext[..n_ext], &mut d.vehicle)?;
+        }
         d.structure =
             self.structure.derivative(&x.structure, &(-c.force_on_pad_W), &c.contact_point_W);
         Ok(())
@@ -227,6 +236,7 @@ mod tests {
                 ..CartParams::default()
             }),
             contact: ContactParams::default(),
+            ground: None,
         }
     }
 

@@ -360,6 +360,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         vehicle: VehiclePlant::new(robot.clone()),
         structure: setup.structure.clone(),
         contact: setup.contact.clone(),
+        ground: None,
     };
     let (vehicle0, hover_input) = plant
         .vehicle

@@ -1,0 +1,587 @@
+//! MAVLink 2 I/O: a byte-level decoder that drops and counts whatever is malformed (truncated, bad
+//! CRC, garbage, unknown or unparseable messages, unsigned or wrongly signed frames when a key is
+//! set), an encoder that signs, and a UDP/TCP link on top of them.
+//!
+//! The decoder works on byte slices, so it can be fuzzed without sockets (`tests/fuzz.rs`); the
+//! framing, CRC, payload parsing and signatures are the `mavlink` crate's (0.21, common dialect).
+//!
+//! Addresses (as the `mavlink` crate and MAVSDK spell them):
+//! - `udpin:HOST:PORT`: bind and listen; replies go to the last sender.
+//! - `udpout:HOST:PORT`: send to HOST:PORT from an ephemeral port; replies come back to it.
+//! - `tcpout:HOST:PORT`: connect as a client. `tcpin:HOST:PORT`: accept one client.
+
+use mavlink::dialects::common::MavMessage;
+use mavlink::{MAVLinkV2MessageRaw, MavHeader, Message, SigningConfig, SigningData};
+use std::io::{self, Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs, UdpSocket};
+use std::time::{Duration, Instant};
+
+/// MAVLink 2 start-of-frame marker.
+const STX_V2: u8 = 0xFD;
+/// MAVLink 1 start-of-frame marker.
+const STX_V1: u8 = 0xFE;
+const IFLAG_SIGNED: u8 = 0x01;
+const IFLAG_SYSID32: u8 = 0x02;
+const SIGNATURE_SIZE: usize = 13;
+
+/// What the decoder saw, by kind; every dropped byte or frame is counted once.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RxStats {
+    /// Frames decoded and handed on.
+    pub accepted: u64,
+    /// Bytes skipped while looking for a start of frame.
+    pub garbage_bytes: u64,
+    /// Frames cut short (a datagram, or a stream at its end, ended inside them).
+    pub truncated: u64,
+    /// Frames whose checksum did not match (or whose message id is unknown to the dialect).
+    pub bad_crc: u64,
+    /// Frames with incompatibility flags this decoder does not support.
+    pub bad_flags: u64,
+    /// MAVLink 1 frames (this link speaks MAVLink 2 only).
+    pub mavlink1: u64,
+    /// Frames whose payload did not parse (e.g. an enum value out of range).
+    pub unparseable: u64,
+    /// Unsigned frames refused because a key is set.
+    pub unsigned: u64,
+    /// Signed frames whose signature (or time stamp) did not verify.
+    pub bad_signature: u64,
+}
+
+impl RxStats {
+    /// Frames dropped for any reason (garbage bytes not counted).
+    pub fn dropped_frames(&self) -> u64 {
+        self.truncated
+            + self.bad_crc
+            + self.bad_flags
+            + self.mavlink1
+            + self.unparseable
+            + self.unsigned
+            + self.bad_signature
+    }
+}
+
+/// Signing set up from a 32-byte secret: sign everything sent, accept only frames signed with it.
+fn signing_data(key: &[u8; 32]) -> SigningData {
+    SigningData::from_config(SigningConfig::new(*key, 0, true, false))
+}
+
+/// Turns received bytes into messages, dropping and counting everything malformed.
+pub struct Decoder {
+    signing: Option<SigningData>,
+    /// Bytes kept between calls in stream mode (a frame split across reads).
+    pending: Vec<u8>,
+    /// Counters.
+    pub stats: RxStats,
+}
+
+impl std::fmt::Debug for Decoder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Decoder")
+            .field("signed", &self.signing.is_some())
+            .field("stats", &self.stats)
+            .finish()
+    }
+}
+
+impl Decoder {
+    /// A decoder; with a key, only frames signed with it are accepted.
+    pub fn new(key: Option<&[u8; 32]>) -> Self {
+        Self { signing: key.map(signing_data), pending: Vec::new(), stats: RxStats::default() }
+    }
+
+    /// Decodes one datagram (frames must be whole within it).
+    pub fn decode_datagram(&mut self, bytes: &[u8], out: &mut Vec<(MavHeader, MavMessage)>) {
+        let used = self.decode_slice(bytes, out, true);
+        debug_assert_eq!(used, bytes.len());
+    }
+
+    /// Decodes stream bytes (TCP): a frame cut at the end is kept for the next call.
+    pub fn decode_stream(&mut self, bytes: &[u8], out: &mut Vec<(MavHeader, MavMessage)>) {
+        let mut buf = std::mem::take(&mut self.pending);
+        buf.extend_from_slice(bytes);
+        let used = self.decode_slice(&buf, out, false);
+        self.pending = buf[used..].to_vec();
+        // A peer sending only a never-ending frame header cannot grow this without bound.
+        if self.pending.len() > 4 * mavlink::consts::MAX_FRAME_SIZE {
+            self.stats.garbage_bytes += self.pending.len() as u64;
+            self.pending.clear();
+        }
+    }
+
+    /// Decodes `buf`; returns how many bytes were consumed (all of them in datagram mode).
+    fn decode_slice(
+        &mut self,
+        buf: &[u8],
+        out: &mut Vec<(MavHeader, MavMessage)>,
+        datagram: bool,
+    ) -> usize {
+        let mut i = 0;
+        while i < buf.len() {
+            let b = buf[i];
+            if b != STX_V2 && b != STX_V1 {
+                self.stats.garbage_bytes += 1;
+                i += 1;
+                continue;
+            }
+            if b == STX_V1 {
+                // MAVLink 1: STX, len, seq, sys, comp, msgid, payload, crc.
+                if buf.len() - i < 2 {
+                    return self.cut(buf, i, datagram);
+                }
+                let n = 8 + buf[i + 1] as usize;
+                if buf.len() - i < n {
+                    return self.cut(buf, i, datagram);
+                }
+                self.stats.mavlink1 += 1;
+                i += n;
+                continue;
+            }
+            if buf.len() - i < 3 {
+                return self.cut(buf, i, datagram);
+            }
+            let len = buf[i + 1] as usize;
+            let iflags = buf[i + 2];
+            if iflags & !(IFLAG_SIGNED | IFLAG_SYSID32) != 0 {
+                // Not a frame we can size: skip the marker and resynchronize.
+                self.stats.bad_flags += 1;
+                i += 1;
+                continue;
+            }
+            let header = if iflags & IFLAG_SYSID32 != 0 { 12 } else { 9 };
+            let sig = if iflags & IFLAG_SIGNED != 0 { SIGNATURE_SIZE } else { 0 };
+            let n = 1 + header + len + 2 + sig;
+            if buf.len() - i < n {
+                return self.cut(buf, i, datagram);
+            }
+            let mut raw = MAVLinkV2MessageRaw::new();
+            raw.as_mut_slice()[..n].copy_from_slice(&buf[i..i + n]);
+            if !raw.has_valid_crc::<MavMessage>() {
+                // Could be a marker byte inside garbage: resynchronize one byte on.
+                self.stats.bad_crc += 1;
+                i += 1;
+                continue;
+            }
+            i += n;
+            if let Some(s) = &self.signing
+                && !s.verify_signature(&raw)
+            {
+                if iflags & IFLAG_SIGNED == 0 {
+                    self.stats.unsigned += 1;
+                } else {
+                    self.stats.bad_signature += 1;
+                }
+                continue;
+            }
+            match MavMessage::parse(mavlink::MavlinkVersion::V2, raw.message_id(), raw.payload()) {
+                Ok(m) => {
+                    self.stats.accepted += 1;
+                    let h = MavHeader {
+                        system_id: raw.system_id(),
+                        component_id: raw.component_id(),
+                        sequence: raw.sequence(),
+                    };
+                    out.push((h, m));
+                }
+                Err(_) => self.stats.unparseable += 1,
+            }
+        }
+        buf.len()
+    }
+
+    /// A frame cut at `i`: in a datagram it is dropped; in a stream it waits for more bytes.
+    fn cut(&mut self, buf: &[u8], i: usize, datagram: bool) -> usize {
+        if datagram {
+            self.stats.truncated += 1;
+            buf.len()
+        } else {
+            i
+        }
+    }
+
+    /// In stream mode: the stream ended; whatever is pending is a truncated frame.
+    pub fn finish_stream(&mut self) {
+        if !self.pending.is_empty() {
+            self.stats.truncated += 1;
+            self.pending.clear();
+        }
+    }
+}
+
+/// Serializes messages as MAVLink 2 frames from one system, signing them with a key if set.
+pub struct Encoder {
+    signing: Option<SigningData>,
+    /// Sender system id.
+    pub system_id: u8,
+    /// Default sender component id.
+    pub component_id: u8,
+    sequence: u8,
+}
+
+impl std::fmt::Debug for Encoder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Encoder")
+            .field("signed", &self.signing.is_some())
+            .field("system_id", &self.system_id)
+            .field("component_id", &self.component_id)
+            .finish()
+    }
+}
+
+impl Encoder {
+    /// An encoder for `system_id`/`component_id`; with a key, every frame is signed.
+    pub fn new(system_id: u8, component_id: u8, key: Option<&[u8; 32]>) -> Self {
+        Self { signing: key.map(signing_data), system_id, component_id, sequence: 0 }
+    }
+
+    /// One frame from the default component.
+    pub fn encode(&mut self, msg: &MavMessage) -> MAVLinkV2MessageRaw {
+        self.encode_from(self.component_id, msg)
+    }
+
+    /// One frame from component `component_id` of this system.
+    pub fn encode_from(&mut self, component_id: u8, msg: &MavMessage) -> MAVLinkV2MessageRaw {
+        let h = MavHeader {
+            system_id: u32::from(self.system_id),
+            component_id,
+            sequence: self.sequence,
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        let mut raw = MAVLinkV2MessageRaw::new();
+        match &self.signing {
+            Some(s) => {
+                raw.serialize_message_for_signing(h, msg);
+                s.sign_message(&mut raw);
+            }
+            None => raw.serialize_message(h, msg),
+        }
+        raw
+    }
+}
+
+/// Reads a signing key: a file holding 64 hexadecimal characters (the 32-byte secret), surrounding
+/// white space allowed. The error names the file and what is wrong.
+pub fn read_key_file(path: &std::path::Path) -> Result<[u8; 32], String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read the signing key: {e}", path.display()))?;
+    parse_key_hex(text.trim()).map_err(|e| format!("{}: signing key: {e}", path.display()))
+}
+
+/// Parses 64 hexadecimal characters into a 32-byte key.
+pub fn parse_key_hex(s: &str) -> Result<[u8; 32], String> {
+    if s.len() != 64 || !s.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Err(format!(
+            "got {} characters{}; allowed: exactly 64 hexadecimal characters (a 32-byte secret)",
+            s.chars().count(),
+            if s.bytes().all(|b| b.is_ascii_hexdigit()) { "" } else { " (not all hexadecimal)" }
+        ));
+    }
+    let mut key = [0u8; 32];
+    for (k, chunk) in key.iter_mut().zip(s.as_bytes().chunks(2)) {
+        let hex = std::str::from_utf8(chunk).map_err(|e| e.to_string())?;
+        *k = u8::from_str_radix(hex, 16).map_err(|e| e.to_string())?;
+    }
+    Ok(key)
+}
+
+/// A parsed link address.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Address {
+    /// Listen on UDP; reply to the last sender.
+    UdpIn(SocketAddr),
+    /// Send to a UDP address.
+    UdpOut(SocketAddr),
+    /// Listen on TCP for one client.
+    TcpIn(SocketAddr),
+    /// Connect to a TCP server.
+    TcpOut(SocketAddr),
+}
+
+impl Address {
+    /// Parses `udpin:HOST:PORT`, `udpout:HOST:PORT`, `tcpin:HOST:PORT`, `tcpout:HOST:PORT` (also
+    /// with `://`, as MAVSDK writes them).
+    pub fn parse(s: &str) -> Result<Self, String> {
+        let allowed = "udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT or tcpout:HOST:PORT";
+        let (scheme, rest) =
+            s.split_once(':').ok_or_else(|| format!("`{s}`: no scheme; allowed: {allowed}"))?;
+        let rest = rest.trim_start_matches("//");
+        let addr = rest
+            .to_socket_addrs()
+            .ok()
+            .and_then(|mut a| a.next())
+            .ok_or_else(|| format!("`{s}`: `{rest}` is not HOST:PORT; allowed: {allowed}"))?;
+        match scheme {
+            "udpin" => Ok(Self::UdpIn(addr)),
+            "udpout" | "udp" => Ok(Self::UdpOut(addr)),
+            "tcpin" => Ok(Self::TcpIn(addr)),
+            "tcpout" | "tcp" => Ok(Self::TcpOut(addr)),
+            _ => Err(format!("`{s}`: unknown scheme `{scheme}`; allowed: {allowed}")),
+        }
+    }
+}
+
+enum Transport {
+    Udp { sock: UdpSocket, peer: Option<SocketAddr> },
+    Tcp { listener: Option<TcpListener>, stream: Option<TcpStream> },
+}
+
+/// A MAVLink 2 link: a transport, a decoder and an encoder.
+pub struct Link {
+    transport: Transport,
+    /// The decoder (its `stats` count what was dropped).
+    pub decoder: Decoder,
+    /// The encoder.
+    pub encoder: Encoder,
+    /// Frames that could not be sent (no peer yet, or a send error).
+    pub send_failures: u64,
+    buf: Vec<u8>,
+}
+
+impl std::fmt::Debug for Link {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Link").field("decoder", &self.decoder).finish()
+    }
+}
+
+impl Link {
+    /// Opens a link; with a key, everything sent is signed and only frames signed with it are
+    /// accepted.
+    pub fn open(
+        address: &str,
+        system_id: u8,
+        component_id: u8,
+        key: Option<&[u8; 32]>,
+    ) -> Result<Self, String> {
+        let a = Address::parse(address)?;
+        let io = |e: io::Error| format!("`{address}`: {e}");
+        let transport = match a {
+            Address::UdpIn(addr) => {
+                let sock = UdpSocket::bind(addr).map_err(io)?;
+                sock.set_nonblocking(true).map_err(io)?;
+                Transport::Udp { sock, peer: None }
+            }
+            Address::UdpOut(addr) => {
+                let local: SocketAddr = if addr.is_ipv4() {
+                    "0.0.0.0:0".parse().expect("literal")
+                } else {
+                    "[::]:0".parse().expect("literal")
+                };
+                let sock = UdpSocket::bind(local).map_err(io)?;
+                sock.set_nonblocking(true).map_err(io)?;
+                Transport::Udp { sock, peer: Some(addr) }
+            }
+            Address::TcpIn(addr) => {
+                let l = TcpListener::bind(addr).map_err(io)?;
+                l.set_nonblocking(true).map_err(io)?;
+                Transport::Tcp { listener: Some(l), stream: None }
+            }
+            Address::TcpOut(addr) => {
+                let s = TcpStream::connect_timeout(&addr, Duration::from_secs(5)).map_err(io)?;
+                s.set_nonblocking(true).map_err(io)?;
+                s.set_nodelay(true).map_err(io)?;
+                Transport::Tcp { listener: None, stream: Some(s) }
+            }
+        };
+        Ok(Self {
+            transport,
+            decoder: Decoder::new(key),
+            encoder: Encoder::new(system_id, component_id, key),
+            send_failures: 0,
+            buf: vec![0u8; 65536],
+        })
+    }
+
+    /// Whether a peer is known (something to send to).
+    pub fn has_peer(&self) -> bool {
+        match &self.transport {
+            Transport::Udp { peer, .. } => peer.is_some(),
+            Transport::Tcp { stream, .. } => stream.is_some(),
+        }
+    }
+
+    /// Reads everything waiting (without blocking) into `out`.
+    pub fn poll(&mut self, out: &mut Vec<(MavHeader, MavMessage)>) {
+        match &mut self.transport {
+            Transport::Udp { sock, peer } => {
+                while let Ok((n, from)) = sock.recv_from(&mut self.buf) {
+                    let before = self.decoder.stats.accepted;
+                    self.decoder.decode_datagram(&self.buf[..n], out);
+                    // Reply to whoever last sent a valid frame (udpin); udpout keeps its target.
+                    if self.decoder.stats.accepted > before && peer.is_none_or(|p| p != from) {
+                        *peer = Some(from);
+                    }
+                }
+            }
+            Transport::Tcp { listener, stream } => {
+                if stream.is_none()
+                    && let Some(l) = listener
+                    && let Ok((s, _)) = l.accept()
+                {
+                    let _ = s.set_nonblocking(true);
+                    let _ = s.set_nodelay(true);
+                    *stream = Some(s);
+                }
+                let mut closed = false;
+                if let Some(s) = stream {
+                    loop {
+                        match s.read(&mut self.buf) {
+                            Ok(0) => {
+                                closed = true;
+                                break;
+                            }
+                            Ok(n) => self.decoder.decode_stream(&self.buf[..n], out),
+                            Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+                            Err(_) => {
+                                closed = true;
+                                break;
+                            }
+                        }
+                    }
+                }
+                if closed {
+                    self.decoder.finish_stream();
+                    *stream = None;
+                }
+            }
+        }
+    }
+
+    /// Waits up to `timeout` for at least one message (polling every millisecond).
+    pub fn recv_timeout(&mut self, timeout: Duration, out: &mut Vec<(MavHeader, MavMessage)>) {
+        let end = Instant::now() + timeout;
+        loop {
+            let n = out.len();
+            self.poll(out);
+            if out.len() > n || Instant::now() >= end {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// Sends a message from the default component.
+    pub fn send(&mut self, msg: &MavMessage) {
+        let c = self.encoder.component_id;
+        self.send_from(c, msg);
+    }
+
+    /// Sends a message from component `component_id`.
+    pub fn send_from(&mut self, component_id: u8, msg: &MavMessage) {
+        let raw = self.encoder.encode_from(component_id, msg);
+        let bytes = raw.raw_bytes();
+        let ok = match &mut self.transport {
+            Transport::Udp { sock, peer: Some(p) } => sock.send_to(bytes, *p).is_ok(),
+            Transport::Udp { peer: None, .. } => false,
+            Transport::Tcp { stream: Some(s), .. } => s.write_all(bytes).is_ok(),
+            Transport::Tcp { stream: None, .. } => false,
+        };
+        if !ok {
+            self.send_failures += 1;
+        }
+    }
+}
+
+/// The id of a message (for counters and logs).
+pub fn message_id(m: &MavMessage) -> u32 {
+    m.message_id()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mavlink::dialects::common::{HEARTBEAT_DATA, MavAutopilot, MavModeFlag, MavState, MavType};
+
+    fn heartbeat() -> MavMessage {
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 6 << 16,
+            mavtype: MavType::MAV_TYPE_QUADROTOR,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+            system_status: MavState::MAV_STATE_STANDBY,
+            mavlink_version: 3,
+        })
+    }
+
+    #[test]
+    fn encode_decode_round_trip_plain_and_signed() {
+        let key = [7u8; 32];
+        for k in [None, Some(&key)] {
+            let mut e = Encoder::new(1, 1, k);
+            let mut d = Decoder::new(k);
+            let mut out = Vec::new();
+            for _ in 0..3 {
+                let raw = e.encode(&heartbeat());
+                d.decode_datagram(raw.raw_bytes(), &mut out);
+            }
+            assert_eq!(out.len(), 3, "{:?}", d.stats);
+            assert_eq!(out[2].0.sequence, 2);
+            assert_eq!(out[0].1, heartbeat());
+        }
+    }
+
+    #[test]
+    fn a_key_refuses_unsigned_and_wrongly_signed_frames() {
+        let key = [7u8; 32];
+        let mut d = Decoder::new(Some(&key));
+        let mut out = Vec::new();
+        let unsigned = Encoder::new(1, 1, None).encode(&heartbeat());
+        d.decode_datagram(unsigned.raw_bytes(), &mut out);
+        let wrong = Encoder::new(1, 1, Some(&[8u8; 32])).encode(&heartbeat());
+        d.decode_datagram(wrong.raw_bytes(), &mut out);
+        assert!(out.is_empty());
+        assert_eq!(d.stats.unsigned, 1);
+        assert_eq!(d.stats.bad_signature, 1);
+        // Without a key, signed frames are accepted (their signature unchecked).
+        let mut d = Decoder::new(None);
+        d.decode_datagram(wrong.raw_bytes(), &mut out);
+        assert_eq!(out.len(), 1);
+    }
+
+    #[test]
+    fn a_replayed_signed_frame_is_refused() {
+        let key = [3u8; 32];
+        let raw = Encoder::new(1, 1, Some(&key)).encode(&heartbeat());
+        let mut d = Decoder::new(Some(&key));
+        let mut out = Vec::new();
+        d.decode_datagram(raw.raw_bytes(), &mut out);
+        d.decode_datagram(raw.raw_bytes(), &mut out);
+        assert_eq!(out.len(), 1);
+        assert_eq!(d.stats.bad_signature, 1);
+    }
+
+    #[test]
+    fn stream_frames_split_anywhere_decode_once() {
+        let mut e = Encoder::new(1, 1, None);
+        let mut bytes = Vec::new();
+        for _ in 0..5 {
+            bytes.extend_from_slice(e.encode(&heartbeat()).raw_bytes());
+        }
+        for cut in 1..bytes.len() {
+            let mut d = Decoder::new(None);
+            let mut out = Vec::new();
+            d.decode_stream(&bytes[..cut], &mut out);
+            d.decode_stream(&bytes[cut..], &mut out);
+            assert_eq!(out.len(), 5, "cut at {cut}: {:?}", d.stats);
+        }
+    }
+
+    #[test]
+    fn key_files() {
+        let hex = "00112233445566778899aabbccddeeff00112233445566778899AABBCCDDEEFF";
+        let k = parse_key_hex(hex).unwrap();
+        assert_eq!(k[1], 0x11);
+        assert_eq!(k[31], 0xff);
+        assert!(parse_key_hex(&hex[..63]).unwrap_err().contains("64 hexadecimal"));
+        assert!(parse_key_hex(&hex.replace('0', "g")).is_err());
+    }
+
+    #[test]
+    fn addresses() {
+        assert_eq!(
+            Address::parse("udpin:127.0.0.1:14540").unwrap(),
+            Address::UdpIn("127.0.0.1:14540".parse().unwrap())
+        );
+        assert!(matches!(Address::parse("udpout://127.0.0.1:1").unwrap(), Address::UdpOut(_)));
+        assert!(Address::parse("serial:/dev/x:57600").is_err());
+        assert!(Address::parse("udpin:nohost").is_err());
+    }
+}

@@ -10,6 +10,7 @@ pub mod vehicle;
 
 // World side (contact, structures, sensors).
 pub mod contact;
+pub mod nav_sensors;
 pub mod noise;
 pub mod sensors;
 pub mod structures;

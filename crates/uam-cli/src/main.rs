@@ -14,6 +14,7 @@ mod cmd_sweep;
 mod error;
 mod figure;
 mod output;
+mod sitl_px4;
 
 use clap::{Parser, Subcommand};
 use error::CliError;
@@ -40,6 +41,8 @@ enum Command {
     Compare(cmd_compare::CompareArgs),
     /// Monte Carlo / grid sweep (runs.csv, summary, figures); `uam sweep merge` joins shards.
     Sweep(cmd_sweep::SweepArgs),
+    /// Serve PX4 SITL's simulator interface (`--px4 tcpin:HOST:PORT`) with the scenario's world.
+    Sitl(sitl_px4::SitlArgs),
 }
 
 fn main() {
@@ -51,6 +54,7 @@ fn main() {
         Command::Dynamics(a) => cmd_dynamics::run(a),
         Command::Compare(a) => cmd_compare::run(a),
         Command::Sweep(a) => cmd_sweep::run(a),
+        Command::Sitl(a) => sitl_px4::run_sitl(a),
     };
     if let Err(e) = result {
         for line in e.to_string().lines() {

@@ -969,4 +969,53 @@ mod tests {
         let fd = (v(&step(&s, h)) - v(&step(&s, -h))) / (2.0 * h);
         assert!((fd - a).norm() < 1e-5 * a.norm().max(1.0), "{fd} vs {a}");
     }
+
+    /// The airframe in px4/airframes matches the robot file: rotor positions FRD about the whole
+    /// vehicle's centre of mass (arm at zero), KM signs (ccw positive) and sizes, thrust scale,
+    /// hover thrust `m g / (4 T_max)` at THR_MDL_FAC 0, and the outputs of the default mapping.
+    #[test]
+    fn airframe_matches_the_robot_file() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../px4/airframes/22001_uam_s500_arm"
+        ))
+        .unwrap();
+        let params: std::collections::BTreeMap<&str, f64> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("param set-default "))
+            .map(|l| {
+                let (k, v) = l.split_once(' ').unwrap();
+                (k, v.trim().parse::<f64>().unwrap())
+            })
+            .collect();
+        let r = robot();
+        let mut p = VehiclePlant::new(r.clone());
+        let (s, _) = p.hover(Vector3::zeros(), 0.0, &[0.0; 2]).unwrap();
+        let com = uam_model::com_position_W(&r, p.kinematics(&s));
+        assert!(com.x > 0.01, "the arm moves the centre of mass forward: {com}");
+        let map = ActuatorMap::new(&r, &ActuatorParams::default()).unwrap();
+        for (i, rotor) in r.rotors().iter().enumerate() {
+            // PX4 motor m (1-based) is CA_ROTOR{m-1}; the default mapping puts it on output m.
+            let m = px4_motor_of(rotor.position_B_m.x, rotor.position_B_m.y).unwrap();
+            assert_eq!(map.rotor_output[i], m - 1);
+            let rel = frames::flu_to_frd(&(rotor.position_B_m - com));
+            let get = |f: &str| params[format!("CA_ROTOR{}_{f}", m - 1).as_str()];
+            for (f, want) in [("PX", rel.x), ("PY", rel.y), ("PZ", rel.z)] {
+                assert!((get(f) - want).abs() < 1e-6, "motor {m} {f}: {} vs {want}", get(f));
+            }
+            let km = -rotor.spin.drag_sign() * rotor.drag_to_thrust_m;
+            assert!((get("KM") - km).abs() < 1e-12, "motor {m} KM");
+            assert_eq!(get("CT"), rotor.thrust_max_n);
+            assert_eq!(params[format!("PWM_MAIN_FUNC{m}").as_str()], 100.0 + m as f64);
+        }
+        assert_eq!(params["CA_ROTOR_COUNT"], 4.0);
+        assert_eq!(params["THR_MDL_FAC"], ActuatorParams::default().thrust_model_factor);
+        let t_max: f64 = r.rotors().iter().map(|x| x.thrust_max_n).sum();
+        let hover = r.total_mass_kg() * uam_model::GRAVITY_MPS2 / t_max;
+        assert!((params["MPC_THR_HOVER"] - hover).abs() < 5e-4, "{hover}");
+        // The servos: outputs 5 and 6 as Peripheral via Actuator Set 1 and 2 (functions 301, 302).
+        let servos = ActuatorParams::default().servo_outputs;
+        assert_eq!(params[format!("PWM_MAIN_FUNC{}", servos[0]).as_str()], 301.0);
+        assert_eq!(params[format!("PWM_MAIN_FUNC{}", servos[1]).as_str()], 302.0);
+    }
 }

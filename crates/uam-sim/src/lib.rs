@@ -11,6 +11,7 @@ pub mod vehicle;
 // World side (contact, structures, sensors).
 pub mod contact;
 pub mod ground;
+pub mod nav_sensors;
 pub mod noise;
 pub mod sensors;
 pub mod structures;

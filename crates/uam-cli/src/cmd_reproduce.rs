@@ -18,6 +18,9 @@ pub struct ReproduceArgs {
     /// default `scenarios` in the current folder, else the repository's.
     #[arg(long)]
     pub scenarios: Option<PathBuf>,
+    /// `--animate`, `--rrd DIR`.
+    #[command(flatten)]
+    pub visual: crate::visual::ReproduceVisualArgs,
 }
 
 fn scenario_dir(given: &Option<PathBuf>) -> PathBuf {
@@ -33,6 +36,7 @@ fn scenario_dir(given: &Option<PathBuf>) -> PathBuf {
 
 /// Runs `uam reproduce`.
 pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
+    crate::visual::check_rrd_available(&a.visual.rrd)?;
     let dir = scenario_dir(&a.scenarios);
     // Load (and validate) everything before running anything.
     let mut scenarios = Vec::new();
@@ -60,6 +64,7 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     for (s, r) in scenarios.iter().zip(results) {
         let r = r?;
         write_run(&a.out.join(&s.name), &r)?;
+        a.visual.write(&a.out.join(&s.name), s, &r)?;
         done.push((s.name.clone(), r));
     }
     let pairs: Vec<(&str, &uam_run::Summary)> =

@@ -20,10 +20,14 @@ pub struct RunArgs {
     /// Seed, overriding the scenario's.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// `--animate`, `--rrd FILE`.
+    #[command(flatten)]
+    pub visual: crate::visual::RunVisualArgs,
 }
 
 /// Runs `uam run`.
 pub fn run(a: &RunArgs) -> Result<(), CliError> {
+    crate::visual::check_rrd_available(&a.visual.rrd)?;
     let mut scenario = Scenario::from_file(&a.scenario)?;
     if let Some(c) = &a.controller {
         scenario.controller =
@@ -37,6 +41,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
     let result = uam_run::runner::run(&scenario, &mut |f| pb.set_position((f * 1000.0) as u64))?;
     pb.finish_and_clear();
     write_run(&out, &result)?;
+    a.visual.write(&out, &scenario, &result)?;
     let s = &result.summary;
     println!(
         "{}: {} ({} s simulated in {:.3} s); wrote {}",

@@ -11,6 +11,11 @@ mod cmd_dynamics;
 mod cmd_reproduce;
 mod cmd_run;
 mod cmd_sweep;
+mod animate;
+mod scene;
+mod visual;
+#[cfg(feature = "rerun")]
+mod record;
 mod error;
 mod figure;
 mod output;
@@ -40,6 +45,8 @@ enum Command {
     Compare(cmd_compare::CompareArgs),
     /// Monte Carlo / grid sweep (runs.csv, summary, figures); `uam sweep merge` joins shards.
     Sweep(cmd_sweep::SweepArgs),
+    /// Open Rerun recordings (`.rrd`, or a folder of them) in the Rerun viewer.
+    View(visual::ViewArgs),
 }
 
 fn main() {
@@ -51,6 +58,7 @@ fn main() {
         Command::Dynamics(a) => cmd_dynamics::run(a),
         Command::Compare(a) => cmd_compare::run(a),
         Command::Sweep(a) => cmd_sweep::run(a),
+        Command::View(a) => visual::view(a),
     };
     if let Err(e) = result {
         for line in e.to_string().lines() {

@@ -35,20 +35,6 @@ use uam_run::log::column_names;
 /// Name of the timeline: simulated time.
 pub const TIMELINE: &str = "sim_time";
 
-/// The 3-D entity paths, in the order documented above.
-pub const WORLD_ENTITIES: [&str; 10] = [
-    "world/vehicle",
-    "world/vehicle/rotors",
-    "world/arm",
-    "world/arm/joints",
-    "world/structure",
-    "world/structure/face",
-    "world/contact/force_true",
-    "world/contact/force_estimate",
-    "world/reference",
-    "world",
-];
-
 /// The paper's three plots: panel name and its `plots/` columns.
 pub const PAPER_PLOTS: [(&str, &[&str]); 3] = [
     ("horizontal position [m]", &["pe_x_m", "pe_ref_x_m", "ps_x_m", "pe_y_m", "pe_ref_y_m", "ps_y_m"]),

@@ -167,8 +167,12 @@ fn draw_background<DB: DrawingBackend>(
     root.fill(&WHITE_C).map_err(derr)?;
     let small = (FONT_FAMILY, 12).into_font().color(&BLACK_C);
     let label = (FONT_FAMILY, 14).into_font().color(&BLACK_C);
-    root.draw(&Text::new(title.to_string(), (10, 6), (FONT_FAMILY, 17).into_font().color(&BLACK_C)))
-        .map_err(derr)?;
+    root.draw(&Text::new(
+        title.to_string(),
+        (10, 6),
+        (FONT_FAMILY, 17).into_font().color(&BLACK_C),
+    ))
+    .map_err(derr)?;
     // Legend.
     let legend: [(RGBColor, &str); 6] = [
         (BODY, "vehicle"),
@@ -191,8 +195,7 @@ fn draw_background<DB: DrawingBackend>(
         small.clone(),
     ))
     .map_err(derr)?;
-    for (v, name, vname) in [(&views[0], "top view", "y [m]"), (&views[1], "side view", "z [m]")]
-    {
+    for (v, name, vname) in [(&views[0], "top view", "y [m]"), (&views[1], "side view", "z [m]")] {
         let (ox, oy) = v.origin;
         let (w, h) = v.size;
         let h1 = v.h0 + w as f64 / v.scale;

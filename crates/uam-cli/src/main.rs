@@ -5,20 +5,20 @@
 //! Bad input prints `error: <file>: <field>: <problem> (allowed: ...)` on stderr and exits with 2;
 //! a run that ends early exits with 1.
 
+mod animate;
 mod cmd_check;
 mod cmd_compare;
 mod cmd_dynamics;
 mod cmd_reproduce;
 mod cmd_run;
 mod cmd_sweep;
-mod animate;
-mod scene;
-mod visual;
-#[cfg(feature = "rerun")]
-mod record;
 mod error;
 mod figure;
 mod output;
+#[cfg(feature = "rerun")]
+mod record;
+mod scene;
+mod visual;
 
 use clap::{Parser, Subcommand};
 use error::CliError;

@@ -37,7 +37,10 @@ pub const TIMELINE: &str = "sim_time";
 
 /// The paper's three plots: panel name and its `plots/` columns.
 pub const PAPER_PLOTS: [(&str, &[&str]); 3] = [
-    ("horizontal position [m]", &["pe_x_m", "pe_ref_x_m", "ps_x_m", "pe_y_m", "pe_ref_y_m", "ps_y_m"]),
+    (
+        "horizontal position [m]",
+        &["pe_x_m", "pe_ref_x_m", "ps_x_m", "pe_y_m", "pe_ref_y_m", "ps_y_m"],
+    ),
     (
         "attitude [rad]",
         &["roll_rad", "roll_ref_rad", "pitch_rad", "pitch_ref_rad", "yaw_rad", "yaw_ref_rad"],
@@ -99,10 +102,8 @@ fn blueprint() -> Blueprint {
 
 /// Writes the recording of a run log to `path`.
 pub fn write_recording(path: &Path, p: &SceneParams, log: &RunLog, title: &str) -> Res<()> {
-    let rec = rerun::RecordingStreamBuilder::new("uam")
-        .recording_name(title)
-        .save(path)
-        .map_err(e)?;
+    let rec =
+        rerun::RecordingStreamBuilder::new("uam").recording_name(title).save(path).map_err(e)?;
     write_to(&rec, p, log)?;
     blueprint().send(&rec, BlueprintActivation::default()).map_err(e)?;
     rec.flush_blocking().map_err(e)?;
@@ -122,10 +123,11 @@ fn write_to(rec: &RecordingStream, p: &SceneParams, log: &RunLog) -> Res<()> {
     let disks: Vec<Vec<[f32; 3]>> = hubs
         .iter()
         .map(|h| {
-            let mut d: Vec<[f32; 3]> = rotor_disk_W(h, &UnitQuaternion::identity(), p.rotor_radius_m, 32)
-                .iter()
-                .map(v3)
-                .collect();
+            let mut d: Vec<[f32; 3]> =
+                rotor_disk_W(h, &UnitQuaternion::identity(), p.rotor_radius_m, 32)
+                    .iter()
+                    .map(v3)
+                    .collect();
             d.push(d[0]);
             d
         })
@@ -173,7 +175,9 @@ fn write_to(rec: &RecordingStream, p: &SceneParams, log: &RunLog) -> Res<()> {
         face.push(face[0]);
         rec.log(
             "world/structure/face",
-            &LineStrips3D::new([face]).with_colors([Color::from_rgb(90, 120, 200)]).with_radii([0.008]),
+            &LineStrips3D::new([face])
+                .with_colors([Color::from_rgb(90, 120, 200)])
+                .with_radii([0.008]),
         )
         .map_err(e)?;
         for (path, force, color) in [
@@ -203,7 +207,8 @@ fn write_to(rec: &RecordingStream, p: &SceneParams, log: &RunLog) -> Res<()> {
     let t: Vec<f64> = log.rows.iter().map(|r| r.t_s).collect();
     for (name, values) in cols {
         let path = format!("plots/{name}");
-        rec.log_static(path.as_str(), &SeriesLines::new().with_names([name.as_str()])).map_err(e)?;
+        rec.log_static(path.as_str(), &SeriesLines::new().with_names([name.as_str()]))
+            .map_err(e)?;
         rec.send_columns(
             path.as_str(),
             [TimeColumn::new_duration_secs(TIMELINE, t.iter().copied())],

@@ -164,7 +164,9 @@ fn structure_box(p: &StructureParams, s: &StructureState, face: &Face) -> Orient
             let u = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
             let hinge = Vector3::new(d.hinge_m[0], d.hinge_m[1], 0.0);
             OrientedBox {
-                center_W: hinge + u * (0.5 * d.width_m) + z * (d.bottom_height_m + 0.5 * d.height_m),
+                center_W: hinge
+                    + u * (0.5 * d.width_m)
+                    + z * (d.bottom_height_m + 0.5 * d.height_m),
                 R_W: Matrix3::from_columns(&[u, z.cross(&u), z]),
                 half_m: Vector3::new(0.5 * d.width_m, 0.5 * d.thickness_m, 0.5 * d.height_m),
             }
@@ -359,6 +361,9 @@ mod tests {
         }
         let fo = scene_frame(&pd, &mut scratch, &open);
         assert!(fc.face.normal_W.dot(&fo.face.normal_W).abs() < 1e-12);
-        assert!((door_angle_rad(&pd.structure, &fo).unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!(
+            (door_angle_rad(&pd.structure, &fo).unwrap() - std::f64::consts::FRAC_PI_2).abs()
+                < 1e-12
+        );
     }
 }

@@ -61,8 +61,7 @@ fn title(r: &RunResult) -> String {
 pub fn animate(dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<PathBuf, CliError> {
     let params = scene_params(scenario)?;
     let path = dir.join("animation.gif");
-    write_animation(&path, &params, &result.log, &title(result))
-        .map_err(|e| io_error(&path, e))?;
+    write_animation(&path, &params, &result.log, &title(result)).map_err(|e| io_error(&path, e))?;
     Ok(path)
 }
 
@@ -85,7 +84,12 @@ pub fn record(_path: &Path, _scenario: &Scenario, _result: &RunResult) -> Result
 
 impl RunVisualArgs {
     /// Writes what was asked for after a run whose files are in `dir`.
-    pub fn write(&self, dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<(), CliError> {
+    pub fn write(
+        &self,
+        dir: &Path,
+        scenario: &Scenario,
+        result: &RunResult,
+    ) -> Result<(), CliError> {
         if self.animate {
             let p = animate(dir, scenario, result)?;
             println!("wrote {}", p.display());
@@ -100,7 +104,12 @@ impl RunVisualArgs {
 
 impl ReproduceVisualArgs {
     /// Writes what was asked for after one experiment whose files are in `dir`.
-    pub fn write(&self, dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<(), CliError> {
+    pub fn write(
+        &self,
+        dir: &Path,
+        scenario: &Scenario,
+        result: &RunResult,
+    ) -> Result<(), CliError> {
         if self.animate {
             animate(dir, scenario, result)?;
         }

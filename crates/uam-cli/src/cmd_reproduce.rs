@@ -32,6 +32,9 @@ pub struct ReproduceArgs {
     /// With N > 1: fail (exit 1) if an observation passes on fewer than this fraction of the seeds.
     #[arg(long, default_value_t = 0.95)]
     pub min_pass_rate: f64,
+    /// `--animate`, `--rrd DIR`.
+    #[command(flatten)]
+    pub visual: crate::visual::ReproduceVisualArgs,
 }
 
 fn scenario_dir(given: &Option<PathBuf>) -> PathBuf {
@@ -47,6 +50,7 @@ fn scenario_dir(given: &Option<PathBuf>) -> PathBuf {
 
 /// Runs `uam reproduce`.
 pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
+    crate::visual::check_rrd_available(&a.visual.rrd)?;
     let dir = scenario_dir(&a.scenarios);
     // Load (and validate) everything before running anything.
     let mut scenarios = Vec::new();
@@ -96,6 +100,7 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     for (s, r) in scenarios.iter().zip(results) {
         let r = r?;
         write_run(&a.out.join(&s.name), &r)?;
+        a.visual.write(&a.out.join(&s.name), s, &r)?;
         done.push((s.name.clone(), r));
     }
     let pairs: Vec<(&str, &uam_run::Summary)> =

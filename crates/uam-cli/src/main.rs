@@ -7,6 +7,7 @@
 //! Bad input prints `error: <file>: <field>: <problem> (allowed: ...)` on stderr and exits with 2;
 //! a run that ends early exits with 1.
 
+mod animate;
 mod cmd_check;
 mod cmd_compare;
 mod cmd_dynamics;
@@ -18,6 +19,10 @@ mod figure;
 mod output;
 mod plot;
 mod sitl_px4;
+#[cfg(feature = "rerun")]
+mod record;
+mod scene;
+mod visual;
 
 use clap::{Parser, Subcommand};
 use error::CliError;
@@ -46,6 +51,8 @@ enum Command {
     Sweep(cmd_sweep::SweepArgs),
     /// Serve PX4 SITL's simulator interface (`--px4 tcpin:HOST:PORT`) with the scenario's world.
     Sitl(sitl_px4::SitlArgs),
+    /// Open Rerun recordings (`.rrd`, or a folder of them) in the Rerun viewer.
+    View(visual::ViewArgs),
 }
 
 fn main() {
@@ -58,6 +65,7 @@ fn main() {
         Command::Compare(a) => cmd_compare::run(a),
         Command::Sweep(a) => cmd_sweep::run(a),
         Command::Sitl(a) => sitl_px4::run_sitl(a),
+        Command::View(a) => visual::view(a),
     };
     if let Err(e) = result {
         for line in e.to_string().lines() {

@@ -7,12 +7,14 @@
 //! threads, and a shard `K/N` ([`Shard`]) runs the indices `i % N == K - 1`: the union of the
 //! shards, merged with [`RunsTable::merge`], equals the unsharded sweep row for row. [`summary`]
 //! gives success rates and metric quantiles per grid point and controller; [`theorem1`] scores the
-//! deviation from the nominal closed loop (7).
+//! deviation from the nominal closed loop (7). [`shards`] records which sweep, `uam` version and
+//! shard a folder holds, and checks shards before they are merged (docs/CLUSTER.md).
 
 pub mod dist;
 pub mod metrics;
 pub mod path;
 pub mod run;
+pub mod shards;
 pub mod space;
 pub mod spec;
 pub mod summary;
@@ -46,12 +48,19 @@ pub struct SweepMeta {
     pub controllers: Vec<String>,
     /// The figure to draw.
     pub plot: Option<spec::PlotSpec>,
+    /// The `uam` version that wrote the folder (empty: written before shards recorded it).
+    #[serde(default)]
+    pub uam_version: String,
+    /// SHA-256 of the files the runs were set up from: the sweep file, its scenario and robot
+    /// (empty: written before shards recorded them).
+    #[serde(default)]
+    pub inputs: Vec<shards::InputHash>,
 }
 
 impl SweepMeta {
-    /// The meta of a sweep run as `shard`.
-    pub fn of(spec: &SweepSpec, shard: Shard) -> Self {
-        SweepMeta {
+    /// The meta of a sweep run as `shard`, with the hashes of its files as they are now.
+    pub fn of(spec: &SweepSpec, shard: Shard) -> Result<Self, String> {
+        Ok(SweepMeta {
             name: spec.name.clone(),
             sweep_file: spec.file.display().to_string(),
             seed: spec.seed,
@@ -60,13 +69,25 @@ impl SweepMeta {
             grid_axes: spec.grid.iter().map(|a| a.name.clone()).collect(),
             controllers: spec.controllers.iter().map(|c| c.as_str().to_string()).collect(),
             plot: spec.plot.clone(),
-        }
+            uam_version: shards::UAM_VERSION.to_string(),
+            inputs: shards::input_hashes(spec)?,
+        })
     }
 
-    /// Whether two metas describe the same sweep (all but the shard).
+    /// Whether two metas describe the same sweep: all but the shard and the files' paths (the
+    /// files' hashes and the `uam` version included).
     pub fn same_sweep(&self, other: &SweepMeta) -> bool {
-        SweepMeta { shard: String::new(), sweep_file: String::new(), ..self.clone() }
-            == SweepMeta { shard: String::new(), sweep_file: String::new(), ..other.clone() }
+        let strip = |m: &SweepMeta| SweepMeta {
+            shard: String::new(),
+            sweep_file: String::new(),
+            inputs: m
+                .inputs
+                .iter()
+                .map(|h| shards::InputHash { path: String::new(), ..h.clone() })
+                .collect(),
+            ..m.clone()
+        };
+        strip(self) == strip(other)
     }
 }
 
@@ -105,9 +126,9 @@ mod tests {
     use std::path::PathBuf;
 
     /// A scratch folder with a robot, a cart scenario and a sweep file.
-    struct Dir(PathBuf);
+    pub(crate) struct Dir(pub(crate) PathBuf);
     impl Dir {
-        fn new(sweep: &str) -> Self {
+        pub(crate) fn new(sweep: &str) -> Self {
             use std::sync::atomic::{AtomicU32, Ordering};
             static N: AtomicU32 = AtomicU32::new(0);
             let p = std::env::temp_dir().join(format!(
@@ -131,7 +152,7 @@ mod tests {
             std::fs::write(p.join("sweep.toml"), sweep).unwrap();
             Dir(p)
         }
-        fn spec(&self) -> Result<SweepSpec, crate::LoadError> {
+        pub(crate) fn spec(&self) -> Result<SweepSpec, crate::LoadError> {
             SweepSpec::from_file(&self.0.join("sweep.toml"))
         }
     }
@@ -141,7 +162,7 @@ mod tests {
         }
     }
 
-    const SWEEP: &str = r#"
+    pub(crate) const SWEEP: &str = r#"
 scenario = "cart.toml"
 seed = 42
 samples = 5

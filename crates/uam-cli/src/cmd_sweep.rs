@@ -1,17 +1,20 @@
-//! `uam sweep SWEEP.toml [--out DIR] [--shard K/N] [--jobs J]` and
-//! `uam sweep merge --out DIR SHARD_DIR...`.
+//! `uam sweep SWEEP.toml [--out DIR] [--shard K/N|auto [--shards N]] [--jobs J]`,
+//! `uam sweep SWEEP.toml --slurm N [--out DIR]` and `uam sweep merge --out DIR SHARD_DIR...`.
 //!
 //! A sweep writes `runs.csv` (one row per run, sorted by run index), `sweep.json` (what the folder
 //! holds), and for a whole sweep (or a merge) `summary.csv`, `summary.md` and the figures
 //! `success.png/.svg` and, if the sweep file asks for one, `plot.png/.svg`. A shard writes only
 //! `runs.csv` and `sweep.json`; `merge` checks that the shards are of one sweep and complete, and
-//! writes what the unsharded sweep would have written, row for row.
+//! writes what the unsharded sweep would have written, row for row. Every folder is written under
+//! a temporary name and renamed into place, so a rerun replaces it whole (docs/CLUSTER.md).
 
+use crate::cluster::{self, SlurmPlan, Staged};
 use crate::error::{CliError, io_error};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
+use uam_run::sweep::shards::{merge_shards, read_shard_dir};
 use uam_run::sweep::summary::{self, GroupSummary};
 use uam_run::sweep::{RunsTable, Shard, SweepMeta, SweepSpec, execute, run_planned};
 
@@ -22,12 +25,29 @@ pub struct SweepArgs {
     /// Sweep file.
     #[arg(required = true)]
     pub sweep: Option<PathBuf>,
-    /// Output folder (default `out/sweeps/<sweep name>`, with `-shard-K-of-N` for a shard).
+    /// Output folder (default `out/sweeps/<sweep name>`, with `-shard-K-of-N` for a shard); `{k}`
+    /// and `{n}` in it take the shard's numbers. With `--slurm`: the job's folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Run only the runs i with i % N == K - 1 (1 <= K <= N).
+    /// Run only the runs i with i % N == K - 1 (1 <= K <= N); `auto`: K/N from UAM_SHARD, a Slurm
+    /// job array or a Kubernetes Indexed Job (docs/CLUSTER.md).
     #[arg(long)]
     pub shard: Option<String>,
+    /// With `--shard auto`: the number of shards (needed for a Kubernetes Indexed Job, checked
+    /// against the others).
+    #[arg(long)]
+    pub shards: Option<u64>,
+    /// Write the sbatch scripts of a Slurm array of N shards and its merge job to `--out`
+    /// (submit with `bash DIR/submit.sh`); runs nothing.
+    #[arg(long, value_name = "N")]
+    pub slurm: Option<u64>,
+    /// With `--slurm`: CPUs per array task (its `--jobs`).
+    #[arg(long, value_name = "C", default_value_t = 1)]
+    pub slurm_cpus: u64,
+    /// With `--slurm`: an extra `#SBATCH` option for both jobs, e.g. `--sbatch=--partition=short`
+    /// (repeatable).
+    #[arg(long, value_name = "OPTION", allow_hyphen_values = true)]
+    pub sbatch: Vec<String>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -61,23 +81,52 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
     }
     let Some(file) = &a.sweep else { return Err(bad("sweep: a sweep file is needed")) };
     let spec = SweepSpec::from_file(file)?;
-    let shard = match &a.shard {
-        Some(s) => Shard::parse(s)
-            .map_err(|e| bad(format!("{}: {} (allowed: {})", e.field, e.problem, e.allowed)))?,
-        None => Shard::ALL,
+    if let Some(n) = a.slurm {
+        return slurm(a, &spec, n);
+    }
+    if a.shards == Some(0) {
+        return Err(bad("--shards: 0 (allowed: at least 1)"));
+    }
+    let (shard, source) = match a.shard.as_deref() {
+        Some("auto") => {
+            let found =
+                cluster::shard_from_env(&|k| std::env::var(k).ok(), a.shards).map_err(bad)?;
+            (found.shard, Some(found.source))
+        }
+        Some(s) => {
+            if a.shards.is_some() {
+                return Err(bad("--shards: only with --shard auto (allowed: --shard K/N alone)"));
+            }
+            let shard = Shard::parse(s).map_err(|e| {
+                bad(format!("{}: {} (allowed: {} or auto)", e.field, e.problem, e.allowed))
+            })?;
+            (shard, None)
+        }
+        None if a.shards.is_some() => {
+            return Err(bad("--shards: only with --shard auto (allowed: --shard auto --shards N)"));
+        }
+        None => (Shard::ALL, None),
     };
     if a.jobs == Some(0) {
         return Err(bad("--jobs: 0 (allowed: at least 1)"));
     }
-    let out = a.out.clone().unwrap_or_else(|| {
-        let name = if shard.n > 1 {
-            format!("{}-shard-{}-of-{}", spec.name, shard.k, shard.n)
-        } else {
-            spec.name.clone()
-        };
-        PathBuf::from("out/sweeps").join(name)
-    });
-    std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
+    let out = match &a.out {
+        Some(o) => cluster::out_for_shard(o, shard),
+        None => {
+            let name = if shard.n > 1 {
+                format!("{}-shard-{}-of-{}", spec.name, shard.k, shard.n)
+            } else {
+                spec.name.clone()
+            };
+            PathBuf::from("out/sweeps").join(name)
+        }
+    };
+    if let Some(src) = &source {
+        eprintln!("{}: shard {shard} (from {src}) -> {}", spec.name, out.display());
+    }
+    // The identity of the inputs as they are before the runs start.
+    let meta = SweepMeta::of(&spec, shard).map_err(bad)?;
+    let staged = Staged::new(&out).map_err(bad)?;
     let n = shard.indices(spec.total_runs()).len() as u64;
     let pb = ProgressBar::new(n);
     if let Ok(style) = ProgressStyle::with_template(
@@ -91,8 +140,8 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         execute(&spec, shard, a.jobs.unwrap_or(0), run_planned, &|| pb.inc(1)).map_err(bad)?;
     pb.finish_and_clear();
     let wall = clock.elapsed().as_secs_f64();
-    let meta = SweepMeta::of(&spec, shard);
-    write_outputs(&out, &table, &meta, shard.n == 1)?;
+    write_outputs(staged.path(), &table, &meta, shard.n == 1)?;
+    staged.commit().map_err(bad)?;
     let errors = table
         .rows
         .iter()
@@ -114,38 +163,65 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-fn read_meta(dir: &Path) -> Result<SweepMeta, CliError> {
-    let p = dir.join("sweep.json");
-    let text = std::fs::read_to_string(&p).map_err(|e| {
-        bad(format!(
-            "{}: (file): cannot read: {e} (allowed: the output folder of `uam sweep`)",
-            p.display()
-        ))
-    })?;
-    serde_json::from_str(&text).map_err(|e| bad(format!("{}: (file): {e}", p.display())))
+/// Runs `uam sweep --slurm N`: writes the job folder's scripts (docs/CLUSTER.md).
+fn slurm(a: &SweepArgs, spec: &SweepSpec, n: u64) -> Result<(), CliError> {
+    if a.shard.is_some() || a.shards.is_some() {
+        return Err(bad("--slurm: the scripts choose the shards (allowed: --slurm N without \
+             --shard/--shards)"));
+    }
+    if n == 0 || n > spec.total_runs() {
+        return Err(bad(format!(
+            "--slurm: {n} shards (allowed: 1 to the sweep's {} runs)",
+            spec.total_runs()
+        )));
+    }
+    if a.slurm_cpus == 0 {
+        return Err(bad("--slurm-cpus: 0 (allowed: at least 1)"));
+    }
+    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out/sweeps").join(&spec.name));
+    for sub in ["logs", "shards"] {
+        let p = dir.join(sub);
+        std::fs::create_dir_all(&p).map_err(|e| io_error(&p, e))?;
+    }
+    let abs = |p: &Path| {
+        p.canonicalize().map_err(|e| bad(format!("{}: cannot resolve: {e}", p.display())))
+    };
+    let uam = std::env::current_exe().map_err(|e| bad(format!("the uam binary's path: {e}")))?;
+    let plan = SlurmPlan {
+        name: spec.name.clone(),
+        sweep: abs(&spec.file)?,
+        uam: abs(&uam)?,
+        shards: n,
+        cpus: a.slurm_cpus,
+        sbatch: a.sbatch.clone(),
+        dir: abs(&dir)?,
+    };
+    for (name, text) in cluster::slurm_files(&plan) {
+        let p = plan.dir.join(name);
+        std::fs::write(&p, text).map_err(|e| io_error(&p, e))?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755));
+        }
+    }
+    println!(
+        "{}: wrote the Slurm array of {n} shards and its merge job to {}; submit with\n  bash {}",
+        spec.name,
+        plan.dir.display(),
+        cluster::sh_quote(&plan.dir.join("submit.sh").to_string_lossy())
+    );
+    Ok(())
 }
 
 /// Runs `uam sweep merge`.
 fn merge(out: &Path, shards: &[PathBuf]) -> Result<(), CliError> {
-    let mut metas = Vec::new();
-    let mut tables = Vec::new();
-    for d in shards {
-        metas.push(read_meta(d)?);
-        tables.push(RunsTable::read_csv(&d.join("runs.csv")).map_err(bad)?);
-    }
-    let first = metas[0].clone();
-    if let Some((d, _)) = shards.iter().zip(&metas).find(|(_, m)| !m.same_sweep(&first)) {
-        return Err(bad(format!(
-            "{}: not a shard of the sweep `{}` of {}",
-            d.display(),
-            first.name,
-            shards[0].display()
-        )));
-    }
-    let merged = RunsTable::merge(&tables, Some(first.total_runs)).map_err(bad)?;
-    std::fs::create_dir_all(out).map_err(|e| io_error(out, e))?;
-    let meta = SweepMeta { shard: Shard::ALL.to_string(), ..first };
-    write_outputs(out, &merged, &meta, true)?;
+    let parts =
+        shards.iter().map(|d| read_shard_dir(d)).collect::<Result<Vec<_>, _>>().map_err(bad)?;
+    let (meta, merged) = merge_shards(&parts).map_err(bad)?;
+    let staged = Staged::new(out).map_err(bad)?;
+    write_outputs(staged.path(), &merged, &meta, true)?;
+    staged.commit().map_err(bad)?;
     println!(
         "{}: merged {} shards, {} runs; wrote {}",
         meta.name,

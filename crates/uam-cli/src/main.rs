@@ -5,6 +5,7 @@
 //! Bad input prints `error: <file>: <field>: <problem> (allowed: ...)` on stderr and exits with 2;
 //! a run that ends early exits with 1.
 
+mod cluster;
 mod cmd_check;
 mod cmd_compare;
 mod cmd_dynamics;

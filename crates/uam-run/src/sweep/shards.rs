@@ -36,18 +36,21 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 pub fn input_hashes(spec: &SweepSpec) -> Result<Vec<InputHash>, String> {
     let scenario =
         crate::Scenario::from_file(&spec.space.scenario_path).map_err(|e| e.to_string())?;
-    [("sweep", &spec.file), ("scenario", &spec.space.scenario_path), ("robot", &scenario.robot_path)]
-        .into_iter()
-        .map(|(role, p)| {
-            let bytes =
-                std::fs::read(p).map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
-            Ok(InputHash {
-                role: role.into(),
-                path: p.display().to_string(),
-                sha256: sha256_hex(&bytes),
-            })
+    [
+        ("sweep", &spec.file),
+        ("scenario", &spec.space.scenario_path),
+        ("robot", &scenario.robot_path),
+    ]
+    .into_iter()
+    .map(|(role, p)| {
+        let bytes = std::fs::read(p).map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
+        Ok(InputHash {
+            role: role.into(),
+            path: p.display().to_string(),
+            sha256: sha256_hex(&bytes),
         })
-        .collect()
+    })
+    .collect()
 }
 
 /// One shard's output folder, read.
@@ -229,7 +232,10 @@ pub fn merge_shards(parts: &[ShardDir]) -> Result<(SweepMeta, RunsTable), String
 pub fn read_shard_dir(dir: &Path) -> Result<ShardDir, String> {
     let p = dir.join("sweep.json");
     let text = std::fs::read_to_string(&p).map_err(|e| {
-        format!("{}: (file): cannot read: {e} (allowed: the output folder of `uam sweep`)", p.display())
+        format!(
+            "{}: (file): cannot read: {e} (allowed: the output folder of `uam sweep`)",
+            p.display()
+        )
     })?;
     let meta: SweepMeta =
         serde_json::from_str(&text).map_err(|e| format!("{}: (file): {e}", p.display()))?;
@@ -271,7 +277,11 @@ mod tests {
             meta: meta(&s.to_string()),
             table: RunsTable {
                 header: vec!["run_index".into(), "x".into()],
-                rows: s.indices(10).iter().map(|i| vec![i.to_string(), format!("{}", i * i)]).collect(),
+                rows: s
+                    .indices(10)
+                    .iter()
+                    .map(|i| vec![i.to_string(), format!("{}", i * i)])
+                    .collect(),
             },
         }
     }
@@ -308,7 +318,10 @@ mod tests {
         let e = merge_shards(&[part(1, 4), part(3, 4)]).unwrap_err();
         assert!(e.contains("missing shards 2/4, 4/4"), "{e}");
         let e = merge_shards(&[part(1, 3), part(2, 3), part(2, 3), part(3, 3)]).unwrap_err();
-        assert!(e.contains("shard 2/3 is given 2 times: out/shard-2-of-3, out/shard-2-of-3"), "{e}");
+        assert!(
+            e.contains("shard 2/3 is given 2 times: out/shard-2-of-3, out/shard-2-of-3"),
+            "{e}"
+        );
         assert!(!e.contains("missing"), "{e}");
         let e = merge_shards(&[part(1, 3), part(1, 3)]).unwrap_err();
         assert!(e.contains("shard 1/3 is given 2 times") && e.contains("missing shards 2/3, 3/3"));
@@ -320,7 +333,10 @@ mod tests {
         let mut other = part(2, 2);
         other.meta.inputs[2].sha256 = sha256_hex(b"robot, edited");
         let e = merge_shards(&[part(1, 2), other]).unwrap_err();
-        assert!(e.contains("out/shard-2-of-2: not a shard of the sweep in out/shard-1-of-2"), "{e}");
+        assert!(
+            e.contains("out/shard-2-of-2: not a shard of the sweep in out/shard-1-of-2"),
+            "{e}"
+        );
         assert!(e.contains("its robot file /a/robot.toml has SHA-256"), "{e}");
         // Another seed.
         let mut other = part(2, 2);

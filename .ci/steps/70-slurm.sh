@@ -89,3 +89,15 @@ else
 fi
 cmp "$SLURM_DIR/whole/summary.csv" "$JOB_DIR/merged/summary.csv"
 echo "merged summary.csv identical too"
+
+step "slurm: a lost shard is named by the merge, rerun alone, and merged again"
+rm -rf "$JOB_DIR/shards/shard-3-of-4"
+if "$UAM" sweep merge --out "$SLURM_DIR/refused" "$JOB_DIR"/shards/shard-*-of-4 2>"$SLURM_DIR/refused.err"; then
+    echo "the merge accepted 3 of 4 shards" >&2
+    exit 1
+fi
+grep "missing shard 3/4" "$SLURM_DIR/refused.err"
+sbatch --wait --array=3 --export=ALL,UAM_SHARD=3/4 "$JOB_DIR/shards.sbatch"
+sbatch --wait "$JOB_DIR/merge.sbatch"
+cmp "$SLURM_DIR/whole/runs.csv" "$JOB_DIR/merged/runs.csv"
+echo "after rerunning shard 3/4 alone: merged runs.csv identical again"

@@ -44,7 +44,8 @@ pub fn shard_from_env(
         match shards {
             Some(n) if n != found.shard.n => Err(format!(
                 "--shard auto: {} gives {} shards, but --shards is {n} (rerunning one shard of \
-                 an array? set UAM_SHARD=K/{n} for it, e.g. UAM_SHARD=3/{n} sbatch --array=3 ...)",
+                 an array? set UAM_SHARD=K/{n} for it, e.g. \
+                 sbatch --array=3 --export=ALL,UAM_SHARD=3/{n} ...)",
                 found.source, found.shard.n
             )),
             _ => Ok(found),
@@ -285,7 +286,7 @@ pub fn slurm_files(p: &SlurmPlan) -> Vec<(&'static str, String)> {
          # Shards of the sweep `{name}` ({sweep}): a Slurm array of {n} tasks, task K runs shard K/{n}.\n\
          # Written by `uam sweep --slurm {n}`; submit it with its merge job: bash {submit}\n\
          # Rerun one shard alone (e.g. 3 of {n}; its folder is replaced whole):\n\
-         #   UAM_SHARD=3/{n} sbatch --array=3 {me}\n\
+         #   sbatch --array=3 --export=ALL,UAM_SHARD=3/{n} {me}\n\
          #SBATCH --job-name={job}\n\
          #SBATCH --array=1-{n}\n\
          #SBATCH --ntasks=1\n\

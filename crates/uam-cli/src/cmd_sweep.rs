@@ -25,8 +25,10 @@ pub struct SweepArgs {
     /// Sweep file.
     #[arg(required = true)]
     pub sweep: Option<PathBuf>,
+    // (clap's help turns a braced n into a line break, hence "n in braces" below.)
     /// Output folder (default `out/sweeps/<sweep name>`, with `-shard-K-of-N` for a shard); `{k}`
-    /// and `{n}` in it take the shard's numbers. With `--slurm`: the job's folder.
+    /// and n in braces in it take the shard's number and count (docs/CLUSTER.md). With `--slurm`:
+    /// the job's folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Run only the runs i with i % N == K - 1 (1 <= K <= N); `auto`: K/N from UAM_SHARD, a Slurm

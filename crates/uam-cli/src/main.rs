@@ -8,6 +8,7 @@
 //! a run that ends early exits with 1.
 
 mod animate;
+mod cluster;
 mod cmd_check;
 mod cmd_compare;
 mod cmd_dynamics;

@@ -19,10 +19,10 @@ mod error;
 mod figure;
 mod output;
 mod plot;
-mod sitl_px4;
 #[cfg(feature = "rerun")]
 mod record;
 mod scene;
+mod sitl_px4;
 mod visual;
 
 use clap::{Parser, Subcommand};

@@ -529,12 +529,17 @@ mod tests {
         (w, h, frames, delays)
     }
 
-    /// Mean pixel column of a colour in the left (top) view of a frame, below the header's legend.
-    fn mean_column(rgba: &[u8], w: usize, c: RGBColor) -> f64 {
+    /// Mean pixel column of a colour in a view of a frame.
+    /// Inside the view's frame only, below its title: anti-aliased text elsewhere (legend, tick
+    /// labels) can hit a drawing colour exactly.
+    fn mean_column(rgba: &[u8], w: usize, c: RGBColor, v: &View) -> f64 {
         let (mut sum, mut n) = (0.0, 0.0);
+        let (x0, y0) = (v.origin.0 as usize + 1, v.origin.1 as usize + 22);
+        let (x1, y1) = (x0 + v.size.0 as usize - 2, v.origin.1 as usize + v.size.1 as usize - 1);
         for (k, px) in rgba.chunks_exact(4).enumerate() {
             let (x, y) = (k % w, k / w);
-            if x < w / 2 && y > HEADER_PX as usize && px[0] == c.0 && px[1] == c.1 && px[2] == c.2 {
+            let inside = x >= x0 && x < x1 && y >= y0 && y < y1;
+            if inside && px[0] == c.0 && px[1] == c.1 && px[2] == c.2 {
                 sum += x as f64;
                 n += 1.0;
             }
@@ -586,8 +591,8 @@ mod tests {
             frame_rows(&log).iter().map(|&i| scene_frame(&p, &mut scratch, &log.rows[i])).collect();
         let views = layout(&scene, &p);
         let moved_m = scene.last().unwrap().p_WB.x - scene[0].p_WB.x;
-        let moved_px = mean_column(frames.last().unwrap(), w as usize, BODY)
-            - mean_column(&frames[0], w as usize, BODY);
+        let moved_px = mean_column(frames.last().unwrap(), w as usize, BODY, &views[0])
+            - mean_column(&frames[0], w as usize, BODY, &views[0]);
         assert!(
             (moved_px - moved_m * views[0].scale).abs() < 1.0,
             "body moved {moved_px} px, expected {}",
@@ -595,7 +600,7 @@ mod tests {
         );
         // Forces are drawn: both arrow colours appear.
         for c in [TRUE_F, EST_F, ARM, REF] {
-            mean_column(&frames[5], w as usize, c);
+            mean_column(&frames[5], w as usize, c, &views[0]);
         }
         std::fs::remove_dir_all(&dir).unwrap();
     }

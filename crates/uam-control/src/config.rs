@@ -322,11 +322,15 @@ pub struct ReferenceConfig {
 ///   rest the push must fall for the heading to come back (docs/HEADING.md). While the structure
 ///   moves the heading test does not back off: a turning door face makes the yaw reference run
 ///   ahead (errors of 6-7 deg measured on the doors) and lines 5-6 already shrink the penetration.
-/// - `yaw_authority_min = 0` (off), `yaw_authority_tau_s = 0.2`: optionally back off when the
-///   allocation keeps less than this fraction of the yaw torque (low-passed) while the heading is
-///   past `heading_hold_deg`. Off by default: the yaw loop saturates in ordinary yaw corrections
-///   (the doors' catch-up), and on the wall the tilt back-off alone prevented every fly-away
-///   measured (docs/HEADING.md).
+/// - `yaw_authority_min = 0.9`, `yaw_authority_tau_s = 0.2`: with the structure at rest, back off
+///   once the allocation keeps less than 90 % of the yaw torque, low-passed over 0.2 s (the rotors
+///   are at their limits under the tilted thrust and the contact's pitching moment, and the heading
+///   is then held by nothing against the push's negative yaw spring). Single ticks of yaw
+///   saturation (the tight yaw loop on noise) are filtered out; a persistent cut preceded the
+///   heading losses measured on the wall at the 1/16 ms step (docs/HEADING.md).
+/// - While the tilt limit cuts the demand, the reference is put at the pad (`delta <= pen`): the
+///   force holds instead of the horizontal DOB winding past the limit (no parameter: the limit is
+///   `limits.tilt_limit_deg`).
 /// - `r_backoff_m_s = 0.2`: the backward-update rate `r_back`.
 /// - `backoff_max_m = 0.1`: the reference goes at most 10 cm in front of the surface, so the pad
 ///   stays close (well within 0.3 m) while the force winds down.
@@ -365,7 +369,7 @@ impl Default for EnvelopeConfig {
             tilt_backoff_above_limit_deg: 4.0,
             heading_hold_deg: 3.0,
             heading_backoff_deg: 10.0,
-            yaw_authority_min: 0.0,
+            yaw_authority_min: 0.9,
             yaw_authority_tau_s: 0.2,
             r_backoff_m_s: 0.2,
             backoff_max_m: 0.1,

@@ -318,6 +318,7 @@ impl Controller {
                 tilt_rad: tilt,
                 tilt_demand_rad: if demand.is_finite() { demand } else { 0.0 },
                 yaw_torque_kept: yaw_kept,
+                tilt_limited: self.last_position.internals.tilt_limited,
             },
         );
         let g_bar = p.dob_u.g_bar_m_s2;

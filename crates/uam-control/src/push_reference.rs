@@ -24,9 +24,10 @@
 //! ```text
 //! E1: forward update (line 3) only while the demanded tilt < tilt_limit - tilt_margin,
 //!     |phi_z - phi_s,z| < heading_hold                        (else: delta holds)
+//!     and while the tilt limit cuts the demand: delta <- min(delta, pen)   (force holds)
 //! E2: back off if the measured tilt > tilt_backoff, or, with the structure at rest,
 //!     |phi_z - phi_s,z| > heading_backoff or the yaw torque the allocation kept (low-passed,
-//!     yaw_authority_tau) < yaw_authority_min while |phi_z - phi_s,z| > heading_hold:
+//!     yaw_authority_tau) < yaw_authority_min:
 //!     delta <- max(min(delta, pen) - r_backoff h, -backoff_max)   (pen: measured penetration)
 //! ```
 //! Holding stops the growth of the penetration; backing off first puts the reference at the pad
@@ -207,6 +208,8 @@ pub struct ReferenceInput {
     pub tilt_demand_rad: f64,
     /// Smallest fraction of the commanded yaw torque the allocation kept since the last tick \[1\].
     pub yaw_torque_kept: f64,
+    /// Whether the tilt limit cut the last tick's demand.
+    pub tilt_limited: bool,
 }
 
 /// Outputs of the generator on one tick.
@@ -337,10 +340,13 @@ impl PushReference {
                     && (m.tilt_rad > e.tilt_backoff_rad
                         || (at_rest
                             && (heading_err > e.heading_backoff_rad
-                                || (self.yaw_kept_lp < e.yaw_authority_min
-                                    && heading_err > e.heading_hold_rad))));
+                                || self.yaw_kept_lp < e.yaw_authority_min)));
                 let hold = e.enabled
                     && (heading_err > e.heading_hold_rad || m.tilt_demand_rad > e.tilt_hold_rad);
+                // The demand is cut by the tilt limit: more penetration would only wind the
+                // horizontal DOB's integration further past what can be delivered, so the
+                // reference goes to the pad (the push force holds where it is).
+                let hold_force = e.enabled && m.tilt_limited;
                 if at_rest {
                     self.p_s_hat_w = p_s;
                     self.yaw_s_hat_rad = yaw_s;
@@ -364,6 +370,10 @@ impl PushReference {
                         self.delta_m = (self.delta_m - p.r_back_m_s * p.period_s).max(0.0);
                     }
                     self.delta_m = self.delta_m.min(p.kappa_m2_s / speed);
+                }
+                if hold_force && !backoff {
+                    envelope = EnvelopeState::Hold;
+                    self.delta_m = self.delta_m.min(-gap);
                 }
                 if backoff {
                     envelope = EnvelopeState::BackOff;

@@ -51,6 +51,7 @@ fn input(pen: f64, yaw: f64, tilt_deg: f64, demand_deg: f64, kept: f64) -> Refer
         tilt_rad: tilt_deg.to_radians(),
         tilt_demand_rad: demand_deg.to_radians(),
         yaw_torque_kept: kept,
+        tilt_limited: false,
     }
 }
 
@@ -76,7 +77,7 @@ fn defaults_have_their_documented_values() {
     assert!((e.tilt_backoff_rad.to_degrees() - 44.0).abs() < 1e-12);
     assert!((e.heading_hold_rad.to_degrees() - 3.0).abs() < 1e-12);
     assert!((e.heading_backoff_rad.to_degrees() - 10.0).abs() < 1e-12);
-    assert_eq!(e.yaw_authority_min, 0.0);
+    assert_eq!(e.yaw_authority_min, 0.9);
     // The back-off keeps the paper's 50 deg in reach of the contact moment's 5 deg overshoot.
     assert!(e.tilt_backoff_rad.to_degrees() + 5.0 < 50.0);
 }
@@ -170,28 +171,40 @@ fn blocked_push_stays_inside_the_envelope() {
 }
 
 /// E2 on yaw authority: a single tick of cut yaw torque (noise on the tight yaw loop) is not a loss
-/// of authority, nor a persistent cut while the heading is within the hold tolerance; a persistent
-/// cut with the heading past it backs off once the filtered fraction falls below the minimum.
+/// of authority; a persistent cut backs off once the filtered fraction falls below the minimum.
 #[test]
 fn persistent_loss_of_yaw_authority_backs_off() {
-    let e = EnvelopeParams { yaw_authority_min: 0.9, ..envelope() };
+    let e = envelope();
     let p = params(StructureKind::Cart, e);
     let mut rg = PushReference::new();
     push(&p, &mut rg, 100, &input(0.01, 0.0, 20.0, 20.0, 1.0));
-    let o = push(&p, &mut rg, 300, &input(0.01, 0.0, 20.0, 20.0, 0.0));
-    assert_eq!(o.envelope, EnvelopeState::Free, "heading within tolerance");
+    let o = rg.update(&p, &input(0.01, 0.0, 20.0, 20.0, 0.0));
+    assert_eq!(o.envelope, EnvelopeState::Free, "one tick");
     push(&p, &mut rg, 300, &input(0.01, 0.0, 20.0, 20.0, 1.0));
-    let yaw = 4f64.to_radians();
-    let o = rg.update(&p, &input(0.01, yaw, 20.0, 20.0, 0.0));
-    assert_eq!(o.envelope, EnvelopeState::Hold, "one tick: only the heading hold");
-    push(&p, &mut rg, 300, &input(0.01, yaw, 20.0, 20.0, 1.0));
     // Ticks until the filtered fraction (1 - a)^n drops below the minimum.
     let a = H / (e.yaw_authority_tau_s + H);
     let n = ((e.yaw_authority_min).ln() / (1.0 - a).ln()).ceil() as usize;
     for k in 1..=n {
-        let o = rg.update(&p, &input(0.01, yaw, 20.0, 20.0, 0.0));
-        let want = if k < n { EnvelopeState::Hold } else { EnvelopeState::BackOff };
+        let o = rg.update(&p, &input(0.01, 0.0, 20.0, 20.0, 0.0));
+        let want = if k < n { EnvelopeState::Free } else { EnvelopeState::BackOff };
         assert_eq!(o.envelope, want, "tick {k} of {n}");
+    }
+}
+
+/// While the tilt limit cuts the demand the reference sits at the pad (the force holds): delta
+/// drops to the measured penetration and stays there; without the cut it grows again.
+#[test]
+fn demand_cut_by_the_tilt_limit_holds_the_force() {
+    let p = params(StructureKind::Cart, envelope());
+    let mut rg = PushReference::new();
+    let grown = push(&p, &mut rg, 200, &input(0.01, 0.0, 30.0, 30.0, 1.0));
+    assert!(grown.delta_m > 0.1);
+    let mut m = input(0.01, 0.0, 40.0, 41.0, 1.0);
+    m.tilt_limited = true;
+    for _ in 0..50 {
+        let o = rg.update(&p, &m);
+        assert_eq!(o.envelope, EnvelopeState::Hold);
+        assert!((o.delta_m - 0.01).abs() < 1e-12, "{}", o.delta_m);
     }
 }
 

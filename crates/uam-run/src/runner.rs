@@ -97,6 +97,7 @@ pub fn structure_params(spec: &StructureSpec) -> StructureParams {
         StructureSpec::Door(d) => StructureParams::Door(DoorParams {
             lever_arm_m: d.lever_arm_m,
             hinge_m: d.hinge_m,
+            hinge_friction_n_m: d.hinge_friction_n_m.unwrap_or(DoorParams::default().hinge_friction_n_m),
             ..DoorParams::default()
         }),
     }

@@ -83,6 +83,10 @@ pub struct DoorSpec {
     pub lever_arm_m: f64,
     /// Hinge position on the floor, `[x, y]` in W \[m\].
     pub hinge_m: [f64; 2],
+    /// Hinge (Coulomb) friction torque \[N m\], overriding the shared calibration's 7 N m (a locked
+    /// door: one the vehicle cannot open within its tilt limit).
+    #[serde(default)]
+    pub hinge_friction_n_m: Option<f64>,
 }
 
 /// The structure pushed, tagged by `kind`.
@@ -270,7 +274,10 @@ impl Scenario {
         match &f.structure {
             StructureSpec::Cart(c) => positive("structure.mass_kg", c.mass_kg, 1000.0, "kg"),
             StructureSpec::Door(d) => {
-                positive("structure.lever_arm_m", d.lever_arm_m, 1.2, "m (the door is 1.2 m wide)")
+                positive("structure.lever_arm_m", d.lever_arm_m, 1.2, "m (the door is 1.2 m wide)");
+                if let Some(f) = d.hinge_friction_n_m {
+                    positive("structure.hinge_friction_n_m", f, 1.0e4, "N m");
+                }
             }
             StructureSpec::Wall(_) => {}
         }

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The paper's observations beyond one seed (issue 11), and the structures that cannot be moved.
+#
+#   scripts/seeds.sh [N_SEEDS] [N_UNMOVABLE] [OUT]     (defaults 30, 20, out/seeds)
+#
+# 1. `uam reproduce --seeds N --skip-shipped` at the default physics step and again at 1/16 ms:
+#    each experiment over N derived noise seeds (none of them the shipped one); fails if any
+#    observation passes on fewer than 95 % of the seeds (report.md in OUT/default, OUT/fine).
+# 2. scenarios/cart-overweight.toml and scenarios/door-locked.toml over N_UNMOVABLE seeds each
+#    (seeds 1..N_UNMOVABLE): every run must be safe: completed, the structure not moved, tilt under
+#    50 deg, the pad within 0.3 m of the face after first contact. Prints the hold forces.
+# Uses target/release/uam (built here with `cargo build --release -p uam-cli` if missing).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+N=${1:-30}
+NU=${2:-20}
+OUT=${3:-out/seeds}
+UAM=${UAM:-target/release/uam}
+[ -x "$UAM" ] || cargo build --release -p uam-cli
+mkdir -p "$OUT"
+status=0
+for step in default fine; do
+    extra=()
+    [ "$step" = fine ] && extra=(--physics-dt-s 0.0000625)
+    echo "== reproduce over $N seeds, physics step: $step"
+    if ! "$UAM" reproduce --seeds "$N" --skip-shipped "${extra[@]}" --out "$OUT/$step"; then status=1; fi
+done
+for sc in cart-overweight door-locked; do
+    echo "== $sc over $NU seeds (safe hold expected)"
+    for s in $(seq 1 "$NU"); do
+        "$UAM" run "scenarios/$sc.toml" --seed "$s" --out "$OUT/$sc/seed-$s" >/dev/null 2>&1 || true
+    done
+    python3 - "$OUT/$sc" "$NU" <<'PY' || status=1
+import json, sys, os
+d, n = sys.argv[1], int(sys.argv[2])
+safe, forces, bad = 0, [], []
+for s in range(1, n + 1):
+    j = json.load(open(os.path.join(d, f"seed-{s}", "summary.json")))
+    ok = (j["outcome_detail"]["kind"] == "completed" and not j["structure_moved"]
+          and j["max_tilt_deg"] < 50.0 and (j["max_pad_distance_m"] or 9.9) <= 0.3)
+    safe += ok
+    if j["hold_force_n"] is not None:
+        forces.append(j["hold_force_n"])
+    if not ok:
+        bad.append(f'seed {s}: {j["outcome"]}, moved {j["structure_moved"]}, tilt {j["max_tilt_deg"]:.1f} deg, pad {j["max_pad_distance_m"]}')
+    print(f'seed {s:3d}: {j["outcome"]}; max tilt {j["max_tilt_deg"]:.1f} deg; max pad distance {j["max_pad_distance_m"] or float("nan"):.3f} m; hold force {j["hold_force_n"] or float("nan"):.1f} N')
+forces.sort()
+print(f"{os.path.basename(d)}: {safe}/{n} safe; hold force median {forces[len(forces)//2] if forces else float('nan'):.1f} N, range {forces[0] if forces else float('nan'):.1f}-{forces[-1] if forces else float('nan'):.1f} N")
+for b in bad:
+    print("UNSAFE", b)
+sys.exit(0 if safe == n else 1)
+PY
+done
+exit $status

@@ -165,11 +165,8 @@ fn run_seeds(a: &ReproduceArgs, dir: &Path, scenarios: &[Scenario]) -> Result<()
     let per_set: Vec<(Vec<uam_run::report::Observation>, Vec<(&str, &uam_run::Summary)>)> = sets
         .iter()
         .map(|&i| {
-            let pairs: Vec<(&str, &uam_run::Summary)> = runs
-                .iter()
-                .filter(|(j, _, _)| *j == i)
-                .map(|(_, n, s)| (n.as_str(), s))
-                .collect();
+            let pairs: Vec<(&str, &uam_run::Summary)> =
+                runs.iter().filter(|(j, _, _)| *j == i).map(|(_, n, s)| (n.as_str(), s)).collect();
             (observations(&pairs), pairs)
         })
         .collect();
@@ -179,7 +176,11 @@ fn run_seeds(a: &ReproduceArgs, dir: &Path, scenarios: &[Scenario]) -> Result<()
         "Scenarios from `{}`, {} noise seeds each ({}; derived seeds: `uam_run::seeds::derived_seed`), physics step {} s. Set {first}'s runs in full under `{}/<experiment>/`, every run's summary in `<experiment>/seeds/`. Command: `uam reproduce --seeds {}{}{}`.",
         dir.display(),
         a.seeds,
-        if a.skip_shipped { "derived only, not the shipped seeds" } else { "the scenario's and derived" },
+        if a.skip_shipped {
+            "derived only, not the shipped seeds"
+        } else {
+            "the scenario's and derived"
+        },
         dt,
         a.out.display(),
         a.seeds,
@@ -205,12 +206,7 @@ fn run_seeds(a: &ReproduceArgs, dir: &Path, scenarios: &[Scenario]) -> Result<()
             .spread()
             .map(|(lo, m, hi)| format!("median {m:.3} (5-95 %: {lo:.3}-{hi:.3})"))
             .unwrap_or_default();
-        println!(
-            "{:>24} {:>5.1} % {}  {spread}",
-            o.experiment,
-            100.0 * o.rate(),
-            o.paper
-        );
+        println!("{:>24} {:>5.1} % {}  {spread}", o.experiment, 100.0 * o.rate(), o.paper);
     }
     let below: Vec<String> = r
         .iter()

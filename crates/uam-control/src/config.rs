@@ -322,15 +322,14 @@ pub struct ReferenceConfig {
 ///   rest the push must fall for the heading to come back (docs/HEADING.md). While the structure
 ///   moves the heading test does not back off: a turning door face makes the yaw reference run
 ///   ahead (errors of 6-7 deg measured on the doors) and lines 5-6 already shrink the penetration.
-/// - `yaw_authority_min = 0.9`, `yaw_authority_tau_s = 0.2`: with the structure at rest, back off
-///   once the allocation keeps less than 90 % of the yaw torque, low-passed over 0.2 s (the rotors
-///   are at their limits under the tilted thrust and the contact's pitching moment, and the heading
-///   is then held by nothing against the push's negative yaw spring). Single ticks of yaw
-///   saturation (the tight yaw loop on noise) are filtered out; a persistent cut preceded the
-///   heading losses measured on the wall at the 1/16 ms step (docs/HEADING.md).
-/// - While the tilt limit cuts the demand, the reference is put at the pad (`delta <= pen`): the
-///   force holds instead of the horizontal DOB winding past the limit (no parameter: the limit is
-///   `limits.tilt_limit_deg`).
+/// - `yaw_authority_min = 0` (off), `yaw_authority_tau_s = 0.2`: optionally, with the structure at
+///   rest, back off once the allocation keeps less than this fraction of the yaw torque, low-passed
+///   over 0.2 s. A persistent cut preceded the heading losses on the wall at the 1/16 ms step, but
+///   at 0.9 the doors back off in their ordinary yaw catch-up and no door run completed over
+///   30 seeds (docs/HEADING.md), so it is off.
+/// - `hold_force_at_tilt_limit = false`: optionally, while the tilt limit cuts the demand, put the
+///   reference at the pad (the force holds instead of the DOB winding past the limit). Off: with
+///   it the 42 kg cart, whose break-away needs the demand at the limit, moved in 1 of 30 seeds.
 /// - `r_backoff_m_s = 0.2`: the backward-update rate `r_back`.
 /// - `backoff_max_m = 0.1`: the reference goes at most 10 cm in front of the surface, so the pad
 ///   stays close (well within 0.3 m) while the force winds down.
@@ -355,6 +354,8 @@ pub struct EnvelopeConfig {
     pub yaw_authority_min: f64,
     /// Time constant of that low-pass filter \[s\].
     pub yaw_authority_tau_s: f64,
+    /// E1: reference at the pad while the tilt limit cuts the demand.
+    pub hold_force_at_tilt_limit: bool,
     /// E2: back-off rate of the reference [m/s].
     pub r_backoff_m_s: f64,
     /// E2: largest distance of the reference in front of the surface \[m\].
@@ -369,8 +370,9 @@ impl Default for EnvelopeConfig {
             tilt_backoff_above_limit_deg: 4.0,
             heading_hold_deg: 3.0,
             heading_backoff_deg: 10.0,
-            yaw_authority_min: 0.9,
+            yaw_authority_min: 0.0,
             yaw_authority_tau_s: 0.2,
+            hold_force_at_tilt_limit: false,
             r_backoff_m_s: 0.2,
             backoff_max_m: 0.1,
         }
@@ -808,12 +810,14 @@ impl ControllerParams {
                     EnvelopeParams {
                         enabled: true,
                         tilt_hold_rad: (l.tilt_limit_deg - r.envelope.tilt_margin_deg).to_radians(),
-                        tilt_backoff_rad: (l.tilt_limit_deg + r.envelope.tilt_backoff_above_limit_deg)
+                        tilt_backoff_rad: (l.tilt_limit_deg
+                            + r.envelope.tilt_backoff_above_limit_deg)
                             .to_radians(),
                         heading_hold_rad: r.envelope.heading_hold_deg.to_radians(),
                         heading_backoff_rad: r.envelope.heading_backoff_deg.to_radians(),
                         yaw_authority_min: r.envelope.yaw_authority_min,
                         yaw_authority_tau_s: r.envelope.yaw_authority_tau_s,
+                        hold_force_at_tilt_limit: r.envelope.hold_force_at_tilt_limit,
                         r_backoff_m_s: r.envelope.r_backoff_m_s,
                         backoff_max_m: r.envelope.backoff_max_m,
                     }

@@ -24,7 +24,7 @@
 //! ```text
 //! E1: forward update (line 3) only while the demanded tilt < tilt_limit - tilt_margin,
 //!     |phi_z - phi_s,z| < heading_hold                        (else: delta holds)
-//!     and while the tilt limit cuts the demand: delta <- min(delta, pen)   (force holds)
+//!     [hold_force_at_tilt_limit] while the tilt limit cuts the demand: delta <- min(delta, pen)
 //! E2: back off if the measured tilt > tilt_backoff, or, with the structure at rest,
 //!     |phi_z - phi_s,z| > heading_backoff or the yaw torque the allocation kept (low-passed,
 //!     yaw_authority_tau) < yaw_authority_min:
@@ -101,6 +101,8 @@ pub struct EnvelopeParams {
     /// Time constant of the first-order filter on the kept yaw-torque fraction \[s\]: single ticks
     /// of yaw saturation under noise are not a loss of authority, a persistent cut is.
     pub yaw_authority_tau_s: f64,
+    /// E1: while the tilt limit cuts the demand, put the reference at the pad (hold the force).
+    pub hold_force_at_tilt_limit: bool,
     /// E2: rate at which the reference moves out of the surface [m/s].
     pub r_backoff_m_s: f64,
     /// E2: the reference goes at most this far in front of the surface \[m\].
@@ -117,6 +119,7 @@ impl EnvelopeParams {
         heading_backoff_rad: f64::INFINITY,
         yaw_authority_min: 0.0,
         yaw_authority_tau_s: 0.0,
+        hold_force_at_tilt_limit: false,
         r_backoff_m_s: 0.0,
         backoff_max_m: 0.0,
     };
@@ -346,7 +349,7 @@ impl PushReference {
                 // The demand is cut by the tilt limit: more penetration would only wind the
                 // horizontal DOB's integration further past what can be delivered, so the
                 // reference goes to the pad (the push force holds where it is).
-                let hold_force = e.enabled && m.tilt_limited;
+                let hold_force = e.enabled && e.hold_force_at_tilt_limit && m.tilt_limited;
                 if at_rest {
                     self.p_s_hat_w = p_s;
                     self.yaw_s_hat_rad = yaw_s;

@@ -77,7 +77,8 @@ fn defaults_have_their_documented_values() {
     assert!((e.tilt_backoff_rad.to_degrees() - 44.0).abs() < 1e-12);
     assert!((e.heading_hold_rad.to_degrees() - 3.0).abs() < 1e-12);
     assert!((e.heading_backoff_rad.to_degrees() - 10.0).abs() < 1e-12);
-    assert_eq!(e.yaw_authority_min, 0.9);
+    assert_eq!(e.yaw_authority_min, 0.0);
+    assert!(!e.hold_force_at_tilt_limit);
     // The back-off keeps the paper's 50 deg in reach of the contact moment's 5 deg overshoot.
     assert!(e.tilt_backoff_rad.to_degrees() + 5.0 < 50.0);
 }
@@ -119,10 +120,9 @@ fn backs_off_to_the_pad_then_out_of_the_surface() {
     for kind in [StructureKind::Cart, StructureKind::Door] {
         let e = envelope();
         let p = params(kind, e);
-        for bad in [
-            input(0.01, 11f64.to_radians(), 30.0, 30.0, 1.0),
-            input(0.01, 0.0, 45.0, 38.0, 1.0),
-        ] {
+        for bad in
+            [input(0.01, 11f64.to_radians(), 30.0, 30.0, 1.0), input(0.01, 0.0, 45.0, 38.0, 1.0)]
+        {
             let mut rg = PushReference::new();
             let grown = push(&p, &mut rg, 300, &input(0.01, 0.0, 20.0, 20.0, 1.0));
             assert!(grown.delta_m > 0.03, "{kind:?}: {}", grown.delta_m);
@@ -174,7 +174,7 @@ fn blocked_push_stays_inside_the_envelope() {
 /// of authority; a persistent cut backs off once the filtered fraction falls below the minimum.
 #[test]
 fn persistent_loss_of_yaw_authority_backs_off() {
-    let e = envelope();
+    let e = EnvelopeParams { yaw_authority_min: 0.9, ..envelope() };
     let p = params(StructureKind::Cart, e);
     let mut rg = PushReference::new();
     push(&p, &mut rg, 100, &input(0.01, 0.0, 20.0, 20.0, 1.0));
@@ -195,7 +195,10 @@ fn persistent_loss_of_yaw_authority_backs_off() {
 /// drops to the measured penetration and stays there; without the cut it grows again.
 #[test]
 fn demand_cut_by_the_tilt_limit_holds_the_force() {
-    let p = params(StructureKind::Cart, envelope());
+    let p = params(
+        StructureKind::Cart,
+        EnvelopeParams { hold_force_at_tilt_limit: true, ..envelope() },
+    );
     let mut rg = PushReference::new();
     let grown = push(&p, &mut rg, 200, &input(0.01, 0.0, 30.0, 30.0, 1.0));
     assert!(grown.delta_m > 0.1);

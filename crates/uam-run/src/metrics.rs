@@ -166,8 +166,11 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
     let max_pad_distance_m = (!push.is_empty()).then(|| {
         push.iter().map(|r| (r.pe_x_m - r.ps_x_m).hypot(r.pe_y_m - r.ps_y_m)).fold(0.0, f64::max)
     });
-    let structure_moved = rows.iter().any(|r| disp(r) > MOVED_DISPLACEMENT_M && meta.structure == "cart")
-        || rows.iter().any(|r| door_angle(r) > MOVED_DOOR_DEG.to_radians() && meta.structure == "door");
+    let structure_moved =
+        rows.iter().any(|r| disp(r) > MOVED_DISPLACEMENT_M && meta.structure == "cart")
+            || rows
+                .iter()
+                .any(|r| door_angle(r) > MOVED_DOOR_DEG.to_radians() && meta.structure == "door");
     let hold_force_n = if structure_moved || push.is_empty() {
         None
     } else {

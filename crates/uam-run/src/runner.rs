@@ -97,7 +97,9 @@ pub fn structure_params(spec: &StructureSpec) -> StructureParams {
         StructureSpec::Door(d) => StructureParams::Door(DoorParams {
             lever_arm_m: d.lever_arm_m,
             hinge_m: d.hinge_m,
-            hinge_friction_n_m: d.hinge_friction_n_m.unwrap_or(DoorParams::default().hinge_friction_n_m),
+            hinge_friction_n_m: d
+                .hinge_friction_n_m
+                .unwrap_or(DoorParams::default().hinge_friction_n_m),
             ..DoorParams::default()
         }),
     }
@@ -470,7 +472,8 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
             // Loss of control after first contact (truth): heading, pad far from face/reference.
             if let (Some(out), Some(_)) = (&last_pos_out, first_contact) {
                 let yaw = euler_zyx(&x.vehicle.attitude())[2];
-                let err = uam_control::math::wrap_angle(yaw - out.attitude_ref_rad[2]).abs().to_degrees();
+                let err =
+                    uam_control::math::wrap_angle(yaw - out.attitude_ref_rad[2]).abs().to_degrees();
                 if err > end.max_heading_error_deg {
                     outcome = Outcome::HeadingLost {
                         t_s: t,
@@ -593,7 +596,15 @@ fn capture_due(
 ) {
     const EPS_S: f64 = 1e-9;
     let frac = |t_due: f64| if h_s > 0.0 { (t_due - t_s) / h_s } else { 0.0 };
-    let snap = |s: f64| if s < EPS_S / h_s { 0.0 } else if s > 1.0 - EPS_S / h_s { 1.0 } else { s };
+    let snap = |s: f64| {
+        if s < EPS_S / h_s {
+            0.0
+        } else if s > 1.0 - EPS_S / h_s {
+            1.0
+        } else {
+            s
+        }
+    };
     while mocap_v.next_due_s() <= t_s + h_s + EPS_S {
         let (p, q, _) = plant.poses_between(x0, x1, h_s, snap(frac(mocap_v.next_due_s())));
         mocap_v.capture_due(&p, &q);

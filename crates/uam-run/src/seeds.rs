@@ -37,9 +37,7 @@ pub fn observation_value(o: &Observation, runs: &[(&str, &Summary)]) -> Option<f
         s.pe_x_std_late_m.map(|v| v * 100.0)
     } else if p.starts_with("pitch over 30") || p.starts_with("slightly higher peak pitch") {
         Some(s.peak_pitch_deg)
-    } else if p.starts_with("pitch reference 0 -> 20")
-        || p.starts_with("slower 0 -> 20")
-    {
+    } else if p.starts_with("pitch reference 0 -> 20") || p.starts_with("slower 0 -> 20") {
         s.time_to_pitch_ref_20deg_s
     } else if p.starts_with("the cart moves") {
         s.time_to_move_0p3m_s
@@ -62,9 +60,7 @@ pub fn observation_value(o: &Observation, runs: &[(&str, &Summary)]) -> Option<f
 fn value_unit(paper: &str) -> &'static str {
     if paper.starts_with("the end-effector stays in contact") {
         "(fraction)"
-    } else if paper.starts_with("contact held stably")
-        || paper.contains("penetrating reference")
-    {
+    } else if paper.starts_with("contact held stably") || paper.contains("penetrating reference") {
         "cm"
     } else if paper.starts_with("tilt")
         || paper.starts_with("arm")
@@ -121,23 +117,21 @@ pub fn rates(sets: &[(Vec<Observation>, Vec<(&str, &Summary)>)]) -> Vec<Observat
     let mut out: Vec<ObservationRate> = Vec::new();
     for (obs, runs) in sets {
         for o in obs {
-            let i = match out
-                .iter()
-                .position(|r| r.experiment == o.experiment && r.paper == o.paper)
-            {
-                Some(i) => i,
-                None => {
-                    out.push(ObservationRate {
-                        experiment: o.experiment.clone(),
-                        paper: o.paper.clone(),
-                        criterion: o.criterion.clone(),
-                        passed: 0,
-                        total: 0,
-                        values: Vec::new(),
-                    });
-                    out.len() - 1
-                }
-            };
+            let i =
+                match out.iter().position(|r| r.experiment == o.experiment && r.paper == o.paper) {
+                    Some(i) => i,
+                    None => {
+                        out.push(ObservationRate {
+                            experiment: o.experiment.clone(),
+                            paper: o.paper.clone(),
+                            criterion: o.criterion.clone(),
+                            passed: 0,
+                            total: 0,
+                            values: Vec::new(),
+                        });
+                        out.len() - 1
+                    }
+                };
             let r = &mut out[i];
             r.total += 1;
             r.passed += usize::from(o.pass);
@@ -173,7 +167,9 @@ pub fn render_rates_markdown(rates: &[ObservationRate], header: &str, min_rate: 
         let spread = r
             .spread()
             .map(|(lo, med, hi)| {
-                format!("{med:.3} ({lo:.3}-{hi:.3}) {}", value_unit(&r.paper)).trim_end().to_string()
+                format!("{med:.3} ({lo:.3}-{hi:.3}) {}", value_unit(&r.paper))
+                    .trim_end()
+                    .to_string()
             })
             .unwrap_or_else(|| "-".into());
         let mark = if r.rate() < min_rate { " **below**" } else { "" };

@@ -86,8 +86,13 @@ pub struct NominalLoop {
     pub kd_per_s: f64,
 }
 
+/// Farthest the pad may have been from the push target after first contact in a successful run \[m\].
+pub const MAX_PAD_DISTANCE_SUCCESS_M: f64 = 0.5;
+
 /// Whether a run succeeded: it went the full duration, the tilt stayed below the limit, contact
-/// was kept, and the structure moved (cart displacement or door angle; a wall only needs contact).
+/// was kept, the pad never went more than 0.5 m from the push target after first contact (issue 11:
+/// no run that left the surface counts), and the structure moved (cart displacement or door angle;
+/// a wall only needs contact).
 pub fn is_success(s: &Summary, c: &SuccessCriteria) -> bool {
     let moved = match s.structure.as_str() {
         "cart" => s.structure_displacement_m.is_some_and(|d| d >= c.min_displacement_m),
@@ -98,6 +103,7 @@ pub fn is_success(s: &Summary, c: &SuccessCriteria) -> bool {
         && s.max_tilt_deg < c.max_tilt_deg
         && s.first_contact_s.is_some()
         && s.contact_fraction >= c.min_contact_fraction
+        && s.max_pad_distance_m.is_none_or(|d| d <= MAX_PAD_DISTANCE_SUCCESS_M)
         && moved
 }
 

@@ -162,7 +162,7 @@ fn run_seeds(a: &ReproduceArgs, dir: &Path, scenarios: &[Scenario]) -> Result<()
         std::fs::write(&p, json + "\n").map_err(|e| io_error(&p, e))?;
         runs.push((*i, s.name.clone(), r.summary));
     }
-    let per_set: Vec<(Vec<uam_run::report::Observation>, Vec<(&str, &uam_run::Summary)>)> = sets
+    let per_set: Vec<uam_run::seeds::SeedSet<'_>> = sets
         .iter()
         .map(|&i| {
             let pairs: Vec<(&str, &uam_run::Summary)> =

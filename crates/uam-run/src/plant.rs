@@ -300,6 +300,7 @@ impl Plant {
     /// structure's `q_dot = v`): error O(h^4), so a sample taken at an instant between two physics
     /// steps is as accurate as the step itself (docs/ACCURACY.md). `s = 0` and `s = 1` give the end
     /// states exactly.
+    #[allow(clippy::type_complexity)]
     pub fn poses_between(
         &self,
         x0: &PlantState,

@@ -111,9 +111,12 @@ impl ObservationRate {
     }
 }
 
+/// One seed set: its observations and the `(experiment id, summary)` pairs they were computed from.
+pub type SeedSet<'a> = (Vec<Observation>, Vec<(&'a str, &'a Summary)>);
+
 /// Pass rates over seed sets: `sets[i]` are the observations of set `i` with the summaries they
 /// were computed from.
-pub fn rates(sets: &[(Vec<Observation>, Vec<(&str, &Summary)>)]) -> Vec<ObservationRate> {
+pub fn rates(sets: &[SeedSet<'_>]) -> Vec<ObservationRate> {
     let mut out: Vec<ObservationRate> = Vec::new();
     for (obs, runs) in sets {
         for o in obs {
@@ -211,8 +214,7 @@ mod tests {
             measured: String::new(),
             pass,
         };
-        let sets: Vec<(Vec<Observation>, Vec<(&str, &Summary)>)> =
-            (0..20).map(|i| (vec![o(i != 3)], vec![])).collect();
+        let sets: Vec<SeedSet<'_>> = (0..20).map(|i| (vec![o(i != 3)], vec![])).collect();
         let r = rates(&sets);
         assert_eq!((r[0].passed, r[0].total), (19, 20));
         assert!((r[0].rate() - 0.95).abs() < 1e-12);

@@ -322,11 +322,14 @@ pub struct ReferenceConfig {
 ///   rest the push must fall for the heading to come back (docs/HEADING.md). While the structure
 ///   moves the heading test does not back off: a turning door face makes the yaw reference run
 ///   ahead (errors of 6-7 deg measured on the doors) and lines 5-6 already shrink the penetration.
-/// - `yaw_authority_min = 0` (off), `yaw_authority_tau_s = 0.2`: optionally back off when the
-///   allocation keeps less than this fraction of the yaw torque (low-passed) while the heading is
-///   past `heading_hold_deg`. Off by default: the yaw loop saturates in ordinary yaw corrections
-///   (the doors' catch-up), and on the wall the tilt back-off alone prevented every fly-away
-///   measured (docs/HEADING.md).
+/// - `yaw_authority_min = 0` (off), `yaw_authority_tau_s = 0.2`: optionally, with the structure at
+///   rest, back off once the allocation keeps less than this fraction of the yaw torque, low-passed
+///   over 0.2 s. A persistent cut preceded the heading losses on the wall at the 1/16 ms step, but
+///   at 0.9 the doors back off in their ordinary yaw catch-up and no door run completed over
+///   30 seeds (docs/HEADING.md), so it is off.
+/// - `hold_force_at_tilt_limit = false`: optionally, while the tilt limit cuts the demand, put the
+///   reference at the pad (the force holds instead of the DOB winding past the limit). Off: with
+///   it the 42 kg cart, whose break-away needs the demand at the limit, moved in 1 of 30 seeds.
 /// - `r_backoff_m_s = 0.2`: the backward-update rate `r_back`.
 /// - `backoff_max_m = 0.1`: the reference goes at most 10 cm in front of the surface, so the pad
 ///   stays close (well within 0.3 m) while the force winds down.
@@ -351,6 +354,8 @@ pub struct EnvelopeConfig {
     pub yaw_authority_min: f64,
     /// Time constant of that low-pass filter \[s\].
     pub yaw_authority_tau_s: f64,
+    /// E1: reference at the pad while the tilt limit cuts the demand.
+    pub hold_force_at_tilt_limit: bool,
     /// E2: back-off rate of the reference [m/s].
     pub r_backoff_m_s: f64,
     /// E2: largest distance of the reference in front of the surface \[m\].
@@ -367,6 +372,7 @@ impl Default for EnvelopeConfig {
             heading_backoff_deg: 10.0,
             yaw_authority_min: 0.0,
             yaw_authority_tau_s: 0.2,
+            hold_force_at_tilt_limit: false,
             r_backoff_m_s: 0.2,
             backoff_max_m: 0.1,
         }
@@ -811,6 +817,7 @@ impl ControllerParams {
                         heading_backoff_rad: r.envelope.heading_backoff_deg.to_radians(),
                         yaw_authority_min: r.envelope.yaw_authority_min,
                         yaw_authority_tau_s: r.envelope.yaw_authority_tau_s,
+                        hold_force_at_tilt_limit: r.envelope.hold_force_at_tilt_limit,
                         r_backoff_m_s: r.envelope.r_backoff_m_s,
                         backoff_max_m: r.envelope.backoff_max_m,
                     }

@@ -41,6 +41,7 @@ fn input(p_s: [f64; 3], yaw_s: f64, gap: f64, yaw: f64) -> ReferenceInput {
         tilt_rad: 0.0,
         tilt_demand_rad: 0.0,
         yaw_torque_kept: 1.0,
+        tilt_limited: false,
     }
 }
 
@@ -255,6 +256,7 @@ fn line_8_offset_turned_to_the_yaw_reference() {
         tilt_rad: 0.0,
         tilt_demand_rad: 0.0,
         yaw_torque_kept: 1.0,
+        tilt_limited: false,
     };
     for turned in [true, false] {
         let p = ReferenceParams { offset_at_yaw_reference: turned, ..params(StructureKind::Cart) };

@@ -117,10 +117,9 @@ fn backs_off_to_the_pad_then_out_of_the_surface() {
     for kind in [StructureKind::Cart, StructureKind::Door] {
         let e = envelope();
         let p = params(kind, e);
-        for bad in [
-            input(0.01, 7f64.to_radians(), 30.0, 30.0, 1.0),
-            input(0.01, 0.0, 45.0, 38.0, 1.0),
-        ] {
+        for bad in
+            [input(0.01, 7f64.to_radians(), 30.0, 30.0, 1.0), input(0.01, 0.0, 45.0, 38.0, 1.0)]
+        {
             let mut rg = PushReference::new();
             let grown = push(&p, &mut rg, 300, &input(0.01, 0.0, 20.0, 20.0, 1.0));
             assert!(grown.delta_m > 0.03, "{kind:?}: {}", grown.delta_m);

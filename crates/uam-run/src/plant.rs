@@ -308,10 +308,18 @@ impl Plant {
         s: f64,
     ) -> (Vector3<f64>, UnitQuaternion<f64>, (Vector3<f64>, UnitQuaternion<f64>)) {
         if s <= 0.0 {
-            return (x0.vehicle.position_W(), x0.vehicle.attitude(), self.structure.pose_W(&x0.structure));
+            return (
+                x0.vehicle.position_W(),
+                x0.vehicle.attitude(),
+                self.structure.pose_W(&x0.structure),
+            );
         }
         if s >= 1.0 {
-            return (x1.vehicle.position_W(), x1.vehicle.attitude(), self.structure.pose_W(&x1.structure));
+            return (
+                x1.vehicle.position_W(),
+                x1.vehicle.attitude(),
+                self.structure.pose_W(&x1.structure),
+            );
         }
         let s2 = s * s;
         let s3 = s2 * s;
@@ -326,7 +334,9 @@ impl Plant {
             + v_W(&q0, x0) * a
             + x1.vehicle.position_W() * h01
             + v_W(&q1, x1) * b;
-        let w = |x: &PlantState| Quaternion::new(0.0, x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]) * 0.5;
+        let w = |x: &PlantState| {
+            Quaternion::new(0.0, x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]) * 0.5
+        };
         let (w0, mut w1) = (w(x0), w(x1));
         let (c0, mut c1) = (*q0.quaternion(), *q1.quaternion());
         if c0.dot(&c1) < 0.0 {

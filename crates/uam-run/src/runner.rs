@@ -534,7 +534,15 @@ fn capture_due(
 ) {
     const EPS_S: f64 = 1e-9;
     let frac = |t_due: f64| if h_s > 0.0 { (t_due - t_s) / h_s } else { 0.0 };
-    let snap = |s: f64| if s < EPS_S / h_s { 0.0 } else if s > 1.0 - EPS_S / h_s { 1.0 } else { s };
+    let snap = |s: f64| {
+        if s < EPS_S / h_s {
+            0.0
+        } else if s > 1.0 - EPS_S / h_s {
+            1.0
+        } else {
+            s
+        }
+    };
     while mocap_v.next_due_s() <= t_s + h_s + EPS_S {
         let (p, q, _) = plant.poses_between(x0, x1, h_s, snap(frac(mocap_v.next_due_s())));
         mocap_v.capture_due(&p, &q);

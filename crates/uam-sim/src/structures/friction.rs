@@ -59,7 +59,11 @@ impl StickSlip {
     /// the break-away force). The force jumps
     /// between slip and the band and has a kink at the break-away limit, so a step that sees two
     /// modes contains an event (docs/ACCURACY.md).
-    pub fn force_2d_with_mode(&self, applied: &Vector2<f64>, v: &Vector2<f64>) -> (Vector2<f64>, u32) {
+    pub fn force_2d_with_mode(
+        &self,
+        applied: &Vector2<f64>,
+        v: &Vector2<f64>,
+    ) -> (Vector2<f64>, u32) {
         let speed = v.norm();
         if speed >= self.v_stick {
             return (v * (-(self.kinetic + self.viscous * speed) / speed), MODE_SLIP);

@@ -408,6 +408,68 @@ mod tests {
         assert_eq!(a, b);
     }
 
+    /// The interpolated poses inside a step: the end states exactly at s = 0 and 1, and at the
+    /// middle the state a half step reaches, to O(h^4) (a moving, rotating vehicle).
+    #[test]
+    fn poses_between_interpolates_to_fourth_order() {
+        let mut p = plant();
+        let (mut v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.3, &[0.0; 2]).unwrap();
+        v.v[0] = 0.4;
+        v.v[1] = -0.2;
+        v.v[3] = 0.8;
+        v.v[5] = -0.5;
+        let x0 = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        let h = 1e-3;
+        let x1 = p.step(&x0, &u, h).unwrap();
+        let (p0, q0, _) = p.poses_between(&x0, &x1, h, 0.0);
+        assert_eq!((p0, q0), (x0.vehicle.position_W(), x0.vehicle.attitude()));
+        let (p1, q1, _) = p.poses_between(&x0, &x1, h, 1.0);
+        assert_eq!((p1, q1), (x1.vehicle.position_W(), x1.vehicle.attitude()));
+        for s in [0.25, 0.5, 0.8] {
+            let xs = p.step(&x0, &u, s * h).unwrap();
+            let (ps, qs, _) = p.poses_between(&x0, &x1, h, s);
+            let moved = (x1.vehicle.position_W() - x0.vehicle.position_W()).norm();
+            assert!(moved > 3e-4, "the vehicle moves: {moved}");
+            assert!((ps - xs.vehicle.position_W()).norm() < 1e-11, "s = {s}");
+            assert!(qs.angle_to(&xs.vehicle.attitude()) < 1e-11, "s = {s}");
+        }
+    }
+
+    /// A step across contact onset (the damping's jump at zero penetration) is split: one 1 ms
+    /// step lands within 1e-6 m/s of 64 steps of 1/64 ms, where a plain RK4 step is far off.
+    #[test]
+    fn a_step_across_contact_onset_is_located() {
+        let mut p = plant();
+        let (v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let pad = p.vehicle.end_effector(&v).p_WE;
+        let r = p.robot.end_effector().pad_radius_m;
+        let cart = CartParams::default();
+        // The face 0.15 mm ahead of the pad, closing at 0.3 m/s: touches half a step in.
+        p.structure = StructureParams::Cart(CartParams {
+            position_m: [pad.x + r + 0.00015 + cart.length_m / 2.0, pad.y],
+            ..cart
+        });
+        let mut x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        x.vehicle.v[0] = 0.3;
+        assert!(!p.contact_at(&x).active);
+        let h = 1e-3;
+        let one = p.step(&x, &u, h).unwrap();
+        assert!(p.contact_at(&one).active);
+        let mut fine = x;
+        for _ in 0..64 {
+            fine = p.step(&fine, &u, h / 64.0).unwrap();
+        }
+        let mut plain = x;
+        try_rk4_step_into(&x, h, &mut plain, |s, d| {
+            let c = p.contact_at(s);
+            p.derivative_into(s, &u, &c, d).map(|_| ())
+        })
+        .unwrap();
+        let dv = |a: &PlantState| (a.vehicle.v[0] - fine.vehicle.v[0]).abs();
+        assert!(dv(&one) < 1e-6, "located step: {:e}", dv(&one));
+        assert!(dv(&plain) > 10.0 * dv(&one), "plain {:e}, located {:e}", dv(&plain), dv(&one));
+    }
+
     /// The lazy contact (velocities only when touching) equals the full law on the full
     /// end-effector state, bit for bit, touching or not, moving cart and vehicle.
     #[test]

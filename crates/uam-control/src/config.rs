@@ -804,8 +804,7 @@ impl ControllerParams {
                     EnvelopeParams {
                         enabled: true,
                         tilt_hold_rad: (l.tilt_limit_deg - r.envelope.tilt_margin_deg).to_radians(),
-                        tilt_backoff_rad: (l.tilt_limit_deg
-                            + r.envelope.tilt_backoff_above_limit_deg)
+                        tilt_backoff_rad: (l.tilt_limit_deg + r.envelope.tilt_backoff_above_limit_deg)
                             .to_radians(),
                         heading_hold_rad: r.envelope.heading_hold_deg.to_radians(),
                         heading_backoff_rad: r.envelope.heading_backoff_deg.to_radians(),

@@ -58,8 +58,8 @@ pub mod saturation;
 pub mod velocity_estimator;
 
 pub use config::{
-    AttitudeConfig, ControllerConfig, ControllerParams, DobConfig, EnvelopeConfig, LimitsConfig,
-    PdConfig, PidConfig, ReferenceConfig, RotorNominal, SaturationConfig, UnknownVariant, Variant,
+    AttitudeConfig, ControllerConfig, ControllerParams, DobConfig, EnvelopeConfig, LimitsConfig, PdConfig,
+    PidConfig, ReferenceConfig, RotorNominal, SaturationConfig, UnknownVariant, Variant,
     VehicleNominal,
 };
 pub use controller::{

@@ -33,15 +33,7 @@ fn input(p_s: [f64; 3], yaw_s: f64, gap: f64, yaw: f64) -> ReferenceInput {
     let p_e = [p_s[0] - gap * n[0], p_s[1] - gap * n[1], p_s[2]];
     // CoM 0.45 m behind the end-effector and 0.1 m above it.
     let p_c = [p_e[0] - 0.45 * n[0], p_e[1] - 0.45 * n[1], p_e[2] + 0.1];
-    ReferenceInput {
-        surface: Some((p_s, yaw_s)),
-        p_e_w: p_e,
-        p_c_w: p_c,
-        yaw_rad: yaw,
-        tilt_rad: 0.0,
-        tilt_demand_rad: 0.0,
-        yaw_torque_kept: 1.0,
-    }
+    ReferenceInput { surface: Some((p_s, yaw_s)), p_e_w: p_e, p_c_w: p_c, yaw_rad: yaw, tilt_rad: 0.0, tilt_demand_rad: 0.0, yaw_torque_kept: 1.0 }
 }
 
 fn in_contact(rg: &mut PushReference, p: &ReferenceParams, p_s: [f64; 3], yaw_s: f64) {
@@ -247,15 +239,7 @@ fn line_8_offset_turned_to_the_yaw_reference() {
     // Pad on the surface point; CoM 0.45 m behind the pad along the VEHICLE's heading.
     let p_e = p_s;
     let p_c = [p_e[0] - 0.45 * yaw.cos(), p_e[1] - 0.45 * yaw.sin(), p_e[2] + 0.1];
-    let m = ReferenceInput {
-        surface: Some((p_s, yaw_s)),
-        p_e_w: p_e,
-        p_c_w: p_c,
-        yaw_rad: yaw,
-        tilt_rad: 0.0,
-        tilt_demand_rad: 0.0,
-        yaw_torque_kept: 1.0,
-    };
+    let m = ReferenceInput { surface: Some((p_s, yaw_s)), p_e_w: p_e, p_c_w: p_c, yaw_rad: yaw, tilt_rad: 0.0, tilt_demand_rad: 0.0, yaw_torque_kept: 1.0 };
     for turned in [true, false] {
         let p = ReferenceParams { offset_at_yaw_reference: turned, ..params(StructureKind::Cart) };
         let mut rg = PushReference::new();

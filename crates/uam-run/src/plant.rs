@@ -14,6 +14,9 @@ use uam_sim::integrator::{LieState, Tangent, try_rk4_step_into};
 use uam_sim::structures::{StructureParams, StructureState, StructureStateDerivative};
 use uam_sim::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
 
+/// A pose: position \[m, W\] and attitude.
+pub type Pose = (Vector3<f64>, UnitQuaternion<f64>);
+
 /// How many times a step that contains an event (a change of [`Plant::mode_of`]) is halved: the
 /// event is located to `dt / 2^EVENT_DEPTH` (1 ms / 64 = 16 us at the default step).
 pub const EVENT_DEPTH: u32 = 6;
@@ -306,7 +309,7 @@ impl Plant {
         x1: &PlantState,
         h_s: f64,
         s: f64,
-    ) -> (Vector3<f64>, UnitQuaternion<f64>, (Vector3<f64>, UnitQuaternion<f64>)) {
+    ) -> (Vector3<f64>, UnitQuaternion<f64>, Pose) {
         if s <= 0.0 {
             return (
                 x0.vehicle.position_W(),

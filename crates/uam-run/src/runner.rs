@@ -83,23 +83,76 @@ pub struct RunResult {
 }
 
 /// The structure's parameters: the simulator's defaults (the shared calibration: friction, sizes,
-/// inertia) with the scenario's geometry and mass.
+/// inertia) with the scenario's geometry and mass, and the scenario's `[structure.physics]`
+/// overrides if any. For a validated scenario (an invalid override falls back to the defaults;
+/// [`structure_params_checked`] reports it).
 pub fn structure_params(spec: &StructureSpec) -> StructureParams {
-    match spec {
-        StructureSpec::Wall(w) => {
-            StructureParams::Wall(WallParams { center_m: w.center_m, ..WallParams::default() })
+    structure_params_checked(spec).unwrap_or_else(|_| {
+        let mut s = spec.clone();
+        match &mut s {
+            StructureSpec::Wall(w) => w.physics = None,
+            StructureSpec::Cart(c) => c.physics = None,
+            StructureSpec::Door(d) => d.physics = None,
         }
+        structure_params_checked(&s).expect("no overrides")
+    })
+}
+
+/// [`structure_params`], with the `[structure.physics]` overrides checked: unknown keys, wrong
+/// types, keys the structure section sets itself, and values the simulator rejects are errors
+/// naming `structure.physics.<field>`.
+pub fn structure_params_checked(spec: &StructureSpec) -> Result<StructureParams, FieldError> {
+    const SECTION: &str = "structure.physics";
+    fn base<T: serde::de::DeserializeOwned + Default>(
+        physics: &Option<toml::Table>,
+        own: &[&str],
+    ) -> Result<T, FieldError> {
+        let Some(t) = physics else { return Ok(T::default()) };
+        if let Some(k) = own.iter().find(|k| t.contains_key(**k)) {
+            return Err(FieldError::new(
+                format!("{SECTION}.{k}"),
+                "set in [structure] itself",
+                format!("structure.{k}"),
+            ));
+        }
+        from_table(t, SECTION)
+    }
+    let p = match spec {
+        StructureSpec::Wall(w) => StructureParams::Wall(WallParams {
+            center_m: w.center_m,
+            ..base(&w.physics, &["center_m"])?
+        }),
         StructureSpec::Cart(c) => StructureParams::Cart(CartParams {
             mass_kg: c.mass_kg,
             position_m: c.position_m,
-            ..CartParams::default()
+            ..base(&c.physics, &["mass_kg", "position_m"])?
         }),
         StructureSpec::Door(d) => StructureParams::Door(DoorParams {
             lever_arm_m: d.lever_arm_m,
             hinge_m: d.hinge_m,
-            ..DoorParams::default()
+            ..base(&d.physics, &["lever_arm_m", "hinge_m"])?
         }),
-    }
+    };
+    p.validate().map_err(|e| {
+        let leaf = e.field.split_once('.').map_or(e.field, |(_, l)| l);
+        let leaf = leaf.split('[').next().unwrap_or(leaf);
+        let section =
+            if ["mass_kg", "position_m", "lever_arm_m", "hinge_m", "center_m"].contains(&leaf) {
+                "structure"
+            } else {
+                SECTION
+            };
+        sim_param_error(section, &e)
+    })?;
+    Ok(p)
+}
+
+/// The contact law: the shared calibration with the scenario's `[contact]` overrides, validated;
+/// errors name `contact.<field>`.
+pub fn contact_params(overrides: &toml::Table) -> Result<ContactParams, FieldError> {
+    let p: ContactParams = from_table(overrides, "contact")?;
+    p.validate().map_err(|e| sim_param_error("contact", &e))?;
+    Ok(p)
 }
 
 /// The controller's nominal vehicle, from the robot file (what the flight software is told).
@@ -167,10 +220,20 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
         )],
     })?;
     let mut errs = Vec::new();
-    let structure = structure_params(&s.structure);
-    if let Err(e) = structure.validate() {
-        errs.push(sim_param_error("structure", &e));
-    }
+    let structure = match structure_params_checked(&s.structure) {
+        Ok(p) => p,
+        Err(e) => {
+            errs.push(e);
+            structure_params(&s.structure)
+        }
+    };
+    let contact = match contact_params(&s.contact) {
+        Ok(p) => p,
+        Err(e) => {
+            errs.push(e);
+            ContactParams::default()
+        }
+    };
     let sensors = match from_table::<SensorParams>(&s.sensors, "sensors") {
         Ok(p) => {
             if let Err(e) = p.validate() {
@@ -275,7 +338,7 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
         nominal_robot: robot.clone(),
         robot,
         structure,
-        contact: ContactParams::default(),
+        contact,
         sensors,
         controller,
         position_steps,
@@ -689,6 +752,43 @@ mod tests {
             if limit_deg < 180.0 {
                 assert!(exceeded > 0, "the sweep reaches past the limit {limit_deg}");
             }
+        }
+    }
+
+    /// The paper's five scenarios keep the shared calibration: no `[structure.physics]` or
+    /// `[contact]` in their files, and the structure and contact law they run are the simulator's
+    /// defaults with only the scenario's geometry and mass.
+    #[test]
+    fn paper_scenarios_keep_the_shared_calibration() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        for name in ["wall", "cart-33kg", "cart-42kg", "door-95cm", "door-85cm"] {
+            let s = Scenario::from_file(&dir.join(format!("{name}.toml"))).unwrap();
+            assert!(s.contact.is_empty(), "{name}");
+            let setup = prepare(&s).unwrap();
+            assert_eq!(setup.contact, ContactParams::default(), "{name}");
+            let expect = match &s.structure {
+                StructureSpec::Wall(w) => {
+                    assert!(w.physics.is_none());
+                    StructureParams::Wall(WallParams { center_m: w.center_m, ..Default::default() })
+                }
+                StructureSpec::Cart(c) => {
+                    assert!(c.physics.is_none());
+                    StructureParams::Cart(CartParams {
+                        mass_kg: c.mass_kg,
+                        position_m: c.position_m,
+                        ..Default::default()
+                    })
+                }
+                StructureSpec::Door(d) => {
+                    assert!(d.physics.is_none());
+                    StructureParams::Door(DoorParams {
+                        lever_arm_m: d.lever_arm_m,
+                        hinge_m: d.hinge_m,
+                        ..Default::default()
+                    })
+                }
+            };
+            assert_eq!(setup.structure, expect, "{name}");
         }
     }
 }

@@ -6,8 +6,10 @@
 //!
 //! World frame: ENU, the vehicle starts in front of the structure and pushes along +x. The contact
 //! face of every structure is vertical; its geometry (face position, door hinge and lever arm) is
-//! given here, its physics (friction, contact stiffness) is the shared calibration of
-//! [`crate::calibration`], set once for all experiments and not overridable from a scenario.
+//! given here, its physics (friction, mass distribution, size, hinge friction and closer) is the
+//! simulator's shared calibration (`uam_sim::structures`) unless `[structure.physics]` overrides
+//! it, and the contact law's (stiffness, damping, friction) unless `[contact]` does. The paper's
+//! five scenarios override nothing.
 //!
 //! ```toml
 //! robot = "../robots/s500-2dof.toml"   # relative to this file
@@ -21,6 +23,11 @@
 //! kind = "cart"
 //! mass_kg = 42.0
 //! position_m = [1.0, 0.0]              # cart CoM on the floor (its face at x = 0.6 m)
+//! [structure.physics]                  # optional: your own structure (uam_sim::structures::CartParams)
+//! mu_static = 0.06
+//! mu_rolling = 0.04
+//! [contact]                            # optional: the contact law (uam_sim::contact::ContactParams)
+//! stiffness_n_per_m = 8000.0
 //! ```
 //!
 //! Whether the vehicle starts in front of the face is checked when the run is set up
@@ -63,6 +70,11 @@ pub struct InitialSpec {
 pub struct WallSpec {
     /// Centre of the face in W \[m\].
     pub center_m: [f64; 3],
+    /// Overrides of the shared calibration of this structure's physics (`[structure.physics]`):
+    /// any field of the simulator's `WallParams` (`normal_yaw_rad`, `half_width_m`, `half_height_m`) except the ones set above. Absent: the shared
+    /// calibration (the paper's five scenarios use none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<toml::Table>,
 }
 
 /// A rolling cart on the floor, its contact face on its -x side (towards the vehicle).
@@ -73,6 +85,13 @@ pub struct CartSpec {
     pub mass_kg: f64,
     /// Initial position of the cart's centre of mass on the floor, `[x, y]` in W \[m\].
     pub position_m: [f64; 2],
+    /// Overrides of the shared calibration of this structure's physics (`[structure.physics]`):
+    /// any field of the simulator's `CartParams` (friction `mu_static`, `mu_rolling`, `viscous_n_s_per_m`;
+    /// size `length_m`, `width_m`; face `face_center_height_m`, `face_half_width_m`,
+    /// `face_half_height_m`; `yaw_rad`; stick band) except the ones set above. Absent: the shared
+    /// calibration (the paper's five scenarios use none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<toml::Table>,
 }
 
 /// A hinged door, closed at the start, its face towards -x; pushing along +x opens it.
@@ -83,6 +102,15 @@ pub struct DoorSpec {
     pub lever_arm_m: f64,
     /// Hinge position on the floor, `[x, y]` in W \[m\].
     pub hinge_m: [f64; 2],
+    /// Overrides of the shared calibration of this structure's physics (`[structure.physics]`):
+    /// any field of the simulator's `DoorParams` (size `width_m`, `height_m`, `thickness_m`;
+    /// mass distribution `mass_kg`, `inertia_kg_m2`; hinge `hinge_friction_n_m`,
+    /// `hinge_breakaway_ratio`, `hinge_viscous_n_m_s_per_rad`; closer
+    /// `closer_stiffness_n_m_per_rad`; ...). A locked door: `hinge_friction_n_m = 1000`,
+    /// `hinge_breakaway_ratio = 3` (break-away 3000 N m, over 3 kN at a 0.95 m lever) except the ones set above. Absent: the shared
+    /// calibration (the paper's five scenarios use none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<toml::Table>,
 }
 
 /// The structure pushed, tagged by `kind`.
@@ -190,6 +218,11 @@ pub struct ScenarioFile {
     /// Overrides of the sensor parameters (fields of the simulator's sensor parameters).
     #[serde(default)]
     pub sensors: Option<toml::Table>,
+    /// Overrides of the pad-on-face contact law (fields of `uam_sim::contact::ContactParams`:
+    /// `stiffness_n_per_m`, `damping_n_s_per_m`, `friction_mu`, `v_eps_m_s`). Absent: the shared
+    /// calibration.
+    #[serde(default)]
+    pub contact: Option<toml::Table>,
 }
 
 /// A validated scenario: read-only parameters of one run.
@@ -221,6 +254,8 @@ pub struct Scenario {
     pub controller_config: toml::Table,
     /// Sensor parameter overrides (validated when the sensors are built).
     pub sensors: toml::Table,
+    /// Contact-law overrides (validated here).
+    pub contact: toml::Table,
 }
 
 impl Scenario {
@@ -303,6 +338,17 @@ impl Scenario {
         if !finite_geometry {
             errs.push(FieldError::new("structure", "non-finite position", "finite numbers in m"));
         }
+        // (A field the checks above already reported is not reported twice.)
+        if let Err(e) = crate::runner::structure_params_checked(&f.structure)
+            && !errs.iter().any(|x| x.field == e.field)
+        {
+            errs.push(e);
+        }
+        if let Err(e) =
+            crate::runner::contact_params(f.contact.as_ref().unwrap_or(&toml::Table::new()))
+        {
+            errs.push(e);
+        }
         let base = path.parent().unwrap_or(Path::new("."));
         let robot_path = base.join(&f.robot);
         if !robot_path.is_file() {
@@ -344,6 +390,7 @@ impl Scenario {
             end: f.end,
             controller_config: f.controller_config.unwrap_or_default(),
             sensors: f.sensors.unwrap_or_default(),
+            contact: f.contact.unwrap_or_default(),
         })
     }
 }
@@ -547,5 +594,62 @@ position_m = [0.4, 0.0]
         let bad: toml::Table = toml::from_str("[inner]\nz = 5.0").unwrap();
         let e = merge_overrides(&d, &bad, "sec").unwrap_err();
         assert_eq!(e.field, "sec.inner.z", "{e}");
+    }
+
+    /// A scenario can describe its own structure: `[structure.physics]` sets friction, size, mass
+    /// distribution, hinge friction and closer; `[contact]` the contact law; each is applied, and
+    /// each bad value is an error naming its field.
+    #[test]
+    fn structure_physics_and_contact_are_settable_and_validated() {
+        let door = GOOD.replace(
+            "kind = \"cart\"\nmass_kg = 42.0\nposition_m = [0.4, 0.0]",
+            "kind = \"door\"\nlever_arm_m = 0.95\nhinge_m = [0.4, 0.95]",
+        );
+        let locked = format!(
+            "{door}[structure.physics]\nhinge_friction_n_m = 1000.0\nhinge_breakaway_ratio = 3.0\n\
+             closer_stiffness_n_m_per_rad = 5.0\nwidth_m = 1.0\nmass_kg = 9.0\ninertia_kg_m2 = 3.0\n\
+             [contact]\nstiffness_n_per_m = 8000.0\n"
+        );
+        let s = load(&locked).unwrap();
+        let p = crate::runner::structure_params(&s.structure);
+        let uam_sim::structures::StructureParams::Door(d) = p else { panic!() };
+        assert_eq!(d.hinge_breakaway_n_m(), 3000.0, "a locked door");
+        assert_eq!((d.closer_stiffness_n_m_per_rad, d.width_m, d.mass_kg), (5.0, 1.0, 9.0));
+        assert_eq!((d.lever_arm_m, d.hinge_m), (0.95, [0.4, 0.95]), "geometry from [structure]");
+        assert_eq!(crate::runner::contact_params(&s.contact).unwrap().stiffness_n_per_m, 8000.0);
+        let cart = format!(
+            "{GOOD}[structure.physics]\nmu_static = 0.2\nmu_rolling = 0.1\nlength_m = 1.5\n"
+        );
+        let uam_sim::structures::StructureParams::Cart(c) =
+            crate::runner::structure_params(&load(&cart).unwrap().structure)
+        else {
+            panic!()
+        };
+        assert_eq!((c.mu_static, c.mu_rolling, c.length_m, c.mass_kg), (0.2, 0.1, 1.5, 42.0));
+
+        let cases: &[(&str, &str, &str)] = &[
+            ("[structure.physics]\nmu_statik = 0.1\n", "structure.physics.mu_statik", "mu_static"),
+            ("[structure.physics]\nmu_static = 2.0\n", "structure.physics.mu_static", "[0, 1]"),
+            ("[structure.physics]\nmu_static = nan\n", "structure.physics.mu_static", "finite"),
+            ("[structure.physics]\nmu_rolling = inf\n", "structure.physics.mu_rolling", "finite"),
+            ("[structure.physics]\nlength_m = \"long\"\n", "structure.physics.length_m", ""),
+            (
+                "[structure.physics]\nmass_kg = 5.0\n",
+                "structure.physics.mass_kg",
+                "structure.mass_kg",
+            ),
+            ("[contact]\nstiffness_n_per_m = -1.0\n", "contact.stiffness_n_per_m", ""),
+            ("[contact]\nstifness = 1.0\n", "contact.stifness", "stiffness_n_per_m"),
+            ("[contact]\nfriction_mu = nan\n", "contact.friction_mu", "finite"),
+        ];
+        for (extra, field, allowed) in cases {
+            let e = load(&format!("{GOOD}{extra}")).expect_err(extra);
+            let hit = e.errors.iter().find(|fe| fe.field == *field);
+            let hit = hit.unwrap_or_else(|| panic!("{extra}: expected field {field}, got {e}"));
+            assert!(format!("{} {}", hit.problem, hit.allowed).contains(allowed), "{extra}: {hit}");
+        }
+        let door_bad = format!("{door}[structure.physics]\nhinge_breakaway_ratio = 0.5\n");
+        let e = load(&door_bad).unwrap_err();
+        assert_eq!(e.errors[0].field, "structure.physics.hinge_breakaway_ratio", "{e}");
     }
 }

@@ -446,12 +446,11 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     let robot = &setup.robot;
     let pad_r = robot.end_effector().pad_radius_m;
     let m_c = robot.total_mass_kg();
-    let mut plant = Plant {
-        robot: robot.clone(),
-        vehicle: VehiclePlant::new(robot.clone()),
-        structure: setup.structure.clone(),
-        contact: setup.contact.clone(),
-    };
+    let vehicle = VehiclePlant::new(robot.clone());
+    // One gravity: the structure's floor load uses the vehicle's.
+    let structure = setup.structure.clone().with_gravity(vehicle.gravity_mps2());
+    let mut plant =
+        Plant { robot: robot.clone(), vehicle, structure, contact: setup.contact.clone() };
     let (vehicle0, hover_input) = plant
         .vehicle
         .hover(Vector3::from(sc.p_WB0_m), sc.yaw0_rad, &[0.0; 2])
@@ -790,5 +789,18 @@ mod tests {
             };
             assert_eq!(setup.structure, expect, "{name}");
         }
+    }
+
+    /// One gravity: the controller's nominal `g`, the structures' and the vehicle's are the model's.
+    #[test]
+    fn one_gravity_everywhere() {
+        let g = uam_model::GRAVITY_MPS2.to_bits();
+        assert_eq!(uam_control::math::GRAVITY_M_S2.to_bits(), g);
+        assert_eq!(uam_sim::structures::GRAVITY_M_S2.to_bits(), g);
+        let robot = RobotParams::from_file(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/s500-2dof.toml"),
+        )
+        .unwrap();
+        assert_eq!(VehiclePlant::new(robot).gravity_mps2().to_bits(), g);
     }
 }

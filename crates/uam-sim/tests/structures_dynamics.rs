@@ -520,3 +520,30 @@ fn calibration_check_breakaway_tilts_from_the_robot_mass() {
     let (d95, d85) = (d(0.95), d(0.85));
     assert!(d85 > d95 && (d95 - 20.5).abs() < 0.1 && (d85 - 22.7).abs() < 0.1, "{d95} {d85}");
 }
+
+/// One gravity: the structures' constant is the model's, and a cart under the vehicle's gravity
+/// (`with_gravity`) scales its floor load with it: under zero gravity a push of 1 N moves a 42 kg
+/// cart (no friction), under standard gravity it does not.
+#[test]
+fn structures_honour_the_vehicles_gravity() {
+    assert_eq!(uam_sim::structures::GRAVITY_M_S2.to_bits(), uam_model::GRAVITY_MPS2.to_bits());
+    let robot = uam_model::RobotParams::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/s500-2dof.toml"
+    ))
+    .unwrap();
+    let v0 = uam_sim::vehicle::VehiclePlant::new(robot).with_gravity(0.0);
+    let cart = StructureParams::Cart(CartParams { mass_kg: 42.0, ..CartParams::default() });
+    let zero_g = cart.clone().with_gravity(v0.gravity_mps2());
+    let StructureParams::Cart(c0) = &zero_g else { panic!() };
+    assert_eq!(c0.breakaway_force_n(), 0.0);
+    let StructureParams::Cart(c) = &cart else { panic!() };
+    assert!((c.breakaway_force_n() - 0.038 * 42.0 * 9.81).abs() < 1e-12);
+    let s = cart.initial_state();
+    let face = cart.face(&s);
+    let p = cart.push_target_W(&s);
+    let f = -face.normal_W * 1.0;
+    let a0 = zero_g.derivative(&s, &f, &p);
+    let a1 = cart.derivative(&s, &f, &p);
+    assert!(a0.dv[0] > 0.0 && a1.dv[0] == 0.0, "{:?} {:?}", a0.dv, a1.dv);
+}

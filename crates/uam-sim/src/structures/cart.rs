@@ -52,6 +52,14 @@ pub struct CartParams {
     pub v_stick_m_s: f64,
     /// Decay time constant of the residual velocity while stuck \[s\].
     pub stick_time_constant_s: f64,
+    /// Gravity for the floor load \[m/s^2\]: the vehicle's (set by
+    /// [`super::StructureParams::with_gravity`]), standard gravity by default; not read from files.
+    #[serde(skip, default = "standard_gravity")]
+    pub gravity_m_s2: f64,
+}
+
+fn standard_gravity() -> f64 {
+    GRAVITY_M_S2
 }
 
 impl Default for CartParams {
@@ -71,6 +79,7 @@ impl Default for CartParams {
             yaw_rad: 0.0,
             v_stick_m_s: 1.0e-3,
             stick_time_constant_s: 0.02,
+            gravity_m_s2: GRAVITY_M_S2,
         }
     }
 }
@@ -160,12 +169,12 @@ impl CartParams {
 
     /// Break-away force on a level floor with no vertical push, `mu_s M g` \[N\].
     pub fn breakaway_force_n(&self) -> f64 {
-        self.mu_static * self.mass_kg * GRAVITY_M_S2
+        self.mu_static * self.mass_kg * self.gravity_m_s2
     }
 
     /// Rolling resistance at speed `speed_m_s > 0` with no vertical push, `mu_k M g + b v` \[N\].
     pub fn rolling_resistance_n(&self, speed_m_s: f64) -> f64 {
-        self.mu_rolling * self.mass_kg * GRAVITY_M_S2 + self.viscous_n_s_per_m * speed_m_s
+        self.mu_rolling * self.mass_kg * self.gravity_m_s2 + self.viscous_n_s_per_m * speed_m_s
     }
 
     /// At rest at the initial pose.
@@ -204,7 +213,7 @@ impl CartParams {
         let m = self.mass_kg;
         let i_z = self.yaw_inertia_kg_m2();
         let r_f = self.friction_radius_m();
-        let load_n = (m * GRAVITY_M_S2 - force_W.z).max(0.0);
+        let load_n = (m * self.gravity_m_s2 - force_W.z).max(0.0);
         let translation = StickSlip {
             breakaway: self.mu_static * load_n,
             kinetic: self.mu_rolling * load_n,

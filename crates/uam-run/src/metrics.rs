@@ -110,7 +110,9 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
     let disp = |r: &LogRow| {
         (r.structure_x_m - first.structure_x_m).hypot(r.structure_y_m - first.structure_y_m)
     };
-    let door_angle = |r: &LogRow| (r.structure_yaw_rad - first.structure_yaw_rad).abs();
+    // Wrapped to (-pi, pi]: the slab's yaw jumps by 2 pi when it crosses +-pi.
+    let door_angle =
+        |r: &LogRow| crate::estimator::wrap(r.structure_yaw_rad - first.structure_yaw_rad).abs();
     let (structure_displacement_m, time_to_move_0p3m_s) = if meta.structure == "cart" {
         (Some(disp(&last)), rows.iter().find(|r| disp(r) >= 0.3).map(|r| r.t_s))
     } else {
@@ -332,6 +334,20 @@ mod tests {
         early.rows.iter_mut().for_each(|r| r.phase = 0);
         let s = summarize(&early, &meta("door"), &Outcome::Completed, 0.1);
         assert_eq!(s.forward_deferred_fraction, None);
+    }
+
+    /// A door whose slab yaw crosses +-pi while opening (closed at 170 deg, opened 20 deg): the
+    /// angle is 20 deg, not the 340 deg of the unwrapped difference.
+    #[test]
+    fn door_angle_is_wrapped_across_pi() {
+        let mut log = ramp_log();
+        for (i, r) in log.rows.iter_mut().enumerate() {
+            r.structure_yaw_rad =
+                crate::estimator::wrap((170.0 + i as f64 * 0.02).to_radians());
+        }
+        let s = summarize(&log, &meta("door"), &Outcome::Completed, 0.1);
+        assert!((s.door_angle_deg.unwrap() - 20.0).abs() < 1e-9, "{:?}", s.door_angle_deg);
+        assert!((s.time_to_open_15deg_s.unwrap() - 7.5).abs() < 1e-9);
     }
 
     #[test]

@@ -74,6 +74,42 @@ const CASES: &[(&str, &str, &str, &str, &str)] = &[
         "initial.position_m",
         "in front of the face",
     ),
+    // Non-finite numbers: `check` and `run` reject them alike (one validation).
+    (
+        "nan initial position",
+        "position_m = [0.0, 0.0, 1.0]",
+        "position_m = [nan, 0.0, 1.0]",
+        "initial.position_m",
+        "finite",
+    ),
+    (
+        "inf cart position",
+        "position_m = [1.0, 0.0]",
+        "position_m = [inf, 0.0]",
+        "structure",
+        "finite",
+    ),
+    (
+        "nan structure friction",
+        "position_m = [1.0, 0.0]",
+        "position_m = [1.0, 0.0]\n[structure.physics]\nmu_static = nan",
+        "structure.physics.mu_static",
+        "finite",
+    ),
+    (
+        "misspelled structure physics",
+        "position_m = [1.0, 0.0]",
+        "position_m = [1.0, 0.0]\n[structure.physics]\nmu_statc = 0.1",
+        "structure.physics.mu_statc",
+        "mu_static",
+    ),
+    (
+        "inf contact stiffness",
+        "position_m = [1.0, 0.0]",
+        "position_m = [1.0, 0.0]\n[contact]\nstiffness_n_per_m = inf",
+        "contact.stiffness_n_per_m",
+        "finite",
+    ),
 ];
 
 fn assert_clean_error(

@@ -342,12 +342,13 @@ mod tests {
     fn door_angle_is_wrapped_across_pi() {
         let mut log = ramp_log();
         for (i, r) in log.rows.iter_mut().enumerate() {
-            r.structure_yaw_rad =
-                crate::estimator::wrap((170.0 + i as f64 * 0.02).to_radians());
+            r.structure_yaw_rad = crate::estimator::wrap((170.0 + i as f64 * 0.02).to_radians());
         }
         let s = summarize(&log, &meta("door"), &Outcome::Completed, 0.1);
         assert!((s.door_angle_deg.unwrap() - 20.0).abs() < 1e-9, "{:?}", s.door_angle_deg);
-        assert!((s.time_to_open_15deg_s.unwrap() - 7.5).abs() < 1e-9);
+        // 15 deg is reached on the row at 7.5 s or, by rounding of the wrap, the next one.
+        let t15 = s.time_to_open_15deg_s.unwrap();
+        assert!((7.5 - 1e-9..=7.51 + 1e-9).contains(&t15), "{t15}");
     }
 
     #[test]

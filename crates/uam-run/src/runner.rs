@@ -798,7 +798,7 @@ mod tests {
         assert_eq!(uam_control::math::GRAVITY_M_S2.to_bits(), g);
         assert_eq!(uam_sim::structures::GRAVITY_M_S2.to_bits(), g);
         let robot = RobotParams::from_file(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/s500-2dof.toml"),
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/s500-2dof.toml"),
         )
         .unwrap();
         assert_eq!(VehiclePlant::new(robot).gravity_mps2().to_bits(), g);

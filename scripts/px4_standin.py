@@ -12,7 +12,7 @@ HIL_ACTUATOR_CONTROLS (lockstep flag set), as PX4 would:
   liftoff   full throttle: the vehicle leaves the floor, accelerating upwards
   order     PX4's quad-X order: more thrust on motors 2+3 rolls right (FRD roll rate > 0), on 1+3
             pitches up, on 1+2 (counter-clockwise) yaws right
-  servos    outputs 5 and 6 move the arm's joints to the mapped angles
+  servos    outputs 5 and 6 move the arm's joints to the mapped angles; stopped by SIGTERM
   hover     a closed loop here (attitude PD + altitude PD on HIL_STATE_QUATERNION and the gyro,
             PX4's quad-X mixer) takes off and holds 1 m
 
@@ -107,10 +107,10 @@ class Sim:
         self._sent = time.perf_counter()
         return m
 
-    def finish(self, sigint=False, controls=(0.0,) * 16, armed=False):
-        """Ends the run: SIGINT now, or (lockstep) keep answering until the simulator stops."""
+    def finish(self, sigint=False, controls=(0.0,) * 16, armed=False, sig=signal.SIGINT):
+        """Ends the run: a signal now, or (lockstep) keep answering until the simulator stops."""
         if sigint:
-            self.proc.send_signal(signal.SIGINT)
+            self.proc.send_signal(sig)
         else:
             while self.step(controls, armed) is not None:
                 pass
@@ -241,12 +241,14 @@ def check_order(args, out):
 
 
 def check_servos(args, out):
-    sim = Sim(args.uam, args.scenario, args.port, out, duration_s=1.5)
+    sim = Sim(args.uam, args.scenario, args.port, out)
     c = [0.0] * 16
     c[4], c[5] = 0.5, -0.3  # joint 1 +45 deg, joint 2 -27 deg (range +-90 deg)
-    while sim.step(c, armed=False) is not None:
-        pass
-    sim.finish()
+    for _ in range(375):
+        if sim.step(c, armed=False) is None:
+            raise AssertionError("the simulator closed the link early")
+    code = sim.finish(sigint=True, sig=signal.SIGTERM)
+    assert code == 0 and os.path.exists(os.path.join(out, "summary.json")), f"SIGTERM: {code}"
     last = sim.log()[-1]
     th1, th2 = math.degrees(float(last["theta1_rad"])), math.degrees(float(last["theta2_rad"]))
     assert abs(th1 - 45.0) < 2.0 and abs(th2 + 27.0) < 2.0, f"joints {th1:.1f}, {th2:.1f} deg"

@@ -59,14 +59,14 @@ pub struct Px4Options {
     /// connects as the TCP client.
     #[arg(long, value_name = "tcpin:HOST:PORT")]
     pub px4: Option<String>,
-    /// Interface step [s]: one HIL_SENSOR and one physics advance per HIL_ACTUATOR_CONTROLS
+    /// Interface step in seconds: one HIL_SENSOR and one physics advance per HIL_ACTUATOR_CONTROLS
     /// (PX4's IMU_INTEG_RATE 250 Hz is 0.004 s); a multiple of the scenario's physics step.
     #[arg(long, default_value_t = 0.004)]
     pub step_s: f64,
-    /// TOML file of the PX4 interface's parameters ([actuators], [sensors.*]; docs/PX4_SITL.md).
+    /// TOML file of the PX4 interface's parameters (tables actuators, sensors.*; docs/PX4_SITL.md).
     #[arg(long)]
     pub px4_params: Option<PathBuf>,
-    /// Stop after this much simulated time [s] (default: run until SIGINT/SIGTERM or PX4 leaves).
+    /// Stop after this many simulated seconds (default: run until SIGINT/SIGTERM or PX4 leaves).
     #[arg(long)]
     pub duration_s: Option<f64>,
 }
@@ -387,7 +387,7 @@ pub fn run(
             o.step_s
         ))
     })?;
-    if !(o.step_s <= 0.02) {
+    if o.step_s.is_nan() || o.step_s > 0.02 {
         return Err(CliError::BadInput(format!(
             "--step-s {}: allowed a multiple of {dt} s up to 0.02 s",
             o.step_s
@@ -505,7 +505,7 @@ fn handle_command(c: &COMMAND_LONG_DATA, state_interval_us: &mut f64) {
         // HIL_STATE_QUATERNION (id 115): param2 the interval in us (-1 off, 0 default).
         *state_interval_us = match c.param2 {
             p if p < 0.0 => f64::INFINITY,
-            p if p == 0.0 => 20_000.0,
+            0.0 => 20_000.0,
             p => f64::from(p),
         };
     }
@@ -571,7 +571,7 @@ fn serve(
         if contact.active && first_contact.is_none() {
             first_contact = Some(t);
         }
-        if k % log_every == 0 {
+        if k.is_multiple_of(log_every) {
             log.rows.push(log_row(&mut plant, setup, &x, t, &contact, first_contact, &input, m_c));
         }
         compute_s += c0.elapsed().as_secs_f64();

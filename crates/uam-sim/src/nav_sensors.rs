@@ -598,9 +598,11 @@ mod tests {
     }
 
     fn noiseless() -> NavSensorParams {
-        let mut p = NavSensorParams::default();
-        p.accel = AccelParams { noise_mps2: 0.0, bias_frd_mps2: [0.0; 3] };
-        p.gyro = NavGyroParams { noise_rad_s: 0.0, bias_frd_rad_s: [0.0; 3] };
+        let mut p = NavSensorParams {
+            accel: AccelParams { noise_mps2: 0.0, bias_frd_mps2: [0.0; 3] },
+            gyro: NavGyroParams { noise_rad_s: 0.0, bias_frd_rad_s: [0.0; 3] },
+            ..NavSensorParams::default()
+        };
         p.mag.noise_gauss = 0.0;
         p.baro.noise_pa = 0.0;
         p.gps.horizontal_noise_m = 0.0;

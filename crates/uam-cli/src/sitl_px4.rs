@@ -178,7 +178,7 @@ pub struct ActuatorMap {
     factor: f64,
 }
 
-/// PX4's quad-X motor (1-4) of a rotor at FLU position `(x, y)` with drag sign `s` (ccw -1):
+/// PX4's quad-X motor (1-4) of a rotor at FLU position `(x, y)`:
 /// 1 front-right ccw, 2 rear-left ccw, 3 front-left cw, 4 rear-right cw.
 fn px4_motor_of(x: f64, y: f64) -> Option<usize> {
     match (x > 0.0, y > 0.0) {

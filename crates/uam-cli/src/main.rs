@@ -8,12 +8,15 @@
 mod cmd_check;
 mod cmd_compare;
 mod cmd_dynamics;
+mod cmd_fly;
 mod cmd_reproduce;
 mod cmd_run;
+mod cmd_sitl;
 mod cmd_sweep;
 mod error;
 mod figure;
 mod output;
+mod sitl_vehicle;
 
 use clap::{Parser, Subcommand};
 use error::CliError;
@@ -40,6 +43,10 @@ enum Command {
     Compare(cmd_compare::CompareArgs),
     /// Monte Carlo / grid sweep (runs.csv, summary, figures); `uam sweep merge` joins shards.
     Sweep(cmd_sweep::SweepArgs),
+    /// Fly a scenario on a PX4 vehicle over MAVLink 2 (the companion-computer program).
+    Fly(cmd_fly::FlyArgs),
+    /// Serve the simulator as a PX4 vehicle on MAVLink 2, in real time.
+    Sitl(cmd_sitl::SitlArgs),
 }
 
 fn main() {
@@ -51,6 +58,8 @@ fn main() {
         Command::Dynamics(a) => cmd_dynamics::run(a),
         Command::Compare(a) => cmd_compare::run(a),
         Command::Sweep(a) => cmd_sweep::run(a),
+        Command::Fly(a) => cmd_fly::run(a),
+        Command::Sitl(a) => cmd_sitl::run(a),
     };
     if let Err(e) = result {
         for line in e.to_string().lines() {

@@ -372,6 +372,23 @@ impl Controller {
         out
     }
 
+    /// Sets the attitude loop's reference directly, in place of a position tick: the next
+    /// [`Controller::attitude_tick`] tracks attitude `q_ref` (`[w, x, y, z]`, `R_WB`) with collective
+    /// thrust `thrust_n` (an inner loop driven from outside, as PX4's attitude controller is by
+    /// offboard attitude setpoints). The quaternion is normalized and the thrust clamped to the
+    /// thrust range; a non-finite or zero quaternion or a non-finite thrust is refused (returns
+    /// `false`, nothing changes).
+    pub fn set_attitude_target(&mut self, q_ref: Quat, thrust_n: f64) -> bool {
+        let n = libm::sqrt(q_ref.iter().map(|x| x * x).sum::<f64>());
+        if !(all_finite(&q_ref) && n > 1e-6 && n.is_finite() && thrust_n.is_finite()) {
+            return false;
+        }
+        self.q_ref = q_ref.map(|x| x / n);
+        let [t_min, t_max] = self.params.thrust_range_n;
+        self.last_position.thrust_n = thrust_n.clamp(t_min, t_max);
+        true
+    }
+
     /// One attitude-loop tick (call every `attitude_period_s`), tracking the latest position-loop
     /// attitude reference and thrust.
     pub fn attitude_tick(&mut self, m: &AttitudeMeasurement) -> AttitudeOutput {

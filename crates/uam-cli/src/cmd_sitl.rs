@@ -1,0 +1,155 @@
+//! `uam sitl SCENARIO --mavlink ADDR [--out DIR] [--signing-key FILE] [--inner-loop px4|dob]`:
+//! the simulator as a PX4 vehicle on MAVLink 2, in real time (sitl_vehicle.rs has the vehicle; this
+//! file the link and the clock). On SIGINT or SIGTERM (or after `--duration-s`) it writes
+//! `log.csv` and `summary.json` (the fields of `uam run`) and `sitl.json` (link counters, events)
+//! into DIR and exits 0.
+
+use crate::error::{CliError, io_error};
+use crate::output::write_run;
+use crate::sitl_vehicle::{InnerLoop, SYSTEM_ID, SitlVehicle};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use uam_mavlink::link::{Link, read_key_file};
+use uam_run::Scenario;
+use uam_run::runner::{RunResult, prepare};
+
+/// Arguments of `uam sitl`. The vehicle's link is `--mavlink` (a ground station or companion
+/// computer connects there); other back ends (e.g. a PX4 SITL on TCP) can be added beside it.
+#[derive(Debug, clap::Args)]
+pub struct SitlArgs {
+    /// Scenario file (robot, structure, initial position, sensors).
+    pub scenario: PathBuf,
+    /// MAVLink address the vehicle serves: udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT or
+    /// tcpout:HOST:PORT.
+    #[arg(long)]
+    pub mavlink: Option<String>,
+    /// Output folder (default `out/sitl-<scenario name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// MAVLink 2 signing key file (64 hexadecimal characters); unsigned or wrongly signed packets
+    /// are then ignored.
+    #[arg(long)]
+    pub signing_key: Option<PathBuf>,
+    /// Inner loop: px4 (PX4-style attitude P-PID) or dob (the paper's, with the attitude DOB);
+    /// also the parameter UAM_ATT_CTRL (0 or 1).
+    #[arg(long, default_value = "dob")]
+    pub inner_loop: String,
+    /// Component id of the motion-capture stream of the structure's pose.
+    #[arg(long, default_value_t = uam_mavlink::px4::MOCAP_COMPONENT_ID)]
+    pub structure_component: u8,
+    /// Stop by itself after this much time \[s\] (as on SIGINT); default: run until signalled.
+    #[arg(long)]
+    pub duration_s: Option<f64>,
+}
+
+/// Parses `--inner-loop`.
+fn inner_loop(s: &str) -> Result<InnerLoop, CliError> {
+    match s {
+        "px4" => Ok(InnerLoop::Px4),
+        "dob" => Ok(InnerLoop::Dob),
+        _ => Err(CliError::BadInput(format!("--inner-loop: got `{s}` (allowed: px4, dob)"))),
+    }
+}
+
+/// Runs `uam sitl`.
+pub fn run(a: &SitlArgs) -> Result<(), CliError> {
+    let scenario = Scenario::from_file(&a.scenario)?;
+    let setup = prepare(&scenario)?;
+    let inner = inner_loop(&a.inner_loop)?;
+    let Some(addr) = &a.mavlink else {
+        return Err(CliError::BadInput(
+            "--mavlink: missing (allowed: udpin:HOST:PORT, udpout:HOST:PORT, tcpin:..., tcpout:...)"
+                .into(),
+        ));
+    };
+    if a.duration_s.is_some_and(|d| !(d.is_finite() && d > 0.0)) {
+        return Err(CliError::BadInput("--duration-s: allowed: a positive number of seconds".into()));
+    }
+    let key = match &a.signing_key {
+        Some(p) => Some(read_key_file(p).map_err(CliError::BadInput)?),
+        None => None,
+    };
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("sitl-{}", scenario.name)));
+    std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
+    let mut link = Link::open(addr, SYSTEM_ID, crate::sitl_vehicle::AUTOPILOT_COMPONENT, key.as_ref())
+        .map_err(|e| CliError::BadInput(format!("--mavlink: {e}")))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // Only fails if a handler is already set (one per process).
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let mut v = SitlVehicle::new(&setup, inner, a.structure_component);
+    eprintln!(
+        "uam sitl: {} on {addr} ({}, inner loop {:?}); Ctrl-C to stop",
+        scenario.name,
+        if key.is_some() { "signed" } else { "unsigned" },
+        inner
+    );
+    let clock = Instant::now();
+    let mut rx = Vec::new();
+    let mut last_mocap = [f64::NEG_INFINITY; 2];
+    let mut max_lag_s: f64 = 0.0;
+    while !stop.load(Ordering::SeqCst) {
+        let now = clock.elapsed().as_secs_f64();
+        if a.duration_s.is_some_and(|d| now >= d) {
+            break;
+        }
+        // Physics up to the wall clock (at most 0.2 s per pass, so the link stays served).
+        let dt = v.dt_s();
+        let mut n = 0;
+        while v.t_s() + dt <= now && n < 200 {
+            v.step();
+            n += 1;
+        }
+        max_lag_s = max_lag_s.max(now - v.t_s());
+        link.poll(&mut rx);
+        for (h, m) in rx.drain(..) {
+            for (comp, reply) in v.handle((h.system_id.min(255) as u8, h.component_id), &m) {
+                link.send_from(comp, &reply);
+            }
+        }
+        if link.has_peer() {
+            for (comp, m) in v.telemetry() {
+                link.send_from(comp, &m);
+            }
+            for (comp, m) in v.mocap(&mut last_mocap) {
+                link.send_from(comp, &m);
+            }
+        }
+        std::thread::sleep(Duration::from_micros(500));
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    let (log, outcome, summary) = v.result(wall);
+    write_run(&out, &RunResult { log, outcome, summary: summary.clone() })?;
+    let st = link.decoder.stats;
+    let report = serde_json::json!({
+        "sim_time_s": v.t_s(),
+        "wall_time_s": wall,
+        "max_lag_s": max_lag_s,
+        "inner_loop": format!("{inner:?}").to_lowercase(),
+        "signed": key.is_some(),
+        "rx": {
+            "accepted": st.accepted, "garbage_bytes": st.garbage_bytes, "truncated": st.truncated,
+            "bad_crc": st.bad_crc, "bad_flags": st.bad_flags, "mavlink1": st.mavlink1,
+            "unparseable": st.unparseable, "unsigned": st.unsigned, "bad_signature": st.bad_signature,
+            "dropped_frames": st.dropped_frames(),
+        },
+        "counters": v.counters,
+        "send_failures": link.send_failures,
+        "events": v.events.iter().map(|(t, e)| serde_json::json!({"t_s": t, "event": e})).collect::<Vec<_>>(),
+    });
+    let path = out.join("sitl.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&report).expect("json"))
+        .map_err(|e| io_error(&path, e))?;
+    println!(
+        "{}: sitl stopped after {:.1} s ({}); wrote {}",
+        summary.scenario,
+        v.t_s(),
+        summary.outcome,
+        out.display()
+    );
+    Ok(())
+}

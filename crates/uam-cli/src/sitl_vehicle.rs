@@ -1,0 +1,1141 @@
+//! The vehicle `uam sitl` emulates: the simulator's plant on the floor (`uam_sim::ground`) with a
+//! PX4-like flight stack on top (modes, offboard rules, commands, parameters, position and attitude
+//! control), as MAVLink messages in and out. No I/O here: [`SitlVehicle::handle`] takes a received
+//! message and returns the replies, [`SitlVehicle::step`] advances the physics one step,
+//! [`SitlVehicle::telemetry`] gives the messages due (cmd_sitl.rs does the sockets and the clock).
+//!
+//! PX4 behaviour followed (docs/FLYING.md): offboard entry refused unless a setpoint arrived within
+//! COM_OF_LOSS_T; offboard loss after COM_OF_LOSS_T -> hold, then land after UAM_OBL_HOLD_T;
+//! auto-disarm COM_DISARM_LAND after landing and COM_DISARM_PRFLT after arming without taking
+//! off; normalized thrust `u` gives `u` times the rotors' total maximum thrust (so MPC_THR_HOVER is
+//! `m g / T_max`).
+
+#![allow(non_snake_case)]
+// PX4 still accepts the superseded SET_MODE, REQUEST_AUTOPILOT_CAPABILITIES and GET_MESSAGE_INTERVAL.
+#![allow(deprecated)]
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use uam_control::{AttitudeMeasurement, Controller, ControllerParams, Variant};
+use uam_mavlink::frames::{
+    attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, enu_to_ned, flu_to_frd, frd_to_flu,
+    ned_to_enu, quat_from_mavlink, quat_to_mavlink, time_boot_ms, time_usec, yaw_ned_to_enu,
+};
+use uam_mavlink::mavlink::dialects::common::*;
+use uam_mavlink::px4::{FORCE_ARM_MAGIC, FlightMode, MAIN_AUTO, MAIN_OFFBOARD};
+use uam_run::estimator::euler_zyx;
+use uam_run::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
+use uam_run::metrics::{RunMeta, Summary, summarize, tilt_of};
+use uam_run::outcome::Outcome;
+use uam_run::plant::{Plant, PlantState};
+use uam_run::runner::Setup;
+use uam_sim::ground::GroundParams;
+use uam_sim::noise::{NoiseRng, STREAM_MOCAP_STRUCTURE, STREAM_MOCAP_VEHICLE};
+use uam_sim::sensors::MocapChannel;
+use uam_sim::vehicle::{VehicleInput, VehiclePlant};
+
+/// Arm actuator scale: DO_SET_ACTUATOR value 1 is this joint angle \[rad\] (docs/FLYING.md).
+pub const ACTUATOR_RANGE_RAD: f64 = core::f64::consts::FRAC_PI_2;
+/// Our system id.
+pub const SYSTEM_ID: u8 = 1;
+/// The autopilot's component id.
+pub const AUTOPILOT_COMPONENT: u8 = 1;
+/// Component id of the vehicle's motion-capture stream (the structure's is configurable).
+pub const VEHICLE_MOCAP_COMPONENT: u8 = 196;
+
+/// The inner (attitude) loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InnerLoop {
+    /// PX4-style P-PID attitude controller (stock firmware).
+    Px4,
+    /// The paper's, with the attitude DOB (its modified firmware).
+    Dob,
+}
+
+/// One parameter of the PARAM protocol.
+#[derive(Debug, Clone, Copy)]
+struct Param {
+    name: &'static str,
+    value: f64,
+    min: f64,
+    max: f64,
+    int: bool,
+}
+
+/// An offboard setpoint, converted to the project's frames.
+#[derive(Debug, Clone, Copy)]
+enum Setpoint {
+    Position { p_W: Vector3<f64>, v_ff_W: Vector3<f64>, yaw: Option<f64> },
+    Velocity { v_W: Vector3<f64>, yaw: Option<f64> },
+    Attitude { q_WB: UnitQuaternion<f64>, thrust_n: f64 },
+    Rates { w_B: Vector3<f64>, thrust_n: f64 },
+}
+
+/// Counters of what was received and refused.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct SitlCounters {
+    /// Messages handled.
+    pub handled: u64,
+    /// Messages refused for content (non-finite, out of range, unsupported frame or type mask).
+    pub rejected_content: u64,
+    /// Messages addressed to another system.
+    pub not_for_us: u64,
+    /// Commands answered MAV_RESULT_UNSUPPORTED.
+    pub unsupported_commands: u64,
+    /// Offboard entries refused (no fresh setpoint).
+    pub offboard_refused: u64,
+    /// Offboard losses (failsafe).
+    pub offboard_losses: u64,
+}
+
+/// The emulated vehicle.
+pub struct SitlVehicle {
+    setup: Setup,
+    plant: Plant,
+    ground: GroundParams,
+    x: PlantState,
+    k: u64,
+    dt: f64,
+    input: VehicleInput,
+    servo_offset: [f64; 2],
+    ctrl: Controller,
+    inner: InnerLoop,
+    params: Vec<Param>,
+    mass_kg: f64,
+    max_thrust_n: f64,
+    /// Position-controller velocity integral [m/s^2].
+    vel_int: Vector3<f64>,
+    /// Attitude and thrust the position controller or the setpoint asks for.
+    att_target: (UnitQuaternion<f64>, f64),
+    armed: bool,
+    armed_at: f64,
+    flew_since_arming: bool,
+    mode: FlightMode,
+    on_ground: bool,
+    on_ground_since: f64,
+    hold_p_W: Vector3<f64>,
+    hold_yaw: f64,
+    takeoff_z: f64,
+    setpoint: Option<Setpoint>,
+    last_setpoint_t: Option<f64>,
+    failsafe_since: Option<f64>,
+    joint_cmd_rad: [f64; 2],
+    mocap_v: MocapChannel,
+    mocap_s: MocapChannel,
+    structure_component: u8,
+    log: RunLog,
+    first_contact: Option<f64>,
+    outcome: Outcome,
+    stopped: bool,
+    /// Message id -> (interval s, next due s).
+    streams: Vec<(u32, f64, f64)>,
+    /// Counters.
+    pub counters: SitlCounters,
+    /// Notable events (mode changes, arming, failsafes), with their time.
+    pub events: Vec<(f64, String)>,
+}
+
+fn p(name: &'static str, value: f64, min: f64, max: f64) -> Param {
+    Param { name, value, min, max, int: false }
+}
+
+impl SitlVehicle {
+    /// The vehicle disarmed on the floor below the scenario's initial position, the structure
+    /// where the scenario puts it.
+    pub fn new(setup: &Setup, inner: InnerLoop, structure_component: u8) -> Self {
+        let robot = setup.robot.clone();
+        let ground = GroundParams::default();
+        let mut plant = Plant {
+            robot: robot.clone(),
+            vehicle: VehiclePlant::new(robot.clone()),
+            structure: setup.structure.clone(),
+            contact: setup.contact.clone(),
+            ground: Some(ground.clone()),
+        };
+        let sc = &setup.scenario;
+        let z0 = ground.touchdown_height_m() - 0.0003;
+        let p0 = Vector3::new(sc.p_WB0_m[0], sc.p_WB0_m[1], z0);
+        let (mut v, hover) = plant.vehicle.hover(p0, sc.yaw0_rad, &[0.0; 2]).expect("checked");
+        v.rotor_speed_radps = [0.0; uam_model::MAX_ROTORS];
+        let mut input = hover;
+        input.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
+        let servo_offset = [hover.joint_pos_ref_rad[0], hover.joint_pos_ref_rad[1]];
+        let mass_kg = robot.total_mass_kg();
+        let max_thrust_n: f64 = robot.rotors().iter().map(|r| r.thrust_max_n).sum();
+        let hover_u = mass_kg * uam_model::GRAVITY_MPS2 / max_thrust_n;
+        let sp = &setup.sensors;
+        let mut s = Self {
+            ctrl: Controller::new(Self::inner_params(&setup.controller, inner)),
+            inner,
+            setup: setup.clone(),
+            x: PlantState { vehicle: v, structure: setup.structure.initial_state() },
+            plant,
+            ground,
+            k: 0,
+            dt: sc.timing.physics_dt_s,
+            input,
+            servo_offset,
+            params: vec![
+                p("COM_OF_LOSS_T", 1.0, 0.0, 60.0),
+                p("COM_DISARM_LAND", 2.0, -1.0, 20.0),
+                p("COM_DISARM_PRFLT", 10.0, -1.0, 60.0),
+                p("MPC_THR_HOVER", hover_u, 0.1, 0.8),
+                p("MIS_TAKEOFF_ALT", 1.0, 0.3, 10.0),
+                p("MPC_LAND_SPEED", 0.7, 0.2, 2.0),
+                p("MPC_XY_VEL_MAX", 2.0, 0.1, 10.0),
+                p("MPC_TILTMAX_AIR", 35.0, 5.0, 60.0),
+                p("UAM_OBL_HOLD_T", 5.0, 0.0, 60.0),
+                Param {
+                    name: "UAM_ATT_CTRL",
+                    value: if inner == InnerLoop::Dob { 1.0 } else { 0.0 },
+                    min: 0.0,
+                    max: 1.0,
+                    int: true,
+                },
+            ],
+            mass_kg,
+            max_thrust_n,
+            vel_int: Vector3::zeros(),
+            att_target: (UnitQuaternion::from_euler_angles(0.0, 0.0, sc.yaw0_rad), 0.0),
+            armed: false,
+            armed_at: 0.0,
+            flew_since_arming: false,
+            mode: FlightMode::Hold,
+            on_ground: true,
+            on_ground_since: 0.0,
+            hold_p_W: p0,
+            hold_yaw: sc.yaw0_rad,
+            takeoff_z: p0.z,
+            setpoint: None,
+            last_setpoint_t: None,
+            failsafe_since: None,
+            joint_cmd_rad: [0.0; 2],
+            mocap_v: MocapChannel::new(&sp.mocap_vehicle, NoiseRng::new(sc.seed, STREAM_MOCAP_VEHICLE)),
+            mocap_s: MocapChannel::new(
+                &sp.mocap_structure,
+                NoiseRng::new(sc.seed, STREAM_MOCAP_STRUCTURE),
+            ),
+            structure_component,
+            log: RunLog { rows: Vec::new() },
+            first_contact: None,
+            outcome: Outcome::Completed,
+            stopped: false,
+            streams: vec![
+                (0, 1.0, 0.0),     // HEARTBEAT
+                (1, 0.5, 0.0),     // SYS_STATUS
+                (245, 0.2, 0.0),   // EXTENDED_SYS_STATE
+                (30, 0.02, 0.0),   // ATTITUDE
+                (31, 0.02, 0.0),   // ATTITUDE_QUATERNION
+                (32, 0.02, 0.0),   // LOCAL_POSITION_NED
+                (331, 0.02, 0.0),  // ODOMETRY
+            ],
+            counters: SitlCounters::default(),
+            events: Vec::new(),
+        };
+        s.events.push((0.0, "disarmed on the floor".into()));
+        s
+    }
+
+    fn inner_params(p: &ControllerParams, inner: InnerLoop) -> ControllerParams {
+        let v = if inner == InnerLoop::Dob { Variant::Dob } else { Variant::Pd };
+        ControllerParams::new(p.config, p.nominal, v).expect("validated configuration")
+    }
+
+    /// Simulated time \[s\].
+    pub fn t_s(&self) -> f64 {
+        self.k as f64 * self.dt
+    }
+    /// Physics step \[s\].
+    pub fn dt_s(&self) -> f64 {
+        self.dt
+    }
+    /// Armed.
+    pub fn armed(&self) -> bool {
+        self.armed
+    }
+    /// Flight mode.
+    pub fn mode(&self) -> FlightMode {
+        self.mode
+    }
+
+    fn param(&self, name: &str) -> f64 {
+        self.params.iter().find(|p| p.name == name).map_or(0.0, |p| p.value)
+    }
+
+    fn event(&mut self, what: String) {
+        self.events.push((self.t_s(), what));
+    }
+
+    fn set_mode(&mut self, m: FlightMode) {
+        if m != self.mode {
+            let what = format!("mode {} -> {}", self.mode.name(), m.name());
+            self.event(what);
+        }
+        if m == FlightMode::Hold || m == FlightMode::Position {
+            self.hold_p_W = self.x.vehicle.position_W();
+            self.hold_yaw = euler_zyx(&self.x.vehicle.attitude())[2];
+        }
+        if m == FlightMode::Takeoff {
+            self.hold_p_W = self.x.vehicle.position_W();
+            self.takeoff_z = self.ground.touchdown_height_m() + self.param("MIS_TAKEOFF_ALT");
+        }
+        if m != FlightMode::Hold {
+            self.failsafe_since = None;
+        }
+        self.mode = m;
+    }
+
+    fn arm(&mut self, on: bool) {
+        if on != self.armed {
+            self.event(if on { "armed".into() } else { "disarmed".into() });
+        }
+        self.armed = on;
+        if on {
+            self.armed_at = self.t_s();
+            self.flew_since_arming = false;
+            self.vel_int = Vector3::zeros();
+            self.ctrl.reset();
+            self.hold_p_W = self.x.vehicle.position_W();
+            self.hold_yaw = euler_zyx(&self.x.vehicle.attitude())[2];
+        }
+    }
+
+    /// Advances the physics one step (and the flight stack's loops on their ticks).
+    pub fn step(&mut self) {
+        if self.stopped {
+            self.k += 1;
+            return;
+        }
+        let t = self.t_s();
+        let x = &self.x;
+        self.mocap_v.observe_with(t, || (x.vehicle.position_W(), x.vehicle.attitude()));
+        let st = &self.setup.structure;
+        self.mocap_s.observe_with(t, || st.pose_W(&x.structure));
+        let contact = self.plant.contact_at(&self.x);
+        let pushing = self.is_pushing();
+        if contact.active && pushing && self.first_contact.is_none() {
+            self.first_contact = Some(t);
+        }
+        if self.k % self.setup.position_steps == 0 {
+            self.supervise(t);
+            self.position_loop();
+            self.log_row(t, &contact, pushing);
+        }
+        if self.k % self.setup.attitude_steps == 0 {
+            self.attitude_loop();
+        }
+        for j in 0..2 {
+            self.input.joint_pos_ref_rad[j] = self.joint_cmd_rad[j] + self.servo_offset[j];
+        }
+        let mut next = self.x;
+        match self.plant.step_from_into(&self.x, &contact, &self.input, self.dt, &mut next) {
+            Ok(()) if next.is_finite() => self.x = next,
+            _ => {
+                self.fail(Outcome::NonFinite { t_s: t, what: "plant state".into() });
+                self.stopped = true;
+            }
+        }
+        self.k += 1;
+        let tilt = self.x.vehicle.attitude().to_rotation_matrix()[(2, 2)].clamp(-1.0, 1.0).acos();
+        let limit = self.setup.scenario.end.max_tilt_deg;
+        if tilt.to_degrees() > limit && self.outcome.is_completed() {
+            self.fail(Outcome::TiltExceeded {
+                t_s: self.t_s(),
+                tilt_deg: tilt.to_degrees(),
+                limit_deg: limit,
+            });
+            // A crashed vehicle: motors off.
+            self.arm(false);
+        }
+    }
+
+    fn fail(&mut self, o: Outcome) {
+        if self.outcome.is_completed() {
+            self.event(format!("failure: {o:?}"));
+            self.outcome = o;
+        }
+    }
+
+    fn is_pushing(&self) -> bool {
+        self.armed
+            && self.mode == FlightMode::Offboard
+            && matches!(self.setpoint, Some(Setpoint::Attitude { .. } | Setpoint::Rates { .. }))
+    }
+
+    /// Landed detection, auto-disarm, offboard loss.
+    fn supervise(&mut self, t: f64) {
+        let w = self.ground.wrench_on(&self.x.vehicle);
+        let v = &self.x.vehicle.v;
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let mg = self.mass_kg * uam_model::GRAVITY_MPS2;
+        let on_ground = w.n_contacts > 0 && (w.normal_force_n > 0.3 * mg || speed < 0.1);
+        if on_ground != self.on_ground {
+            self.on_ground = on_ground;
+            self.on_ground_since = t;
+            self.event(if on_ground { "on ground".into() } else { "in air".into() });
+        }
+        if !on_ground && self.armed {
+            self.flew_since_arming = true;
+        }
+        if self.armed && on_ground {
+            let (land, prflt) = (self.param("COM_DISARM_LAND"), self.param("COM_DISARM_PRFLT"));
+            let landed_for = t - self.on_ground_since;
+            let after_flight = self.flew_since_arming && land >= 0.0 && landed_for > land;
+            let never_flew = !self.flew_since_arming && prflt > 0.0 && t - self.armed_at > prflt;
+            // Landing after flight: disarm (unless offboard still commands a climb).
+            let climbing = self.mode == FlightMode::Offboard || self.mode == FlightMode::Takeoff;
+            if (after_flight && !climbing) || never_flew {
+                self.event("auto-disarm".into());
+                self.arm(false);
+                self.set_mode(FlightMode::Hold);
+            }
+        }
+        if self.mode == FlightMode::Offboard {
+            let loss = self.param("COM_OF_LOSS_T");
+            if self.last_setpoint_t.is_none_or(|ts| t - ts > loss) {
+                self.counters.offboard_losses += 1;
+                self.event("offboard lost: hold".into());
+                self.set_mode(FlightMode::Hold);
+                self.failsafe_since = Some(t);
+            }
+        }
+        if let Some(since) = self.failsafe_since
+            && self.mode == FlightMode::Hold
+            && t - since > self.param("UAM_OBL_HOLD_T")
+        {
+            self.event("offboard lost: land".into());
+            self.set_mode(FlightMode::Land);
+        }
+        if self.mode == FlightMode::Takeoff && (self.x.vehicle.q[2] - self.takeoff_z).abs() < 0.05 {
+            self.set_mode(FlightMode::Hold);
+        }
+    }
+
+    /// The position side (PX4-like cascade: position P -> velocity PID -> thrust vector).
+    fn position_loop(&mut self) {
+        let pos = self.x.vehicle.position_W();
+        let att = self.x.vehicle.attitude();
+        let v_W = att * Vector3::new(self.x.vehicle.v[0], self.x.vehicle.v[1], self.x.vehicle.v[2]);
+        let yaw_now = euler_zyx(&att)[2];
+        let h = self.setup.position_steps as f64 * self.dt;
+        // (position target, velocity feed-forward or target, yaw, velocity-only on z).
+        let (p_sp, v_sp_ff, yaw, vel_only): (Vector3<f64>, Vector3<f64>, f64, bool) = match self.mode {
+            FlightMode::Offboard => match self.setpoint {
+                Some(Setpoint::Position { p_W, v_ff_W, yaw }) => {
+                    (p_W, v_ff_W, yaw.unwrap_or(yaw_now), false)
+                }
+                Some(Setpoint::Velocity { v_W, yaw }) => (pos, v_W, yaw.unwrap_or(yaw_now), true),
+                Some(Setpoint::Attitude { q_WB, thrust_n }) => {
+                    self.att_target = (q_WB, thrust_n);
+                    return;
+                }
+                Some(Setpoint::Rates { w_B, thrust_n }) => {
+                    let q = self.att_target.0 * UnitQuaternion::from_scaled_axis(w_B * h);
+                    self.att_target = (q, thrust_n);
+                    return;
+                }
+                None => (self.hold_p_W, Vector3::zeros(), self.hold_yaw, false),
+            },
+            FlightMode::Takeoff => {
+                let mut p = self.hold_p_W;
+                p.z = self.takeoff_z;
+                (p, Vector3::zeros(), self.hold_yaw, false)
+            }
+            FlightMode::Land => {
+                let mut p = self.hold_p_W;
+                p.z = pos.z;
+                (p, Vector3::new(0.0, 0.0, -self.param("MPC_LAND_SPEED")), self.hold_yaw, true)
+            }
+            FlightMode::Hold | FlightMode::Position => {
+                (self.hold_p_W, Vector3::zeros(), self.hold_yaw, false)
+            }
+        };
+        // PX4's defaults: MPC_XY_P 0.95, MPC_Z_P 1, MPC_XY_VEL_P_ACC 1.8, I 0.4, MPC_Z_VEL_P_ACC 4, I 2.
+        let e = p_sp - pos;
+        let mut v_sp = if vel_only {
+            Vector3::new(
+                if matches!(self.mode, FlightMode::Land) { 0.95 * e.x } else { 0.0 },
+                if matches!(self.mode, FlightMode::Land) { 0.95 * e.y } else { 0.0 },
+                0.0,
+            ) + v_sp_ff
+        } else {
+            Vector3::new(0.95 * e.x, 0.95 * e.y, 1.0 * e.z) + v_sp_ff
+        };
+        let vmax = self.param("MPC_XY_VEL_MAX");
+        let vxy = v_sp.x.hypot(v_sp.y);
+        if vxy > vmax {
+            v_sp.x *= vmax / vxy;
+            v_sp.y *= vmax / vxy;
+        }
+        v_sp.z = v_sp.z.clamp(-1.0, 1.5);
+        let ev = v_sp - v_W;
+        let idle = self.on_ground && (p_sp.z < pos.z + 0.05 && !vel_only || v_sp.z <= 0.0 && vel_only);
+        if idle {
+            self.vel_int = Vector3::zeros();
+        } else {
+            self.vel_int += Vector3::new(0.4 * ev.x, 0.4 * ev.y, 2.0 * ev.z) * h;
+            self.vel_int = self.vel_int.map(|c| c.clamp(-3.0, 3.0));
+        }
+        let g = uam_model::GRAVITY_MPS2;
+        let a = Vector3::new(1.8 * ev.x, 1.8 * ev.y, 4.0 * ev.z) + self.vel_int;
+        let mut f = self.mass_kg * (a + Vector3::new(0.0, 0.0, g));
+        f.z = f.z.max(0.1 * self.mass_kg * g);
+        // Tilt limit.
+        let tmax = self.param("MPC_TILTMAX_AIR").to_radians();
+        let fxy = f.x.hypot(f.y);
+        if fxy > f.z * tmax.tan() {
+            let s = f.z * tmax.tan() / fxy;
+            f.x *= s;
+            f.y *= s;
+        }
+        let thrust = if idle { 0.0 } else { f.norm().min(self.max_thrust_n) };
+        self.att_target = (attitude_from_thrust_and_yaw(&f, yaw), thrust);
+    }
+
+    fn attitude_loop(&mut self) {
+        if !self.armed {
+            self.input.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
+            return;
+        }
+        let (q, thrust) = self.att_target;
+        if thrust <= 0.0 && self.on_ground {
+            // Idle on the ground.
+            self.input.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
+            for k in 0..4 {
+                self.input.rotor_thrust_cmd_n[k] = 0.02 * self.max_thrust_n / 4.0;
+            }
+            self.ctrl.reset();
+            return;
+        }
+        let c = q.coords;
+        self.ctrl.set_attitude_target([c.w, c.x, c.y, c.z], thrust);
+        let att = self.x.vehicle.attitude();
+        let v = &self.x.vehicle.v;
+        let out = self.ctrl.attitude_tick(&AttitudeMeasurement {
+            euler_rad: euler_zyx(&att),
+            omega_B_rad_s: [v[3], v[4], v[5]],
+            joint_rad: [self.x.vehicle.q[7], self.x.vehicle.q[8]],
+        });
+        self.input.rotor_thrust_cmd_n[..4].copy_from_slice(&out.rotor_thrust_n);
+    }
+
+    fn log_row(&mut self, t: f64, contact: &uam_sim::contact::ContactResult, pushing: bool) {
+        let v = &self.x.vehicle;
+        let e = euler_zyx(&v.attitude());
+        let pad = self.plant.vehicle.end_effector(v).p_WE;
+        let p_c = self.plant.com_W(&self.x);
+        let st = &self.setup.structure;
+        let target = st.push_target_W(&self.x.structure);
+        let (p_S, q_S) = st.pose_W(&self.x.structure);
+        let f = contact.force_on_pad_W;
+        let er = euler_zyx(&self.att_target.0);
+        let phase = if pushing && self.first_contact.is_some() { PHASE_PUSH } else { PHASE_APPROACH };
+        self.log.rows.push(LogRow {
+            t_s: t,
+            phase,
+            pe_x_m: pad.x,
+            pe_y_m: pad.y,
+            pe_z_m: pad.z,
+            ps_x_m: target.x,
+            ps_y_m: target.y,
+            pc_x_m: p_c.x,
+            pc_y_m: p_c.y,
+            roll_rad: e[0],
+            pitch_rad: e[1],
+            yaw_rad: e[2],
+            tilt_rad: tilt_of(e[0], e[1]),
+            theta1_rad: v.q[7],
+            theta2_rad: v.q[8],
+            contact_force_n: f.norm(),
+            f_contact_x_n: f.x,
+            f_contact_y_n: f.y,
+            f_contact_z_n: f.z,
+            structure_x_m: p_S.x,
+            structure_y_m: p_S.y,
+            structure_yaw_rad: euler_zyx(&q_S)[2],
+            structure_speed_mps: st.point_velocity(&self.x.structure, &target).norm(),
+            d_u_true_x_mps2: f.x / self.mass_kg,
+            d_u_true_y_mps2: f.y / self.mass_kg,
+            in_contact: u8::from(contact.active),
+            roll_ref_rad: er[0],
+            pitch_ref_rad: er[1],
+            yaw_ref_rad: er[2],
+            theta1_ref_rad: self.joint_cmd_rad[0],
+            theta2_ref_rad: self.joint_cmd_rad[1],
+            thrust_n: self.att_target.1,
+            ..LogRow::default()
+        });
+    }
+
+    /// The log and its summary (the same fields as `uam run`).
+    pub fn result(&self, wall_time_s: f64) -> (RunLog, Outcome, Summary) {
+        let sc = &self.setup.scenario;
+        let meta = RunMeta {
+            scenario: sc.name.clone(),
+            structure: sc.structure.kind().to_string(),
+            controller: match self.inner {
+                InnerLoop::Px4 => "sitl-px4-attitude".into(),
+                InnerLoop::Dob => "sitl-dob-attitude".into(),
+            },
+            seed: sc.seed,
+            has_horizontal_dob: false,
+            vehicle_mass_kg: self.mass_kg,
+        };
+        let summary = summarize(&self.log, &meta, &self.outcome, wall_time_s);
+        (self.log.clone(), self.outcome.clone(), summary)
+    }
+
+    // ----- MAVLink in -----
+
+    fn ack(&self, cmd: MavCmd, r: MavResult, to: (u8, u8)) -> MavMessage {
+        MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+            command: cmd,
+            result: r,
+            progress: 0,
+            result_param2: 0,
+            target_system: to.0,
+            target_component: to.1,
+        })
+    }
+
+    fn reject(&mut self) -> Vec<(u8, MavMessage)> {
+        self.counters.rejected_content += 1;
+        Vec::new()
+    }
+
+    /// Handles a received message from `(system, component)`; returns the replies (with the
+    /// component id each is sent from).
+    pub fn handle(&mut self, from: (u8, u8), m: &MavMessage) -> Vec<(u8, MavMessage)> {
+        let ours = |ts: u8| ts == 0 || ts == SYSTEM_ID;
+        self.counters.handled += 1;
+        let t = self.t_s();
+        match m {
+            MavMessage::HEARTBEAT(_) => Vec::new(),
+            MavMessage::COMMAND_LONG(c) => {
+                if !ours(c.target_system) {
+                    self.counters.not_for_us += 1;
+                    return Vec::new();
+                }
+                let p = [c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7];
+                self.command(from, c.command, p)
+            }
+            MavMessage::COMMAND_INT(c) => {
+                if !ours(c.target_system) {
+                    self.counters.not_for_us += 1;
+                    return Vec::new();
+                }
+                let p = [c.param1, c.param2, c.param3, c.param4, c.x as f32, c.y as f32, c.z];
+                self.command(from, c.command, p)
+            }
+            MavMessage::SET_MODE(s) => {
+                if !ours(s.target_system) {
+                    self.counters.not_for_us += 1;
+                    return Vec::new();
+                }
+                let main = ((s.custom_mode >> 16) & 0xff) as u8;
+                let sub = ((s.custom_mode >> 24) & 0xff) as u8;
+                self.mode_request(main, sub);
+                Vec::new()
+            }
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => {
+                if !ours(s.target_system) {
+                    self.counters.not_for_us += 1;
+                    return Vec::new();
+                }
+                if s.coordinate_frame != MavFrame::MAV_FRAME_LOCAL_NED {
+                    return self.reject();
+                }
+                let mask = s.type_mask.bits();
+                let pos_given = mask & 0b111 == 0;
+                let vel_given = mask & 0b111000 == 0;
+                let yaw = (mask & 1024 == 0).then(|| yaw_ned_to_enu(f64::from(s.yaw)));
+                let pn = Vector3::new(s.x, s.y, s.z).map(f64::from);
+                let vn = Vector3::new(s.vx, s.vy, s.vz).map(f64::from);
+                let finite = |v: &Vector3<f64>| v.iter().all(|c| c.is_finite());
+                if yaw.is_some_and(|y| !y.is_finite()) {
+                    return self.reject();
+                }
+                let sp = if pos_given {
+                    if !finite(&pn) || pn.amax() > 1e3 {
+                        return self.reject();
+                    }
+                    let v_ff = if vel_given && finite(&vn) && vn.amax() < 20.0 {
+                        ned_to_enu(&vn)
+                    } else {
+                        Vector3::zeros()
+                    };
+                    Setpoint::Position { p_W: ned_to_enu(&pn), v_ff_W: v_ff, yaw }
+                } else if vel_given {
+                    if !finite(&vn) || vn.amax() > 20.0 {
+                        return self.reject();
+                    }
+                    Setpoint::Velocity { v_W: ned_to_enu(&vn), yaw }
+                } else {
+                    return self.reject();
+                };
+                self.setpoint_in(sp, t);
+                Vec::new()
+            }
+            MavMessage::SET_ATTITUDE_TARGET(s) => {
+                if !ours(s.target_system) {
+                    self.counters.not_for_us += 1;
+                    return Vec::new();
+                }
+                let mask = s.type_mask.bits();
+                let u = if mask & 32 != 0 {
+                    -f64::from(s.thrust_body[2])
+                } else if mask & 64 == 0 {
+                    f64::from(s.thrust)
+                } else {
+                    return self.reject();
+                };
+                if !(0.0..=1.0).contains(&u) {
+                    return self.reject();
+                }
+                let thrust_n = u * self.max_thrust_n;
+                let sp = if mask & 128 == 0 {
+                    let Some(q) = quat_from_mavlink(&s.q) else { return self.reject() };
+                    Setpoint::Attitude { q_WB: attitude_ned_frd_to_enu_flu(&q), thrust_n }
+                } else {
+                    let w = Vector3::new(s.body_roll_rate, s.body_pitch_rate, s.body_yaw_rate)
+                        .map(f64::from);
+                    if !w.iter().all(|c| c.is_finite()) || w.amax() > 20.0 {
+                        return self.reject();
+                    }
+                    Setpoint::Rates { w_B: frd_to_flu(&w), thrust_n }
+                };
+                self.setpoint_in(sp, t);
+                Vec::new()
+            }
+            MavMessage::PARAM_REQUEST_LIST(r) => {
+                if !ours(r.target_system) {
+                    return Vec::new();
+                }
+                (0..self.params.len()).map(|i| (AUTOPILOT_COMPONENT, self.param_value(i))).collect()
+            }
+            MavMessage::PARAM_REQUEST_READ(r) => {
+                if !ours(r.target_system) {
+                    return Vec::new();
+                }
+                let i = if r.param_index >= 0 {
+                    Some(r.param_index as usize).filter(|i| *i < self.params.len())
+                } else {
+                    let id = r.param_id.to_str().unwrap_or("").trim_end_matches('\0').to_string();
+                    self.params.iter().position(|p| p.name == id)
+                };
+                match i {
+                    Some(i) => vec![(AUTOPILOT_COMPONENT, self.param_value(i))],
+                    None => self.reject(),
+                }
+            }
+            MavMessage::PARAM_SET(s) => {
+                if !ours(s.target_system) {
+                    return Vec::new();
+                }
+                let id = s.param_id.to_str().unwrap_or("").trim_end_matches('\0').to_string();
+                let Some(i) = self.params.iter().position(|p| p.name == id) else {
+                    return self.reject();
+                };
+                let v = if self.params[i].int {
+                    f64::from(s.param_value.to_bits() as i32)
+                } else {
+                    f64::from(s.param_value)
+                };
+                let par = self.params[i];
+                if !v.is_finite() || v < par.min || v > par.max {
+                    // Refused: answer with the unchanged value (as PX4 does).
+                    self.counters.rejected_content += 1;
+                    return vec![(AUTOPILOT_COMPONENT, self.param_value(i))];
+                }
+                self.params[i].value = v;
+                if par.name == "UAM_ATT_CTRL" {
+                    let inner = if v >= 0.5 { InnerLoop::Dob } else { InnerLoop::Px4 };
+                    if inner != self.inner {
+                        self.inner = inner;
+                        self.ctrl = Controller::new(Self::inner_params(&self.setup.controller, inner));
+                        self.event(format!("inner loop {inner:?}"));
+                    }
+                }
+                vec![(AUTOPILOT_COMPONENT, self.param_value(i))]
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    fn setpoint_in(&mut self, sp: Setpoint, t: f64) {
+        self.setpoint = Some(sp);
+        self.last_setpoint_t = Some(t);
+    }
+
+    fn param_value(&self, i: usize) -> MavMessage {
+        let p = &self.params[i];
+        let (value, ty) = if p.int {
+            (f32::from_bits(p.value as i32 as u32), MavParamType::MAV_PARAM_TYPE_INT32)
+        } else {
+            (p.value as f32, MavParamType::MAV_PARAM_TYPE_REAL32)
+        };
+        MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+            param_value: value,
+            param_count: self.params.len() as u16,
+            param_index: i as u16,
+            param_id: p.name.into(),
+            param_type: ty,
+        })
+    }
+
+    /// A mode switch by PX4 main/sub mode; returns the result.
+    fn mode_request(&mut self, main: u8, sub: u8) -> MavResult {
+        let Some(m) = FlightMode::from_main_sub(main, sub) else {
+            return MavResult::MAV_RESULT_DENIED;
+        };
+        if m == FlightMode::Offboard {
+            let t = self.t_s();
+            let fresh = self.last_setpoint_t.is_some_and(|ts| t - ts <= self.param("COM_OF_LOSS_T"));
+            if !fresh {
+                self.counters.offboard_refused += 1;
+                self.event("offboard refused: no fresh setpoint".into());
+                return MavResult::MAV_RESULT_TEMPORARILY_REJECTED;
+            }
+        }
+        if m == FlightMode::Takeoff && !self.armed {
+            return MavResult::MAV_RESULT_DENIED;
+        }
+        self.set_mode(m);
+        MavResult::MAV_RESULT_ACCEPTED
+    }
+
+    fn command(&mut self, from: (u8, u8), cmd: MavCmd, p: [f32; 7]) -> Vec<(u8, MavMessage)> {
+        use MavCmd::*;
+        let mut out = Vec::new();
+        let r = match cmd {
+            MAV_CMD_COMPONENT_ARM_DISARM => {
+                let force = p[1] == FORCE_ARM_MAGIC;
+                if p[0] == 1.0 {
+                    if self.armed {
+                        MavResult::MAV_RESULT_ACCEPTED
+                    } else if self.on_ground || force {
+                        self.arm(true);
+                        MavResult::MAV_RESULT_ACCEPTED
+                    } else {
+                        MavResult::MAV_RESULT_DENIED
+                    }
+                } else if p[0] == 0.0 {
+                    if self.on_ground || force || !self.armed {
+                        self.arm(false);
+                        MavResult::MAV_RESULT_ACCEPTED
+                    } else {
+                        MavResult::MAV_RESULT_DENIED
+                    }
+                } else {
+                    self.counters.rejected_content += 1;
+                    MavResult::MAV_RESULT_DENIED
+                }
+            }
+            MAV_CMD_DO_SET_MODE => {
+                let main = p[1];
+                let sub = p[2];
+                let ok = main.is_finite() && (0.0..256.0).contains(&main);
+                let sub = if sub.is_finite() && (0.0..256.0).contains(&sub) { sub as u8 } else { 0 };
+                if !ok {
+                    self.counters.rejected_content += 1;
+                    MavResult::MAV_RESULT_DENIED
+                } else {
+                    let main = main as u8;
+                    let sub = if main == MAIN_AUTO || main == MAIN_OFFBOARD { sub } else { 0 };
+                    self.mode_request(main, sub)
+                }
+            }
+            MAV_CMD_NAV_TAKEOFF => self.mode_request(MAIN_AUTO, uam_mavlink::px4::SUB_TAKEOFF),
+            MAV_CMD_NAV_LAND => self.mode_request(MAIN_AUTO, uam_mavlink::px4::SUB_LAND),
+            MAV_CMD_DO_SET_ACTUATOR => {
+                let vals = [p[0], p[1]];
+                if vals.iter().any(|v| v.is_finite() && v.abs() > 1.0) {
+                    self.counters.rejected_content += 1;
+                    MavResult::MAV_RESULT_DENIED
+                } else {
+                    for j in 0..2 {
+                        if vals[j].is_finite() {
+                            self.joint_cmd_rad[j] = f64::from(vals[j]) * ACTUATOR_RANGE_RAD;
+                        }
+                    }
+                    MavResult::MAV_RESULT_ACCEPTED
+                }
+            }
+            MAV_CMD_REQUEST_MESSAGE => match self.make_message(p[0] as u32) {
+                Some(m) if p[0].is_finite() => {
+                    out.push((AUTOPILOT_COMPONENT, m));
+                    MavResult::MAV_RESULT_ACCEPTED
+                }
+                _ => MavResult::MAV_RESULT_DENIED,
+            },
+            MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
+                out.push((AUTOPILOT_COMPONENT, self.make_message(148).expect("autopilot version")));
+                MavResult::MAV_RESULT_ACCEPTED
+            }
+            MAV_CMD_SET_MESSAGE_INTERVAL => {
+                let id = p[0];
+                let us = p[1];
+                if !(id.is_finite() && us.is_finite()) || self.make_message(id as u32).is_none() {
+                    self.counters.rejected_content += 1;
+                    MavResult::MAV_RESULT_DENIED
+                } else {
+                    let id = id as u32;
+                    let interval = if us < 0.0 {
+                        f64::INFINITY
+                    } else if us == 0.0 {
+                        self.default_interval(id)
+                    } else {
+                        (f64::from(us) * 1e-6).max(0.005)
+                    };
+                    let now = self.t_s();
+                    match self.streams.iter_mut().find(|s| s.0 == id) {
+                        Some(s) => s.1 = interval,
+                        None => self.streams.push((id, interval, now)),
+                    }
+                    MavResult::MAV_RESULT_ACCEPTED
+                }
+            }
+            MAV_CMD_GET_MESSAGE_INTERVAL => {
+                let id = p[0] as u32;
+                let us = self.streams.iter().find(|s| s.0 == id).map_or(0, |s| {
+                    if s.1.is_finite() { (s.1 * 1e6) as i32 } else { -1 }
+                });
+                out.push((
+                    AUTOPILOT_COMPONENT,
+                    MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
+                        interval_us: us,
+                        message_id: id as u16,
+                    }),
+                ));
+                MavResult::MAV_RESULT_ACCEPTED
+            }
+            _ => {
+                self.counters.unsupported_commands += 1;
+                MavResult::MAV_RESULT_UNSUPPORTED
+            }
+        };
+        out.insert(0, (AUTOPILOT_COMPONENT, self.ack(cmd, r, from)));
+        out
+    }
+
+    fn default_interval(&self, id: u32) -> f64 {
+        match id {
+            0 => 1.0,
+            1 => 0.5,
+            245 => 0.2,
+            30 | 31 | 32 | 331 => 0.02,
+            _ => f64::INFINITY,
+        }
+    }
+
+    // ----- MAVLink out -----
+
+    fn landed_state(&self) -> MavLandedState {
+        if self.on_ground && !(self.armed && self.mode == FlightMode::Takeoff) {
+            MavLandedState::MAV_LANDED_STATE_ON_GROUND
+        } else if self.mode == FlightMode::Takeoff {
+            MavLandedState::MAV_LANDED_STATE_TAKEOFF
+        } else if self.mode == FlightMode::Land {
+            MavLandedState::MAV_LANDED_STATE_LANDING
+        } else {
+            MavLandedState::MAV_LANDED_STATE_IN_AIR
+        }
+    }
+
+    /// One message by id, now (`None` for ids this vehicle does not produce).
+    pub fn make_message(&self, id: u32) -> Option<MavMessage> {
+        let t = self.t_s();
+        let v = &self.x.vehicle;
+        let att = v.attitude();
+        let q_nf = attitude_enu_flu_to_ned_frd(&att);
+        let w_frd = flu_to_frd(&Vector3::new(v.v[3], v.v[4], v.v[5]));
+        let v_ned = enu_to_ned(&(att * Vector3::new(v.v[0], v.v[1], v.v[2])));
+        let p_ned = enu_to_ned(&v.position_W());
+        Some(match id {
+            0 => {
+                let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+                if self.armed {
+                    base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+                }
+                MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                    custom_mode: self.mode.custom_mode(),
+                    mavtype: MavType::MAV_TYPE_QUADROTOR,
+                    autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+                    base_mode: base,
+                    system_status: if self.armed {
+                        MavState::MAV_STATE_ACTIVE
+                    } else {
+                        MavState::MAV_STATE_STANDBY
+                    },
+                    mavlink_version: 3,
+                })
+            }
+            1 => MavMessage::SYS_STATUS(SYS_STATUS_DATA {
+                voltage_battery: 16_000,
+                current_battery: -1,
+                battery_remaining: 90,
+                ..Default::default()
+            }),
+            245 => MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+                vtol_state: MavVtolState::MAV_VTOL_STATE_MC,
+                landed_state: self.landed_state(),
+            }),
+            30 => {
+                let (r, p, y) = q_nf.euler_angles();
+                MavMessage::ATTITUDE(ATTITUDE_DATA {
+                    time_boot_ms: time_boot_ms(t),
+                    roll: r as f32,
+                    pitch: p as f32,
+                    yaw: y as f32,
+                    rollspeed: w_frd.x as f32,
+                    pitchspeed: w_frd.y as f32,
+                    yawspeed: w_frd.z as f32,
+                })
+            }
+            31 => {
+                let q = quat_to_mavlink(&q_nf);
+                MavMessage::ATTITUDE_QUATERNION(ATTITUDE_QUATERNION_DATA {
+                    time_boot_ms: time_boot_ms(t),
+                    q1: q[0],
+                    q2: q[1],
+                    q3: q[2],
+                    q4: q[3],
+                    rollspeed: w_frd.x as f32,
+                    pitchspeed: w_frd.y as f32,
+                    yawspeed: w_frd.z as f32,
+                    repr_offset_q: [1.0, 0.0, 0.0, 0.0],
+                })
+            }
+            32 => MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+                time_boot_ms: time_boot_ms(t),
+                x: p_ned.x as f32,
+                y: p_ned.y as f32,
+                z: p_ned.z as f32,
+                vx: v_ned.x as f32,
+                vy: v_ned.y as f32,
+                vz: v_ned.z as f32,
+            }),
+            331 => {
+                // The autopilot's estimate: position and attitude from the vehicle's motion capture
+                // (as EKF2 fusing it), velocity and rates from the truth.
+                let m = self.mocap_v.latest(t)?;
+                let pn = enu_to_ned(&m.p_W);
+                odometry(
+                    time_usec(m.t_capture_s),
+                    &pn,
+                    &attitude_enu_flu_to_ned_frd(&m.q_WB),
+                    Some((&v_ned, &w_frd)),
+                    MavEstimatorType::MAV_ESTIMATOR_TYPE_AUTOPILOT,
+                )
+            }
+            148 => MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
+                capabilities: MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                    | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+                    | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                    | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                    | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
+                flight_sw_version: (1 << 24) | (15 << 16) | 0xff,
+                uid: 0x75616d,
+                ..Default::default()
+            }),
+            _ => return None,
+        })
+    }
+
+    /// The messages due now (streams and the motion-capture bridge), each with its component id.
+    pub fn telemetry(&mut self) -> Vec<(u8, MavMessage)> {
+        let t = self.t_s();
+        let mut out = Vec::new();
+        for i in 0..self.streams.len() {
+            let (id, interval, due) = self.streams[i];
+            if interval.is_finite() && t >= due {
+                self.streams[i].2 = if t - due > interval { t + interval } else { due + interval };
+                if let Some(m) = self.make_message(id) {
+                    out.push((AUTOPILOT_COMPONENT, m));
+                }
+            }
+        }
+        out
+    }
+
+    /// Motion-capture ODOMETRY messages for samples delivered since the last call (structure on
+    /// the configured component, vehicle on [`VEHICLE_MOCAP_COMPONENT`]).
+    pub fn mocap(&mut self, last_sent: &mut [f64; 2]) -> Vec<(u8, MavMessage)> {
+        let t = self.t_s();
+        let mut out = Vec::new();
+        for (i, ch, comp) in [
+            (0usize, &self.mocap_s, self.structure_component),
+            (1, &self.mocap_v, VEHICLE_MOCAP_COMPONENT),
+        ] {
+            if let Some(m) = ch.latest(t)
+                && m.t_capture_s > last_sent[i]
+            {
+                last_sent[i] = m.t_capture_s;
+                out.push((
+                    comp,
+                    odometry(
+                        time_usec(m.t_capture_s),
+                        &enu_to_ned(&m.p_W),
+                        &attitude_enu_flu_to_ned_frd(&m.q_WB),
+                        None,
+                        MavEstimatorType::MAV_ESTIMATOR_TYPE_MOCAP,
+                    ),
+                ));
+            }
+        }
+        out
+    }
+}
+
+/// An ODOMETRY message (LOCAL_FRD/NED frame, BODY_FRD child); unknown velocities are NaN, as
+/// MAVLink specifies.
+fn odometry(
+    t_us: u64,
+    p_ned: &Vector3<f64>,
+    q_nf: &UnitQuaternion<f64>,
+    vel: Option<(&Vector3<f64>, &Vector3<f64>)>,
+    est: MavEstimatorType,
+) -> MavMessage {
+    let nan = f32::NAN;
+    let (v, w) = match vel {
+        Some((v, w)) => ([v.x as f32, v.y as f32, v.z as f32], [w.x as f32, w.y as f32, w.z as f32]),
+        None => ([nan; 3], [nan; 3]),
+    };
+    let mut vc = [0.0f32; 21];
+    if vel.is_none() {
+        vc[0] = nan;
+    }
+    MavMessage::ODOMETRY(ODOMETRY_DATA {
+        time_usec: t_us,
+        x: p_ned.x as f32,
+        y: p_ned.y as f32,
+        z: p_ned.z as f32,
+        q: quat_to_mavlink(q_nf),
+        vx: v[0],
+        vy: v[1],
+        vz: v[2],
+        rollspeed: w[0],
+        pitchspeed: w[1],
+        yawspeed: w[2],
+        pose_covariance: [0.0; 21],
+        velocity_covariance: vc,
+        frame_id: MavFrame::MAV_FRAME_LOCAL_NED,
+        child_frame_id: MavFrame::MAV_FRAME_BODY_FRD,
+        reset_counter: 0,
+        estimator_type: est,
+        quality: 100,
+    })
+}
+
+/// The attitude whose body z axis is along the thrust vector `f_W` with yaw `yaw` (ENU), as PX4's
+/// `bodyzToAttitude`.
+pub fn attitude_from_thrust_and_yaw(f_W: &Vector3<f64>, yaw: f64) -> UnitQuaternion<f64> {
+    let z = if f_W.norm() > 1e-9 { f_W.normalize() } else { Vector3::z() };
+    let y_c = Vector3::new(-yaw.sin(), yaw.cos(), 0.0);
+    let mut x = y_c.cross(&z);
+    if x.norm() < 1e-6 {
+        x = Vector3::x();
+    }
+    let x = x.normalize();
+    let y = z.cross(&x);
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, z]))
+}

@@ -260,7 +260,13 @@ impl Fly {
 
     fn row(&mut self, phase: &'static str) -> Row {
         let (av, as_) = self.ages();
-        let mut r = Row { t_s: self.clock.elapsed().as_secs_f64(), phase, odometry_age_s: av, structure_age_s: as_, ..Row::default() };
+        let mut r = Row {
+            t_s: self.clock.elapsed().as_secs_f64(),
+            phase,
+            odometry_age_s: av,
+            structure_age_s: as_,
+            ..Row::default()
+        };
         if let Some(v) = self.vehicle {
             let e = euler_zyx(&v.q_WB);
             (r.p_x_m, r.p_y_m, r.p_z_m) = (v.p_W.x, v.p_W.y, v.p_W.z);
@@ -286,7 +292,10 @@ pub fn run(a: &FlyArgs) -> Result<(), CliError> {
         Some(p) => Some(read_key_file(p).map_err(CliError::BadInput)?),
         None => None,
     };
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("fly-{}", scenario.name)));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("fly-{}", scenario.name)));
     std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
     let link = Link::open(&a.mavlink, 255, COMPANION, key.as_ref())
         .map_err(|e| CliError::BadInput(format!("--mavlink: {e}")))?;
@@ -342,7 +351,8 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
         target_component: AUTOPILOT,
         param_id: "MPC_THR_HOVER".into(),
     }));
-    let got = f.wait_for(Duration::from_secs(3), |f| f.params.iter().any(|p| p.0 == "MPC_THR_HOVER"));
+    let got =
+        f.wait_for(Duration::from_secs(3), |f| f.params.iter().any(|p| p.0 == "MPC_THR_HOVER"));
     let nominal = &setup.controller.nominal;
     let t_max: f64 = nominal.rotors.iter().map(|r| r.thrust_max_n).sum();
     let hover = if got {
@@ -364,7 +374,10 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
     // Setpoints stream before offboard (PX4 refuses the switch otherwise).
     f.keepalive = Some(f.position_setpoint(&v0.p_W, yaw0));
     f.wait(Duration::from_secs(1));
-    match f.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, f32::from(MAIN_OFFBOARD), 0.0, 0.0, 0.0, 0.0, 0.0]) {
+    match f.command(
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [1.0, f32::from(MAIN_OFFBOARD), 0.0, 0.0, 0.0, 0.0, 0.0],
+    ) {
         Some(MavResult::MAV_RESULT_ACCEPTED) => {}
         r => return Err(format!("offboard refused: {r:?}")),
     }
@@ -411,7 +424,9 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
         if av > stale_s || as_ > stale_s {
             return failsafe(
                 f,
-                format!("stale input while pushing: odometry {av:.3} s, structure pose {as_:.3} s old (limit {stale_s} s)"),
+                format!(
+                    "stale input while pushing: odometry {av:.3} s, structure pose {as_:.3} s old (limit {stale_s} s)"
+                ),
                 push_yaw,
                 0.5,
             );
@@ -487,7 +502,8 @@ fn finish(f: &mut Fly, push_yaw: f64, back_m: f64) -> Result<(), String> {
         let r = f.row("back-off");
         f.rows.push(r);
     }
-    let land = f.command(MavCmd::MAV_CMD_NAV_LAND, [0.0, 0.0, 0.0, f32::NAN, f32::NAN, f32::NAN, f32::NAN]);
+    let land = f
+        .command(MavCmd::MAV_CMD_NAV_LAND, [0.0, 0.0, 0.0, f32::NAN, f32::NAN, f32::NAN, f32::NAN]);
     f.keepalive = None;
     if land != Some(MavResult::MAV_RESULT_ACCEPTED) {
         return Err(format!("land refused: {land:?}"));

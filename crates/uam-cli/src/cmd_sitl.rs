@@ -65,16 +65,22 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
         ));
     };
     if a.duration_s.is_some_and(|d| !(d.is_finite() && d > 0.0)) {
-        return Err(CliError::BadInput("--duration-s: allowed: a positive number of seconds".into()));
+        return Err(CliError::BadInput(
+            "--duration-s: allowed: a positive number of seconds".into(),
+        ));
     }
     let key = match &a.signing_key {
         Some(p) => Some(read_key_file(p).map_err(CliError::BadInput)?),
         None => None,
     };
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("sitl-{}", scenario.name)));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("sitl-{}", scenario.name)));
     std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
-    let mut link = Link::open(addr, SYSTEM_ID, crate::sitl_vehicle::AUTOPILOT_COMPONENT, key.as_ref())
-        .map_err(|e| CliError::BadInput(format!("--mavlink: {e}")))?;
+    let mut link =
+        Link::open(addr, SYSTEM_ID, crate::sitl_vehicle::AUTOPILOT_COMPONENT, key.as_ref())
+            .map_err(|e| CliError::BadInput(format!("--mavlink: {e}")))?;
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();

@@ -209,7 +209,10 @@ impl SitlVehicle {
             last_setpoint_t: None,
             failsafe_since: None,
             joint_cmd_rad: [0.0; 2],
-            mocap_v: MocapChannel::new(&sp.mocap_vehicle, NoiseRng::new(sc.seed, STREAM_MOCAP_VEHICLE)),
+            mocap_v: MocapChannel::new(
+                &sp.mocap_vehicle,
+                NoiseRng::new(sc.seed, STREAM_MOCAP_VEHICLE),
+            ),
             mocap_s: MocapChannel::new(
                 &sp.mocap_structure,
                 NoiseRng::new(sc.seed, STREAM_MOCAP_STRUCTURE),
@@ -220,13 +223,13 @@ impl SitlVehicle {
             outcome: Outcome::Completed,
             stopped: false,
             streams: vec![
-                (0, 1.0, 0.0),     // HEARTBEAT
-                (1, 0.5, 0.0),     // SYS_STATUS
-                (245, 0.2, 0.0),   // EXTENDED_SYS_STATE
-                (30, 0.02, 0.0),   // ATTITUDE
-                (31, 0.02, 0.0),   // ATTITUDE_QUATERNION
-                (32, 0.02, 0.0),   // LOCAL_POSITION_NED
-                (331, 0.02, 0.0),  // ODOMETRY
+                (0, 1.0, 0.0),    // HEARTBEAT
+                (1, 0.5, 0.0),    // SYS_STATUS
+                (245, 0.2, 0.0),  // EXTENDED_SYS_STATE
+                (30, 0.02, 0.0),  // ATTITUDE
+                (31, 0.02, 0.0),  // ATTITUDE_QUATERNION
+                (32, 0.02, 0.0),  // LOCAL_POSITION_NED
+                (331, 0.02, 0.0), // ODOMETRY
             ],
             counters: SitlCounters::default(),
             events: Vec::new(),
@@ -249,10 +252,12 @@ impl SitlVehicle {
         self.dt
     }
     /// Armed.
+    #[cfg(test)]
     pub fn armed(&self) -> bool {
         self.armed
     }
     /// Flight mode.
+    #[cfg(test)]
     pub fn mode(&self) -> FlightMode {
         self.mode
     }
@@ -418,7 +423,9 @@ impl SitlVehicle {
         let yaw_now = euler_zyx(&att)[2];
         let h = self.setup.position_steps as f64 * self.dt;
         // (position target, velocity feed-forward or target, yaw, velocity-only on z).
-        let (p_sp, v_sp_ff, yaw, vel_only): (Vector3<f64>, Vector3<f64>, f64, bool) = match self.mode {
+        let (p_sp, v_sp_ff, yaw, vel_only): (Vector3<f64>, Vector3<f64>, f64, bool) = match self
+            .mode
+        {
             FlightMode::Offboard => match self.setpoint {
                 Some(Setpoint::Position { p_W, v_ff_W, yaw }) => {
                     (p_W, v_ff_W, yaw.unwrap_or(yaw_now), false)
@@ -468,7 +475,8 @@ impl SitlVehicle {
         }
         v_sp.z = v_sp.z.clamp(-1.0, 1.5);
         let ev = v_sp - v_W;
-        let idle = self.on_ground && (p_sp.z < pos.z + 0.05 && !vel_only || v_sp.z <= 0.0 && vel_only);
+        let idle =
+            self.on_ground && (p_sp.z < pos.z + 0.05 && !vel_only || v_sp.z <= 0.0 && vel_only);
         if idle {
             self.vel_int = Vector3::zeros();
         } else {
@@ -528,7 +536,8 @@ impl SitlVehicle {
         let (p_S, q_S) = st.pose_W(&self.x.structure);
         let f = contact.force_on_pad_W;
         let er = euler_zyx(&self.att_target.0);
-        let phase = if pushing && self.first_contact.is_some() { PHASE_PUSH } else { PHASE_APPROACH };
+        let phase =
+            if pushing && self.first_contact.is_some() { PHASE_PUSH } else { PHASE_APPROACH };
         self.log.rows.push(LogRow {
             t_s: t,
             phase,
@@ -607,6 +616,9 @@ impl SitlVehicle {
     pub fn handle(&mut self, from: (u8, u8), m: &MavMessage) -> Vec<(u8, MavMessage)> {
         let ours = |ts: u8| ts == 0 || ts == SYSTEM_ID;
         self.counters.handled += 1;
+        if std::env::var_os("UAM_SITL_TRACE").is_some() {
+            eprintln!("rx {from:?}: {m:?}");
+        }
         let t = self.t_s();
         match m {
             MavMessage::HEARTBEAT(_) => Vec::new(),
@@ -751,7 +763,8 @@ impl SitlVehicle {
                     let inner = if v >= 0.5 { InnerLoop::Dob } else { InnerLoop::Px4 };
                     if inner != self.inner {
                         self.inner = inner;
-                        self.ctrl = Controller::new(Self::inner_params(&self.setup.controller, inner));
+                        self.ctrl =
+                            Controller::new(Self::inner_params(&self.setup.controller, inner));
                         self.event(format!("inner loop {inner:?}"));
                     }
                 }
@@ -789,7 +802,8 @@ impl SitlVehicle {
         };
         if m == FlightMode::Offboard {
             let t = self.t_s();
-            let fresh = self.last_setpoint_t.is_some_and(|ts| t - ts <= self.param("COM_OF_LOSS_T"));
+            let fresh =
+                self.last_setpoint_t.is_some_and(|ts| t - ts <= self.param("COM_OF_LOSS_T"));
             if !fresh {
                 self.counters.offboard_refused += 1;
                 self.event("offboard refused: no fresh setpoint".into());
@@ -834,7 +848,8 @@ impl SitlVehicle {
                 let main = p[1];
                 let sub = p[2];
                 let ok = main.is_finite() && (0.0..256.0).contains(&main);
-                let sub = if sub.is_finite() && (0.0..256.0).contains(&sub) { sub as u8 } else { 0 };
+                let sub =
+                    if sub.is_finite() && (0.0..256.0).contains(&sub) { sub as u8 } else { 0 };
                 if !ok {
                     self.counters.rejected_content += 1;
                     MavResult::MAV_RESULT_DENIED
@@ -896,9 +911,11 @@ impl SitlVehicle {
             }
             MAV_CMD_GET_MESSAGE_INTERVAL => {
                 let id = p[0] as u32;
-                let us = self.streams.iter().find(|s| s.0 == id).map_or(0, |s| {
-                    if s.1.is_finite() { (s.1 * 1e6) as i32 } else { -1 }
-                });
+                let us = self
+                    .streams
+                    .iter()
+                    .find(|s| s.0 == id)
+                    .map_or(0, |s| if s.1.is_finite() { (s.1 * 1e6) as i32 } else { -1 });
                 out.push((
                     AUTOPILOT_COMPONENT,
                     MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
@@ -1097,7 +1114,9 @@ fn odometry(
 ) -> MavMessage {
     let nan = f32::NAN;
     let (v, w) = match vel {
-        Some((v, w)) => ([v.x as f32, v.y as f32, v.z as f32], [w.x as f32, w.y as f32, w.z as f32]),
+        Some((v, w)) => {
+            ([v.x as f32, v.y as f32, v.z as f32], [w.x as f32, w.y as f32, w.z as f32])
+        }
         None => ([nan; 3], [nan; 3]),
     };
     let mut vc = [0.0f32; 21];

@@ -1158,3 +1158,149 @@ pub fn attitude_from_thrust_and_yaw(f_W: &Vector3<f64>, yaw: f64) -> UnitQuatern
     let y = z.cross(&x);
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, z]))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vehicle() -> SitlVehicle {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/cart-42kg.toml");
+        let sc = uam_run::Scenario::from_file(std::path::Path::new(path)).unwrap();
+        let setup = uam_run::runner::prepare(&sc).unwrap();
+        SitlVehicle::new(&setup, InnerLoop::Dob, 197)
+    }
+
+    fn cmd(v: &mut SitlVehicle, c: MavCmd, p: [f32; 7]) -> MavResult {
+        let m = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            param4: p[3],
+            param5: p[4],
+            param6: p[5],
+            param7: p[6],
+            command: c,
+            target_system: 1,
+            target_component: 1,
+            confirmation: 0,
+        });
+        match &v.handle((255, 190), &m)[0].1 {
+            MavMessage::COMMAND_ACK(a) => a.result,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    fn pos_sp(v: &mut SitlVehicle, z_ned: f32) {
+        let m = MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+            x: 0.0,
+            y: 0.0,
+            z: z_ned,
+            yaw: core::f32::consts::FRAC_PI_2,
+            type_mask: PositionTargetTypemask::from_bits_truncate(2552),
+            target_system: 1,
+            target_component: 1,
+            coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+            ..Default::default()
+        });
+        v.handle((255, 190), &m);
+    }
+
+    fn run(v: &mut SitlVehicle, s: f64, mut each: impl FnMut(&mut SitlVehicle)) {
+        let n = (s / v.dt_s()).round() as usize;
+        for k in 0..n {
+            if k % 20 == 0 {
+                each(v);
+            }
+            v.step();
+        }
+    }
+
+    /// Starts disarmed on the floor and stays there; the floor holds it.
+    #[test]
+    fn rests_on_the_floor_disarmed() {
+        let mut v = vehicle();
+        let z0 = v.x.vehicle.q[2];
+        run(&mut v, 2.0, |_| {});
+        assert!(!v.armed());
+        assert!((v.x.vehicle.q[2] - z0).abs() < 1e-3, "{} {z0}", v.x.vehicle.q[2]);
+        assert!(v.outcome.is_completed());
+    }
+
+    /// PX4's offboard rules: refused without a fresh setpoint; accepted after streaming; climbs to
+    /// the setpoint; loss -> hold -> land -> auto-disarm on the ground.
+    #[test]
+    fn offboard_rules_take_off_loss_land_disarm() {
+        let mut v = vehicle();
+        let off = [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, off),
+            MavResult::MAV_RESULT_TEMPORARILY_REJECTED
+        );
+        pos_sp(&mut v, -1.0);
+        assert_eq!(cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, off), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        run(&mut v, 6.0, |v| pos_sp(v, -1.0));
+        assert!((v.x.vehicle.q[2] - 1.0).abs() < 0.1, "z = {}", v.x.vehicle.q[2]);
+        assert_eq!(v.mode(), FlightMode::Offboard);
+        // Disarming in the air is refused without force.
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0; 7]),
+            MavResult::MAV_RESULT_DENIED
+        );
+        // Loss: 1 s -> hold.
+        run(&mut v, 1.2, |_| {});
+        assert_eq!(v.mode(), FlightMode::Hold);
+        run(&mut v, 5.0, |_| {});
+        assert_eq!(v.mode(), FlightMode::Land);
+        run(&mut v, 6.0, |_| {});
+        assert!(!v.armed(), "auto-disarmed after landing: {:?}", v.events);
+        assert!(v.x.vehicle.q[2] < 0.25, "on the floor: {}", v.x.vehicle.q[2]);
+    }
+
+    /// Malformed setpoints are refused and counted, never obeyed; unknown commands are UNSUPPORTED.
+    #[test]
+    fn malformed_input_is_dropped_and_counted() {
+        let mut v = vehicle();
+        pos_sp(&mut v, f32::NAN);
+        let bad_att = MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
+            q: [0.0, 0.0, 0.0, 0.0],
+            thrust: 0.5,
+            target_system: 1,
+            ..Default::default()
+        });
+        v.handle((255, 190), &bad_att);
+        let bad_thrust = MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
+            q: [1.0, 0.0, 0.0, 0.0],
+            thrust: 3.0,
+            target_system: 1,
+            ..Default::default()
+        });
+        v.handle((255, 190), &bad_thrust);
+        assert_eq!(v.counters.rejected_content, 3);
+        assert!(v.last_setpoint_t.is_none(), "no setpoint taken");
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_DO_SET_SERVO, [0.0; 7]),
+            MavResult::MAV_RESULT_UNSUPPORTED
+        );
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_DO_SET_ACTUATOR, [2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            MavResult::MAV_RESULT_DENIED
+        );
+    }
+
+    /// Telemetry: HEARTBEAT in PX4's encoding, attitude in NED/FRD (level, nose east = yaw 90 deg).
+    #[test]
+    fn telemetry_encodes_px4_conventions() {
+        let mut v = vehicle();
+        let Some(MavMessage::HEARTBEAT(h)) = v.make_message(0) else { panic!() };
+        assert_eq!(h.custom_mode, FlightMode::Hold.custom_mode());
+        assert_eq!(h.autopilot, MavAutopilot::MAV_AUTOPILOT_PX4);
+        let Some(MavMessage::ATTITUDE(a)) = v.make_message(30) else { panic!() };
+        assert!((a.yaw - core::f32::consts::FRAC_PI_2).abs() < 1e-3, "{a:?}");
+        let out = v.telemetry();
+        assert!(out.iter().any(|(_, m)| matches!(m, MavMessage::EXTENDED_SYS_STATE(_))));
+    }
+}

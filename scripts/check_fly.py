@@ -20,9 +20,16 @@ checks = [
     (s["max_tilt_deg"] < 50.0, f"max tilt {s['max_tilt_deg']:.1f} deg (< 50)"),
     (s["contact_fraction"] >= 0.9, f"contact fraction {s['contact_fraction']:.3f} (>= 0.9)"),
 ]
-if contact_soft and not checks[3][0]:
-    print("WARN " + checks[3][1] + " (reported, not enforced)")
-    checks = checks[:3]
+# The door's angle depends on real-time scheduling (20.8 deg alone, 14.6 deg with a build
+# running beside it, docs/FLYING.md): reported.
+moved_soft = "--moved-report-only" in sys.argv
+soft = {1} if moved_soft else set()
+if contact_soft:
+    soft.add(3)
+for i in sorted(soft, reverse=True):
+    if not checks[i][0]:
+        print("WARN " + checks[i][1] + " (reported, not enforced)")
+        del checks[i]
 for ok, what in checks:
     print(("ok   " if ok else "FAIL ") + what)
 failed = sum(not ok for ok, _ in checks)

@@ -12,8 +12,10 @@ mod cluster;
 mod cmd_check;
 mod cmd_compare;
 mod cmd_dynamics;
+mod cmd_fly;
 mod cmd_reproduce;
 mod cmd_run;
+mod cmd_sitl;
 mod cmd_sweep;
 mod error;
 mod figure;
@@ -24,6 +26,7 @@ mod record;
 mod scene;
 mod sitl_px4;
 mod visual;
+mod sitl_vehicle;
 
 use clap::{Parser, Subcommand};
 use error::CliError;
@@ -50,8 +53,11 @@ enum Command {
     Compare(cmd_compare::CompareArgs),
     /// Monte Carlo / grid sweep (runs.csv, summary, figures); `uam sweep merge` joins shards.
     Sweep(cmd_sweep::SweepArgs),
-    /// Serve PX4 SITL's simulator interface (`--px4 tcpin:HOST:PORT`) with the scenario's world.
-    Sitl(sitl_px4::SitlArgs),
+    /// Fly a scenario on a PX4 vehicle over MAVLink 2 (the companion-computer program).
+    Fly(cmd_fly::FlyArgs),
+    /// Serve the simulator as a PX4 vehicle on MAVLink 2 (`--mavlink`), or as PX4 SITL's
+    /// external simulator (`--px4 tcpin:HOST:PORT`, lockstep).
+    Sitl(cmd_sitl::SitlArgs),
     /// Open Rerun recordings (`.rrd`, or a folder of them) in the Rerun viewer.
     View(visual::ViewArgs),
 }
@@ -65,7 +71,8 @@ fn main() {
         Command::Dynamics(a) => cmd_dynamics::run(a),
         Command::Compare(a) => cmd_compare::run(a),
         Command::Sweep(a) => cmd_sweep::run(a),
-        Command::Sitl(a) => sitl_px4::run_sitl(a),
+        Command::Fly(a) => cmd_fly::run(a),
+        Command::Sitl(a) => cmd_sitl::run(a),
         Command::View(a) => visual::view(a),
     };
     if let Err(e) = result {

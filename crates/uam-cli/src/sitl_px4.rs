@@ -52,47 +52,20 @@ use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
 /// PX4's default simulator port.
 pub const DEFAULT_PORT: u16 = 4560;
 
-/// The `--px4` options (added to `uam sitl` beside `--mavlink`).
+/// The `--px4` options of `uam sitl` (beside `--mavlink`; `--duration-s` and `--out` are shared).
 #[derive(Debug, Clone, clap::Args)]
 pub struct Px4Options {
     /// Serve PX4 SITL's simulator interface: `tcpin:HOST:PORT` (PORT defaults to 4560); PX4
     /// connects as the TCP client.
     #[arg(long, value_name = "tcpin:HOST:PORT")]
     pub px4: Option<String>,
-    /// Interface step [s]: one HIL_SENSOR and one physics advance per HIL_ACTUATOR_CONTROLS
+    /// Interface step in seconds: one HIL_SENSOR and one physics advance per HIL_ACTUATOR_CONTROLS
     /// (PX4's IMU_INTEG_RATE 250 Hz is 0.004 s); a multiple of the scenario's physics step.
     #[arg(long, default_value_t = 0.004)]
     pub step_s: f64,
-    /// TOML file of the PX4 interface's parameters ([actuators], [sensors.*]; docs/PX4_SITL.md).
+    /// TOML file of the PX4 interface's parameters (tables actuators, sensors.*; docs/PX4_SITL.md).
     #[arg(long)]
     pub px4_params: Option<PathBuf>,
-    /// Stop after this much simulated time [s] (default: run until SIGINT/SIGTERM or PX4 leaves).
-    #[arg(long)]
-    pub duration_s: Option<f64>,
-}
-
-/// Arguments of `uam sitl` (the PX4 simulator interface).
-#[derive(Debug, clap::Args)]
-pub struct SitlArgs {
-    /// Scenario file (robot, structure, initial position, physics step, seed).
-    pub scenario: PathBuf,
-    /// Output folder (default `out/<scenario name>`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Seed, overriding the scenario's.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// PX4 interface options.
-    #[command(flatten)]
-    pub px4: Px4Options,
-}
-
-/// Runs `uam sitl`.
-pub fn run_sitl(a: &SitlArgs) -> Result<(), CliError> {
-    let Some(ep) = &a.px4.px4 else {
-        return Err(CliError::BadInput("uam sitl: give --px4 tcpin:HOST:PORT".into()));
-    };
-    run(&a.scenario, a.out.as_deref(), a.seed, &a.px4, ep)
 }
 
 /// Where to listen.
@@ -178,7 +151,7 @@ pub struct ActuatorMap {
     factor: f64,
 }
 
-/// PX4's quad-X motor (1-4) of a rotor at FLU position `(x, y)` with drag sign `s` (ccw -1):
+/// PX4's quad-X motor (1-4) of a rotor at FLU position `(x, y)`:
 /// 1 front-right ccw, 2 rear-left ccw, 3 front-left cw, 4 rear-right cw.
 fn px4_motor_of(x: f64, y: f64) -> Option<usize> {
     match (x > 0.0, y > 0.0) {
@@ -355,14 +328,16 @@ struct StepStats {
 pub fn run(
     scenario_path: &Path,
     out: Option<&Path>,
-    seed: Option<u64>,
+    duration_s: Option<f64>,
     o: &Px4Options,
     endpoint: &str,
 ) -> Result<(), CliError> {
     let ep = parse_endpoint(endpoint).map_err(CliError::BadInput)?;
-    let mut scenario = uam_run::Scenario::from_file(scenario_path)?;
-    if let Some(s) = seed {
-        scenario.seed = s;
+    let scenario = uam_run::Scenario::from_file(scenario_path)?;
+    if duration_s.is_some_and(|d| !(d.is_finite() && d > 0.0)) {
+        return Err(CliError::BadInput(
+            "--duration-s: allowed: a positive number of seconds".into(),
+        ));
     }
     let setup = prepare(&scenario)?;
     let params: Px4Params = match &o.px4_params {
@@ -387,7 +362,7 @@ pub fn run(
             o.step_s
         ))
     })?;
-    if !(o.step_s <= 0.02) {
+    if o.step_s.is_nan() || o.step_s > 0.02 {
         return Err(CliError::BadInput(format!(
             "--step-s {}: allowed a multiple of {dt} s up to 0.02 s",
             o.step_s
@@ -397,9 +372,11 @@ pub fn run(
         out.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
 
     let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop))
-            .map_err(|e| CliError::RunFailed(format!("cannot handle signal {sig}: {e}")))?;
+    {
+        let stop = Arc::clone(&stop);
+        // SIGINT and SIGTERM (ctrlc's `termination` feature); fails only if a handler is set.
+        ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst))
+            .map_err(|e| CliError::RunFailed(format!("cannot handle SIGINT/SIGTERM: {e}")))?;
     }
     let addr = format!("{}:{}", ep.host, ep.port);
     let listener = TcpListener::bind(&addr).map_err(|e| mav_err(format!("bind {addr}: {e}")))?;
@@ -422,7 +399,7 @@ pub fn run(
         }
     };
     let conn = connect(stream)?;
-    let result = serve(&setup, &params, &map, o, n_sub, &*conn, &stop);
+    let result = serve(&setup, &params, &map, duration_s, n_sub, &*conn, &stop);
     let (run, stats) = result?;
     write_run(&out, &run)?;
     let path = out.join("sitl.json");
@@ -505,7 +482,7 @@ fn handle_command(c: &COMMAND_LONG_DATA, state_interval_us: &mut f64) {
         // HIL_STATE_QUATERNION (id 115): param2 the interval in us (-1 off, 0 default).
         *state_interval_us = match c.param2 {
             p if p < 0.0 => f64::INFINITY,
-            p if p == 0.0 => 20_000.0,
+            0.0 => 20_000.0,
             p => f64::from(p),
         };
     }
@@ -516,7 +493,7 @@ fn serve(
     setup: &uam_run::runner::Setup,
     params: &Px4Params,
     map: &ActuatorMap,
-    o: &Px4Options,
+    duration_s: Option<f64>,
     n_sub: u64,
     conn: &dyn MavConnection<MavMessage>,
     stop: &AtomicBool,
@@ -554,7 +531,7 @@ fn serve(
     let mut first_contact = None;
     let (mut compute_s, mut wait_s) = (0.0, 0.0);
     let mut outcome = Outcome::Completed;
-    let max_steps = o.duration_s.map(|d| (d / step_s).round() as u64);
+    let max_steps = duration_s.map(|d| (d / step_s).round() as u64);
     let wall0 = Instant::now();
     let mut k: u64 = 0;
     let end = loop {
@@ -571,7 +548,7 @@ fn serve(
         if contact.active && first_contact.is_none() {
             first_contact = Some(t);
         }
-        if k % log_every == 0 {
+        if k.is_multiple_of(log_every) {
             log.rows.push(log_row(&mut plant, setup, &x, t, &contact, first_contact, &input, m_c));
         }
         compute_s += c0.elapsed().as_secs_f64();

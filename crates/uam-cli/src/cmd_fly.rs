@@ -336,7 +336,7 @@ pub fn run(a: &FlyArgs) -> Result<(), CliError> {
 /// The flight; `Err` carries the reason (after the failsafe's back-off, hold and landing).
 fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
     let sc = &setup.scenario;
-    eprintln!("uam fly: waiting for the vehicle's heartbeat on {}", "the link");
+    eprintln!("uam fly: waiting for the vehicle's heartbeat");
     if !f.wait_for(Duration::from_secs(15), |f| f.heartbeat.is_some()) {
         return Err("no heartbeat from an autopilot (component 1) within 15 s".into());
     }

@@ -320,12 +320,12 @@ impl SitlVehicle {
         if contact.active && pushing && self.first_contact.is_none() {
             self.first_contact = Some(t);
         }
-        if self.k % self.setup.position_steps == 0 {
+        if self.k.is_multiple_of(self.setup.position_steps) {
             self.supervise(t);
             self.position_loop();
             self.log_row(t, &contact, pushing);
         }
-        if self.k % self.setup.attitude_steps == 0 {
+        if self.k.is_multiple_of(self.setup.attitude_steps) {
             self.attitude_loop();
         }
         for j in 0..2 {

@@ -11,6 +11,7 @@
 //! shard a folder holds, and checks shards before they are merged (docs/CLUSTER.md).
 
 pub mod dist;
+pub mod feasibility;
 pub mod metrics;
 pub mod path;
 pub mod run;
@@ -227,6 +228,8 @@ labels = ["50Hz", "100Hz"]
                 .get("dob")
                 .map(|d| d["eps_u_s"].as_float().unwrap()),
             sim_time_s: s.duration_s,
+            max_pad_distance_m: None,
+            feasible: Some(mass < 40.0),
         })
     }
 
@@ -328,5 +331,30 @@ labels = ["50Hz", "100Hz"]
             assert!(hit.to_string().contains(what), "{to}: {hit}");
             assert!(e.to_string().contains("sweep.toml"), "{e}");
         }
+    }
+
+    #[test]
+    fn a_150_kg_cart_draw_is_infeasible_and_a_33_kg_one_feasible() {
+        let sweep = "scenario = \"cart.toml\"\nseed = 3\nsamples = 2\ncontrollers = [\"dob\", \"pd\"]\n\
+                     [[param]]\npath = \"structure.mass_kg\"\nkind = \"list\"\nvalues = [150.0, 33.0]\n";
+        let d = Dir::new(sweep);
+        let spec = d.spec().unwrap();
+        let mut seen = Vec::new();
+        for i in 0..spec.total_runs() {
+            let plan = spec.plan(i);
+            let p = spec
+                .space
+                .prepare(&spec.assignments(&plan), plan.controller, plan.seed, "r")
+                .unwrap();
+            let setup = space::setup(&p).unwrap();
+            let mass = match &setup.structure {
+                uam_sim::structures::StructureParams::Cart(c) => c.mass_kg,
+                _ => unreachable!(),
+            };
+            // 150 kg: 0.038 * 150 * 9.81 = 55.9 N against about 2.7 kg * 9.81 * tan(40 deg) = 22 N.
+            assert_eq!(feasibility::setup_feasible(&setup), Some(mass < 100.0), "{mass} kg");
+            seen.push(mass);
+        }
+        assert!(seen.contains(&150.0) && seen.contains(&33.0), "{seen:?}");
     }
 }

@@ -39,10 +39,16 @@ pub struct RunMetrics {
     pub theorem1_deviation_m: Option<f64>,
     /// Simulated time reached \[s\].
     pub sim_time_s: f64,
+    /// Largest distance of the pad from the push target after first contact \[m\]; none before.
+    pub max_pad_distance_m: Option<f64>,
+    /// Whether the push can move the drawn structure at all (break-away force below the vehicle's
+    /// horizontal authority at its tilt limit, [`super::feasibility`]); none for a wall or when
+    /// not computed.
+    pub feasible: Option<bool>,
 }
 
 /// Names of the metric columns, in the order of [`RunMetrics::numbers`].
-pub const METRIC_COLUMNS: [&str; 12] = [
+pub const METRIC_COLUMNS: [&str; 14] = [
     "tracking_rms_m",
     "lateral_rms_m",
     "max_tilt_deg",
@@ -55,11 +61,13 @@ pub const METRIC_COLUMNS: [&str; 12] = [
     "theorem1_deviation_m",
     "sim_time_s",
     "success",
+    "max_pad_distance_m",
+    "feasible",
 ];
 
 impl RunMetrics {
-    /// The metrics in the order of [`METRIC_COLUMNS`] (`success` as 0 or 1).
-    pub fn numbers(&self) -> [Option<f64>; 12] {
+    /// The metrics in the order of [`METRIC_COLUMNS`] (`success` and `feasible` as 0 or 1).
+    pub fn numbers(&self) -> [Option<f64>; 14] {
         [
             Some(self.tracking_rms_m),
             self.lateral_rms_m,
@@ -73,6 +81,8 @@ impl RunMetrics {
             self.theorem1_deviation_m,
             Some(self.sim_time_s),
             Some(if self.success { 1.0 } else { 0.0 }),
+            self.max_pad_distance_m,
+            self.feasible.map(|f| if f { 1.0 } else { 0.0 }),
         ]
     }
 }
@@ -160,6 +170,8 @@ pub fn run_metrics(
         max_contact_force_n: s.max_contact_force_n,
         theorem1_deviation_m,
         sim_time_s: s.sim_time_s,
+        max_pad_distance_m: s.max_pad_distance_m,
+        feasible: None,
     }
 }
 

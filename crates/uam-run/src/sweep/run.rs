@@ -1,5 +1,6 @@
 //! The run function of a sweep: set a run up from its plan, simulate it, score it.
 
+use super::feasibility::setup_feasible;
 use super::metrics::{NominalLoop, RunMetrics, run_metrics};
 use super::space;
 use super::spec::{RunPlan, SweepSpec};
@@ -18,5 +19,7 @@ pub fn run_planned(spec: &SweepSpec, plan: &RunPlan) -> Result<RunMetrics, Strin
     let h = &setup.controller.config.horizontal;
     let nominal =
         spec.theorem1.then_some(NominalLoop { kp_per_s2: h.kp_per_s2, kd_per_s: h.kd_per_s });
-    Ok(run_metrics(&result.log, &result.summary, &spec.success, nominal))
+    let mut m = run_metrics(&result.log, &result.summary, &spec.success, nominal);
+    m.feasible = setup_feasible(&setup);
+    Ok(m)
 }

@@ -24,6 +24,7 @@ use nalgebra::Vector3;
 
 use crate::data::{Data, VelocityVector};
 use crate::dispatch::with_joint_count;
+use crate::error::{DynamicsError, check_links};
 use crate::params::RobotParams;
 use crate::rnea::ExternalForce;
 use crate::spatial::{Force, Inertia, Motion, Placement};
@@ -38,8 +39,10 @@ pub(crate) fn forward_dynamics_base_frame(
     tau: &VelocityVector,
     ext: &[ExternalForce],
     g_mps2: f64,
-) -> Option<VelocityVector> {
+) -> Result<VelocityVector, DynamicsError> {
+    check_links(ext, robot.n_bodies())?;
     with_joint_count!(robot.n_joints(), forward_dynamics_n(robot, data, v, tau, ext, g_mps2))
+        .ok_or(DynamicsError::NotPositiveDefinite)
 }
 
 /// `a + b` for spatial motions.
@@ -209,10 +212,8 @@ fn forward_dynamics_n<const N: usize>(
     // External forces as wrenches about B's origin, in B.
     let mut f_ext_base = Force::default();
     let mut f_ext = [Force::default(); N];
+    // (The caller checked every `e.link <= N`.)
     for e in ext {
-        if e.link > N {
-            continue;
-        }
         let torque_W = (e.point_W - x_WB.pos).cross(&e.force_W) + e.torque_W;
         let f = Force { lin: x_WB.rot.tr_mul(&e.force_W), ang: x_WB.rot.tr_mul(&torque_W) };
         let slot = if e.link == 0 { &mut f_ext_base } else { &mut f_ext[e.link - 1] };

@@ -45,3 +45,43 @@ impl fmt::Display for ModelError {
 }
 
 impl std::error::Error for ModelError {}
+
+/// Why a dynamics call could not produce a result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DynamicsError {
+    /// The mass matrix is not positive definite (e.g. a non-finite configuration).
+    NotPositiveDefinite,
+    /// An external force names a body the robot does not have.
+    LinkOutOfRange {
+        /// The body index the force named.
+        link: usize,
+        /// The robot's number of bodies (valid indices are `0..n_bodies`).
+        n_bodies: usize,
+    },
+}
+
+impl fmt::Display for DynamicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotPositiveDefinite => write!(f, "the mass matrix is not positive definite"),
+            Self::LinkOutOfRange { link, n_bodies } => write!(
+                f,
+                "external force on link {link}, but the robot has bodies 0..={}",
+                n_bodies.saturating_sub(1)
+            ),
+        }
+    }
+}
+
+impl std::error::Error for DynamicsError {}
+
+/// `Ok` if every external force names a body of a robot with `n_bodies` bodies.
+pub(crate) fn check_links(
+    ext: &[crate::rnea::ExternalForce],
+    n_bodies: usize,
+) -> Result<(), DynamicsError> {
+    match ext.iter().find(|e| e.link >= n_bodies) {
+        Some(e) => Err(DynamicsError::LinkOutOfRange { link: e.link, n_bodies }),
+        None => Ok(()),
+    }
+}

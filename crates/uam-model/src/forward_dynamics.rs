@@ -5,6 +5,7 @@
 
 use crate::base_frame::forward_dynamics_base_frame;
 use crate::data::{ConfigVector, Data, MassMatrix, VelocityVector};
+use crate::error::DynamicsError;
 use crate::kinematics::forward_kinematics;
 use crate::params::MAX_NV;
 use crate::params::RobotParams;
@@ -85,7 +86,7 @@ pub fn forward_dynamics_with_gravity(
     tau: &VelocityVector,
     ext: &[ExternalForce],
     g_mps2: f64,
-) -> Option<VelocityVector> {
+) -> Result<VelocityVector, DynamicsError> {
     forward_kinematics(robot, data, q);
     forward_dynamics_on_kinematics(robot, data, v, tau, ext, g_mps2)
 }
@@ -101,13 +102,14 @@ pub fn forward_dynamics_on_kinematics(
     tau: &VelocityVector,
     ext: &[ExternalForce],
     g_mps2: f64,
-) -> Option<VelocityVector> {
+) -> Result<VelocityVector, DynamicsError> {
     forward_dynamics_base_frame(robot, data, v, tau, ext, g_mps2)
 }
 
 /// Forward dynamics: the generalized acceleration for generalized force `tau` (base wrench in B,
-/// then joint torques; see [`VelocityVector`]) and external forces. `None` if the mass matrix is
-/// not positive definite (e.g. a non-finite `q`); a non-finite `v` or `tau` gives a non-finite
+/// then joint torques; see [`VelocityVector`]) and external forces. An error if the mass matrix is
+/// not positive definite (e.g. a non-finite `q`) or an external force names a body the robot does
+/// not have; a non-finite `v` or `tau` gives a non-finite
 /// result, which the caller checks once at its boundary. Allocation-free.
 pub fn forward_dynamics(
     robot: &RobotParams,
@@ -116,7 +118,7 @@ pub fn forward_dynamics(
     v: &VelocityVector,
     tau: &VelocityVector,
     ext: &[ExternalForce],
-) -> Option<VelocityVector> {
+) -> Result<VelocityVector, DynamicsError> {
     forward_dynamics_with_gravity(robot, data, q, v, tau, ext, crate::GRAVITY_MPS2)
 }
 

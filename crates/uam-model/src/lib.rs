@@ -37,7 +37,7 @@ mod urdf;
 pub use crba::mass_matrix;
 pub use data::{ConfigVector, Data, MassMatrix, VelocityVector};
 pub use energy::{kinetic_energy_J, momentum_W, potential_energy_J};
-pub use error::ModelError;
+pub use error::{DynamicsError, ModelError};
 pub use forward_dynamics::{
     forward_dynamics, forward_dynamics_on_kinematics, forward_dynamics_with_gravity,
 };

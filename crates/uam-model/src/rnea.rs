@@ -6,6 +6,7 @@ use nalgebra::Vector3;
 
 use crate::data::{ConfigVector, Data, VelocityVector};
 use crate::dispatch::with_joint_count;
+use crate::error::{DynamicsError, check_links};
 use crate::kinematics::forward_kinematics;
 use crate::params::{GRAVITY_MPS2, RobotParams};
 use crate::spatial::{Force, Motion};
@@ -31,20 +32,25 @@ impl ExternalForce {
     }
 }
 
-/// Puts the external forces into body frames (`data.f_ext`), after forward kinematics.
-pub(crate) fn load_external(robot: &RobotParams, data: &mut Data, ext: &[ExternalForce]) {
+/// Puts the external forces into body frames (`data.f_ext`), after forward kinematics. An error
+/// (and `data.f_ext` untouched) if a force names a body the robot does not have.
+pub(crate) fn load_external(
+    robot: &RobotParams,
+    data: &mut Data,
+    ext: &[ExternalForce],
+) -> Result<(), DynamicsError> {
+    check_links(ext, robot.n_bodies())?;
     for f in data.f_ext[..robot.n_bodies()].iter_mut() {
         *f = Force::default();
     }
     for e in ext {
-        let Some(x) = data.x_world.get(e.link).filter(|_| e.link < robot.n_bodies()) else {
-            continue;
-        };
+        let x = &data.x_world[e.link];
         let torque_W = (e.point_W - x.pos).cross(&e.force_W) + e.torque_W;
         let f = Force { lin: x.rot.tr_mul(&e.force_W), ang: x.rot.tr_mul(&torque_W) };
         data.f_ext[e.link].lin += f.lin;
         data.f_ext[e.link].ang += f.ang;
     }
+    Ok(())
 }
 
 /// RNEA on the current kinematics (`data.x_parent`, `data.x_world[0]`) and `data.f_ext`:
@@ -116,7 +122,7 @@ fn rnea_pass_n<const N: usize>(
 }
 
 /// Inverse dynamics `tau = M(q) a + C(q, v) v + g(q) - sum J_i^T f_i` (generalized force as in
-/// [`VelocityVector`]).
+/// [`VelocityVector`]). An error if an external force names a body the robot does not have.
 pub fn inverse_dynamics(
     robot: &RobotParams,
     data: &mut Data,
@@ -124,9 +130,25 @@ pub fn inverse_dynamics(
     v: &VelocityVector,
     a: &VelocityVector,
     ext: &[ExternalForce],
+) -> Result<VelocityVector, DynamicsError> {
+    check_links(ext, robot.n_bodies())?;
+    forward_kinematics(robot, data, q);
+    load_external(robot, data, ext)?;
+    Ok(rnea_pass(robot, data, v, a, GRAVITY_MPS2))
+}
+
+/// [`inverse_dynamics`] without external forces (which cannot fail).
+fn inverse_dynamics_free(
+    robot: &RobotParams,
+    data: &mut Data,
+    q: &ConfigVector,
+    v: &VelocityVector,
+    a: &VelocityVector,
 ) -> VelocityVector {
     forward_kinematics(robot, data, q);
-    load_external(robot, data, ext);
+    for f in data.f_ext[..robot.n_bodies()].iter_mut() {
+        *f = Force::default();
+    }
     rnea_pass(robot, data, v, a, GRAVITY_MPS2)
 }
 
@@ -137,11 +159,11 @@ pub fn bias(
     q: &ConfigVector,
     v: &VelocityVector,
 ) -> VelocityVector {
-    inverse_dynamics(robot, data, q, v, &VelocityVector::zeros(), &[])
+    inverse_dynamics_free(robot, data, q, v, &VelocityVector::zeros())
 }
 
 /// The gravity vector `g(q)`.
 pub fn gravity(robot: &RobotParams, data: &mut Data, q: &ConfigVector) -> VelocityVector {
     let z = VelocityVector::zeros();
-    inverse_dynamics(robot, data, q, &z, &z, &[])
+    inverse_dynamics_free(robot, data, q, &z, &z)
 }

@@ -56,7 +56,7 @@ fn reference(
 ) -> VelocityVector {
     let mut d = Data::new();
     let m = mass_matrix(robot, &mut d, q);
-    let h = inverse_dynamics(robot, &mut d, q, v, &VelocityVector::zeros(), ext);
+    let h = inverse_dynamics(robot, &mut d, q, v, &VelocityVector::zeros(), ext).unwrap();
     ldlt_solve(&m, &(tau - h), robot.nv()).unwrap()
 }
 
@@ -70,8 +70,8 @@ fn check_robot(robot: &RobotParams, rng: &mut Rng, states: usize) {
             tau[k] = rng.uniform(-5.0, 5.0);
         }
         tau[2] += 25.0;
-        // Forces on the last link, the base and (when there is one) the first link, plus one on
-        // a body the robot does not have (ignored by both paths).
+        // Forces on the last link, the base and (when there is one) the first link (a force on a
+        // body the robot does not have is an error: `external_force_on_a_missing_link_is_an_error`).
         let mut ext = vec![
             ExternalForce::at_point(
                 n,
@@ -84,7 +84,6 @@ fn check_robot(robot: &RobotParams, rng: &mut Rng, states: usize) {
                 force_W: Vector3::new(0.5, 2.0, -1.5),
                 torque_W: Vector3::new(0.1, -0.2, 0.3),
             },
-            ExternalForce::at_point(n + 1, Vector3::zeros(), Vector3::new(100.0, 0.0, 0.0)),
         ];
         if n > 0 {
             ext.push(ExternalForce {
@@ -102,7 +101,7 @@ fn check_robot(robot: &RobotParams, rng: &mut Rng, states: usize) {
         // The kinematics-sharing entry point gives the same bits.
         forward_kinematics(robot, &mut d, &q);
         let again = forward_dynamics_on_kinematics(robot, &mut d, &v, &tau, &ext, GRAVITY_MPS2);
-        assert_eq!(again, Some(got));
+        assert_eq!(again, Ok(got));
     }
 }
 
@@ -131,18 +130,46 @@ fn base_frame_forward_dynamics_rejects_non_finite_configurations() {
     let mut d = Data::new();
     let (q, v) = rng.state(&robot);
     let tau = VelocityVector::zeros();
-    assert!(forward_dynamics(&robot, &mut d, &q, &v, &tau, &[]).is_some());
+    assert!(forward_dynamics(&robot, &mut d, &q, &v, &tau, &[]).is_ok());
     for k in 0..robot.nq() {
         let mut bad = q;
         bad[k] = f64::NAN;
-        // M depends on the joint angles only: a NaN angle makes it indefinite (None); a NaN
+        // M depends on the joint angles only: a NaN angle makes it indefinite (an error); a NaN
         // attitude reaches the result through gravity (non-finite, checked by the caller); the
         // position does not enter without external forces.
         let a = forward_dynamics(&robot, &mut d, &bad, &v, &tau, &[]);
         match k {
-            0..3 => assert!(a.is_some_and(|a| a.iter().all(|x| x.is_finite())), "q[{k}]"),
-            3..7 => assert!(a.is_some_and(|a| a.iter().any(|x| !x.is_finite())), "q[{k}]"),
-            _ => assert!(a.is_none(), "q[{k}]"),
+            0..3 => assert!(a.is_ok_and(|a| a.iter().all(|x| x.is_finite())), "q[{k}]"),
+            3..7 => assert!(a.is_ok_and(|a| a.iter().any(|x| !x.is_finite())), "q[{k}]"),
+            _ => assert_eq!(a, Err(DynamicsError::NotPositiveDefinite), "q[{k}]"),
         }
+    }
+}
+
+/// A force on a body the robot does not have is an error from every entry point (it used to be
+/// dropped silently), and a force on the last body is accepted.
+#[test]
+fn external_force_on_a_missing_link_is_an_error() {
+    let mut rng = Rng(74);
+    let robot = urdf_robot();
+    let nb = robot.n_bodies();
+    let mut d = Data::new();
+    let (q, v) = rng.state(&robot);
+    let tau = VelocityVector::zeros();
+    let z = VelocityVector::zeros();
+    let f = Vector3::new(1.0, 2.0, -3.0);
+    let ok = [ExternalForce::at_point(nb - 1, Vector3::zeros(), f)];
+    assert!(forward_dynamics(&robot, &mut d, &q, &v, &tau, &ok).is_ok());
+    assert!(inverse_dynamics(&robot, &mut d, &q, &v, &z, &ok).is_ok());
+    for link in [nb, nb + 1, usize::MAX] {
+        let bad = [ok[0], ExternalForce::at_point(link, Vector3::zeros(), f)];
+        let want = Err(DynamicsError::LinkOutOfRange { link, n_bodies: nb });
+        assert_eq!(forward_dynamics(&robot, &mut d, &q, &v, &tau, &bad), want);
+        forward_kinematics(&robot, &mut d, &q);
+        let on_kin = forward_dynamics_on_kinematics(&robot, &mut d, &v, &tau, &bad, GRAVITY_MPS2);
+        assert_eq!(on_kin, want);
+        assert_eq!(inverse_dynamics(&robot, &mut d, &q, &v, &z, &bad), want);
+        let msg = DynamicsError::LinkOutOfRange { link, n_bodies: nb }.to_string();
+        assert!(msg.contains(&link.to_string()), "{msg}");
     }
 }

@@ -33,8 +33,9 @@ fn mass_matrix_is_symmetric_positive_definite_and_matches_rnea_columns() {
             for i in 0..nv {
                 let mut e = VelocityVector::zeros();
                 e[i] = 1.0;
-                let col =
-                    inverse_dynamics(&robot, &mut d, &q, &VelocityVector::zeros(), &e, &[]) - g;
+                let col = inverse_dynamics(&robot, &mut d, &q, &VelocityVector::zeros(), &e, &[])
+                    .unwrap()
+                    - g;
                 assert!((col - m.column(i)).norm() < 1e-12 * m.norm(), "column {i}");
             }
         }
@@ -67,7 +68,7 @@ fn forward_dynamics_inverts_inverse_dynamics_with_external_forces() {
                 },
             ];
             let a = forward_dynamics(&robot, &mut d, &q, &v, &tau, &ext).unwrap();
-            let back = inverse_dynamics(&robot, &mut d, &q, &v, &a, &ext);
+            let back = inverse_dynamics(&robot, &mut d, &q, &v, &a, &ext).unwrap();
             assert!((back - tau).norm() < 1e-10 * (1.0 + tau.norm()), "{}", (back - tau).norm());
         }
     }
@@ -97,7 +98,8 @@ fn external_force_enters_as_jacobian_transpose_and_jacobian_matches_finite_diffe
                 &z,
                 &z,
                 &[ExternalForce::at_point(link, point_W, f_W)],
-            );
+            )
+            .unwrap();
             assert!(((g - with) - jt_f).norm() < 1e-12 * (1.0 + jt_f.norm()));
             // Jacobian times v equals the point velocity, and the finite-difference rate of the point.
             update_kinematics(&robot, &mut d, &q, &v);

@@ -229,7 +229,7 @@ impl Plant {
                 }
             };
             uniform &= *mode0.get_or_insert(m) == m;
-            Ok(())
+            Ok::<(), PlantError>(())
         })?;
         Ok(uniform && mode0 == Some(self.mode_of(out, u)))
     }

@@ -159,6 +159,25 @@ pub enum PlantError {
         "non-finite vehicle state or input (the multibody mass matrix could not be factorized)"
     )]
     NonFinite,
+    /// An external force names a body the robot does not have.
+    #[error("external force on link {link}, but the robot has {n_bodies} bodies (0..{n_bodies})")]
+    LinkOutOfRange {
+        /// The body index the force named.
+        link: usize,
+        /// The robot's number of bodies.
+        n_bodies: usize,
+    },
+}
+
+impl From<uam_model::DynamicsError> for PlantError {
+    fn from(e: uam_model::DynamicsError) -> Self {
+        match e {
+            uam_model::DynamicsError::NotPositiveDefinite => Self::NonFinite,
+            uam_model::DynamicsError::LinkOutOfRange { link, n_bodies } => {
+                Self::LinkOutOfRange { link, n_bodies }
+            }
+        }
+    }
 }
 
 /// Why a hover state could not be found.
@@ -311,9 +330,15 @@ impl VehiclePlant {
             ext,
             self.gravity_mps2,
         )
+        .map_err(PlantError::from)
         // Branch-free finiteness check (`x * 0` is 0 for finite `x`, NaN otherwise).
-        .filter(|a| a.iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0)
-        .ok_or(PlantError::NonFinite)?;
+        .and_then(|a| {
+            if a.iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0 {
+                Ok(a)
+            } else {
+                Err(PlantError::NonFinite)
+            }
+        })?;
         d.dq = s.v;
         // `R_WB v_B` with the rotation matrix the kinematics hold (the same normalized quaternion's
         // matrix; no second normalization and quaternion rotation).
@@ -405,10 +430,9 @@ impl VehiclePlant {
             g,
         )
         .map(|_| ())
-        .ok_or_else(|| HoverError::Rotors("non-finite configuration".into()));
+        .map_err(|_| HoverError::Rotors("non-finite configuration".into()));
         tau?;
-        let grav = uam_model::inverse_dynamics(&self.robot, &mut self.data, &q, &z, &z, &[])
-            * (g / GRAVITY_MPS2);
+        let grav = uam_model::gravity(&self.robot, &mut self.data, &q) * (g / GRAVITY_MPS2);
         let rotors = self.robot.rotors();
         let nr = rotors.len();
         if nr == 0 {
@@ -478,6 +502,21 @@ mod tests {
         (s, u)
     }
 
+    /// A contact force on a body the robot does not have is the plant's error, not dropped.
+    #[test]
+    fn external_force_on_a_missing_link_is_a_plant_error() {
+        let mut p = VehiclePlant::new(robot());
+        let (s, u) = state(&mut VehiclePlant::new(robot()), 1);
+        let nb = p.robot().n_bodies();
+        let f = Vector3::new(-3.0, 0.5, 0.2);
+        assert!(p.derivative(&s, &u, &[ExternalForce::at_point(nb - 1, s.q.xyz(), f)]).is_ok());
+        let bad = [ExternalForce::at_point(nb, s.q.xyz(), f)];
+        assert_eq!(
+            p.derivative(&s, &u, &bad),
+            Err(PlantError::LinkOutOfRange { link: nb, n_bodies: nb })
+        );
+    }
+
     /// The kinematics cache never serves stale poses: whatever was queried before (other states,
     /// the end effector, hover), the derivative and the pad state equal a fresh plant's, bit for
     /// bit, and equal uam-model's forward dynamics from scratch.
@@ -514,7 +553,7 @@ mod tests {
             tau[7] = e.joint_torque_nm[1];
             let mut data = Data::new();
             let dv = uam_model::forward_dynamics(p.robot(), &mut data, &s.q, &s.v, &tau, &ext);
-            assert_eq!(Some(d.dv), dv, "state {k} (call {n})");
+            assert_eq!(Ok(d.dv), dv, "state {k} (call {n})");
         }
     }
 }

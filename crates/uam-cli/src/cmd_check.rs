@@ -72,6 +72,11 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
         FileKind::Scenario => {
             let s = Scenario::from_str_at(&text, &a.file)?;
             uam_run::runner::check(&s)?;
+            if let Ok(r) = uam_model::RobotParams::from_file(&s.robot_path) {
+                for w in servo_stiffness_warnings(&r, s.timing.physics_dt_s) {
+                    eprintln!("warning: {}: {w}", a.file.display());
+                }
+            }
             println!(
                 "{}: ok (scenario `{}`: {}, {} s, controller {}, seed {})",
                 a.file.display(),
@@ -85,6 +90,10 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
         FileKind::Robot => {
             let r = uam_model::RobotParams::from_file(&a.file)
                 .map_err(|e| CliError::BadInput(e.to_string()))?;
+            let dt = uam_run::scenario::TimingSpec::default().physics_dt_s;
+            for w in servo_stiffness_warnings(&r, dt) {
+                eprintln!("warning: {}: {w}", a.file.display());
+            }
             println!("{}: ok (robot {})", a.file.display(), r.summary());
         }
         FileKind::Sweep => {
@@ -98,4 +107,44 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+/// RK4's stability bound on the negative real axis: `|lambda dt| <= 2.785` (the real root of
+/// `1 + z + z^2/2 + z^3/6 + z^4/24 = 1` other than 0, to three decimals).
+pub const RK4_REAL_STABILITY_BOUND: f64 = 2.785;
+
+/// The servos whose velocity loop is too stiff for an RK4 step of `dt_s`: a servo's torque
+/// `k_v (w_cmd - q_dot)` on a joint of effective inertia `I` (armature plus the link inertia the
+/// joint sees with the base and the other joints free, `1 / (M^-1)_jj` at the upright base and
+/// zero joint angles) is a real pole `lambda = k_v / I`; RK4 is unstable past
+/// `lambda dt > 2.785`. One message per such joint (empty when all are fine).
+pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Vec<String> {
+    let nv = robot.nv();
+    let mut q = uam_model::ConfigVector::zeros();
+    q[6] = 1.0;
+    let mut data = uam_model::Data::new();
+    let m = uam_model::mass_matrix(robot, &mut data, &q);
+    let dense = nalgebra::DMatrix::from_fn(nv, nv, |r, c| m[(r, c)]);
+    let Some(inv) = dense.try_inverse() else {
+        return vec!["the mass matrix at zero joint angles is singular".into()];
+    };
+    let mut out = Vec::new();
+    for (k, servo) in robot.servos().iter().enumerate() {
+        let inertia = 1.0 / inv[(6 + k, 6 + k)];
+        let lambda = servo.velocity_gain_nm_s_per_rad / inertia;
+        let z = lambda * dt_s;
+        if z.is_nan() || z > RK4_REAL_STABILITY_BOUND {
+            out.push(format!(
+                "servos[{k}]: velocity loop too stiff for the physics step: k_v / I = {:.4} / {:.3e} \
+                 kg m^2 (armature {:.3e} + link) = {lambda:.1} 1/s, times dt {dt_s} s = {z:.2} > {} \
+                 (RK4's stability bound); the joint will oscillate or diverge (allowed: a larger \
+                 armature_kg_m2 or a smaller timing.physics_dt_s)",
+                servo.velocity_gain_nm_s_per_rad,
+                inertia,
+                servo.armature_kg_m2,
+                RK4_REAL_STABILITY_BOUND
+            ));
+        }
+    }
+    out
 }

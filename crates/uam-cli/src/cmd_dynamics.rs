@@ -17,7 +17,8 @@ use crate::error::CliError;
 #[command(
     after_help = "q = [p_WB (3); quaternion x, y, z, w (4); joint angles (n)] (nq = 7 + n)\n\
                   v = [linear velocity in B (3); angular velocity in B (3); joint rates (n)] (nv = 6 + n)\n\
-                  Pinocchio's free-flyer convention. Prints JSON {\"mass_matrix\", \"bias\" (= C v + g), \"gravity\"}."
+                  Pinocchio's free-flyer convention. Prints JSON {\"mass_matrix\", \"bias\" (= C v + g), \"gravity\",\n\
+                  \"armature_kg_m2\" (per joint; 0 for a bare URDF)}."
 )]
 pub struct DynamicsArgs {
     /// Robot file: a robot TOML, or a URDF whose root link is the floating base.
@@ -81,6 +82,7 @@ pub fn run(args: &DynamicsArgs) -> Result<(), CliError> {
         "mass_matrix": rows,
         "bias": h.as_slice()[..nv].to_vec(),
         "gravity": g.as_slice()[..nv].to_vec(),
+        "armature_kg_m2": (0..robot.n_joints()).map(|k| robot.armature_kg_m2(k)).collect::<Vec<_>>(),
     });
     println!("{out}");
     Ok(())

@@ -47,3 +47,38 @@ fn a_sweep_with_a_path_that_names_nothing_is_rejected_with_the_field() {
     assert!(stderr.contains("bad-sweep.toml") && stderr.contains("no_such_field"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// `uam check` warns (exit 0, `warning:` on stderr) when a servo's velocity loop `k_v / I` is
+/// too fast for RK4 at the physics step: a robot whose servos have almost no armature on light
+/// links, and a scenario using it; the shipped robot and scenarios get no warning.
+#[test]
+fn check_warns_when_a_servo_is_too_stiff_for_the_physics_step() {
+    let dir = scratch("stiff");
+    let robot = std::fs::read_to_string(repo().join("robots/s500-2dof.toml")).unwrap();
+    assert_eq!(robot.matches("armature_kg_m2 = 0.005").count(), 2);
+    let stiff = dir.join("stiff.toml");
+    std::fs::write(&stiff, robot.replace("armature_kg_m2 = 0.005", "armature_kg_m2 = 1e-6"))
+        .unwrap();
+    let scn_text = std::fs::read_to_string(repo().join("scenarios/cart-42kg.toml")).unwrap();
+    let scn = dir.join("s.toml");
+    std::fs::write(
+        &scn,
+        scn_text.replace("\"../robots/s500-2dof.toml\"", &format!("{:?}", stiff.to_str().unwrap())),
+    )
+    .unwrap();
+    for f in [stiff.to_str().unwrap(), scn.to_str().unwrap()] {
+        let out = uam(&["check", f]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{f}: {stderr}");
+        let warn: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning: ")).collect();
+        assert!(!warn.is_empty(), "{f}: no warning: {stderr}");
+        assert!(warn.iter().all(|l| l.contains(f) && l.contains("2.785")), "{stderr}");
+        assert!(warn.iter().any(|l| l.contains("servos[0]")), "{stderr}");
+    }
+    for f in ["robots/s500-2dof.toml", "scenarios/cart-42kg.toml", "scenarios/door-95cm.toml"] {
+        let out = uam(&["check", f]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{f}: {stderr}");
+        assert!(!stderr.contains("warning"), "{f}: {stderr}");
+    }
+}

@@ -42,6 +42,53 @@ fn prints_mass_matrix_bias_and_gravity() {
     assert_eq!(j["bias"], j["gravity"]);
 }
 
+/// A bare URDF declares no armature, so it gets 0 on every joint (as Pinocchio and MuJoCo read
+/// it), and the JSON says so; a robot TOML reports its servos' armature. The joint block of the
+/// bare URDF's mass matrix is the TOML-wrapped one's minus exactly the declared armature.
+#[test]
+fn bare_urdf_has_zero_armature_and_json_reports_it() {
+    let q = "0,0,0,0,0,0,1,0.1,0.2,0.3";
+    let v = "0,0,0,0,0,0,0,0,0";
+    let (code, out, err) = uam(&["dynamics", URDF, "--q", q, "--v", v]);
+    assert_eq!(code, 0, "{err}");
+    let bare: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(bare["armature_kg_m2"], serde_json::json!([0.0, 0.0, 0.0]));
+    let (code, out, err) =
+        uam(&["dynamics", ROBOT, "--q", "0,0,0,0,0,0,1,0,0", "--v", "0,0,0,0,0,0,0,0"]);
+    assert_eq!(code, 0, "{err}");
+    let toml: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let arm: Vec<f64> =
+        toml["armature_kg_m2"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert_eq!(arm.len(), 2);
+    assert!(arm.iter().all(|a| *a > 0.0), "{arm:?}");
+    // The same URDF under a robot TOML with servos of armature 0.005: only the joint diagonal moves.
+    let dir = std::env::temp_dir().join(format!("uam-cli-armature-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let servo = "[[servos]]\nposition_gain_per_s = 50.0\nvelocity_gain_nm_s_per_rad = 0.85\ntorque_limit_nm = 4.1\nspeed_limit_radps = 4.8\narmature_kg_m2 = 0.005\n";
+    let text = format!(
+        "name = \"wrapped\"\nurdf = \"{URDF}\"\nrotors = []\nend_effector = {{ link = 3, offset_m = [0.0, 0.0, 0.0], pad_radius_m = 0.0 }}\n{}",
+        servo.repeat(3)
+    );
+    let wrapped = dir.join("wrapped.toml");
+    std::fs::write(&wrapped, text).unwrap();
+    let (code, out, err) = uam(&["dynamics", wrapped.to_str().unwrap(), "--q", q, "--v", v]);
+    assert_eq!(code, 0, "a TOML wrapping the URDF should load: {err}");
+    {
+        let w: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(w["armature_kg_m2"], serde_json::json!([0.005, 0.005, 0.005]));
+        for r in 0..9 {
+            for c in 0..9 {
+                let (a, b) = (
+                    w["mass_matrix"][r][c].as_f64().unwrap(),
+                    bare["mass_matrix"][r][c].as_f64().unwrap(),
+                );
+                let want = if r == c && r >= 6 { 0.005 } else { 0.0 };
+                assert!((a - b - want).abs() < 1e-15, "M[{r}][{c}]: {a} vs {b}");
+            }
+        }
+    }
+}
+
 /// A bad-input case: name, file name, contents (None: missing file), q, v, expected fragments.
 type BadCase<'a> = (&'a str, &'a str, Option<String>, &'a str, &'a str, Vec<&'a str>);
 

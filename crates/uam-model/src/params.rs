@@ -259,7 +259,8 @@ fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> ModelError {
 
 impl RobotParams {
     /// Loads a robot TOML, or a `.urdf` file (whose root link is the floating base; no rotors,
-    /// default servos, the end-effector at the last link's origin with zero radius).
+    /// default servos but with armature 0, since a URDF declares none and Pinocchio and MuJoCo
+    /// read 0; the end-effector at the last link's origin with zero radius).
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
         let path = path.as_ref();
         let file = path.display().to_string();
@@ -268,7 +269,8 @@ impl RobotParams {
             let tree = crate::urdf::load_urdf(path)?;
             let n = tree.joints.len();
             let ee = EndEffectorFile { link: n, offset_m: [0.0; 3], pad_radius_m: 0.0 };
-            return Self::assemble(&file, tree, &[], &vec![ServoParams::default(); n], ee);
+            let servo = ServoParams { armature_kg_m2: 0.0, ..ServoParams::default() };
+            return Self::assemble(&file, tree, &[], &vec![servo; n], ee);
         }
         let text = std::fs::read_to_string(path)
             .map_err(|e| ModelError::new(&file, "(file)", format!("cannot read: {e}"), None))?;

@@ -1,13 +1,16 @@
 #!/usr/bin/env python3
 """Cross-check `uam dynamics` against Pinocchio (PyPI `pin`).
 
-For each robot (the default robot TOML and a 3-joint URDF with skewed axes and off-axis centres of
-mass) and N random states, compares the mass matrix M, the bias h = C v + g and the gravity vector g
+For each robot (the default robot TOML and a bare 3-joint URDF with skewed axes, rotated joint
+origins, rotated inertial frames (rpy on <inertial><origin>) and off-axis centres of mass) and N
+random states, compares the mass matrix M, the bias h = C v + g and the gravity vector g
 printed by `uam dynamics` with Pinocchio's crba / rnea(q, v, 0) / computeGeneralizedGravity on a
 free-flyer model. Pinocchio's model of a robot TOML is built here from the TOML itself (an independent
-reading of the file format); a URDF is loaded by Pinocchio's own parser.
+reading of the file format); a URDF is loaded by Pinocchio's own parser. A bare URDF declares no
+armature: Pinocchio reads 0, and so must uam (its JSON `armature_kg_m2` is checked to be the
+armature Pinocchio's model has, per joint).
 
-Usage: python scripts/pin_crosscheck.py --uam target/release/uam [--states 100] [--tol 1e-9]
+Usage: python scripts/pin_crosscheck.py --uam target/release/uam [--states 100] [--tol 1e-12]
 Prints the maximum relative error (||x_uam - x_pin|| / ||x_pin||, Frobenius for M) per robot and
 exits non-zero on any mismatch above the tolerance.
 """
@@ -34,20 +37,19 @@ def inertia3(d):
     return np.array([[d["xx"], xy, xz], [xy, d["yy"], yz], [xz, yz, d["zz"]]])
 
 
-# Armature of uam's default servo (uam_model::DEFAULT_SERVO_ARMATURE_KG_M2), used when a robot
-# gives no [[servos]] (a bare URDF).
-DEFAULT_ARMATURE = 0.005
-
-
 def set_armature(model, servos):
     for k in range(model.nv - 6):
-        model.armature[6 + k] = servos[k].get("armature_kg_m2", 0.0) if servos else DEFAULT_ARMATURE
+        model.armature[6 + k] = servos[k].get("armature_kg_m2", 0.0)
     return model
 
 
 def model_from_file(path):
     if path.endswith(".urdf"):
-        return set_armature(pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()), None)
+        # A bare URDF: Pinocchio's own reading, armature as it leaves it (0).
+        model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+        if np.any(model.armature != 0.0):
+            raise SystemExit(f"Pinocchio read a non-zero armature from {path}: {model.armature}")
+        return model
     with open(path, "rb") as f:
         d = tomllib.load(f)
     if "urdf" in d:
@@ -76,7 +78,7 @@ def uam_dynamics(uam, robot, q, v):
     if out.returncode != 0:
         raise RuntimeError(f"uam dynamics failed ({out.returncode}): {out.stderr.strip()}")
     d = json.loads(out.stdout)
-    return np.array(d["mass_matrix"]), np.array(d["bias"]), np.array(d["gravity"])
+    return np.array(d["mass_matrix"]), np.array(d["bias"]), np.array(d["gravity"]), np.array(d["armature_kg_m2"])
 
 
 def pin_configuration(model, q):
@@ -100,7 +102,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--uam", required=True, help="path to the uam binary")
     ap.add_argument("--states", type=int, default=100, help="random states per robot (default 100)")
-    ap.add_argument("--tol", type=float, default=1e-9, help="relative tolerance (default 1e-9)")
+    ap.add_argument("--tol", type=float, default=1e-12, help="relative tolerance (default 1e-12)")
     ap.add_argument("--seed", type=int, default=20210101)
     ap.add_argument("robots", nargs="*", help="robot files (default: the shipped default and test robots)")
     args = ap.parse_args()
@@ -118,7 +120,10 @@ def main():
             quat /= np.linalg.norm(quat)
             q = np.concatenate([rng.uniform(-2, 2, 3), quat, rng.uniform(-np.pi, np.pi, n)])
             v = rng.normal(scale=2.0, size=model.nv)
-            M, h, g = uam_dynamics(args.uam, robot, q, v)
+            M, h, g, arm = uam_dynamics(args.uam, robot, q, v)
+            if not np.array_equal(arm, model.armature[6:]):
+                print(f"{os.path.basename(robot)}: uam armature {arm} != Pinocchio's {model.armature[6:]}")
+                failed = True
             q = pin_configuration(model, q)
             Mp = pin.crba(model, data, q)
             Mp = np.triu(Mp) + np.triu(Mp, 1).T

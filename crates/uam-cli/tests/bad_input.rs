@@ -224,3 +224,51 @@ fn good_files_check_ok() {
         assert!(String::from_utf8_lossy(&out.stdout).contains(": ok ("), "{f}");
     }
 }
+
+/// A sweep file with `inf` (or `nan`) among a grid's values or a `set` value is rejected by
+/// `uam check` and by `uam sweep`, naming the file and the value's field (issue 10, item 9).
+#[test]
+fn non_finite_sweep_grid_values_are_rejected_by_check_and_sweep() {
+    let dir = scratch("sweepinf");
+    let abs = |name: &str| {
+        let t = std::fs::read_to_string(repo().join("scenarios/sweeps").join(name)).unwrap();
+        let s = repo().join("scenarios");
+        t.replace("\"../", &format!("\"{}/", s.display()))
+    };
+    let smoke = abs("cluster-smoke.toml");
+    let nested = abs("theorem1-attitude.toml");
+    let cases = [
+        (
+            "inf",
+            smoke.replacen("values = [0.1, 0.3]", "values = [0.1, inf]", 1),
+            "grid[0].values[1]",
+        ),
+        (
+            "-inf",
+            smoke.replacen("values = [0.1, 0.3]", "values = [-inf, 0.3]", 1),
+            "grid[0].values[0]",
+        ),
+        (
+            "nan",
+            smoke.replacen("values = [0.1, 0.3]", "values = [0.1, nan]", 1),
+            "grid[0].values[1]",
+        ),
+        (
+            "nested inf",
+            nested.replacen("[20.0, 20.0, 16.0]]", "[20.0, inf, 16.0]]", 1),
+            "grid[1].values[0]",
+        ),
+    ];
+    for (case, text, field) in cases {
+        assert!(text.contains("inf") || text.contains("nan"), "{case}: edit not applied");
+        let path = dir.join(format!("{}.toml", case.replace(' ', "-")));
+        std::fs::write(&path, text).unwrap();
+        let p = path.to_str().unwrap();
+        let out_dir = dir.join(format!("out-{}", case.replace(' ', "-")));
+        for args in [vec!["check", p], vec!["sweep", p, "--out", out_dir.to_str().unwrap()]] {
+            let out = uam(&args);
+            assert_clean_error(&out, p, field, "finite", &format!("{case} ({})", args[0]));
+        }
+        assert!(!out_dir.exists(), "{case}: sweep wrote {}", out_dir.display());
+    }
+}

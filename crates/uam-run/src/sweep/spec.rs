@@ -289,6 +289,16 @@ impl std::fmt::Display for Shard {
     }
 }
 
+/// The first non-finite float in `v` (looking into arrays and tables), if any.
+fn non_finite(v: &Value) -> Option<f64> {
+    match v {
+        Value::Float(x) if !x.is_finite() => Some(*x),
+        Value::Array(a) => a.iter().find_map(non_finite),
+        Value::Table(t) => t.values().find_map(non_finite),
+        _ => None,
+    }
+}
+
 fn mode_of(s: &Option<String>, field: &str) -> Result<Mode, FieldError> {
     match s.as_deref() {
         None | Some("set") => Ok(Mode::Set),
@@ -380,6 +390,14 @@ impl SweepSpec {
         for (i, s) in f.set.iter().enumerate() {
             let field = format!("set[{i}].path");
             let t = Target { paths: vec![s.path.clone()], mode: Mode::Set };
+            if let Some(x) = non_finite(&s.value) {
+                errs.push(FieldError::new(
+                    format!("set[{i}].value"),
+                    format!("{x} is not finite"),
+                    "finite numbers",
+                ));
+                continue;
+            }
             match space.probe(&t, &s.value, &field) {
                 Ok(()) => fixed.push((t, s.value.clone())),
                 Err(e) => errs.push(e),
@@ -429,6 +447,13 @@ impl SweepSpec {
                 let several = g.paths.is_some();
                 let mut points = Vec::new();
                 for (k, v) in g.values.iter().enumerate() {
+                    if let Some(x) = non_finite(v) {
+                        return Err(FieldError::new(
+                            format!("{field}.values[{k}]"),
+                            format!("{x} is not finite"),
+                            "finite numbers",
+                        ));
+                    }
                     let point = if several {
                         match v.as_array() {
                             Some(a) if a.len() == paths.len() => a.clone(),

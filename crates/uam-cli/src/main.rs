@@ -25,8 +25,8 @@ mod plot;
 mod record;
 mod scene;
 mod sitl_px4;
-mod visual;
 mod sitl_vehicle;
+mod visual;
 
 use clap::{Parser, Subcommand};
 use error::CliError;

@@ -11,7 +11,12 @@ use uam_mavlink::mavlink::dialects::common::{
 
 fn frames(key: Option<&[u8; 32]>) -> Vec<Vec<u8>> {
     let mut e = Encoder::new(1, 1, key);
-    let msgs = [
+    messages().iter().map(|m| e.encode(m).raw_bytes().to_vec()).collect()
+}
+
+/// The three messages of [`frames`].
+fn messages() -> [MavMessage; 3] {
+    [
         MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()),
         MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
             q: [1.0, 0.0, 0.0, 0.0],
@@ -23,8 +28,7 @@ fn frames(key: Option<&[u8; 32]>) -> Vec<Vec<u8>> {
             param1: 1.0,
             ..Default::default()
         }),
-    ];
-    msgs.iter().map(|m| e.encode(m).raw_bytes().to_vec()).collect()
+    ]
 }
 
 proptest! {
@@ -95,7 +99,14 @@ proptest! {
         }
         d.finish_stream();
         // Every whole frame not swallowed by a preceding half frame is decoded; none invented.
-        prop_assert!(out.len() <= want);
+        // A half frame completed by garbage passes MAVLink's 16-bit CRC with probability 2^-16
+        // (a property of the protocol, not of the decoder): such a frame carries a payload that is
+        // none of the messages sent, and is allowed once in a case (2000 cases of up to ~70 half
+        // frames meet it about twice a run).
+        let sent = messages();
+        let genuine = out.iter().filter(|(_, m)| sent.contains(m)).count();
+        prop_assert!(genuine <= want, "{genuine} genuine of {want} whole frames");
+        prop_assert!(out.len() - genuine <= 1, "{} CRC collisions", out.len() - genuine);
         prop_assert!(out.len() as u64 == d.stats.accepted);
     }
 }

@@ -26,7 +26,7 @@ pub struct ReproduceArgs {
     /// tuned for.
     #[arg(long)]
     pub skip_shipped: bool,
-    /// Physics step [s], overriding every scenario's `[timing] physics_dt_s`.
+    /// Physics step in seconds, overriding every scenario's `[timing] physics_dt_s`.
     #[arg(long)]
     pub physics_dt_s: Option<f64>,
     /// With N > 1: fail (exit 1) if an observation passes on fewer than this fraction of the seeds.

@@ -23,7 +23,7 @@
 //! Every model draws from its own [`NoiseRng`] stream (`STREAM_NAV_*`), so runs are reproducible
 //! and one sensor's rate never changes another's noise.
 
-// Frame-annotated names (`p_W`, `R_WB`, `w_B`) are the house style (STYLE.md, point 7).
+// Frame-annotated names (`p_W`, `R_WB`, `w_B`) are the house style (docs/MODEL.md, "Conventions").
 #![allow(non_snake_case)]
 
 use crate::contact::{ParamError, check_range};

@@ -1,4 +1,4 @@
-# Formatting, lints, docs, the README's test command, and the controller without std.
+# Formatting, lints, docs and the controller without std (.ci/run runs the README's test command first).
 step "toolchain"
 cargo --version
 rustc --version
@@ -11,9 +11,6 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 step "docs build without warnings"
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
-
-step "tests (the README's test command)"
-cargo test --workspace
 
 step "controller builds without std"
 cargo build -p uam-control --no-default-features

@@ -29,6 +29,8 @@ pub(crate) fn load_urdf(path: &Path) -> Result<BodyTree, ModelError> {
     }
     let robot = urdf_rs::read_file(path)
         .map_err(|e| ModelError::new(&file, "(xml)", format!("cannot parse URDF: {e}"), None))?;
+    check_tree_names(&file, &robot)?;
+    check_finite_poses(&file, &robot)?;
     let is_child = |name: &str| robot.joints.iter().any(|j| j.child.link == name);
     let roots: Vec<&urdf_rs::Link> = robot.links.iter().filter(|l| !is_child(&l.name)).collect();
     if roots.len() != 1 {
@@ -44,11 +46,13 @@ pub(crate) fn load_urdf(path: &Path) -> Result<BodyTree, ModelError> {
     // revolute joint may leave a body (a serial chain).
     let mut body_link = roots[0];
     let mut moving: Option<(&urdf_rs::Joint, Placement)> = None;
+    let mut visited = 0usize;
     loop {
         let mut body = Inertia::default();
         let mut stack: Vec<(&urdf_rs::Link, Placement)> = vec![(body_link, Placement::default())];
         let mut next: Option<(&urdf_rs::Joint, Placement)> = None;
         while let Some((link, t_body_link)) = stack.pop() {
+            visited += 1;
             body = body.add(&link_inertia(&file, link, &t_body_link)?);
             for j in robot.joints.iter().filter(|j| j.parent.link == link.name) {
                 let origin = t_body_link.compose(&pose(&j.origin));
@@ -115,7 +119,124 @@ pub(crate) fn load_urdf(path: &Path) -> Result<BodyTree, ModelError> {
         })?;
         moving = Some((j, origin));
     }
+    if visited != robot.links.len() {
+        let reached = |l: &&urdf_rs::Link| tree_reaches(&robot, &roots[0].name, &l.name);
+        let lost: Vec<&str> =
+            robot.links.iter().filter(|l| !reached(l)).map(|l| l.name.as_str()).collect();
+        return Err(ModelError::new(
+            &file,
+            format!("link `{}`", lost.first().copied().unwrap_or("?")),
+            format!(
+                "{} of {} links are not connected to the root link `{}` ({})",
+                robot.links.len() - visited,
+                robot.links.len(),
+                roots[0].name,
+                lost.join(", ")
+            ),
+            Some("one tree: every link reached from the root through joints"),
+        ));
+    }
     Ok(tree)
+}
+
+/// Whether `to` is reached from `from` through the joints (parent to child).
+fn tree_reaches(robot: &urdf_rs::Robot, from: &str, to: &str) -> bool {
+    let mut stack = vec![from];
+    let mut seen = 0usize;
+    while let Some(l) = stack.pop() {
+        if l == to {
+            return true;
+        }
+        seen += 1;
+        if seen > robot.links.len() {
+            return false; // a cycle
+        }
+        stack.extend(
+            robot.joints.iter().filter(|j| j.parent.link == l).map(|j| j.child.link.as_str()),
+        );
+    }
+    false
+}
+
+/// Every pose a file gives (joint origins, inertial frames) and every joint limit finite.
+fn check_finite_poses(file: &str, robot: &urdf_rs::Robot) -> Result<(), ModelError> {
+    let bad = |field: String, v: &[f64]| {
+        ModelError::new(
+            file,
+            field,
+            format!("{v:?} is not finite"),
+            Some("finite numbers (m for xyz, rad for rpy)"),
+        )
+    };
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    for j in &robot.joints {
+        for (what, v) in [("xyz", &j.origin.xyz.0[..]), ("rpy", &j.origin.rpy.0[..])] {
+            if !finite(v) {
+                return Err(bad(format!("joint `{}`.origin.{what}", j.name), v));
+            }
+        }
+        let l = &j.limit;
+        let lim = [l.lower, l.upper, l.effort, l.velocity];
+        if !finite(&lim) {
+            return Err(bad(format!("joint `{}`.limit", j.name), &lim));
+        }
+    }
+    for link in &robot.links {
+        let o = &link.inertial.origin;
+        for (what, v) in [("xyz", &o.xyz.0[..]), ("rpy", &o.rpy.0[..])] {
+            if !finite(v) {
+                return Err(bad(format!("link `{}`.inertial.origin.{what}", link.name), v));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Names in the tree: links and joints named once each; every joint's parent and child a link of
+/// the file; no link the child of two joints. (urdfdom, which Pinocchio and ROS read URDF with,
+/// refuses the same files.)
+fn check_tree_names(file: &str, robot: &urdf_rs::Robot) -> Result<(), ModelError> {
+    let links: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    let allowed = format!("one of the links: {}", links.join(", "));
+    for (i, l) in links.iter().enumerate() {
+        if links[..i].contains(l) {
+            return Err(ModelError::new(
+                file,
+                format!("link `{l}`"),
+                "a second link of that name",
+                Some("link names unique"),
+            ));
+        }
+    }
+    for (i, j) in robot.joints.iter().enumerate() {
+        if robot.joints[..i].iter().any(|k| k.name == j.name) {
+            return Err(ModelError::new(
+                file,
+                format!("joint `{}`", j.name),
+                "a second joint of that name",
+                Some("joint names unique"),
+            ));
+        }
+        for (end, name) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+            if !links.contains(&name.as_str()) {
+                return Err(ModelError::new(
+                    file,
+                    format!("joint `{}`.{end}", j.name),
+                    format!("link `{name}` not found"),
+                    Some(&allowed),
+                ));
+            }
+        }
+        if robot.joints[..i].iter().any(|k| k.child.link == j.child.link) {
+            return Err(ModelError::new(
+                file,
+                format!("joint `{}`.child", j.name),
+                format!("link `{}` is already the child of another joint", j.child.link),
+                Some("each link the child of at most one joint (a tree)"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A link's inertia about the body frame origin, given the link's pose in the body frame.

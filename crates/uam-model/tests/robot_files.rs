@@ -64,6 +64,11 @@ fn bad_robot_files_name_the_file_and_the_field() {
         ("URDF negative mass", GOOD_URDF.replace("AXIS", "0 1 0").replace("MASS", "-0.5"), "urdf", vec!["link `c`.inertial.mass"]),
         ("URDF zero axis", GOOD_URDF.replace("AXIS", "0 0 0").replace("MASS", "0.5"), "urdf", vec!["joint `j`.axis.xyz", "zero length"]),
         ("URDF not XML", "<robot".to_string(), "urdf", vec!["cannot parse URDF"]),
+        // A joint whose parent is not a link: the subtree below it would be dropped silently.
+        ("URDF joint parent unknown", GOOD_URDF.replace("AXIS", "0 1 0").replace("MASS", "0.5").replace(r#"<parent link="b"/>"#, r#"<parent link="nan"/>"#), "urdf", vec!["joint `j`.parent", "link `nan` not found", "one of the links: b, c"]),
+        ("URDF NaN in a joint origin", GOOD_URDF.replace("AXIS", "0 1 0").replace("MASS", "0.5").replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 1 0"/><origin xyz="0.1 nan 0" rpy="0 0 0"/>"#), "urdf", vec!["joint `j`.origin.xyz", "not finite"]),
+        ("URDF duplicate link", GOOD_URDF.replace("AXIS", "0 1 0").replace("MASS", "0.5").replace(r#"<link name="c">"#, r#"<link name="b">"#), "urdf", vec!["link `b`", "a second link of that name"]),
+        ("URDF link child of two joints", GOOD_URDF.replace("AXIS", "0 1 0").replace("MASS", "0.5").replace("</robot>", r#"<joint name="k" type="fixed"><parent link="b"/><child link="c"/></joint></robot>"#), "urdf", vec!["joint `k`.child", "already the child of another joint"]),
     ];
     let dir = tmp_dir("table");
     for (k, (name, text, ext, want)) in cases.iter().enumerate() {

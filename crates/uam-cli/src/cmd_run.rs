@@ -1,4 +1,4 @@
-//! `uam run SCENARIO.toml [--out DIR] [--controller pd|pid|dob-f|dob] [--seed N]`.
+//! `uam run SCENARIO.toml [--out DIR] [--controller pd|pid|dob-f|dob] [--seed N] [--duration-s S]`.
 
 use crate::error::CliError;
 use crate::output::{progress_bar, write_run};
@@ -20,6 +20,9 @@ pub struct RunArgs {
     /// Seed, overriding the scenario's.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Simulated duration in seconds, overriding the scenario's `duration_s` (0 < S <= 3600).
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration_s: Option<f64>,
     /// `--animate`, `--rrd FILE`.
     #[command(flatten)]
     pub visual: crate::visual::RunVisualArgs,
@@ -35,6 +38,14 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
     }
     if let Some(s) = a.seed {
         scenario.seed = s;
+    }
+    if let Some(d) = a.duration_s {
+        if !(d.is_finite() && d > 0.0 && d <= 3600.0) {
+            return Err(CliError::BadInput(format!(
+                "--duration-s: got {d} (allowed: a number of seconds in (0, 3600])"
+            )));
+        }
+        scenario.duration_s = d;
     }
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let pb = progress_bar(&scenario.name);

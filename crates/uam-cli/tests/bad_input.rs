@@ -26,6 +26,13 @@ const CASES: &[(&str, &str, &str, &str, &str)] = &[
     ("wrong type", "duration_s = 10.0", "duration_s = \"long\"", "duration_s", ""),
     ("zero duration", "duration_s = 10.0", "duration_s = 0.0", "duration_s", "(0, 3600] s"),
     (
+        "physics step below a microsecond",
+        "position_m = [1.0, 0.0]",
+        "position_m = [1.0, 0.0]\n[timing]\nphysics_dt_s = 1e-9\nposition_period_s = 0.01\nattitude_period_s = 0.004",
+        "timing.physics_dt_s",
+        "[0.000001, 0.01] s",
+    ),
+    (
         "missing robot file",
         "s500-2dof.toml\"",
         "no-such-robot.toml\"",
@@ -148,6 +155,34 @@ fn bad_scenarios_name_file_field_and_allowed_with_exit_code_2() {
             assert_clean_error(&out, p, field, allowed, &format!("{case} ({})", args[0]));
         }
     }
+}
+
+#[test]
+fn duration_flag_out_of_range_is_bad_input() {
+    for d in ["nan", "inf", "0", "-1", "3601"] {
+        let out =
+            uam(&["run", "scenarios/cart-42kg.toml", "--duration-s", d, "--out", "/tmp/never"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{d}: {stderr}");
+        assert!(stderr.starts_with("error: --duration-s: got "), "{d}: {stderr}");
+        assert!(stderr.contains("(allowed: a number of seconds in (0, 3600])"), "{d}: {stderr}");
+    }
+}
+
+#[test]
+fn duration_flag_shortens_the_run() {
+    let dir = scratch("duration");
+    let out = uam(&[
+        "run",
+        "scenarios/cart-42kg.toml",
+        "--duration-s",
+        "0.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = common::summary(&dir);
+    assert_eq!(s["sim_time_s"].as_f64().unwrap(), 0.5, "{s}");
 }
 
 #[test]

@@ -309,6 +309,15 @@ impl Scenario {
             }
             StructureSpec::Wall(_) => {}
         }
+        // Below a microsecond a run of any length is hundreds of millions of steps: a typo, not a
+        // reference run (the finest reference the docs use is 1/16 ms).
+        if f.timing.physics_dt_s > 0.0 && f.timing.physics_dt_s < MIN_PHYSICS_DT_S {
+            errs.push(FieldError::new(
+                "timing.physics_dt_s",
+                format!("got {}", f.timing.physics_dt_s),
+                format!("a number in [{MIN_PHYSICS_DT_S}, 0.01] s"),
+            ));
+        }
         let dt = f.timing.physics_dt_s;
         for (field, p) in [
             ("timing.position_period_s", f.timing.position_period_s),
@@ -404,6 +413,9 @@ impl Scenario {
         })
     }
 }
+
+/// The finest physics step a scenario may ask for \[s\] (1 us).
+pub const MIN_PHYSICS_DT_S: f64 = 1e-6;
 
 /// `period / dt` as a whole number of steps, if it is one (to 1e-9 relative).
 pub fn period_steps(period_s: f64, dt_s: f64) -> Option<u64> {

@@ -109,8 +109,11 @@ fn doors_open_over_15_deg_within_30_s() {
     }
 }
 
+/// A calibration check, not a prediction: the door variant's forward rate
+/// (`reference.r_fwd_door_m_s`) was set from the paper's "over 5 s" (docs/EXPERIMENTS.md, "Calibration
+/// versus prediction"), so this asserts that the calibration still gives what it was set for.
 #[test]
-fn doors_pitch_reference_rises_slower_than_the_carts() {
+fn calibration_check_doors_pitch_reference_rises_slower_than_the_carts() {
     let cart = f(&s("cart-33kg"), "time_to_pitch_ref_20deg_s")
         .max(f(&s("cart-42kg"), "time_to_pitch_ref_20deg_s"));
     for id in ["door-95cm", "door-85cm"] {

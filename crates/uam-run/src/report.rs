@@ -154,7 +154,8 @@ pub fn observations(runs: &[(&str, &Summary)]) -> Vec<Observation> {
                 obs(
                     id,
                     "pitch reference 0 -> 20 deg takes over 5 s",
-                    "the pitch reference reaches 20 deg, more than 5 s after first contact",
+                    "the pitch reference reaches 20 deg, more than 5 s after first contact \
+                     (a calibration check: the door's forward rate was set from it)",
                     fmt_opt(s.time_to_pitch_ref_20deg_s, "s"),
                     s.time_to_pitch_ref_20deg_s.is_some_and(|t| t > 5.0),
                 );

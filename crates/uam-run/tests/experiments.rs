@@ -92,22 +92,41 @@ fn one_log_row_per_position_tick() {
 }
 
 /// The run starts hovering at rest: over the first 0.5 s (before the approach has moved it much),
-/// the attitude stays within a degree of level and the altitude within 6 cm (the pad starts 5 cm
-/// above the 0.9 m contact height, to which the altitude reference brings it).
+/// the attitude stays within a degree of level, and the altitude goes only from where it starts
+/// towards its reference (the pad starts 5 cm above the 0.9 m contact height, to which the
+/// altitude reference brings it): never more than 2 cm outside the band between the two, i.e. no
+/// overshoot and no sag. (A 6 cm band around the start, which this replaces, only restated the 5 cm
+/// the reference asks for.)
 #[test]
 fn the_run_starts_hovering_at_rest() {
     let mut s = setup("cart-33kg");
     s.n_steps = 500;
     let r = run_setup(&s, &mut |_| {});
+    let z0 = r.log.rows[0].pe_z_m;
     for row in &r.log.rows {
         assert!(
             row.roll_rad.abs() < 1f64.to_radians() && row.pitch_rad.abs() < 2.5f64.to_radians(),
             "t = {}: {row:?}",
             row.t_s
         );
-        assert!((row.pe_z_m - r.log.rows[0].pe_z_m).abs() < 0.06, "t = {}", row.t_s);
+        let (lo, hi) = (z0.min(row.pe_ref_z_m), z0.max(row.pe_ref_z_m));
+        assert!(
+            row.pe_z_m > lo - 0.02 && row.pe_z_m < hi + 0.02,
+            "t = {}: z {} outside [{lo}, {hi}] +- 2 cm",
+            row.t_s,
+            row.pe_z_m
+        );
         assert_eq!(row.in_contact, 0);
     }
+    // And it does move towards the reference (the band is not met by standing still).
+    let last = r.log.rows.last().unwrap();
+    assert!(
+        (last.pe_z_m - last.pe_ref_z_m).abs() < (z0 - last.pe_ref_z_m).abs(),
+        "z {} -> {}, reference {}",
+        z0,
+        last.pe_z_m,
+        last.pe_ref_z_m
+    );
 }
 
 /// The contact force in the log is the plant's (truth), and the controller's horizontal DOB

@@ -10,7 +10,8 @@
 //! and to folders, given directly or from inside a file, are rejected the same way; and a sample of
 //! the scenario and robot mutants that `check` accepted is run with `uam run` (shortened with
 //! `--duration-s`), which must end with exit 0 or 1 (a run that ended early), never a panic, a
-//! signal or exit 2 (what `check` accepts, `run` accepts).
+//! signal or exit 2 (what `check` accepts, `run` accepts); likewise the first run of a few accepted
+//! sweep mutants (`uam sweep --shard 1/100000`).
 
 mod common;
 use common::{repo, scratch};
@@ -29,6 +30,9 @@ const RUNS: usize = 24;
 /// Simulated seconds of each such run (`uam run --duration-s`): through the approach and the first
 /// contact of the carts (about 1 s in), the mutated value having had time to act.
 const RUN_DURATION_S: &str = "1.5";
+
+/// Accepted sweep mutants whose first run is run (each one `uam sweep --shard 1/100000`).
+const SWEEP_RUNS: usize = 6;
 
 /// URDF mutants (each one `uam check` and one `uam dynamics` process).
 const URDF_CASES: u32 = 256;
@@ -222,6 +226,7 @@ fn mutated_files_are_accepted_or_rejected_cleanly() {
     let counter = std::cell::Cell::new(0usize);
     let (accepted, rejected) = (std::cell::Cell::new(0usize), std::cell::Cell::new(0usize));
     let to_run = std::cell::RefCell::new(Vec::<(PathBuf, bool, String)>::new());
+    let sweeps = std::cell::RefCell::new(Vec::<(PathBuf, String)>::new());
     runner
         .run(&(0..files.len(), mutation()), |(f, m)| {
             let (name, text) = &files[f];
@@ -252,6 +257,10 @@ fn mutated_files_are_accepted_or_rejected_cleanly() {
                 accepted.set(accepted.get() + 1);
                 let kind = kind_of(text);
                 let is_scenario = kind == "scenario";
+                if kind == "sweep" && sweeps.borrow().len() < SWEEP_RUNS {
+                    sweeps.borrow_mut().push((path.clone(), format!("{m:?} on {name}")));
+                    return Ok(());
+                }
                 let kept = to_run.borrow().len() < RUNS && kind != "sweep";
                 if kept && matches!(m, Mutation::Value(..) | Mutation::Delete(_)) {
                     to_run.borrow_mut().push((
@@ -275,6 +284,25 @@ fn mutated_files_are_accepted_or_rejected_cleanly() {
     // Both outcomes occur (the mutations are neither all harmless nor all fatal).
     assert!(accepted.get() > 0 && rejected.get() > 0, "{} / {}", accepted.get(), rejected.get());
     run_accepted(&dir, &to_run.into_inner());
+    run_accepted_sweeps(&dir, &sweeps.into_inner());
+}
+
+/// Runs the first run of each accepted sweep mutant (`uam sweep --shard 1/100000`): exit 0 or 1,
+/// never a panic, a signal or exit 2.
+fn run_accepted_sweeps(dir: &Path, mutants: &[(PathBuf, String)]) {
+    for (k, (path, what)) in mutants.iter().enumerate() {
+        let out = Command::new(env!("CARGO_BIN_EXE_uam"))
+            .args(["sweep", path.to_str().unwrap(), "--shard", "1/100000", "--jobs", "1", "--out"])
+            .arg(dir.join(format!("sweep{k}")))
+            .current_dir(repo())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "uam sweep panicked on {what}: {stderr}");
+        let code = out.status.code();
+        assert!(code == Some(0) || code == Some(1), "uam sweep exit {code:?} on {what}: {stderr}");
+    }
+    eprintln!("{} accepted sweep mutants run (first run each)", mutants.len());
 }
 
 /// What a corpus file (unmutated) is: "sweep" (a `scenario =` reference), "robot" (a `[base]`

@@ -91,6 +91,10 @@ struct Row {
     delta_m: f64,
     d_u_hat_x_mps2: f64,
     ref_phase: u8,
+    /// The vehicle's time at the tick (task rows) \[s\].
+    vehicle_t_s: f64,
+    /// Ticks skipped so far (this process ran more than a period late).
+    ticks_skipped: u64,
 }
 
 struct Fly {
@@ -410,18 +414,36 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
     let tilt_limit = setup.controller.tilt_limit_rad + 1e-9;
     let mut joints = [0.0f64; 2];
     let mut push_yaw = yaw0;
-    let start = Instant::now();
+    // The loop is clocked by the vehicle (docs/FLYING.md): tick k is due when the vehicle's time
+    // reaches t0 + k h, its time being the newest odometry's time stamp carried on by the
+    // monotonic clock since it arrived, for at most two odometry periods. So ticks are evenly
+    // spaced while odometry flows, and wait while the vehicle's clock does not advance (a vehicle
+    // that fell behind); a tick that comes more than a period late (this process was kept from
+    // running) skips the ticks it missed instead of running them in a burst on one measurement.
+    let odometry_period_s = 1.0 / setup.sensors.mocap_vehicle.rate_hz;
+    let carry_max = Duration::from_secs_f64(2.0 * odometry_period_s);
+    let vehicle_time = |f: &Fly| {
+        f.vehicle.map(|v| v.t_us as f64 * 1e-6 + v.rx.elapsed().min(carry_max).as_secs_f64())
+    };
     f.keepalive = None;
+    let t0 = vehicle_time(f).ok_or("no odometry")?;
+    let mut skipped: u64 = 0;
     eprintln!("uam fly: task started ({} ticks of {h} s)", n_ticks);
-    for k in 0..n_ticks {
-        let due = start + Duration::from_secs_f64(k as f64 * h);
-        while Instant::now() < due {
+    let mut k: u64 = 0;
+    while k < n_ticks {
+        let due = t0 + k as f64 * h;
+        let stale = loop {
             f.pump();
-            std::thread::sleep(Duration::from_micros(300));
-        }
-        f.pump();
-        let (av, as_) = f.ages();
-        if av > stale_s || as_ > stale_s {
+            let (av, as_) = f.ages();
+            if av > stale_s || as_ > stale_s {
+                break Some((av, as_));
+            }
+            if vehicle_time(f).is_some_and(|t| t >= due) {
+                break None;
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        };
+        if let Some((av, as_)) = stale {
             return failsafe(
                 f,
                 format!(
@@ -431,6 +453,13 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
                 0.5,
             );
         }
+        let t_v = vehicle_time(f).expect("fresh");
+        let late = ((t_v - due) / h).floor();
+        if late >= 1.0 {
+            let n = (late as u64).min(n_ticks - 1 - k);
+            skipped += n;
+            k += n;
+        }
         let v = f.vehicle.expect("fresh");
         let s = f.structure.expect("fresh");
         let (p_c, p_e) = com_and_pad_W(&setup.nominal_robot, &mut data, &v.p_W, &v.q_WB, &joints);
@@ -439,7 +468,7 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
         let (p_s, yaw_s) = surface_target(&setup.structure, &s_state, pad_r);
         push_yaw = yaw_s;
         let out = ctrl.position_tick(&PositionMeasurement {
-            t_s: start.elapsed().as_secs_f64(),
+            t_s: t_v - t0,
             p_c_W: p_c.into(),
             p_e_W: p_e.into(),
             euler_rad: euler_zyx(&v.q_WB),
@@ -483,8 +512,12 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
         row.delta_m = out.internals.delta_m;
         row.d_u_hat_x_mps2 = out.internals.d_u_hat_m_s2[0];
         row.ref_phase = out.internals.phase.as_index();
+        row.vehicle_t_s = t_v;
+        row.ticks_skipped = skipped;
         f.rows.push(row);
+        k += 1;
     }
+    eprintln!("uam fly: task done ({skipped} of {n_ticks} ticks skipped)");
     finish(f, push_yaw, 0.5).map_err(|e| format!("after the task: {e}"))
 }
 

@@ -6,12 +6,13 @@
 
 use crate::error::{CliError, io_error};
 use crate::output::write_run;
-use crate::sitl_vehicle::{InnerLoop, SYSTEM_ID, SitlVehicle};
+use crate::sitl_vehicle::{AUTOPILOT_COMPONENT, InnerLoop, SYSTEM_ID, SitlVehicle};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use uam_mavlink::link::{Link, read_key_file};
+use uam_mavlink::mavlink::dialects::common::MavResult;
 use uam_run::Scenario;
 use uam_run::runner::{RunResult, prepare};
 
@@ -25,7 +26,7 @@ pub struct SitlArgs {
     /// tcpout:HOST:PORT.
     #[arg(long)]
     pub mavlink: Option<String>,
-    /// Output folder (default `out/sitl-<scenario name>`).
+    /// Output folder (default `out/sitl-<scenario name>`, with `--mavlink` and `--px4` alike).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// MAVLink 2 signing key file (64 hexadecimal characters); unsigned or wrongly signed packets
@@ -47,6 +48,14 @@ pub struct SitlArgs {
     pub px4: crate::sitl_px4::Px4Options,
 }
 
+/// The output folder without `--out`, for `--mavlink` and `--px4` alike: out/sitl-<scenario name>.
+pub fn default_out(scenario_name: &str) -> PathBuf {
+    PathBuf::from("out").join(format!("sitl-{scenario_name}"))
+}
+
+/// The vehicle's clock may lag the wall clock by this much \[s\] before it slips (see the loop).
+const MAX_LAG_S: f64 = 0.02;
+
 /// Parses `--inner-loop`.
 fn inner_loop(s: &str) -> Result<InnerLoop, CliError> {
     match s {
@@ -60,6 +69,8 @@ fn inner_loop(s: &str) -> Result<InnerLoop, CliError> {
 pub fn run(a: &SitlArgs) -> Result<(), CliError> {
     let scenario = Scenario::from_file(&a.scenario)?;
     let setup = prepare(&scenario)?;
+    // One rule for both back ends: `--out`, else out/sitl-<scenario name>.
+    let out = a.out.clone().unwrap_or_else(|| default_out(&scenario.name));
     if let Some(ep) = &a.px4.px4 {
         if a.mavlink.is_some() {
             return Err(CliError::BadInput(
@@ -67,7 +78,7 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
                     .into(),
             ));
         }
-        return crate::sitl_px4::run(&a.scenario, a.out.as_deref(), a.duration_s, &a.px4, ep);
+        return crate::sitl_px4::run(&a.scenario, Some(&out), a.duration_s, &a.px4, ep);
     }
     let inner = inner_loop(&a.inner_loop)?;
     let Some(addr) = &a.mavlink else {
@@ -85,14 +96,9 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
         Some(p) => Some(read_key_file(p).map_err(CliError::BadInput)?),
         None => None,
     };
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("sitl-{}", scenario.name)));
     std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
-    let mut link =
-        Link::open(addr, SYSTEM_ID, crate::sitl_vehicle::AUTOPILOT_COMPONENT, key.as_ref())
-            .map_err(|e| CliError::BadInput(format!("--mavlink: {e}")))?;
+    let mut link = Link::open(addr, SYSTEM_ID, AUTOPILOT_COMPONENT, key.as_ref())
+        .map_err(|e| CliError::BadInput(format!("--mavlink: {e}")))?;
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -106,38 +112,73 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
         if key.is_some() { "signed" } else { "unsigned" },
         inner
     );
+    // The vehicle's clock is the wall clock minus what it gave up (`slipped_s`). Each pass steps the
+    // physics in fixed steps up to it, serving the link after every position-loop period of
+    // physics (so telemetry leaves, and setpoints are taken, at their simulated times even while
+    // catching up). When the process was kept from running (a loaded machine) and the lag exceeds
+    // MAX_LAG_S, the excess is given up instead of being simulated in one burst on stale
+    // setpoints: the vehicle's time (in every time stamp it sends) then runs behind the wall
+    // clock, and `uam fly`, clocked by those time stamps, stays in step with it. sitl.json
+    // reports the time given up and the largest lag.
     let clock = Instant::now();
     let mut rx = Vec::new();
     let mut last_mocap = [f64::NEG_INFINITY; 2];
     let mut max_lag_s: f64 = 0.0;
-    while !stop.load(Ordering::SeqCst) {
-        let now = clock.elapsed().as_secs_f64();
-        if a.duration_s.is_some_and(|d| now >= d) {
-            break;
-        }
-        // Physics up to the wall clock (at most 0.2 s per pass, so the link stays served).
-        let dt = v.dt_s();
-        let mut n = 0;
-        while v.t_s() + dt <= now && n < 200 {
-            v.step();
-            n += 1;
-        }
-        max_lag_s = max_lag_s.max(now - v.t_s());
+    let mut slipped_s: f64 = 0.0;
+    let mut slips: u64 = 0;
+    let dt = v.dt_s();
+    let serve_every = setup.position_steps.max(1);
+    let mut serve = |link: &mut Link, v: &mut SitlVehicle, last_mocap: &mut [f64; 2]| {
         link.poll(&mut rx);
         for (h, m) in rx.drain(..) {
             for (comp, reply) in v.handle((h.system_id.min(255) as u8, h.component_id), &m) {
                 link.send_from(comp, &reply);
             }
         }
+        for c in link.decoder.take_unknown_commands() {
+            if v.unknown_command(c.target_system) {
+                link.send_command_ack_raw(
+                    AUTOPILOT_COMPONENT,
+                    &c,
+                    MavResult::MAV_RESULT_UNSUPPORTED,
+                );
+            }
+        }
         if link.has_peer() {
             for (comp, m) in v.telemetry() {
                 link.send_from(comp, &m);
             }
-            for (comp, m) in v.mocap(&mut last_mocap) {
+            for (comp, m) in v.mocap(last_mocap) {
                 link.send_from(comp, &m);
             }
         }
-        std::thread::sleep(Duration::from_micros(500));
+    };
+    while !stop.load(Ordering::SeqCst) {
+        let wall = clock.elapsed().as_secs_f64();
+        if a.duration_s.is_some_and(|d| wall >= d) {
+            break;
+        }
+        let mut target = wall - slipped_s;
+        let lag = target - v.t_s();
+        max_lag_s = max_lag_s.max(lag);
+        if lag > MAX_LAG_S {
+            slipped_s += lag - MAX_LAG_S;
+            slips += 1;
+            target = v.t_s() + MAX_LAG_S;
+        }
+        let mut n = 0u64;
+        while v.t_s() + dt <= target {
+            v.step();
+            n += 1;
+            if n.is_multiple_of(serve_every) {
+                serve(&mut link, &mut v, &mut last_mocap);
+            }
+        }
+        serve(&mut link, &mut v, &mut last_mocap);
+        // Sleep to the next step's wall time (at least a little, so a fast machine idles).
+        let next_wall = v.t_s() + dt + slipped_s;
+        let ahead = next_wall - clock.elapsed().as_secs_f64();
+        std::thread::sleep(Duration::from_secs_f64(ahead.clamp(0.0002, 0.002)));
     }
     let wall = clock.elapsed().as_secs_f64();
     let (log, outcome, summary) = v.result(wall);
@@ -147,6 +188,8 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
         "sim_time_s": v.t_s(),
         "wall_time_s": wall,
         "max_lag_s": max_lag_s,
+        "slipped_s": slipped_s,
+        "slips": slips,
         "inner_loop": format!("{inner:?}").to_lowercase(),
         "signed": key.is_some(),
         "rx": {

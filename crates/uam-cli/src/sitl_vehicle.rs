@@ -18,7 +18,7 @@ use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use uam_control::{AttitudeMeasurement, Controller, ControllerParams, Variant};
 use uam_mavlink::frames::{
     attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, enu_to_ned, flu_to_frd, frd_to_flu,
-    ned_to_enu, quat_from_mavlink, quat_to_mavlink, time_boot_ms, time_usec, yaw_ned_to_enu,
+    quat_from_mavlink, quat_to_mavlink, time_boot_ms, time_usec, yaw_ned_to_enu,
 };
 use uam_mavlink::mavlink::dialects::common::*;
 use uam_mavlink::px4::{FORCE_ARM_MAGIC, FlightMode, MAIN_AUTO, MAIN_OFFBOARD};
@@ -64,10 +64,23 @@ struct Param {
 /// An offboard setpoint, converted to the project's frames.
 #[derive(Debug, Clone, Copy)]
 enum Setpoint {
-    Position { p_W: Vector3<f64>, v_ff_W: Vector3<f64>, yaw: Option<f64> },
-    Velocity { v_W: Vector3<f64>, yaw: Option<f64> },
-    Attitude { q_WB: UnitQuaternion<f64>, thrust_n: f64 },
-    Rates { w_B: Vector3<f64>, thrust_n: f64 },
+    /// PX4's trajectory setpoint (SET_POSITION_TARGET_LOCAL_NED), axis by axis in ENU: a position
+    /// (with the velocity and acceleration as feed-forward), or a velocity (with the acceleration
+    /// as feed-forward), or an acceleration; `None` where the field was masked out or NaN.
+    Local {
+        p_W: [Option<f64>; 3],
+        v_W: [Option<f64>; 3],
+        a_W: [Option<f64>; 3],
+        yaw: Option<f64>,
+    },
+    Attitude {
+        q_WB: UnitQuaternion<f64>,
+        thrust_n: f64,
+    },
+    Rates {
+        w_B: Vector3<f64>,
+        thrust_n: f64,
+    },
 }
 
 /// Counters of what was received and refused.
@@ -422,15 +435,14 @@ impl SitlVehicle {
         let v_W = att * Vector3::new(self.x.vehicle.v[0], self.x.vehicle.v[1], self.x.vehicle.v[2]);
         let yaw_now = euler_zyx(&att)[2];
         let h = self.setup.position_steps as f64 * self.dt;
-        // (position target, velocity feed-forward or target, yaw, velocity-only on z).
-        let (p_sp, v_sp_ff, yaw, vel_only): (Vector3<f64>, Vector3<f64>, f64, bool) = match self
-            .mode
-        {
+        // Axis by axis, as PX4's PositionControl: position target, velocity target (feed-forward
+        // where a position is given), acceleration feed-forward; `None` = not given.
+        let all = |v: Vector3<f64>| [Some(v.x), Some(v.y), Some(v.z)];
+        let (p_sp, v_sp_ff, a_ff, yaw): Axes = match self.mode {
             FlightMode::Offboard => match self.setpoint {
-                Some(Setpoint::Position { p_W, v_ff_W, yaw }) => {
-                    (p_W, v_ff_W, yaw.unwrap_or(yaw_now), false)
+                Some(Setpoint::Local { p_W, v_W, a_W, yaw }) => {
+                    (p_W, v_W, a_W, yaw.unwrap_or(yaw_now))
                 }
-                Some(Setpoint::Velocity { v_W, yaw }) => (pos, v_W, yaw.unwrap_or(yaw_now), true),
                 Some(Setpoint::Attitude { q_WB, thrust_n }) => {
                     self.att_target = (q_WB, thrust_n);
                     return;
@@ -440,51 +452,59 @@ impl SitlVehicle {
                     self.att_target = (q, thrust_n);
                     return;
                 }
-                None => (self.hold_p_W, Vector3::zeros(), self.hold_yaw, false),
+                None => (all(self.hold_p_W), [None; 3], [None; 3], self.hold_yaw),
             },
             FlightMode::Takeoff => {
                 let mut p = self.hold_p_W;
                 p.z = self.takeoff_z;
-                (p, Vector3::zeros(), self.hold_yaw, false)
+                (all(p), [None; 3], [None; 3], self.hold_yaw)
             }
             FlightMode::Land => {
-                let mut p = self.hold_p_W;
-                p.z = pos.z;
-                (p, Vector3::new(0.0, 0.0, -self.param("MPC_LAND_SPEED")), self.hold_yaw, true)
+                let p = self.hold_p_W;
+                let v = Some(-self.param("MPC_LAND_SPEED"));
+                ([Some(p.x), Some(p.y), None], [None, None, v], [None; 3], self.hold_yaw)
             }
             FlightMode::Hold | FlightMode::Position => {
-                (self.hold_p_W, Vector3::zeros(), self.hold_yaw, false)
+                (all(self.hold_p_W), [None; 3], [None; 3], self.hold_yaw)
             }
         };
         // PX4's defaults: MPC_XY_P 0.95, MPC_Z_P 1, MPC_XY_VEL_P_ACC 1.8, I 0.4, MPC_Z_VEL_P_ACC 4, I 2.
-        let e = p_sp - pos;
-        let mut v_sp = if vel_only {
-            Vector3::new(
-                if matches!(self.mode, FlightMode::Land) { 0.95 * e.x } else { 0.0 },
-                if matches!(self.mode, FlightMode::Land) { 0.95 * e.y } else { 0.0 },
-                0.0,
-            ) + v_sp_ff
-        } else {
-            Vector3::new(0.95 * e.x, 0.95 * e.y, 1.0 * e.z) + v_sp_ff
-        };
+        let kp = [0.95, 0.95, 1.0];
+        let (kv, ki) = ([1.8, 1.8, 4.0], [0.4, 0.4, 2.0]);
+        // Position P (where a position is given) plus the velocity setpoint as feed-forward.
+        let mut v_sp: [Option<f64>; 3] = core::array::from_fn(|i| match (p_sp[i], v_sp_ff[i]) {
+            (Some(p), v) => Some(kp[i] * (p - pos[i]) + v.unwrap_or(0.0)),
+            (None, v) => v,
+        });
         let vmax = self.param("MPC_XY_VEL_MAX");
-        let vxy = v_sp.x.hypot(v_sp.y);
-        if vxy > vmax {
-            v_sp.x *= vmax / vxy;
-            v_sp.y *= vmax / vxy;
+        if let (Some(vx), Some(vy)) = (v_sp[0], v_sp[1]) {
+            let vxy = vx.hypot(vy);
+            if vxy > vmax {
+                v_sp[0] = Some(vx * vmax / vxy);
+                v_sp[1] = Some(vy * vmax / vxy);
+            }
         }
-        v_sp.z = v_sp.z.clamp(-1.0, 1.5);
-        let ev = v_sp - v_W;
-        let idle =
-            self.on_ground && (p_sp.z < pos.z + 0.05 && !vel_only || v_sp.z <= 0.0 && vel_only);
-        if idle {
-            self.vel_int = Vector3::zeros();
-        } else {
-            self.vel_int += Vector3::new(0.4 * ev.x, 0.4 * ev.y, 2.0 * ev.z) * h;
-            self.vel_int = self.vel_int.map(|c| c.clamp(-3.0, 3.0));
+        v_sp[2] = v_sp[2].map(|v| v.clamp(-1.0, 1.5));
+        // On the ground, idle unless the setpoint asks to go up.
+        let climb = match (p_sp[2], v_sp_ff[2], a_ff[2]) {
+            (Some(pz), _, _) => pz >= pos.z + 0.05,
+            (None, Some(vz), _) => vz > 0.0,
+            (None, None, az) => az.is_some_and(|a| a > 0.0),
+        };
+        let idle = self.on_ground && !climb;
+        let mut a = Vector3::zeros();
+        for i in 0..3 {
+            match v_sp[i] {
+                Some(v) if !idle => {
+                    let ev = v - v_W[i];
+                    self.vel_int[i] = (self.vel_int[i] + ki[i] * ev * h).clamp(-3.0, 3.0);
+                    a[i] = kv[i] * ev + self.vel_int[i];
+                }
+                _ => self.vel_int[i] = 0.0,
+            }
+            a[i] += a_ff[i].unwrap_or(0.0);
         }
         let g = uam_model::GRAVITY_MPS2;
-        let a = Vector3::new(1.8 * ev.x, 1.8 * ev.y, 4.0 * ev.z) + self.vel_int;
         let mut f = self.mass_kg * (a + Vector3::new(0.0, 0.0, g));
         f.z = f.z.max(0.1 * self.mass_kg * g);
         // Tilt limit.
@@ -653,39 +673,13 @@ impl SitlVehicle {
                     self.counters.not_for_us += 1;
                     return Vec::new();
                 }
-                if s.coordinate_frame != MavFrame::MAV_FRAME_LOCAL_NED {
-                    return self.reject();
-                }
-                let mask = s.type_mask.bits();
-                let pos_given = mask & 0b111 == 0;
-                let vel_given = mask & 0b111000 == 0;
-                let yaw = (mask & 1024 == 0).then(|| yaw_ned_to_enu(f64::from(s.yaw)));
-                let pn = Vector3::new(s.x, s.y, s.z).map(f64::from);
-                let vn = Vector3::new(s.vx, s.vy, s.vz).map(f64::from);
-                let finite = |v: &Vector3<f64>| v.iter().all(|c| c.is_finite());
-                if yaw.is_some_and(|y| !y.is_finite()) {
-                    return self.reject();
-                }
-                let sp = if pos_given {
-                    if !finite(&pn) || pn.amax() > 1e3 {
-                        return self.reject();
+                match local_setpoint(s) {
+                    Some(sp) => {
+                        self.setpoint_in(sp, t);
+                        Vec::new()
                     }
-                    let v_ff = if vel_given && finite(&vn) && vn.amax() < 20.0 {
-                        ned_to_enu(&vn)
-                    } else {
-                        Vector3::zeros()
-                    };
-                    Setpoint::Position { p_W: ned_to_enu(&pn), v_ff_W: v_ff, yaw }
-                } else if vel_given {
-                    if !finite(&vn) || vn.amax() > 20.0 {
-                        return self.reject();
-                    }
-                    Setpoint::Velocity { v_W: ned_to_enu(&vn), yaw }
-                } else {
-                    return self.reject();
-                };
-                self.setpoint_in(sp, t);
-                Vec::new()
+                    None => self.reject(),
+                }
             }
             MavMessage::SET_ATTITUDE_TARGET(s) => {
                 if !ours(s.target_system) {
@@ -774,9 +768,29 @@ impl SitlVehicle {
         }
     }
 
+    /// A COMMAND_LONG / COMMAND_INT whose id the dialect does not know (it did not parse): counted;
+    /// `true` if it is addressed to this system, to be answered MAV_RESULT_UNSUPPORTED (as PX4's
+    /// commander answers every command it does not handle).
+    pub fn unknown_command(&mut self, target_system: u8) -> bool {
+        if target_system == 0 || target_system == SYSTEM_ID {
+            self.counters.unsupported_commands += 1;
+            true
+        } else {
+            self.counters.not_for_us += 1;
+            false
+        }
+    }
+
     fn setpoint_in(&mut self, sp: Setpoint, t: f64) {
         self.setpoint = Some(sp);
         self.last_setpoint_t = Some(t);
+        // As PX4: an offboard attitude setpoint goes to the attitude controller when it arrives
+        // (its next tick), not at the position loop's next tick.
+        if let Setpoint::Attitude { q_WB, thrust_n } = sp
+            && self.mode == FlightMode::Offboard
+        {
+            self.att_target = (q_WB, thrust_n);
+        }
     }
 
     fn param_value(&self, i: usize) -> MavMessage {
@@ -1032,14 +1046,20 @@ impl SitlVehicle {
                 vz: v_ned.z as f32,
             }),
             331 => {
-                // The autopilot's estimate: position and attitude from the vehicle's motion capture
-                // (as EKF2 fusing it), velocity and rates from the truth.
+                // The autopilot's estimate, as EKF2 fusing the motion capture gives it: the newest
+                // motion-capture pose (its noise kept) carried from its capture time to now with the
+                // velocity and body rates (the truth here; EKF2's output predictor does this with
+                // the IMU), stamped now. Velocity and rates from the truth.
                 let m = self.mocap_v.latest(t)?;
-                let pn = enu_to_ned(&m.p_W);
+                let age = (t - m.t_capture_s).max(0.0);
+                let v_W = att * Vector3::new(v.v[0], v.v[1], v.v[2]);
+                let w_B = Vector3::new(v.v[3], v.v[4], v.v[5]);
+                let p_now = m.p_W + v_W * age;
+                let q_now = m.q_WB * UnitQuaternion::from_scaled_axis(w_B * age);
                 odometry(
-                    time_usec(m.t_capture_s),
-                    &pn,
-                    &attitude_enu_flu_to_ned_frd(&m.q_WB),
+                    time_usec(t),
+                    &enu_to_ned(&p_now),
+                    &attitude_enu_flu_to_ned_frd(&q_now),
                     Some((&v_ned, &w_frd)),
                     MavEstimatorType::MAV_ESTIMATOR_TYPE_AUTOPILOT,
                 )
@@ -1101,6 +1121,57 @@ impl SitlVehicle {
         }
         out
     }
+}
+
+/// Position, velocity and acceleration targets axis by axis (`None`: not given), and the yaw.
+type Axes = ([Option<f64>; 3], [Option<f64>; 3], [Option<f64>; 3], f64);
+
+/// SET_POSITION_TARGET_LOCAL_NED as PX4 reads it (mavlink_receiver.cpp,
+/// `handle_message_set_position_target_local_ned`, and PositionControl's `_inputValid`): a field is
+/// given unless its type_mask bit is set or it is NaN, one by one (so a NaN position with a finite
+/// velocity is a velocity setpoint); every axis needs a position, velocity or acceleration, x and y
+/// come in pairs; FORCE_SET with an acceleration is refused. `None`: refused (also for a frame
+/// other than LOCAL_NED, an infinite or out-of-range value: |position| > 1 km, |velocity| >
+/// 20 m/s, |acceleration| > 20 m/s^2). PX4 would publish a setpoint with an axis missing and then
+/// fail in the position controller; this vehicle does not take it.
+fn local_setpoint(s: &SET_POSITION_TARGET_LOCAL_NED_DATA) -> Option<Setpoint> {
+    if s.coordinate_frame != MavFrame::MAV_FRAME_LOCAL_NED {
+        return None;
+    }
+    let mask = s.type_mask.bits();
+    // NED field, mask bit, range; NaN or masked -> None; infinite or out of range -> refused.
+    let field = |v: f32, bit: u16, max: f64| -> Result<Option<f64>, ()> {
+        let v = f64::from(v);
+        if mask & (1 << bit) != 0 || v.is_nan() {
+            Ok(None)
+        } else if v.is_finite() && v.abs() <= max {
+            Ok(Some(v))
+        } else {
+            Err(())
+        }
+    };
+    let ned = |x: f32, y: f32, z: f32, bit0: u16, max: f64| -> Result<[Option<f64>; 3], ()> {
+        let (n, e, d) = (field(x, bit0, max)?, field(y, bit0 + 1, max)?, field(z, bit0 + 2, max)?);
+        // NED -> ENU: (east, north, up).
+        Ok([e, n, d.map(|d| -d)])
+    };
+    let p = ned(s.x, s.y, s.z, 0, 1e3).ok()?;
+    let v = ned(s.vx, s.vy, s.vz, 3, 20.0).ok()?;
+    let a = ned(s.afx, s.afy, s.afz, 6, 20.0).ok()?;
+    const FORCE_SET: u16 = 512;
+    if mask & FORCE_SET != 0 && a.iter().any(Option::is_some) {
+        return None;
+    }
+    let every_axis = (0..3).all(|i| p[i].is_some() || v[i].is_some() || a[i].is_some());
+    let pairs = [p, v, a].iter().all(|q| q[0].is_some() == q[1].is_some());
+    if !(every_axis && pairs) {
+        return None;
+    }
+    let yaw = match field(s.yaw, 10, 1e3) {
+        Ok(y) => y.map(yaw_ned_to_enu),
+        Err(()) => return None,
+    };
+    Some(Setpoint::Local { p_W: p, v_W: v, a_W: a, yaw })
 }
 
 /// An ODOMETRY message (LOCAL_FRD/NED frame, BODY_FRD child); unknown velocities are NaN, as

@@ -45,6 +45,10 @@ pub struct RxStats {
     pub unsigned: u64,
     /// Signed frames whose signature (or time stamp) did not verify.
     pub bad_signature: u64,
+    /// COMMAND_LONG / COMMAND_INT frames whose command id is not in the common dialect: they do not
+    /// parse into a message, but are handed on as [`UnknownCommand`]s (to be answered
+    /// MAV_RESULT_UNSUPPORTED, as PX4 does), so they are not dropped.
+    pub unknown_commands: u64,
 }
 
 impl RxStats {
@@ -60,6 +64,34 @@ impl RxStats {
     }
 }
 
+/// A COMMAND_LONG or COMMAND_INT whose command id the common dialect does not know (the `mavlink`
+/// crate cannot parse it into a [`MavMessage`]); the receiver answers it with a COMMAND_ACK
+/// ([`Encoder::encode_command_ack_raw`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UnknownCommand {
+    /// Sender.
+    pub header: MavHeader,
+    /// The command id.
+    pub command: u16,
+    /// Addressed system (0: broadcast).
+    pub target_system: u8,
+    /// Addressed component (0: broadcast).
+    pub target_component: u8,
+}
+
+/// Message ids of COMMAND_INT and COMMAND_LONG.
+const MSG_COMMAND_INT: u32 = 75;
+const MSG_COMMAND_LONG: u32 = 76;
+/// Message id of COMMAND_ACK and its CRC extra.
+const MSG_COMMAND_ACK: u32 = 77;
+
+/// Whether `command` is a MAV_CMD of the common dialect (a COMMAND_LONG carrying it parses).
+fn known_command(command: u16) -> bool {
+    let mut payload = [0u8; 33];
+    payload[28..30].copy_from_slice(&command.to_le_bytes());
+    MavMessage::parse(mavlink::MavlinkVersion::V2, MSG_COMMAND_LONG, &payload).is_ok()
+}
+
 /// Signing set up from a 32-byte secret: sign everything sent, accept only frames signed with it.
 fn signing_data(key: &[u8; 32]) -> SigningData {
     SigningData::from_config(SigningConfig::new(*key, 0, true, false))
@@ -72,6 +104,9 @@ pub struct Decoder {
     pending: Vec<u8>,
     /// Counters.
     pub stats: RxStats,
+    /// Commands with ids unknown to the dialect, received since the last
+    /// [`Decoder::take_unknown_commands`].
+    unknown: Vec<UnknownCommand>,
 }
 
 impl std::fmt::Debug for Decoder {
@@ -86,7 +121,18 @@ impl std::fmt::Debug for Decoder {
 impl Decoder {
     /// A decoder; with a key, only frames signed with it are accepted.
     pub fn new(key: Option<&[u8; 32]>) -> Self {
-        Self { signing: key.map(signing_data), pending: Vec::new(), stats: RxStats::default() }
+        Self {
+            signing: key.map(signing_data),
+            pending: Vec::new(),
+            stats: RxStats::default(),
+            unknown: Vec::new(),
+        }
+    }
+
+    /// The commands with unknown ids received since the last call (at most 64 are kept between
+    /// calls; a flood beyond that is counted as unparseable).
+    pub fn take_unknown_commands(&mut self) -> Vec<UnknownCommand> {
+        std::mem::take(&mut self.unknown)
     }
 
     /// Decodes one datagram (frames must be whole within it).
@@ -172,20 +218,51 @@ impl Decoder {
                 }
                 continue;
             }
+            let h = MavHeader {
+                system_id: raw.system_id(),
+                component_id: raw.component_id(),
+                sequence: raw.sequence(),
+            };
             match MavMessage::parse(mavlink::MavlinkVersion::V2, raw.message_id(), raw.payload()) {
                 Ok(m) => {
                     self.stats.accepted += 1;
-                    let h = MavHeader {
-                        system_id: raw.system_id(),
-                        component_id: raw.component_id(),
-                        sequence: raw.sequence(),
-                    };
                     out.push((h, m));
                 }
-                Err(_) => self.stats.unparseable += 1,
+                Err(_) => match self.unknown_command(h, raw.message_id(), raw.payload()) {
+                    Some(c) if self.unknown.len() < 64 => {
+                        self.stats.unknown_commands += 1;
+                        self.unknown.push(c);
+                    }
+                    _ => self.stats.unparseable += 1,
+                },
             }
         }
         buf.len()
+    }
+
+    /// A COMMAND_LONG / COMMAND_INT payload that failed to parse because its command id is not in
+    /// the dialect (any other failure, e.g. a bad MAV_FRAME in a COMMAND_INT, is `None`).
+    fn unknown_command(
+        &self,
+        header: MavHeader,
+        id: u32,
+        payload: &[u8],
+    ) -> Option<UnknownCommand> {
+        if id != MSG_COMMAND_LONG && id != MSG_COMMAND_INT {
+            return None;
+        }
+        // MAVLink 2 drops trailing zero bytes of a payload: zero-extend it. Both messages hold
+        // the command id at bytes 28-29 and the target system and component at 30 and 31.
+        let mut p = [0u8; 35];
+        let n = payload.len().min(p.len());
+        p[..n].copy_from_slice(&payload[..n]);
+        let command = u16::from_le_bytes([p[28], p[29]]);
+        (!known_command(command)).then_some(UnknownCommand {
+            header,
+            command,
+            target_system: p[30],
+            target_component: p[31],
+        })
     }
 
     /// A frame cut at `i`: in a datagram it is dropped; in a stream it waits for more bytes.
@@ -253,6 +330,53 @@ impl Encoder {
                 s.sign_message(&mut raw);
             }
             None => raw.serialize_message(h, msg),
+        }
+        raw
+    }
+}
+
+impl Encoder {
+    /// A COMMAND_ACK for a command id the dialect does not know (so [`MavMessage::COMMAND_ACK`]
+    /// cannot hold it), from component `component_id`, signed with the key if one is set.
+    pub fn encode_command_ack_raw(
+        &mut self,
+        component_id: u8,
+        command: u16,
+        result: mavlink::dialects::common::MavResult,
+        to: (u8, u8),
+    ) -> MAVLinkV2MessageRaw {
+        use mavlink::dialects::common::{COMMAND_ACK_DATA, MavCmd};
+        // A known command as a placeholder (non-zero, so the payload keeps its first two bytes),
+        // then the real id written over it and the checksum computed again before signing.
+        let ack = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+            result,
+            progress: 0,
+            result_param2: 0,
+            target_system: to.0,
+            target_component: to.1,
+        });
+        let h = MavHeader {
+            system_id: u32::from(self.system_id),
+            component_id,
+            sequence: self.sequence,
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        let mut raw = MAVLinkV2MessageRaw::new();
+        if self.signing.is_some() {
+            raw.serialize_message_for_signing(h, &ack);
+        } else {
+            raw.serialize_message(h, &ack);
+        }
+        let len = usize::from(raw.payload_length());
+        let bytes = raw.as_mut_slice();
+        // STX (1) + header (9) + payload.
+        bytes[10..12].copy_from_slice(&command.to_le_bytes());
+        let extra = MavMessage::extra_crc(MSG_COMMAND_ACK);
+        let crc = mavlink::calculate_crc(&bytes[1..10 + len], extra);
+        bytes[10 + len..12 + len].copy_from_slice(&crc.to_le_bytes());
+        if let Some(s) = &self.signing {
+            s.sign_message(&mut raw);
         }
         raw
     }
@@ -467,6 +591,23 @@ impl Link {
     /// Sends a message from component `component_id`.
     pub fn send_from(&mut self, component_id: u8, msg: &MavMessage) {
         let raw = self.encoder.encode_from(component_id, msg);
+        self.send_raw(&raw);
+    }
+
+    /// Answers a command the dialect does not know (see [`UnknownCommand`]) with a COMMAND_ACK
+    /// from `component_id`.
+    pub fn send_command_ack_raw(
+        &mut self,
+        component_id: u8,
+        c: &UnknownCommand,
+        result: mavlink::dialects::common::MavResult,
+    ) {
+        let to = (c.header.system_id.min(255) as u8, c.header.component_id);
+        let raw = self.encoder.encode_command_ack_raw(component_id, c.command, result, to);
+        self.send_raw(&raw);
+    }
+
+    fn send_raw(&mut self, raw: &MAVLinkV2MessageRaw) {
         let bytes = raw.raw_bytes();
         let ok = match &mut self.transport {
             Transport::Udp { sock, peer: Some(p) } => sock.send_to(bytes, *p).is_ok(),
@@ -561,6 +702,74 @@ mod tests {
             d.decode_stream(&bytes[..cut], &mut out);
             d.decode_stream(&bytes[cut..], &mut out);
             assert_eq!(out.len(), 5, "cut at {cut}: {:?}", d.stats);
+        }
+    }
+
+    /// A COMMAND_LONG carrying command id `id` (the dialect need not know it), unsigned.
+    fn command_long_raw(id: u16) -> MAVLinkV2MessageRaw {
+        use mavlink::dialects::common::{COMMAND_LONG_DATA, MavCmd};
+        let m = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: 1.0,
+            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+            target_system: 1,
+            target_component: 1,
+            ..Default::default()
+        });
+        let mut raw = Encoder::new(255, 190, None).encode(&m);
+        let len = usize::from(raw.payload_length());
+        assert_eq!(len, 32, "payload up to the target component");
+        let b = raw.as_mut_slice();
+        b[10 + 28..10 + 30].copy_from_slice(&id.to_le_bytes());
+        let crc = mavlink::calculate_crc(&b[1..10 + len], MavMessage::extra_crc(MSG_COMMAND_LONG));
+        b[10 + len..12 + len].copy_from_slice(&crc.to_le_bytes());
+        raw
+    }
+
+    /// A command id outside the dialect is handed on (to be answered UNSUPPORTED), not dropped;
+    /// a known one parses as usual.
+    #[test]
+    fn unknown_command_ids_are_handed_on() {
+        assert!(known_command(400));
+        assert!(!known_command(31999));
+        let mut d = Decoder::new(None);
+        let mut out = Vec::new();
+        d.decode_datagram(command_long_raw(31999).raw_bytes(), &mut out);
+        assert!(out.is_empty());
+        let u = d.take_unknown_commands();
+        assert_eq!(u.len(), 1, "{:?}", d.stats);
+        assert_eq!((u[0].command, u[0].target_system, u[0].target_component), (31999, 1, 1));
+        assert_eq!((u[0].header.system_id, u[0].header.component_id), (255, 190));
+        assert_eq!(d.stats.unknown_commands, 1);
+        assert_eq!(d.stats.unparseable, 0);
+        assert!(d.take_unknown_commands().is_empty());
+        d.decode_datagram(command_long_raw(400).raw_bytes(), &mut out);
+        assert_eq!(out.len(), 1);
+        // A flood is bounded: beyond 64 waiting, the rest is counted as unparseable.
+        for _ in 0..100 {
+            d.decode_datagram(command_long_raw(31999).raw_bytes(), &mut out);
+        }
+        assert_eq!(d.take_unknown_commands().len(), 64);
+        assert_eq!(d.stats.unparseable, 36);
+    }
+
+    /// The raw COMMAND_ACK for an unknown id has a valid checksum, the id and result in its
+    /// payload, and (with a key) a signature the peer accepts.
+    #[test]
+    fn command_ack_for_unknown_ids() {
+        use mavlink::dialects::common::MavResult;
+        let key = [5u8; 32];
+        for k in [None, Some(&key)] {
+            let mut e = Encoder::new(1, 1, k);
+            let raw =
+                e.encode_command_ack_raw(1, 31999, MavResult::MAV_RESULT_UNSUPPORTED, (255, 190));
+            assert!(raw.has_valid_crc::<MavMessage>());
+            assert_eq!(raw.message_id(), MSG_COMMAND_ACK);
+            let p = raw.payload();
+            assert_eq!(u16::from_le_bytes([p[0], p[1]]), 31999);
+            assert_eq!(p[2], MavResult::MAV_RESULT_UNSUPPORTED as u8);
+            if let Some(k) = k {
+                assert!(signing_data(k).verify_signature(&raw));
+            }
         }
     }
 

@@ -1,15 +1,15 @@
 #!/usr/bin/env python3
-"""Checks a `scripts/fly_sitl.sh` run from the sitl's summary.json:
-DIR KIND(cart|door) [--report-only] [--contact-report-only].
-Cart moved >= 0.3 m (door opened >= 15 deg), tilt < 50 deg, pad in contact >= 90 % of the pushing
-phase, and `uam fly` exited 0."""
+"""Checks a `scripts/fly_sitl.sh` run from the sitl's summary.json: DIR KIND(cart|door) [--report-only].
+Enforces every must-show number of issue 14: cart moved >= 0.3 m (door opened >= 15 deg), tilt
+< 50 deg, pad in contact >= 90 % of the pushing phase, and `uam fly` exited 0. With --report-only
+(the stock PX4-style inner loop) it prints the same lines and exits 0. Also prints the timing
+figures of the pair (sitl.json: largest lag, clock given up; the fly's skipped ticks)."""
+import csv
 import json
 import sys
 
 d, kind = sys.argv[1], sys.argv[2]
 report_only = "--report-only" in sys.argv
-# The cart's contact fraction is below 0.9 over MAVLink (measured 0.87, docs/FLYING.md): reported.
-contact_soft = "--contact-report-only" in sys.argv
 s = json.load(open(f"{d}/sitl/summary.json"))
 fly_rc = int(open(f"{d}/fly_rc").read())
 moved = s["structure_displacement_m"] if kind == "cart" else s["door_angle_deg"]
@@ -20,18 +20,18 @@ checks = [
     (s["max_tilt_deg"] < 50.0, f"max tilt {s['max_tilt_deg']:.1f} deg (< 50)"),
     (s["contact_fraction"] >= 0.9, f"contact fraction {s['contact_fraction']:.3f} (>= 0.9)"),
 ]
-# The door's angle depends on real-time scheduling (20.8 deg alone, 14.6 deg with a build
-# running beside it, docs/FLYING.md): reported.
-moved_soft = "--moved-report-only" in sys.argv
-soft = {1} if moved_soft else set()
-if contact_soft:
-    soft.add(3)
-for i in sorted(soft, reverse=True):
-    if not checks[i][0]:
-        print("WARN " + checks[i][1] + " (reported, not enforced)")
-        del checks[i]
 for ok, what in checks:
-    print(("ok   " if ok else "FAIL ") + what)
+    print(("ok   " if ok else ("WARN " if report_only else "FAIL ")) + what)
+try:
+    t = json.load(open(f"{d}/sitl/sitl.json"))
+    skipped = 0
+    with open(f"{d}/fly/log.csv") as f:
+        for r in csv.DictReader(f):
+            skipped = max(skipped, int(r.get("ticks_skipped") or 0))
+    print(f"info sitl: largest lag {t['max_lag_s'] * 1e3:.1f} ms, clock given up {t['slipped_s'] * 1e3:.1f} ms "
+          f"in {t['slips']} slips over {t['sim_time_s']:.1f} s; uam fly: {skipped} ticks skipped")
+except (OSError, KeyError, ValueError) as e:
+    print(f"info timing figures not read: {e}")
 failed = sum(not ok for ok, _ in checks)
-print(f"{len(checks) - failed} passed, {failed} failed")
+print(f"{len(checks) - failed} passed, {failed} failed" + (" (reported, not enforced)" if report_only else ""))
 sys.exit(0 if report_only or failed == 0 else 1)

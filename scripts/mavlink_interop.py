@@ -2,10 +2,14 @@
 """pymavlink (an independent MAVLink implementation) drives `uam sitl`.
 
 usage: mavlink_interop.py flight PORT          discover, refused offboard, params, unsupported
-                                               command, malformed input, offboard position /
-                                               velocity / attitude, offboard loss -> hold -> land,
-                                               auto-disarm
+                                               commands (known and unknown ids, COMMAND_LONG and
+                                               COMMAND_INT), malformed input, offboard position /
+                                               velocity (also through NaN fields) / attitude,
+                                               offboard loss -> hold -> land, auto-disarm (UDP)
        mavlink_interop.py signing PORT KEYHEX  good key answered; wrong and missing key ignored
+       mavlink_interop.py tcp PORT             the same link checks over TCP (sitl on tcpin:):
+                                               discover, stream rates, params, commands, unknown
+                                               ids, offboard refused
 Needs MAVLINK20=1 in the environment (pymavlink otherwise speaks MAVLink 1 and drops signing).
 """
 import math
@@ -33,8 +37,8 @@ def check(cond, what):
         print(f"FAIL {what}")
 
 
-def connect(port, key=None):
-    c = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=245, source_component=190)
+def connect(port, key=None, scheme="udpout"):
+    c = mavutil.mavlink_connection(f"{scheme}:127.0.0.1:{port}", source_system=245, source_component=190)
     if key is not None:
         c.setup_signing(key, sign_outgoing=True)
     return c
@@ -93,6 +97,31 @@ def att_sp(c, roll, pitch, yaw, thrust):
     c.mav.set_attitude_target_send(0, 1, 1, 0b00000111, q, 0, 0, 0, thrust)
 
 
+def nan_vel_sp(c, vx, vy, z):
+    # Nothing masked but the acceleration: NaN position x, y and NaN vz leave a velocity in x, y and
+    # a position in z (PX4 ignores NaN fields one by one).
+    nan = float("nan")
+    c.mav.set_position_target_local_ned_send(0, 1, 1, m2.MAV_FRAME_LOCAL_NED, 0b0000000111000000, nan, nan, z,
+                                             vx, vy, nan, 0, 0, 0, nan, 0)
+
+
+# Command ids that are not in the common dialect (PX4 answers them MAV_RESULT_UNSUPPORTED).
+UNKNOWN_LONG, UNKNOWN_INT = 31999, 31998
+
+
+def unknown_commands(c):
+    r = command(c, UNKNOWN_LONG, 1)
+    check(r == m2.MAV_RESULT_UNSUPPORTED, f"COMMAND_LONG with an unknown id ({UNKNOWN_LONG}) acked UNSUPPORTED ({r})")
+    c.mav.command_int_send(1, 1, m2.MAV_FRAME_GLOBAL, UNKNOWN_INT, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    a = wait(c, "COMMAND_ACK", 2, lambda m: m.command == UNKNOWN_INT)
+    check(a is not None and a.result == m2.MAV_RESULT_UNSUPPORTED,
+          f"COMMAND_INT with an unknown id ({UNKNOWN_INT}) acked UNSUPPORTED ({a and a.result})")
+    c.mav.command_int_send(1, 1, m2.MAV_FRAME_GLOBAL, m2.MAV_CMD_DO_SET_SERVO, 0, 0, 1, 1500, 0, 0, 0, 0, 0)
+    a = wait(c, "COMMAND_ACK", 2, lambda m: m.command == m2.MAV_CMD_DO_SET_SERVO)
+    check(a is not None and a.result == m2.MAV_RESULT_UNSUPPORTED,
+          f"COMMAND_INT with a known unsupported id acked UNSUPPORTED ({a and a.result})")
+
+
 def local(c):
     return wait(c, "LOCAL_POSITION_NED", 1.0)
 
@@ -130,6 +159,7 @@ def flight(port):
     # Unsupported command, request message, interval.
     r = command(c, m2.MAV_CMD_DO_SET_SERVO, 1, 1500)
     check(r == m2.MAV_RESULT_UNSUPPORTED, f"unsupported command acked UNSUPPORTED ({r})")
+    unknown_commands(c)
     r = command(c, m2.MAV_CMD_REQUEST_MESSAGE, m2.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
     av = wait(c, "AUTOPILOT_VERSION", 2)
     check(r == m2.MAV_RESULT_ACCEPTED and av is not None, "AUTOPILOT_VERSION on request")
@@ -154,6 +184,10 @@ def flight(port):
     stream(c, 2.0, lambda: vel_sp(c, 0.4, 0.0, 0.0))
     lp = local(c)
     check(lp is not None and abs(lp.vx - 0.4) < 0.15, f"velocity setpoint: vx = {lp and lp.vx:.2f} (want 0.4)")
+    stream(c, 2.0, lambda: nan_vel_sp(c, 0.0, 0.3, -1.2))
+    lp = local(c)
+    check(lp is not None and abs(lp.vy - 0.3) < 0.15 and abs(lp.vx) < 0.15 and abs(lp.z + 1.2) < 0.2,
+          f"NaN position x, y with a velocity: vy = {lp and lp.vy:.2f} (want 0.3), z = {lp and lp.z:.2f}")
     stream(c, 2.0, lambda: pos_sp(c, x0, y0, -1.2))
     hover = 0.33
     c.mav.param_request_read_send(1, 1, b"MPC_THR_HOVER", -1)
@@ -190,9 +224,31 @@ def signing(port, keyhex):
     check(hb is not None and not (hb.base_mode & m2.MAV_MODE_FLAG_SAFETY_ARMED), "and not armed by them")
 
 
+def tcp(port):
+    c = connect(port, scheme="tcp")
+    hb = wait(c, "HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1)
+    check(hb is not None and hb.autopilot == m2.MAV_AUTOPILOT_PX4, "TCP: HEARTBEAT from a PX4 vehicle")
+    t0, n = time.time(), 0
+    while time.time() - t0 < 1.0:
+        m = c.recv_match(type="ATTITUDE", blocking=True, timeout=0.05)
+        n += m is not None
+    check(n >= 45, f"TCP: ATTITUDE at {n} Hz (>= 50 asked, 45 allowed for the 1 s window)")
+    c.mav.param_request_read_send(1, 1, b"MPC_THR_HOVER", -1)
+    p = wait(c, "PARAM_VALUE", 2, lambda m: m.param_id == "MPC_THR_HOVER")
+    check(p is not None and 0.1 < p.param_value < 0.8, f"TCP: PARAM MPC_THR_HOVER = {p and p.param_value}")
+    r = command(c, m2.MAV_CMD_REQUEST_MESSAGE, m2.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    av = wait(c, "AUTOPILOT_VERSION", 2)
+    check(r == m2.MAV_RESULT_ACCEPTED and av is not None, "TCP: AUTOPILOT_VERSION on request")
+    r = command(c, m2.MAV_CMD_DO_SET_MODE, 129, 6, 0)
+    check(r is not None and r != m2.MAV_RESULT_ACCEPTED, f"TCP: offboard refused without setpoints ({r})")
+    unknown_commands(c)
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "flight":
         flight(int(sys.argv[2]))
+    elif sys.argv[1] == "tcp":
+        tcp(int(sys.argv[2]))
     else:
         signing(int(sys.argv[2]), sys.argv[3])
     print(f"{passed} passed, {len(failures)} failed")

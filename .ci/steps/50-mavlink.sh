@@ -1,21 +1,26 @@
 # MAVLink interop (issue 14): pymavlink and MAVSDK-Python (independent MAVLink implementations)
-# drive `uam sitl`; signing good / wrong / missing key; `uam fly` against `uam sitl` pushes the
-# 42 kg cart and opens the 95 cm door (checked from the sitl's summary.json), both inner loops.
-# The receive-path fuzz runs in `cargo test` (crates/uam-mavlink/tests/fuzz.rs).
+# drive `uam sitl` over UDP, pymavlink also over TCP; signing good / wrong / missing key; `uam fly`
+# against `uam sitl` pushes the 42 kg cart and opens the 95 cm door with the paper's inner loop,
+# every must-show number enforced from the sitl's summary.json (cart >= 0.3 m, door >= 15 deg,
+# tilt < 50 deg, contact >= 0.9 of the pushing phase); the stock PX4-style inner loop on the cart
+# is reported only. The receive-path fuzz runs in `cargo test` (crates/uam-mavlink/tests/fuzz.rs).
+# Release build (step 40 built it already; the sitl is real time, and the release build keeps it far
+# from the machine's limits). About 3 minutes on the 2-core machine (docs/FLYING.md).
 ci_venv pymavlink mavsdk
-cargo build -p uam-cli
+cargo build --release -p uam-cli
 export MAVLINK20=1
 py=.venv-ci/bin/python
+uam=target/release/uam
 out=target/ci-mavlink
 mkdir -p "$out"
 
-# Start a sitl on PORT with extra args, run a command, stop the sitl (SIGINT: it writes its files).
+# Start a sitl on ADDR with extra args, run a command, stop the sitl (SIGINT: it writes its files).
 with_sitl() {
-    local port=$1 dir=$2; shift 2
+    local addr=$1 dir=$2; shift 2
     local extra=()
     while [ "$1" != "--" ]; do extra+=("$1"); shift; done; shift
     rm -rf "$dir"
-    target/debug/uam sitl scenarios/cart-42kg.toml --mavlink "udpin:127.0.0.1:$port" --out "$dir" \
+    "$uam" sitl scenarios/cart-42kg.toml --mavlink "$addr" --out "$dir" \
         --duration-s 300 "${extra[@]+"${extra[@]}"}" > "$dir.log" 2>&1 &
     local pid=$!
     sleep 1
@@ -25,23 +30,26 @@ with_sitl() {
     return $rc
 }
 
-step "pymavlink drives uam sitl"
-with_sitl 14701 "$out/pymavlink" -- $py scripts/mavlink_interop.py flight 14701
+step "pymavlink drives uam sitl (UDP)"
+with_sitl udpin:127.0.0.1:14701 "$out/pymavlink" -- $py scripts/mavlink_interop.py flight 14701
+
+step "pymavlink over TCP (uam sitl --mavlink tcpin:)"
+with_sitl tcpin:127.0.0.1:14707 "$out/pymavlink-tcp" -- $py scripts/mavlink_interop.py tcp 14707
 
 step "signing: good, wrong and missing key (pymavlink)"
 key=$(python3 -c "import secrets; print(secrets.token_hex(32))")
 echo "$key" > "$out/key.hex"
-with_sitl 14702 "$out/signing" --signing-key "$out/key.hex" -- $py scripts/mavlink_interop.py signing 14702 "$key"
+with_sitl udpin:127.0.0.1:14702 "$out/signing" --signing-key "$out/key.hex" -- $py scripts/mavlink_interop.py signing 14702 "$key"
 
 step "MAVSDK-Python drives uam sitl"
-with_sitl 14703 "$out/mavsdk" -- $py scripts/mavsdk_interop.py 14703
+with_sitl udpin:127.0.0.1:14703 "$out/mavsdk" -- $py scripts/mavsdk_interop.py 14703
 
-step "uam fly against uam sitl: cart 42 kg and door 95 cm, paper's inner loop (must pass; the cart's contact fraction and the door's angle are reported)"
-UAM=target/debug/uam scripts/fly_sitl.sh scenarios/cart-42kg.toml dob 14704 "$out/cart-dob"
-$py scripts/check_fly.py "$out/cart-dob" cart --contact-report-only
-UAM=target/debug/uam scripts/fly_sitl.sh scenarios/door-95cm.toml dob 14705 "$out/door-dob"
-$py scripts/check_fly.py "$out/door-dob" door --moved-report-only
+step "uam fly against uam sitl: cart 42 kg and door 95 cm, paper's inner loop (every must-show number enforced)"
+UAM=$uam scripts/fly_sitl.sh scenarios/cart-42kg.toml dob 14704 "$out/cart-dob"
+$py scripts/check_fly.py "$out/cart-dob" cart
+UAM=$uam scripts/fly_sitl.sh scenarios/door-95cm.toml dob 14705 "$out/door-dob"
+$py scripts/check_fly.py "$out/door-dob" door
 
 step "uam fly against uam sitl with the PX4-style inner loop (reported, not required)"
-UAM=target/debug/uam scripts/fly_sitl.sh scenarios/cart-42kg.toml px4 14706 "$out/cart-px4" || true
+UAM=$uam scripts/fly_sitl.sh scenarios/cart-42kg.toml px4 14706 "$out/cart-px4" || true
 $py scripts/check_fly.py "$out/cart-px4" cart --report-only

@@ -1362,6 +1362,111 @@ mod tests {
         );
     }
 
+    fn local_sp(p: [f32; 3], v: [f32; 3], mask: u16) -> SET_POSITION_TARGET_LOCAL_NED_DATA {
+        SET_POSITION_TARGET_LOCAL_NED_DATA {
+            x: p[0],
+            y: p[1],
+            z: p[2],
+            vx: v[0],
+            vy: v[1],
+            vz: v[2],
+            yaw: f32::NAN,
+            type_mask: PositionTargetTypemask::from_bits_truncate(mask),
+            target_system: 1,
+            target_component: 1,
+            coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+            ..Default::default()
+        }
+    }
+
+    /// PX4's reading of SET_POSITION_TARGET_LOCAL_NED: NaN fields are ignored one by one, like
+    /// masked ones (mavlink_receiver.cpp), every axis needs a target and x, y come in pairs
+    /// (PositionControl::_inputValid); NED -> ENU axis by axis.
+    #[test]
+    fn local_setpoints_ignore_nan_fields_one_by_one() {
+        let nan = f32::NAN;
+        // Nothing masked (mask 0): NaN position x, y with a velocity there, position z.
+        let Some(Setpoint::Local { p_W, v_W, a_W, yaw }) =
+            local_setpoint(&local_sp([nan, nan, -1.5], [0.3, 0.2, nan], 0))
+        else {
+            panic!("a velocity in x, y and a position in z is a valid setpoint")
+        };
+        assert_eq!(p_W, [None, None, Some(1.5)]);
+        // NED (north 0.3, east 0.2) -> ENU (east 0.2, north 0.3).
+        assert_eq!(v_W, [Some(f64::from(0.2f32)), Some(f64::from(0.3f32)), None]);
+        // Acceleration fields are 0 (not NaN) and not masked: given, as PX4 reads them.
+        assert_eq!(a_W, [Some(0.0), Some(0.0), Some(-0.0)]);
+        assert_eq!(yaw, None, "NaN yaw: hold the current one");
+        // The same with the acceleration masked out and velocity feed-forward under a position.
+        let acc_ignored = 0b111 << 6;
+        let Some(Setpoint::Local { p_W, v_W, a_W, .. }) =
+            local_setpoint(&local_sp([1.0, 2.0, -1.0], [nan, nan, 0.5], acc_ignored))
+        else {
+            panic!()
+        };
+        assert_eq!(p_W, [Some(2.0), Some(1.0), Some(1.0)]);
+        assert_eq!(v_W, [None, None, Some(-0.5)]);
+        assert_eq!(a_W, [None; 3]);
+        // Refused: every field NaN or masked; an axis without any target; x without y; an
+        // infinite or out-of-range value; FORCE_SET with an acceleration; another frame.
+        let all_masked = 0b1_1111_1111;
+        assert!(local_setpoint(&local_sp([nan; 3], [nan; 3], acc_ignored)).is_none());
+        assert!(local_setpoint(&local_sp([1.0; 3], [1.0; 3], all_masked)).is_none());
+        assert!(local_setpoint(&local_sp([1.0, 1.0, nan], [nan; 3], acc_ignored)).is_none());
+        assert!(local_setpoint(&local_sp([1.0, nan, -1.0], [nan; 3], acc_ignored)).is_none());
+        assert!(
+            local_setpoint(&local_sp([nan, nan, -1.0], [0.1, nan, nan], acc_ignored)).is_none()
+        );
+        let inf = f32::INFINITY;
+        assert!(local_setpoint(&local_sp([inf, 0.0, -1.0], [nan; 3], acc_ignored)).is_none());
+        assert!(local_setpoint(&local_sp([2e3, 0.0, -1.0], [nan; 3], acc_ignored)).is_none());
+        assert!(
+            local_setpoint(&local_sp([0.0, 0.0, -1.0], [30.0, 0.0, 0.0], acc_ignored)).is_none()
+        );
+        assert!(local_setpoint(&local_sp([0.0, 0.0, -1.0], [nan; 3], 512)).is_none());
+        let mut body = local_sp([0.0, 0.0, -1.0], [nan; 3], acc_ignored);
+        body.coordinate_frame = MavFrame::MAV_FRAME_BODY_NED;
+        assert!(local_setpoint(&body).is_none());
+    }
+
+    /// A velocity setpoint given through NaN positions (nothing masked) is flown: climbs, then
+    /// moves north at the asked speed.
+    #[test]
+    fn nan_position_with_velocity_is_flown_as_velocity() {
+        let mut v = vehicle();
+        let off = [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        pos_sp(&mut v, -1.0);
+        assert_eq!(cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, off), MavResult::MAV_RESULT_ACCEPTED);
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        run(&mut v, 5.0, |v| pos_sp(v, -1.0));
+        let nan = f32::NAN;
+        let m = MavMessage::SET_POSITION_TARGET_LOCAL_NED(local_sp(
+            [nan, nan, -1.0],
+            [0.5, 0.0, nan],
+            0,
+        ));
+        run(&mut v, 4.0, |v| {
+            v.handle((255, 190), &m);
+        });
+        let w = v.x.vehicle.attitude()
+            * Vector3::new(v.x.vehicle.v[0], v.x.vehicle.v[1], v.x.vehicle.v[2]);
+        // North is ENU y.
+        assert!((w.y - 0.5).abs() < 0.1 && w.x.abs() < 0.1, "velocity {w:?}");
+        assert!((v.x.vehicle.q[2] - 1.0).abs() < 0.1, "z = {}", v.x.vehicle.q[2]);
+        assert_eq!(v.counters.rejected_content, 0);
+    }
+
+    /// Commands the dialect does not know are counted and answered when addressed to us.
+    #[test]
+    fn unknown_commands_are_answered_when_ours() {
+        let mut v = vehicle();
+        assert!(v.unknown_command(1));
+        assert!(v.unknown_command(0));
+        assert!(!v.unknown_command(7));
+        assert_eq!(v.counters.unsupported_commands, 2);
+        assert_eq!(v.counters.not_for_us, 1);
+    }
+
     /// Telemetry: HEARTBEAT in PX4's encoding, attitude in NED/FRD (level, nose east = yaw 90 deg).
     #[test]
     fn telemetry_encodes_px4_conventions() {

@@ -196,6 +196,7 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
             "accepted": st.accepted, "garbage_bytes": st.garbage_bytes, "truncated": st.truncated,
             "bad_crc": st.bad_crc, "bad_flags": st.bad_flags, "mavlink1": st.mavlink1,
             "unparseable": st.unparseable, "unsigned": st.unsigned, "bad_signature": st.bad_signature,
+            "unknown_commands": st.unknown_commands,
             "dropped_frames": st.dropped_frames(),
         },
         "counters": v.counters,

@@ -252,8 +252,15 @@ impl SitlVehicle {
     }
 
     fn inner_params(p: &ControllerParams, inner: InnerLoop) -> ControllerParams {
-        let v = if inner == InnerLoop::Dob { Variant::Dob } else { Variant::Pd };
-        ControllerParams::new(p.config, p.nominal, v).expect("validated configuration")
+        let mut config = p.config;
+        let v = match inner {
+            InnerLoop::Dob => Variant::Dob,
+            InnerLoop::Px4 => {
+                config.attitude = px4_default_attitude(&p.nominal);
+                Variant::Pd
+            }
+        };
+        ControllerParams::new(config, p.nominal, v).expect("validated configuration")
     }
 
     /// Simulated time \[s\].
@@ -1123,6 +1130,38 @@ impl SitlVehicle {
     }
 }
 
+/// Stock PX4's attitude and rate controller defaults (mc_att_control, mc_rate_control, v1.14/1.15)
+/// in this vehicle's units, for the PX4-style inner loop: MC_ROLL_P = MC_PITCH_P 6.5, MC_YAW_P
+/// 2.8; rate P 0.15 / 0.15 / 0.2, I 0.2 / 0.2 / 0.1, D 0.003 / 0.003 / 0, integrator limits
+/// MC_RR/PR/YR_INT_LIM 0.3; rate limits 220 / 220 / 200 deg/s. PX4's rate gains act on the
+/// normalized torque (1 = the mixer's full authority), so they are scaled by `tau_max / J`: the
+/// largest torque about the axis (half the rotors at their maximum, half at their minimum thrust)
+/// over the nominal inertia. Without this, the stock loop would run the paper's attitude gains
+/// (tuned to sit under the attitude DOB), whose rate integral holds at most 10 rad/s^2 (about
+/// 0.4 N m here, a tenth of what pushing the cart puts on the pitch axis).
+pub fn px4_default_attitude(n: &uam_control::VehicleNominal) -> uam_control::AttitudeConfig {
+    let half_span: f64 = n.rotors.iter().map(|r| 0.5 * (r.thrust_max_n - r.thrust_min_n)).sum();
+    let mean_abs = |f: &dyn Fn(&uam_control::RotorNominal) -> f64| {
+        n.rotors.iter().map(|r| f(r).abs()).sum::<f64>() / n.rotors.len() as f64
+    };
+    let tau_max = [
+        half_span * mean_abs(&|r| r.y_m),
+        half_span * mean_abs(&|r| r.x_m),
+        half_span * mean_abs(&|r| r.yaw_m),
+    ];
+    let scale: [f64; 3] = core::array::from_fn(|i| tau_max[i] / n.inertia_kg_m2[i]);
+    let (p, i, d) = ([0.15, 0.15, 0.2], [0.2, 0.2, 0.1], [0.003, 0.003, 0.0]);
+    let lim = 0.3 * scale[0].min(scale[1]);
+    uam_control::AttitudeConfig {
+        kp_per_s: [6.5, 6.5, 2.8],
+        rate_kp_per_s: core::array::from_fn(|k| p[k] * scale[k]),
+        rate_ki_per_s2: core::array::from_fn(|k| i[k] * scale[k]),
+        rate_kd: core::array::from_fn(|k| d[k] * scale[k]),
+        rate_integral_limit_rad_s2: lim,
+        max_rate_rad_s: [220f64.to_radians(), 220f64.to_radians(), 200f64.to_radians()],
+    }
+}
+
 /// Position, velocity and acceleration targets axis by axis (`None`: not given), and the yaw.
 type Axes = ([Option<f64>; 3], [Option<f64>; 3], [Option<f64>; 3], f64);
 
@@ -1454,6 +1493,22 @@ mod tests {
         assert!((w.y - 0.5).abs() < 0.1 && w.x.abs() < 0.1, "velocity {w:?}");
         assert!((v.x.vehicle.q[2] - 1.0).abs() < 0.1, "z = {}", v.x.vehicle.q[2]);
         assert_eq!(v.counters.rejected_content, 0);
+    }
+
+    /// The stock inner loop's gains are PX4's defaults scaled to this vehicle: positive, finite,
+    /// the integrator able to hold several N m on the pitch axis (the cart's push needs about 4).
+    #[test]
+    fn px4_defaults_in_vehicle_units() {
+        let v = vehicle();
+        let n = v.setup.controller.nominal;
+        let a = px4_default_attitude(&n);
+        let all = a.rate_kp_per_s.iter().chain(&a.rate_ki_per_s2).chain(&a.kp_per_s);
+        assert!(all.clone().all(|g| g.is_finite() && *g > 0.0), "{a:?}");
+        let held_nm = a.rate_integral_limit_rad_s2 * n.inertia_kg_m2[1];
+        assert!(held_nm > 1.5, "integrator holds {held_nm} N m: {a:?}");
+        // The paper's configuration validates with these gains.
+        let p = SitlVehicle::inner_params(&v.setup.controller, InnerLoop::Px4);
+        assert_eq!(p.config.attitude, a);
     }
 
     /// Commands the dialect does not know are counted and answered when addressed to us.

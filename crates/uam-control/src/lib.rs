@@ -13,6 +13,7 @@
 //! - [`arm`]: arm references `theta_d = -phi` and the yaw reference from the surface;
 //! - [`push_reference`]: the end-effector reference generator (Section IV, Algorithm 1);
 //! - [`velocity_estimator`]: velocities from sampled positions;
+//! - [`attitude_estimator`]: the attitude from delayed motion capture and the gyro;
 //! - [`config`]: configuration, nominal vehicle, variants, validation;
 //! - [`controller`]: the composed controller, a position-loop tick and an attitude-loop tick.
 //!
@@ -45,6 +46,7 @@
 pub mod allocation;
 pub mod arm;
 pub mod attitude;
+pub mod attitude_estimator;
 pub mod config;
 pub mod controller;
 pub mod dob_fully_actuated;
@@ -57,6 +59,7 @@ pub mod q_filter;
 pub mod saturation;
 pub mod velocity_estimator;
 
+pub use attitude_estimator::{AttitudeEstimator, GyroSample, MocapSample};
 pub use config::{
     AttitudeConfig, ControllerConfig, ControllerParams, DobConfig, EnvelopeConfig, LimitsConfig,
     PdConfig, PidConfig, ReferenceConfig, RotorNominal, SaturationConfig, UnknownVariant, Variant,

@@ -23,7 +23,8 @@
 
 use crate::error::{FieldError, LoadError};
 use crate::estimator::{
-    AttitudeEstimator, com_and_pad_W, euler_zyx, structure_state_from_pose, surface_target,
+    com_and_pad_W, euler_zyx, gyro_sample, mocap_sample, structure_state_from_pose, surface_target,
+    unit_quaternion,
 };
 use crate::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
 use crate::metrics::{RunMeta, Summary, summarize, tilt_of};
@@ -32,8 +33,8 @@ use crate::plant::{Plant, PlantState};
 use crate::scenario::{Scenario, StructureSpec, merge_overrides, period_steps};
 use nalgebra::Vector3;
 use uam_control::{
-    AttitudeMeasurement, Controller, ControllerParams, PositionMeasurement, RotorNominal,
-    StructureKind, SurfaceMeasurement, VehicleNominal,
+    AttitudeEstimator, AttitudeMeasurement, Controller, ControllerParams, PositionMeasurement,
+    RotorNominal, StructureKind, SurfaceMeasurement, VehicleNominal,
 };
 use uam_model::{Data, RobotParams};
 use uam_sim::contact::ContactParams;
@@ -134,8 +135,7 @@ pub fn structure_params_checked(spec: &StructureSpec) -> Result<StructureParams,
         }),
     };
     p.validate().map_err(|e| {
-        let leaf = e.field.split_once('.').map_or(e.field, |(_, l)| l);
-        let leaf = leaf.split('[').next().unwrap_or(leaf);
+        let leaf = e.field.split('[').next().unwrap_or(&e.field);
         let section =
             if ["mass_kg", "position_m", "lever_arm_m", "hinge_m", "center_m"].contains(&leaf) {
                 "structure"
@@ -187,15 +187,10 @@ pub fn nominal_vehicle(robot: &RobotParams) -> Result<VehicleNominal, FieldError
     })
 }
 
-/// A simulator parameter error as a scenario field error: the simulator names fields
-/// `cart.mass_kg` or `sensors.gyro.rate_hz`; the scenario's section is `section`.
-fn sim_param_error(section: &str, e: &uam_sim::contact::ParamError) -> FieldError {
-    let field = if e.field.starts_with(&format!("{section}.")) {
-        e.field.to_string()
-    } else {
-        format!("{section}.{}", e.field.split_once('.').map_or(e.field, |(_, l)| l))
-    };
-    FieldError::new(field, format!("got {}", e.value), e.allowed)
+/// A simulator parameter error as a scenario field error: the simulator names its own fields
+/// (`mass_kg` of a cart, `gyro.rate_hz` of the sensors); the file's section is `section`.
+fn sim_param_error(section: &str, e: &uam_sim::error::ParamError) -> FieldError {
+    FieldError::new(format!("{section}.{}", e.field), format!("got {}", e.value), e.allowed)
 }
 
 /// Deserializes a parameter struct whose fields all have defaults from an override table; errors
@@ -477,7 +472,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0)),
         Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0 + 1)),
     ];
-    let mut est = AttitudeEstimator::new(1.0 / sp.gyro.rate_hz);
+    let mut est = AttitudeEstimator::new();
     let mut est_data = Data::new();
 
     let mut controller = Controller::new(setup.controller);
@@ -502,10 +497,10 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         if let Some(g) =
             gyro.observe(t, &Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]))
         {
-            est.add_gyro(g);
+            est.add_gyro(gyro_sample(&g));
         }
         if let Some(m) = mocap_v.latest(t) {
-            est.set_mocap(m);
+            est.set_mocap(mocap_sample(&m));
         }
         let contact = plant.contact_at(&x);
         if contact.active && first_contact.is_none() {
@@ -515,9 +510,15 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         // 2. Position loop (and the log).
         if k % setup.position_steps == 0 {
             if let (Some(mv), Some(att)) = (est.mocap(), est.attitude()) {
+                let att = unit_quaternion(&att);
                 let joints = [enc[0].measure(x.vehicle.q[7]), enc[1].measure(x.vehicle.q[8])];
-                let (p_c, p_e) =
-                    com_and_pad_W(&setup.nominal_robot, &mut est_data, &mv.p_W, &att, &joints);
+                let (p_c, p_e) = com_and_pad_W(
+                    &setup.nominal_robot,
+                    &mut est_data,
+                    &mv.p_W_m.into(),
+                    &att,
+                    &joints,
+                );
                 let surface = mocap_s.latest(t).map(|ms| {
                     let s_meas = structure_state_from_pose(&setup.structure, &ms);
                     let (p_s, yaw_s) = surface_target(&setup.structure, &s_meas, pad_r);
@@ -578,8 +579,8 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
         {
             let joints = [enc[0].measure(x.vehicle.q[7]), enc[1].measure(x.vehicle.q[8])];
             let out = controller.attitude_tick(&AttitudeMeasurement {
-                euler_rad: euler_zyx(&att),
-                omega_B_rad_s: g.w_B.into(),
+                euler_rad: euler_zyx(&unit_quaternion(&att)),
+                omega_B_rad_s: g.omega_B_rad_s,
                 joint_rad: joints,
             });
             input.rotor_thrust_cmd_n[..4].copy_from_slice(&out.rotor_thrust_n);

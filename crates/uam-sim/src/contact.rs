@@ -42,35 +42,9 @@
 
 use nalgebra::Vector3;
 use serde::Deserialize;
-use thiserror::Error;
 
-/// A parameter outside its allowed range (shared by the world-side parameter structs: contact,
-/// structures and sensors).
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("{field} = {value}: allowed {allowed}")]
-pub struct ParamError {
-    /// Dotted path of the offending field, e.g. `contact.stiffness_n_per_m`.
-    pub field: &'static str,
-    /// The rejected value.
-    pub value: f64,
-    /// Human description of the allowed range, e.g. `"finite, in [100, 1e6] N/m"`.
-    pub allowed: &'static str,
-}
-
-/// Check that `value` is finite and lies in `[lo, hi]`; otherwise name the field and the range.
-pub(crate) fn check_range(
-    field: &'static str,
-    value: f64,
-    lo: f64,
-    hi: f64,
-    allowed: &'static str,
-) -> Result<(), ParamError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(ParamError { field, value, allowed })
-    }
-}
+pub use crate::error::ParamError;
+use crate::error::check_range;
 
 /// Contact law parameters (read-only, validated once).
 ///
@@ -115,21 +89,21 @@ impl ContactParams {
     /// Check every field; the error names the field and the allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
         check_range(
-            "contact.stiffness_n_per_m",
+            "stiffness_n_per_m",
             self.stiffness_n_per_m,
             10.0,
             1.0e6,
             "finite, in [10, 1e6] N/m",
         )?;
         check_range(
-            "contact.damping_n_s_per_m",
+            "damping_n_s_per_m",
             self.damping_n_s_per_m,
             0.0,
             1.0e4,
             "finite, in [0, 1e4] N s/m",
         )?;
-        check_range("contact.friction_mu", self.friction_mu, 0.0, 2.0, "finite, in [0, 2]")?;
-        check_range("contact.v_eps_m_s", self.v_eps_m_s, 1.0e-6, 1.0, "finite, in [1e-6, 1] m/s")
+        check_range("friction_mu", self.friction_mu, 0.0, 2.0, "finite, in [0, 2]")?;
+        check_range("v_eps_m_s", self.v_eps_m_s, 1.0e-6, 1.0, "finite, in [1e-6, 1] m/s")
     }
 }
 

@@ -30,7 +30,7 @@
 // Frame-annotated names (`p_WB`, `R_WB`) are the house style.
 #![allow(non_snake_case)]
 
-use crate::contact::{ParamError, check_range};
+use crate::error::{ParamError, check_range};
 use nalgebra::{UnitQuaternion, Vector3};
 use uam_model::ExternalForce;
 
@@ -98,35 +98,29 @@ impl GroundWrench {
 impl GroundParams {
     /// Checks every parameter (finite, physical ranges); the error names the field.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_range("ground.height_m", self.height_m, -1e3, 1e3, "finite, in [-1000, 1000] m")?;
+        check_range("height_m", self.height_m, -1e3, 1e3, "finite, in [-1000, 1000] m")?;
         for p in &self.gear_points_B_m {
             for &c in p {
-                check_range("ground.gear_points_B_m", c, -2.0, 2.0, "finite, in [-2, 2] m")?;
+                check_range("gear_points_B_m", c, -2.0, 2.0, "finite, in [-2, 2] m")?;
             }
         }
         check_range(
-            "ground.stiffness_n_per_m",
+            "stiffness_n_per_m",
             self.stiffness_n_per_m,
             1e2,
             1e6,
             "finite, in [100, 1e6] N/m",
         )?;
         check_range(
-            "ground.damping_n_s_per_m",
+            "damping_n_s_per_m",
             self.damping_n_s_per_m,
             0.0,
             1e4,
             "finite, in [0, 1e4] N s/m",
         )?;
+        check_range("friction_coefficient", self.friction_coefficient, 0.0, 3.0, "in [0, 3]")?;
         check_range(
-            "ground.friction_coefficient",
-            self.friction_coefficient,
-            0.0,
-            3.0,
-            "in [0, 3]",
-        )?;
-        check_range(
-            "ground.slip_velocity_mps",
+            "slip_velocity_mps",
             self.slip_velocity_mps,
             1e-4,
             1.0,
@@ -210,9 +204,9 @@ mod tests {
     fn defaults_validate_and_bad_values_name_their_field() {
         GroundParams::default().validate().unwrap();
         let bad = GroundParams { stiffness_n_per_m: f64::NAN, ..GroundParams::default() };
-        assert_eq!(bad.validate().unwrap_err().field, "ground.stiffness_n_per_m");
+        assert_eq!(bad.validate().unwrap_err().field, "stiffness_n_per_m");
         let bad = GroundParams { friction_coefficient: -0.1, ..GroundParams::default() };
-        assert_eq!(bad.validate().unwrap_err().field, "ground.friction_coefficient");
+        assert_eq!(bad.validate().unwrap_err().field, "friction_coefficient");
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub mod vehicle;
 
 // World side (contact, structures, sensors).
 pub mod contact;
+pub mod error;
 pub mod ground;
 pub mod nav_sensors;
 pub mod noise;

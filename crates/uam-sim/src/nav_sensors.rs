@@ -26,7 +26,7 @@
 // Frame-annotated names (`p_W`, `R_WB`, `w_B`) are the house style (docs/MODEL.md, "Conventions").
 #![allow(non_snake_case)]
 
-use crate::contact::{ParamError, check_range};
+use crate::error::{ParamError, check_range};
 use crate::noise::NoiseRng;
 use nalgebra::{Rotation3, Vector3};
 use serde::Deserialize;
@@ -347,7 +347,7 @@ impl NavSensorParams {
         let b = Vector3::from(m.field_ned_gauss).norm();
         if !(b.is_finite() && (0.1..=1.0).contains(&b)) {
             return Err(ParamError {
-                field: "mag.field_ned_gauss",
+                field: "mag.field_ned_gauss".into(),
                 value: b,
                 allowed: "a finite field of norm in [0.1, 1] gauss",
             });

@@ -21,7 +21,7 @@
 // Frame-annotated names (`p_W`, `q_WB`, `w_B`) are the house style (docs/MODEL.md, "Conventions").
 #![allow(non_snake_case)]
 
-use crate::contact::{ParamError, check_range};
+use crate::error::{ParamError, check_range};
 use crate::integrator::so3_exp;
 use crate::noise::NoiseRng;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -56,22 +56,18 @@ impl Default for MocapParams {
 }
 
 impl MocapParams {
-    /// Check every field; the error names the field (`mocap.rate_hz`, ...) and the allowed range.
+    /// Check every field; the error names the field (`rate_hz`, ...) and the allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.validate_named([
-            "mocap.rate_hz",
-            "mocap.latency_s",
-            "mocap.position_noise_m",
-            "mocap.attitude_noise_rad",
-        ])
-    }
-
-    /// [`Self::validate`] with the field names to report, in declaration order.
-    fn validate_named(&self, names: [&'static str; 4]) -> Result<(), ParamError> {
-        check_range(names[0], self.rate_hz, 10.0, 1000.0, "finite, in [10, 1000] Hz")?;
-        check_range(names[1], self.latency_s, 0.0, 0.1, "finite, in [0, 0.1] s")?;
-        check_range(names[2], self.position_noise_m, 0.0, 0.1, "finite, in [0, 0.1] m")?;
-        check_range(names[3], self.attitude_noise_rad, 0.0, 0.2, "finite, in [0, 0.2] rad")
+        check_range("rate_hz", self.rate_hz, 10.0, 1000.0, "finite, in [10, 1000] Hz")?;
+        check_range("latency_s", self.latency_s, 0.0, 0.1, "finite, in [0, 0.1] s")?;
+        check_range("position_noise_m", self.position_noise_m, 0.0, 0.1, "finite, in [0, 0.1] m")?;
+        check_range(
+            "attitude_noise_rad",
+            self.attitude_noise_rad,
+            0.0,
+            0.2,
+            "finite, in [0, 0.2] rad",
+        )
     }
 }
 
@@ -96,12 +92,12 @@ impl Default for GyroParams {
 impl GyroParams {
     /// Check every field; the error names the field and the allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_range("gyro.rate_hz", self.rate_hz, 10.0, 10_000.0, "finite, in [10, 10000] Hz")?;
-        check_range("gyro.noise_rad_s", self.noise_rad_s, 0.0, 1.0, "finite, in [0, 1] rad/s")?;
+        check_range("rate_hz", self.rate_hz, 10.0, 10_000.0, "finite, in [10, 10000] Hz")?;
+        check_range("noise_rad_s", self.noise_rad_s, 0.0, 1.0, "finite, in [0, 1] rad/s")?;
         for (field, b) in [
-            ("gyro.bias_rad_s[0]", self.bias_rad_s[0]),
-            ("gyro.bias_rad_s[1]", self.bias_rad_s[1]),
-            ("gyro.bias_rad_s[2]", self.bias_rad_s[2]),
+            ("bias_rad_s[0]", self.bias_rad_s[0]),
+            ("bias_rad_s[1]", self.bias_rad_s[1]),
+            ("bias_rad_s[2]", self.bias_rad_s[2]),
         ] {
             check_range(field, b, -1.0, 1.0, "finite, in [-1, 1] rad/s")?;
         }
@@ -128,14 +124,8 @@ impl Default for EncoderParams {
 impl EncoderParams {
     /// Check every field; the error names the field and the allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_range(
-            "encoder.resolution_rad",
-            self.resolution_rad,
-            0.0,
-            0.1,
-            "finite, in [0, 0.1] rad",
-        )?;
-        check_range("encoder.noise_rad", self.noise_rad, 0.0, 0.1, "finite, in [0, 0.1] rad")
+        check_range("resolution_rad", self.resolution_rad, 0.0, 0.1, "finite, in [0, 0.1] rad")?;
+        check_range("noise_rad", self.noise_rad, 0.0, 0.1, "finite, in [0, 0.1] rad")
     }
 }
 
@@ -154,22 +144,13 @@ pub struct SensorParams {
 }
 
 impl SensorParams {
-    /// Check every sensor's parameters.
+    /// Check every sensor's parameters; the error names the sensor and its field
+    /// (`mocap_vehicle.rate_hz`, `gyro.bias_rad_s[1]`).
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.mocap_vehicle.validate_named([
-            "sensors.mocap_vehicle.rate_hz",
-            "sensors.mocap_vehicle.latency_s",
-            "sensors.mocap_vehicle.position_noise_m",
-            "sensors.mocap_vehicle.attitude_noise_rad",
-        ])?;
-        self.mocap_structure.validate_named([
-            "sensors.mocap_structure.rate_hz",
-            "sensors.mocap_structure.latency_s",
-            "sensors.mocap_structure.position_noise_m",
-            "sensors.mocap_structure.attitude_noise_rad",
-        ])?;
-        self.gyro.validate()?;
-        self.encoder.validate()
+        self.mocap_vehicle.validate().map_err(|e| e.within("mocap_vehicle"))?;
+        self.mocap_structure.validate().map_err(|e| e.within("mocap_structure"))?;
+        self.gyro.validate().map_err(|e| e.within("gyro"))?;
+        self.encoder.validate().map_err(|e| e.within("encoder"))
     }
 }
 

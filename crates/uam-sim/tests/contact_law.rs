@@ -200,12 +200,12 @@ fn default_params_validate_and_bad_ones_name_the_field() {
     assert!(ContactParams::default().validate().is_ok());
     let bad = ContactParams { friction_mu: -0.1, ..ContactParams::default() };
     let e = bad.validate().unwrap_err();
-    assert_eq!(e.field, "contact.friction_mu");
-    assert!(e.to_string().contains("contact.friction_mu"));
+    assert_eq!(e.field, "friction_mu");
+    assert!(e.to_string().contains("friction_mu"));
     let bad = ContactParams { stiffness_n_per_m: f64::NAN, ..ContactParams::default() };
-    assert_eq!(bad.validate().unwrap_err().field, "contact.stiffness_n_per_m");
+    assert_eq!(bad.validate().unwrap_err().field, "stiffness_n_per_m");
     let bad = ContactParams { v_eps_m_s: 0.0, ..ContactParams::default() };
-    assert_eq!(bad.validate().unwrap_err().field, "contact.v_eps_m_s");
+    assert_eq!(bad.validate().unwrap_err().field, "v_eps_m_s");
 }
 
 #[test]

@@ -227,12 +227,12 @@ fn sensor_defaults_validate_and_bad_values_name_the_field() {
         ..SensorParams::default()
     };
     let e = bad.validate().unwrap_err();
-    assert_eq!(e.field, "sensors.mocap_structure.rate_hz");
+    assert_eq!(e.field, "mocap_structure.rate_hz");
     assert!(e.to_string().contains("[10, 1000] Hz"), "{e}");
     let bad = GyroParams { bias_rad_s: [0.0, f64::NAN, 0.0], ..GyroParams::default() };
-    assert_eq!(bad.validate().unwrap_err().field, "gyro.bias_rad_s[1]");
+    assert_eq!(bad.validate().unwrap_err().field, "bias_rad_s[1]");
     let bad = EncoderParams { noise_rad: -1.0, ..EncoderParams::default() };
-    assert_eq!(bad.validate().unwrap_err().field, "encoder.noise_rad");
+    assert_eq!(bad.validate().unwrap_err().field, "noise_rad");
 }
 
 #[test]

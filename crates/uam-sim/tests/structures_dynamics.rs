@@ -430,18 +430,18 @@ fn defaults_are_inside_the_spec_ranges_and_validate() {
 #[test]
 fn bad_parameters_name_the_field() {
     let bad = StructureParams::Cart(CartParams { mass_kg: -1.0, ..CartParams::default() });
-    assert_eq!(bad.validate().unwrap_err().field, "cart.mass_kg");
+    assert_eq!(bad.validate().unwrap_err().field, "mass_kg");
     let bad = StructureParams::Cart(CartParams { mu_rolling: 0.05, ..CartParams::default() });
-    assert_eq!(bad.validate().unwrap_err().field, "cart.mu_rolling");
+    assert_eq!(bad.validate().unwrap_err().field, "mu_rolling");
     let bad = StructureParams::Door(DoorParams { inertia_kg_m2: 1.0, ..DoorParams::default() });
     let e = bad.validate().unwrap_err();
-    assert_eq!(e.field, "door.inertia_kg_m2");
+    assert_eq!(e.field, "inertia_kg_m2");
     assert!(e.to_string().contains("door.inertia_kg_m2"));
     let bad = StructureParams::Door(DoorParams { lever_arm_m: 1.3, ..DoorParams::default() });
-    assert_eq!(bad.validate().unwrap_err().field, "door.lever_arm_m");
+    assert_eq!(bad.validate().unwrap_err().field, "lever_arm_m");
     let bad =
         StructureParams::Wall(WallParams { half_width_m: f64::INFINITY, ..WallParams::default() });
-    assert_eq!(bad.validate().unwrap_err().field, "wall.half_width_m");
+    assert_eq!(bad.validate().unwrap_err().field, "half_width_m");
 }
 
 #[test]

@@ -18,7 +18,8 @@
 
 use super::friction::StickSlip;
 use super::{GRAVITY_M_S2, StructureState, StructureStateDerivative, horizontal, moment_z};
-use crate::contact::{Face, ParamError, check_range};
+use crate::contact::Face;
+use crate::error::{ParamError, check_range};
 use nalgebra::{Vector2, Vector3};
 use serde::Deserialize;
 
@@ -87,69 +88,63 @@ impl Default for CartParams {
 impl CartParams {
     /// Check every field; the error names the field and the allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_range("cart.mass_kg", self.mass_kg, 0.1, 1.0e4, "finite, in [0.1, 1e4] kg")?;
-        check_range("cart.mu_static", self.mu_static, 0.0, 1.0, "finite, in [0, 1]")?;
+        check_range("mass_kg", self.mass_kg, 0.1, 1.0e4, "finite, in [0.1, 1e4] kg")?;
+        check_range("mu_static", self.mu_static, 0.0, 1.0, "finite, in [0, 1]")?;
         check_range(
-            "cart.mu_rolling",
+            "mu_rolling",
             self.mu_rolling,
             0.0,
             self.mu_static.max(0.0),
             "finite, in [0, mu_static]",
         )?;
         check_range(
-            "cart.viscous_n_s_per_m",
+            "viscous_n_s_per_m",
             self.viscous_n_s_per_m,
             0.0,
             1.0e4,
             "finite, in [0, 1e4] N s/m",
         )?;
-        check_range("cart.length_m", self.length_m, 0.05, 20.0, "finite, in [0.05, 20] m")?;
-        check_range("cart.width_m", self.width_m, 0.05, 20.0, "finite, in [0.05, 20] m")?;
+        check_range("length_m", self.length_m, 0.05, 20.0, "finite, in [0.05, 20] m")?;
+        check_range("width_m", self.width_m, 0.05, 20.0, "finite, in [0.05, 20] m")?;
         check_range(
-            "cart.face_half_width_m",
+            "face_half_width_m",
             self.face_half_width_m,
             0.005,
             self.width_m / 2.0,
             "finite, in [0.005, width_m / 2] m",
         )?;
         check_range(
-            "cart.face_half_height_m",
+            "face_half_height_m",
             self.face_half_height_m,
             0.005,
             50.0,
             "finite, in [0.005, 50] m",
         )?;
         check_range(
-            "cart.face_center_height_m",
+            "face_center_height_m",
             self.face_center_height_m,
             self.face_half_height_m,
             100.0,
             "finite, in [face_half_height_m, 100] m (face above the floor)",
         )?;
         check_range(
-            "cart.position_m[0]",
+            "position_m[0]",
             self.position_m[0],
             -1.0e3,
             1.0e3,
             "finite, in [-1000, 1000] m",
         )?;
         check_range(
-            "cart.position_m[1]",
+            "position_m[1]",
             self.position_m[1],
             -1.0e3,
             1.0e3,
             "finite, in [-1000, 1000] m",
         )?;
-        check_range("cart.yaw_rad", self.yaw_rad, -10.0, 10.0, "finite, in [-10, 10] rad")?;
+        check_range("yaw_rad", self.yaw_rad, -10.0, 10.0, "finite, in [-10, 10] rad")?;
+        check_range("v_stick_m_s", self.v_stick_m_s, 1.0e-6, 0.05, "finite, in [1e-6, 0.05] m/s")?;
         check_range(
-            "cart.v_stick_m_s",
-            self.v_stick_m_s,
-            1.0e-6,
-            0.05,
-            "finite, in [1e-6, 0.05] m/s",
-        )?;
-        check_range(
-            "cart.stick_time_constant_s",
+            "stick_time_constant_s",
             self.stick_time_constant_s,
             1.0e-3,
             1.0,

@@ -16,7 +16,8 @@
 
 use super::friction::StickSlip;
 use super::{StructureState, StructureStateDerivative, horizontal, moment_z};
-use crate::contact::{Face, ParamError, check_range};
+use crate::contact::Face;
+use crate::error::{ParamError, check_range};
 use nalgebra::Vector3;
 use serde::Deserialize;
 
@@ -90,89 +91,81 @@ impl Default for DoorParams {
 impl DoorParams {
     /// Check every field; the error names the field and the allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        for (field, value) in
-            [("door.hinge_m[0]", self.hinge_m[0]), ("door.hinge_m[1]", self.hinge_m[1])]
-        {
+        for (field, value) in [("hinge_m[0]", self.hinge_m[0]), ("hinge_m[1]", self.hinge_m[1])] {
             check_range(field, value, -1.0e3, 1.0e3, "finite, in [-1000, 1000] m")?;
         }
         check_range(
-            "door.closed_yaw_rad",
+            "closed_yaw_rad",
             self.closed_yaw_rad,
             -10.0,
             10.0,
             "finite, in [-10, 10] rad",
         )?;
-        check_range("door.width_m", self.width_m, 0.1, 10.0, "finite, in [0.1, 10] m")?;
-        check_range("door.height_m", self.height_m, 0.1, 10.0, "finite, in [0.1, 10] m")?;
-        check_range("door.thickness_m", self.thickness_m, 0.0, 0.5, "finite, in [0, 0.5] m")?;
-        check_range(
-            "door.bottom_height_m",
-            self.bottom_height_m,
-            0.0,
-            10.0,
-            "finite, in [0, 10] m",
-        )?;
-        check_range("door.mass_kg", self.mass_kg, 0.1, 1.0e3, "finite, in [0.1, 1000] kg")?;
+        check_range("width_m", self.width_m, 0.1, 10.0, "finite, in [0.1, 10] m")?;
+        check_range("height_m", self.height_m, 0.1, 10.0, "finite, in [0.1, 10] m")?;
+        check_range("thickness_m", self.thickness_m, 0.0, 0.5, "finite, in [0, 0.5] m")?;
+        check_range("bottom_height_m", self.bottom_height_m, 0.0, 10.0, "finite, in [0, 10] m")?;
+        check_range("mass_kg", self.mass_kg, 0.1, 1.0e3, "finite, in [0.1, 1000] kg")?;
         let w2 = self.width_m * self.width_m;
         check_range(
-            "door.inertia_kg_m2",
+            "inertia_kg_m2",
             self.inertia_kg_m2,
             self.mass_kg * w2 / 4.0,
             self.mass_kg * w2,
             "finite, in [mass_kg width_m^2 / 4, mass_kg width_m^2] kg m^2 (a slab of that mass and width)",
         )?;
         check_range(
-            "door.hinge_friction_n_m",
+            "hinge_friction_n_m",
             self.hinge_friction_n_m,
             0.0,
             1.0e3,
             "finite, in [0, 1000] N m",
         )?;
         check_range(
-            "door.hinge_breakaway_ratio",
+            "hinge_breakaway_ratio",
             self.hinge_breakaway_ratio,
             1.0,
             3.0,
             "finite, in [1, 3] (static friction is at least the sliding friction)",
         )?;
         check_range(
-            "door.hinge_viscous_n_m_s_per_rad",
+            "hinge_viscous_n_m_s_per_rad",
             self.hinge_viscous_n_m_s_per_rad,
             0.0,
             1.0e3,
             "finite, in [0, 1000] N m s/rad",
         )?;
         check_range(
-            "door.closer_stiffness_n_m_per_rad",
+            "closer_stiffness_n_m_per_rad",
             self.closer_stiffness_n_m_per_rad,
             0.0,
             1.0e3,
             "finite, in [0, 1000] N m/rad",
         )?;
         check_range(
-            "door.lever_arm_m",
+            "lever_arm_m",
             self.lever_arm_m,
             0.0,
             self.width_m,
             "finite, in [0, width_m] m",
         )?;
         check_range(
-            "door.push_height_m",
+            "push_height_m",
             self.push_height_m,
             self.bottom_height_m,
             self.bottom_height_m + self.height_m,
             "finite, in [bottom_height_m, bottom_height_m + height_m] m",
         )?;
-        check_range("door.angle_rad", self.angle_rad, -3.2, 3.2, "finite, in [-3.2, 3.2] rad")?;
+        check_range("angle_rad", self.angle_rad, -3.2, 3.2, "finite, in [-3.2, 3.2] rad")?;
         check_range(
-            "door.w_stick_rad_s",
+            "w_stick_rad_s",
             self.w_stick_rad_s,
             1.0e-6,
             0.1,
             "finite, in [1e-6, 0.1] rad/s",
         )?;
         check_range(
-            "door.stick_time_constant_s",
+            "stick_time_constant_s",
             self.stick_time_constant_s,
             1.0e-3,
             1.0,

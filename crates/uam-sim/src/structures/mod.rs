@@ -48,7 +48,8 @@ pub use cart::CartParams;
 pub use door::DoorParams;
 pub use wall::WallParams;
 
-use crate::contact::{Face, ParamError};
+use crate::contact::Face;
+use crate::error::ParamError;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Deserialize;
 

@@ -3,7 +3,8 @@
 #![allow(non_snake_case)]
 
 use super::horizontal;
-use crate::contact::{Face, ParamError, check_range};
+use crate::contact::Face;
+use crate::error::{ParamError, check_range};
 use serde::Deserialize;
 
 /// Parameters of a static wall (read-only, validated).
@@ -35,39 +36,26 @@ impl Default for WallParams {
 impl WallParams {
     /// Check every field; the error names the field and the allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        for (field, value) in
-            [("wall.center_m[0]", self.center_m[0]), ("wall.center_m[1]", self.center_m[1])]
+        for (field, value) in [("center_m[0]", self.center_m[0]), ("center_m[1]", self.center_m[1])]
         {
             check_range(field, value, -1.0e3, 1.0e3, "finite, in [-1000, 1000] m")?;
         }
         check_range(
-            "wall.center_m[2]",
+            "center_m[2]",
             self.center_m[2],
             0.0,
             100.0,
             "finite, in [0, 100] m (above the floor)",
         )?;
         check_range(
-            "wall.normal_yaw_rad",
+            "normal_yaw_rad",
             self.normal_yaw_rad,
             -10.0,
             10.0,
             "finite, in [-10, 10] rad",
         )?;
-        check_range(
-            "wall.half_width_m",
-            self.half_width_m,
-            0.01,
-            100.0,
-            "finite, in [0.01, 100] m",
-        )?;
-        check_range(
-            "wall.half_height_m",
-            self.half_height_m,
-            0.01,
-            100.0,
-            "finite, in [0.01, 100] m",
-        )
+        check_range("half_width_m", self.half_width_m, 0.01, 100.0, "finite, in [0.01, 100] m")?;
+        check_range("half_height_m", self.half_height_m, 0.01, 100.0, "finite, in [0.01, 100] m")
     }
 
     /// The wall's face (constant).

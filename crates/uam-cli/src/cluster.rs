@@ -3,7 +3,7 @@
 //! and output folders that are replaced whole, so an interrupted shard can be rerun alone.
 
 use std::path::{Path, PathBuf};
-use uam_run::sweep::Shard;
+use uam_sweep::Shard;
 
 /// Where `--shard auto` looks, in this order.
 pub const AUTO_SOURCES: &str = "UAM_SHARD=K/N, a Slurm job array (SLURM_ARRAY_TASK_ID with \

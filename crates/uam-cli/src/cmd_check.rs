@@ -97,7 +97,7 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
             println!("{}: ok (robot {})", a.file.display(), r.summary());
         }
         FileKind::Sweep => {
-            let sw = uam_run::sweep::SweepSpec::from_file(&a.file)?;
+            let sw = uam_sweep::SweepSpec::from_file(&a.file)?;
             println!(
                 "{}: ok (sweep: {} runs, controllers {})",
                 a.file.display(),

@@ -8,9 +8,9 @@ use crate::output::write_run;
 use crate::plot::{FONT_FAMILY, palette, register_font};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
-use uam_run::compare::{CompareRun, compare, to_csv, to_markdown};
-use uam_run::sweep::SuccessCriteria;
 use uam_run::{ControllerName, LogRow, Scenario};
+use uam_sweep::SuccessCriteria;
+use uam_sweep::compare::{CompareRun, compare, to_csv, to_markdown};
 
 /// Arguments of `uam compare`.
 #[derive(Debug, clap::Args)]
@@ -32,10 +32,10 @@ pub struct CompareArgs {
 pub fn parse_controllers(list: &str) -> Result<Vec<ControllerName>, CliError> {
     let mut out = Vec::new();
     for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let c = uam_run::sweep::space::controller_named(name).ok_or_else(|| {
+        let c = uam_sweep::space::controller_named(name).ok_or_else(|| {
             CliError::BadInput(format!(
                 "--controllers: unknown controller \"{name}\" (allowed: {})",
-                uam_run::sweep::spec::CONTROLLERS
+                uam_sweep::spec::CONTROLLERS
             ))
         })?;
         if !out.contains(&c) {
@@ -45,7 +45,7 @@ pub fn parse_controllers(list: &str) -> Result<Vec<ControllerName>, CliError> {
     if out.is_empty() {
         return Err(CliError::BadInput(format!(
             "--controllers: empty (allowed: a comma-separated list of {})",
-            uam_run::sweep::spec::CONTROLLERS
+            uam_sweep::spec::CONTROLLERS
         )));
     }
     Ok(out)

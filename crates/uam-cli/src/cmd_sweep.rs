@@ -13,9 +13,9 @@ use crate::error::{CliError, io_error};
 use crate::plot::{line_figure, success_figure};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use uam_run::sweep::shards::{merge_shards, read_shard_dir};
-use uam_run::sweep::summary;
-use uam_run::sweep::{RunsTable, Shard, SweepMeta, SweepSpec, execute, run_planned};
+use uam_sweep::shards::{merge_shards, read_shard_dir};
+use uam_sweep::summary;
+use uam_sweep::{RunsTable, Shard, SweepMeta, SweepSpec, execute, run_planned};
 
 /// Arguments of `uam sweep`.
 #[derive(Debug, clap::Args)]

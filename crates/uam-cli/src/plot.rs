@@ -9,8 +9,8 @@ use crate::error::{CliError, io_error};
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
-use uam_run::sweep::SweepMeta;
-use uam_run::sweep::summary::GroupSummary;
+use uam_sweep::SweepMeta;
+use uam_sweep::summary::GroupSummary;
 
 /// Font family of every figure (the bundled DejaVu Sans, registered under this name).
 pub const FONT_FAMILY: &str = "sans-serif";
@@ -162,7 +162,7 @@ fn draw_lines<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     groups: &[GroupSummary],
     meta: &SweepMeta,
-    p: &uam_run::sweep::spec::PlotSpec,
+    p: &uam_sweep::spec::PlotSpec,
 ) -> Result<(), String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let xi = meta.grid_axes.iter().position(|a| *a == p.x).ok_or("plot.x is not a grid axis")?;
@@ -266,7 +266,7 @@ fn draw_lines<DB: DrawingBackend>(
 pub fn line_figure(
     groups: &[GroupSummary],
     meta: &SweepMeta,
-    p: &uam_run::sweep::spec::PlotSpec,
+    p: &uam_sweep::spec::PlotSpec,
     png: &Path,
     svg: &Path,
 ) -> Result<(), CliError> {

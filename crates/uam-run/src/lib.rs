@@ -27,7 +27,6 @@
 //! ```
 
 pub mod calibration;
-pub mod compare;
 pub mod convergence;
 pub mod error;
 pub mod estimator;
@@ -39,7 +38,6 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod seeds;
-pub mod sweep;
 
 pub use error::{FieldError, LoadError};
 pub use log::{LogRow, RunLog};

@@ -35,7 +35,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 /// The hashes of the sweep file, its scenario and the scenario's robot (TOML or URDF), read now.
 pub fn input_hashes(spec: &SweepSpec) -> Result<Vec<InputHash>, String> {
     let scenario =
-        crate::Scenario::from_file(&spec.space.scenario_path).map_err(|e| e.to_string())?;
+        uam_run::Scenario::from_file(&spec.space.scenario_path).map_err(|e| e.to_string())?;
     [
         ("sweep", &spec.file),
         ("scenario", &spec.space.scenario_path),

@@ -5,10 +5,10 @@
 //! so a sample depends only on the stream's seed: never on threads, shards or the platform's `rand`
 //! defaults.
 
-use crate::error::FieldError;
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
 use toml::Value;
+use uam_run::error::FieldError;
 
 /// A validated distribution.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,12 +45,39 @@ pub enum Distribution {
     },
 }
 
+/// The kind of a distribution in a sweep file (`kind = "uniform"`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistKind {
+    /// `uniform`: `low`, `high`.
+    #[default]
+    Uniform,
+    /// `log_uniform`: `low`, `high` (both > 0).
+    LogUniform,
+    /// `normal`: `mean`, `std`, optional `min`, `max`.
+    Normal,
+    /// `list`: `values`.
+    List,
+}
+
+impl DistKind {
+    /// The name in sweep files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DistKind::Uniform => "uniform",
+            DistKind::LogUniform => "log_uniform",
+            DistKind::Normal => "normal",
+            DistKind::List => "list",
+        }
+    }
+}
+
 /// The raw form in a sweep file: `kind` and the fields that kind needs.
 #[derive(Debug, Clone, Default, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct DistributionFile {
     /// `uniform`, `log_uniform`, `normal` or `list`.
-    pub kind: String,
+    pub kind: DistKind,
     /// `uniform`/`log_uniform`: lower bound.
     pub low: Option<f64>,
     /// `uniform`/`log_uniform`: upper bound.
@@ -78,7 +105,7 @@ impl DistributionFile {
             v.filter(|x| x.is_finite()).ok_or_else(|| {
                 FieldError::new(
                     f(k),
-                    format!("kind = \"{}\" needs a finite {k}", self.kind),
+                    format!("kind = \"{}\" needs a finite {k}", self.kind.as_str()),
                     "a finite number",
                 )
             })
@@ -96,14 +123,14 @@ impl DistributionFile {
             match given.iter().find(|(k, g)| *g && !allowed.contains(k)) {
                 Some((k, _)) => Err(FieldError::new(
                     f(k),
-                    format!("kind = \"{}\" takes no {k}", self.kind),
+                    format!("kind = \"{}\" takes no {k}", self.kind.as_str()),
                     allowed.join(", "),
                 )),
                 None => Ok(()),
             }
         };
-        match self.kind.as_str() {
-            "uniform" | "log_uniform" => {
+        match self.kind {
+            DistKind::Uniform | DistKind::LogUniform => {
                 extra(&["low", "high"])?;
                 let (low, high) = (need("low", self.low)?, need("high", self.high)?);
                 if low > high {
@@ -113,7 +140,7 @@ impl DistributionFile {
                         "low <= high",
                     ));
                 }
-                if self.kind == "uniform" {
+                if self.kind == DistKind::Uniform {
                     Ok(Distribution::Uniform { low, high })
                 } else if low <= 0.0 {
                     Err(FieldError::new(
@@ -125,7 +152,7 @@ impl DistributionFile {
                     Ok(Distribution::LogUniform { low, high })
                 }
             }
-            "normal" => {
+            DistKind::Normal => {
                 extra(&["mean", "std", "min", "max"])?;
                 let (mean, std) = (need("mean", self.mean)?, need("std", self.std)?);
                 if std < 0.0 {
@@ -151,7 +178,7 @@ impl DistributionFile {
                 }
                 Ok(Distribution::Normal { mean, std, min: self.min, max: self.max })
             }
-            "list" => {
+            DistKind::List => {
                 extra(&["values"])?;
                 let values = self.values.clone().unwrap_or_default();
                 if values.is_empty() {
@@ -170,9 +197,6 @@ impl DistributionFile {
                     ));
                 }
                 Ok(Distribution::List { values })
-            }
-            other => {
-                Err(FieldError::new(f("kind"), format!("unknown distribution \"{other}\""), KINDS))
             }
         }
     }
@@ -264,9 +288,11 @@ mod tests {
             ),
             ("kind = \"uniform\"\nlow = 1.0", "p.high", "needs"),
             ("kind = \"uniform\"\nlow = 1.0\nhigh = 2.0\nstd = 1.0", "p.std", "takes no"),
-            ("kind = \"beta\"", "p.kind", "unknown"),
             ("kind = \"uniform\"\nlow = nan\nhigh = 1.0", "p.low", "finite"),
         ];
+        // An unknown kind is refused when the file is parsed (a serde enum).
+        let e = toml::from_str::<DistributionFile>("kind = \"beta\"").unwrap_err();
+        assert!(e.message().contains("unknown variant"), "{e}");
         for (src, field, what) in cases {
             let e = file(src).validate("p").unwrap_err();
             assert_eq!(e.field, field, "{src}: {e}");

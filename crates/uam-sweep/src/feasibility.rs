@@ -61,7 +61,7 @@ pub fn push_feasibility(
 
 /// Whether the push of a run set up as `setup` is feasible: its (drawn) structure, the TRUE
 /// robot's total mass and the tilt limit of the controller it runs ([`push_feasibility`]).
-pub fn setup_feasible(setup: &crate::runner::Setup) -> Option<bool> {
+pub fn setup_feasible(setup: &uam_run::runner::Setup) -> Option<bool> {
     push_feasibility(&setup.structure, setup.robot.total_mass_kg(), setup.controller.tilt_limit_rad)
         .map(|f| f.feasible())
 }

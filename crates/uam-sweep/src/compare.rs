@@ -2,12 +2,12 @@
 //! table of their metrics (tracking error, peak tilt, time until the structure moves, structure
 //! displacement or door angle, contact fraction, outcome, success).
 
-use crate::error::LoadError;
-use crate::runner::{self, RunResult};
-use crate::scenario::{ControllerName, Scenario};
-use crate::sweep::metrics::{NominalLoop, RunMetrics, run_metrics};
-use crate::sweep::spec::SuccessCriteria;
+use crate::metrics::{NominalLoop, RunMetrics, run_metrics};
+use crate::spec::SuccessCriteria;
 use rayon::prelude::*;
+use uam_run::error::LoadError;
+use uam_run::runner::{self, RunResult};
+use uam_run::scenario::{ControllerName, Scenario};
 
 /// One controller's run in a comparison.
 #[derive(Debug, Clone)]

@@ -5,13 +5,15 @@
 //! result, so every field of every file is reachable without the runner knowing about sweeps. A path
 //! that names nothing is an error that lists the nearest valid keys at the level where it failed.
 
-use crate::error::FieldError;
 use toml::Value;
+use uam_run::error::FieldError;
 
-/// How a sampled number acts on the value at a path.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How a sampled number acts on the value at a path (`mode = "set"`, the default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Mode {
     /// Replace the value (the sample is the new value).
+    #[default]
     Set,
     /// Multiply every number under the path by the sample (e.g. mass `+-20 %` as a factor in
     /// `[0.8, 1.2]`; on a table such as an inertia it scales every entry).

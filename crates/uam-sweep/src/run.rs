@@ -4,7 +4,7 @@ use super::feasibility::setup_feasible;
 use super::metrics::{NominalLoop, RunMetrics, run_metrics};
 use super::space;
 use super::spec::{RunPlan, SweepSpec};
-use crate::runner;
+use uam_run::runner;
 
 /// Runs one planned run of a sweep and returns its metrics; an `Err` is a run that could not be
 /// set up (it becomes a row with outcome `error: ...`). Deterministic: the same plan gives the same

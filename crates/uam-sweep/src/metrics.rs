@@ -4,9 +4,9 @@
 
 use super::spec::SuccessCriteria;
 use super::theorem1::{self, Tick};
-use crate::log::{PHASE_PUSH, RunLog};
-use crate::metrics::{MOVING_SPEED_MPS, Summary};
 use serde::Serialize;
+use uam_run::log::{PHASE_PUSH, RunLog};
+use uam_run::metrics::{MOVING_SPEED_MPS, Summary};
 
 /// The numbers of one run. Angles in degrees (an edge of the program).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -178,9 +178,9 @@ pub fn run_metrics(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::log::LogRow;
-    use crate::metrics::{RunMeta, summarize};
-    use crate::outcome::Outcome;
+    use uam_run::log::LogRow;
+    use uam_run::metrics::{RunMeta, summarize};
+    use uam_run::outcome::Outcome;
 
     /// A synthetic cart push: contact at 1 s, the reference 0.1 m into the face (x) and 0.02 m to the
     /// side (y), yaw reference 90 deg from 2 s (so x becomes the lateral axis), the cart moving from

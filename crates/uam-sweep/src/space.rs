@@ -17,11 +17,11 @@
 
 use super::path;
 use super::spec::Target;
-use crate::error::{FieldError, LoadError};
-use crate::runner::{self, Setup};
-use crate::scenario::{ControllerName, Scenario};
 use std::path::{Path, PathBuf};
 use toml::Value;
+use uam_run::error::{FieldError, LoadError};
+use uam_run::runner::{self, Setup};
+use uam_run::scenario::{ControllerName, Scenario};
 use uam_sim::sensors::{MocapParams, SensorParams};
 use uam_sim::structures::StructureParams;
 
@@ -113,8 +113,8 @@ fn defaults() -> Value {
         t.insert("controller_config".into(), Value::Table(c));
     }
     for (k, v) in [
-        ("timing", toml::Table::try_from(crate::scenario::TimingSpec::default())),
-        ("end", toml::Table::try_from(crate::scenario::EndSpec::default())),
+        ("timing", toml::Table::try_from(uam_run::scenario::TimingSpec::default())),
+        ("end", toml::Table::try_from(uam_run::scenario::EndSpec::default())),
     ] {
         if let Ok(v) = v {
             t.insert(k.into(), Value::Table(v));

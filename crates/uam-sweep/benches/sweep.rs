@@ -1,13 +1,13 @@
 //! Sweep throughput (docs/EXPERIMENTS.md, "Performance goals": 1000 cart runs of 10 s in under a minute on 2 cores).
 //!
 //! One iteration runs a batch of 16 full-length 10 s cart runs (42 kg cart, `dob-f`, which flies the
-//! whole 10 s) through [`uam_run::sweep::execute`] on 2 threads, with the robustness sweep's
+//! whole 10 s) through [`uam_sweep::execute`] on 2 threads, with the robustness sweep's
 //! uncertainty draws; the time for 1000 runs is 1000/16 times the iteration time.
-//! Run: `cargo bench -p uam-run --bench sweep -- --warm-up-time 1 --measurement-time 2`.
+//! Run: `cargo bench -p uam-sweep --bench sweep -- --warm-up-time 1 --measurement-time 2`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::path::Path;
-use uam_run::sweep::{Shard, SweepSpec, execute, run_planned};
+use uam_sweep::{Shard, SweepSpec, execute, run_planned};
 
 const BATCH: u64 = 16;
 

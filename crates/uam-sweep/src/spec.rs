@@ -40,11 +40,11 @@
 use super::dist::{Distribution, DistributionFile, SampleRng};
 use super::path::Mode;
 use super::space::{ParamSpace, controller_named};
-use crate::error::{FieldError, LoadError, field_error_from_toml};
-use crate::scenario::ControllerName;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Value;
+use uam_run::error::{FieldError, LoadError, field_error_from_toml};
+use uam_run::scenario::ControllerName;
 
 /// The controller names, for errors.
 pub const CONTROLLERS: &str = "pd, pid, dob-f, dob";
@@ -64,8 +64,8 @@ struct ParamFile {
     path: Option<String>,
     paths: Option<Vec<String>>,
     #[serde(default)]
-    mode: Option<String>,
-    kind: String,
+    mode: Mode,
+    kind: super::dist::DistKind,
     low: Option<f64>,
     high: Option<f64>,
     mean: Option<f64>,
@@ -83,7 +83,7 @@ struct GridFile {
     path: Option<String>,
     paths: Option<Vec<String>>,
     #[serde(default)]
-    mode: Option<String>,
+    mode: Mode,
     values: Vec<Value>,
     labels: Option<Vec<String>>,
     name: Option<String>,
@@ -299,17 +299,6 @@ fn non_finite(v: &Value) -> Option<f64> {
     }
 }
 
-fn mode_of(s: &Option<String>, field: &str) -> Result<Mode, FieldError> {
-    match s.as_deref() {
-        None | Some("set") => Ok(Mode::Set),
-        Some("scale") => Ok(Mode::Scale),
-        Some("offset") => Ok(Mode::Offset),
-        Some(o) => {
-            Err(FieldError::new(field, format!("unknown mode \"{o}\""), "set, scale, offset"))
-        }
-    }
-}
-
 fn paths_of(
     path: &Option<String>,
     paths: &Option<Vec<String>>,
@@ -408,9 +397,9 @@ impl SweepSpec {
             let field = format!("param[{i}]");
             let r = (|| {
                 let paths = paths_of(&p.path, &p.paths, &field)?;
-                let mode = mode_of(&p.mode, &format!("{field}.mode"))?;
+                let mode = p.mode;
                 let dist = DistributionFile {
-                    kind: p.kind.clone(),
+                    kind: p.kind,
                     low: p.low,
                     high: p.high,
                     mean: p.mean,
@@ -436,7 +425,7 @@ impl SweepSpec {
             let field = format!("grid[{i}]");
             let r = (|| {
                 let paths = paths_of(&g.path, &g.paths, &field)?;
-                let mode = mode_of(&g.mode, &format!("{field}.mode"))?;
+                let mode = g.mode;
                 if g.values.is_empty() {
                     return Err(FieldError::new(
                         format!("{field}.values"),

@@ -10,6 +10,7 @@
 //! deviation from the nominal closed loop (7). [`shards`] records which sweep, `uam` version and
 //! shard a folder holds, and checks shards before they are merged (docs/CLUSTER.md).
 
+pub mod compare;
 pub mod dist;
 pub mod feasibility;
 pub mod metrics;
@@ -153,7 +154,7 @@ mod tests {
             std::fs::write(p.join("sweep.toml"), sweep).unwrap();
             Dir(p)
         }
-        pub(crate) fn spec(&self) -> Result<SweepSpec, crate::LoadError> {
+        pub(crate) fn spec(&self) -> Result<SweepSpec, uam_run::LoadError> {
             SweepSpec::from_file(&self.0.join("sweep.toml"))
         }
     }
@@ -204,7 +205,7 @@ labels = ["50Hz", "100Hz"]
             .map_err(|e| e.to_string())?;
         let s = &p.scenario;
         let mass = match &s.structure {
-            crate::StructureSpec::Cart(c) => c.mass_kg,
+            uam_run::StructureSpec::Cart(c) => c.mass_kg,
             _ => 0.0,
         };
         let robot_mass = p

@@ -5,7 +5,7 @@
 # tilt < 50 deg, contact >= 0.9 of the pushing phase); the stock PX4-style inner loop on the cart
 # is reported only. The receive-path fuzz runs in `cargo test` (crates/uam-mavlink/tests/fuzz.rs).
 # Release build (step 40 built it already; the sitl is real time, and the release build keeps it far
-# from the machine's limits). About 3 minutes on the 2-core machine (docs/FLYING.md).
+# from the machine's limits). 161 s on the loaded 2-core machine, with the venv made (docs/FLYING.md).
 ci_venv pymavlink mavsdk
 cargo build --release -p uam-cli
 export MAVLINK20=1

@@ -499,7 +499,7 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
             ..Default::default()
         }));
         joints = out.joint_ref_rad;
-        if k % 2 == 0 {
+        if k.is_multiple_of(2) {
             f.actuators(joints);
         }
         let mut row = f.row("task");

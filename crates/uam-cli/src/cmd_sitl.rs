@@ -215,3 +215,16 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One output rule for both back ends (`--mavlink` and `--px4`), beside `uam fly`'s.
+    #[test]
+    fn default_output_folder() {
+        assert_eq!(default_out("cart-42kg"), PathBuf::from("out/sitl-cart-42kg"));
+        assert!(inner_loop("px4").is_ok() && inner_loop("dob").is_ok());
+        assert!(inner_loop("pid").is_err());
+    }
+}

@@ -1,5 +1,6 @@
 //! `uam reproduce [--out DIR]`: the paper's five experiments, one folder each, and `report.md`.
 
+use crate::cmd_reproduce_spread::{SampledRun, sample, write_spread};
 use crate::error::{CliError, io_error};
 use crate::output::{progress_bar, write_run};
 use indicatif::MultiProgress;
@@ -153,8 +154,15 @@ fn run_seeds(a: &ReproduceArgs, dir: &Path, scenarios: &[Scenario]) -> Result<()
         .collect();
     pb.finish_and_clear();
     let mut runs = Vec::new();
+    // Each experiment's traces over the seeds, the first set's run first (its line in spread.png).
+    let mut sampled: Vec<(String, Vec<SampledRun>)> =
+        scenarios.iter().map(|s| (s.name.clone(), Vec::new())).collect();
     for ((i, s), r) in jobs.iter().zip(results) {
         let r = r?;
+        if let Some((_, v)) = sampled.iter_mut().find(|(n, _)| *n == s.name) {
+            let one = sample(&r.log, s.seed, s.duration_s);
+            if *i == first { v.insert(0, one) } else { v.push(one) }
+        }
         // Set `first`'s runs in full (log, figures), every run's summary.
         let d = a.out.join(&s.name);
         if *i == first {
@@ -175,10 +183,18 @@ fn run_seeds(a: &ReproduceArgs, dir: &Path, scenarios: &[Scenario]) -> Result<()
             (observations(&pairs), pairs)
         })
         .collect();
+    for (name, v) in &sampled {
+        let title = format!(
+            "{name}: {} seeds, 5-95 % band and median over the seeds, line: seed {}",
+            v.len(),
+            v.first().map(|r| r.seed).unwrap_or_default()
+        );
+        write_spread(&a.out.join(name), &title, v).map_err(CliError::BadInput)?;
+    }
     let r = rates(&per_set);
     let dt = scenarios.first().map(|s| s.timing.physics_dt_s).unwrap_or(0.0);
     let header = format!(
-        "Scenarios from `{}`, {} noise seeds each ({}; derived seeds: `uam_run::seeds::derived_seed`), physics step {} s. Set {first}'s runs in full under `{}/<experiment>/`, every run's summary in `<experiment>/seeds/`. Command: `uam reproduce --seeds {}{}{}`.",
+        "Scenarios from `{}`, {} noise seeds each ({}; derived seeds: `uam_run::seeds::derived_seed`), physics step {} s. Set {first}'s runs in full under `{}/<experiment>/`, every run's summary in `<experiment>/seeds/`, the spread of each experiment's traces over the seeds in `<experiment>/spread.png` (5-95 % band, median, set {first}'s line). Command: `uam reproduce --seeds {}{}{}`.",
         dir.display(),
         a.seeds,
         if a.skip_shipped {

@@ -14,6 +14,7 @@ mod cmd_compare;
 mod cmd_dynamics;
 mod cmd_fly;
 mod cmd_reproduce;
+mod cmd_reproduce_spread;
 mod cmd_run;
 mod cmd_sitl;
 mod cmd_sweep;

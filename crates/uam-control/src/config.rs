@@ -330,6 +330,19 @@ pub struct ReferenceConfig {
 /// - `hold_force_at_tilt_limit = false`: optionally, while the tilt limit cuts the demand, put the
 ///   reference at the pad (the force holds instead of the DOB winding past the limit). Off: with
 ///   it the 42 kg cart, whose break-away needs the demand at the limit, moved in 1 of 30 seeds.
+/// - `push_budget_below_limit_deg = 4`, `push_hold_fraction = 0.95`: the push budget. Against a
+///   face that does not give way the horizontal DOB integrates the push up to the tilt limit, where
+///   the contact's pitching moment (the pad's friction at the 0.45 m lever) takes the rear rotors
+///   to their lower thrust bound and the allocation cuts the yaw torque that holds the heading
+///   against the push's negative yaw stiffness (docs/HEADING.md). So the push backs off while the
+///   DOB's estimate of the contact force exceeds the budget, the force held at a tilt 4 deg under
+///   the limit (36 deg at the calibration's 40 deg), and the forward update holds above 95 % of it.
+///   The DOB's nominal model `G_u_bar = (T_bar / m_c) Psi` is linear in `Phi` at the hover thrust,
+///   so its estimate of a force held at tilt `phi` reads `T_bar sin(phi)`, not the true
+///   `m_c g tan(phi)`: the budget is `T_bar sin(tilt_limit - 4 deg)` in those units (14.5 N for the
+///   2.51 kg vehicle; a true force of 17.9 N), the hold threshold 95 % of it (about a 34 deg tilt,
+///   above the 42 kg cart's 32.4 deg break-away). The measured tilt then overshoots the 36 deg by
+///   the contact moment's 4-5 deg, 9-10 deg under the paper's 50 deg.
 /// - `r_backoff_m_s = 0.2`: the backward-update rate `r_back`.
 /// - `backoff_max_m = 0.1`: the reference goes at most 10 cm in front of the surface, so the pad
 ///   stays close (well within 0.3 m) while the force winds down.
@@ -356,6 +369,15 @@ pub struct EnvelopeConfig {
     pub yaw_authority_tau_s: f64,
     /// E1: reference at the pad while the tilt limit cuts the demand.
     pub hold_force_at_tilt_limit: bool,
+    /// E2: the push budget is the DOB's reading of the force held at a tilt this far below
+    /// `limits.tilt_limit_deg`, `T_bar sin(tilt_limit - this)`; back off while the estimate exceeds
+    /// it \[deg\].
+    pub push_budget_below_limit_deg: f64,
+    /// E1: the forward update holds while the force estimate exceeds this fraction of the budget \[1\].
+    pub push_hold_fraction: f64,
+    /// E2: the budget's cap on the penetration is released once the face moved this far from
+    /// where the cap was set \[m\].
+    pub push_release_m: f64,
     /// E2: back-off rate of the reference [m/s].
     pub r_backoff_m_s: f64,
     /// E2: largest distance of the reference in front of the surface \[m\].
@@ -373,6 +395,9 @@ impl Default for EnvelopeConfig {
             yaw_authority_min: 0.0,
             yaw_authority_tau_s: 0.2,
             hold_force_at_tilt_limit: false,
+            push_budget_below_limit_deg: 4.0,
+            push_hold_fraction: 0.95,
+            push_release_m: 0.02,
             r_backoff_m_s: 0.2,
             backoff_max_m: 0.1,
         }
@@ -679,6 +704,7 @@ impl ControllerParams {
         positive("reference.envelope.r_backoff_m_s", ev.r_backoff_m_s)?;
         non_negative("reference.envelope.yaw_authority_tau_s", ev.yaw_authority_tau_s)?;
         positive("reference.envelope.backoff_max_m", ev.backoff_max_m)?;
+        positive("reference.envelope.push_release_m", ev.push_release_m)?;
         if !(ev.tilt_margin_deg < l.tilt_limit_deg) {
             return Err(ParamError::new(
                 "reference.envelope.tilt_margin_deg",
@@ -701,6 +727,26 @@ impl ControllerParams {
                 "at least heading_hold_deg and below 180",
             ));
         }
+        if !(ev.push_budget_below_limit_deg >= 0.0
+            && ev.push_budget_below_limit_deg < l.tilt_limit_deg)
+        {
+            return Err(ParamError::new(
+                "reference.envelope.push_budget_below_limit_deg",
+                ev.push_budget_below_limit_deg,
+                "in [0, limits.tilt_limit_deg)",
+            ));
+        }
+        if !(ev.push_hold_fraction > 0.0 && ev.push_hold_fraction <= 1.0) {
+            return Err(ParamError::new(
+                "reference.envelope.push_hold_fraction",
+                ev.push_hold_fraction,
+                "in (0, 1]",
+            ));
+        }
+        // The push budget: the horizontal DOB's reading (linear in Phi at the hover thrust) of the
+        // force held at the budget's tilt.
+        let push_budget_n =
+            t_bar * libm::sin((l.tilt_limit_deg - ev.push_budget_below_limit_deg).to_radians());
         if !(0.0..=1.0).contains(&ev.yaw_authority_min) {
             return Err(ParamError::new(
                 "reference.envelope.yaw_authority_min",
@@ -818,6 +864,9 @@ impl ControllerParams {
                         yaw_authority_min: r.envelope.yaw_authority_min,
                         yaw_authority_tau_s: r.envelope.yaw_authority_tau_s,
                         hold_force_at_tilt_limit: r.envelope.hold_force_at_tilt_limit,
+                        push_hold_n: r.envelope.push_hold_fraction * push_budget_n,
+                        push_budget_n,
+                        push_release_m: r.envelope.push_release_m,
                         r_backoff_m_s: r.envelope.r_backoff_m_s,
                         backoff_max_m: r.envelope.backoff_max_m,
                     }

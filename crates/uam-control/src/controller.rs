@@ -22,7 +22,7 @@ use crate::dob_fully_actuated::{
     AltitudeDob, AttitudeDob, ChannelCorrection, NominalAttitudeModel,
 };
 use crate::dob_horizontal::{HorizontalDob, tilt_reference};
-use crate::math::{EulerTrig, Quat, Vec3, all_finite, clamp_abs, norm2, wrap_angle};
+use crate::math::{EulerTrig, Quat, Vec3, all_finite, clamp_abs, norm2, psi_times_sc, wrap_angle};
 use crate::position::{
     CascadedPid, MIN_THRUST_PROJECTION, altitude_pd, horizontal_pd_acceleration,
     phi_from_acceleration_sc, thrust_for_vertical_acceleration,
@@ -308,6 +308,21 @@ impl Controller {
         let demand = libm::asin(norm2(&self.last_position.internals.phi_r).min(1.0));
         let yaw_kept = self.yaw_kept_since_tick;
         self.yaw_kept_since_tick = 1.0;
+        // The push budget's force estimate along the face's inward normal (push_reference): the
+        // larger of the horizontal DOB's last estimate and the last applied horizontal command
+        // (the command alone without a horizontal DOB).
+        let push_force_hat_n = surface.map_or(0.0, |(_, yaw_s)| {
+            let li = &self.last_position.internals;
+            let (s, c) = libm::sincos(yaw_s);
+            let cmd = psi_times_sc(s_yaw, c_yaw, &li.phi_applied);
+            let f_cmd = p.nominal.mass_kg * p.dob_u.g_bar_m_s2 * (cmd[0] * c + cmd[1] * s);
+            if p.variant.has_horizontal_dob() {
+                let f_dob = p.nominal.mass_kg * (li.u_u_m_s2[0] * c + li.u_u_m_s2[1] * s);
+                f_dob.max(f_cmd)
+            } else {
+                f_cmd
+            }
+        });
         let r: ReferenceOutput = self.reference.update(
             &p.reference,
             &ReferenceInput {
@@ -319,6 +334,7 @@ impl Controller {
                 tilt_demand_rad: if demand.is_finite() { demand } else { 0.0 },
                 yaw_torque_kept: yaw_kept,
                 tilt_limited: self.last_position.internals.tilt_limited,
+                push_force_hat_n,
             },
         );
         let g_bar = p.dob_u.g_bar_m_s2;

@@ -23,9 +23,9 @@
 //! Safety envelope (every structure; docs/HEADING.md), applied on top of lines 1-6 while pushing:
 //! ```text
 //! E1: forward update (line 3) only while the demanded tilt < tilt_limit - tilt_margin,
-//!     |phi_z - phi_s,z| < heading_hold                        (else: delta holds)
+//!     |phi_z - phi_s,z| < heading_hold, F_hat < push_hold     (else: delta holds)
 //!     [hold_force_at_tilt_limit] while the tilt limit cuts the demand: delta <- min(delta, pen)
-//! E2: back off if the measured tilt > tilt_backoff, or, with the structure at rest,
+//! E2: back off if the measured tilt > tilt_backoff, or F_hat > push_budget, or, with the structure at rest,
 //!     |phi_z - phi_s,z| > heading_backoff or the yaw torque the allocation kept (low-passed,
 //!     yaw_authority_tau) < yaw_authority_min:
 //!     delta <- max(min(delta, pen) - r_backoff h, -backoff_max)   (pen: measured penetration)
@@ -34,6 +34,13 @@
 //! (`delta = pen`: the position error, and with it the horizontal DOB's integration, stops) and then
 //! moves it out of the surface, so the push force falls. Carts and doors that break away inside the
 //! envelope see the paper's Algorithm 1 unchanged.
+//!
+//! `F_hat` is the push budget's measure of the contact force: the horizontal DOB's estimate of the
+//! disturbance along the inward normal, times the nominal mass (`m_c u_u . n_s`; without a
+//! horizontal DOB, the applied horizontal command `m_c G_u_bar Phi . n_s`, which equals the contact
+//! force whenever the vehicle is at rest against the face). The budget caps the force, and with it
+//! the tilt, below the tilt limit: there the allocation still has rotor range for the yaw torque
+//! that holds the heading against the push's negative yaw stiffness (docs/HEADING.md).
 //!
 //! The structure speed `|p_s_dot|` is the horizontal speed estimated from the surface measurements
 //! by a [`VelocityEstimator`]. The CoM altitude reference is the contact height `p_s,z` minus the
@@ -103,6 +110,13 @@ pub struct EnvelopeParams {
     pub yaw_authority_tau_s: f64,
     /// E1: while the tilt limit cuts the demand, put the reference at the pad (hold the force).
     pub hold_force_at_tilt_limit: bool,
+    /// E1: the forward update stops while the estimated contact force `F_hat` exceeds this \[N\].
+    pub push_hold_n: f64,
+    /// E2: back off while the estimated contact force `F_hat` exceeds this \[N\] (the push budget).
+    pub push_budget_n: f64,
+    /// E2: the budget's cap on the penetration is released once the face moved this far from
+    /// where the cap was set (the structure gave way) \[m\].
+    pub push_release_m: f64,
     /// E2: rate at which the reference moves out of the surface [m/s].
     pub r_backoff_m_s: f64,
     /// E2: the reference goes at most this far in front of the surface \[m\].
@@ -120,6 +134,9 @@ impl EnvelopeParams {
         yaw_authority_min: 0.0,
         yaw_authority_tau_s: 0.0,
         hold_force_at_tilt_limit: false,
+        push_hold_n: f64::INFINITY,
+        push_budget_n: f64::INFINITY,
+        push_release_m: f64::INFINITY,
         r_backoff_m_s: 0.0,
         backoff_max_m: 0.0,
     };
@@ -213,6 +230,8 @@ pub struct ReferenceInput {
     pub yaw_torque_kept: f64,
     /// Whether the tilt limit cut the last tick's demand.
     pub tilt_limited: bool,
+    /// Estimated contact force along the inward normal on the last tick, `F_hat` \[N\] (module docs).
+    pub push_force_hat_n: f64,
 }
 
 /// Outputs of the generator on one tick.
@@ -254,6 +273,10 @@ pub struct PushReference {
     hover_yaw_rad: f64,
     speed: VelocityEstimator<2>,
     yaw_kept_lp: f64,
+    /// The push budget's cap on the penetration \[m\] (infinite: none) and where the face was when
+    /// it was set.
+    cap_m: f64,
+    cap_anchor_w: [f64; 2],
 }
 
 impl PushReference {
@@ -269,6 +292,8 @@ impl PushReference {
             hover_yaw_rad: 0.0,
             speed: VelocityEstimator::new(),
             yaw_kept_lp: 1.0,
+            cap_m: f64::INFINITY,
+            cap_anchor_w: [0.0; 2],
         }
     }
 
@@ -287,6 +312,7 @@ impl PushReference {
                 self.hover_yaw_rad = m.yaw_rad;
                 self.speed = VelocityEstimator::new();
                 self.delta_m = 0.0;
+                self.cap_m = f64::INFINITY;
             }
             let h = self.hover_p_c_w.unwrap_or(m.p_c_w);
             return ReferenceOutput {
@@ -327,6 +353,7 @@ impl PushReference {
                 if gap <= p.contact_tolerance_m {
                     self.phase = Phase::Push;
                     self.delta_m = 0.0;
+                    self.cap_m = f64::INFINITY;
                 }
             }
             _ => {
@@ -339,13 +366,19 @@ impl PushReference {
                 // friction: the push is a negative yaw spring); while it moves (a door turning its
                 // face) a heading error is the lag of the yaw reference and lines 5-6 already
                 // reduce the penetration.
+                // A non-finite estimate counts as over the budget (back off: the safe side).
+                let f_hat =
+                    if m.push_force_hat_n.is_nan() { f64::INFINITY } else { m.push_force_hat_n };
                 let backoff = e.enabled
                     && (m.tilt_rad > e.tilt_backoff_rad
                         || (at_rest
                             && (heading_err > e.heading_backoff_rad
                                 || self.yaw_kept_lp < e.yaw_authority_min)));
                 let hold = e.enabled
-                    && (heading_err > e.heading_hold_rad || m.tilt_demand_rad > e.tilt_hold_rad);
+                    && (heading_err > e.heading_hold_rad
+                        || m.tilt_demand_rad > e.tilt_hold_rad
+                        || (at_rest && f_hat > e.push_hold_n)
+                        || self.cap_m.is_finite());
                 // The demand is cut by the tilt limit: more penetration would only wind the
                 // horizontal DOB's integration further past what can be delivered, so the
                 // reference goes to the pad (the push force holds where it is).
@@ -386,11 +419,40 @@ impl PushReference {
                         .max(-e.backoff_max_m)
                         .min(self.delta_m);
                 }
+                // The push budget (E2): at rest and over the budget, cap the penetration at the pad
+                // and lower the cap at r_backoff; between the hold threshold and the budget the cap
+                // stays; below the hold threshold it rises again at r_fwd until it no longer cuts.
+                // Algorithm 1's delta is left as it was: once the face has moved `push_release_m`
+                // (the structure gave way) the cap goes and the push continues as the paper's.
+                let moved =
+                    libm::hypot(p_s[0] - self.cap_anchor_w[0], p_s[1] - self.cap_anchor_w[1]);
+                if self.cap_m.is_finite() && moved > e.push_release_m {
+                    self.cap_m = f64::INFINITY;
+                }
+                if e.enabled && at_rest && f_hat > e.push_budget_n {
+                    if !self.cap_m.is_finite() {
+                        self.cap_m = self.delta_m.min(-gap);
+                        self.cap_anchor_w = [p_s[0], p_s[1]];
+                    }
+                    self.cap_m = (self.cap_m - e.r_backoff_m_s * p.period_s).max(-e.backoff_max_m);
+                    envelope = EnvelopeState::BackOff;
+                } else if self.cap_m.is_finite() {
+                    if f_hat < e.push_hold_n {
+                        let r_fwd = match p.structure {
+                            StructureKind::Cart => p.r_fwd_m_s,
+                            StructureKind::Door => p.r_fwd_door_m_s,
+                        };
+                        self.cap_m += r_fwd * p.period_s;
+                    }
+                    if self.cap_m >= self.delta_m {
+                        self.cap_m = f64::INFINITY;
+                    } else if envelope == EnvelopeState::Free {
+                        envelope = EnvelopeState::Hold;
+                    }
+                }
+                let pen_r = self.delta_m.min(self.cap_m);
                 let n = normal(self.yaw_s_hat_rad);
-                p_e_r_xy = [
-                    self.p_s_hat_w[0] + self.delta_m * n[0],
-                    self.p_s_hat_w[1] + self.delta_m * n[1],
-                ];
+                p_e_r_xy = [self.p_s_hat_w[0] + pen_r * n[0], self.p_s_hat_w[1] + pen_r * n[1]];
             }
         }
         let p_e_r = [p_e_r_xy[0], p_e_r_xy[1], p_s[2]];
@@ -402,7 +464,7 @@ impl PushReference {
         };
         ReferenceOutput {
             phase: self.phase,
-            delta_m: if self.phase == Phase::Push { self.delta_m } else { 0.0 },
+            delta_m: if self.phase == Phase::Push { self.delta_m.min(self.cap_m) } else { 0.0 },
             p_e_r_w: p_e_r,
             q_u_r_m: [p_e_r[0] - offset[0], p_e_r[1] - offset[1]],
             z_r_m: p_s[2] - offset[2],

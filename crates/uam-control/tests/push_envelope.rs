@@ -52,6 +52,7 @@ fn input(pen: f64, yaw: f64, tilt_deg: f64, demand_deg: f64, kept: f64) -> Refer
         tilt_demand_rad: demand_deg.to_radians(),
         yaw_torque_kept: kept,
         tilt_limited: false,
+        push_force_hat_n: 0.0,
     }
 }
 
@@ -237,4 +238,98 @@ fn heading_backs_off_only_at_rest() {
     let mut rg = PushReference::new();
     push(&p, &mut rg, 200, &input(0.01, 0.0, 20.0, 20.0, 1.0));
     assert_eq!(rg.update(&p, &input(0.01, yaw, 20.0, 20.0, 1.0)).envelope, EnvelopeState::BackOff);
+}
+
+/// The push budget's defaults: the horizontal DOB's reading (linear in `Phi` at the hover thrust,
+/// `T_bar sin(tilt)`) of the force held at 4 deg below the tilt limit, the forward update holding
+/// at 95 % of it. The hold threshold's tilt lies above the 42 kg cart's break-away tilt (32.4 deg
+/// with the shared calibration) and the budget's below the tilt limit.
+#[test]
+fn push_budget_is_the_force_at_four_degrees_below_the_tilt_limit() {
+    let e = envelope();
+    let t_bar = VehicleNominal::s500().mass_kg * uam_control::math::GRAVITY_M_S2;
+    let want = t_bar * 36f64.to_radians().sin();
+    assert!((e.push_budget_n - want).abs() < 1e-9, "{} vs {want}", e.push_budget_n);
+    assert!((e.push_hold_n - 0.95 * want).abs() < 1e-9);
+    let hold_tilt_deg = (e.push_hold_n / t_bar).asin().to_degrees();
+    assert!(hold_tilt_deg > 32.4 + 1.0 && hold_tilt_deg < 36.0, "hold at {hold_tilt_deg} deg");
+    // Off with the envelope.
+    assert_eq!(EnvelopeParams::OFF.push_budget_n, f64::INFINITY);
+}
+
+/// E1/E2 on the force estimate: below 95 % of the budget the forward update runs; between 95 % and
+/// 100 % delta holds; above the budget it snaps to the pad and backs off, at rest or moving; a
+/// non-finite estimate backs off too.
+#[test]
+fn push_budget_holds_then_backs_off_on_the_force_estimate() {
+    let e = envelope();
+    let p = params(StructureKind::Cart, e);
+    let with_f = |f: f64| {
+        let mut m = input(0.01, 0.0, 20.0, 20.0, 1.0);
+        m.push_force_hat_n = f;
+        m
+    };
+    let mut rg = PushReference::new();
+    let grown = push(&p, &mut rg, 100, &with_f(0.9 * e.push_budget_n));
+    assert_eq!(grown.envelope, EnvelopeState::Free);
+    assert!(grown.delta_m > 0.1);
+    let held = push(&p, &mut rg, 50, &with_f(0.97 * e.push_budget_n));
+    assert_eq!(held.envelope, EnvelopeState::Hold);
+    assert_eq!(held.delta_m, grown.delta_m);
+    let o = rg.update(&p, &with_f(1.01 * e.push_budget_n));
+    assert_eq!(o.envelope, EnvelopeState::BackOff);
+    assert!((o.delta_m - (0.01 - e.r_backoff_m_s * H)).abs() < 1e-12, "{}", o.delta_m);
+    let o = rg.update(&p, &with_f(f64::NAN));
+    assert_eq!(o.envelope, EnvelopeState::BackOff);
+    // Moving (the surface and pad advance 1 mm per tick): over the budget still backs off.
+    let mut rg = PushReference::new();
+    push(&p, &mut rg, 200, &with_f(0.0));
+    let mut last = 0.0;
+    for k in 1..100 {
+        let x = 0.001 * k as f64;
+        let mut m = with_f(1.2 * e.push_budget_n);
+        m.surface = Some(([1.0 + x, 0.0, 1.0], 0.0));
+        m.p_e_w[0] += x;
+        m.p_c_w[0] += x;
+        let o = rg.update(&p, &m);
+        assert_eq!(o.envelope, EnvelopeState::BackOff, "tick {k}");
+        last = o.delta_m;
+    }
+    assert!(last < 0.0, "{last}");
+}
+
+/// A blocked push in a toy closed loop where the contact force follows the penetration of the
+/// reference (the DOB integrates the position error until the vehicle is at the reference: a
+/// compliant face of stiffness `k` gives `F -> k delta`, the pad penetrating it by `F / k`): the force settles inside the budget's band and stays there, at any face stiffness, and
+/// the measured tilt (the force's tilt plus a 4 deg contact-moment overshoot) stays under the
+/// tilt back-off.
+#[test]
+fn blocked_push_settles_inside_the_push_budget() {
+    let e = envelope();
+    let p = params(StructureKind::Cart, e);
+    let t_bar = VehicleNominal::s500().mass_kg * uam_control::math::GRAVITY_M_S2;
+    for k_n_m in [200.0, 1000.0, 5000.0] {
+        let mut rg = PushReference::new();
+        let (mut f, mut f_max, mut f_late_min) = (0.0_f64, 0.0_f64, f64::INFINITY);
+        for tick in 0..3000 {
+            let tilt_deg = (f / t_bar).min(1.0).asin().to_degrees();
+            // The pad penetrates the compliant face by F / k.
+            let mut m = input(f / k_n_m, 0.0, tilt_deg + 4.0, tilt_deg, 1.0);
+            m.push_force_hat_n = f;
+            let o = rg.update(&p, &m);
+            // The force approaches k * delta with the loop's 0.5 s time constant.
+            let target = (k_n_m * o.delta_m).max(0.0);
+            f += (target - f) * H / 0.5;
+            f_max = f_max.max(f);
+            if tick > 1500 {
+                f_late_min = f_late_min.min(f);
+            }
+            assert!(tilt_deg + 4.0 < e.tilt_backoff_rad.to_degrees(), "k {k_n_m}: {tilt_deg}");
+        }
+        assert!(f_max < 1.1 * e.push_budget_n, "k {k_n_m}: peak {f_max} N");
+        assert!(
+            f_late_min > 0.7 * e.push_budget_n,
+            "k {k_n_m}: the hold keeps pushing: {f_late_min} N"
+        );
+    }
 }

@@ -42,6 +42,7 @@ fn input(p_s: [f64; 3], yaw_s: f64, gap: f64, yaw: f64) -> ReferenceInput {
         tilt_demand_rad: 0.0,
         yaw_torque_kept: 1.0,
         tilt_limited: false,
+        push_force_hat_n: 0.0,
     }
 }
 
@@ -257,6 +258,7 @@ fn line_8_offset_turned_to_the_yaw_reference() {
         tilt_demand_rad: 0.0,
         yaw_torque_kept: 1.0,
         tilt_limited: false,
+        push_force_hat_n: 0.0,
     };
     for turned in [true, false] {
         let p = ReferenceParams { offset_at_yaw_reference: turned, ..params(StructureKind::Cart) };

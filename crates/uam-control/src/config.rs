@@ -330,19 +330,28 @@ pub struct ReferenceConfig {
 /// - `hold_force_at_tilt_limit = false`: optionally, while the tilt limit cuts the demand, put the
 ///   reference at the pad (the force holds instead of the DOB winding past the limit). Off: with
 ///   it the 42 kg cart, whose break-away needs the demand at the limit, moved in 1 of 30 seeds.
-/// - `push_budget_below_limit_deg = 4`, `push_hold_fraction = 0.95`: the push budget. Against a
-///   face that does not give way the horizontal DOB integrates the push up to the tilt limit, where
-///   the contact's pitching moment (the pad's friction at the 0.45 m lever) takes the rear rotors
-///   to their lower thrust bound and the allocation cuts the yaw torque that holds the heading
-///   against the push's negative yaw stiffness (docs/HEADING.md). So the push backs off while the
-///   DOB's estimate of the contact force exceeds the budget, the force held at a tilt 4 deg under
-///   the limit (36 deg at the calibration's 40 deg), and the forward update holds above 95 % of it.
+/// - `push_budget_below_limit_deg = 4`, `push_hold_fraction = 0.95`, `push_budget_dwell_s = 0.3`,
+///   `push_release_m = 0.02`: the push budget. Against a face that does not give way the
+///   horizontal DOB integrates the push up to the tilt limit, where the contact's pitching moment
+///   (the pad's friction at the 0.45 m lever) takes the rear rotors to their lower thrust bound and
+///   the allocation cuts the yaw torque that holds the heading against the push's negative yaw
+///   stiffness (docs/HEADING.md). The force estimate `F_hat` (the larger of the horizontal DOB's
+///   estimate and the applied horizontal command, along the face's normal) is compared with the
+///   budget, the force held at a tilt 4 deg under the limit (36 deg at the calibration's 40 deg).
 ///   The DOB's nominal model `G_u_bar = (T_bar / m_c) Psi` is linear in `Phi` at the hover thrust,
-///   so its estimate of a force held at tilt `phi` reads `T_bar sin(phi)`, not the true
-///   `m_c g tan(phi)`: the budget is `T_bar sin(tilt_limit - 4 deg)` in those units (14.5 N for the
-///   2.51 kg vehicle; a true force of 17.9 N), the hold threshold 95 % of it (about a 34 deg tilt,
-///   above the 42 kg cart's 32.4 deg break-away). The measured tilt then overshoots the 36 deg by
-///   the contact moment's 4-5 deg, 9-10 deg under the paper's 50 deg.
+///   so both read a force held at tilt `phi` as `T_bar sin(phi)`, not the true `m_c g tan(phi)`:
+///   the budget is `T_bar sin(tilt_limit - 4 deg)` in those units (14.5 N for the 2.51 kg vehicle;
+///   a true force of 17.9 N). Above 95 % of it (about a 34 deg tilt, above the 42 kg cart's
+///   32.4 deg break-away) the forward update holds. Once the estimate has stayed over the budget
+///   with the structure at rest for 0.3 s (the DOB's `eps_u` 0.2 s plus the structure-speed
+///   filter's 0.1 s: a structure that gave way at the budget shows a speed above `v_rest` by then)
+///   the penetration is capped at the pad and the cap lowered at `r_backoff_m_s`, down to
+///   `-backoff_max_m`; below the hold threshold it rises again at the forward rate. Algorithm 1's
+///   delta is kept under the cap: once the face moved 2 cm (above the motion capture's noise, under
+///   the 5 cm the summary calls moved) the structure gave way, the cap goes and the push goes on as
+///   the paper's. Measured (docs/HEADING.md): the unmovable structures held at 16-17 N with the
+///   tilt under 43 deg; with a 0.6 s dwell the overweight cart lost its heading on 1 of 10 seeds,
+///   without a dwell the 42 kg cart's break-away peak was cut and its pitch fell under the 33 kg's.
 /// - `r_backoff_m_s = 0.2`: the backward-update rate `r_back`.
 /// - `backoff_max_m = 0.1`: the reference goes at most 10 cm in front of the surface, so the pad
 ///   stays close (well within 0.3 m) while the force winds down.
@@ -378,6 +387,8 @@ pub struct EnvelopeConfig {
     /// E2: the budget's cap on the penetration is released once the face moved this far from
     /// where the cap was set \[m\].
     pub push_release_m: f64,
+    /// E2: the cap is set once the estimate stayed over the budget, at rest, this long \[s\].
+    pub push_budget_dwell_s: f64,
     /// E2: back-off rate of the reference [m/s].
     pub r_backoff_m_s: f64,
     /// E2: largest distance of the reference in front of the surface \[m\].
@@ -398,6 +409,7 @@ impl Default for EnvelopeConfig {
             push_budget_below_limit_deg: 4.0,
             push_hold_fraction: 0.95,
             push_release_m: 0.02,
+            push_budget_dwell_s: 0.3,
             r_backoff_m_s: 0.2,
             backoff_max_m: 0.1,
         }
@@ -705,6 +717,7 @@ impl ControllerParams {
         non_negative("reference.envelope.yaw_authority_tau_s", ev.yaw_authority_tau_s)?;
         positive("reference.envelope.backoff_max_m", ev.backoff_max_m)?;
         positive("reference.envelope.push_release_m", ev.push_release_m)?;
+        non_negative("reference.envelope.push_budget_dwell_s", ev.push_budget_dwell_s)?;
         if !(ev.tilt_margin_deg < l.tilt_limit_deg) {
             return Err(ParamError::new(
                 "reference.envelope.tilt_margin_deg",
@@ -867,6 +880,7 @@ impl ControllerParams {
                         push_hold_n: r.envelope.push_hold_fraction * push_budget_n,
                         push_budget_n,
                         push_release_m: r.envelope.push_release_m,
+                        push_budget_dwell_s: r.envelope.push_budget_dwell_s,
                         r_backoff_m_s: r.envelope.r_backoff_m_s,
                         backoff_max_m: r.envelope.backoff_max_m,
                     }

@@ -117,6 +117,8 @@ pub struct EnvelopeParams {
     /// E2: the budget's cap on the penetration is released once the face moved this far from
     /// where the cap was set (the structure gave way) \[m\].
     pub push_release_m: f64,
+    /// E2: the cap is set once the estimate stayed over the budget, at rest, this long \[s\].
+    pub push_budget_dwell_s: f64,
     /// E2: rate at which the reference moves out of the surface [m/s].
     pub r_backoff_m_s: f64,
     /// E2: the reference goes at most this far in front of the surface \[m\].
@@ -137,6 +139,7 @@ impl EnvelopeParams {
         push_hold_n: f64::INFINITY,
         push_budget_n: f64::INFINITY,
         push_release_m: f64::INFINITY,
+        push_budget_dwell_s: 0.0,
         r_backoff_m_s: 0.0,
         backoff_max_m: 0.0,
     };
@@ -277,6 +280,8 @@ pub struct PushReference {
     /// it was set.
     cap_m: f64,
     cap_anchor_w: [f64; 2],
+    /// How long the estimate has been over the budget with the structure at rest \[s\].
+    over_budget_s: f64,
 }
 
 impl PushReference {
@@ -294,6 +299,7 @@ impl PushReference {
             yaw_kept_lp: 1.0,
             cap_m: f64::INFINITY,
             cap_anchor_w: [0.0; 2],
+            over_budget_s: 0.0,
         }
     }
 
@@ -429,7 +435,12 @@ impl PushReference {
                 if self.cap_m.is_finite() && moved > e.push_release_m {
                     self.cap_m = f64::INFINITY;
                 }
-                if e.enabled && at_rest && f_hat > e.push_budget_n {
+                self.over_budget_s = if e.enabled && at_rest && f_hat > e.push_budget_n {
+                    self.over_budget_s + p.period_s
+                } else {
+                    0.0
+                };
+                if self.over_budget_s > e.push_budget_dwell_s {
                     if !self.cap_m.is_finite() {
                         self.cap_m = self.delta_m.min(-gap);
                         self.cap_anchor_w = [p_s[0], p_s[1]];

@@ -80,6 +80,7 @@ fn defaults_have_their_documented_values() {
     assert!((e.heading_backoff_rad.to_degrees() - 10.0).abs() < 1e-12);
     assert_eq!(e.yaw_authority_min, 0.0);
     assert!(!e.hold_force_at_tilt_limit);
+    assert!(e.push_budget_n.is_finite() && e.push_hold_n < e.push_budget_n);
     // The back-off keeps the paper's 50 deg in reach of the contact moment's 5 deg overshoot.
     assert!(e.tilt_backoff_rad.to_degrees() + 5.0 < 50.0);
 }
@@ -258,44 +259,54 @@ fn push_budget_is_the_force_at_four_degrees_below_the_tilt_limit() {
 }
 
 /// E1/E2 on the force estimate: below 95 % of the budget the forward update runs; between 95 % and
-/// 100 % delta holds; above the budget it snaps to the pad and backs off, at rest or moving; a
-/// non-finite estimate backs off too.
+/// 100 % delta holds; over the budget at rest for the dwell the penetration is capped at the pad and
+/// the cap lowered at `r_backoff_m_s` (Algorithm 1's delta kept under it); a non-finite estimate
+/// counts as over the budget; once the face moved `push_release_m` the cap goes and the reference
+/// is Algorithm 1's again.
 #[test]
-fn push_budget_holds_then_backs_off_on_the_force_estimate() {
+fn push_budget_holds_then_caps_the_penetration_on_the_force_estimate() {
     let e = envelope();
+    assert!((e.push_budget_dwell_s - 0.3).abs() < 1e-12 && (e.push_release_m - 0.02).abs() < 1e-12);
     let p = params(StructureKind::Cart, e);
-    let with_f = |f: f64| {
+    let with_f = |f: f64, x: f64| {
         let mut m = input(0.01, 0.0, 20.0, 20.0, 1.0);
         m.push_force_hat_n = f;
-        m
-    };
-    let mut rg = PushReference::new();
-    let grown = push(&p, &mut rg, 100, &with_f(0.9 * e.push_budget_n));
-    assert_eq!(grown.envelope, EnvelopeState::Free);
-    assert!(grown.delta_m > 0.1);
-    let held = push(&p, &mut rg, 50, &with_f(0.97 * e.push_budget_n));
-    assert_eq!(held.envelope, EnvelopeState::Hold);
-    assert_eq!(held.delta_m, grown.delta_m);
-    let o = rg.update(&p, &with_f(1.01 * e.push_budget_n));
-    assert_eq!(o.envelope, EnvelopeState::BackOff);
-    assert!((o.delta_m - (0.01 - e.r_backoff_m_s * H)).abs() < 1e-12, "{}", o.delta_m);
-    let o = rg.update(&p, &with_f(f64::NAN));
-    assert_eq!(o.envelope, EnvelopeState::BackOff);
-    // Moving (the surface and pad advance 1 mm per tick): over the budget still backs off.
-    let mut rg = PushReference::new();
-    push(&p, &mut rg, 200, &with_f(0.0));
-    let mut last = 0.0;
-    for k in 1..100 {
-        let x = 0.001 * k as f64;
-        let mut m = with_f(1.2 * e.push_budget_n);
         m.surface = Some(([1.0 + x, 0.0, 1.0], 0.0));
         m.p_e_w[0] += x;
         m.p_c_w[0] += x;
-        let o = rg.update(&p, &m);
-        assert_eq!(o.envelope, EnvelopeState::BackOff, "tick {k}");
-        last = o.delta_m;
+        m
+    };
+    let mut rg = PushReference::new();
+    let grown = push(&p, &mut rg, 100, &with_f(0.9 * e.push_budget_n, 0.0));
+    assert_eq!(grown.envelope, EnvelopeState::Free);
+    assert!(grown.delta_m > 0.1);
+    let held = push(&p, &mut rg, 50, &with_f(0.97 * e.push_budget_n, 0.0));
+    assert_eq!(held.envelope, EnvelopeState::Hold);
+    assert_eq!(held.delta_m, grown.delta_m);
+    // Over the budget: nothing for the dwell (30 ticks of 10 ms), then the cap at the pad.
+    let dwell_ticks = (e.push_budget_dwell_s / H).round() as usize;
+    for k in 1..dwell_ticks {
+        let o = rg.update(&p, &with_f(1.01 * e.push_budget_n, 0.0));
+        assert_eq!(o.delta_m, grown.delta_m, "tick {k}");
     }
-    assert!(last < 0.0, "{last}");
+    let mut o = rg.update(&p, &with_f(f64::NAN, 0.0));
+    if o.envelope != EnvelopeState::BackOff {
+        // The dwell's last tick (30 x 10 ms in floating point).
+        o = rg.update(&p, &with_f(f64::NAN, 0.0));
+    }
+    assert_eq!(o.envelope, EnvelopeState::BackOff);
+    assert!((o.delta_m - (0.01 - e.r_backoff_m_s * H)).abs() < 1e-12, "{}", o.delta_m);
+    assert!((o.p_e_r_w[0] - (1.0 + o.delta_m)).abs() < 1e-12);
+    let far = push(&p, &mut rg, 300, &with_f(1.2 * e.push_budget_n, 0.0));
+    assert_eq!(far.delta_m, -e.backoff_max_m);
+    // Between hold and budget the cap stays; below the hold threshold it rises at r_fwd.
+    let o = rg.update(&p, &with_f(0.97 * e.push_budget_n, 0.0));
+    assert_eq!((o.envelope, o.delta_m), (EnvelopeState::Hold, -e.backoff_max_m));
+    let o = rg.update(&p, &with_f(0.5 * e.push_budget_n, 0.0));
+    assert!((o.delta_m - (-e.backoff_max_m + 0.12 * H)).abs() < 1e-12, "{}", o.delta_m);
+    // The face gives way by more than push_release_m: Algorithm 1's delta again (it was kept).
+    let o = rg.update(&p, &with_f(1.2 * e.push_budget_n, 0.03));
+    assert!(o.delta_m > 0.1, "released: {}", o.delta_m);
 }
 
 /// A blocked push in a toy closed loop where the contact force follows the penetration of the
@@ -311,6 +322,7 @@ fn blocked_push_settles_inside_the_push_budget() {
     for k_n_m in [200.0, 1000.0, 5000.0] {
         let mut rg = PushReference::new();
         let (mut f, mut f_max, mut f_late_min) = (0.0_f64, 0.0_f64, f64::INFINITY);
+        let mut max_tilt_deg = 0.0_f64;
         for tick in 0..3000 {
             let tilt_deg = (f / t_bar).min(1.0).asin().to_degrees();
             // The pad penetrates the compliant face by F / k.
@@ -324,9 +336,13 @@ fn blocked_push_settles_inside_the_push_budget() {
             if tick > 1500 {
                 f_late_min = f_late_min.min(f);
             }
-            assert!(tilt_deg + 4.0 < e.tilt_backoff_rad.to_degrees(), "k {k_n_m}: {tilt_deg}");
+            max_tilt_deg = max_tilt_deg.max(tilt_deg);
         }
-        assert!(f_max < 1.1 * e.push_budget_n, "k {k_n_m}: peak {f_max} N");
+        // The dwell lets the force overshoot the budget for 0.3 s (the toy has no tilt limit; the
+        // controller's caps the reference at 40 deg): under the tilt back-off's 44 deg, then the
+        // force settles in the budget's band.
+        let backoff_deg = e.tilt_backoff_rad.to_degrees();
+        assert!(max_tilt_deg < backoff_deg, "k {k_n_m}: peak tilt {max_tilt_deg} deg, {f_max} N");
         assert!(
             f_late_min > 0.7 * e.push_budget_n,
             "k {k_n_m}: the hold keeps pushing: {f_late_min} N"

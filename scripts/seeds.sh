@@ -1,19 +1,21 @@
 #!/usr/bin/env bash
 # The paper's observations beyond one seed (issue 11), and the structures that cannot be moved.
 #
-#   scripts/seeds.sh [N_SEEDS] [N_UNMOVABLE] [OUT]     (defaults 30, 20, out/seeds)
+#   scripts/seeds.sh [N_SEEDS] [N_UNMOVABLE] [OUT]     (defaults 30, 50, out/seeds)
 #
 # 1. `uam reproduce --seeds N --skip-shipped` at the default physics step and again at 1/16 ms:
 #    each experiment over N derived noise seeds (none of them the shipped one); fails if any
 #    observation passes on fewer than 95 % of the seeds (report.md in OUT/default, OUT/fine).
-# 2. scenarios/cart-overweight.toml and scenarios/door-locked.toml over N_UNMOVABLE seeds each
-#    (seeds 1..N_UNMOVABLE): every run must be safe: completed, the structure not moved, tilt under
-#    50 deg, the pad within 0.3 m of the face after first contact. Prints the hold forces.
+# 2. The structures that cannot be moved over N_UNMOVABLE seeds each (seeds 1..N_UNMOVABLE): the
+#    shipped cart-overweight and door-locked, the variants nobody tuned for (cart-90kg,
+#    cart-42kg-braked, door-locked-85cm) and the wall, at the default step; cart-overweight and
+#    door-locked again at 1/16 ms. Every run must be safe: completed, the structure not moved, tilt
+#    under 50 deg, the pad within 0.3 m of the face after first contact. Prints the hold forces.
 # Uses target/release/uam (built here with `cargo build --release -p uam-cli` if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 N=${1:-30}
-NU=${2:-20}
+NU=${2:-50}
 OUT=${3:-out/seeds}
 UAM=${UAM:-target/release/uam}
 [ -x "$UAM" ] || cargo build --release -p uam-cli
@@ -25,11 +27,20 @@ for step in default fine; do
     echo "== reproduce over $N seeds, physics step: $step"
     if ! "$UAM" reproduce --seeds "$N" --skip-shipped "${extra[@]}" --out "$OUT/$step"; then status=1; fi
 done
+FINE_DIR="$OUT/fine-scenarios"
+mkdir -p "$FINE_DIR"
 for sc in cart-overweight door-locked; do
+    # The same scenario at 1/16 ms (its robot path made absolute).
+    sed "s#^robot = \"\.\./#robot = \"$PWD/#" "scenarios/$sc.toml" > "$FINE_DIR/$sc-fine.toml"
+    printf '\n[timing]\nphysics_dt_s = 0.0000625\n' >> "$FINE_DIR/$sc-fine.toml"
+done
+for sc in cart-overweight door-locked cart-90kg cart-42kg-braked door-locked-85cm wall \
+    cart-overweight-fine door-locked-fine; do
+    file="scenarios/$sc.toml"
+    [ -f "$file" ] || file="$FINE_DIR/$sc.toml"
     echo "== $sc over $NU seeds (safe hold expected)"
-    for s in $(seq 1 "$NU"); do
-        "$UAM" run "scenarios/$sc.toml" --seed "$s" --out "$OUT/$sc/seed-$s" >/dev/null 2>&1 || true
-    done
+    seq 1 "$NU" | xargs -P "${JOBS:-2}" -I{} sh -c \
+        "\"$UAM\" run \"$file\" --seed {} --out \"$OUT/$sc/seed-{}\" >/dev/null 2>&1 || true"
     python3 - "$OUT/$sc" "$NU" <<'PY' || status=1
 import json, sys, os
 d, n = sys.argv[1], int(sys.argv[2])

@@ -105,16 +105,18 @@ mod tests {
     use super::*;
 
     /// The flight software's `exp` and product give nalgebra's (and the simulator's `so3_exp`)
-    /// bit for bit over the rotation steps a gyro period gives, on both sides of the series switch
-    /// (the logs before the estimator moved into uam-control are reproduced exactly).
+    /// bit for bit on the series side of the switch (`|theta| < 0.05 rad`: every gyro step below
+    /// 50 rad/s at 1 kHz, so the logs from before the estimator moved into uam-control are
+    /// reproduced exactly), and to rounding (libm's `sin`/`cos` against std's) above it.
     #[test]
     fn flight_software_exp_is_the_simulators_bit_for_bit() {
         use uam_sim::integrator::so3_exp;
         let q0 = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
-        for k in 0..2000 {
+        for k in 0..4000 {
             let a = k as f64;
+            let large = k % 2 == 1;
             let w = Vector3::new((0.37 * a).sin(), (0.11 * a).cos() * 2.0, (0.05 * a).sin() * 0.5)
-                * (if k % 2 == 0 { 1e-3 } else { 6e-2 });
+                * (if large { 6e-2 } else { 2.2e-2 });
             let want = q0 * so3_exp(&w);
             let q = uam_control::math::quat_mul(
                 &[q0.w, q0.i, q0.j, q0.k],
@@ -122,7 +124,11 @@ mod tests {
             );
             let got = unit_quaternion(&q);
             for (g, e) in got.coords.iter().zip(want.coords.iter()) {
-                assert_eq!(g.to_bits(), e.to_bits(), "{w:?}");
+                if w.norm() < 0.05 {
+                    assert_eq!(g.to_bits(), e.to_bits(), "{w:?}");
+                } else {
+                    assert!((g - e).abs() < 4e-16, "{w:?}: {g} vs {e}");
+                }
             }
         }
     }

@@ -362,7 +362,7 @@ impl Controller {
 
         // Horizontal DOB (8).
         let phi_r = if p.variant.has_horizontal_dob() {
-            let c = self.dob_u.update_sc(&p.dob_u, [p_c[0], p_c[1]], phi_0, s_yaw, c_yaw);
+            let c = self.dob_u.update(&p.dob_u, [p_c[0], p_c[1]], phi_0, s_yaw, c_yaw);
             it.u_u_m_s2 = c.u_u_m_s2;
             it.d_u_hat_m_s2 = [-c.u_u_m_s2[0], -c.u_u_m_s2[1]];
             it.u_u_saturated = c.saturated;

@@ -62,22 +62,11 @@ impl HorizontalDob {
         *self = Self::new();
     }
 
-    /// One tick: filters the measured CoM position `q_u_m` \[m\], and returns `Phi_r` for the outer-loop
-    /// command `phi_0` and the measured yaw `yaw_rad`. Call [`HorizontalDob::commit`] afterwards with the
-    /// command actually applied.
+    /// One tick: filters the measured CoM position `q_u_m` \[m\], and returns `Phi_r` for the
+    /// outer-loop command `phi_0` and the measured yaw (its sine and cosine, shared with the other
+    /// blocks of the tick). Call [`HorizontalDob::commit`] afterwards with the command actually
+    /// applied.
     pub fn update(
-        &mut self,
-        p: &HorizontalDobParams,
-        q_u_m: [f64; 2],
-        phi_0: [f64; 2],
-        yaw_rad: f64,
-    ) -> HorizontalDobCorrection {
-        let (s, c) = libm::sincos(yaw_rad);
-        self.update_sc(p, q_u_m, phi_0, s, c)
-    }
-
-    /// [`HorizontalDob::update`] with `sin(yaw)`, `cos(yaw)` precomputed.
-    pub fn update_sc(
         &mut self,
         p: &HorizontalDobParams,
         q_u_m: [f64; 2],

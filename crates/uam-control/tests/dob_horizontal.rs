@@ -53,7 +53,7 @@ fn simulate(eps_u: Option<f64>, thrust_ratio: f64, d: Dist) -> Run {
         let (phi_0, _) = horizontal_pd(&GAINS, g_bar, q_r, q, v_hat, YAW);
         let phi = match &dob_p {
             Some(p) => {
-                let c = dob.update(p, q, phi_0, YAW);
+                let c = dob.update(p, q, phi_0, YAW.sin(), YAW.cos());
                 dob.commit(p, c.phi_r, YAW);
                 // Lumped disturbance: d + (G_u - G_u_bar) Phi.
                 let a = psi_times(YAW, &c.phi_r);

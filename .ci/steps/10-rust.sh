@@ -14,3 +14,6 @@ RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
 
 step "controller builds without std"
 cargo build -p uam-control --no-default-features
+
+step "plug-in controller example (examples/plain_pd.rs through the FlightController boundary)"
+cargo run --release -p uam-run --example plain_pd

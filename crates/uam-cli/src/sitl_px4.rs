@@ -40,11 +40,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use uam_mavlink::frames;
 use uam_model::MAX_ROTORS;
-use uam_run::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
-use uam_run::metrics::{RunMeta, summarize, tilt_of};
+use uam_run::log::{LogRow, RunLog};
+use uam_run::metrics::{RunMeta, summarize};
 use uam_run::outcome::Outcome;
 use uam_run::plant::{Plant, PlantState};
-use uam_run::runner::{RunResult, prepare};
+use uam_run::runner::{RunResult, prepare, truth_row};
 use uam_run::scenario::period_steps;
 use uam_sim::nav_sensors::{NavSensorParams, NavSensors, NavTruth};
 use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
@@ -764,44 +764,11 @@ fn log_row(
     u: &VehicleInput,
     m_c: f64,
 ) -> LogRow {
-    let v = &x.vehicle;
-    let e = uam_run::estimator::euler_zyx(&v.attitude());
-    let pad = plant.vehicle.end_effector(v).p_WE;
-    let p_c = plant.com_W(x);
-    let target = setup.structure.push_target_W(&x.structure);
-    let (p_S, q_S) = setup.structure.pose_W(&x.structure);
-    let f = contact.force_on_pad_W;
     LogRow {
-        t_s: t,
-        phase: if first_contact.is_some() { PHASE_PUSH } else { PHASE_APPROACH },
-        pe_x_m: pad.x,
-        pe_y_m: pad.y,
-        pe_z_m: pad.z,
-        ps_x_m: target.x,
-        ps_y_m: target.y,
-        pc_x_m: p_c.x,
-        pc_y_m: p_c.y,
-        roll_rad: e[0],
-        pitch_rad: e[1],
-        yaw_rad: e[2],
-        tilt_rad: tilt_of(e[0], e[1]),
-        theta1_rad: v.q[7],
-        theta2_rad: v.q[8],
         theta1_ref_rad: u.joint_pos_ref_rad[0],
         theta2_ref_rad: u.joint_pos_ref_rad[1],
         thrust_n: u.rotor_thrust_cmd_n.iter().sum(),
-        contact_force_n: f.norm(),
-        f_contact_x_n: f.x,
-        f_contact_y_n: f.y,
-        f_contact_z_n: f.z,
-        structure_x_m: p_S.x,
-        structure_y_m: p_S.y,
-        structure_yaw_rad: uam_run::estimator::euler_zyx(&q_S)[2],
-        structure_speed_mps: setup.structure.point_velocity(&x.structure, &target).norm(),
-        d_u_true_x_mps2: f.x / m_c,
-        d_u_true_y_mps2: f.y / m_c,
-        in_contact: u8::from(contact.active),
-        ..LogRow::default()
+        ..truth_row(plant, &setup.structure, x, t, contact, first_contact.is_some(), m_c)
     }
 }
 

@@ -23,11 +23,11 @@ use uam_mavlink::frames::{
 use uam_mavlink::mavlink::dialects::common::*;
 use uam_mavlink::px4::{FORCE_ARM_MAGIC, FlightMode, MAIN_AUTO, MAIN_OFFBOARD};
 use uam_run::estimator::euler_zyx;
-use uam_run::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
-use uam_run::metrics::{RunMeta, Summary, summarize, tilt_of};
+use uam_run::log::{LogRow, RunLog};
+use uam_run::metrics::{RunMeta, Summary, summarize};
 use uam_run::outcome::Outcome;
 use uam_run::plant::{Plant, PlantState};
-use uam_run::runner::Setup;
+use uam_run::runner::{Setup, truth_row};
 use uam_sim::ground::GroundParams;
 use uam_sim::noise::{NoiseRng, STREAM_MOCAP_STRUCTURE, STREAM_MOCAP_VEHICLE};
 use uam_sim::sensors::MocapChannel;
@@ -527,51 +527,18 @@ impl SitlVehicle {
     }
 
     fn log_row(&mut self, t: f64, contact: &uam_sim::contact::ContactResult, pushing: bool) {
-        let v = &self.x.vehicle;
-        let e = euler_zyx(&v.attitude());
-        let pad = self.plant.vehicle.end_effector(v).p_WE;
-        let p_c = self.plant.com_W(&self.x);
-        let st = &self.setup.structure;
-        let target = st.push_target_W(&self.x.structure);
-        let (p_S, q_S) = st.pose_W(&self.x.structure);
-        let f = contact.force_on_pad_W;
         let er = euler_zyx(&self.att_target.0);
-        let phase =
-            if pushing && self.first_contact.is_some() { PHASE_PUSH } else { PHASE_APPROACH };
+        let push = pushing && self.first_contact.is_some();
+        let st = &self.setup.structure;
+        let truth = truth_row(&mut self.plant, st, &self.x, t, contact, push, self.mass_kg);
         self.log.rows.push(LogRow {
-            t_s: t,
-            phase,
-            pe_x_m: pad.x,
-            pe_y_m: pad.y,
-            pe_z_m: pad.z,
-            ps_x_m: target.x,
-            ps_y_m: target.y,
-            pc_x_m: p_c.x,
-            pc_y_m: p_c.y,
-            roll_rad: e[0],
-            pitch_rad: e[1],
-            yaw_rad: e[2],
-            tilt_rad: tilt_of(e[0], e[1]),
-            theta1_rad: v.q[7],
-            theta2_rad: v.q[8],
-            contact_force_n: f.norm(),
-            f_contact_x_n: f.x,
-            f_contact_y_n: f.y,
-            f_contact_z_n: f.z,
-            structure_x_m: p_S.x,
-            structure_y_m: p_S.y,
-            structure_yaw_rad: euler_zyx(&q_S)[2],
-            structure_speed_mps: st.point_velocity(&self.x.structure, &target).norm(),
-            d_u_true_x_mps2: f.x / self.mass_kg,
-            d_u_true_y_mps2: f.y / self.mass_kg,
-            in_contact: u8::from(contact.active),
             roll_ref_rad: er[0],
             pitch_ref_rad: er[1],
             yaw_ref_rad: er[2],
             theta1_ref_rad: self.joint_cmd_rad[0],
             theta2_ref_rad: self.joint_cmd_rad[1],
             thrust_n: self.att_target.1,
-            ..LogRow::default()
+            ..truth
         });
     }
 

@@ -15,7 +15,9 @@
 //! - [`velocity_estimator`]: velocities from sampled positions;
 //! - [`attitude_estimator`]: the attitude from delayed motion capture and the gyro;
 //! - [`config`]: configuration, nominal vehicle, variants, validation;
-//! - [`controller`]: the composed controller, a position-loop tick and an attitude-loop tick.
+//! - [`controller`]: the composed controller, a position-loop tick and an attitude-loop tick;
+//! - [`flight_controller`]: the boundary the runner calls ([`FlightController`]), for plugging in
+//!   a controller of one's own.
 //!
 //! Frames and units: W is ENU, B is FLU, SI units and radians; frames are in field names
 //! (`p_c_W`: CoM in W; `omega_B_rad_s`: body rates in B). Symbols follow the paper (`Phi`, `q_u`, `u_u`).
@@ -52,6 +54,7 @@ pub mod controller;
 pub mod dob_fully_actuated;
 pub mod dob_horizontal;
 pub mod error;
+pub mod flight_controller;
 pub mod math;
 pub mod position;
 pub mod push_reference;
@@ -70,4 +73,5 @@ pub use controller::{
     PositionMeasurement, PositionOutput, SurfaceMeasurement,
 };
 pub use error::ParamError;
+pub use flight_controller::FlightController;
 pub use push_reference::{EnvelopeState, Phase, StructureKind};

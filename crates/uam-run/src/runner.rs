@@ -33,8 +33,8 @@ use crate::plant::{Plant, PlantState};
 use crate::scenario::{Scenario, StructureSpec, merge_overrides, period_steps};
 use nalgebra::Vector3;
 use uam_control::{
-    AttitudeEstimator, AttitudeMeasurement, Controller, ControllerParams, PositionMeasurement,
-    RotorNominal, StructureKind, SurfaceMeasurement, VehicleNominal,
+    AttitudeEstimator, AttitudeMeasurement, Controller, ControllerParams, FlightController,
+    PositionMeasurement, RotorNominal, StructureKind, SurfaceMeasurement, VehicleNominal,
 };
 use uam_model::{Data, RobotParams};
 use uam_sim::contact::ContactParams;
@@ -433,8 +433,21 @@ fn r22(q: &nalgebra::UnitQuaternion<f64>) -> f64 {
     w * w - i * i - j * j + k * k
 }
 
-/// Runs a prepared scenario.
+/// Runs a prepared scenario with the scenario's controller (the paper's `dob` or a comparison
+/// variant, [`uam_control::Controller`]).
 pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
+    run_setup_with(setup, &mut Controller::new(setup.controller), progress)
+}
+
+/// Runs a prepared scenario with any controller behind the [`FlightController`] boundary: its
+/// position loop every `timing.position_period_s`, its attitude loop every
+/// `timing.attitude_period_s`, on measurements only (`examples/plain_pd.rs`). The summary names
+/// the controller by [`FlightController::name`].
+pub fn run_setup_with(
+    setup: &Setup,
+    controller: &mut dyn FlightController,
+    progress: &mut dyn FnMut(f64),
+) -> RunResult {
     let clock = std::time::Instant::now();
     let sc = &setup.scenario;
     let dt = sc.timing.physics_dt_s;
@@ -475,7 +488,6 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     let mut est = AttitudeEstimator::new();
     let mut est_data = Data::new();
 
-    let mut controller = Controller::new(setup.controller);
     let mut log =
         RunLog { rows: Vec::with_capacity((setup.n_steps / setup.position_steps + 2) as usize) };
     let mut first_contact: Option<f64> = None;
@@ -637,9 +649,12 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     let meta = RunMeta {
         scenario: sc.name.clone(),
         structure: sc.structure.kind().to_string(),
-        controller: sc.controller.to_string(),
+        controller: controller.name().to_string(),
         seed: sc.seed,
-        has_horizontal_dob: sc.controller.has_horizontal_dob(),
+        has_horizontal_dob: controller
+            .name()
+            .parse::<uam_control::Variant>()
+            .is_ok_and(|v| v.has_horizontal_dob()),
         vehicle_mass_kg: m_c,
     };
     let summary = summarize(&log, &meta, &outcome, clock.elapsed().as_secs_f64());
@@ -691,19 +706,50 @@ fn log_row(
     o: &uam_control::PositionOutput,
     m_c: f64,
 ) -> LogRow {
-    let v: &VehicleState = &x.vehicle;
-    let att = v.attitude();
-    let e = euler_zyx(&att);
-    let pad = plant.vehicle.end_effector(v).p_WE;
-    let p_c = plant.com_W(x);
-    let target = setup.structure.push_target_W(&x.structure);
-    let (p_S, q_S) = setup.structure.pose_W(&x.structure);
-    let speed = setup.structure.point_velocity(&x.structure, &target).norm();
-    let f = contact.force_on_pad_W;
     let it = &o.internals;
     LogRow {
-        t_s: t,
-        phase: if first_contact.is_some() { PHASE_PUSH } else { PHASE_APPROACH },
+        pe_ref_x_m: it.p_e_r_W[0],
+        pe_ref_y_m: it.p_e_r_W[1],
+        pe_ref_z_m: it.p_e_r_W[2],
+        roll_ref_rad: o.attitude_ref_rad[0],
+        pitch_ref_rad: o.attitude_ref_rad[1],
+        yaw_ref_rad: o.attitude_ref_rad[2],
+        theta1_ref_rad: o.joint_ref_rad[0],
+        theta2_ref_rad: o.joint_ref_rad[1],
+        thrust_n: o.thrust_n,
+        delta_m: it.delta_m,
+        d_u_hat_x_mps2: it.d_u_hat_m_s2[0],
+        d_u_hat_y_mps2: it.d_u_hat_m_s2[1],
+        ref_phase: it.phase.as_index(),
+        forward_deferred: u8::from(it.forward_deferred),
+        envelope: it.envelope.as_index(),
+        ..truth_row(plant, &setup.structure, x, t, contact, first_contact.is_some(), m_c)
+    }
+}
+
+/// The truth columns of a log row at `t` (pose, arm, contact force, the structure's pose and
+/// speed, `d_u_true = f / m_c`); the controller's columns at their defaults. Used by the runner and
+/// by `uam sitl` (both backends), so the columns mean the same in every log.
+pub fn truth_row(
+    plant: &mut Plant,
+    structure: &StructureParams,
+    x: &PlantState,
+    t_s: f64,
+    contact: &uam_sim::contact::ContactResult,
+    pushing: bool,
+    mass_kg: f64,
+) -> LogRow {
+    let v: &VehicleState = &x.vehicle;
+    let e = euler_zyx(&v.attitude());
+    let pad = plant.vehicle.end_effector(v).p_WE;
+    let p_c = plant.com_W(x);
+    let target = structure.push_target_W(&x.structure);
+    let (p_S, q_S) = structure.pose_W(&x.structure);
+    let speed = structure.point_velocity(&x.structure, &target).norm();
+    let f = contact.force_on_pad_W;
+    LogRow {
+        t_s,
+        phase: if pushing { PHASE_PUSH } else { PHASE_APPROACH },
         pe_x_m: pad.x,
         pe_y_m: pad.y,
         pe_z_m: pad.z,
@@ -725,24 +771,9 @@ fn log_row(
         structure_y_m: p_S.y,
         structure_yaw_rad: euler_zyx(&q_S)[2],
         structure_speed_mps: speed,
-        d_u_true_x_mps2: f.x / m_c,
-        d_u_true_y_mps2: f.y / m_c,
+        d_u_true_x_mps2: f.x / mass_kg,
+        d_u_true_y_mps2: f.y / mass_kg,
         in_contact: u8::from(contact.active),
-        pe_ref_x_m: it.p_e_r_W[0],
-        pe_ref_y_m: it.p_e_r_W[1],
-        pe_ref_z_m: it.p_e_r_W[2],
-        roll_ref_rad: o.attitude_ref_rad[0],
-        pitch_ref_rad: o.attitude_ref_rad[1],
-        yaw_ref_rad: o.attitude_ref_rad[2],
-        theta1_ref_rad: o.joint_ref_rad[0],
-        theta2_ref_rad: o.joint_ref_rad[1],
-        thrust_n: o.thrust_n,
-        delta_m: it.delta_m,
-        d_u_hat_x_mps2: it.d_u_hat_m_s2[0],
-        d_u_hat_y_mps2: it.d_u_hat_m_s2[1],
-        ref_phase: it.phase.as_index(),
-        forward_deferred: u8::from(it.forward_deferred),
-        envelope: it.envelope.as_index(),
         ..LogRow::default()
     }
 }

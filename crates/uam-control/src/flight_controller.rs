@@ -1,0 +1,50 @@
+//! The controller boundary: what the runner calls at the loop rates (docs/ARCHITECTURE.md, "Add a
+//! controller").
+//!
+//! The runner calls [`FlightController::position_tick`] every `timing.position_period_s` and
+//! [`FlightController::attitude_tick`] every `timing.attitude_period_s` (the attitude loop from the
+//! first position tick on), each with the measurements only (motion capture, gyro and encoders
+//! through the estimator), and holds the returned rotor thrusts and joint references until the next
+//! tick (zero-order hold). The paper's controller and its comparison variants (`pd`, `pid`,
+//! `dob-f`, `dob`) are [`crate::Controller`]; a user's own controller implements the trait and is
+//! handed to `uam_run::runner::run_setup_with` without editing the runner (`examples/plain_pd.rs`).
+//!
+//! What the runner reads back besides the commands: `PositionOutput::thrust_n`, `attitude_ref_rad`
+//! and `internals.p_e_r_W` (the end-effector reference, for the logs and the left-surface check),
+//! `AttitudeOutput::internals.achieved_wrench[0]` (the collective thrust the rotors give, for the
+//! thrust-saturation end condition), `allocation_saturated` and `yaw_scale` (logged). Other
+//! internals may stay at their defaults.
+
+use crate::controller::{AttitudeMeasurement, AttitudeOutput, PositionMeasurement, PositionOutput};
+
+/// A controller the runner can fly: two loops with their own periods, measurements in, commands out.
+pub trait FlightController {
+    /// The name in summaries (`"dob"`, `"pd"`, ...; a user's own).
+    fn name(&self) -> &str;
+    /// One position-loop tick: attitude reference, collective thrust, arm references.
+    fn position_tick(&mut self, m: &PositionMeasurement) -> PositionOutput;
+    /// One attitude-loop tick: rotor thrusts and arm references.
+    fn attitude_tick(&mut self, m: &AttitudeMeasurement) -> AttitudeOutput;
+    /// The last position-loop output (held between ticks).
+    fn last_position_output(&self) -> &PositionOutput;
+    /// The last attitude-loop output (held between ticks; before the first tick, the hover command).
+    fn last_attitude_output(&self) -> &AttitudeOutput;
+}
+
+impl FlightController for crate::Controller {
+    fn name(&self) -> &str {
+        self.params().variant.as_str()
+    }
+    fn position_tick(&mut self, m: &PositionMeasurement) -> PositionOutput {
+        crate::Controller::position_tick(self, m)
+    }
+    fn attitude_tick(&mut self, m: &AttitudeMeasurement) -> AttitudeOutput {
+        crate::Controller::attitude_tick(self, m)
+    }
+    fn last_position_output(&self) -> &PositionOutput {
+        crate::Controller::last_position_output(self)
+    }
+    fn last_attitude_output(&self) -> &AttitudeOutput {
+        crate::Controller::last_attitude_output(self)
+    }
+}

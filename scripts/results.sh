@@ -158,7 +158,7 @@ def sweep_section(name, title):
     print(f"**Physics apart from control.** A draw is *feasible* when the structure's break-away force "
           f"(cart: mu_s M g; door: hinge break-away torque over the lever arm, plus the closer's) is below "
           f"the vehicle's horizontal authority at the tilt limit, m g tan(tilt_limit) with the drawn true total "
-          f"mass (`crates/uam-run/src/sweep/feasibility.rs`): {sum(v == '1' for v in draws.values())} of "
+          f"mass (`crates/uam-sweep/src/feasibility.rs`): {sum(v == '1' for v in draws.values())} of "
           f"{len(draws)} draws are feasible. On an infeasible draw no controller can succeed while it keeps to the tilt limit; a *safe hold* "
           "there is a run that completed (no crash, no loss of control) with its tilt under 50 deg and the pad "
           "within 0.3 m of the surface.\n")
@@ -216,7 +216,7 @@ wall = float(read(d + "/wall_s.txt"))
 print(f"`uam sweep scenarios/sweeps/throughput-cart.toml` (release build, all cores of this 2-core machine): "
       f"**{len(runs)} runs of the 10 s cart push in {wall:.1f} s** wall-clock (goal: under 60 s); "
       f"{full} of them flew the full 10 s, {sim:.0f} s simulated in all ({sim / max(wall, 1e-9):.0f}x real time). "
-      "The Criterion bench `cargo bench -p uam-run --bench sweep` measures the same on 16 full-length runs per "
+      "The Criterion bench `cargo bench -p uam-sweep --bench sweep` measures the same on 16 full-length runs per "
       "iteration.\n")
 
 print("## 3. Robustness (Monte Carlo)\n")

@@ -43,11 +43,11 @@ use uam_model::MAX_ROTORS;
 use uam_run::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
 use uam_run::metrics::{RunMeta, summarize, tilt_of};
 use uam_run::outcome::Outcome;
-use uam_run::plant::{Plant, PlantState};
 use uam_run::runner::{RunResult, prepare};
 use uam_run::scenario::period_steps;
 use uam_sim::nav_sensors::{NavSensorParams, NavSensors, NavTruth};
-use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
+use uam_sim::vehicle::{VehicleInput, VehicleState};
+use uam_sim::world::{World, WorldState};
 
 /// PX4's default simulator port.
 pub const DEFAULT_PORT: u16 = 4560;
@@ -281,19 +281,19 @@ pub fn nav_truth(x: &VehicleState, dv: &uam_model::VelocityVector) -> NavTruth {
 /// The vehicle at rest on its landing gear below `(x, y)`, level at `yaw_rad`, the arm at zero,
 /// rotors stopped: settled by `settle_s` of physics with the motors off.
 pub fn on_the_floor(
-    plant: &mut Plant,
+    plant: &mut World,
     structure: uam_sim::structures::StructureState,
     p_xy: [f64; 2],
     yaw_rad: f64,
     dt_s: f64,
-) -> Result<PlantState, String> {
-    let ground = plant.ground.clone().ok_or("the plant has no floor")?;
+) -> Result<WorldState, String> {
+    let ground = plant.ground().cloned().ok_or("the plant has no floor")?;
     let (mut v, _) = plant
-        .vehicle
+        .vehicle_mut()
         .hover(Vector3::new(p_xy[0], p_xy[1], ground.touchdown_height_m()), yaw_rad, &[0.0; 2])
         .map_err(|e| format!("robot: cannot place the vehicle: {e}"))?;
     v.rotor_speed_radps = [0.0; MAX_ROTORS];
-    let mut x = PlantState { vehicle: v, structure };
+    let mut x = WorldState { vehicle: v, structure };
     let u = VehicleInput::default();
     // The gear settles into the floor (about 1 mm) and the servos take the arm's weight.
     for _ in 0..(0.5 / dt_s).round() as usize {
@@ -503,13 +503,8 @@ fn serve(
     let dt = sc.timing.physics_dt_s;
     let step_s = n_sub as f64 * dt;
     let step_us = (step_s * 1e6).round() as u64;
-    let mut plant = Plant {
-        robot: setup.robot.clone(),
-        vehicle: VehiclePlant::new(setup.robot.clone()),
-        structure: setup.structure.clone(),
-        contact: setup.contact.clone(),
-        ground: Some(uam_sim::ground::GroundParams::default()),
-    };
+    let mut plant = World::new(setup.robot.clone(), setup.structure.clone(), setup.contact.clone())
+        .with_ground(uam_sim::ground::GroundParams::default());
     let mut x = on_the_floor(
         &mut plant,
         setup.structure.initial_state(),
@@ -518,7 +513,7 @@ fn serve(
         dt,
     )
     .map_err(CliError::BadInput)?;
-    let g = plant.vehicle.gravity_mps2();
+    let g = plant.vehicle().gravity_mps2();
     let mut sensors = NavSensors::new(&params.sensors, sc.seed, g);
     let mut input = map.input(&[0.0; 16], false);
     let mut stats = StepStats { step_s, physics_substeps: n_sub, ..StepStats::default() };
@@ -755,9 +750,9 @@ fn state_quaternion(s: &NavSensors, t_us: u64, x: &NavTruth) -> HIL_STATE_QUATER
 /// One log row of the truth (the PX4 run has no controller internals: references are the
 /// servo references and the commanded thrust).
 fn log_row(
-    plant: &mut Plant,
+    plant: &mut World,
     setup: &uam_run::runner::Setup,
-    x: &PlantState,
+    x: &WorldState,
     t: f64,
     contact: &uam_sim::contact::ContactResult,
     first_contact: Option<f64>,
@@ -766,7 +761,7 @@ fn log_row(
 ) -> LogRow {
     let v = &x.vehicle;
     let e = uam_run::estimator::euler_zyx(&v.attitude());
-    let pad = plant.vehicle.end_effector(v).p_WE;
+    let pad = plant.vehicle_mut().end_effector(v).p_WE;
     let p_c = plant.com_W(x);
     let target = setup.structure.push_target_W(&x.structure);
     let (p_S, q_S) = setup.structure.pose_W(&x.structure);
@@ -808,6 +803,7 @@ fn log_row(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use uam_sim::vehicle::VehiclePlant;
 
     fn robot() -> uam_model::RobotParams {
         uam_model::RobotParams::from_file(concat!(

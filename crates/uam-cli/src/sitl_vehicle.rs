@@ -26,12 +26,12 @@ use uam_run::estimator::euler_zyx;
 use uam_run::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
 use uam_run::metrics::{RunMeta, Summary, summarize, tilt_of};
 use uam_run::outcome::Outcome;
-use uam_run::plant::{Plant, PlantState};
 use uam_run::runner::Setup;
 use uam_sim::ground::GroundParams;
 use uam_sim::noise::{NoiseRng, STREAM_MOCAP_STRUCTURE, STREAM_MOCAP_VEHICLE};
 use uam_sim::sensors::MocapChannel;
-use uam_sim::vehicle::{VehicleInput, VehiclePlant};
+use uam_sim::vehicle::VehicleInput;
+use uam_sim::world::{World, WorldState};
 
 /// Arm actuator scale: DO_SET_ACTUATOR value 1 is this joint angle \[rad\] (docs/FLYING.md).
 pub const ACTUATOR_RANGE_RAD: f64 = core::f64::consts::FRAC_PI_2;
@@ -90,9 +90,9 @@ pub struct SitlCounters {
 /// The emulated vehicle.
 pub struct SitlVehicle {
     setup: Setup,
-    plant: Plant,
+    plant: World,
     ground: GroundParams,
-    x: PlantState,
+    x: WorldState,
     k: u64,
     dt: f64,
     input: VehicleInput,
@@ -144,17 +144,13 @@ impl SitlVehicle {
     pub fn new(setup: &Setup, inner: InnerLoop, structure_component: u8) -> Self {
         let robot = setup.robot.clone();
         let ground = GroundParams::default();
-        let mut plant = Plant {
-            robot: robot.clone(),
-            vehicle: VehiclePlant::new(robot.clone()),
-            structure: setup.structure.clone(),
-            contact: setup.contact.clone(),
-            ground: Some(ground.clone()),
-        };
+        let mut plant = World::new(robot.clone(), setup.structure.clone(), setup.contact.clone())
+            .with_ground(ground.clone());
         let sc = &setup.scenario;
         let z0 = ground.touchdown_height_m() - 0.0003;
         let p0 = Vector3::new(sc.p_WB0_m[0], sc.p_WB0_m[1], z0);
-        let (mut v, hover) = plant.vehicle.hover(p0, sc.yaw0_rad, &[0.0; 2]).expect("checked");
+        let (mut v, hover) =
+            plant.vehicle_mut().hover(p0, sc.yaw0_rad, &[0.0; 2]).expect("checked");
         v.rotor_speed_radps = [0.0; uam_model::MAX_ROTORS];
         let mut input = hover;
         input.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
@@ -167,7 +163,7 @@ impl SitlVehicle {
             ctrl: Controller::new(Self::inner_params(&setup.controller, inner)),
             inner,
             setup: setup.clone(),
-            x: PlantState { vehicle: v, structure: setup.structure.initial_state() },
+            x: plant.initial_state(v),
             plant,
             ground,
             k: 0,
@@ -529,7 +525,7 @@ impl SitlVehicle {
     fn log_row(&mut self, t: f64, contact: &uam_sim::contact::ContactResult, pushing: bool) {
         let v = &self.x.vehicle;
         let e = euler_zyx(&v.attitude());
-        let pad = self.plant.vehicle.end_effector(v).p_WE;
+        let pad = self.plant.vehicle_mut().end_effector(v).p_WE;
         let p_c = self.plant.com_W(&self.x);
         let st = &self.setup.structure;
         let target = st.push_target_W(&self.x.structure);

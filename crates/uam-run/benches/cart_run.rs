@@ -11,10 +11,9 @@ use nalgebra::Vector3;
 use std::hint::black_box;
 use std::path::Path;
 use uam_run::Scenario;
-use uam_run::plant::{Plant, PlantState};
 use uam_run::runner::{prepare, run_setup};
 use uam_sim::structures::{CartParams, StructureParams};
-use uam_sim::vehicle::VehiclePlant;
+use uam_sim::world::World;
 
 fn cart_run(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/cart-33kg.toml");
@@ -36,23 +35,16 @@ fn plant_step(c: &mut Criterion) {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/s500-2dof.toml"),
     )
     .expect("robot");
-    let mut plant = Plant {
-        robot: robot.clone(),
-        vehicle: VehiclePlant::new(robot.clone()),
-        structure: StructureParams::default(),
-        contact: Default::default(),
-        ground: None,
-    };
-    let (v, u) = plant.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).expect("hover");
-    let pad = plant.vehicle.end_effector(&v).p_WE;
+    let mut hovering = World::new(robot.clone(), StructureParams::default(), Default::default());
+    let vehicle = hovering.vehicle_mut();
+    let (v, u) = vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).expect("hover");
+    let pad = vehicle.end_effector(&v).p_WE;
     let cart = CartParams::default();
     // The cart's face 5 mm inside the pad: in contact, as while pushing.
     let face_x = pad.x + robot.end_effector().pad_radius_m - 0.005;
-    plant.structure = StructureParams::Cart(CartParams {
-        position_m: [face_x + cart.length_m / 2.0, pad.y],
-        ..cart
-    });
-    let mut x = PlantState { vehicle: v, structure: plant.structure.initial_state() };
+    let cart = CartParams { position_m: [face_x + cart.length_m / 2.0, pad.y], ..cart };
+    let mut plant = World::new(robot, StructureParams::Cart(cart), Default::default());
+    let mut x = plant.initial_state(v);
     x.vehicle.v[0] = 0.1;
     let contact = plant.contact_at(&x);
     assert!(contact.active);

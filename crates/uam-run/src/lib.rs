@@ -5,7 +5,6 @@
 //!
 //! - [`scenario`]: the typed scenario files, validated with errors naming file and field;
 //! - [`calibration`]: the controller settings shared by every experiment;
-//! - [`plant`]: vehicle + structure + contact stepped together by RK4;
 //! - [`estimator`]: sensor samples to the controller's measurements;
 //! - [`runner`]: the multi-rate loop and the run outcome; [`log`], [`metrics`]: what a run
 //!   records and what is computed from it; [`report`]: the paper's observations checked.
@@ -34,7 +33,6 @@ pub mod estimator;
 pub mod log;
 pub mod metrics;
 pub mod outcome;
-pub mod plant;
 pub mod report;
 pub mod runner;
 pub mod scenario;

@@ -28,7 +28,6 @@ use crate::estimator::{
 use crate::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
 use crate::metrics::{RunMeta, Summary, summarize, tilt_of};
 use crate::outcome::Outcome;
-use crate::plant::{Plant, PlantState};
 use crate::scenario::{Scenario, StructureSpec, merge_overrides, period_steps};
 use nalgebra::Vector3;
 use uam_control::{
@@ -43,6 +42,7 @@ use uam_sim::noise::{
 use uam_sim::sensors::{Encoder, Gyro, MocapChannel, SensorParams};
 use uam_sim::structures::{CartParams, DoorParams, StructureParams, WallParams};
 use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
+use uam_sim::world::{World, WorldState};
 
 /// Everything a run needs, validated: built once from a scenario by [`prepare`].
 #[derive(Debug, Clone)]
@@ -446,21 +446,13 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     let robot = &setup.robot;
     let pad_r = robot.end_effector().pad_radius_m;
     let m_c = robot.total_mass_kg();
-    let vehicle = VehiclePlant::new(robot.clone());
-    // One gravity: the structure's floor load uses the vehicle's.
-    let structure = setup.structure.clone().with_gravity(vehicle.gravity_mps2());
-    let mut plant = Plant {
-        robot: robot.clone(),
-        vehicle,
-        structure,
-        contact: setup.contact.clone(),
-        ground: None,
-    };
+    // One gravity: the world puts the structure's floor load under the vehicle's.
+    let mut plant = World::new(robot.clone(), setup.structure.clone(), setup.contact.clone());
     let (vehicle0, hover_input) = plant
-        .vehicle
+        .vehicle_mut()
         .hover(Vector3::from(sc.p_WB0_m), sc.yaw0_rad, &[0.0; 2])
         .expect("hover was checked by prepare");
-    let mut x = PlantState { vehicle: vehicle0, structure: setup.structure.initial_state() };
+    let mut x = plant.initial_state(vehicle0);
     let mut x_next = x;
     let mut input: VehicleInput = hover_input;
     // The servos hold the arm with a gravity offset; the controller's joint references are angles.
@@ -545,7 +537,7 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
                         limit_deg: end.max_heading_error_deg,
                     };
                 }
-                let pad = plant.vehicle.end_effector(&x.vehicle).p_WE;
+                let pad = plant.vehicle_mut().end_effector(&x.vehicle).p_WE;
                 let face = setup.structure.face(&x.structure).signed_distance_m(&pad).abs();
                 let r = out.internals.p_e_r_W;
                 let to_ref = (pad - Vector3::new(r[0], r[1], r[2])).norm();
@@ -647,14 +639,14 @@ pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
 
 /// Motion-capture samples due in `(t_s, t_s + h_s]` (at `t_s` itself on the first call), each
 /// captured at its exact due time from the poses interpolated inside the step from `x0` to `x1`
-/// ([`Plant::poses_between`]): capture instants are not rounded to the physics step
+/// ([`World::poses_between`]): capture instants are not rounded to the physics step
 /// (docs/ACCURACY.md).
 fn capture_due(
     mocap_v: &mut MocapChannel,
     mocap_s: &mut MocapChannel,
-    plant: &Plant,
-    x0: &PlantState,
-    x1: &PlantState,
+    plant: &World,
+    x0: &WorldState,
+    x1: &WorldState,
     t_s: f64,
     h_s: f64,
 ) {
@@ -682,8 +674,8 @@ fn capture_due(
 /// One log row: the truth at `t` beside what the controller computed on this tick.
 fn log_row(
     setup: &Setup,
-    plant: &mut Plant,
-    x: &PlantState,
+    plant: &mut World,
+    x: &WorldState,
     t: f64,
     contact: &uam_sim::contact::ContactResult,
     first_contact: Option<f64>,
@@ -693,7 +685,7 @@ fn log_row(
     let v: &VehicleState = &x.vehicle;
     let att = v.attitude();
     let e = euler_zyx(&att);
-    let pad = plant.vehicle.end_effector(v).p_WE;
+    let pad = plant.vehicle_mut().end_effector(v).p_WE;
     let p_c = plant.com_W(x);
     let target = setup.structure.push_target_W(&x.structure);
     let (p_S, q_S) = setup.structure.pose_W(&x.structure);

@@ -5,41 +5,38 @@
 #![allow(non_snake_case)]
 
 use nalgebra::Vector3;
-use uam_run::plant::{Plant, PlantState};
 use uam_sim::ground::GroundParams;
 use uam_sim::structures::{CartParams, StructureParams};
-use uam_sim::vehicle::{VehicleInput, VehiclePlant};
+use uam_sim::vehicle::VehicleInput;
+use uam_sim::world::{World, WorldState};
 
-fn plant(ground: Option<GroundParams>) -> Plant {
+fn plant(ground: Option<GroundParams>) -> World {
     let robot = uam_model::RobotParams::from_file(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../robots/s500-2dof.toml"
     ))
     .unwrap();
-    Plant {
-        robot: robot.clone(),
-        vehicle: VehiclePlant::new(robot),
-        // The cart far away: no pad contact.
-        structure: StructureParams::Cart(CartParams {
-            position_m: [20.0, 0.0],
-            ..CartParams::default()
-        }),
-        contact: Default::default(),
-        ground,
+    // The cart far away: no pad contact.
+    let cart =
+        StructureParams::Cart(CartParams { position_m: [20.0, 0.0], ..CartParams::default() });
+    let world = World::new(robot, cart, Default::default());
+    match ground {
+        Some(g) => world.with_ground(g),
+        None => world,
     }
 }
 
 /// The vehicle at rest `dz_m` above touchdown, rotors stopped, servos holding the arm.
-fn on_floor(p: &mut Plant, dz_m: f64) -> (PlantState, VehicleInput) {
-    let g = p.ground.clone().unwrap_or_default();
+fn on_floor(p: &mut World, dz_m: f64) -> (WorldState, VehicleInput) {
+    let g = p.ground().cloned().unwrap_or_default();
     let z = g.touchdown_height_m() + dz_m;
-    let (mut v, mut u) = p.vehicle.hover(Vector3::new(0.0, 0.0, z), 0.3, &[0.0; 2]).unwrap();
+    let (mut v, mut u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, z), 0.3, &[0.0; 2]).unwrap();
     v.rotor_speed_radps = [0.0; uam_model::MAX_ROTORS];
     u.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
-    (PlantState { vehicle: v, structure: p.structure.initial_state() }, u)
+    (p.initial_state(v), u)
 }
 
-fn simulate(p: &mut Plant, mut x: PlantState, u: &VehicleInput, t_s: f64, dt: f64) -> PlantState {
+fn simulate(p: &mut World, mut x: WorldState, u: &VehicleInput, t_s: f64, dt: f64) -> WorldState {
     for _ in 0..(t_s / dt).round() as usize {
         x = p.step(&x, u, dt).unwrap();
         assert!(x.is_finite());
@@ -53,7 +50,7 @@ fn dropped_vehicle_settles_at_the_static_deflection() {
     let mut p = plant(Some(g.clone()));
     let (x0, u) = on_floor(&mut p, 0.05);
     let x = simulate(&mut p, x0, &u, 3.0, 1e-3);
-    let m = p.robot.total_mass_kg();
+    let m = p.robot().total_mass_kg();
     // The arm's CoM is ahead of the base: the front feet carry more, but the mean sinking is
     // m g / (4 k) and the total normal force is m g.
     let w = g.wrench_on(&x.vehicle);

@@ -1,6 +1,7 @@
 //! The simulated plant: the aerial manipulator's actuators, the structures it pushes, contact, sensors.
 //!
-//! The plant gives derivatives; [`integrator`] integrates them. Nothing here knows the controller.
+//! The plant gives derivatives; [`integrator`] integrates them; [`world`] couples vehicle,
+//! structure and contact and steps them. Nothing here knows the controller.
 
 // Vehicle side (rotors, servos, the multibody vehicle plant, RK4).
 pub mod integrator;
@@ -15,3 +16,6 @@ pub mod nav_sensors;
 pub mod noise;
 pub mod sensors;
 pub mod structures;
+
+// The coupled world: vehicle + structure + contact, stepped together.
+pub mod world;

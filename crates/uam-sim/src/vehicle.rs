@@ -386,6 +386,12 @@ impl VehiclePlant {
         &self.data
     }
 
+    /// Position of the whole-system centre of mass \[m, W\] at a state.
+    pub fn com_W(&mut self, s: &VehicleState) -> Vector3<f64> {
+        self.ensure_kinematics_and_velocity(s);
+        uam_model::com_position_W(&self.robot, &self.data)
+    }
+
     /// Total mechanical energy (kinetic + potential) \[J\] at a state.
     pub fn energy_J(&mut self, s: &VehicleState) -> f64 {
         self.ensure_kinematics_and_velocity(s);

@@ -1,27 +1,32 @@
-//! The plant the runner integrates: the vehicle (`uam_sim::vehicle`, multibody + rotor speeds) and
-//! the structure together, with the pad-on-face contact force computed inside the derivative (equal
-//! and opposite on the structure, at the contact point), so one RK4 (RKMK4) step sees one smooth
-//! right-hand side (`uam_sim::integrator`).
+//! The coupled world: the vehicle ([`crate::vehicle`], multibody + rotor speeds), the structure
+//! ([`crate::structures`]) and the pad-on-face contact ([`crate::contact`]), with the opt-in floor
+//! ([`crate::ground`]), stepped together. The contact force is computed inside the derivative
+//! (equal and opposite on the structure, at the contact point), so one RK4 (RKMK4) step sees one
+//! right-hand side ([`crate::integrator`]); a step in which a switched law changes mode is split
+//! until the switch is located (docs/ACCURACY.md).
 //!
-//! Inputs are held over a step (zero-order hold): rotor thrust commands and servo references.
+//! As MuJoCo's model/data split: [`World`] holds the read-only parameters (robot, structure,
+//! contact law, floor) and the multibody workspace; [`WorldState`] is what evolves, passed in and
+//! out. Inputs are held over a step (zero-order hold): rotor thrust commands and servo references.
 
 #![allow(non_snake_case)]
 
+use crate::contact::{ContactParams, ContactResult, pad_contact_with};
+use crate::ground::GroundParams;
+use crate::integrator::{LieState, Tangent, try_rk4_step_into};
+use crate::structures::{StructureParams, StructureState, StructureStateDerivative};
+use crate::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use uam_model::ExternalForce;
-use uam_sim::contact::{ContactParams, ContactResult, pad_contact_with};
-use uam_sim::integrator::{LieState, Tangent, try_rk4_step_into};
-use uam_sim::structures::{StructureParams, StructureState, StructureStateDerivative};
-use uam_sim::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
+use uam_model::{ExternalForce, RobotParams};
 
 /// A pose: position \[m, W\] and attitude.
 pub type Pose = (Vector3<f64>, UnitQuaternion<f64>);
 
-/// How many times a step that contains an event (a change of [`Plant::mode_of`]) is halved: the
+/// How many times a step that contains an event (a change of [`World::mode_of`]) is halved: the
 /// event is located to `dt / 2^EVENT_DEPTH` (1 ms / 64 = 16 us at the default step).
 pub const EVENT_DEPTH: u32 = 6;
 
-/// The contact's part of [`Plant::mode_of`].
+/// The contact's part of [`World::mode_of`].
 #[inline]
 fn contact_mode(c: &ContactResult) -> u32 {
     u32::from(c.active) | (u32::from(c.active && c.normal_force_n == 0.0) << 1)
@@ -29,23 +34,23 @@ fn contact_mode(c: &ContactResult) -> u32 {
 
 /// Vehicle and structure state, stepped together.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantState {
+pub struct WorldState {
     /// The aerial manipulator.
     pub vehicle: VehicleState,
     /// The structure.
     pub structure: StructureState,
 }
 
-/// Tangent of a [`PlantState`].
+/// Tangent of a [`WorldState`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantTangent {
+pub struct WorldTangent {
     /// Vehicle part.
     pub vehicle: VehicleTangent,
     /// Structure part.
     pub structure: StructureStateDerivative,
 }
 
-impl Tangent for PlantTangent {
+impl Tangent for WorldTangent {
     fn zero() -> Self {
         Self { vehicle: VehicleTangent::zero(), structure: StructureStateDerivative::default() }
     }
@@ -58,16 +63,16 @@ impl Tangent for PlantTangent {
     }
 }
 
-impl LieState for PlantState {
-    type Tangent = PlantTangent;
+impl LieState for WorldState {
+    type Tangent = WorldTangent;
     #[inline]
-    fn retract(&self, d: &PlantTangent) -> Self {
+    fn retract(&self, d: &WorldTangent) -> Self {
         let mut out = *self;
         self.retract_into(d, &mut out);
         out
     }
     #[inline]
-    fn retract_into(&self, d: &PlantTangent, out: &mut Self) {
+    fn retract_into(&self, d: &WorldTangent, out: &mut Self) {
         self.vehicle.retract_into(&d.vehicle, &mut out.vehicle);
         for i in 0..self.structure.q.len() {
             out.structure.q[i] = self.structure.q[i] + d.structure.dq[i];
@@ -75,18 +80,18 @@ impl LieState for PlantState {
         }
     }
     #[inline]
-    fn dexp_inv(theta: &PlantTangent, rate: &PlantTangent) -> PlantTangent {
+    fn dexp_inv(theta: &WorldTangent, rate: &WorldTangent) -> WorldTangent {
         let mut r = *rate;
         Self::dexp_inv_in_place(theta, &mut r);
         r
     }
     #[inline]
-    fn dexp_inv_in_place(theta: &PlantTangent, rate: &mut PlantTangent) {
+    fn dexp_inv_in_place(theta: &WorldTangent, rate: &mut WorldTangent) {
         VehicleState::dexp_inv_in_place(&theta.vehicle, &mut rate.vehicle);
     }
 }
 
-impl PlantState {
+impl WorldState {
     /// Whether every entry is finite.
     pub fn is_finite(&self) -> bool {
         // As the vehicle's check: `x * 0` is 0 for finite `x`, NaN otherwise.
@@ -96,26 +101,80 @@ impl PlantState {
     }
 }
 
-/// The composed plant: vehicle, structure, contact law (read-only parameters; the vehicle holds
-/// its multibody workspace).
+/// The world's parameters (read-only once built) and the vehicle's multibody workspace: vehicle,
+/// structure, contact law and the optional floor. Its state is a [`WorldState`].
 #[derive(Debug, Clone)]
-pub struct Plant {
-    /// The robot (true model; the same as the vehicle plant's).
-    pub robot: uam_model::RobotParams,
-    /// The vehicle plant (true robot model).
-    pub vehicle: VehiclePlant,
-    /// The structure.
-    pub structure: StructureParams,
+pub struct World {
+    /// The vehicle plant (true robot model; holds the multibody workspace).
+    vehicle: VehiclePlant,
+    /// The structure (under the vehicle's gravity).
+    structure: StructureParams,
     /// The contact law.
-    pub contact: ContactParams,
-    /// The floor under the landing gear (`uam_sim::ground`); `None` (the runner's default) keeps
-    /// the plant without ground, bit for bit as before.
-    pub ground: Option<uam_sim::ground::GroundParams>,
+    contact: ContactParams,
+    /// The floor under the landing gear ([`crate::ground`]); `None` (the default) keeps the world
+    /// without ground.
+    ground: Option<GroundParams>,
 }
 
-impl Plant {
+impl World {
+    /// A world of the robot `robot` (standard gravity), the structure (put under the vehicle's
+    /// gravity: one gravity everywhere) and the contact law, without a floor.
+    pub fn new(robot: RobotParams, structure: StructureParams, contact: ContactParams) -> Self {
+        let vehicle = VehiclePlant::new(robot);
+        let structure = structure.with_gravity(vehicle.gravity_mps2());
+        Self { vehicle, structure, contact, ground: None }
+    }
+
+    /// The same world with a floor under the landing gear.
+    pub fn with_ground(mut self, ground: GroundParams) -> Self {
+        self.ground = Some(ground);
+        self
+    }
+
+    /// The robot (true model).
+    #[inline]
+    pub fn robot(&self) -> &RobotParams {
+        self.vehicle.robot()
+    }
+
+    /// The vehicle plant.
+    #[inline]
+    pub fn vehicle(&self) -> &VehiclePlant {
+        &self.vehicle
+    }
+
+    /// The vehicle plant, for queries that use its workspace (kinematics, end effector, hover);
+    /// its parameters stay read-only.
+    #[inline]
+    pub fn vehicle_mut(&mut self) -> &mut VehiclePlant {
+        &mut self.vehicle
+    }
+
+    /// The structure.
+    #[inline]
+    pub fn structure(&self) -> &StructureParams {
+        &self.structure
+    }
+
+    /// The contact law.
+    #[inline]
+    pub fn contact(&self) -> &ContactParams {
+        &self.contact
+    }
+
+    /// The floor, if any.
+    #[inline]
+    pub fn ground(&self) -> Option<&GroundParams> {
+        self.ground.as_ref()
+    }
+
+    /// The world state with the vehicle at `vehicle` and the structure at its initial state.
+    pub fn initial_state(&self, vehicle: VehicleState) -> WorldState {
+        WorldState { vehicle, structure: self.structure.initial_state() }
+    }
+
     /// The contact at a state (pad against the structure's face).
-    pub fn contact_at(&mut self, x: &PlantState) -> ContactResult {
+    pub fn contact_at(&mut self, x: &WorldState) -> ContactResult {
         // The velocity kinematics only when the pad touches the face.
         let p_WE = self.vehicle.pad_position_W(&x.vehicle);
         let face = self.structure.face(&x.structure);
@@ -129,34 +188,34 @@ impl Plant {
     /// The state derivative under held input `u`, contact included.
     pub fn derivative(
         &mut self,
-        x: &PlantState,
+        x: &WorldState,
         u: &VehicleInput,
-    ) -> Result<PlantTangent, PlantError> {
+    ) -> Result<WorldTangent, PlantError> {
         let c = self.contact_at(x);
         self.derivative_with_contact(x, u, &c)
     }
 
-    /// The state derivative with the contact at `x` already computed (by [`Plant::contact_at`]).
+    /// The state derivative with the contact at `x` already computed (by [`World::contact_at`]).
     pub fn derivative_with_contact(
         &mut self,
-        x: &PlantState,
+        x: &WorldState,
         u: &VehicleInput,
         c: &ContactResult,
-    ) -> Result<PlantTangent, PlantError> {
-        let mut d = PlantTangent::zero();
+    ) -> Result<WorldTangent, PlantError> {
+        let mut d = WorldTangent::zero();
         self.derivative_into(x, u, c, &mut d)?;
         Ok(d)
     }
 
-    /// [`Plant::derivative_with_contact`] written into `d` (every entry; on error unspecified);
-    /// returns the mode of the plant's switched laws there ([`Plant::mode_of`]).
+    /// [`World::derivative_with_contact`] written into `d` (every entry; on error unspecified);
+    /// returns the mode of the plant's switched laws there ([`World::mode_of`]).
     #[inline]
     fn derivative_into(
         &mut self,
-        x: &PlantState,
+        x: &WorldState,
         u: &VehicleInput,
         c: &ContactResult,
-        d: &mut PlantTangent,
+        d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
@@ -180,10 +239,11 @@ impl Plant {
     /// The servos' clamps at `x` under `u` (per joint: speed command and torque, each below,
     /// inside or above its limit; two bits each): the torque has kinks where they change.
     #[inline]
-    fn servo_mode(&self, x: &PlantState, u: &VehicleInput) -> u32 {
+    fn servo_mode(&self, x: &WorldState, u: &VehicleInput) -> u32 {
         let side = |v: f64, lim: f64| u32::from(v > lim) | (u32::from(v < -lim) << 1);
         let mut m = 0;
-        for (j, sv) in self.robot.servos().iter().enumerate().take(self.robot.n_joints().min(6)) {
+        let robot = self.vehicle.robot();
+        for (j, sv) in robot.servos().iter().enumerate().take(robot.n_joints().min(6)) {
             let w = sv.position_gain_per_s * (u.joint_pos_ref_rad[j] - x.vehicle.q[7 + j]);
             let wc = w.clamp(-sv.speed_limit_radps, sv.speed_limit_radps);
             let tau = sv.velocity_gain_nm_s_per_rad * (wc - x.vehicle.v[6 + j]);
@@ -196,7 +256,7 @@ impl Plant {
     /// The mode of the plant's switched laws at `x` (no dynamics evaluated): bit 0 the pad
     /// touches the face, bit 1 the normal law `k d + c d_dot` is clamped at zero, bits 2-7 the
     /// structure's friction mode, bits 8 on the servos' clamps (speed command, torque). The force jumps or kinks where the mode changes.
-    pub fn mode_of(&mut self, x: &PlantState, u: &VehicleInput) -> u32 {
+    pub fn mode_of(&mut self, x: &WorldState, u: &VehicleInput) -> u32 {
         let c = self.contact_at(x);
         let (_, mode) = self.structure.derivative_with_mode(
             &x.structure,
@@ -211,11 +271,11 @@ impl Plant {
     #[inline]
     fn rk4_one_mode(
         &mut self,
-        x: &PlantState,
+        x: &WorldState,
         c_x: Option<&ContactResult>,
         u: &VehicleInput,
         h_s: f64,
-        out: &mut PlantState,
+        out: &mut WorldState,
     ) -> Result<bool, PlantError> {
         let mut first = c_x;
         let mut mode0 = None;
@@ -234,75 +294,62 @@ impl Plant {
         Ok(uniform && mode0 == Some(self.mode_of(out, u)))
     }
 
-    /// A step of `h_s` that contains an event: two half steps, each split again while it still
-    /// contains one, down to `h_s / 2^depth` (the event is then located to that interval and the
-    /// steps on either side see one smooth law each; docs/ACCURACY.md).
-    fn step_bisected(
+    /// A step of `h_s` from `x` into `out` located to `h_s / 2^depth`: one RK4 step; if it
+    /// contains an event (more than one mode of the switched laws) and `depth > 0`, redone as two
+    /// half steps, each located to `depth - 1`. The jump or kink then falls in a sub-step of
+    /// `h_s / 2^depth` and the sub-steps on either side see one smooth law each
+    /// (docs/ACCURACY.md). Bounded recursion on the stack: no allocation.
+    fn step_located(
         &mut self,
-        x: &PlantState,
+        x: &WorldState,
+        c_x: Option<&ContactResult>,
         u: &VehicleInput,
         h_s: f64,
-        out: &mut PlantState,
+        out: &mut WorldState,
         depth: u32,
     ) -> Result<(), PlantError> {
+        if self.rk4_one_mode(x, c_x, u, h_s, out)? || depth == 0 {
+            return Ok(());
+        }
         let h = 0.5 * h_s;
         let mut mid = *x;
-        if !self.rk4_one_mode(x, None, u, h, &mut mid)? && depth > 1 {
-            self.step_bisected(x, u, h, &mut mid, depth - 1)?;
-        }
-        if !self.rk4_one_mode(&mid, None, u, h, out)? && depth > 1 {
-            self.step_bisected(&mid, u, h, out, depth - 1)?;
-        }
-        Ok(())
+        self.step_located(x, None, u, h, &mut mid, depth - 1)?;
+        self.step_located(&mid, None, u, h, out, depth - 1)
     }
 
     /// One step of `dt_s` under held input `u`: RK4, split where a switched law changes mode
-    /// ([`Plant::step_from_into`]).
+    /// ([`World::step_from_into`]).
     pub fn step(
         &mut self,
-        x: &PlantState,
+        x: &WorldState,
         u: &VehicleInput,
         dt_s: f64,
-    ) -> Result<PlantState, PlantError> {
+    ) -> Result<WorldState, PlantError> {
         let c = self.contact_at(x);
         let mut out = *x;
         self.step_from_into(x, &c, u, dt_s, &mut out)?;
         Ok(out)
     }
 
-    /// One RK4 step of `dt_s` from `x`, whose contact `c_x` the caller already computed (it is
-    /// reused for the first stage instead of being computed again).
-    pub fn step_from(
-        &mut self,
-        x: &PlantState,
-        c_x: &ContactResult,
-        u: &VehicleInput,
-        dt_s: f64,
-    ) -> Result<PlantState, PlantError> {
-        let mut out = *x;
-        self.step_from_into(x, c_x, u, dt_s, &mut out)?;
-        Ok(out)
-    }
-
-    /// [`Plant::step_from`] written into `out` (no state copies; on error `out` is unspecified).
+    /// One step of `dt_s` from `x`, whose contact `c_x` the caller already computed (it is
+    /// reused for the first stage instead of being computed again), written into `out` (no state
+    /// copies; on error `out` is unspecified).
     ///
     /// One RK4 step; if its stages or its end state see more than one mode of the switched laws
-    /// (contact onset or release, the normal law's clamp, the structure's stick-slip branches),
-    /// the step is redone in halves, recursively ([`EVENT_DEPTH`]), so the jump or kink falls in a
-    /// sub-step of `dt / 64` instead of spoiling the whole step's order (docs/ACCURACY.md).
+    /// (contact onset or release, the normal law's clamp, the structure's stick-slip branches, the
+    /// servos' clamps), the step is redone in halves, recursively ([`EVENT_DEPTH`]), so the jump or
+    /// kink falls in a sub-step of `dt / 64` instead of spoiling the whole step's order
+    /// (docs/ACCURACY.md).
     #[inline]
     pub fn step_from_into(
         &mut self,
-        x: &PlantState,
+        x: &WorldState,
         c_x: &ContactResult,
         u: &VehicleInput,
         dt_s: f64,
-        out: &mut PlantState,
+        out: &mut WorldState,
     ) -> Result<(), PlantError> {
-        if self.rk4_one_mode(x, Some(c_x), u, dt_s, out)? {
-            return Ok(());
-        }
-        self.step_bisected(x, u, dt_s, out, EVENT_DEPTH)
+        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH)
     }
 
     /// The true poses at `t0 + s h`, `s` in \[0, 1\], inside a step of `h_s` from `x0` to `x1`:
@@ -315,8 +362,8 @@ impl Plant {
     #[allow(clippy::type_complexity)]
     pub fn poses_between(
         &self,
-        x0: &PlantState,
-        x1: &PlantState,
+        x0: &WorldState,
+        x1: &WorldState,
         h_s: f64,
         s: f64,
     ) -> (Vector3<f64>, UnitQuaternion<f64>, Pose) {
@@ -340,14 +387,14 @@ impl Plant {
             (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, 3.0 * s2 - 2.0 * s3, s3 - s2);
         let (a, b) = (h10 * h_s, h11 * h_s);
         let (q0, mut q1) = (x0.vehicle.attitude(), x1.vehicle.attitude());
-        let v_W = |q: &UnitQuaternion<f64>, x: &PlantState| {
+        let v_W = |q: &UnitQuaternion<f64>, x: &WorldState| {
             q * Vector3::new(x.vehicle.v[0], x.vehicle.v[1], x.vehicle.v[2])
         };
         let p = x0.vehicle.position_W() * h00
             + v_W(&q0, x0) * a
             + x1.vehicle.position_W() * h01
             + v_W(&q1, x1) * b;
-        let w = |x: &PlantState| {
+        let w = |x: &WorldState| {
             Quaternion::new(0.0, x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]) * 0.5
         };
         let (w0, mut w1) = (w(x0), w(x1));
@@ -371,54 +418,50 @@ impl Plant {
     }
 
     /// Position of the whole-system centre of mass [m, W].
-    pub fn com_W(&mut self, x: &PlantState) -> Vector3<f64> {
-        let data = self.vehicle.kinematics(&x.vehicle);
-        uam_model::com_position_W(&self.robot, data)
+    pub fn com_W(&mut self, x: &WorldState) -> Vector3<f64> {
+        self.vehicle.com_W(&x.vehicle)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::structures::CartParams;
     use uam_model::MAX_ROTORS;
-    use uam_sim::structures::{CartParams, StructureParams};
 
-    fn plant() -> Plant {
-        let robot = uam_model::RobotParams::from_file(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../robots/s500-2dof.toml"
-        ))
-        .unwrap();
-        Plant {
-            robot: robot.clone(),
-            vehicle: VehiclePlant::new(robot),
-            structure: StructureParams::Cart(CartParams {
-                position_m: [0.82, 0.0],
-                ..CartParams::default()
-            }),
-            contact: ContactParams::default(),
-            ground: None,
-        }
+    fn robot() -> RobotParams {
+        RobotParams::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/s500-2dof.toml"))
+            .unwrap()
+    }
+
+    /// The default robot before a cart (default calibration) at `cart`.
+    fn with_cart(cart: CartParams) -> World {
+        World::new(robot(), StructureParams::Cart(cart), ContactParams::default())
+    }
+
+    fn plant() -> World {
+        with_cart(CartParams { position_m: [0.82, 0.0], ..CartParams::default() })
     }
 
     /// Reusing the first stage's contact gives the same step, bit for bit.
     #[test]
     fn step_from_equals_step() {
         let mut p = plant();
-        let (v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
-        let pad = p.vehicle.end_effector(&v).p_WE;
-        let r = p.robot.end_effector().pad_radius_m;
+        let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let pad = p.vehicle_mut().end_effector(&v).p_WE;
+        let r = p.robot().end_effector().pad_radius_m;
         let cart = CartParams::default();
-        p.structure = StructureParams::Cart(CartParams {
+        let mut p = with_cart(CartParams {
             position_m: [pad.x + r - 0.005 + cart.length_m / 2.0, pad.y],
             ..cart
         });
-        let mut x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        let mut x = p.initial_state(v);
         x.vehicle.v[0] = 0.3; // moving into the face
         let c = p.contact_at(&x);
         assert!(c.active);
         let a = p.step(&x, &u, 1e-3).unwrap();
-        let b = p.step_from(&x, &c, &u, 1e-3).unwrap();
+        let mut b = x;
+        p.step_from_into(&x, &c, &u, 1e-3, &mut b).unwrap();
         assert_eq!(a, b);
     }
 
@@ -428,12 +471,13 @@ mod tests {
     #[test]
     fn poses_between_interpolates_to_fourth_order() {
         let mut p = plant();
-        let (mut v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.3, &[0.0; 2]).unwrap();
+        let (mut v, u) =
+            p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.3, &[0.0; 2]).unwrap();
         v.v[0] = 0.4;
         v.v[1] = -0.2;
         v.v[3] = 0.8;
         v.v[5] = -0.5;
-        let x0 = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        let x0 = p.initial_state(v);
         let h = 1e-3;
         let x1 = p.step(&x0, &u, h).unwrap();
         let (p0, q0, _) = p.poses_between(&x0, &x1, h, 0.0);
@@ -456,16 +500,16 @@ mod tests {
     #[test]
     fn a_step_across_contact_onset_is_located() {
         let mut p = plant();
-        let (v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
-        let pad = p.vehicle.end_effector(&v).p_WE;
-        let r = p.robot.end_effector().pad_radius_m;
+        let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let pad = p.vehicle_mut().end_effector(&v).p_WE;
+        let r = p.robot().end_effector().pad_radius_m;
         let cart = CartParams::default();
         // The face 0.15 mm ahead of the pad, closing at 0.3 m/s: touches half a step in.
-        p.structure = StructureParams::Cart(CartParams {
+        let mut p = with_cart(CartParams {
             position_m: [pad.x + r + 0.00015 + cart.length_m / 2.0, pad.y],
             ..cart
         });
-        let mut x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        let mut x = p.initial_state(v);
         x.vehicle.v[0] = 0.3;
         assert!(!p.contact_at(&x).active);
         let h = 1e-3;
@@ -481,7 +525,7 @@ mod tests {
             p.derivative_into(s, &u, &c, d).map(|_| ())
         })
         .unwrap();
-        let dv = |a: &PlantState| (a.vehicle.v[0] - fine.vehicle.v[0]).abs();
+        let dv = |a: &WorldState| (a.vehicle.v[0] - fine.vehicle.v[0]).abs();
         assert!(dv(&one) < 1e-4, "located step: {:e}, plain {:e}", dv(&one), dv(&plain));
         assert!(dv(&plain) > 10.0 * dv(&one), "plain {:e}, located {:e}", dv(&plain), dv(&one));
     }
@@ -491,29 +535,29 @@ mod tests {
     #[test]
     fn contact_at_equals_the_full_contact_law() {
         let mut p = plant();
-        let (v, _) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.1, &[0.1, -0.2]).unwrap();
-        let pad = p.vehicle.end_effector(&v).p_WE;
-        let r = p.robot.end_effector().pad_radius_m;
+        let (v, _) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.1, &[0.1, -0.2]).unwrap();
+        let pad = p.vehicle_mut().end_effector(&v).p_WE;
+        let r = p.robot().end_effector().pad_radius_m;
         let cart = CartParams::default();
         let mut active = 0;
         for k in 0..40 {
             let gap = -0.02 + 0.001 * k as f64; // pressed 2 cm in .. 2 cm away
-            p.structure = StructureParams::Cart(CartParams {
+            let mut p = with_cart(CartParams {
                 position_m: [pad.x + r - gap + cart.length_m / 2.0, pad.y + 0.01],
                 yaw_rad: 0.05,
                 ..cart.clone()
             });
-            let mut x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+            let mut x = p.initial_state(v);
             x.vehicle.v[0] = 0.3;
             x.vehicle.v[4] = -0.2;
             x.vehicle.v[7] = 0.4;
             x.structure.v = [0.05, -0.01, 0.02];
             let c = p.contact_at(&x);
-            let ee = p.vehicle.end_effector(&x.vehicle);
-            let face = p.structure.face(&x.structure);
-            let v_face = p.structure.point_velocity(&x.structure, &face.project(&ee.p_WE));
+            let ee = p.vehicle_mut().end_effector(&x.vehicle);
+            let face = p.structure().face(&x.structure);
+            let v_face = p.structure().point_velocity(&x.structure, &face.project(&ee.p_WE));
             let want =
-                uam_sim::contact::pad_contact(&p.contact, &face, &ee.p_WE, &ee.v_WE, &v_face, r);
+                crate::contact::pad_contact(p.contact(), &face, &ee.p_WE, &ee.v_WE, &v_face, r);
             assert_eq!(c, want, "gap {gap}");
             active += usize::from(c.active);
         }
@@ -525,8 +569,8 @@ mod tests {
     #[test]
     fn is_finite_flags_every_entry() {
         let mut p = plant();
-        let (v, _) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
-        let x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        let (v, _) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let x = p.initial_state(v);
         assert!(x.is_finite());
         let mut big = x;
         big.vehicle.v[0] = 1e300;
@@ -554,20 +598,18 @@ mod tests {
     #[test]
     fn pad_pressed_into_the_cart_is_pushed_back() {
         let mut p = plant();
-        let (v, u) = p.vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
-        let pad = p.vehicle.end_effector(&v).p_WE;
-        let r = p.robot.end_effector().pad_radius_m;
+        let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let pad = p.vehicle_mut().end_effector(&v).p_WE;
+        let r = p.robot().end_effector().pad_radius_m;
         let cart = CartParams::default();
         // Face (the cart's rear side) 1 cm inside the pad's front surface.
         let face_x = pad.x + r - 0.01;
-        p.structure = StructureParams::Cart(CartParams {
-            position_m: [face_x + cart.length_m / 2.0, pad.y],
-            ..cart
-        });
-        let x = PlantState { vehicle: v, structure: p.structure.initial_state() };
+        let mut p =
+            with_cart(CartParams { position_m: [face_x + cart.length_m / 2.0, pad.y], ..cart });
+        let x = p.initial_state(v);
         let c = p.contact_at(&x);
         assert!(c.active, "{c:?}");
-        let k = p.contact.stiffness_n_per_m;
+        let k = p.contact().stiffness_n_per_m;
         assert!(
             (c.normal_force_n - k * 0.01).abs() < 1e-6 * k,
             "F_n = k d at rest: {}",

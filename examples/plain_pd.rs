@@ -37,15 +37,17 @@ struct PlainPd {
 }
 
 impl PlainPd {
-    const KP_PER_S2: f64 = 4.0;
-    const KD_PER_S: f64 = 3.0;
-    const ATT_KP_PER_S2: [f64; 3] = [60.0, 60.0, 20.0];
-    const ATT_KD_PER_S: [f64; 3] = [12.0, 12.0, 8.0];
+    const KP_PER_S2: f64 = 6.0;
+    const KD_PER_S: f64 = 4.0;
+    /// Stiff enough that the contact's pitching moment (about 1 N m at a 10 N push) tilts the
+    /// vehicle only a few degrees: `J kp` is 4.5 N m/rad about roll and pitch.
+    const ATT_KP_PER_S2: [f64; 3] = [150.0, 150.0, 40.0];
+    const ATT_KD_PER_S: [f64; 3] = [25.0, 25.0, 10.0];
     const MAX_TILT_RAD: f64 = 0.6;
     /// Speed at which the pad reference advances into the face once the pad is at it [m/s].
     const PUSH_SPEED_M_S: f64 = 0.05;
     /// The advance stops this far past the face \[m\] (the force is then `KP m` times it).
-    const MAX_ADVANCE_M: f64 = 1.2;
+    const MAX_ADVANCE_M: f64 = 1.0;
 
     fn new(setup: &runner::Setup) -> Self {
         let p = &setup.controller;

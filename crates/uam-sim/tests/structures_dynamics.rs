@@ -436,7 +436,8 @@ fn bad_parameters_name_the_field() {
     let bad = StructureParams::Door(DoorParams { inertia_kg_m2: 1.0, ..DoorParams::default() });
     let e = bad.validate().unwrap_err();
     assert_eq!(e.field, "inertia_kg_m2");
-    assert!(e.to_string().contains("door.inertia_kg_m2"));
+    // The simulator names its own field; the runner prefixes the file section.
+    assert!(e.to_string().starts_with("inertia_kg_m2 = 1"), "{e}");
     let bad = StructureParams::Door(DoorParams { lever_arm_m: 1.3, ..DoorParams::default() });
     assert_eq!(bad.validate().unwrap_err().field, "lever_arm_m");
     let bad =

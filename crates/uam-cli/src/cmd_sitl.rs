@@ -48,7 +48,7 @@ pub struct SitlArgs {
     pub px4: crate::sitl_px4::Px4Options,
 }
 
-/// The output folder without `--out`, for `--mavlink` and `--px4` alike: out/sitl-<scenario name>.
+/// The output folder without `--out`, for `--mavlink` and `--px4` alike: `out/sitl-<scenario name>`.
 pub fn default_out(scenario_name: &str) -> PathBuf {
     PathBuf::from("out").join(format!("sitl-{scenario_name}"))
 }

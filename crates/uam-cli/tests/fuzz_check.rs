@@ -161,6 +161,20 @@ fn key_lines(lines: &[&str]) -> Vec<usize> {
         .collect()
 }
 
+/// The first `per_mille` thousandths of the text's bytes.
+fn truncate(text: &str, per_mille: u16) -> Vec<u8> {
+    let b = text.as_bytes();
+    b[..b.len() * per_mille as usize / 1000].to_vec()
+}
+
+/// The text's bytes with `g` inserted at `per_mille` thousandths of the way in.
+fn garbage(text: &str, per_mille: u16, g: &[u8]) -> Vec<u8> {
+    let mut b = text.as_bytes().to_vec();
+    let at = b.len() * per_mille as usize / 1000;
+    b.splice(at..at, g.iter().copied());
+    b
+}
+
 /// Applies `m`; returns the bytes and whether a non-finite number became a value.
 fn apply(text: &str, m: &Mutation) -> (Vec<u8>, bool) {
     let lines: Vec<&str> = text.lines().collect();
@@ -201,16 +215,8 @@ fn apply(text: &str, m: &Mutation) -> (Vec<u8>, bool) {
             ls[i].insert(at, 'x');
             (join(ls), false)
         }
-        Mutation::Truncate(f) => {
-            let b = text.as_bytes();
-            (b[..b.len() * *f as usize / 1000].to_vec(), false)
-        }
-        Mutation::Garbage(f, g) => {
-            let mut b = text.as_bytes().to_vec();
-            let at = b.len() * *f as usize / 1000;
-            b.splice(at..at, g.iter().copied());
-            (b, false)
-        }
+        Mutation::Truncate(f) => (truncate(text, *f), false),
+        Mutation::Garbage(f, g) => (garbage(text, *f, g), false),
     }
 }
 
@@ -485,16 +491,8 @@ fn apply_urdf(text: &str, m: &UrdfMutation) -> (Vec<u8>, bool) {
             }
             ((ls.join("\n") + "\n").into_bytes(), false)
         }
-        UrdfMutation::Truncate(f) => {
-            let b = text.as_bytes();
-            (b[..b.len() * *f as usize / 1000].to_vec(), false)
-        }
-        UrdfMutation::Garbage(f, g) => {
-            let mut b = text.as_bytes().to_vec();
-            let at = b.len() * *f as usize / 1000;
-            b.splice(at..at, g.iter().copied());
-            (b, false)
-        }
+        UrdfMutation::Truncate(f) => (truncate(text, *f), false),
+        UrdfMutation::Garbage(f, g) => (garbage(text, *f, g), false),
     }
 }
 

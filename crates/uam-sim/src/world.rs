@@ -445,7 +445,7 @@ mod tests {
 
     /// Reusing the first stage's contact gives the same step, bit for bit.
     #[test]
-    fn step_from_equals_step() {
+    fn step_from_into_equals_step() {
         let mut p = plant();
         let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
         let pad = p.vehicle_mut().end_effector(&v).p_WE;

@@ -156,13 +156,18 @@ impl FlightController for PlainPd {
     }
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let path = std::env::args()
-        .nth(1)
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| root.join("scenarios/cart-33kg.toml"));
-    let setup = runner::prepare(&Scenario::from_file(&path)?)?;
+/// What one run of the example gives: the outcome, how far the structure moved, the peak tilt.
+struct Summary {
+    completed: bool,
+    outcome: String,
+    moved_m: f64,
+    peak_tilt_deg: f64,
+    rows: usize,
+}
+
+/// Run the scenario at `path` with [`PlainPd`] through `runner::run_setup_with`.
+fn run(path: &std::path::Path) -> Result<Summary, Box<dyn std::error::Error>> {
+    let setup = runner::prepare(&Scenario::from_file(path)?)?;
     let mut controller = PlainPd::new(&setup);
     let r = runner::run_setup_with(&setup, &mut controller, &mut |_| {});
     let (first, last) = (r.log.rows.first().ok_or("no log rows")?, r.log.rows.last().unwrap());
@@ -170,12 +175,44 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         + (last.structure_y_m - first.structure_y_m).powi(2))
     .sqrt();
     let peak_tilt_deg = r.log.rows.iter().map(|x| x.tilt_rad).fold(0.0, f64::max).to_degrees();
+    Ok(Summary {
+        completed: r.outcome.is_completed(),
+        outcome: r.outcome.reason(),
+        moved_m,
+        peak_tilt_deg,
+        rows: r.log.rows.len(),
+    })
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let path = std::env::args()
+        .nth(1)
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| root.join("scenarios/cart-33kg.toml"));
+    let s = run(&path)?;
     println!(
-        "{}: controller {}, outcome {}, structure moved {moved_m:.3} m, peak tilt {peak_tilt_deg:.1} deg, {} log rows",
+        "{}: controller plain-pd, outcome {}, structure moved {:.3} m, peak tilt {:.1} deg, {} log rows",
         path.display(),
-        controller.name(),
-        r.outcome.reason(),
-        r.log.rows.len()
+        s.outcome,
+        s.moved_m,
+        s.peak_tilt_deg,
+        s.rows
     );
     Ok(())
+}
+
+/// `cargo test` runs this (the example has `test = true` in crates/uam-run/Cargo.toml): the
+/// plug-in controller, built outside every crate, pushes the 33 kg cart through the runner.
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn plain_pd_pushes_the_33kg_cart_through_the_flight_controller_boundary() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let s = super::run(&root.join("scenarios/cart-33kg.toml")).expect("the example runs");
+        assert!(s.completed, "outcome {}", s.outcome);
+        assert!(s.moved_m > 0.3, "the cart moved only {:.3} m", s.moved_m);
+        assert!(s.peak_tilt_deg < 50.0, "peak tilt {:.1} deg", s.peak_tilt_deg);
+        assert!(s.rows > 100, "{} log rows", s.rows);
+    }
 }

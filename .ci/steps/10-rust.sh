@@ -15,5 +15,6 @@ RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
 step "controller builds without std"
 cargo build -p uam-control --no-default-features
 
-step "plug-in controller example (examples/plain_pd.rs through the FlightController boundary)"
-cargo run --release -p uam-run --example plain_pd
+# The plug-in controller example (examples/plain_pd.rs, through the FlightController boundary) runs
+# as a test of the README's test command (`test = true` in crates/uam-run/Cargo.toml): no extra
+# build here (a `-p uam-run` build would recompile its dependencies with other features).

@@ -397,32 +397,11 @@ impl ThrustSaturation {
     }
 }
 
-/// The per-step tilt limit check, `acos(R_WB[2][2]) > limit` \[deg\], without an `acos` on the steps
-/// that are clearly inside the limit: there `cos(tilt) = R_WB[2][2]` exceeds `cos(limit)` by a margin
-/// (1e-9, so the tilt is below the limit by at least 1e-9 rad) far above the rounding of the exact
-/// check, which runs on every other step; both give the same decision and the same reported tilt.
-#[derive(Debug, Clone, Copy)]
-struct TiltCheck {
-    limit_deg: f64,
-    /// `cos(limit) + margin`, for limits where the margin argument holds (0.01 to 179 deg).
-    cos_clear: Option<f64>,
-}
-
-impl TiltCheck {
-    fn new(limit_deg: f64) -> Self {
-        let cos_clear =
-            (limit_deg > 0.01 && limit_deg < 179.0).then(|| limit_deg.to_radians().cos() + 1e-9);
-        Self { limit_deg, cos_clear }
-    }
-    /// The tilt \[deg\] if it exceeds the limit, from `R_WB[2][2]`.
-    #[inline]
-    fn exceeded_deg(&self, r22: f64) -> Option<f64> {
-        if self.cos_clear.is_some_and(|c| r22 > c) {
-            return None;
-        }
-        let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
-        (tilt > self.limit_deg).then_some(tilt)
-    }
+/// The tilt \[deg\] if it exceeds `limit_deg`, from `R_WB[2][2] = cos(tilt)`.
+#[inline]
+fn tilt_exceeded_deg(r22: f64, limit_deg: f64) -> Option<f64> {
+    let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
+    (tilt > limit_deg).then_some(tilt)
 }
 
 /// `R_WB[2][2]` of a unit quaternion, the entry nalgebra's `to_rotation_matrix` gives (same
@@ -488,7 +467,6 @@ pub fn run_setup_with(
     let mut outcome = Outcome::Completed;
     let end = &sc.end;
     let progress_every = (setup.n_steps / 100).max(1);
-    let tilt_check = TiltCheck::new(end.max_tilt_deg);
     let mut last_pos_out = None;
 
     for k in 0..=setup.n_steps {
@@ -615,7 +593,7 @@ pub fn run_setup_with(
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
         capture_due(&mut mocap_v, &mut mocap_s, &plant, &x_next, &x, t, dt);
-        if let Some(tilt) = tilt_check.exceeded_deg(r22(&x.vehicle.attitude())) {
+        if let Some(tilt) = tilt_exceeded_deg(r22(&x.vehicle.attitude()), end.max_tilt_deg) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
             break;
@@ -816,35 +794,6 @@ mod tests {
                 0.031 * a,
             );
             assert_eq!(r22(&q).to_bits(), q.to_rotation_matrix()[(2, 2)].to_bits(), "{q:?}");
-        }
-    }
-
-    /// The shortcut never changes the decision or the reported tilt: a dense sweep of `R_WB[2][2]`
-    /// around `cos(limit)` (every float within 4000 ulps and a wider grid) and over `[-1, 1]`,
-    /// for several limits, against the exact check.
-    #[test]
-    fn tilt_check_matches_the_exact_acos_check() {
-        for limit_deg in [0.005, 0.5, 10.0, 40.0, 45.0, 89.9, 120.0, 178.9, 179.5, 180.0] {
-            let check = TiltCheck::new(limit_deg);
-            let exact = |r22: f64| {
-                let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
-                (tilt > limit_deg).then_some(tilt)
-            };
-            let c = limit_deg.to_radians().cos();
-            let mut values: Vec<f64> = (-4000_i64..=4000)
-                .map(|k| f64::from_bits((c.to_bits() as i64 + k) as u64))
-                .collect();
-            values.extend((-2000..=2000).map(|k| c + k as f64 * 1e-12));
-            values.extend((0..=20_000).map(|k| -1.0 + k as f64 * 1e-4));
-            values.extend([1.0 + 1e-15, -1.0 - 1e-15]);
-            let mut exceeded = 0;
-            for r22 in values {
-                assert_eq!(check.exceeded_deg(r22), exact(r22), "limit {limit_deg}, r22 {r22:e}");
-                exceeded += usize::from(exact(r22).is_some());
-            }
-            if limit_deg < 180.0 {
-                assert!(exceeded > 0, "the sweep reaches past the limit {limit_deg}");
-            }
         }
     }
 

@@ -1102,7 +1102,7 @@ impl SitlVehicle {
 /// over the nominal inertia. Without this, the stock loop would run the paper's attitude gains
 /// (tuned to sit under the attitude DOB), whose rate integral holds at most 10 rad/s^2 (about
 /// 0.4 N m here, a tenth of what pushing the cart puts on the pitch axis).
-pub fn px4_default_attitude(n: &uam_control::VehicleNominal) -> uam_control::AttitudeConfig {
+pub fn px4_default_attitude(n: &uam_control::VehicleNominal) -> uam_control::AttitudeGains {
     let half_span: f64 = n.rotors.iter().map(|r| 0.5 * (r.thrust_max_n - r.thrust_min_n)).sum();
     let mean_abs = |f: &dyn Fn(&uam_control::RotorNominal) -> f64| {
         n.rotors.iter().map(|r| f(r).abs()).sum::<f64>() / n.rotors.len() as f64
@@ -1115,7 +1115,7 @@ pub fn px4_default_attitude(n: &uam_control::VehicleNominal) -> uam_control::Att
     let scale: [f64; 3] = core::array::from_fn(|i| tau_max[i] / n.inertia_kg_m2[i]);
     let (p, i, d) = ([0.15, 0.15, 0.2], [0.2, 0.2, 0.1], [0.003, 0.003, 0.0]);
     let lim = 0.3 * scale[0].min(scale[1]);
-    uam_control::AttitudeConfig {
+    uam_control::AttitudeGains {
         kp_per_s: [6.5, 6.5, 2.8],
         rate_kp_per_s: core::array::from_fn(|k| p[k] * scale[k]),
         rate_ki_per_s2: core::array::from_fn(|k| i[k] * scale[k]),

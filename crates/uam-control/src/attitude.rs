@@ -11,10 +11,17 @@
 //!    `alpha`. Substituting (6) this is exactly `tau_0 = J_B alpha + omega x J_B omega`, which is
 //!    what is computed (no `Q^-1`, so no Euler singularity); a test checks the identity.
 
+use crate::error::{ParamError, non_negative, non_negative3, positive3, within};
 use crate::math::{Quat, Vec3, cross3, quat_conj, quat_mul};
 
-/// Gains of the attitude P-PID, per body axis `[x, y, z]`.
+/// Gains of the attitude P-PID, per body axis `[x, y, z]` (the scenario's
+/// `[controller_config.attitude]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct AttitudeGains {
     /// Attitude P gain [1/s].
     pub kp_per_s: Vec3,
@@ -28,6 +35,35 @@ pub struct AttitudeGains {
     pub rate_integral_limit_rad_s2: f64,
     /// Per-axis bound on the rate setpoint [rad/s].
     pub max_rate_rad_s: Vec3,
+}
+
+impl Default for AttitudeGains {
+    fn default() -> Self {
+        Self {
+            kp_per_s: [6.0, 6.0, 3.0],
+            rate_kp_per_s: [20.0, 20.0, 8.0],
+            rate_ki_per_s2: [5.0, 5.0, 2.0],
+            rate_kd: [0.0; 3],
+            rate_integral_limit_rad_s2: 10.0,
+            max_rate_rad_s: [4.0, 4.0, 2.0],
+        }
+    }
+}
+
+impl AttitudeGains {
+    /// Checks the P gains and rate bounds are > 0, the I and D gains and the integral bound
+    /// >= 0, all finite; errors name `path.<field>`.
+    pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
+        within(path, || {
+            positive3("kp_per_s", &self.kp_per_s)?;
+            positive3("rate_kp_per_s", &self.rate_kp_per_s)?;
+            non_negative3("rate_ki_per_s2", &self.rate_ki_per_s2)?;
+            non_negative3("rate_kd", &self.rate_kd)?;
+            non_negative("rate_integral_limit_rad_s2", self.rate_integral_limit_rad_s2)?;
+            positive3("max_rate_rad_s", &self.max_rate_rad_s)?;
+            Ok(())
+        })
+    }
 }
 
 /// State of the attitude loop.

@@ -10,8 +10,8 @@ use crate::allocation::Mixer;
 use crate::attitude::AttitudeGains;
 use crate::dob_fully_actuated::{AltitudeDobParams, AttitudeDobParams, FullyActuatedChannelParams};
 use crate::dob_horizontal::HorizontalDobParams;
-use crate::error::{ParamError, non_negative, positive};
-use crate::math::{GRAVITY_M_S2, Vec3, sqrt};
+use crate::error::{ParamError, non_negative, positive, positive3, within};
+use crate::math::{GRAVITY_M_S2, sqrt};
 use crate::position::{CascadedPidGains, PdGains};
 use crate::push_reference::{EnvelopeParams, ReferenceParams, StructureKind};
 use crate::q_filter::QFilterParams;
@@ -86,93 +86,6 @@ impl FromStr for Variant {
     }
 }
 
-/// Gains of a PD loop.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(deny_unknown_fields)
-)]
-pub struct PdConfig {
-    /// Proportional gain [1/s^2].
-    pub kp_per_s2: f64,
-    /// Derivative gain [1/s].
-    pub kd_per_s: f64,
-}
-
-/// Gains of the attitude P-PID, per body axis `[x, y, z]`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(deny_unknown_fields, default)
-)]
-pub struct AttitudeConfig {
-    /// Attitude P gain [1/s].
-    pub kp_per_s: [f64; 3],
-    /// Rate P gain [1/s].
-    pub rate_kp_per_s: [f64; 3],
-    /// Rate I gain [1/s^2].
-    pub rate_ki_per_s2: [f64; 3],
-    /// Rate D gain [-].
-    pub rate_kd: [f64; 3],
-    /// Bound of each rate-integral term [rad/s^2].
-    pub rate_integral_limit_rad_s2: f64,
-    /// Per-axis bound on the rate setpoint [rad/s].
-    pub max_rate_rad_s: [f64; 3],
-}
-
-impl Default for AttitudeConfig {
-    fn default() -> Self {
-        Self {
-            kp_per_s: [6.0, 6.0, 3.0],
-            rate_kp_per_s: [20.0, 20.0, 8.0],
-            rate_ki_per_s2: [5.0, 5.0, 2.0],
-            rate_kd: [0.0; 3],
-            rate_integral_limit_rad_s2: 10.0,
-            max_rate_rad_s: [4.0, 4.0, 2.0],
-        }
-    }
-}
-
-/// Gains of the `pid` baseline (PX4-style cascade), per world axis `[x, y, z]`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(deny_unknown_fields, default)
-)]
-pub struct PidConfig {
-    /// Position P gain [1/s].
-    pub pos_kp_per_s: [f64; 3],
-    /// Velocity P gain [1/s].
-    pub vel_kp_per_s: [f64; 3],
-    /// Velocity I gain [1/s^2].
-    pub vel_ki_per_s2: [f64; 3],
-    /// Velocity D gain [-] (on the estimated acceleration).
-    pub vel_kd: [f64; 3],
-    /// Horizontal speed limit [m/s].
-    pub max_speed_xy_m_s: f64,
-    /// Vertical speed limit [m/s].
-    pub max_speed_z_m_s: f64,
-    /// Bound of each integral term [m/s^2]; must allow pushing the heaviest structure.
-    pub integral_limit_m_s2: f64,
-}
-
-impl Default for PidConfig {
-    fn default() -> Self {
-        Self {
-            pos_kp_per_s: [1.0, 1.0, 1.5],
-            vel_kp_per_s: [2.5, 2.5, 5.0],
-            vel_ki_per_s2: [1.0, 1.0, 2.0],
-            vel_kd: [0.0; 3],
-            max_speed_xy_m_s: 1.0,
-            max_speed_z_m_s: 0.7,
-            integral_limit_m_s2: 9.0,
-        }
-    }
-}
-
 /// Linear range and bound of a saturation `Pi`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(
@@ -185,6 +98,14 @@ pub struct SaturationConfig {
     pub linear: f64,
     /// Bound `U > L`.
     pub bound: f64,
+}
+
+impl SaturationConfig {
+    /// The saturation, with `0 < linear < bound`, finite; errors name `path.linear` or `path.bound`.
+    pub fn to_saturation(&self, path: &'static str) -> Result<SmoothSaturation, ParamError> {
+        SmoothSaturation::named("linear", "bound", self.linear, self.bound)
+            .map_err(|e| e.within(path))
+    }
 }
 
 /// The disturbance observers.
@@ -228,6 +149,31 @@ impl Default for DobConfig {
     }
 }
 
+impl DobConfig {
+    /// Checks the Q-filter coefficients (`a0, a1 > 0`, `a0 / a1^2 < 1/2`), the time constants
+    /// (> 0) and the saturations; errors name `path.<field>`.
+    pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
+        within(path, || {
+            positive("a0", self.a0)?;
+            positive("a1", self.a1)?;
+            if !(self.a0 / (self.a1 * self.a1) < 0.5) {
+                return Err(ParamError::new(
+                    "a0/a1^2",
+                    self.a0 / (self.a1 * self.a1),
+                    "must be < 1/2 (Lemma 3, circle criterion)",
+                ));
+            }
+            positive("eps_u_s", self.eps_u_s)?;
+            positive("eps_z_s", self.eps_z_s)?;
+            positive("eps_f_s", self.eps_f_s)?;
+            self.saturation_u_m_s2.to_saturation("saturation_u_m_s2")?;
+            self.saturation_z_m_s2.to_saturation("saturation_z_m_s2")?;
+            self.saturation_attitude_rad_s2.to_saturation("saturation_attitude_rad_s2")?;
+            Ok(())
+        })
+    }
+}
+
 /// Limits and input guards.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(
@@ -257,6 +203,38 @@ impl Default for LimitsConfig {
             max_position_m: 1.0e4,
             max_body_rate_rad_s: 50.0,
         }
+    }
+}
+
+impl LimitsConfig {
+    /// Checks the tilt limit is in `(0, 60]` deg, the thrust ratios in `(0, 1)` and `(1, 2]`, the
+    /// input guards > 0; errors name `path.<field>`.
+    pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
+        within(path, || {
+            let tilt = positive("tilt_limit_deg", self.tilt_limit_deg)?;
+            if tilt > 60.0 {
+                return Err(ParamError::new(
+                    "tilt_limit_deg",
+                    tilt,
+                    "must be in (0, 60] (Lemma 2: 0 < T < 2 T_bar)",
+                ));
+            }
+            let tmin = positive("thrust_min_ratio", self.thrust_min_ratio)?;
+            if tmin >= 1.0 {
+                return Err(ParamError::new("thrust_min_ratio", tmin, "must be in (0, 1)"));
+            }
+            let tmax = positive("thrust_max_ratio", self.thrust_max_ratio)?;
+            if !(tmax > 1.0 && tmax <= 2.0) {
+                return Err(ParamError::new(
+                    "thrust_max_ratio",
+                    tmax,
+                    "must be in (1, 2] (Lemma 2: T < 2 T_bar)",
+                ));
+            }
+            positive("max_position_m", self.max_position_m)?;
+            positive("max_body_rate_rad_s", self.max_body_rate_rad_s)?;
+            Ok(())
+        })
     }
 }
 
@@ -416,6 +394,82 @@ impl Default for EnvelopeConfig {
     }
 }
 
+impl EnvelopeConfig {
+    /// Checks each field on its own (the bounds against `limits.tilt_limit_deg` are checked by
+    /// [`ControllerConfig::validate`]); errors name `path.<field>`.
+    pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
+        within(path, || {
+            positive("tilt_margin_deg", self.tilt_margin_deg)?;
+            positive("heading_hold_deg", self.heading_hold_deg)?;
+            positive("r_backoff_m_s", self.r_backoff_m_s)?;
+            non_negative("yaw_authority_tau_s", self.yaw_authority_tau_s)?;
+            positive("backoff_max_m", self.backoff_max_m)?;
+            positive("push_release_m", self.push_release_m)?;
+            non_negative("push_budget_dwell_s", self.push_budget_dwell_s)?;
+            Ok(())
+        })
+    }
+
+    /// Checks the fields that are bounded by the tilt limit `tilt_limit_deg` and by each other;
+    /// errors name `path.<field>`.
+    fn validate_against_limit(
+        &self,
+        path: &'static str,
+        tilt_limit_deg: f64,
+    ) -> Result<(), ParamError> {
+        within(path, || {
+            if !(self.tilt_margin_deg < tilt_limit_deg) {
+                return Err(ParamError::new(
+                    "tilt_margin_deg",
+                    self.tilt_margin_deg,
+                    "below limits.tilt_limit_deg",
+                ));
+            }
+            let backoff_deg = tilt_limit_deg + self.tilt_backoff_above_limit_deg;
+            if !(self.tilt_backoff_above_limit_deg > -self.tilt_margin_deg && backoff_deg < 90.0) {
+                return Err(ParamError::new(
+                    "tilt_backoff_above_limit_deg",
+                    self.tilt_backoff_above_limit_deg,
+                    "above -tilt_margin_deg, with limits.tilt_limit_deg + it below 90",
+                ));
+            }
+            if !(self.heading_backoff_deg >= self.heading_hold_deg
+                && self.heading_backoff_deg < 180.0)
+            {
+                return Err(ParamError::new(
+                    "heading_backoff_deg",
+                    self.heading_backoff_deg,
+                    "at least heading_hold_deg and below 180",
+                ));
+            }
+            if !(self.push_budget_below_limit_deg >= 0.0
+                && self.push_budget_below_limit_deg < tilt_limit_deg)
+            {
+                return Err(ParamError::new(
+                    "push_budget_below_limit_deg",
+                    self.push_budget_below_limit_deg,
+                    "in [0, limits.tilt_limit_deg)",
+                ));
+            }
+            if !(self.push_hold_fraction > 0.0 && self.push_hold_fraction <= 1.0) {
+                return Err(ParamError::new(
+                    "push_hold_fraction",
+                    self.push_hold_fraction,
+                    "in (0, 1]",
+                ));
+            }
+            if !(0.0..=1.0).contains(&self.yaw_authority_min) {
+                return Err(ParamError::new(
+                    "yaw_authority_min",
+                    self.yaw_authority_min,
+                    "in [0, 1]",
+                ));
+            }
+            Ok(())
+        })
+    }
+}
+
 impl Default for ReferenceConfig {
     fn default() -> Self {
         Self {
@@ -437,6 +491,26 @@ impl Default for ReferenceConfig {
     }
 }
 
+impl ReferenceConfig {
+    /// Checks each rate, bound and time constant is finite and > 0, and the envelope's fields on
+    /// their own; errors name `path.<field>` (`path.envelope.<field>`).
+    pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
+        within(path, || {
+            positive("r_fwd_m_s", self.r_fwd_m_s)?;
+            positive("r_back_m_s", self.r_back_m_s)?;
+            positive("kappa_m2_s", self.kappa_m2_s)?;
+            positive("v_rest_m_s", self.v_rest_m_s)?;
+            positive("delta_max_m", self.delta_max_m)?;
+            positive("yaw_tol_deg", self.yaw_tol_deg)?;
+            positive("r_fwd_door_m_s", self.r_fwd_door_m_s)?;
+            positive("approach_speed_m_s", self.approach_speed_m_s)?;
+            positive("contact_tolerance_m", self.contact_tolerance_m)?;
+            positive("structure_speed_filter_eps_s", self.structure_speed_filter_eps_s)?;
+            self.envelope.validate("envelope")
+        })
+    }
+}
+
 /// Everything the controller is tuned with (the scenario file's `[controller]` table).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(
@@ -450,13 +524,13 @@ pub struct ControllerConfig {
     /// Period of the attitude loop (attitude DOB, P-PID, allocation) \[s\].
     pub attitude_period_s: f64,
     /// Horizontal PD of `Phi_0`.
-    pub horizontal: PdConfig,
+    pub horizontal: PdGains,
     /// Altitude PD of `T_0`.
-    pub altitude: PdConfig,
+    pub altitude: PdGains,
     /// Attitude P-PID.
-    pub attitude: AttitudeConfig,
+    pub attitude: AttitudeGains,
     /// The `pid` baseline's cascade.
-    pub pid: PidConfig,
+    pub pid: CascadedPidGains,
     /// Disturbance observers.
     pub dob: DobConfig,
     /// Limits and input guards.
@@ -472,15 +546,37 @@ impl Default for ControllerConfig {
         Self {
             position_period_s: 0.01,
             attitude_period_s: 0.004,
-            horizontal: PdConfig { kp_per_s2: 4.0, kd_per_s: 4.0 },
-            altitude: PdConfig { kp_per_s2: 16.0, kd_per_s: 8.0 },
-            attitude: AttitudeConfig::default(),
-            pid: PidConfig::default(),
+            horizontal: PdGains { kp_per_s2: 4.0, kd_per_s: 4.0 },
+            altitude: PdGains { kp_per_s2: 16.0, kd_per_s: 8.0 },
+            attitude: AttitudeGains::default(),
+            pid: CascadedPidGains::default(),
             dob: DobConfig::default(),
             limits: LimitsConfig::default(),
             reference: ReferenceConfig::default(),
             velocity_filter_eps_s: 0.02,
         }
+    }
+}
+
+impl ControllerConfig {
+    /// Checks every block under its section of the file (`horizontal.kp_per_s2`,
+    /// `dob.saturation_u_m_s2.bound`, `reference.envelope.tilt_margin_deg`, ...) and the bounds
+    /// between blocks (the envelope against `limits.tilt_limit_deg`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("position_period_s", self.position_period_s)?;
+        positive("attitude_period_s", self.attitude_period_s)?;
+        self.horizontal.validate("horizontal")?;
+        self.altitude.validate("altitude")?;
+        self.attitude.validate("attitude")?;
+        self.pid.validate("pid")?;
+        self.dob.validate("dob")?;
+        self.limits.validate("limits")?;
+        self.reference.validate("reference")?;
+        within("reference", || {
+            self.reference.envelope.validate_against_limit("envelope", self.limits.tilt_limit_deg)
+        })?;
+        positive("velocity_filter_eps_s", self.velocity_filter_eps_s)?;
+        Ok(())
     }
 }
 
@@ -521,6 +617,15 @@ pub struct VehicleNominal {
 }
 
 impl VehicleNominal {
+    /// Checks the mass and the inertia's diagonal are finite and > 0 (the rotors are checked by
+    /// the [`Mixer`]); errors name `path.<field>`.
+    pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
+        within(path, || {
+            positive("mass_kg", self.mass_kg)?;
+            positive3("inertia_kg_m2", &self.inertia_kg_m2)
+        })
+    }
+
     /// The default S500 quad-X with its 2-DoF arm (docs/MODEL.md): 2.7 kg, `J_B = diag(0.03, 0.03, 0.05)`,
     /// rotors at 0.24 m from the centre on the diagonals, 0-20 N each, `k_m/k_f = 0.016 m`.
     /// Rotors: 0 front-right and 1 back-left spin counter-clockwise (yaw coefficient `-0.016`),
@@ -572,14 +677,6 @@ pub struct ControllerParams {
     pub tilt_limit_rad: f64,
     /// `sin(tilt_limit_rad)`: the bound on `|Phi|`.
     pub sin_tilt_limit: f64,
-    /// Horizontal PD.
-    pub horizontal: PdGains,
-    /// Altitude PD.
-    pub altitude: PdGains,
-    /// Attitude P-PID.
-    pub attitude: AttitudeGains,
-    /// `pid` cascade.
-    pub pid: CascadedPidGains,
     /// Horizontal DOB (8).
     pub dob_u: HorizontalDobParams,
     /// Altitude channel of (22).
@@ -594,20 +691,6 @@ pub struct ControllerParams {
     pub mixer: Mixer,
 }
 
-fn positive3(name: &'static str, v: &Vec3) -> Result<(), ParamError> {
-    for x in v {
-        positive(name, *x)?;
-    }
-    Ok(())
-}
-
-fn non_negative3(name: &'static str, v: &Vec3) -> Result<(), ParamError> {
-    for x in v {
-        non_negative(name, *x)?;
-    }
-    Ok(())
-}
-
 impl ControllerParams {
     /// Validates the configuration and the nominal vehicle for a variant.
     pub fn new(
@@ -615,159 +698,23 @@ impl ControllerParams {
         nominal: VehicleNominal,
         variant: Variant,
     ) -> Result<Self, ParamError> {
+        config.validate()?;
+        nominal.validate("nominal")?;
         let c = &config;
-        let hp = positive("position_period_s", c.position_period_s)?;
-        let ha = positive("attitude_period_s", c.attitude_period_s)?;
-        let m = positive("nominal.mass_kg", nominal.mass_kg)?;
-        positive3("nominal.inertia_kg_m2", &nominal.inertia_kg_m2)?;
-        let j = nominal.inertia_kg_m2;
+        let (hp, ha) = (c.position_period_s, c.attitude_period_s);
+        let (m, j) = (nominal.mass_kg, nominal.inertia_kg_m2);
         let t_bar = m * GRAVITY_M_S2;
-
-        positive("horizontal.kp_per_s2", c.horizontal.kp_per_s2)?;
-        positive("horizontal.kd_per_s", c.horizontal.kd_per_s)?;
-        positive("altitude.kp_per_s2", c.altitude.kp_per_s2)?;
-        positive("altitude.kd_per_s", c.altitude.kd_per_s)?;
-        let a = &c.attitude;
-        positive3("attitude.kp_per_s", &a.kp_per_s)?;
-        positive3("attitude.rate_kp_per_s", &a.rate_kp_per_s)?;
-        non_negative3("attitude.rate_ki_per_s2", &a.rate_ki_per_s2)?;
-        non_negative3("attitude.rate_kd", &a.rate_kd)?;
-        non_negative("attitude.rate_integral_limit_rad_s2", a.rate_integral_limit_rad_s2)?;
-        positive3("attitude.max_rate_rad_s", &a.max_rate_rad_s)?;
-        let pd = &c.pid;
-        positive3("pid.pos_kp_per_s", &pd.pos_kp_per_s)?;
-        positive3("pid.vel_kp_per_s", &pd.vel_kp_per_s)?;
-        non_negative3("pid.vel_ki_per_s2", &pd.vel_ki_per_s2)?;
-        non_negative3("pid.vel_kd", &pd.vel_kd)?;
-        positive("pid.max_speed_xy_m_s", pd.max_speed_xy_m_s)?;
-        positive("pid.max_speed_z_m_s", pd.max_speed_z_m_s)?;
-        non_negative("pid.integral_limit_m_s2", pd.integral_limit_m_s2)?;
-
         let d = &c.dob;
-        positive("dob.a0", d.a0)?;
-        positive("dob.a1", d.a1)?;
-        if !(d.a0 / (d.a1 * d.a1) < 0.5) {
-            return Err(ParamError::new(
-                "dob.a0/a1^2",
-                d.a0 / (d.a1 * d.a1),
-                "must be < 1/2 (Lemma 3, circle criterion)",
-            ));
-        }
-        positive("dob.eps_u_s", d.eps_u_s)?;
-        positive("dob.eps_z_s", d.eps_z_s)?;
-        positive("dob.eps_f_s", d.eps_f_s)?;
-        let sat_u = SmoothSaturation::named(
-            "dob.saturation_u_m_s2.linear",
-            "dob.saturation_u_m_s2.bound",
-            d.saturation_u_m_s2.linear,
-            d.saturation_u_m_s2.bound,
-        )?;
-        let sat_z = SmoothSaturation::named(
-            "dob.saturation_z_m_s2.linear",
-            "dob.saturation_z_m_s2.bound",
-            d.saturation_z_m_s2.linear,
-            d.saturation_z_m_s2.bound,
-        )?;
-        let sat_a = SmoothSaturation::named(
-            "dob.saturation_attitude_rad_s2.linear",
-            "dob.saturation_attitude_rad_s2.bound",
-            d.saturation_attitude_rad_s2.linear,
-            d.saturation_attitude_rad_s2.bound,
-        )?;
-
-        let l = &c.limits;
-        let tilt = positive("limits.tilt_limit_deg", l.tilt_limit_deg)?;
-        if tilt > 60.0 {
-            return Err(ParamError::new(
-                "limits.tilt_limit_deg",
-                tilt,
-                "must be in (0, 60] (Lemma 2: 0 < T < 2 T_bar)",
-            ));
-        }
-        let tmin = positive("limits.thrust_min_ratio", l.thrust_min_ratio)?;
-        if tmin >= 1.0 {
-            return Err(ParamError::new("limits.thrust_min_ratio", tmin, "must be in (0, 1)"));
-        }
-        let tmax = positive("limits.thrust_max_ratio", l.thrust_max_ratio)?;
-        if !(tmax > 1.0 && tmax <= 2.0) {
-            return Err(ParamError::new(
-                "limits.thrust_max_ratio",
-                tmax,
-                "must be in (1, 2] (Lemma 2: T < 2 T_bar)",
-            ));
-        }
-        positive("limits.max_position_m", l.max_position_m)?;
-        positive("limits.max_body_rate_rad_s", l.max_body_rate_rad_s)?;
-
-        let r = &c.reference;
-        positive("reference.r_fwd_m_s", r.r_fwd_m_s)?;
-        positive("reference.r_back_m_s", r.r_back_m_s)?;
-        positive("reference.kappa_m2_s", r.kappa_m2_s)?;
-        positive("reference.v_rest_m_s", r.v_rest_m_s)?;
-        positive("reference.delta_max_m", r.delta_max_m)?;
-        positive("reference.yaw_tol_deg", r.yaw_tol_deg)?;
-        positive("reference.r_fwd_door_m_s", r.r_fwd_door_m_s)?;
-        positive("reference.approach_speed_m_s", r.approach_speed_m_s)?;
-        positive("reference.contact_tolerance_m", r.contact_tolerance_m)?;
-        positive("reference.structure_speed_filter_eps_s", r.structure_speed_filter_eps_s)?;
+        let sat_u = d.saturation_u_m_s2.to_saturation("dob.saturation_u_m_s2")?;
+        let sat_z = d.saturation_z_m_s2.to_saturation("dob.saturation_z_m_s2")?;
+        let sat_a = d.saturation_attitude_rad_s2.to_saturation("dob.saturation_attitude_rad_s2")?;
+        let (l, r) = (&c.limits, &c.reference);
+        let (tilt, tmin, tmax) = (l.tilt_limit_deg, l.thrust_min_ratio, l.thrust_max_ratio);
         let ev = &r.envelope;
-        positive("reference.envelope.tilt_margin_deg", ev.tilt_margin_deg)?;
-        positive("reference.envelope.heading_hold_deg", ev.heading_hold_deg)?;
-        positive("reference.envelope.r_backoff_m_s", ev.r_backoff_m_s)?;
-        non_negative("reference.envelope.yaw_authority_tau_s", ev.yaw_authority_tau_s)?;
-        positive("reference.envelope.backoff_max_m", ev.backoff_max_m)?;
-        positive("reference.envelope.push_release_m", ev.push_release_m)?;
-        non_negative("reference.envelope.push_budget_dwell_s", ev.push_budget_dwell_s)?;
-        if !(ev.tilt_margin_deg < l.tilt_limit_deg) {
-            return Err(ParamError::new(
-                "reference.envelope.tilt_margin_deg",
-                ev.tilt_margin_deg,
-                "below limits.tilt_limit_deg",
-            ));
-        }
-        let backoff_deg = l.tilt_limit_deg + ev.tilt_backoff_above_limit_deg;
-        if !(ev.tilt_backoff_above_limit_deg > -ev.tilt_margin_deg && backoff_deg < 90.0) {
-            return Err(ParamError::new(
-                "reference.envelope.tilt_backoff_above_limit_deg",
-                ev.tilt_backoff_above_limit_deg,
-                "above -tilt_margin_deg, with limits.tilt_limit_deg + it below 90",
-            ));
-        }
-        if !(ev.heading_backoff_deg >= ev.heading_hold_deg && ev.heading_backoff_deg < 180.0) {
-            return Err(ParamError::new(
-                "reference.envelope.heading_backoff_deg",
-                ev.heading_backoff_deg,
-                "at least heading_hold_deg and below 180",
-            ));
-        }
-        if !(ev.push_budget_below_limit_deg >= 0.0
-            && ev.push_budget_below_limit_deg < l.tilt_limit_deg)
-        {
-            return Err(ParamError::new(
-                "reference.envelope.push_budget_below_limit_deg",
-                ev.push_budget_below_limit_deg,
-                "in [0, limits.tilt_limit_deg)",
-            ));
-        }
-        if !(ev.push_hold_fraction > 0.0 && ev.push_hold_fraction <= 1.0) {
-            return Err(ParamError::new(
-                "reference.envelope.push_hold_fraction",
-                ev.push_hold_fraction,
-                "in (0, 1]",
-            ));
-        }
         // The push budget: the horizontal DOB's reading (linear in Phi at the hover thrust) of the
         // force held at the budget's tilt.
         let push_budget_n =
             t_bar * libm::sin((l.tilt_limit_deg - ev.push_budget_below_limit_deg).to_radians());
-        if !(0.0..=1.0).contains(&ev.yaw_authority_min) {
-            return Err(ParamError::new(
-                "reference.envelope.yaw_authority_min",
-                ev.yaw_authority_min,
-                "in [0, 1]",
-            ));
-        }
-        positive("velocity_filter_eps_s", c.velocity_filter_eps_s)?;
 
         let mixer = Mixer::new(
             core::array::from_fn(|i| nominal.rotors[i].x_m),
@@ -805,28 +752,6 @@ impl ControllerParams {
             thrust_range_n: [tmin * t_bar, (tmax * t_bar).min(mixer.max_collective_thrust_n())],
             tilt_limit_rad: tilt.to_radians(),
             sin_tilt_limit: libm::sin(tilt.to_radians()),
-            horizontal: PdGains {
-                kp_per_s2: c.horizontal.kp_per_s2,
-                kd_per_s: c.horizontal.kd_per_s,
-            },
-            altitude: PdGains { kp_per_s2: c.altitude.kp_per_s2, kd_per_s: c.altitude.kd_per_s },
-            attitude: AttitudeGains {
-                kp_per_s: a.kp_per_s,
-                rate_kp_per_s: a.rate_kp_per_s,
-                rate_ki_per_s2: a.rate_ki_per_s2,
-                rate_kd: a.rate_kd,
-                rate_integral_limit_rad_s2: a.rate_integral_limit_rad_s2,
-                max_rate_rad_s: a.max_rate_rad_s,
-            },
-            pid: CascadedPidGains {
-                pos_kp_per_s: pd.pos_kp_per_s,
-                vel_kp_per_s: pd.vel_kp_per_s,
-                vel_ki_per_s2: pd.vel_ki_per_s2,
-                vel_kd: pd.vel_kd,
-                max_speed_xy_m_s: pd.max_speed_xy_m_s,
-                max_speed_z_m_s: pd.max_speed_z_m_s,
-                integral_limit_m_s2: pd.integral_limit_m_s2,
-            },
             dob_u: HorizontalDobParams {
                 filter: q(d.eps_u_s, hp, "dob.eps_u_s")?,
                 saturation: sat_u,

@@ -357,7 +357,8 @@ impl Controller {
 
         // Outer loops: Phi_0 and T_0.
         let (phi_0, t_0) = if p.variant == Variant::Pid {
-            let acc = self.pid.update(&p.pid, h, [r.q_u_r_m[0], r.q_u_r_m[1], r.z_r_m], p_c, v, a);
+            let acc =
+                self.pid.update(&p.config.pid, h, [r.q_u_r_m[0], r.q_u_r_m[1], r.z_r_m], p_c, v, a);
             it.pid_integral_m_s2 = self.pid.integral_m_s2();
             (
                 phi_from_acceleration_sc(g_bar, [acc[0], acc[1]], s_yaw, c_yaw),
@@ -365,13 +366,13 @@ impl Controller {
             )
         } else {
             let acc = horizontal_pd_acceleration(
-                &p.horizontal,
+                &p.config.horizontal,
                 r.q_u_r_m,
                 [p_c[0], p_c[1]],
                 [v[0], v[1]],
             );
             let phi_0 = phi_from_acceleration_sc(g_bar, acc, s_yaw, c_yaw);
-            (phi_0, altitude_pd(&p.altitude, p.nominal.mass_kg, r.z_r_m, p_c[2], v[2], cc))
+            (phi_0, altitude_pd(&p.config.altitude, p.nominal.mass_kg, r.z_r_m, p_c[2], v[2], cc))
         };
         it.phi_0 = phi_0;
         it.thrust_0_n = t_0;
@@ -474,7 +475,7 @@ impl Controller {
         let trig = EulerTrig::new(&e);
         let q = trig.quat();
         let q_r = self.q_ref;
-        let lo = self.att.update(&p.attitude, h, &q, &q_r, &w);
+        let lo = self.att.update(&p.config.attitude, h, &q, &q_r, &w);
         let tau_0 = torque_from_angular_acceleration(&j, &w, &lo.alpha_rad_s2);
         let mut it = AttitudeInternals {
             omega_sp_rad_s: lo.omega_sp_rad_s,

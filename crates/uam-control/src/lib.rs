@@ -62,16 +62,17 @@ pub mod q_filter;
 pub mod saturation;
 pub mod velocity_estimator;
 
+pub use attitude::AttitudeGains;
 pub use attitude_estimator::{AttitudeEstimator, GyroSample, MocapSample};
 pub use config::{
-    AttitudeConfig, ControllerConfig, ControllerParams, DobConfig, EnvelopeConfig, LimitsConfig,
-    PdConfig, PidConfig, ReferenceConfig, RotorNominal, SaturationConfig, UnknownVariant, Variant,
-    VehicleNominal,
+    ControllerConfig, ControllerParams, DobConfig, EnvelopeConfig, LimitsConfig, ReferenceConfig,
+    RotorNominal, SaturationConfig, UnknownVariant, Variant, VehicleNominal,
 };
 pub use controller::{
     AttitudeInternals, AttitudeMeasurement, AttitudeOutput, Controller, PositionInternals,
     PositionMeasurement, PositionOutput, SurfaceMeasurement,
 };
-pub use error::ParamError;
+pub use error::{ParamError, ParamPath};
 pub use flight_controller::FlightController;
+pub use position::{CascadedPidGains, PdGains};
 pub use push_reference::{EnvelopeState, Phase, StructureKind};

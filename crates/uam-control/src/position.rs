@@ -7,19 +7,36 @@
 //!
 //! The reference is a setpoint: its rate and acceleration feed-forward are zero.
 
+use crate::error::{ParamError, non_negative, non_negative3, positive, positive3, within};
 use crate::math::{GRAVITY_M_S2, psi_times, psi_times_sc};
 
 /// Minimum thrust projection `c(phi_x) c(phi_y)` used to divide by (Lemma 2: tilt below 60 deg
 /// keeps `T_0 < 2 T_bar`); keeps `T_0` finite at any measured attitude.
 pub const MIN_THRUST_PROJECTION: f64 = 0.5;
 
-/// PD gains of one loop.
+/// PD gains of one loop (the scenario's `[controller_config.horizontal]` and `.altitude`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
 pub struct PdGains {
     /// Proportional gain [1/s^2].
     pub kp_per_s2: f64,
     /// Derivative gain [1/s].
     pub kd_per_s: f64,
+}
+
+impl PdGains {
+    /// Checks both gains are finite and > 0; errors name `path.<field>`.
+    pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
+        within(path, || {
+            positive("kp_per_s2", self.kp_per_s2)?;
+            positive("kd_per_s", self.kd_per_s)?;
+            Ok(())
+        })
+    }
 }
 
 /// `Phi_0` for position error `q_r - q` \[m\] and velocity `v` [m/s] (reference at rest), measured yaw.
@@ -93,8 +110,14 @@ pub fn altitude_pd(
     thrust_for_vertical_acceleration(mass_kg, a, thrust_projection)
 }
 
-/// Gains of the PX4-style cascaded position/velocity PID, per axis `[x, y, z]` in W.
+/// Gains of the PX4-style cascaded position/velocity PID (the `pid` baseline), per axis
+/// `[x, y, z]` in W (the scenario's `[controller_config.pid]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct CascadedPidGains {
     /// Position P gain [1/s] (velocity setpoint per metre of error).
     pub pos_kp_per_s: [f64; 3],
@@ -108,8 +131,40 @@ pub struct CascadedPidGains {
     pub max_speed_xy_m_s: f64,
     /// Vertical speed limit of the velocity setpoint [m/s].
     pub max_speed_z_m_s: f64,
-    /// Bound on each integral term [m/s^2] (anti-wind-up).
+    /// Bound on each integral term [m/s^2] (anti-wind-up); must allow pushing the heaviest
+    /// structure.
     pub integral_limit_m_s2: f64,
+}
+
+impl Default for CascadedPidGains {
+    fn default() -> Self {
+        Self {
+            pos_kp_per_s: [1.0, 1.0, 1.5],
+            vel_kp_per_s: [2.5, 2.5, 5.0],
+            vel_ki_per_s2: [1.0, 1.0, 2.0],
+            vel_kd: [0.0; 3],
+            max_speed_xy_m_s: 1.0,
+            max_speed_z_m_s: 0.7,
+            integral_limit_m_s2: 9.0,
+        }
+    }
+}
+
+impl CascadedPidGains {
+    /// Checks the P gains and speed limits are > 0, the I and D gains and the integral bound
+    /// >= 0, all finite; errors name `path.<field>`.
+    pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
+        within(path, || {
+            positive3("pos_kp_per_s", &self.pos_kp_per_s)?;
+            positive3("vel_kp_per_s", &self.vel_kp_per_s)?;
+            non_negative3("vel_ki_per_s2", &self.vel_ki_per_s2)?;
+            non_negative3("vel_kd", &self.vel_kd)?;
+            positive("max_speed_xy_m_s", self.max_speed_xy_m_s)?;
+            positive("max_speed_z_m_s", self.max_speed_z_m_s)?;
+            non_negative("integral_limit_m_s2", self.integral_limit_m_s2)?;
+            Ok(())
+        })
+    }
 }
 
 /// State of the cascaded PID: the velocity-error integrals.

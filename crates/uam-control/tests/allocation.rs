@@ -88,7 +88,7 @@ fn singular_geometry_is_rejected() {
     let e =
         Mixer::new([0.1, 0.2, 0.3, 0.4], [0.0; 4], [0.01, -0.01, 0.01, -0.01], [0.0; 4], [20.0; 4])
             .unwrap_err();
-    assert_eq!(e.parameter, "nominal.rotors");
+    assert_eq!(e.path(), "nominal.rotors");
     assert!(
         Mixer::new(
             [0.1, -0.1, 0.1, -0.1],

@@ -24,47 +24,59 @@ fn each_rule_names_its_parameter() {
     c.dob.a0 = 1.0;
     c.dob.a1 = 1.2; // a0 / a1^2 = 0.69
     let e = err(c);
-    assert_eq!(e.parameter, "dob.a0/a1^2");
+    assert_eq!(e.path(), "dob.a0/a1^2");
     assert!(e.to_string().contains("1/2"), "{e}");
     let mut c = base;
     c.dob.eps_u_s = 0.0;
-    assert_eq!(err(c).parameter, "dob.eps_u_s");
+    assert_eq!(err(c).path(), "dob.eps_u_s");
     let mut c = base;
     c.dob.eps_f_s = f64::NAN;
-    assert_eq!(err(c).parameter, "dob.eps_f_s");
+    assert_eq!(err(c).path(), "dob.eps_f_s");
     let mut c = base;
     c.attitude_period_s = -0.004;
-    assert_eq!(err(c).parameter, "attitude_period_s");
+    assert_eq!(err(c).path(), "attitude_period_s");
     let mut c = base;
     c.position_period_s = 0.0;
-    assert_eq!(err(c).parameter, "position_period_s");
+    assert_eq!(err(c).path(), "position_period_s");
     let mut c = base;
     c.dob.saturation_u_m_s2.bound = 5.0; // below the linear range 9
-    assert_eq!(err(c).parameter, "dob.saturation_u_m_s2.bound");
+    assert_eq!(err(c).path(), "dob.saturation_u_m_s2.bound");
     let mut c = base;
     c.horizontal.kp_per_s2 = -1.0;
-    assert_eq!(err(c).parameter, "horizontal.kp_per_s2");
+    assert_eq!(err(c).path(), "horizontal.kp_per_s2");
     let mut c = base;
     c.limits.tilt_limit_deg = 70.0;
     let e = err(c);
-    assert_eq!(e.parameter, "limits.tilt_limit_deg");
+    assert_eq!(e.path(), "limits.tilt_limit_deg");
     assert!(e.to_string().contains("Lemma 2"));
     let mut c = base;
     c.limits.thrust_max_ratio = 2.5;
-    assert_eq!(err(c).parameter, "limits.thrust_max_ratio");
+    assert_eq!(err(c).path(), "limits.thrust_max_ratio");
     let mut c = base;
     c.reference.kappa_m2_s = 0.0;
-    assert_eq!(err(c).parameter, "reference.kappa_m2_s");
+    assert_eq!(err(c).path(), "reference.kappa_m2_s");
+    let mut c = base;
+    c.reference.envelope.push_release_m = -1.0;
+    assert_eq!(err(c).path(), "reference.envelope.push_release_m");
+    let mut c = base;
+    c.reference.envelope.tilt_margin_deg = 60.0; // above the 50 deg tilt limit
+    let e = err(c);
+    assert_eq!(e.path(), "reference.envelope.tilt_margin_deg");
+    assert_eq!(e.path().to_string(), "reference.envelope.tilt_margin_deg");
+    assert!(e.to_string().contains("`reference.envelope.tilt_margin_deg` = 60"), "{e}");
+    let mut c = base;
+    c.pid.vel_kd[2] = f64::INFINITY;
+    assert_eq!(err(c).path(), "pid.vel_kd");
+    let mut c = base;
+    c.attitude.max_rate_rad_s[0] = 0.0;
+    assert_eq!(err(c).path(), "attitude.max_rate_rad_s");
     let mut n = VehicleNominal::s500();
     n.mass_kg = 0.0;
-    assert_eq!(
-        ControllerParams::new(base, n, Variant::Pd).unwrap_err().parameter,
-        "nominal.mass_kg"
-    );
+    assert_eq!(ControllerParams::new(base, n, Variant::Pd).unwrap_err().path(), "nominal.mass_kg");
     let mut n = VehicleNominal::s500();
     n.rotors.iter_mut().for_each(|r| r.thrust_max_n = 5.0); // 20 N total < m g
     assert_eq!(
-        ControllerParams::new(base, n, Variant::Pd).unwrap_err().parameter,
+        ControllerParams::new(base, n, Variant::Pd).unwrap_err().path(),
         "nominal.rotors.thrust_max_n"
     );
 }

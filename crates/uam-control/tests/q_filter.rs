@@ -95,7 +95,7 @@ fn stable_for_every_ratio() {
 #[test]
 fn rejects_bad_coefficients() {
     let e = QFilterParams::new(1.0, 1.0, 0.1, 0.01).unwrap_err();
-    assert_eq!(e.parameter, "q_filter.a0/a1^2");
-    assert_eq!(QFilterParams::new(1.0, 2.0, 0.0, 0.01).unwrap_err().parameter, "q_filter.eps_s");
-    assert_eq!(QFilterParams::new(1.0, 2.0, 0.1, -1.0).unwrap_err().parameter, "q_filter.period_s");
+    assert_eq!(e.path(), "q_filter.a0/a1^2");
+    assert_eq!(QFilterParams::new(1.0, 2.0, 0.0, 0.01).unwrap_err().path(), "q_filter.eps_s");
+    assert_eq!(QFilterParams::new(1.0, 2.0, 0.1, -1.0).unwrap_err().path(), "q_filter.period_s");
 }

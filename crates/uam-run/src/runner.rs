@@ -288,7 +288,7 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
         Ok(p) => Some(p),
         Err(e) => {
             errs.push(FieldError::new(
-                format!("controller_config.{}", e.parameter),
+                format!("controller_config.{}", e.path()),
                 format!("got {}", e.value),
                 e.requirement,
             ));

@@ -34,7 +34,7 @@ import time
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
-G = 9.81  # the plant's gravity (uam_model::GRAVITY_MPS2)
+G = 9.81  # the plant's gravity (uam_model::GRAVITY_M_S2)
 STEP_US = 4000
 HOME = (47.397742, 8.545594, 488.0)  # the default home (PX4's SITL home)
 T_MAX = 20.0  # per rotor [N], robots/s500-2dof.toml

@@ -17,7 +17,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 ROBOT = os.path.join(ROOT, "robots", "s500-2dof.toml")
-G_MPS2 = 9.81
+G_M_S2 = 9.81
 DT_S = 1.0e-3          # physics step
 CONTROL_EVERY = 10     # physics steps per control update (100 Hz)
 DURATION_S = 10.0      # simulated time per run
@@ -56,7 +56,7 @@ class HoverPushPD:
         self.f_max = np.array([r["thrust_max_n"] for r in robot["rotors"]])
         self.p_ref_W = np.array(p_ref_W, dtype=float)
         self.kp, self.kd = 10.0, 6.0                              # 1/s^2, 1/s
-        self.a_xy_max = G_MPS2 * np.tan(np.radians(30.0))         # at most 30 deg of tilt
+        self.a_xy_max = G_M_S2 * np.tan(np.radians(30.0))         # at most 30 deg of tilt
         self.kr, self.kw = np.array([2.5, 2.5, 1.0]), np.array([0.45, 0.45, 0.3])
 
     def update(self, t_s, p_W, v_W, R_WB, w_B, tau_gravity_B):
@@ -65,7 +65,7 @@ class HoverPushPD:
         p_ref[0] = x_reference_m(t_s, self.p_ref_W[0])
         a_W = self.kp * (p_ref - p_W) - self.kd * v_W
         a_W[:2] *= min(1.0, self.a_xy_max / max(np.linalg.norm(a_W[:2]), 1e-9))  # tilt limit
-        f_W = self.m * (a_W + np.array([0.0, 0.0, G_MPS2]))
+        f_W = self.m * (a_W + np.array([0.0, 0.0, G_M_S2]))
         b3 = f_W / np.linalg.norm(f_W)
         b2 = np.cross(b3, [1.0, 0.0, 0.0])
         b2 /= np.linalg.norm(b2)
@@ -82,9 +82,9 @@ def arm_level_reference_rad(R_WB):
     return np.array([-np.arctan2(R_WB[2, 1], R_WB[2, 2]), np.arcsin(np.clip(R_WB[2, 0], -1.0, 1.0))])
 
 
-def servo_pd_torque(q, qd, q_ref, limit_nm):
+def servo_pd_torque(q, qd, q_ref, limit_n_m):
     """Servo PD torque [N m] (20 N m/rad, 0.6 N m s/rad), clipped to the stall torque."""
-    return np.clip(20.0 * (q_ref - q) - 0.6 * qd, -limit_nm, limit_nm)
+    return np.clip(20.0 * (q_ref - q) - 0.6 * qd, -limit_n_m, limit_n_m)
 
 
 def best_of(run, repeats=REPEATS):

@@ -48,13 +48,13 @@ def mjcf(robot):
         f'dyntype="filter" dynprm="{r["time_constant_s"]}" ctrlrange="{r["thrust_min_n"]} {r["thrust_max_n"]}"/>'
         for k, r in enumerate(robot["rotors"]))
     servos = "".join(
-        f'<motor joint="{j["name"]}" ctrlrange="-{s["torque_limit_nm"]} {s["torque_limit_nm"]}"/>'
+        f'<motor joint="{j["name"]}" ctrlrange="-{s["torque_limit_n_m"]} {s["torque_limit_n_m"]}"/>'
         for j, s in zip(robot["joints"], robot["servos"]))
     m, (lx, ly) = CART_MASS_KG, (0.8, 0.6)
     return f"""
 <mujoco model="cart-33kg">
   <compiler angle="radian" inertiafromgeom="false"/>
-  <option timestep="{c.DT_S}" gravity="0 0 -{c.G_MPS2}"/>
+  <option timestep="{c.DT_S}" gravity="0 0 -{c.G_M_S2}"/>
   <default><geom contype="0" conaffinity="0" condim="3"/><general ctrllimited="true"/><motor ctrllimited="true"/></default>
   <worldbody>
     <geom name="floor" type="plane" size="5 5 0.1"/>
@@ -65,8 +65,8 @@ def mjcf(robot):
       {sites}{body}
     </body>
     <body name="cart" pos="{CART_X_M} 0 0">
-      <joint name="cart_x" type="slide" axis="1 0 0" frictionloss="{0.028 * m * c.G_MPS2}" damping="2"/>
-      <joint name="cart_y" type="slide" axis="0 1 0" frictionloss="{0.028 * m * c.G_MPS2}" damping="2"/>
+      <joint name="cart_x" type="slide" axis="1 0 0" frictionloss="{0.028 * m * c.G_M_S2}" damping="2"/>
+      <joint name="cart_y" type="slide" axis="0 1 0" frictionloss="{0.028 * m * c.G_M_S2}" damping="2"/>
       <joint name="cart_yaw" type="hinge" axis="0 0 1" frictionloss="1" damping="1"/>
       <inertial pos="0 0 0.65" mass="{m}" diaginertia="{m * (ly**2 + 1.3**2) / 12} {m * (lx**2 + 1.3**2) / 12} {m * (lx**2 + ly**2) / 12}"/>
       <geom name="face" type="box" size="{lx / 2} {ly / 2} 0.4" pos="0 0 0.9" conaffinity="1" friction="0.5 0.005 0.0001"/>
@@ -80,8 +80,8 @@ def hover_inputs(model, data):
     """Rotor thrusts and servo torques that hold the initial state (gravity of the whole vehicle)."""
     mujoco.mj_forward(model, data)
     robot_bodies = range(1, model.nbody - 1)  # base and links (the cart is the last body)
-    tau_W = sum(np.cross(data.xipos[i] - P0_W, [0, 0, -model.body_mass[i] * c.G_MPS2]) for i in robot_bodies)
-    weight = sum(model.body_mass[i] for i in robot_bodies) * c.G_MPS2
+    tau_W = sum(np.cross(data.xipos[i] - P0_W, [0, 0, -model.body_mass[i] * c.G_M_S2]) for i in robot_bodies)
+    weight = sum(model.body_mass[i] for i in robot_bodies) * c.G_M_S2
     thrusts = np.linalg.solve(c.allocation_matrix(ROBOT), np.concatenate([[weight], -tau_W]))
     return thrusts, data.qfrc_bias[6:8].copy()
 
@@ -102,8 +102,8 @@ def run_raw(model, data, ctrl, thrusts):
 def run_controlled(model, data, thrusts):
     reset(model, data, thrusts)
     ctl = c.HoverPushPD(ROBOT, P0_W)
-    limits = np.array([s["torque_limit_nm"] for s in ROBOT["servos"]])
-    masses = model.body_mass[1:-1, None] * np.array([0.0, 0.0, -c.G_MPS2])
+    limits = np.array([s["torque_limit_n_m"] for s in ROBOT["servos"]])
+    masses = model.body_mass[1:-1, None] * np.array([0.0, 0.0, -c.G_M_S2])
     R, f6, q_ref = np.zeros(9), np.zeros(6), np.zeros(2)
     max_fn, step_s, touching = 0.0, 0.0, 0
     for k in range(round(c.DURATION_S / c.DT_S)):

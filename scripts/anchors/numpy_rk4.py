@@ -27,7 +27,7 @@ import common as c
 K_N_PER_M, C_N_S_PER_M, MU_PAD, V_EPS_M_S = 5000.0, 100.0, 0.5, 0.01
 CART_KG, CART_X0_M, CART_HALF_LENGTH_M = 33.0, 1.0, 0.4
 FACE_HALF_WIDTH_M, FACE_Z_M = 0.3, (0.5, 1.3)
-F_STATIC_N, F_SLIDE_N, B_CART = 0.038 * CART_KG * c.G_MPS2, 0.028 * CART_KG * c.G_MPS2, 2.0
+F_STATIC_N, F_SLIDE_N, B_CART = 0.038 * CART_KG * c.G_M_S2, 0.028 * CART_KG * c.G_M_S2, 2.0
 V_STICK_M_S, TAU_STICK_S = 1.0e-3, 0.02
 P0_W = np.array([0.0, 0.0, 1.0])
 
@@ -122,7 +122,7 @@ class Arm:
         """RNEA with zero acceleration: h = C v + g (gravity as a base acceleration of +g)."""
         n = self.n
         vel = [v[:6]]
-        acc = [np.concatenate([R_WB.T @ np.array([0.0, 0.0, c.G_MPS2]), np.zeros(3)])]
+        acc = [np.concatenate([R_WB.T @ np.array([0.0, 0.0, c.G_M_S2]), np.zeros(3)])]
         for i in range(1, n + 1):
             vj = self.S[i - 1] * v[5 + i]
             vel.append(X[i] @ vel[i - 1] + vj)
@@ -170,7 +170,7 @@ class Plant:
         self.arm = Arm(robot)
         self.alloc = c.allocation_matrix(robot)
         self.tau_rotor = np.array([r["time_constant_s"] for r in robot["rotors"]])
-        self.servo_limit = np.array([s["torque_limit_nm"] for s in robot["servos"]])
+        self.servo_limit = np.array([s["torque_limit_n_m"] for s in robot["servos"]])
         self.pad_r = robot["end_effector"]["pad_radius_m"]
         self.f_cmd, self.q_ref = np.zeros(4), np.zeros(2)
         self.contact_force_n = 0.0
@@ -242,16 +242,16 @@ def run(robot):
     x[:3], x[6], x[21] = P0_W, 1.0, CART_X0_M
     # Rotors start at the hover thrusts that also balance the arm's gravity moment.
     R_B, p_B, _ = plant.arm.kinematics(np.zeros(2))
-    tau_g = sum(np.cross(p_B[i + 1] + R_B[i + 1] @ plant.arm.com[i], [0, 0, -plant.arm.mass[i] * c.G_MPS2])
+    tau_g = sum(np.cross(p_B[i + 1] + R_B[i + 1] @ plant.arm.com[i], [0, 0, -plant.arm.mass[i] * c.G_M_S2])
                 for i in range(plant.arm.n))
-    x[17:21] = np.linalg.solve(plant.alloc, np.concatenate([[c.total_mass_kg(robot) * c.G_MPS2], -tau_g]))
+    x[17:21] = np.linalg.solve(plant.alloc, np.concatenate([[c.total_mass_kg(robot) * c.G_M_S2], -tau_g]))
     plant.f_cmd = x[17:21].copy()
     steps, touching, max_fn = round(c.DURATION_S / c.DT_S), 0, 0.0
     for k in range(steps):
         if k % c.CONTROL_EVERY == 0:
             R_WB = quat_to_R(*x[3:7])
             R_B, p_B, _ = plant.arm.kinematics(x[7:9])
-            g_B = R_WB.T @ np.array([0.0, 0.0, -c.G_MPS2])
+            g_B = R_WB.T @ np.array([0.0, 0.0, -c.G_M_S2])
             tau_g_B = sum(np.cross(p_B[i + 1] + R_B[i + 1] @ plant.arm.com[i], plant.arm.mass[i] * g_B)
                           for i in range(plant.arm.n))
             plant.f_cmd = ctl.update(k * c.DT_S, x[:3], R_WB @ x[9:12], R_WB, x[12:15], tau_g_B)

@@ -24,7 +24,7 @@ HOVER_W = np.array([0.2, 0.0, 1.0])
 
 
 def initial_state():
-    w_hover = np.sqrt(quad_params["mass"] * c.G_MPS2 / (4 * quad_params["k_eta"]))
+    w_hover = np.sqrt(quad_params["mass"] * c.G_M_S2 / (4 * quad_params["k_eta"]))
     return {"x": np.array([0.0, 0.0, 1.0]), "v": np.zeros(3), "q": np.array([0.0, 0.0, 0.0, 1.0]),
             "w": np.zeros(3), "wind": np.zeros(3), "rotor_speeds": np.full(4, w_hover)}
 

@@ -34,8 +34,8 @@ def run(robot, dt, integrator):
     thrusts, _ = mc.hover_inputs(model, data)
     mc.reset(model, data, thrusts)
     ctl = c.HoverPushPD(robot, mc.P0_W)
-    limits = np.array([s["torque_limit_nm"] for s in robot["servos"]])
-    masses = model.body_mass[1:-1, None] * np.array([0.0, 0.0, -c.G_MPS2])
+    limits = np.array([s["torque_limit_n_m"] for s in robot["servos"]])
+    masses = model.body_mass[1:-1, None] * np.array([0.0, 0.0, -c.G_M_S2])
     pad = model.geom("pad").id
     every = round(0.01 / dt)
     R, q_ref = np.zeros(9), np.zeros(2)

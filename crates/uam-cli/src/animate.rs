@@ -566,7 +566,7 @@ mod tests {
                     pe_ref_y_m: -0.9,
                     pe_ref_z_m: 1.0,
                     f_contact_x_n: -5.0,
-                    d_u_hat_x_mps2: -1.0,
+                    d_u_hat_x_m_s2: -1.0,
                     ..LogRow::default()
                 }
             })

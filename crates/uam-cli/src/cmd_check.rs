@@ -72,6 +72,10 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
         FileKind::Scenario => {
             let s = Scenario::from_str_at(&text, &a.file)?;
             uam_run::runner::check(&s)?;
+            print_renamed_field_notes(&a.file, &text);
+            if let Ok(robot_text) = std::fs::read_to_string(&s.robot_path) {
+                print_renamed_field_notes(&s.robot_path, &robot_text);
+            }
             if let Ok(r) = uam_model::RobotParams::from_file(&s.robot_path) {
                 for w in servo_stiffness_warnings(&r, s.timing.physics_dt_s) {
                     eprintln!("warning: {}: {w}", a.file.display());
@@ -90,6 +94,7 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
         FileKind::Robot => {
             let r = uam_model::RobotParams::from_file(&a.file)
                 .map_err(|e| CliError::BadInput(e.to_string()))?;
+            print_renamed_field_notes(&a.file, &text);
             let dt = uam_run::scenario::TimingSpec::default().physics_dt_s;
             for w in servo_stiffness_warnings(&r, dt) {
                 eprintln!("warning: {}: {w}", a.file.display());
@@ -107,6 +112,53 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+/// Every renamed field of the files `uam check` reads that is still read under its old name, as
+/// `(old, new)`: the robot file's ([`uam_model::robot_file::RENAMED_FIELDS`]; a scenario's own
+/// fields have not been renamed).
+fn renamed_fields() -> impl Iterator<Item = (&'static str, &'static str)> {
+    uam_model::robot_file::RENAMED_FIELDS.into_iter()
+}
+
+/// One note per field of a TOML file spelled with a deprecated name, with its path
+/// (`servos[1].speed_limit_radps: deprecated name, read as speed_limit_rad_s ...`); empty for a
+/// file that is not TOML (a URDF) or uses the current names.
+pub fn renamed_field_notes(text: &str) -> Vec<String> {
+    fn walk(v: &toml::Value, path: &str, out: &mut Vec<String>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, child) in t {
+                    let here = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                    if let Some((_, new)) = renamed_fields().find(|(old, _)| old == k) {
+                        out.push(format!(
+                            "{here}: deprecated name, read as `{new}` (rename it; the old name \
+                             will stop being read; docs/CHANGELOG.md)"
+                        ));
+                    }
+                    walk(child, &here, out);
+                }
+            }
+            toml::Value::Array(a) => {
+                for (i, child) in a.iter().enumerate() {
+                    walk(child, &format!("{path}[{i}]"), out);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    if let Ok(table) = toml::from_str::<toml::Table>(text) {
+        walk(&toml::Value::Table(table), "", &mut out);
+    }
+    out
+}
+
+/// Prints [`renamed_field_notes`] of `file` as `note: FILE: ...` on stderr.
+fn print_renamed_field_notes(file: &Path, text: &str) {
+    for n in renamed_field_notes(text) {
+        eprintln!("note: {}: {n}", file.display());
+    }
 }
 
 /// RK4's stability bound on the negative real axis: `|lambda dt| <= 2.785` (the real root of
@@ -131,7 +183,7 @@ pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Ve
     let mut out = Vec::new();
     for (k, servo) in robot.servos().iter().enumerate() {
         let inertia = 1.0 / inv[(6 + k, 6 + k)];
-        let lambda = servo.velocity_gain_nm_s_per_rad / inertia;
+        let lambda = servo.velocity_gain_n_m_s_per_rad / inertia;
         let z = lambda * dt_s;
         if z.is_nan() || z > RK4_REAL_STABILITY_BOUND {
             out.push(format!(
@@ -139,7 +191,7 @@ pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Ve
                  kg m^2 (armature {:.3e} + link) = {lambda:.1} 1/s, times dt {dt_s} s = {z:.2} > {} \
                  (RK4's stability bound); the joint will oscillate or diverge (allowed: a larger \
                  armature_kg_m2 or a smaller timing.physics_dt_s)",
-                servo.velocity_gain_nm_s_per_rad,
+                servo.velocity_gain_n_m_s_per_rad,
                 inertia,
                 servo.armature_kg_m2,
                 RK4_REAL_STABILITY_BOUND

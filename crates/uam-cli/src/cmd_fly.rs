@@ -89,7 +89,8 @@ struct Row {
     theta1_ref_rad: f64,
     theta2_ref_rad: f64,
     delta_m: f64,
-    d_u_hat_x_mps2: f64,
+    #[serde(rename = "d_u_hat_x_mps2")]
+    d_u_hat_x_m_s2: f64,
     ref_phase: u8,
     /// The vehicle's time at the tick (task rows) \[s\].
     vehicle_t_s: f64,
@@ -363,9 +364,9 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
         f64::from(f.params.iter().find(|p| p.0 == "MPC_THR_HOVER").expect("found").1)
     } else {
         eprintln!("uam fly: MPC_THR_HOVER not read; using the nominal m g / T_max");
-        nominal.mass_kg * uam_model::GRAVITY_MPS2 / t_max
+        nominal.mass_kg * uam_model::GRAVITY_M_S2 / t_max
     };
-    let scale = ThrustScale::new(nominal.mass_kg, uam_model::GRAVITY_MPS2, hover)
+    let scale = ThrustScale::new(nominal.mass_kg, uam_model::GRAVITY_M_S2, hover)
         .ok_or_else(|| format!("MPC_THR_HOVER = {hover}: allowed (0, 1)"))?;
     if !f.wait_for(Duration::from_secs(5), |f| f.vehicle.is_some() && f.structure.is_some()) {
         return Err(format!(
@@ -510,7 +511,7 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
         row.thrust_normalized = u;
         (row.theta1_ref_rad, row.theta2_ref_rad) = (joints[0], joints[1]);
         row.delta_m = out.internals.delta_m;
-        row.d_u_hat_x_mps2 = out.internals.d_u_hat_m_s2[0];
+        row.d_u_hat_x_m_s2 = out.internals.d_u_hat_m_s2[0];
         row.ref_phase = out.internals.phase.as_index();
         row.vehicle_t_s = t_v;
         row.ticks_skipped = skipped;

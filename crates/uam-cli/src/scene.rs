@@ -217,7 +217,7 @@ pub fn scene_frame(p: &SceneParams, scratch: &mut SceneScratch, r: &LogRow) -> S
         face,
         structure_pose: p.structure.pose_W(&s),
         force_true_W: Vector3::new(r.f_contact_x_n, r.f_contact_y_n, r.f_contact_z_n),
-        force_estimate_W: Vector3::new(m * r.d_u_hat_x_mps2, m * r.d_u_hat_y_mps2, 0.0),
+        force_estimate_W: Vector3::new(m * r.d_u_hat_x_m_s2, m * r.d_u_hat_y_m_s2, 0.0),
         ee_ref_W: Vector3::new(r.pe_ref_x_m, r.pe_ref_y_m, r.pe_ref_z_m),
         delta_m: r.delta_m,
         in_contact: r.in_contact != 0,

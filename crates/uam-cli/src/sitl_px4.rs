@@ -292,7 +292,7 @@ pub fn on_the_floor(
         .vehicle_mut()
         .hover(Vector3::new(p_xy[0], p_xy[1], ground.touchdown_height_m()), yaw_rad, &[0.0; 2])
         .map_err(|e| format!("robot: cannot place the vehicle: {e}"))?;
-    v.rotor_speed_radps = [0.0; MAX_ROTORS];
+    v.rotor_speed_rad_s = [0.0; MAX_ROTORS];
     let mut x = WorldState { vehicle: v, structure };
     let u = VehicleInput::default();
     // The gear settles into the floor (about 1 mm) and the servos take the arm's weight.
@@ -513,7 +513,7 @@ fn serve(
         dt,
     )
     .map_err(CliError::BadInput)?;
-    let g = plant.vehicle().gravity_mps2();
+    let g = plant.vehicle().gravity_m_s2();
     let mut sensors = NavSensors::new(&params.sensors, sc.seed, g);
     let mut input = map.input(&[0.0; 16], false);
     let mut stats = StepStats { step_s, physics_substeps: n_sub, ..StepStats::default() };
@@ -658,9 +658,9 @@ fn sensor_messages(
     let mut bits = 0b111_111u32; // accel x y z, gyro x y z
     let mut m = HIL_SENSOR_DATA {
         time_usec: t_us,
-        xacc: imu.accel_frd_mps2.x as f32,
-        yacc: imu.accel_frd_mps2.y as f32,
-        zacc: imu.accel_frd_mps2.z as f32,
+        xacc: imu.accel_frd_m_s2.x as f32,
+        yacc: imu.accel_frd_m_s2.y as f32,
+        zacc: imu.accel_frd_m_s2.z as f32,
         xgyro: imu.gyro_frd_rad_s.x as f32,
         ygyro: imu.gyro_frd_rad_s.y as f32,
         zgyro: imu.gyro_frd_rad_s.z as f32,
@@ -683,7 +683,7 @@ fn sensor_messages(
     m.id = 0;
     out.push(MavMessage::HIL_SENSOR(m));
     if let Some(f) = s.gps(t_s, x) {
-        let v = f.vel_ned_mps;
+        let v = f.vel_ned_m_s;
         let ground = v.xy().norm();
         let cog = if ground > 0.05 {
             let c = v.y.atan2(v.x).to_degrees().rem_euclid(360.0);
@@ -725,7 +725,7 @@ fn state_quaternion(s: &NavSensors, t_us: u64, x: &NavTruth) -> HIL_STATE_QUATER
     let w = frames::flu_to_frd(&x.w_B);
     let cm = |x: f64| (x * 100.0).round().clamp(-32_767.0, 32_767.0) as i16;
     // Accelerations in mG, body FRD, as the interface's xacc (specific force, like an IMU).
-    let ideal = s.ideal_imu(x).accel_frd_mps2 / uam_sim::nav_sensors::G0_MPS2 * 1000.0;
+    let ideal = s.ideal_imu(x).accel_frd_m_s2 / uam_sim::nav_sensors::G0_M_S2 * 1000.0;
     let mg = |a: f64| a.round().clamp(-32_767.0, 32_767.0) as i16;
     HIL_STATE_QUATERNION_DATA {
         time_usec: t_us,
@@ -951,7 +951,7 @@ mod tests {
         assert_eq!(params["CA_ROTOR_COUNT"], 4.0);
         assert_eq!(params["THR_MDL_FAC"], ActuatorParams::default().thrust_model_factor);
         let t_max: f64 = r.rotors().iter().map(|x| x.thrust_max_n).sum();
-        let hover = r.total_mass_kg() * uam_model::GRAVITY_MPS2 / t_max;
+        let hover = r.total_mass_kg() * uam_model::GRAVITY_M_S2 / t_max;
         assert!((params["MPC_THR_HOVER"] - hover).abs() < 5e-4, "{hover}");
         // The servos: outputs 5 and 6 as Peripheral via Actuator Set 1 and 2 (functions 301, 302).
         let servos = ActuatorParams::default().servo_outputs;

@@ -164,13 +164,13 @@ impl SitlVehicle {
         let p0 = Vector3::new(sc.p_WB0_m[0], sc.p_WB0_m[1], z0);
         let (mut v, hover) =
             plant.vehicle_mut().hover(p0, sc.yaw0_rad, &[0.0; 2]).expect("checked");
-        v.rotor_speed_radps = [0.0; uam_model::MAX_ROTORS];
+        v.rotor_speed_rad_s = [0.0; uam_model::MAX_ROTORS];
         let mut input = hover;
         input.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
         let servo_offset = [hover.joint_pos_ref_rad[0], hover.joint_pos_ref_rad[1]];
         let mass_kg = robot.total_mass_kg();
         let max_thrust_n: f64 = robot.rotors().iter().map(|r| r.thrust_max_n).sum();
-        let hover_u = mass_kg * uam_model::GRAVITY_MPS2 / max_thrust_n;
+        let hover_u = mass_kg * uam_model::GRAVITY_M_S2 / max_thrust_n;
         let sp = &setup.sensors;
         let mut s = Self {
             ctrl: Controller::new(Self::inner_params(&setup.controller, inner)),
@@ -387,7 +387,7 @@ impl SitlVehicle {
         let w = self.ground.wrench_on(&self.x.vehicle);
         let v = &self.x.vehicle.v;
         let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let mg = self.mass_kg * uam_model::GRAVITY_MPS2;
+        let mg = self.mass_kg * uam_model::GRAVITY_M_S2;
         let on_ground = w.n_contacts > 0 && (w.normal_force_n > 0.3 * mg || speed < 0.1);
         if on_ground != self.on_ground {
             self.on_ground = on_ground;
@@ -507,7 +507,7 @@ impl SitlVehicle {
             }
             a[i] += a_ff[i].unwrap_or(0.0);
         }
-        let g = uam_model::GRAVITY_MPS2;
+        let g = uam_model::GRAVITY_M_S2;
         let mut f = self.mass_kg * (a + Vector3::new(0.0, 0.0, g));
         f.z = f.z.max(0.1 * self.mass_kg * g);
         // Tilt limit.
@@ -1467,8 +1467,8 @@ mod tests {
         let a = px4_default_attitude(&n);
         let all = a.rate_kp_per_s.iter().chain(&a.rate_ki_per_s2).chain(&a.kp_per_s);
         assert!(all.clone().all(|g| g.is_finite() && *g > 0.0), "{a:?}");
-        let held_nm = a.rate_integral_limit_rad_s2 * n.inertia_kg_m2[1];
-        assert!(held_nm > 1.5, "integrator holds {held_nm} N m: {a:?}");
+        let held_n_m = a.rate_integral_limit_rad_s2 * n.inertia_kg_m2[1];
+        assert!(held_n_m > 1.5, "integrator holds {held_n_m} N m: {a:?}");
         // The paper's configuration validates with these gains.
         let p = SitlVehicle::inner_params(&v.setup.controller, InnerLoop::Px4);
         assert_eq!(p.config.attitude, a);

@@ -82,3 +82,55 @@ fn check_warns_when_a_servo_is_too_stiff_for_the_physics_step() {
         assert!(!stderr.contains("warning"), "{f}: {stderr}");
     }
 }
+
+/// A robot file spelled with the old unit names (`speed_limit_radps`, `torque_limit_nm`,
+/// `velocity_gain_nm_s_per_rad`, `thrust_coefficient_n_per_radps2`) still checks ok (exit 0) and
+/// gives the same robot, with one `note:` per old field naming its path and the new name; the
+/// shipped robot (new names) gets none. A scenario naming the old-spelled robot notes it too.
+#[test]
+fn check_notes_deprecated_field_names_and_still_reads_them() {
+    let dir = scratch("renamed");
+    let robot = std::fs::read_to_string(repo().join("robots/s500-2dof.toml")).unwrap();
+    let mut old = robot.clone();
+    for (new_name, old_name) in [
+        ("speed_limit_rad_s", "speed_limit_radps"),
+        ("torque_limit_n_m", "torque_limit_nm"),
+        ("velocity_gain_n_m_s_per_rad", "velocity_gain_nm_s_per_rad"),
+        ("thrust_coefficient_n_s2_per_rad2", "thrust_coefficient_n_per_radps2"),
+    ] {
+        assert!(robot.contains(new_name), "{new_name}");
+        old = old.replace(new_name, old_name);
+    }
+    let f = dir.join("old-names.toml");
+    std::fs::write(&f, &old).unwrap();
+    let out = uam(&["check", f.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    for note in [
+        "servos[0].speed_limit_radps: deprecated name, read as `speed_limit_rad_s`",
+        "servos[1].torque_limit_nm: deprecated name, read as `torque_limit_n_m`",
+        "servos[0].velocity_gain_nm_s_per_rad: deprecated name",
+        "rotors[3].thrust_coefficient_n_per_radps2: deprecated name, read as \
+         `thrust_coefficient_n_s2_per_rad2`",
+    ] {
+        assert!(stderr.contains(note), "{note}: {stderr}");
+    }
+    assert!(stderr.lines().all(|l| l.starts_with("note: ")), "{stderr}");
+    let new_out = uam(&["check", "robots/s500-2dof.toml"]);
+    assert!(new_out.stderr.is_empty(), "{}", String::from_utf8_lossy(&new_out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("ok (robot"));
+    let old_robot = uam_model::RobotParams::from_file(&f).unwrap();
+    let new_robot =
+        uam_model::RobotParams::from_file(repo().join("robots/s500-2dof.toml")).unwrap();
+    assert_eq!(format!("{:?}", old_robot.servos()), format!("{:?}", new_robot.servos()));
+    assert_eq!(format!("{:?}", old_robot.rotors()), format!("{:?}", new_robot.rotors()));
+
+    let robot_path = repo().join("robots/s500-2dof.toml").display().to_string();
+    let scenario = common::scenario_text("cart-33kg").replace(&robot_path, f.to_str().unwrap());
+    let sf = dir.join("old-robot-scenario.toml");
+    std::fs::write(&sf, scenario).unwrap();
+    let out = uam(&["check", sf.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("old-names.toml: servos[0].speed_limit_radps"), "{stderr}");
+}

@@ -64,7 +64,7 @@ fn bare_urdf_has_zero_armature_and_json_reports_it() {
     // The same URDF under a robot TOML with servos of armature 0.005: only the joint diagonal moves.
     let dir = std::env::temp_dir().join(format!("uam-cli-armature-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let servo = "[[servos]]\nposition_gain_per_s = 50.0\nvelocity_gain_nm_s_per_rad = 0.85\ntorque_limit_nm = 4.1\nspeed_limit_radps = 4.8\narmature_kg_m2 = 0.005\n";
+    let servo = "[[servos]]\nposition_gain_per_s = 50.0\nvelocity_gain_n_m_s_per_rad = 0.85\ntorque_limit_n_m = 4.1\nspeed_limit_rad_s = 4.8\narmature_kg_m2 = 0.005\n";
     let text = format!(
         "name = \"wrapped\"\nurdf = \"{URDF}\"\nrotors = []\nend_effector = {{ link = 3, offset_m = [0.0, 0.0, 0.0], pad_radius_m = 0.0 }}\n{}",
         servo.repeat(3)

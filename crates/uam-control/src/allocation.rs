@@ -146,11 +146,11 @@ impl Mixer {
         core::array::from_fn(|r| (0..4).map(|c| self.m[r][c] * f[c]).sum())
     }
 
-    /// Allocates thrust `t_n` \[N\] and body torque `tau_nm` [N m] with the priorities of the module doc.
-    pub fn allocate(&self, t_n: f64, tau_nm: &[f64; 3]) -> Allocation {
+    /// Allocates thrust `t_n` \[N\] and body torque `tau_n_m` [N m] with the priorities of the module doc.
+    pub fn allocate(&self, t_n: f64, tau_n_m: &[f64; 3]) -> Allocation {
         let t_n = if t_n.is_finite() { t_n } else { 0.0 };
         let tau: [f64; 3] =
-            core::array::from_fn(|i| if tau_nm[i].is_finite() { tau_nm[i] } else { 0.0 });
+            core::array::from_fn(|i| if tau_n_m[i].is_finite() { tau_n_m[i] } else { 0.0 });
         let u: [f64; 4] = core::array::from_fn(|i| self.m_inv[i][0]);
         let rp: [f64; 4] =
             core::array::from_fn(|i| self.m_inv[i][1] * tau[0] + self.m_inv[i][2] * tau[1]);

@@ -145,7 +145,7 @@ pub struct AttitudeInternals {
     /// Commanded body angular acceleration [rad/s^2].
     pub alpha_rad_s2: Vec3,
     /// Nominal torque `tau_0` [N m].
-    pub tau_0_nm: Vec3,
+    pub tau_0_n_m: Vec3,
     /// Attitude DOB `u_f` (roll, pitch, yaw channels; Lambda-scaled) (0 without it).
     pub u_f: Vec3,
     /// Estimated Euler-acceleration disturbance `-u_f / Lambda` [rad/s^2].
@@ -175,7 +175,7 @@ pub struct AttitudeOutput {
     /// Arm joint references `[-roll, -pitch]` \[rad\].
     pub joint_ref_rad: [f64; 2],
     /// Body torque commanded to the allocation [N m].
-    pub tau_B_nm: Vec3,
+    pub tau_B_n_m: Vec3,
     /// Internals.
     pub internals: AttitudeInternals,
 }
@@ -480,7 +480,7 @@ impl Controller {
         let mut it = AttitudeInternals {
             omega_sp_rad_s: lo.omega_sp_rad_s,
             alpha_rad_s2: lo.alpha_rad_s2,
-            tau_0_nm: tau_0,
+            tau_0_n_m: tau_0,
             input_clamped: clamped,
             ..AttitudeInternals::default()
         };
@@ -493,7 +493,7 @@ impl Controller {
                 it.u_f[i] = c.channels[i].u;
                 it.d_f_hat_rad_s2[i] = -c.channels[i].u * inv_l;
                 it.u_f_saturated[i] = c.channels[i].saturated;
-                tau[i] += c.torque_correction_nm[i];
+                tau[i] += c.torque_correction_n_m[i];
             }
             Some(model)
         } else {
@@ -514,7 +514,7 @@ impl Controller {
         let out = AttitudeOutput {
             rotor_thrust_n: alloc.rotor_thrust_n,
             joint_ref_rad: joint_reference(&e),
-            tau_B_nm: tau,
+            tau_B_n_m: tau,
             internals: it,
         };
         self.last_attitude = out;

@@ -172,10 +172,10 @@ impl NominalAttitudeModel {
     }
 
     /// `G_f_bar tau = Q^-1 J_B^-1 tau` [rad/s^2] (Euler-angle acceleration due to a body torque).
-    pub fn g_times(&self, j_b: &Vec3, tau_b_nm: &Vec3) -> Vec3 {
+    pub fn g_times(&self, j_b: &Vec3, tau_b_n_m: &Vec3) -> Vec3 {
         mat3_mul_vec(
             &self.q_inv,
-            &[tau_b_nm[0] / j_b[0], tau_b_nm[1] / j_b[1], tau_b_nm[2] / j_b[2]],
+            &[tau_b_n_m[0] / j_b[0], tau_b_n_m[1] / j_b[1], tau_b_n_m[2] / j_b[2]],
         )
     }
 
@@ -201,7 +201,7 @@ pub struct AttitudeDobCorrection {
     /// Per Euler channel (roll, pitch, yaw).
     pub channels: [ChannelCorrection; 3],
     /// `(Lambda G_f_bar)^-1 Pi_f(u_f) = J_B Q Pi_f(u_f) / sqrt(J_m)` [N m], to add to `tau_0`.
-    pub torque_correction_nm: Vec3,
+    pub torque_correction_n_m: Vec3,
 }
 
 /// The three attitude channels of (22). The Euler angles are unwrapped internally (roll and yaw wrap
@@ -248,14 +248,19 @@ impl AttitudeDob {
         }
         let t = model.g_inv_times(&p.inertia_kg_m2, &pi);
         let inv_l = 1.0 / p.channel.lambda;
-        out.torque_correction_nm = [t[0] * inv_l, t[1] * inv_l, t[2] * inv_l];
+        out.torque_correction_n_m = [t[0] * inv_l, t[1] * inv_l, t[2] * inv_l];
         out
     }
 
     /// Advances the command filters with the applied body torque `tau_B` [N m]:
     /// `tau_2 = Lambda G_f_bar tau_B`.
-    pub fn commit(&mut self, p: &AttitudeDobParams, model: &NominalAttitudeModel, tau_b_nm: &Vec3) {
-        let g = model.g_times(&p.inertia_kg_m2, tau_b_nm);
+    pub fn commit(
+        &mut self,
+        p: &AttitudeDobParams,
+        model: &NominalAttitudeModel,
+        tau_b_n_m: &Vec3,
+    ) {
+        let g = model.g_times(&p.inertia_kg_m2, tau_b_n_m);
         for i in 0..3 {
             self.channels[i].commit(&p.channel, p.channel.lambda * g[i]);
         }

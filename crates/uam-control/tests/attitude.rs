@@ -65,7 +65,7 @@ fn run(
             let model = NominalAttitudeModel::new(&J_NOM, &e, &body.w);
             let c = dob.update(p, &e, &model);
             for i in 0..3 {
-                tau[i] += c.torque_correction_nm[i];
+                tau[i] += c.torque_correction_n_m[i];
                 d_hat[i] = -c.channels[i].u / lambda;
             }
             dob.commit(p, &model, &tau);

@@ -100,7 +100,7 @@ fn check(variant: Variant, door: bool, ticks: &[Tick]) -> Result<(), TestCaseErr
                 omega_B_rad_s: t.w,
                 joint_rad: t.joints,
             });
-            prop_assert!(ao.tau_B_nm.iter().all(|x| x.is_finite()));
+            prop_assert!(ao.tau_B_n_m.iter().all(|x| x.is_finite()));
             prop_assert!(ao.joint_ref_rad.iter().all(|x| x.is_finite()));
             prop_assert!(ao.internals.u_f.iter().all(|x| x.is_finite()));
             for (j, f) in ao.rotor_thrust_n.iter().enumerate() {

@@ -110,31 +110,31 @@ pub struct ThrustScale {
     /// Vehicle mass \[kg\].
     pub mass_kg: f64,
     /// Gravity \[m/s^2\].
-    pub gravity_mps2: f64,
+    pub gravity_m_s2: f64,
     /// Normalized thrust that hovers, in `(0, 1)`.
     pub hover_normalized: f64,
 }
 
 impl ThrustScale {
     /// A scale; `None` unless mass and gravity are positive and finite and hover is in `(0, 1)`.
-    pub fn new(mass_kg: f64, gravity_mps2: f64, hover_normalized: f64) -> Option<Self> {
+    pub fn new(mass_kg: f64, gravity_m_s2: f64, hover_normalized: f64) -> Option<Self> {
         let ok = mass_kg.is_finite()
             && mass_kg > 0.0
-            && gravity_mps2.is_finite()
-            && gravity_mps2 > 0.0
+            && gravity_m_s2.is_finite()
+            && gravity_m_s2 > 0.0
             && hover_normalized > 0.0
             && hover_normalized < 1.0;
-        ok.then_some(Self { mass_kg, gravity_mps2, hover_normalized })
+        ok.then_some(Self { mass_kg, gravity_m_s2, hover_normalized })
     }
     /// Newtons to normalized thrust, clamped to `[0, 1]` (NaN gives 0).
     pub fn normalize(&self, thrust_n: f64) -> f64 {
-        let u = thrust_n * self.hover_normalized / (self.mass_kg * self.gravity_mps2);
+        let u = thrust_n * self.hover_normalized / (self.mass_kg * self.gravity_m_s2);
         if u.is_nan() { 0.0 } else { u.clamp(0.0, 1.0) }
     }
     /// Normalized thrust to newtons (the input clamped to `[0, 1]`, NaN gives 0).
     pub fn newtons(&self, normalized: f64) -> f64 {
         let u = if normalized.is_nan() { 0.0 } else { normalized.clamp(0.0, 1.0) };
-        u * self.mass_kg * self.gravity_mps2 / self.hover_normalized
+        u * self.mass_kg * self.gravity_m_s2 / self.hover_normalized
     }
     /// The largest thrust \[N\] normalized thrust 1 stands for.
     pub fn max_thrust_n(&self) -> f64 {

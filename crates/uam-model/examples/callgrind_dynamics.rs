@@ -43,7 +43,7 @@ fn main() {
                 black_box(&v),
                 black_box(&tau),
                 black_box(&ext),
-                GRAVITY_MPS2,
+                GRAVITY_M_S2,
             )
             .map_or(f64::INFINITY, |a| a[0])
         };

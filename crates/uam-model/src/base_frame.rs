@@ -38,10 +38,10 @@ pub(crate) fn forward_dynamics_base_frame(
     v: &VelocityVector,
     tau: &VelocityVector,
     ext: &[ExternalForce],
-    g_mps2: f64,
+    g_m_s2: f64,
 ) -> Result<VelocityVector, DynamicsError> {
     check_links(ext, robot.n_bodies())?;
-    with_joint_count!(robot.n_joints(), forward_dynamics_n(robot, data, v, tau, ext, g_mps2))
+    with_joint_count!(robot.n_joints(), forward_dynamics_n(robot, data, v, tau, ext, g_m_s2))
         .ok_or(DynamicsError::NotPositiveDefinite)
 }
 
@@ -189,7 +189,7 @@ fn forward_dynamics_n<const N: usize>(
     v: &VelocityVector,
     tau: &VelocityVector,
     ext: &[ExternalForce],
-    g_mps2: f64,
+    g_m_s2: f64,
 ) -> Option<VelocityVector> {
     let axes = robot.axes();
     let x_WB = &data.x_world[0];
@@ -223,7 +223,7 @@ fn forward_dynamics_n<const N: usize>(
     // a_0 = -g_B = g R_WB^T z_W (g times the third row of R_WB).
     let r = &x_WB.rot;
     let a_base = Motion {
-        lin: Vector3::new(r[(2, 0)], r[(2, 1)], r[(2, 2)]) * g_mps2,
+        lin: Vector3::new(r[(2, 0)], r[(2, 1)], r[(2, 2)]) * g_m_s2,
         ang: Vector3::zeros(),
     };
     let v_base =

@@ -26,10 +26,10 @@ pub fn kinetic_energy_J(robot: &RobotParams, data: &Data) -> f64 {
     bodies + armature
 }
 
-/// Gravitational potential energy `m g z_com` \[J\] for gravity `g_mps2` along -z of W, after
+/// Gravitational potential energy `m g z_com` \[J\] for gravity `g_m_s2` along -z of W, after
 /// [`crate::forward_kinematics`].
-pub fn potential_energy_J(robot: &RobotParams, data: &Data, g_mps2: f64) -> f64 {
-    robot.total_mass_kg() * g_mps2 * crate::kinematics::com_position_W(robot, data).z
+pub fn potential_energy_J(robot: &RobotParams, data: &Data, g_m_s2: f64) -> f64 {
+    robot.total_mass_kg() * g_m_s2 * crate::kinematics::com_position_W(robot, data).z
 }
 
 /// Linear momentum [kg m/s] and angular momentum about the world origin [kg m^2/s], both in W,

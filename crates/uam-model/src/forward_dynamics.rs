@@ -76,7 +76,7 @@ fn ldlt_solve_fixed<const N: usize>(m: &MassMatrix, b: &VelocityVector) -> Optio
     Some(x)
 }
 
-/// [`forward_dynamics`] under gravity `g_mps2` along -z of W instead of [`crate::GRAVITY_MPS2`]
+/// [`forward_dynamics`] under gravity `g_m_s2` along -z of W instead of [`crate::GRAVITY_M_S2`]
 /// (0 for momentum-conservation checks).
 pub fn forward_dynamics_with_gravity(
     robot: &RobotParams,
@@ -85,10 +85,10 @@ pub fn forward_dynamics_with_gravity(
     v: &VelocityVector,
     tau: &VelocityVector,
     ext: &[ExternalForce],
-    g_mps2: f64,
+    g_m_s2: f64,
 ) -> Result<VelocityVector, DynamicsError> {
     forward_kinematics(robot, data, q);
-    forward_dynamics_on_kinematics(robot, data, v, tau, ext, g_mps2)
+    forward_dynamics_on_kinematics(robot, data, v, tau, ext, g_m_s2)
 }
 
 /// [`forward_dynamics_with_gravity`] on kinematics already computed: `data` must hold
@@ -101,9 +101,9 @@ pub fn forward_dynamics_on_kinematics(
     v: &VelocityVector,
     tau: &VelocityVector,
     ext: &[ExternalForce],
-    g_mps2: f64,
+    g_m_s2: f64,
 ) -> Result<VelocityVector, DynamicsError> {
-    forward_dynamics_base_frame(robot, data, v, tau, ext, g_mps2)
+    forward_dynamics_base_frame(robot, data, v, tau, ext, g_m_s2)
 }
 
 /// Forward dynamics: the generalized acceleration for generalized force `tau` (base wrench in B,
@@ -119,7 +119,7 @@ pub fn forward_dynamics(
     tau: &VelocityVector,
     ext: &[ExternalForce],
 ) -> Result<VelocityVector, DynamicsError> {
-    forward_dynamics_with_gravity(robot, data, q, v, tau, ext, crate::GRAVITY_MPS2)
+    forward_dynamics_with_gravity(robot, data, q, v, tau, ext, crate::GRAVITY_M_S2)
 }
 
 #[cfg(test)]

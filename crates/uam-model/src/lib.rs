@@ -14,7 +14,7 @@
 //! q[6] = 1.0; // identity attitude (quaternion w)
 //! let g = gravity(&robot, &mut data, &q);
 //! // At rest with a level base, the base must supply the whole weight along z_B.
-//! assert!((g[2] - robot.total_mass_kg() * GRAVITY_MPS2).abs() < 1e-12);
+//! assert!((g[2] - robot.total_mass_kg() * GRAVITY_M_S2).abs() < 1e-12);
 //! ```
 #![allow(non_snake_case)]
 #![warn(missing_docs)]
@@ -47,7 +47,7 @@ pub use kinematics::{
     point_jacobian_W, point_velocity_W, update_kinematics,
 };
 pub use params::{
-    DEFAULT_SERVO_ARMATURE_KG_M2, EndEffectorParams, GRAVITY_MPS2, JointParams, MAX_BODIES,
+    DEFAULT_SERVO_ARMATURE_KG_M2, EndEffectorParams, GRAVITY_M_S2, JointParams, MAX_BODIES,
     MAX_JOINTS, MAX_NQ, MAX_NV, MAX_ROTORS, RobotParams, RotorParams, ServoParams, Spin,
 };
 pub use rnea::{ExternalForce, bias, gravity, inverse_dynamics};

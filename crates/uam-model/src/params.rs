@@ -25,7 +25,7 @@ pub const MAX_NQ: usize = 7 + MAX_JOINTS;
 /// Largest number of rotors.
 pub const MAX_ROTORS: usize = 8;
 /// Standard gravity, along -z of the world (ENU) frame [m/s^2] (Pinocchio's default too).
-pub const GRAVITY_MPS2: f64 = 9.81;
+pub const GRAVITY_M_S2: f64 = 9.81;
 
 /// Rotor spin direction seen from above (+z_B).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,11 +74,11 @@ pub struct ServoParams {
     /// Position loop gain k_p [1/s].
     pub position_gain_per_s: f64,
     /// Velocity loop gain k_v [N m s/rad].
-    pub velocity_gain_nm_s_per_rad: f64,
+    pub velocity_gain_n_m_s_per_rad: f64,
     /// Torque limit [N m].
-    pub torque_limit_nm: f64,
+    pub torque_limit_n_m: f64,
     /// Speed limit [rad/s].
-    pub speed_limit_radps: f64,
+    pub speed_limit_rad_s: f64,
     /// Reflected motor-rotor inertia through the gearbox [kg m^2] (`armature`): it adds to the
     /// joint's diagonal entry of `M` and sets how fast the servo loop can act on a light link.
     pub armature_kg_m2: f64,
@@ -94,9 +94,9 @@ impl Default for ServoParams {
     fn default() -> Self {
         Self {
             position_gain_per_s: 50.0,
-            velocity_gain_nm_s_per_rad: 0.85,
-            torque_limit_nm: 4.1,
-            speed_limit_radps: 4.8,
+            velocity_gain_n_m_s_per_rad: 0.85,
+            torque_limit_n_m: 4.1,
+            speed_limit_rad_s: 4.8,
             armature_kg_m2: DEFAULT_SERVO_ARMATURE_KG_M2,
         }
     }
@@ -406,8 +406,8 @@ impl RobotParams {
                 },
                 k_f: positive(
                     file,
-                    &f("thrust_coefficient_n_per_radps2"),
-                    r.thrust_coefficient_n_per_radps2,
+                    &f("thrust_coefficient_n_s2_per_rad2"),
+                    r.thrust_coefficient_n_s2_per_rad2,
                 )?,
                 drag_to_thrust_m: check_range(
                     file,
@@ -476,7 +476,7 @@ impl RobotParams {
     /// thrust-to-weight ratio, the end-effector body.
     pub fn summary(&self) -> String {
         let max_thrust: f64 = self.rotors.iter().map(|r| r.thrust_max_n).sum();
-        let weight = self.total_mass_kg() * GRAVITY_MPS2;
+        let weight = self.total_mass_kg() * GRAVITY_M_S2;
         format!(
             "{}: {} joints (nq {}, nv {}), total mass {:.3} kg, {} rotors (max thrust {:.1} N, thrust/weight {:.2}), end-effector on body {} (pad radius {} m)",
             self.name,
@@ -606,13 +606,13 @@ fn validate_servos(
                     &f("position_gain_per_s"),
                     s.position_gain_per_s,
                 )?,
-                velocity_gain_nm_s_per_rad: positive(
+                velocity_gain_n_m_s_per_rad: positive(
                     file,
-                    &f("velocity_gain_nm_s_per_rad"),
-                    s.velocity_gain_nm_s_per_rad,
+                    &f("velocity_gain_n_m_s_per_rad"),
+                    s.velocity_gain_n_m_s_per_rad,
                 )?,
-                torque_limit_nm: positive(file, &f("torque_limit_nm"), s.torque_limit_nm)?,
-                speed_limit_radps: positive(file, &f("speed_limit_radps"), s.speed_limit_radps)?,
+                torque_limit_n_m: positive(file, &f("torque_limit_n_m"), s.torque_limit_n_m)?,
+                speed_limit_rad_s: positive(file, &f("speed_limit_rad_s"), s.speed_limit_rad_s)?,
                 armature_kg_m2: check_range(
                     file,
                     &f("armature_kg_m2"),

@@ -8,7 +8,7 @@ use crate::data::{ConfigVector, Data, VelocityVector};
 use crate::dispatch::with_joint_count;
 use crate::error::{DynamicsError, check_links};
 use crate::kinematics::forward_kinematics;
-use crate::params::{GRAVITY_MPS2, RobotParams};
+use crate::params::{GRAVITY_M_S2, RobotParams};
 use crate::spatial::{Force, Motion};
 
 /// A force applied at a world point on a body, with an optional couple: the contact of the
@@ -54,15 +54,15 @@ pub(crate) fn load_external(
 }
 
 /// RNEA on the current kinematics (`data.x_parent`, `data.x_world[0]`) and `data.f_ext`:
-/// returns `M a + C v + g - J^T f_ext` for gravity `g_mps2` along -z of W. Fills `data.vel`.
+/// returns `M a + C v + g - J^T f_ext` for gravity `g_m_s2` along -z of W. Fills `data.vel`.
 pub(crate) fn rnea_pass(
     robot: &RobotParams,
     data: &mut Data,
     v: &VelocityVector,
     a: &VelocityVector,
-    g_mps2: f64,
+    g_m_s2: f64,
 ) -> VelocityVector {
-    with_joint_count!(robot.n_joints(), rnea_pass_n(robot, data, v, a, g_mps2))
+    with_joint_count!(robot.n_joints(), rnea_pass_n(robot, data, v, a, g_m_s2))
 }
 
 /// [`rnea_pass`] for a robot of `N` joints.
@@ -72,12 +72,12 @@ fn rnea_pass_n<const N: usize>(
     data: &mut Data,
     v: &VelocityVector,
     a: &VelocityVector,
-    g_mps2: f64,
+    g_m_s2: f64,
 ) -> VelocityVector {
     let n = N;
     let axes = robot.axes();
     // Gravity as a fictitious upward acceleration of the base: a_0 = a_base - g_B.
-    let g_B = data.x_world[0].rot.tr_mul(&Vector3::new(0.0, 0.0, -g_mps2));
+    let g_B = data.x_world[0].rot.tr_mul(&Vector3::new(0.0, 0.0, -g_m_s2));
     data.vel[0] =
         Motion { lin: Vector3::new(v[0], v[1], v[2]), ang: Vector3::new(v[3], v[4], v[5]) };
     data.acc[0] =
@@ -134,7 +134,7 @@ pub fn inverse_dynamics(
     check_links(ext, robot.n_bodies())?;
     forward_kinematics(robot, data, q);
     load_external(robot, data, ext)?;
-    Ok(rnea_pass(robot, data, v, a, GRAVITY_MPS2))
+    Ok(rnea_pass(robot, data, v, a, GRAVITY_M_S2))
 }
 
 /// [`inverse_dynamics`] without external forces (which cannot fail).
@@ -149,7 +149,7 @@ fn inverse_dynamics_free(
     for f in data.f_ext[..robot.n_bodies()].iter_mut() {
         *f = Force::default();
     }
-    rnea_pass(robot, data, v, a, GRAVITY_MPS2)
+    rnea_pass(robot, data, v, a, GRAVITY_M_S2)
 }
 
 /// The bias `h(q, v) = C(q, v) v + g(q)` (Coriolis, centrifugal and gravity).

@@ -4,6 +4,15 @@
 
 use serde::Deserialize;
 
+/// Fields renamed to the one spelling of units (`_rad_s`, `_n_m`, docs/CHANGELOG.md), as
+/// `(old, new)`: the old name is still read (a serde alias) and `uam check` notes it.
+pub const RENAMED_FIELDS: [(&str, &str); 4] = [
+    ("thrust_coefficient_n_per_radps2", "thrust_coefficient_n_s2_per_rad2"),
+    ("velocity_gain_nm_s_per_rad", "velocity_gain_n_m_s_per_rad"),
+    ("torque_limit_nm", "torque_limit_n_m"),
+    ("speed_limit_radps", "speed_limit_rad_s"),
+];
+
 /// A whole robot file.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -108,7 +117,8 @@ pub struct RotorFile {
     /// Spin direction seen from above.
     pub spin: SpinFile,
     /// Thrust coefficient k_f in f = k_f w^2 [N/(rad/s)^2].
-    pub thrust_coefficient_n_per_radps2: f64,
+    #[serde(alias = "thrust_coefficient_n_per_radps2")]
+    pub thrust_coefficient_n_s2_per_rad2: f64,
     /// Drag torque to thrust ratio k_m/k_f \[m\].
     pub drag_to_thrust_m: f64,
     /// Lowest thrust \[N\].
@@ -126,11 +136,14 @@ pub struct ServoFile {
     /// Position loop gain: commanded rate per rad of error [1/s].
     pub position_gain_per_s: f64,
     /// Velocity loop gain [N m s/rad].
-    pub velocity_gain_nm_s_per_rad: f64,
+    #[serde(alias = "velocity_gain_nm_s_per_rad")]
+    pub velocity_gain_n_m_s_per_rad: f64,
     /// Torque limit (stall torque) [N m].
-    pub torque_limit_nm: f64,
+    #[serde(alias = "torque_limit_nm")]
+    pub torque_limit_n_m: f64,
     /// Speed limit [rad/s].
-    pub speed_limit_radps: f64,
+    #[serde(alias = "speed_limit_radps")]
+    pub speed_limit_rad_s: f64,
     /// Reflected inertia of the servo's motor rotor through its gearbox (`armature`, as Pinocchio
     /// and MuJoCo call it) [kg m^2], added to the joint's diagonal of the mass matrix. Default 0.
     #[serde(default)]

@@ -35,11 +35,11 @@ fn random_robot(n: usize, rng: &mut Rng) -> RobotParams {
             0.08 * d
         );
     }
-    t += "[[rotors]]\nposition_m = [0.17, -0.17, 0.0]\nspin = \"ccw\"\nthrust_coefficient_n_per_radps2 = 2.0e-5\ndrag_to_thrust_m = 0.016\nthrust_min_n = 0.0\nthrust_max_n = 20.0\ntime_constant_s = 0.03\n";
+    t += "[[rotors]]\nposition_m = [0.17, -0.17, 0.0]\nspin = \"ccw\"\nthrust_coefficient_n_s2_per_rad2 = 2.0e-5\ndrag_to_thrust_m = 0.016\nthrust_min_n = 0.0\nthrust_max_n = 20.0\ntime_constant_s = 0.03\n";
     for k in 0..n {
         let arm = 0.001 * (k as f64 + 1.0);
         t += &format!(
-            "[[servos]]\nposition_gain_per_s = 50.0\nvelocity_gain_nm_s_per_rad = 0.85\ntorque_limit_nm = 4.1\nspeed_limit_radps = 4.8\narmature_kg_m2 = {arm}\n"
+            "[[servos]]\nposition_gain_per_s = 50.0\nvelocity_gain_n_m_s_per_rad = 0.85\ntorque_limit_n_m = 4.1\nspeed_limit_rad_s = 4.8\narmature_kg_m2 = {arm}\n"
         );
     }
     t += &format!("[end_effector]\nlink = {n}\noffset_m = [0.1, 0.0, 0.0]\npad_radius_m = 0.03\n");
@@ -100,7 +100,7 @@ fn check_robot(robot: &RobotParams, rng: &mut Rng, states: usize) {
         assert_eq!(got.rows(robot.nv(), MAX_NV - robot.nv()).norm(), 0.0);
         // The kinematics-sharing entry point gives the same bits.
         forward_kinematics(robot, &mut d, &q);
-        let again = forward_dynamics_on_kinematics(robot, &mut d, &v, &tau, &ext, GRAVITY_MPS2);
+        let again = forward_dynamics_on_kinematics(robot, &mut d, &v, &tau, &ext, GRAVITY_M_S2);
         assert_eq!(again, Ok(got));
     }
 }
@@ -166,7 +166,7 @@ fn external_force_on_a_missing_link_is_an_error() {
         let want = Err(DynamicsError::LinkOutOfRange { link, n_bodies: nb });
         assert_eq!(forward_dynamics(&robot, &mut d, &q, &v, &tau, &bad), want);
         forward_kinematics(&robot, &mut d, &q);
-        let on_kin = forward_dynamics_on_kinematics(&robot, &mut d, &v, &tau, &bad, GRAVITY_MPS2);
+        let on_kin = forward_dynamics_on_kinematics(&robot, &mut d, &v, &tau, &bad, GRAVITY_M_S2);
         assert_eq!(on_kin, want);
         assert_eq!(inverse_dynamics(&robot, &mut d, &q, &v, &z, &bad), want);
         let msg = DynamicsError::LinkOutOfRange { link, n_bodies: nb }.to_string();

@@ -169,7 +169,7 @@ fn gravity_is_weight_at_the_centre_of_mass_and_momentum_is_m_v_com() {
             let g = gravity(&robot, &mut d, &q);
             forward_kinematics(&robot, &mut d, &q);
             let base = *d.link_pose_W(0);
-            let w_W = Vector3::new(0.0, 0.0, robot.total_mass_kg() * GRAVITY_MPS2);
+            let w_W = Vector3::new(0.0, 0.0, robot.total_mass_kg() * GRAVITY_M_S2);
             // Base rows: the weight (reversed) in B, and its moment about B's origin.
             let f_B = base.rot.transpose() * w_W;
             let c = com_position_W(&robot, &d);

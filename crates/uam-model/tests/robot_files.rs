@@ -37,7 +37,7 @@ const GOOD_URDF: &str = r#"<robot name="r"><link name="b"><inertial><mass value=
 fn bad_robot_files_name_the_file_and_the_field() {
     let seven_joints = {
         let j = "[[joints]]\nname = \"j\"\norigin_xyz_m = [0.0, 0.0, 0.0]\naxis = [1.0, 0.0, 0.0]\nlink = { mass_kg = 0.1, com_m = [0.0, 0.0, 0.0], inertia_kg_m2 = { xx = 1e-4, yy = 1e-4, zz = 1e-4 } }\n";
-        let s = "[[servos]]\nposition_gain_per_s = 30.0\nvelocity_gain_nm_s_per_rad = 0.2\ntorque_limit_nm = 4.1\nspeed_limit_radps = 4.8\n";
+        let s = "[[servos]]\nposition_gain_per_s = 30.0\nvelocity_gain_n_m_s_per_rad = 0.2\ntorque_limit_n_m = 4.1\nspeed_limit_rad_s = 4.8\n";
         let head = &DEFAULT[..DEFAULT.find("[[joints]]").unwrap()];
         let rotors =
             &DEFAULT[DEFAULT.find("[[rotors]]").unwrap()..DEFAULT.find("[[servos]]").unwrap()];
@@ -59,7 +59,7 @@ fn bad_robot_files_name_the_file_and_the_field() {
         ("missing URDF named by the TOML", "name = \"x\"\nurdf = \"no-such.urdf\"\nrotors = []\n[end_effector]\nlink = 0\noffset_m = [0.0, 0.0, 0.0]\npad_radius_m = 0.0\n".to_string(), "toml", vec!["urdf", "no-such.urdf", "not found"]),
         ("too many joints", seven_joints, "toml", vec!["joints", "at most 6"]),
         ("servo count", drop_last_servo(DEFAULT), "toml", vec!["servos", "1 servos for 2 joints"]),
-        ("thrust limits", edit("position_m = [-0.169706, -0.169706, 0.0]\nspin = \"cw\"\nthrust_coefficient_n_per_radps2 = 2.0e-5\ndrag_to_thrust_m = 0.016\nthrust_min_n = 0.0", "position_m = [-0.169706, -0.169706, 0.0]\nspin = \"cw\"\nthrust_coefficient_n_per_radps2 = 2.0e-5\ndrag_to_thrust_m = 0.016\nthrust_min_n = 30.0"), "toml", vec!["rotors[3].thrust_max_n", "not above thrust_min_n"]),
+        ("thrust limits", edit("position_m = [-0.169706, -0.169706, 0.0]\nspin = \"cw\"\nthrust_coefficient_n_s2_per_rad2 = 2.0e-5\ndrag_to_thrust_m = 0.016\nthrust_min_n = 0.0", "position_m = [-0.169706, -0.169706, 0.0]\nspin = \"cw\"\nthrust_coefficient_n_s2_per_rad2 = 2.0e-5\ndrag_to_thrust_m = 0.016\nthrust_min_n = 30.0"), "toml", vec!["rotors[3].thrust_max_n", "not above thrust_min_n"]),
         ("end-effector link", edit("link = 2", "link = 5"), "toml", vec!["end_effector.link", "0 (base) to 2"]),
         ("URDF negative mass", GOOD_URDF.replace("AXIS", "0 1 0").replace("MASS", "-0.5"), "urdf", vec!["link `c`.inertial.mass"]),
         ("URDF zero axis", GOOD_URDF.replace("AXIS", "0 0 0").replace("MASS", "0.5"), "urdf", vec!["joint `j`.axis.xyz", "zero length"]),

@@ -80,15 +80,20 @@ pub struct LogRow {
     /// Structure yaw (door angle for the door) \[rad\].
     pub structure_yaw_rad: f64,
     /// Speed of the contact surface [m/s].
-    pub structure_speed_mps: f64,
+    #[serde(rename = "structure_speed_mps")]
+    pub structure_speed_m_s: f64,
     /// Horizontal DOB's disturbance estimate `-u_u` (eq. 8) in W, x [m/s^2] (0 without it).
-    pub d_u_hat_x_mps2: f64,
+    #[serde(rename = "d_u_hat_x_mps2")]
+    pub d_u_hat_x_m_s2: f64,
     /// Horizontal DOB's disturbance estimate, y [m/s^2].
-    pub d_u_hat_y_mps2: f64,
+    #[serde(rename = "d_u_hat_y_mps2")]
+    pub d_u_hat_y_m_s2: f64,
     /// True horizontal disturbance acceleration from contact, f_contact / m_c, x [m/s^2].
-    pub d_u_true_x_mps2: f64,
+    #[serde(rename = "d_u_true_x_mps2")]
+    pub d_u_true_x_m_s2: f64,
     /// True horizontal disturbance acceleration from contact, y [m/s^2].
-    pub d_u_true_y_mps2: f64,
+    #[serde(rename = "d_u_true_y_mps2")]
+    pub d_u_true_y_m_s2: f64,
     /// Phase of the controller's reference generator: 0 hover, 1 approach, 2 push.
     pub ref_phase: u8,
     /// 1 when the door variant's yaw test (Algorithm 1, line 2a) deferred the forward update on

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 /// Speed of the contact surface above which the structure counts as moving [m/s]
 /// (docs/CONTROLLER.md, Algorithm 1's `v_rest`).
-pub const MOVING_SPEED_MPS: f64 = 0.01;
+pub const MOVING_SPEED_M_S: f64 = 0.01;
 
 /// The summary of one run (`summary.json`). Angles in degrees (an edge of the program).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -144,7 +144,7 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
     };
     let moving: Vec<f64> = push
         .iter()
-        .filter(|r| r.in_contact == 1 && r.structure_speed_mps > MOVING_SPEED_MPS)
+        .filter(|r| r.in_contact == 1 && r.structure_speed_m_s > MOVING_SPEED_M_S)
         .map(|r| r.contact_force_n)
         .collect();
     let contact_fraction = if push.is_empty() {
@@ -161,7 +161,7 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
         .iter()
         .map(|r| {
             meta.vehicle_mass_kg
-                * (r.d_u_hat_x_mps2 - r.d_u_true_x_mps2).hypot(r.d_u_hat_y_mps2 - r.d_u_true_y_mps2)
+                * (r.d_u_hat_x_m_s2 - r.d_u_true_x_m_s2).hypot(r.d_u_hat_y_m_s2 - r.d_u_true_y_m_s2)
         })
         .collect();
     let late: Vec<f64> = push.iter().skip(push.len() / 2).map(|r| r.pe_x_m).collect();
@@ -306,9 +306,9 @@ mod tests {
                     in_contact: push as u8,
                     contact_force_n: if push { 10.0 } else { 0.0 },
                     structure_x_m: x,
-                    structure_speed_mps: if t > 3.0 { 0.1 } else { 0.0 },
-                    d_u_hat_x_mps2: 1.0,
-                    d_u_true_x_mps2: 1.5,
+                    structure_speed_m_s: if t > 3.0 { 0.1 } else { 0.0 },
+                    d_u_hat_x_m_s2: 1.0,
+                    d_u_true_x_m_s2: 1.5,
                     ..LogRow::default()
                 }
             })

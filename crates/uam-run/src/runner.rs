@@ -688,8 +688,8 @@ fn log_row(
         theta2_ref_rad: o.joint_ref_rad[1],
         thrust_n: o.thrust_n,
         delta_m: it.delta_m,
-        d_u_hat_x_mps2: it.d_u_hat_m_s2[0],
-        d_u_hat_y_mps2: it.d_u_hat_m_s2[1],
+        d_u_hat_x_m_s2: it.d_u_hat_m_s2[0],
+        d_u_hat_y_m_s2: it.d_u_hat_m_s2[1],
         ref_phase: it.phase.as_index(),
         forward_deferred: u8::from(it.forward_deferred),
         envelope: it.envelope.as_index(),
@@ -740,9 +740,9 @@ pub fn truth_row(
         structure_x_m: p_S.x,
         structure_y_m: p_S.y,
         structure_yaw_rad: euler_zyx(&q_S)[2],
-        structure_speed_mps: speed,
-        d_u_true_x_mps2: f.x / mass_kg,
-        d_u_true_y_mps2: f.y / mass_kg,
+        structure_speed_m_s: speed,
+        d_u_true_x_m_s2: f.x / mass_kg,
+        d_u_true_y_m_s2: f.y / mass_kg,
         in_contact: u8::from(contact.active),
         ..LogRow::default()
     }
@@ -837,13 +837,13 @@ mod tests {
     /// One gravity: the controller's nominal `g`, the structures' and the vehicle's are the model's.
     #[test]
     fn one_gravity_everywhere() {
-        let g = uam_model::GRAVITY_MPS2.to_bits();
+        let g = uam_model::GRAVITY_M_S2.to_bits();
         assert_eq!(uam_control::math::GRAVITY_M_S2.to_bits(), g);
         assert_eq!(uam_sim::structures::GRAVITY_M_S2.to_bits(), g);
         let robot = RobotParams::from_file(
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/s500-2dof.toml"),
         )
         .unwrap();
-        assert_eq!(VehiclePlant::new(robot).gravity_mps2().to_bits(), g);
+        assert_eq!(VehiclePlant::new(robot).gravity_m_s2().to_bits(), g);
     }
 }

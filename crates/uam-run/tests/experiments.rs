@@ -140,8 +140,8 @@ fn horizontal_dob_estimates_the_contact_force() {
     assert!(err < 0.5 * r.summary.mean_push_force_moving_n.unwrap(), "DOB force error {err} N");
     // Same sign and scale: the estimate regressed on the truth while pushing has a slope near 1.
     let push: Vec<_> = r.log.rows.iter().filter(|row| row.in_contact == 1).collect();
-    let sxy: f64 = push.iter().map(|row| row.d_u_hat_x_mps2 * row.d_u_true_x_mps2).sum();
-    let sxx: f64 = push.iter().map(|row| row.d_u_true_x_mps2 * row.d_u_true_x_mps2).sum();
+    let sxy: f64 = push.iter().map(|row| row.d_u_hat_x_m_s2 * row.d_u_true_x_m_s2).sum();
+    let sxx: f64 = push.iter().map(|row| row.d_u_true_x_m_s2 * row.d_u_true_x_m_s2).sum();
     let slope = sxy / sxx;
     assert!((0.5..1.5).contains(&slope), "estimate/truth slope {slope}");
 }

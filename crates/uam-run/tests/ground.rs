@@ -31,7 +31,7 @@ fn on_floor(p: &mut World, dz_m: f64) -> (WorldState, VehicleInput) {
     let g = p.ground().cloned().unwrap_or_default();
     let z = g.touchdown_height_m() + dz_m;
     let (mut v, mut u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, z), 0.3, &[0.0; 2]).unwrap();
-    v.rotor_speed_radps = [0.0; uam_model::MAX_ROTORS];
+    v.rotor_speed_rad_s = [0.0; uam_model::MAX_ROTORS];
     u.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
     (p.initial_state(v), u)
 }
@@ -55,7 +55,7 @@ fn dropped_vehicle_settles_at_the_static_deflection() {
     // m g / (4 k) and the total normal force is m g.
     let w = g.wrench_on(&x.vehicle);
     assert_eq!(w.n_contacts, 4);
-    let mg = m * uam_model::GRAVITY_MPS2;
+    let mg = m * uam_model::GRAVITY_M_S2;
     assert!((w.normal_force_n - mg).abs() < 1e-3 * mg, "{} vs {mg}", w.normal_force_n);
     let sink = g.touchdown_height_m() - x.vehicle.q[2];
     let want = mg / (4.0 * g.stiffness_n_per_m);
@@ -101,7 +101,7 @@ fn sliding_decelerates_at_mu_g() {
     let v1 =
         (x1.vehicle.attitude() * Vector3::new(x1.vehicle.v[0], x1.vehicle.v[1], x1.vehicle.v[2])).x;
     let decel = (1.0 - v1) / 0.05;
-    let want = g.friction_coefficient * uam_model::GRAVITY_MPS2;
+    let want = g.friction_coefficient * uam_model::GRAVITY_M_S2;
     assert!((decel - want).abs() < 0.1 * want, "deceleration {decel} m/s^2, mu g = {want}");
     // And it stops, and stays stopped (no creep).
     let x2 = simulate(&mut p, x1, &u, 1.0, dt);
@@ -118,6 +118,6 @@ fn off_by_default_is_unchanged() {
     // Free fall: the centre of mass drops by g t^2 / 2 (internal servo forces move the base
     // relative to it, not the centre of mass).
     let drop = p.com_W(&x0).z - p.com_W(&x).z;
-    let want = 0.5 * uam_model::GRAVITY_MPS2 * 0.25;
+    let want = 0.5 * uam_model::GRAVITY_M_S2 * 0.25;
     assert!((drop - want).abs() < 1e-6, "{drop} {want}");
 }

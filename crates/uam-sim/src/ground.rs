@@ -56,7 +56,7 @@ pub struct GroundParams {
     /// Coulomb friction coefficient \[-\].
     pub friction_coefficient: f64,
     /// Regularization of friction \[m/s\].
-    pub slip_velocity_mps: f64,
+    pub slip_velocity_m_s: f64,
 }
 
 impl Default for GroundParams {
@@ -68,7 +68,7 @@ impl Default for GroundParams {
             stiffness_n_per_m: 2.0e4,
             damping_n_s_per_m: 150.0,
             friction_coefficient: 0.6,
-            slip_velocity_mps: 0.01,
+            slip_velocity_m_s: 0.01,
         }
     }
 }
@@ -120,8 +120,8 @@ impl GroundParams {
         )?;
         check_range("friction_coefficient", self.friction_coefficient, 0.0, 3.0, "in [0, 3]")?;
         check_range(
-            "slip_velocity_mps",
-            self.slip_velocity_mps,
+            "slip_velocity_m_s",
+            self.slip_velocity_m_s,
             1e-4,
             1.0,
             "finite, in [1e-4, 1] m/s",
@@ -182,7 +182,7 @@ impl GroundParams {
             let v = R * (v_B + w_B.cross(&r_B));
             let f_n = (self.stiffness_n_per_m * d - self.damping_n_s_per_m * v.z).max(0.0);
             let v_t = Vector3::new(v.x, v.y, 0.0);
-            let s = (v_t.norm_squared() + self.slip_velocity_mps * self.slip_velocity_mps).sqrt();
+            let s = (v_t.norm_squared() + self.slip_velocity_m_s * self.slip_velocity_m_s).sqrt();
             let f_t = v_t * (-self.friction_coefficient * f_n / s);
             let f = Vector3::new(f_t.x, f_t.y, f_n);
             w.force_W += f;

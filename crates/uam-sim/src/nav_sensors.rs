@@ -31,6 +31,14 @@ use crate::noise::NoiseRng;
 use nalgebra::{Rotation3, Vector3};
 use serde::Deserialize;
 
+/// Fields renamed to the one spelling of units (`_m_s`, `_m_s2`, docs/CHANGELOG.md), as
+/// `(old, new)`: the old name is still read (a serde alias).
+pub const RENAMED_FIELDS: [(&str, &str); 3] = [
+    ("noise_mps2", "noise_m_s2"),
+    ("bias_frd_mps2", "bias_frd_m_s2"),
+    ("velocity_noise_mps", "velocity_noise_m_s"),
+];
+
 /// Noise stream of the accelerometer.
 pub const STREAM_NAV_ACCEL: u64 = 48;
 /// Noise stream of the PX4-side gyroscope (the controller's gyro of [`crate::sensors`] keeps its own).
@@ -43,7 +51,7 @@ pub const STREAM_NAV_BARO: u64 = 51;
 pub const STREAM_NAV_GPS: u64 = 52;
 
 /// Standard gravity [m/s^2] (the accelerometer's and the ISA's `g0`).
-pub const G0_MPS2: f64 = 9.80665;
+pub const G0_M_S2: f64 = 9.80665;
 /// Radius of the spherical Earth of the GPS projection \[m\] (PX4's `CONSTANTS_RADIUS_OF_EARTH`).
 pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
 /// ISA sea-level pressure \[Pa\].
@@ -53,7 +61,7 @@ pub const ISA_T0_K: f64 = 288.15;
 /// ISA troposphere lapse rate \[K/m\].
 pub const ISA_LAPSE_K_PER_M: f64 = 0.0065;
 /// `g0 M / (R L)` of the ISA troposphere (M = 0.0289644 kg/mol, R = 8.3144598 J/(mol K)).
-pub const ISA_EXPONENT: f64 = G0_MPS2 * 0.028_964_4 / (8.314_459_8 * ISA_LAPSE_K_PER_M);
+pub const ISA_EXPONENT: f64 = G0_M_S2 * 0.028_964_4 / (8.314_459_8 * ISA_LAPSE_K_PER_M);
 
 /// `FRD = (x, -y, -z)` of an FLU vector (and back: the map is its own inverse).
 #[inline]
@@ -166,15 +174,17 @@ impl LocalTangentPlane {
 #[serde(deny_unknown_fields, default)]
 pub struct AccelParams {
     /// White noise per sample on each axis [m/s^2] (accepted 0-5).
-    pub noise_mps2: f64,
+    #[serde(alias = "noise_mps2")]
+    pub noise_m_s2: f64,
     /// Constant bias, body FRD [m/s^2] (accepted -2 to 2 each).
-    pub bias_frd_mps2: [f64; 3],
+    #[serde(alias = "bias_frd_mps2")]
+    pub bias_frd_m_s2: [f64; 3],
 }
 
 impl Default for AccelParams {
     /// A MEMS IMU's noise at 250 Hz (about 0.02 m/s^2) and a residual bias of a few mg.
     fn default() -> Self {
-        Self { noise_mps2: 0.02, bias_frd_mps2: [0.02, -0.015, 0.01] }
+        Self { noise_m_s2: 0.02, bias_frd_m_s2: [0.02, -0.015, 0.01] }
     }
 }
 
@@ -253,7 +263,8 @@ pub struct GpsParams {
     /// White noise on the altitude \[m\] (accepted 0-20).
     pub vertical_noise_m: f64,
     /// White noise on each velocity component [m/s] (accepted 0-5).
-    pub velocity_noise_mps: f64,
+    #[serde(alias = "velocity_noise_mps")]
+    pub velocity_noise_m_s: f64,
     /// Reported horizontal accuracy `eph` \[m\] (accepted 0.01-100).
     pub eph_m: f64,
     /// Reported vertical accuracy `epv` \[m\] (accepted 0.01-100).
@@ -272,7 +283,7 @@ impl Default for GpsParams {
             rate_hz: 10.0,
             horizontal_noise_m: 0.01,
             vertical_noise_m: 0.015,
-            velocity_noise_mps: 0.01,
+            velocity_noise_m_s: 0.01,
             eph_m: 0.3,
             epv_m: 0.4,
             fix_type: 3,
@@ -326,10 +337,10 @@ impl NavSensorParams {
         )?;
         check_range("home.altitude_m", h.altitude_m, -400.0, 8000.0, "finite, in [-400, 8000] m")?;
         let a = &self.accel;
-        check_range("accel.noise_mps2", a.noise_mps2, 0.0, 5.0, "finite, in [0, 5] m/s^2")?;
+        check_range("accel.noise_m_s2", a.noise_m_s2, 0.0, 5.0, "finite, in [0, 5] m/s^2")?;
         check3(
-            ["accel.bias_frd_mps2[0]", "accel.bias_frd_mps2[1]", "accel.bias_frd_mps2[2]"],
-            &a.bias_frd_mps2,
+            ["accel.bias_frd_m_s2[0]", "accel.bias_frd_m_s2[1]", "accel.bias_frd_m_s2[2]"],
+            &a.bias_frd_m_s2,
             -2.0,
             2.0,
             "finite, in [-2, 2] m/s^2",
@@ -369,7 +380,7 @@ impl NavSensorParams {
         check_range("gps.rate_hz", s.rate_hz, 1.0, 50.0, "finite, in [1, 50] Hz")?;
         check_range("gps.horizontal_noise_m", s.horizontal_noise_m, 0.0, 20.0, "in [0, 20] m")?;
         check_range("gps.vertical_noise_m", s.vertical_noise_m, 0.0, 20.0, "in [0, 20] m")?;
-        check_range("gps.velocity_noise_mps", s.velocity_noise_mps, 0.0, 5.0, "in [0, 5] m/s")?;
+        check_range("gps.velocity_noise_m_s", s.velocity_noise_m_s, 0.0, 5.0, "in [0, 5] m/s")?;
         check_range("gps.eph_m", s.eph_m, 0.01, 100.0, "finite, in [0.01, 100] m")?;
         check_range("gps.epv_m", s.epv_m, 0.01, 100.0, "finite, in [0.01, 100] m")?;
         check_range("gps.fix_type", f64::from(s.fix_type), 0.0, 6.0, "an integer in [0, 6]")?;
@@ -396,7 +407,7 @@ pub struct NavTruth {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImuSample {
     /// Specific force [m/s^2, FRD].
-    pub accel_frd_mps2: Vector3<f64>,
+    pub accel_frd_m_s2: Vector3<f64>,
     /// Body rate [rad/s, FRD].
     pub gyro_frd_rad_s: Vector3<f64>,
 }
@@ -422,7 +433,7 @@ pub struct GpsFix {
     /// Altitude above mean sea level \[m\].
     pub altitude_m: f64,
     /// Velocity, NED [m/s].
-    pub vel_ned_mps: Vector3<f64>,
+    pub vel_ned_m_s: Vector3<f64>,
     /// Reported horizontal accuracy \[m\].
     pub eph_m: f64,
     /// Reported vertical accuracy \[m\].
@@ -459,7 +470,7 @@ impl Every {
 pub struct NavSensors {
     p: NavSensorParams,
     ltp: LocalTangentPlane,
-    g_mps2: f64,
+    g_m_s2: f64,
     rng_accel: NoiseRng,
     rng_gyro: NoiseRng,
     rng_mag: NoiseRng,
@@ -477,12 +488,12 @@ fn normal3(rng: &mut NoiseRng, s: f64) -> Vector3<f64> {
 
 impl NavSensors {
     /// Sensors with validated parameters, seeded from the scenario's `seed`, under gravity
-    /// `g_mps2` (the plant's).
-    pub fn new(params: &NavSensorParams, seed: u64, g_mps2: f64) -> Self {
+    /// `g_m_s2` (the plant's).
+    pub fn new(params: &NavSensorParams, seed: u64, g_m_s2: f64) -> Self {
         Self {
             p: params.clone(),
             ltp: LocalTangentPlane::new(&params.home),
-            g_mps2,
+            g_m_s2,
             rng_accel: NoiseRng::new(seed, STREAM_NAV_ACCEL),
             rng_gyro: NoiseRng::new(seed, STREAM_NAV_GYRO),
             rng_mag: NoiseRng::new(seed, STREAM_NAV_MAG),
@@ -506,9 +517,9 @@ impl NavSensors {
 
     /// The noiseless specific force [m/s^2, FRD] and rate [rad/s, FRD] of a truth.
     pub fn ideal_imu(&self, x: &NavTruth) -> ImuSample {
-        let g_W = Vector3::new(0.0, 0.0, -self.g_mps2);
+        let g_W = Vector3::new(0.0, 0.0, -self.g_m_s2);
         let f_B = x.R_WB.inverse() * (x.a_W - g_W);
-        ImuSample { accel_frd_mps2: flu_to_frd(&f_B), gyro_frd_rad_s: flu_to_frd(&x.w_B) }
+        ImuSample { accel_frd_m_s2: flu_to_frd(&f_B), gyro_frd_rad_s: flu_to_frd(&x.w_B) }
     }
 
     /// Accelerometer and gyroscope (every call: they set the interface's step).
@@ -517,9 +528,9 @@ impl NavSensors {
         let a = &self.p.accel;
         let g = &self.p.gyro;
         ImuSample {
-            accel_frd_mps2: ideal.accel_frd_mps2
-                + Vector3::from(a.bias_frd_mps2)
-                + normal3(&mut self.rng_accel, a.noise_mps2),
+            accel_frd_m_s2: ideal.accel_frd_m_s2
+                + Vector3::from(a.bias_frd_m_s2)
+                + normal3(&mut self.rng_accel, a.noise_m_s2),
             gyro_frd_rad_s: ideal.gyro_frd_rad_s
                 + Vector3::from(g.bias_frd_rad_s)
                 + normal3(&mut self.rng_gyro, g.noise_rad_s),
@@ -567,13 +578,13 @@ impl NavSensors {
             r.normal(s.horizontal_noise_m),
             r.normal(s.vertical_noise_m),
         );
-        let dv = normal3(r, s.velocity_noise_mps);
+        let dv = normal3(r, s.velocity_noise_m_s);
         let (lat, lon, alt) = self.ltp.to_geodetic(&(x.p_W + dp));
         Some(GpsFix {
             latitude_deg: lat,
             longitude_deg: lon,
             altitude_m: alt,
-            vel_ned_mps: enu_to_ned(&(x.v_W + dv)),
+            vel_ned_m_s: enu_to_ned(&(x.v_W + dv)),
             eph_m: s.eph_m,
             epv_m: s.epv_m,
             fix_type: s.fix_type,
@@ -587,6 +598,24 @@ mod tests {
     use super::*;
     use nalgebra::UnitQuaternion;
 
+    /// The renamed fields are still read under their old names, to the same values.
+    #[test]
+    fn old_field_names_are_still_read() {
+        let old: AccelParams =
+            toml::from_str("noise_mps2 = 0.5\nbias_frd_mps2 = [0.1, 0.2, 0.3]").unwrap();
+        let new: AccelParams =
+            toml::from_str("noise_m_s2 = 0.5\nbias_frd_m_s2 = [0.1, 0.2, 0.3]").unwrap();
+        assert_eq!(old, new);
+        let old: GpsParams = toml::from_str("velocity_noise_mps = 0.3").unwrap();
+        let new: GpsParams = toml::from_str("velocity_noise_m_s = 0.3").unwrap();
+        assert_eq!(old, new);
+        assert_eq!(new.velocity_noise_m_s, 0.3);
+        assert!(
+            toml::from_str::<GpsParams>("velocity_noise_mps = 0.3\nvelocity_noise_m_s = 0.3")
+                .is_err()
+        );
+    }
+
     fn at_rest(R_WB: Rotation3<f64>, z_m: f64) -> NavTruth {
         NavTruth {
             p_W: Vector3::new(0.3, -0.2, z_m),
@@ -599,7 +628,7 @@ mod tests {
 
     fn noiseless() -> NavSensorParams {
         let mut p = NavSensorParams {
-            accel: AccelParams { noise_mps2: 0.0, bias_frd_mps2: [0.0; 3] },
+            accel: AccelParams { noise_m_s2: 0.0, bias_frd_m_s2: [0.0; 3] },
             gyro: NavGyroParams { noise_rad_s: 0.0, bias_frd_rad_s: [0.0; 3] },
             ..NavSensorParams::default()
         };
@@ -607,7 +636,7 @@ mod tests {
         p.baro.noise_pa = 0.0;
         p.gps.horizontal_noise_m = 0.0;
         p.gps.vertical_noise_m = 0.0;
-        p.gps.velocity_noise_mps = 0.0;
+        p.gps.velocity_noise_m_s = 0.0;
         p
     }
 
@@ -626,29 +655,29 @@ mod tests {
         assert!((isa_temperature_k(11_000.0) - 273.15 + 56.5).abs() < 1e-9);
         // The barometric gradient near sea level: dp/dh = -rho g = -1.225 * 9.80665 Pa/m.
         let dpdh = (isa_pressure_pa(0.5) - isa_pressure_pa(-0.5)) / 1.0;
-        assert!((dpdh + 1.225 * G0_MPS2).abs() < 0.01, "{dpdh}");
+        assert!((dpdh + 1.225 * G0_M_S2).abs() < 0.01, "{dpdh}");
     }
 
     /// At rest, level or tilted: the accelerometer reads `R_WB^T (0, 0, g)`, which is `(0, 0, -g)`
     /// FRD when level; the gyro reads zero; in free fall the specific force vanishes.
     #[test]
     fn specific_force_at_rest_and_in_free_fall() {
-        let s = NavSensors::new(&noiseless(), 1, G0_MPS2);
+        let s = NavSensors::new(&noiseless(), 1, G0_M_S2);
         let level = s.ideal_imu(&at_rest(Rotation3::identity(), 0.0));
-        assert_eq!(level.accel_frd_mps2, Vector3::new(0.0, 0.0, -G0_MPS2));
+        assert_eq!(level.accel_frd_m_s2, Vector3::new(0.0, 0.0, -G0_M_S2));
         assert_eq!(level.gyro_frd_rad_s, Vector3::zeros());
         // Rolled by 0.5 rad about x (FLU and FRD share x: the right side goes down): gravity's
         // reaction tips towards the left, -y in FRD.
         let R = Rotation3::from_euler_angles(0.5, 0.0, 0.0);
-        let f = s.ideal_imu(&at_rest(R, 0.0)).accel_frd_mps2;
-        let want_flu = R.inverse() * Vector3::new(0.0, 0.0, G0_MPS2);
+        let f = s.ideal_imu(&at_rest(R, 0.0)).accel_frd_m_s2;
+        let want_flu = R.inverse() * Vector3::new(0.0, 0.0, G0_M_S2);
         assert!((f - flu_to_frd(&want_flu)).norm() < 1e-12);
-        assert!((f.norm() - G0_MPS2).abs() < 1e-12);
-        assert!((f.y + G0_MPS2 * 0.5_f64.sin()).abs() < 1e-12, "{f}");
-        assert!((f.z + G0_MPS2 * 0.5_f64.cos()).abs() < 1e-12, "{f}");
+        assert!((f.norm() - G0_M_S2).abs() < 1e-12);
+        assert!((f.y + G0_M_S2 * 0.5_f64.sin()).abs() < 1e-12, "{f}");
+        assert!((f.z + G0_M_S2 * 0.5_f64.cos()).abs() < 1e-12, "{f}");
         let mut fall = at_rest(R, 3.0);
-        fall.a_W = Vector3::new(0.0, 0.0, -G0_MPS2);
-        assert!(s.ideal_imu(&fall).accel_frd_mps2.norm() < 1e-12);
+        fall.a_W = Vector3::new(0.0, 0.0, -G0_M_S2);
+        assert!(s.ideal_imu(&fall).accel_frd_m_s2.norm() < 1e-12);
         // A body yawing at 1 rad/s (FLU +z, counter-clockwise from above) reads -1 rad/s FRD z.
         let mut spin = at_rest(R, 0.0);
         spin.w_B = Vector3::new(0.1, 0.2, 1.0);
@@ -701,7 +730,7 @@ mod tests {
     #[test]
     fn magnetometer_reads_the_field_in_the_body() {
         let p = noiseless();
-        let mut s = NavSensors::new(&p, 3, G0_MPS2);
+        let mut s = NavSensors::new(&p, 3, G0_M_S2);
         let field = Vector3::from(p.mag.field_ned_gauss);
         let north = Rotation3::from_euler_angles(0.0, 0.0, core::f64::consts::FRAC_PI_2);
         let m = s.mag(0.0, &at_rest(north, 0.0)).unwrap();
@@ -718,7 +747,7 @@ mod tests {
     /// Schedules: over 1 s of 4 ms steps, 100 mag samples, 50 baro samples, 10 GPS fixes.
     #[test]
     fn rates_over_one_second_of_4ms_steps() {
-        let mut s = NavSensors::new(&NavSensorParams::default(), 5, G0_MPS2);
+        let mut s = NavSensors::new(&NavSensorParams::default(), 5, G0_M_S2);
         let x = at_rest(Rotation3::identity(), 0.0);
         let (mut m, mut b, mut g) = (0, 0, 0);
         for k in 0..250 {
@@ -739,12 +768,12 @@ mod tests {
         let p = NavSensorParams::default();
         let x = at_rest(Rotation3::identity(), 2.0);
         let n = 20_000;
-        let mut s = NavSensors::new(&p, 11, G0_MPS2);
+        let mut s = NavSensors::new(&p, 11, G0_M_S2);
         let (mut sum, mut sq) = (Vector3::zeros(), Vector3::zeros());
         let (mut bs, mut bq) = (0.0, 0.0);
         let (mut gs, mut gq) = (Vector3::zeros(), Vector3::zeros());
         for k in 0..n {
-            let a = s.imu(&x).accel_frd_mps2;
+            let a = s.imu(&x).accel_frd_m_s2;
             sum += a;
             sq += a.component_mul(&a);
             // Baro and GPS sampled every call by asking at their own due times.
@@ -758,12 +787,12 @@ mod tests {
         }
         let nf = n as f64;
         let mean = sum / nf;
-        let want = Vector3::from(p.accel.bias_frd_mps2) + Vector3::new(0.0, 0.0, -G0_MPS2);
-        let sem = p.accel.noise_mps2 / nf.sqrt();
+        let want = Vector3::from(p.accel.bias_frd_m_s2) + Vector3::new(0.0, 0.0, -G0_M_S2);
+        let sem = p.accel.noise_m_s2 / nf.sqrt();
         assert!((mean - want).abs().max() < 4.0 * sem, "{mean} vs {want}");
         for i in 0..3 {
             let sd = (sq[i] / nf - mean[i] * mean[i]).sqrt();
-            assert!((sd / p.accel.noise_mps2 - 1.0).abs() < 0.03, "axis {i}: {sd}");
+            assert!((sd / p.accel.noise_m_s2 - 1.0).abs() < 0.03, "axis {i}: {sd}");
             let gsd = (gq[i] / nf - (gs[i] / nf).powi(2)).sqrt();
             let want = if i < 2 { p.gps.horizontal_noise_m } else { p.gps.vertical_noise_m };
             assert!((gsd / want - 1.0).abs() < 0.03, "gps axis {i}: {gsd}");
@@ -772,8 +801,8 @@ mod tests {
         assert!((bsd / p.baro.noise_pa - 1.0).abs() < 0.03, "{bsd}");
         assert!((bs / nf - isa_pressure_pa(p.home.altitude_m + 2.0)).abs() < 4.0 / nf.sqrt());
         let draw = |seed| {
-            let mut s = NavSensors::new(&p, seed, G0_MPS2);
-            (0..5).map(|_| s.imu(&x).accel_frd_mps2).collect::<Vec<_>>()
+            let mut s = NavSensors::new(&p, seed, G0_M_S2);
+            (0..5).map(|_| s.imu(&x).accel_frd_m_s2).collect::<Vec<_>>()
         };
         assert_eq!(draw(7), draw(7));
         assert_ne!(draw(7), draw(8));

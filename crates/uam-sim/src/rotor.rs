@@ -19,43 +19,43 @@ pub fn clamp_thrust_n(rotor: &RotorParams, thrust_cmd_n: f64) -> f64 {
 
 /// Rotor speed that gives a thrust [rad/s] (after clamping to the limits).
 #[inline]
-pub fn speed_for_thrust_radps(rotor: &RotorParams, thrust_n: f64) -> f64 {
+pub fn speed_for_thrust_rad_s(rotor: &RotorParams, thrust_n: f64) -> f64 {
     (clamp_thrust_n(rotor, thrust_n) / rotor.k_f).sqrt()
 }
 
 /// Thrust at a rotor speed \[N\].
 #[inline]
-pub fn thrust_n(rotor: &RotorParams, speed_radps: f64) -> f64 {
-    rotor.k_f * speed_radps * speed_radps
+pub fn thrust_n(rotor: &RotorParams, speed_rad_s: f64) -> f64 {
+    rotor.k_f * speed_rad_s * speed_rad_s
 }
 
 /// Drag torque on the body along z_B for a thrust [N m].
 #[inline]
-pub fn drag_torque_nm(rotor: &RotorParams, thrust_n: f64) -> f64 {
+pub fn drag_torque_n_m(rotor: &RotorParams, thrust_n: f64) -> f64 {
     rotor.spin.drag_sign() * rotor.drag_to_thrust_m * thrust_n
 }
 
 /// Rotor-speed derivative [rad/s^2] under a thrust command.
 #[inline]
-pub fn speed_derivative_radps2(rotor: &RotorParams, speed_radps: f64, thrust_cmd_n: f64) -> f64 {
-    (speed_for_thrust_radps(rotor, thrust_cmd_n) - speed_radps) / rotor.time_constant_s
+pub fn speed_derivative_rad_s2(rotor: &RotorParams, speed_rad_s: f64, thrust_cmd_n: f64) -> f64 {
+    (speed_for_thrust_rad_s(rotor, thrust_cmd_n) - speed_rad_s) / rotor.time_constant_s
 }
 
 /// Total rotor wrench on the base in B: force \[N\] and torque about B's origin [N m].
 #[inline]
 pub fn rotor_wrench_B(
     rotors: &[RotorParams],
-    speeds_radps: &[f64],
+    speeds_rad_s: &[f64],
 ) -> (Vector3<f64>, Vector3<f64>) {
     // Each rotor's force is (0, 0, t): its moment `r x (0, 0, t) = (r_y t, -r_x t, 0)` written
     // without the products by zero (the same values as the full cross product).
     let (mut f_z, mut m_x, mut m_y, mut m_z) = (0.0, 0.0, 0.0, 0.0);
-    for (r, &w) in rotors.iter().zip(speeds_radps) {
+    for (r, &w) in rotors.iter().zip(speeds_rad_s) {
         let t = thrust_n(r, w);
         f_z += t;
         m_x += r.position_B_m.y * t;
         m_y -= r.position_B_m.x * t;
-        m_z += drag_torque_nm(r, t);
+        m_z += drag_torque_n_m(r, t);
     }
     (Vector3::new(0.0, 0.0, f_z), Vector3::new(m_x, m_y, m_z))
 }
@@ -97,7 +97,7 @@ mod tests {
         for (r, &w) in rotors.iter().zip(&speeds) {
             let fz = Vector3::new(0.0, 0.0, thrust_n(r, w));
             f_want += fz;
-            m_want += r.position_B_m.cross(&fz) + Vector3::new(0.0, 0.0, drag_torque_nm(r, fz.z));
+            m_want += r.position_B_m.cross(&fz) + Vector3::new(0.0, 0.0, drag_torque_n_m(r, fz.z));
         }
         assert_eq!(f, f_want);
         assert_eq!(m, m_want);
@@ -108,11 +108,11 @@ mod tests {
     fn lag_step_response_is_first_order() {
         // Exact solution of w' = (w_c - w)/T: w(t) = w_c (1 - e^{-t/T}); integrate with RK4.
         let r = rotor(Spin::Ccw);
-        let wc = speed_for_thrust_radps(&r, 10.0);
+        let wc = speed_for_thrust_rad_s(&r, 10.0);
         let mut w = 0.0;
         let dt = 1e-3;
         for _ in 0..30 {
-            w = crate::integrator::rk4_step(&w, dt, |w| speed_derivative_radps2(&r, *w, 10.0));
+            w = crate::integrator::rk4_step(&w, dt, |w| speed_derivative_rad_s2(&r, *w, 10.0));
         }
         let exact = wc * (1.0 - (-1.0_f64).exp());
         assert!((w - exact).abs() < 1e-6 * wc, "{w} vs {exact}");
@@ -125,10 +125,10 @@ mod tests {
         assert_eq!(clamp_thrust_n(&r, 50.0), 20.0);
         assert_eq!(clamp_thrust_n(&r, -3.0), 0.0);
         assert_eq!(clamp_thrust_n(&r, f64::NAN), 0.0);
-        assert!(drag_torque_nm(&r, 10.0) < 0.0);
-        assert!((drag_torque_nm(&rotor(Spin::Cw), 10.0) - 0.16).abs() < 1e-15);
+        assert!(drag_torque_n_m(&r, 10.0) < 0.0);
+        assert!((drag_torque_n_m(&rotor(Spin::Cw), 10.0) - 0.16).abs() < 1e-15);
         // Thrust at (0.17, -0.17) pushes the body's +y... torque x = y f < 0, torque y = -x f < 0.
-        let w = speed_for_thrust_radps(&r, 10.0);
+        let w = speed_for_thrust_rad_s(&r, 10.0);
         let (f, m) = rotor_wrench_B(&[r], &[w]);
         assert!((f.z - 10.0).abs() < 1e-12);
         assert!(

@@ -10,22 +10,22 @@ use uam_model::ServoParams;
 
 /// The servo's joint torque [N m] for a position reference, joint angle and rate.
 #[inline]
-pub fn servo_torque_nm(servo: &ServoParams, q_ref_rad: f64, q_rad: f64, q_dot_radps: f64) -> f64 {
+pub fn servo_torque_n_m(servo: &ServoParams, q_ref_rad: f64, q_rad: f64, q_dot_rad_s: f64) -> f64 {
     let w = (servo.position_gain_per_s * (q_ref_rad - q_rad))
-        .clamp(-servo.speed_limit_radps, servo.speed_limit_radps);
-    (servo.velocity_gain_nm_s_per_rad * (w - q_dot_radps))
-        .clamp(-servo.torque_limit_nm, servo.torque_limit_nm)
+        .clamp(-servo.speed_limit_rad_s, servo.speed_limit_rad_s);
+    (servo.velocity_gain_n_m_s_per_rad * (w - q_dot_rad_s))
+        .clamp(-servo.torque_limit_n_m, servo.torque_limit_n_m)
 }
 
-/// The position reference at which the servo, at rest at `q_rad`, produces `torque_nm`; `None` if
+/// The position reference at which the servo, at rest at `q_rad`, produces `torque_n_m`; `None` if
 /// that torque is beyond the torque limit or needs a commanded speed beyond the speed limit.
 pub fn reference_for_holding_torque_rad(
     servo: &ServoParams,
     q_rad: f64,
-    torque_nm: f64,
+    torque_n_m: f64,
 ) -> Option<f64> {
-    let w = torque_nm / servo.velocity_gain_nm_s_per_rad;
-    (torque_nm.abs() < servo.torque_limit_nm && w.abs() < servo.speed_limit_radps)
+    let w = torque_n_m / servo.velocity_gain_n_m_s_per_rad;
+    (torque_n_m.abs() < servo.torque_limit_n_m && w.abs() < servo.speed_limit_rad_s)
         .then(|| q_rad + w / servo.position_gain_per_s)
 }
 
@@ -37,20 +37,20 @@ mod tests {
     fn linear_region_limits_and_holding_reference() {
         let s = ServoParams::default();
         // Linear region: tau = k_v (k_p e - q_dot).
-        let t = servo_torque_nm(&s, 0.01, 0.0, 0.05);
+        let t = servo_torque_n_m(&s, 0.01, 0.0, 0.05);
         assert!(
-            (t - s.velocity_gain_nm_s_per_rad * (s.position_gain_per_s * 0.01 - 0.05)).abs()
+            (t - s.velocity_gain_n_m_s_per_rad * (s.position_gain_per_s * 0.01 - 0.05)).abs()
                 < 1e-15
         );
         // Large error: speed-limited command, then the torque limit.
-        let t = servo_torque_nm(&s, 10.0, 0.0, 0.0);
-        assert!((t - s.velocity_gain_nm_s_per_rad * s.speed_limit_radps).abs() < 1e-12);
-        let t = servo_torque_nm(&s, 10.0, 0.0, -100.0);
-        assert_eq!(t, s.torque_limit_nm);
+        let t = servo_torque_n_m(&s, 10.0, 0.0, 0.0);
+        assert!((t - s.velocity_gain_n_m_s_per_rad * s.speed_limit_rad_s).abs() < 1e-12);
+        let t = servo_torque_n_m(&s, 10.0, 0.0, -100.0);
+        assert_eq!(t, s.torque_limit_n_m);
         // A moving joint at the speed limit gets no more push.
-        assert!(servo_torque_nm(&s, 10.0, 0.0, s.speed_limit_radps).abs() < 1e-12);
+        assert!(servo_torque_n_m(&s, 10.0, 0.0, s.speed_limit_rad_s).abs() < 1e-12);
         let r = reference_for_holding_torque_rad(&s, 0.2, 0.3).unwrap();
-        assert!((servo_torque_nm(&s, r, 0.2, 0.0) - 0.3).abs() < 1e-12);
+        assert!((servo_torque_n_m(&s, r, 0.2, 0.0) - 0.3).abs() < 1e-12);
         assert!(reference_for_holding_torque_rad(&s, 0.0, 5.0).is_none());
     }
 }

@@ -6,14 +6,14 @@
 //! Tangent representation ([`VehicleTangent`]), used for both derivatives and increments:
 //! `dq = [p_dot_W (3, world frame); rotation rate / rotation vector in B (3); joint rates (n)]`,
 //! `dv` = generalized acceleration in the free-flyer convention of [`uam_model::VelocityVector`],
-//! `d_rotor_speed_radps` = rotor accelerations. Retraction: `p += dp`, `R_WB <- R_WB exp(dtheta)`
+//! `d_rotor_speed_rad_s` = rotor accelerations. Retraction: `p += dp`, `R_WB <- R_WB exp(dtheta)`
 //! (quaternion renormalized), joints, velocities and rotor speeds add.
 // Frame-annotated names (p_WB, w_B, R_WB) follow the project's convention.
 #![allow(non_snake_case)]
 
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use uam_model::{
-    ConfigVector, Data, EndEffectorState, ExternalForce, GRAVITY_MPS2, MAX_JOINTS, MAX_ROTORS,
+    ConfigVector, Data, EndEffectorState, ExternalForce, GRAVITY_M_S2, MAX_JOINTS, MAX_ROTORS,
     RobotParams, VelocityVector,
 };
 
@@ -28,7 +28,7 @@ pub struct VehicleState {
     /// Generalized velocity (base twist in B, then joint rates).
     pub v: VelocityVector,
     /// Rotor speeds [rad/s] (first `robot.rotors().len()` used).
-    pub rotor_speed_radps: [f64; MAX_ROTORS],
+    pub rotor_speed_rad_s: [f64; MAX_ROTORS],
 }
 
 impl VehicleState {
@@ -49,7 +49,7 @@ impl VehicleState {
         let zero = |a: f64, x: &f64| a + x * 0.0;
         let sum = self.q.iter().fold(0.0, zero)
             + self.v.iter().fold(0.0, zero)
-            + self.rotor_speed_radps.iter().fold(0.0, zero);
+            + self.rotor_speed_rad_s.iter().fold(0.0, zero);
         sum == 0.0
     }
 }
@@ -62,7 +62,7 @@ pub struct VehicleTangent {
     /// Generalized acceleration.
     pub dv: VelocityVector,
     /// Rotor accelerations [rad/s^2].
-    pub d_rotor_speed_radps: [f64; MAX_ROTORS],
+    pub d_rotor_speed_rad_s: [f64; MAX_ROTORS],
 }
 
 impl Tangent for VehicleTangent {
@@ -71,14 +71,14 @@ impl Tangent for VehicleTangent {
         Self {
             dq: VelocityVector::zeros(),
             dv: VelocityVector::zeros(),
-            d_rotor_speed_radps: [0.0; MAX_ROTORS],
+            d_rotor_speed_rad_s: [0.0; MAX_ROTORS],
         }
     }
     #[inline]
     fn axpy(&mut self, a: f64, x: &Self) {
         self.dq.axpy(a, &x.dq, 1.0);
         self.dv.axpy(a, &x.dv, 1.0);
-        Tangent::axpy(&mut self.d_rotor_speed_radps, a, &x.d_rotor_speed_radps);
+        Tangent::axpy(&mut self.d_rotor_speed_rad_s, a, &x.d_rotor_speed_rad_s);
     }
 }
 
@@ -106,7 +106,7 @@ impl LieState for VehicleState {
         }
         s.v = self.v + d.dv;
         for k in 0..MAX_ROTORS {
-            s.rotor_speed_radps[k] = self.rotor_speed_radps[k] + d.d_rotor_speed_radps[k];
+            s.rotor_speed_rad_s[k] = self.rotor_speed_rad_s[k] + d.d_rotor_speed_rad_s[k];
         }
     }
     #[inline]
@@ -148,7 +148,7 @@ pub struct ActuatorEfforts {
     /// Rotor thrusts \[N\].
     pub rotor_thrust_n: [f64; MAX_ROTORS],
     /// Servo torques [N m].
-    pub joint_torque_nm: [f64; MAX_JOINTS],
+    pub joint_torque_n_m: [f64; MAX_JOINTS],
 }
 
 /// Why a derivative could not be computed.
@@ -201,17 +201,17 @@ pub struct VehiclePlant {
     data: Data,
     /// The configuration `data`'s link poses (forward kinematics) hold, if any.
     kinematics_q: Option<ConfigVector>,
-    gravity_mps2: f64,
+    gravity_m_s2: f64,
 }
 
 impl VehiclePlant {
     /// A plant for a robot under standard gravity.
     pub fn new(robot: RobotParams) -> Self {
-        Self { robot, data: Data::new(), kinematics_q: None, gravity_mps2: GRAVITY_MPS2 }
+        Self { robot, data: Data::new(), kinematics_q: None, gravity_m_s2: GRAVITY_M_S2 }
     }
-    /// The same plant under gravity `g_mps2` along -z of W (0 for conservation checks).
-    pub fn with_gravity(mut self, g_mps2: f64) -> Self {
-        self.gravity_mps2 = g_mps2;
+    /// The same plant under gravity `g_m_s2` along -z of W (0 for conservation checks).
+    pub fn with_gravity(mut self, g_m_s2: f64) -> Self {
+        self.gravity_m_s2 = g_m_s2;
         self
     }
     /// Forward kinematics at `q` into the workspace, unless it already holds them (same bits).
@@ -236,8 +236,8 @@ impl VehiclePlant {
         &self.robot
     }
     /// Gravity [m/s^2].
-    pub fn gravity_mps2(&self) -> f64 {
-        self.gravity_mps2
+    pub fn gravity_m_s2(&self) -> f64 {
+        self.gravity_m_s2
     }
 
     /// Actuator efforts at a state under an input.
@@ -245,14 +245,14 @@ impl VehiclePlant {
     pub fn efforts(&self, s: &VehicleState, u: &VehicleInput) -> ActuatorEfforts {
         let mut e = ActuatorEfforts {
             rotor_thrust_n: [0.0; MAX_ROTORS],
-            joint_torque_nm: [0.0; MAX_JOINTS],
+            joint_torque_n_m: [0.0; MAX_JOINTS],
         };
         for (k, r) in self.robot.rotors().iter().enumerate() {
-            e.rotor_thrust_n[k] = rotor::thrust_n(r, s.rotor_speed_radps[k]);
+            e.rotor_thrust_n[k] = rotor::thrust_n(r, s.rotor_speed_rad_s[k]);
         }
         for (j, sv) in self.robot.servos().iter().enumerate() {
-            e.joint_torque_nm[j] =
-                servo::servo_torque_nm(sv, u.joint_pos_ref_rad[j], s.q[7 + j], s.v[6 + j]);
+            e.joint_torque_n_m[j] =
+                servo::servo_torque_n_m(sv, u.joint_pos_ref_rad[j], s.q[7 + j], s.v[6 + j]);
         }
         e
     }
@@ -281,19 +281,20 @@ impl VehiclePlant {
         d: &mut VehicleTangent,
     ) -> Result<(), PlantError> {
         let nr = self.robot.rotors().len();
-        let (f_B, m_B) = rotor::rotor_wrench_B(self.robot.rotors(), &s.rotor_speed_radps[..nr]);
+        let (f_B, m_B) = rotor::rotor_wrench_B(self.robot.rotors(), &s.rotor_speed_rad_s[..nr]);
         let mut tau = VelocityVector::zeros();
         for k in 0..3 {
             tau[k] = f_B[k];
             tau[3 + k] = m_B[k];
         }
         for (j, sv) in self.robot.servos().iter().enumerate().take(self.robot.n_joints()) {
-            tau[6 + j] = servo::servo_torque_nm(sv, u.joint_pos_ref_rad[j], s.q[7 + j], s.v[6 + j]);
+            tau[6 + j] =
+                servo::servo_torque_n_m(sv, u.joint_pos_ref_rad[j], s.q[7 + j], s.v[6 + j]);
         }
         self.multibody_derivative_into(s, &tau, ext, d)?;
         for (k, r) in self.robot.rotors().iter().enumerate() {
-            d.d_rotor_speed_radps[k] =
-                rotor::speed_derivative_radps2(r, s.rotor_speed_radps[k], u.rotor_thrust_cmd_n[k]);
+            d.d_rotor_speed_rad_s[k] =
+                rotor::speed_derivative_rad_s2(r, s.rotor_speed_rad_s[k], u.rotor_thrust_cmd_n[k]);
         }
         Ok(())
     }
@@ -328,7 +329,7 @@ impl VehiclePlant {
             &s.v,
             tau,
             ext,
-            self.gravity_mps2,
+            self.gravity_m_s2,
         )
         .map_err(PlantError::from)
         // Branch-free finiteness check (`x * 0` is 0 for finite `x`, NaN otherwise).
@@ -346,7 +347,7 @@ impl VehiclePlant {
         for k in 0..3 {
             d.dq[k] = p_dot_W[k];
         }
-        d.d_rotor_speed_radps = [0.0; MAX_ROTORS];
+        d.d_rotor_speed_rad_s = [0.0; MAX_ROTORS];
         Ok(())
     }
 
@@ -396,7 +397,7 @@ impl VehiclePlant {
     pub fn energy_J(&mut self, s: &VehicleState) -> f64 {
         self.ensure_kinematics_and_velocity(s);
         uam_model::kinetic_energy_J(&self.robot, &self.data)
-            + uam_model::potential_energy_J(&self.robot, &self.data, self.gravity_mps2)
+            + uam_model::potential_energy_J(&self.robot, &self.data, self.gravity_m_s2)
     }
 
     /// The hover equilibrium: the base at `p_WB` with yaw `yaw_rad` and level, the joints at
@@ -421,7 +422,7 @@ impl VehiclePlant {
         for (j, a) in joint_angles_rad.iter().take(n).enumerate() {
             q[7 + j] = *a;
         }
-        let g = self.gravity_mps2;
+        let g = self.gravity_m_s2;
         // The calls below compute kinematics at this configuration behind the cache's back.
         self.kinematics_q = None;
         // Generalized gravity under this plant's g: rest means tau = g(q).
@@ -438,7 +439,7 @@ impl VehiclePlant {
         .map(|_| ())
         .map_err(|_| HoverError::Rotors("non-finite configuration".into()));
         tau?;
-        let grav = uam_model::gravity(&self.robot, &mut self.data, &q) * (g / GRAVITY_MPS2);
+        let grav = uam_model::gravity(&self.robot, &mut self.data, &q) * (g / GRAVITY_M_S2);
         let rotors = self.robot.rotors();
         let nr = rotors.len();
         if nr == 0 {
@@ -450,7 +451,7 @@ impl VehiclePlant {
             a[(0, k)] = 1.0;
             a[(1, k)] = r.position_B_m.y;
             a[(2, k)] = -r.position_B_m.x;
-            a[(3, k)] = rotor::drag_torque_nm(r, 1.0);
+            a[(3, k)] = rotor::drag_torque_n_m(r, 1.0);
         }
         let b = DVector::from_vec(vec![grav[2], grav[3], grav[4], grav[5]]);
         let f =
@@ -461,7 +462,7 @@ impl VehiclePlant {
             return Err(HoverError::Rotors("the needed wrench is outside the rotors' span".into()));
         }
         let mut s =
-            VehicleState { q, v: VelocityVector::zeros(), rotor_speed_radps: [0.0; MAX_ROTORS] };
+            VehicleState { q, v: VelocityVector::zeros(), rotor_speed_rad_s: [0.0; MAX_ROTORS] };
         let mut u = VehicleInput::default();
         for (k, r) in rotors.iter().enumerate() {
             if f[k] < r.thrust_min_n || f[k] > r.thrust_max_n {
@@ -471,7 +472,7 @@ impl VehiclePlant {
                 )));
             }
             u.rotor_thrust_cmd_n[k] = f[k];
-            s.rotor_speed_radps[k] = rotor::speed_for_thrust_radps(r, f[k]);
+            s.rotor_speed_rad_s[k] = rotor::speed_for_thrust_rad_s(r, f[k]);
         }
         for (j, sv) in self.robot.servos().iter().enumerate() {
             u.joint_pos_ref_rad[j] =
@@ -549,14 +550,14 @@ mod tests {
             // Against the model crate computing its own kinematics.
             let mut tau = VelocityVector::zeros();
             let nr = p.robot().rotors().len();
-            let (f_B, m_B) = rotor::rotor_wrench_B(p.robot().rotors(), &s.rotor_speed_radps[..nr]);
+            let (f_B, m_B) = rotor::rotor_wrench_B(p.robot().rotors(), &s.rotor_speed_rad_s[..nr]);
             for i in 0..3 {
                 tau[i] = f_B[i];
                 tau[3 + i] = m_B[i];
             }
             let e = p.efforts(&s, &u);
-            tau[6] = e.joint_torque_nm[0];
-            tau[7] = e.joint_torque_nm[1];
+            tau[6] = e.joint_torque_n_m[0];
+            tau[7] = e.joint_torque_n_m[1];
             let mut data = Data::new();
             let dv = uam_model::forward_dynamics(p.robot(), &mut data, &s.q, &s.v, &tau, &ext);
             assert_eq!(Ok(d.dv), dv, "state {k} (call {n})");

@@ -121,7 +121,7 @@ impl World {
     /// gravity: one gravity everywhere) and the contact law, without a floor.
     pub fn new(robot: RobotParams, structure: StructureParams, contact: ContactParams) -> Self {
         let vehicle = VehiclePlant::new(robot);
-        let structure = structure.with_gravity(vehicle.gravity_mps2());
+        let structure = structure.with_gravity(vehicle.gravity_m_s2());
         Self { vehicle, structure, contact, ground: None }
     }
 
@@ -245,9 +245,9 @@ impl World {
         let robot = self.vehicle.robot();
         for (j, sv) in robot.servos().iter().enumerate().take(robot.n_joints().min(6)) {
             let w = sv.position_gain_per_s * (u.joint_pos_ref_rad[j] - x.vehicle.q[7 + j]);
-            let wc = w.clamp(-sv.speed_limit_radps, sv.speed_limit_radps);
-            let tau = sv.velocity_gain_nm_s_per_rad * (wc - x.vehicle.v[6 + j]);
-            let bits = side(w, sv.speed_limit_radps) | (side(tau, sv.torque_limit_nm) << 2);
+            let wc = w.clamp(-sv.speed_limit_rad_s, sv.speed_limit_rad_s);
+            let tau = sv.velocity_gain_n_m_s_per_rad * (wc - x.vehicle.v[6 + j]);
+            let bits = side(w, sv.speed_limit_rad_s) | (side(tau, sv.torque_limit_n_m) << 2);
             m |= bits << (4 * j);
         }
         m
@@ -576,7 +576,7 @@ mod tests {
         big.vehicle.v[0] = 1e300;
         big.structure.v[1] = -1e-310;
         assert!(big.is_finite());
-        let n = x.vehicle.q.len() + x.vehicle.v.len() + x.vehicle.rotor_speed_radps.len() + 6;
+        let n = x.vehicle.q.len() + x.vehicle.v.len() + x.vehicle.rotor_speed_rad_s.len() + 6;
         for i in 0..n {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let mut y = x;
@@ -584,7 +584,7 @@ mod tests {
                 match i {
                     i if i < nq => y.vehicle.q[i] = bad,
                     i if i < nq + nv => y.vehicle.v[i - nq] = bad,
-                    i if i < nq + nv + nr => y.vehicle.rotor_speed_radps[i - nq - nv] = bad,
+                    i if i < nq + nv + nr => y.vehicle.rotor_speed_rad_s[i - nq - nv] = bad,
                     i if i < nq + nv + nr + 3 => y.structure.q[i - nq - nv - nr] = bad,
                     i => y.structure.v[i - nq - nv - nr - 3] = bad,
                 }

@@ -527,7 +527,7 @@ fn calibration_check_breakaway_tilts_from_the_robot_mass() {
 /// cart (no friction), under standard gravity it does not.
 #[test]
 fn structures_honour_the_vehicles_gravity() {
-    assert_eq!(uam_sim::structures::GRAVITY_M_S2.to_bits(), uam_model::GRAVITY_MPS2.to_bits());
+    assert_eq!(uam_sim::structures::GRAVITY_M_S2.to_bits(), uam_model::GRAVITY_M_S2.to_bits());
     let robot = uam_model::RobotParams::from_file(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../robots/s500-2dof.toml"
@@ -535,7 +535,7 @@ fn structures_honour_the_vehicles_gravity() {
     .unwrap();
     let v0 = uam_sim::vehicle::VehiclePlant::new(robot).with_gravity(0.0);
     let cart = StructureParams::Cart(CartParams { mass_kg: 42.0, ..CartParams::default() });
-    let zero_g = cart.clone().with_gravity(v0.gravity_mps2());
+    let zero_g = cart.clone().with_gravity(v0.gravity_m_s2());
     let StructureParams::Cart(c0) = &zero_g else { panic!() };
     assert_eq!(c0.breakaway_force_n(), 0.0);
     let StructureParams::Cart(c) = &cart else { panic!() };

@@ -19,7 +19,7 @@ fn tumbling() -> VehicleState {
     let mut s = VehicleState {
         q: Default::default(),
         v: VelocityVector::zeros(),
-        rotor_speed_radps: [0.0; MAX_ROTORS],
+        rotor_speed_rad_s: [0.0; MAX_ROTORS],
     };
     s.q[0] = 0.3;
     s.q[2] = 2.0;

@@ -22,7 +22,7 @@ fn hover_state_stays_still_for_ten_seconds() {
         let total: f64 = u.rotor_thrust_cmd_n[..4].iter().sum();
         assert!((total - plant.robot().total_mass_kg() * 9.81).abs() < 1e-9);
         let d = plant.derivative(&s0, &u, &[]).unwrap();
-        let acc = d.dv.norm() + d.d_rotor_speed_radps.iter().map(|x| x.abs()).sum::<f64>();
+        let acc = d.dv.norm() + d.d_rotor_speed_rad_s.iter().map(|x| x.abs()).sum::<f64>();
         println!(
             "joints {joints:?}: |derivative| at hover {acc:.2e}, thrusts {:?}",
             &u.rotor_thrust_cmd_n[..4]
@@ -50,8 +50,8 @@ fn hover_state_stays_still_for_ten_seconds() {
     u.rotor_thrust_cmd_n[..4].fill(mean);
     let mut s = s0;
     for r in 0..4 {
-        s.rotor_speed_radps[r] =
-            uam_sim::rotor::speed_for_thrust_radps(&plant.robot().rotors()[r], mean);
+        s.rotor_speed_rad_s[r] =
+            uam_sim::rotor::speed_for_thrust_rad_s(&plant.robot().rotors()[r], mean);
     }
     for _ in 0..1000 {
         s = rk4_step(&s, 1e-3, |x| plant.derivative(x, &u, &[]).unwrap());
@@ -68,15 +68,15 @@ fn servo_limits_hold_in_the_plant() {
     let mut peak_rate: f64 = 0.0;
     for _ in 0..1000 {
         let e = plant.efforts(&s, &u);
-        assert!(e.joint_torque_nm[1].abs() <= servo.torque_limit_nm);
+        assert!(e.joint_torque_n_m[1].abs() <= servo.torque_limit_n_m);
         s = rk4_step(&s, 1e-3, |x| plant.derivative(x, &u, &[]).unwrap());
         peak_rate = peak_rate.max(s.v[7].abs());
     }
     // The speed limit caps the commanded rate; the joint's rate exceeds it only by what the load
     // torque (here gravity and the base's reaction) can push through the velocity gain.
-    println!("peak joint-2 rate {peak_rate:.3} rad/s (limit {})", servo.speed_limit_radps);
+    println!("peak joint-2 rate {peak_rate:.3} rad/s (limit {})", servo.speed_limit_rad_s);
     assert!(
-        peak_rate < 1.25 * servo.speed_limit_radps && peak_rate > 0.8 * servo.speed_limit_radps,
+        peak_rate < 1.25 * servo.speed_limit_rad_s && peak_rate > 0.8 * servo.speed_limit_rad_s,
         "{peak_rate}"
     );
     // The joint settles near its reference, offset by the gravity torque / (k_p k_v).

@@ -101,17 +101,17 @@ fn compare(dt: f64) -> ([f64; 4], Rigid) {
     let robot = quad();
     assert_eq!(robot.nv(), 6);
     let mut plant = VehiclePlant::new(robot.clone());
-    let w0 = rotor::speed_for_thrust_radps(&robot.rotors()[0], 6.0);
+    let w0 = rotor::speed_for_thrust_rad_s(&robot.rotors()[0], 6.0);
     let mut s = VehicleState {
         q: Default::default(),
         v: VelocityVector::zeros(),
-        rotor_speed_radps: [0.0; MAX_ROTORS],
+        rotor_speed_rad_s: [0.0; MAX_ROTORS],
     };
     s.q[6] = 1.0;
     s.q[2] = 1.0;
     s.v[3] = 0.2; // initial body rate
     s.v[5] = -0.4;
-    s.rotor_speed_radps[..4].copy_from_slice(&[w0; 4]);
+    s.rotor_speed_rad_s[..4].copy_from_slice(&[w0; 4]);
     let mut h = Rigid {
         p_W: Vector3::new(0.0, 0.0, 1.0),
         v_W: Vector3::zeros(),
@@ -161,7 +161,7 @@ fn constant_wrenches_match_closed_form() {
     let mut s = VehicleState {
         q: Default::default(),
         v: VelocityVector::zeros(),
-        rotor_speed_radps: [0.0; MAX_ROTORS],
+        rotor_speed_rad_s: [0.0; MAX_ROTORS],
     };
     s.q[6] = 1.0;
     // Thrust 30 N along z_B and yaw torque 0.2 N m from rest: z = (F/m - g) t^2 / 2,

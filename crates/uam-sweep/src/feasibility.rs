@@ -6,7 +6,7 @@
 use uam_sim::structures::StructureParams;
 
 /// Gravity \[m/s^2\], the plant's.
-pub const G_MPS2: f64 = uam_model::GRAVITY_MPS2;
+pub const G_M_S2: f64 = uam_model::GRAVITY_M_S2;
 
 /// The two forces that decide whether a push is feasible \[N\].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,7 +46,7 @@ pub fn push_feasibility(
 ) -> Option<PushFeasibility> {
     let breakaway_n = match structure {
         StructureParams::Wall(_) => return None,
-        StructureParams::Cart(c) => c.mu_static * c.mass_kg * G_MPS2,
+        StructureParams::Cart(c) => c.mu_static * c.mass_kg * G_M_S2,
         StructureParams::Door(d) => {
             (d.hinge_breakaway_ratio * d.hinge_friction_n_m
                 + d.closer_stiffness_n_m_per_rad * d.angle_rad)
@@ -55,7 +55,7 @@ pub fn push_feasibility(
     };
     Some(PushFeasibility {
         breakaway_n,
-        authority_n: vehicle_mass_kg * G_MPS2 * tilt_limit_rad.tan(),
+        authority_n: vehicle_mass_kg * G_M_S2 * tilt_limit_rad.tan(),
     })
 }
 

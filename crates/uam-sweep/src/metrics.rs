@@ -6,7 +6,7 @@ use super::spec::SuccessCriteria;
 use super::theorem1::{self, Tick};
 use serde::Serialize;
 use uam_run::log::{PHASE_PUSH, RunLog};
-use uam_run::metrics::{MOVING_SPEED_MPS, Summary};
+use uam_run::metrics::{MOVING_SPEED_M_S, Summary};
 
 /// The numbers of one run. Angles in degrees (an edge of the program).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -139,7 +139,7 @@ pub fn run_metrics(
     }));
     let time_to_move_s = s.first_contact_s.and_then(|t0| {
         rows.iter()
-            .find(|r| r.t_s >= t0 && r.structure_speed_mps > MOVING_SPEED_MPS)
+            .find(|r| r.t_s >= t0 && r.structure_speed_m_s > MOVING_SPEED_M_S)
             .map(|r| r.t_s - t0)
     });
     // A run that ended early has left the operating set: the theorem says nothing about it, and its
@@ -198,7 +198,7 @@ mod tests {
                     yaw_ref_rad: if t >= 2.0 { std::f64::consts::FRAC_PI_2 } else { 0.0 },
                     in_contact: push as u8,
                     structure_x_m: if t > 3.0 { 0.2 * (t - 3.0) } else { 0.0 },
-                    structure_speed_mps: if t > 3.0 { 0.2 } else { 0.0 },
+                    structure_speed_m_s: if t > 3.0 { 0.2 } else { 0.0 },
                     tilt_rad: 0.3,
                     ..LogRow::default()
                 }

@@ -53,10 +53,10 @@ use crate::error::ParamError;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Deserialize;
 
-/// Standard gravity \[m/s^2\]: the one definition, `uam_model::GRAVITY_MPS2`. A structure's floor
+/// Standard gravity \[m/s^2\]: the one definition, `uam_model::GRAVITY_M_S2`. A structure's floor
 /// load uses its own `gravity_m_s2` (this by default; [`StructureParams::with_gravity`] sets it to
 /// the vehicle's).
-pub const GRAVITY_M_S2: f64 = uam_model::GRAVITY_MPS2;
+pub const GRAVITY_M_S2: f64 = uam_model::GRAVITY_M_S2;
 
 /// Number of generalized coordinates of the largest structure (the cart: x, y, yaw).
 pub const STRUCTURE_DOF: usize = 3;
@@ -121,7 +121,7 @@ impl Default for StructureParams {
 }
 
 impl StructureParams {
-    /// The same structure under gravity `g_m_s2` (the vehicle's, `VehiclePlant::gravity_mps2`):
+    /// The same structure under gravity `g_m_s2` (the vehicle's, `VehiclePlant::gravity_m_s2`):
     /// the cart's floor load and so its friction scale with it; wall and door do not depend on it.
     pub fn with_gravity(mut self, g_m_s2: f64) -> Self {
         if let StructureParams::Cart(c) = &mut self {

@@ -89,7 +89,6 @@ struct Row {
     theta1_ref_rad: f64,
     theta2_ref_rad: f64,
     delta_m: f64,
-    #[serde(rename = "d_u_hat_x_mps2")]
     d_u_hat_x_m_s2: f64,
     ref_phase: u8,
     /// The vehicle's time at the tick (task rows) \[s\].

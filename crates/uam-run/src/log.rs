@@ -80,19 +80,19 @@ pub struct LogRow {
     /// Structure yaw (door angle for the door) \[rad\].
     pub structure_yaw_rad: f64,
     /// Speed of the contact surface [m/s].
-    #[serde(rename = "structure_speed_mps")]
+    #[serde(alias = "structure_speed_mps")]
     pub structure_speed_m_s: f64,
     /// Horizontal DOB's disturbance estimate `-u_u` (eq. 8) in W, x [m/s^2] (0 without it).
-    #[serde(rename = "d_u_hat_x_mps2")]
+    #[serde(alias = "d_u_hat_x_mps2")]
     pub d_u_hat_x_m_s2: f64,
     /// Horizontal DOB's disturbance estimate, y [m/s^2].
-    #[serde(rename = "d_u_hat_y_mps2")]
+    #[serde(alias = "d_u_hat_y_mps2")]
     pub d_u_hat_y_m_s2: f64,
     /// True horizontal disturbance acceleration from contact, f_contact / m_c, x [m/s^2].
-    #[serde(rename = "d_u_true_x_mps2")]
+    #[serde(alias = "d_u_true_x_mps2")]
     pub d_u_true_x_m_s2: f64,
     /// True horizontal disturbance acceleration from contact, y [m/s^2].
-    #[serde(rename = "d_u_true_y_mps2")]
+    #[serde(alias = "d_u_true_y_mps2")]
     pub d_u_true_y_m_s2: f64,
     /// Phase of the controller's reference generator: 0 hover, 1 approach, 2 push.
     pub ref_phase: u8,
@@ -175,6 +175,30 @@ mod tests {
         let mut buf = Vec::new();
         log.write_csv(&mut buf).unwrap();
         let back = RunLog::read_csv(buf.as_slice()).unwrap();
+        assert_eq!(back, log);
+    }
+
+    /// A log written before the columns' rename (`structure_speed_mps`, `d_u_*_mps2`) is still
+    /// read, to the same rows; a new one is written with the new names only.
+    #[test]
+    fn a_log_with_the_old_column_names_is_still_read() {
+        let r = LogRow {
+            t_s: 0.01,
+            structure_speed_m_s: 0.25,
+            d_u_hat_x_m_s2: -1.5,
+            d_u_true_y_m_s2: 2.5,
+            ..LogRow::default()
+        };
+        let log = RunLog { rows: vec![r] };
+        let mut buf = Vec::new();
+        log.write_csv(&mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let (header, body) = text.split_once('\n').unwrap();
+        assert!(!header.contains("mps"), "{header}");
+        let old_header =
+            header.replace("_m_s2", "_mps2").replace("structure_speed_m_s", "structure_speed_mps");
+        assert_eq!(old_header.matches("mps").count(), 5, "{old_header}");
+        let back = RunLog::read_csv(format!("{old_header}\n{body}").as_bytes()).unwrap();
         assert_eq!(back, log);
     }
 }

@@ -77,7 +77,7 @@ impl FlightController for PlainPd {
     }
 
     fn position_tick(&mut self, m: &PositionMeasurement) -> PositionOutput {
-        let p_c = m.p_c_W;
+        let p_c = m.p_WC;
         if let Some(prev) = self.prev_p_c_W {
             for i in 0..3 {
                 let v = (p_c[i] - prev[i]) / self.period_s;
@@ -89,20 +89,19 @@ impl FlightController for PlainPd {
         let (pad_ref, yaw_ref) = match m.surface {
             Some(s) => {
                 let n_in = [s.yaw_s_rad.cos(), s.yaw_s_rad.sin()];
-                let to_face =
-                    (s.p_s_W[0] - m.p_e_W[0]) * n_in[0] + (s.p_s_W[1] - m.p_e_W[1]) * n_in[1];
+                let to_face = (s.p_WS[0] - m.p_WE[0]) * n_in[0] + (s.p_WS[1] - m.p_WE[1]) * n_in[1];
                 if to_face < 0.02 {
                     self.advance_m = (self.advance_m + Self::PUSH_SPEED_M_S * self.period_s)
                         .min(Self::MAX_ADVANCE_M);
                 }
                 let d = self.advance_m;
-                ([s.p_s_W[0] + d * n_in[0], s.p_s_W[1] + d * n_in[1], s.p_s_W[2]], s.yaw_s_rad)
+                ([s.p_WS[0] + d * n_in[0], s.p_WS[1] + d * n_in[1], s.p_WS[2]], s.yaw_s_rad)
             }
-            None => (m.p_e_W, m.euler_rad[2]),
+            None => (m.p_WE, m.euler_rad[2]),
         };
         // The CoM reference keeps the measured CoM-to-pad offset.
         let a: [f64; 3] = core::array::from_fn(|i| {
-            let e = pad_ref[i] - m.p_e_W[i];
+            let e = pad_ref[i] - m.p_WE[i];
             Self::KP_PER_S2 * e - Self::KD_PER_S * self.v_c_W_m_s[i]
         });
         // Tilt the thrust towards the horizontal acceleration (in the yaw frame; FLU, ZYX).
@@ -118,7 +117,7 @@ impl FlightController for PlainPd {
             joint_ref_rad: [-r, -p],
             ..PositionOutput::default()
         };
-        self.last_position.internals.p_e_r_W = pad_ref;
+        self.last_position.internals.p_WE_ref = pad_ref;
         self.last_position
     }
 
@@ -140,7 +139,8 @@ impl FlightController for PlainPd {
             ..AttitudeOutput::default()
         };
         let it = &mut self.last_attitude.internals;
-        it.achieved_wrench = alloc.achieved;
+        it.achieved_thrust_n = alloc.achieved[0];
+        it.achieved_torque_B_n_m = [alloc.achieved[1], alloc.achieved[2], alloc.achieved[3]];
         it.allocation_saturated = alloc.saturated;
         it.roll_pitch_scale = alloc.roll_pitch_scale;
         it.yaw_scale = alloc.yaw_scale;

@@ -469,10 +469,10 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
         push_yaw = yaw_s;
         let out = ctrl.position_tick(&PositionMeasurement {
             t_s: t_v - t0,
-            p_c_W: p_c.into(),
-            p_e_W: p_e.into(),
+            p_WC: p_c.into(),
+            p_WE: p_e.into(),
             euler_rad: euler_zyx(&v.q_WB),
-            surface: Some(SurfaceMeasurement { p_s_W: p_s.into(), yaw_s_rad: yaw_s }),
+            surface: Some(SurfaceMeasurement { p_WS: p_s.into(), yaw_s_rad: yaw_s }),
         });
         let [r, p, y] = out.attitude_ref_rad;
         let q = UnitQuaternion::from_euler_angles(r, p, y);

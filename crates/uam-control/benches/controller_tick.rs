@@ -25,10 +25,10 @@ fn setup(
     let e = if blocked { [0.01, 0.2, 0.0] } else { [0.0; 3] };
     let pm = PositionMeasurement {
         t_s: 0.0,
-        p_c_W: [0.0, 0.0, 1.0],
-        p_e_W: [0.45, 0.0, 0.95],
+        p_WC: [0.0, 0.0, 1.0],
+        p_WE: [0.45, 0.0, 0.95],
         euler_rad: e,
-        surface: blocked.then_some(SurfaceMeasurement { p_s_W: [0.46, 0.0, 0.95], yaw_s_rad: 0.0 }),
+        surface: blocked.then_some(SurfaceMeasurement { p_WS: [0.46, 0.0, 0.95], yaw_s_rad: 0.0 }),
     };
     let am =
         AttitudeMeasurement { euler_rad: e, omega_B_rad_s: [0.0; 3], joint_rad: [-e[0], -e[1]] };

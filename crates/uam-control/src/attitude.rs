@@ -11,6 +11,8 @@
 //!    `alpha`. Substituting (6) this is exactly `tau_0 = J_B alpha + omega x J_B omega`, which is
 //!    what is computed (no `Q^-1`, so no Euler singularity); a test checks the identity.
 
+#![allow(non_snake_case)] // frame-annotated names (docs/ARCHITECTURE.md, "Conventions in code")
+
 use crate::error::{ParamError, non_negative, non_negative3, positive3, within};
 use crate::math::{Quat, Vec3, cross3, quat_conj, quat_mul};
 
@@ -77,9 +79,9 @@ pub struct AttitudeLoop {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeLoopOutput {
     /// Rate setpoint [rad/s] in B.
-    pub omega_sp_rad_s: Vec3,
+    pub omega_sp_B_rad_s: Vec3,
     /// Commanded body angular acceleration [rad/s^2].
-    pub alpha_rad_s2: Vec3,
+    pub alpha_B_rad_s2: Vec3,
 }
 
 /// Rate setpoint `2 K_p vec(q_e)` for attitude `q` and reference `q_r`, `q_e = q^* q_r`, shortest way.
@@ -134,6 +136,6 @@ impl AttitudeLoop {
             alpha[i] = g.rate_kp_per_s[i] * e + self.integral_rad_s2[i] - g.rate_kd[i] * w_dot;
         }
         self.omega_prev_rad_s = Some(*omega_b);
-        AttitudeLoopOutput { omega_sp_rad_s: w_sp, alpha_rad_s2: alpha }
+        AttitudeLoopOutput { omega_sp_B_rad_s: w_sp, alpha_B_rad_s2: alpha }
     }
 }

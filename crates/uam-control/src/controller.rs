@@ -14,6 +14,8 @@
 //! boundary: the tick returns its previous (finite) command with `nonfinite_input` set and leaves its
 //! state untouched; huge finite positions and rates are clamped (`input_clamped`). Nothing allocates.
 
+#![allow(non_snake_case)] // frame-annotated names (docs/ARCHITECTURE.md, "Conventions in code")
+
 use crate::allocation::Allocation;
 use crate::arm::{joint_reference, yaw_reference};
 use crate::attitude::{AttitudeLoop, torque_from_angular_acceleration};
@@ -35,7 +37,7 @@ use crate::velocity_estimator::VelocityEstimator;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfaceMeasurement {
     /// Target contact point on the structure's face \[m\] in W.
-    pub p_s_W: Vec3,
+    pub p_WS: Vec3,
     /// Yaw of the face's inward normal \[rad\]: the direction to push and the yaw the vehicle must take.
     pub yaw_s_rad: f64,
 }
@@ -47,9 +49,9 @@ pub struct PositionMeasurement {
     /// Measurement time \[s\] (for logs; the loop uses its fixed period).
     pub t_s: f64,
     /// Whole-system CoM \[m\] in W (motion capture + encoders through the nominal kinematics).
-    pub p_c_W: Vec3,
+    pub p_WC: Vec3,
     /// End-effector pad centre \[m\] in W.
-    pub p_e_W: Vec3,
+    pub p_WE: Vec3,
     /// Euler angles `[roll, pitch, yaw]` \[rad\] from motion capture.
     pub euler_rad: Vec3,
     /// The contact surface, if a structure is tracked.
@@ -77,7 +79,7 @@ pub struct PositionInternals {
     /// Penetration `delta` \[m\].
     pub delta_m: f64,
     /// End-effector reference `p_e,r` \[m\] in W.
-    pub p_e_r_W: Vec3,
+    pub p_WE_ref: Vec3,
     /// Horizontal CoM reference `q_u,r` \[m\].
     pub q_u_r_m: [f64; 2],
     /// CoM altitude reference \[m\].
@@ -101,7 +103,7 @@ pub struct PositionInternals {
     /// Nominal thrust `T_0` \[N\].
     pub thrust_0_n: f64,
     /// Altitude DOB `u_f,1` (Lambda-scaled) (0 without it).
-    pub u_z: f64,
+    pub u_z_sqrt_kg_m_s2: f64,
     /// Estimated vertical disturbance acceleration `-u_f,1 / Lambda_1` [m/s^2].
     pub d_z_hat_m_s2: f64,
     /// `Pi_f,1` outside its linear range.
@@ -141,13 +143,13 @@ pub struct PositionOutput {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeInternals {
     /// Rate setpoint [rad/s] in B.
-    pub omega_sp_rad_s: Vec3,
+    pub omega_sp_B_rad_s: Vec3,
     /// Commanded body angular acceleration [rad/s^2].
-    pub alpha_rad_s2: Vec3,
+    pub alpha_B_rad_s2: Vec3,
     /// Nominal torque `tau_0` [N m].
-    pub tau_0_n_m: Vec3,
+    pub tau_0_B_n_m: Vec3,
     /// Attitude DOB `u_f` (roll, pitch, yaw channels; Lambda-scaled) (0 without it).
-    pub u_f: Vec3,
+    pub u_f_sqrt_kg_m_rad_s2: Vec3,
     /// Estimated Euler-acceleration disturbance `-u_f / Lambda` [rad/s^2].
     pub d_f_hat_rad_s2: Vec3,
     /// `Pi_f` outside its linear range, per channel.
@@ -158,8 +160,10 @@ pub struct AttitudeInternals {
     pub roll_pitch_scale: f64,
     /// Fraction of the yaw torque kept.
     pub yaw_scale: f64,
-    /// `[T, tau_x, tau_y, tau_z]` the rotors produce.
-    pub achieved_wrench: [f64; 4],
+    /// Collective thrust `T` the rotors produce \[N\].
+    pub achieved_thrust_n: f64,
+    /// Body torque `[tau_x, tau_y, tau_z]` the rotors produce, in B [N m].
+    pub achieved_torque_B_n_m: Vec3,
     /// A measurement was not finite: the previous command was held.
     pub nonfinite_input: bool,
     /// A measurement was clamped to its guard.
@@ -252,7 +256,8 @@ impl Controller {
         self.last_attitude = AttitudeOutput {
             rotor_thrust_n: alloc.rotor_thrust_n,
             internals: AttitudeInternals {
-                achieved_wrench: alloc.achieved,
+                achieved_thrust_n: alloc.achieved[0],
+                achieved_torque_B_n_m: [alloc.achieved[1], alloc.achieved[2], alloc.achieved[3]],
                 roll_pitch_scale: 1.0,
                 yaw_scale: 1.0,
                 ..AttitudeInternals::default()
@@ -278,19 +283,18 @@ impl Controller {
 
     /// One position-loop tick (call every `position_period_s`).
     pub fn position_tick(&mut self, m: &PositionMeasurement) -> PositionOutput {
-        let surface_ok = m.surface.is_none_or(|s| all_finite(&s.p_s_W) && s.yaw_s_rad.is_finite());
-        if !(all_finite(&m.p_c_W) && all_finite(&m.p_e_W) && all_finite(&m.euler_rad) && surface_ok)
-        {
+        let surface_ok = m.surface.is_none_or(|s| all_finite(&s.p_WS) && s.yaw_s_rad.is_finite());
+        if !(all_finite(&m.p_WC) && all_finite(&m.p_WE) && all_finite(&m.euler_rad) && surface_ok) {
             let mut out = self.last_position;
             out.internals.nonfinite_input = true;
             return out;
         }
         let p = &self.params;
         let lim = p.config.limits.max_position_m;
-        let (mut p_c, mut p_e) = (m.p_c_W, m.p_e_W);
+        let (mut p_c, mut p_e) = (m.p_WC, m.p_WE);
         let mut clamped = clamp_abs(&mut p_c, lim) | clamp_abs(&mut p_e, lim);
         let surface = m.surface.map(|s| {
-            let mut ps = s.p_s_W;
+            let mut ps = s.p_WS;
             clamped |= clamp_abs(&mut ps, lim);
             (ps, s.yaw_s_rad)
         });
@@ -327,8 +331,8 @@ impl Controller {
             &p.reference,
             &ReferenceInput {
                 surface,
-                p_e_w: p_e,
-                p_c_w: p_c,
+                p_WE: p_e,
+                p_WC: p_c,
                 yaw_rad: yaw,
                 tilt_rad: tilt,
                 tilt_demand_rad: if demand.is_finite() { demand } else { 0.0 },
@@ -343,7 +347,7 @@ impl Controller {
         let mut it = PositionInternals {
             phase: r.phase,
             delta_m: r.delta_m,
-            p_e_r_W: r.p_e_r_w,
+            p_WE_ref: r.p_e_r_w,
             q_u_r_m: r.q_u_r_m,
             z_r_m: r.z_r_m,
             v_c_W_m_s: v,
@@ -412,7 +416,7 @@ impl Controller {
                 self.dob_z.commit(&p.dob_z, applied, cc_prev);
             }
             let (c, dt): (ChannelCorrection, f64) = self.dob_z.update(&p.dob_z, p_c[2], cc);
-            it.u_z = c.u;
+            it.u_z_sqrt_kg_m_s2 = c.u;
             it.d_z_hat_m_s2 = -c.u / p.dob_z.channel.lambda;
             it.u_z_saturated = c.saturated;
             t += dt;
@@ -476,11 +480,11 @@ impl Controller {
         let q = trig.quat();
         let q_r = self.q_ref;
         let lo = self.att.update(&p.config.attitude, h, &q, &q_r, &w);
-        let tau_0 = torque_from_angular_acceleration(&j, &w, &lo.alpha_rad_s2);
+        let tau_0 = torque_from_angular_acceleration(&j, &w, &lo.alpha_B_rad_s2);
         let mut it = AttitudeInternals {
-            omega_sp_rad_s: lo.omega_sp_rad_s,
-            alpha_rad_s2: lo.alpha_rad_s2,
-            tau_0_n_m: tau_0,
+            omega_sp_B_rad_s: lo.omega_sp_B_rad_s,
+            alpha_B_rad_s2: lo.alpha_B_rad_s2,
+            tau_0_B_n_m: tau_0,
             input_clamped: clamped,
             ..AttitudeInternals::default()
         };
@@ -490,7 +494,7 @@ impl Controller {
             let c = self.dob_att.update(&p.dob_att, &e, &model);
             let inv_l = 1.0 / p.dob_att.channel.lambda;
             for i in 0..3 {
-                it.u_f[i] = c.channels[i].u;
+                it.u_f_sqrt_kg_m_rad_s2[i] = c.channels[i].u;
                 it.d_f_hat_rad_s2[i] = -c.channels[i].u * inv_l;
                 it.u_f_saturated[i] = c.channels[i].saturated;
                 tau[i] += c.torque_correction_n_m[i];
@@ -510,7 +514,8 @@ impl Controller {
         it.roll_pitch_scale = alloc.roll_pitch_scale;
         it.yaw_scale = alloc.yaw_scale;
         self.yaw_kept_since_tick = self.yaw_kept_since_tick.min(alloc.yaw_scale);
-        it.achieved_wrench = alloc.achieved;
+        it.achieved_thrust_n = alloc.achieved[0];
+        it.achieved_torque_B_n_m = [alloc.achieved[1], alloc.achieved[2], alloc.achieved[3]];
         let out = AttitudeOutput {
             rotor_thrust_n: alloc.rotor_thrust_n,
             joint_ref_rad: joint_reference(&e),

@@ -10,8 +10,8 @@
 //! handed to `uam_run::runner::run_setup_with` without editing the runner (`examples/plain_pd.rs`).
 //!
 //! What the runner reads back besides the commands: `PositionOutput::thrust_n`, `attitude_ref_rad`
-//! and `internals.p_e_r_W` (the end-effector reference, for the logs and the left-surface check),
-//! `AttitudeOutput::internals.achieved_wrench[0]` (the collective thrust the rotors give, for the
+//! and `internals.p_WE_ref` (the end-effector reference, for the logs and the left-surface check),
+//! `AttitudeOutput::internals.achieved_thrust_n` (the collective thrust the rotors give, for the
 //! thrust-saturation end condition), `allocation_saturated` and `yaw_scale` (logged). Other
 //! internals may stay at their defaults.
 

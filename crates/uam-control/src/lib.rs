@@ -20,7 +20,7 @@
 //!   a controller of one's own.
 //!
 //! Frames and units: W is ENU, B is FLU, SI units and radians; frames are in field names
-//! (`p_c_W`: CoM in W; `omega_B_rad_s`: body rates in B). Symbols follow the paper (`Phi`, `q_u`, `u_u`).
+//! (`p_WC`: CoM in W; `omega_B_rad_s`: body rates in B). Symbols follow the paper (`Phi`, `q_u`, `u_u`).
 //!
 //! ```
 //! use uam_control::{Controller, ControllerConfig, ControllerParams, PositionMeasurement,
@@ -29,7 +29,7 @@
 //! let params = ControllerParams::new(ControllerConfig::default(), nominal, Variant::Dob).unwrap();
 //! let mut c = Controller::new(params);
 //! let out = c.position_tick(&PositionMeasurement {
-//!     t_s: 0.0, p_c_W: [0.0, 0.0, 1.0], p_e_W: [0.45, 0.0, 1.0], euler_rad: [0.0; 3], surface: None,
+//!     t_s: 0.0, p_WC: [0.0, 0.0, 1.0], p_WE: [0.45, 0.0, 1.0], euler_rad: [0.0; 3], surface: None,
 //! });
 //! // Hovering where it is: level attitude reference and the nominal hover thrust m_c g.
 //! assert!(out.attitude_ref_rad[0].abs() < 1e-12 && out.attitude_ref_rad[1].abs() < 1e-12);

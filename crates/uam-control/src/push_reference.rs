@@ -46,6 +46,8 @@
 //! by a [`VelocityEstimator`]. The CoM altitude reference is the contact height `p_s,z` minus the
 //! end-effector's current height offset from the CoM, `p_e,z - p_c,z`.
 
+#![allow(non_snake_case)] // frame-annotated names (docs/ARCHITECTURE.md, "Conventions in code")
+
 use crate::math::{Vec3, norm2, wrap_angle};
 use crate::q_filter::QFilterParams;
 use crate::velocity_estimator::VelocityEstimator;
@@ -220,9 +222,9 @@ pub struct ReferenceInput {
     /// Target contact point on the surface \[m\] in W and yaw of its inward normal \[rad\], if measured.
     pub surface: Option<(Vec3, f64)>,
     /// Measured end-effector pad centre \[m\] in W.
-    pub p_e_w: Vec3,
+    pub p_WE: Vec3,
     /// Measured whole-system CoM \[m\] in W.
-    pub p_c_w: Vec3,
+    pub p_WC: Vec3,
     /// Measured vehicle yaw \[rad\].
     pub yaw_rad: f64,
     /// Measured tilt (angle of body z from world z) \[rad\].
@@ -310,17 +312,17 @@ impl PushReference {
 
     /// One tick.
     pub fn update(&mut self, p: &ReferenceParams, m: &ReferenceInput) -> ReferenceOutput {
-        let offset = [m.p_e_w[0] - m.p_c_w[0], m.p_e_w[1] - m.p_c_w[1], m.p_e_w[2] - m.p_c_w[2]];
+        let offset = [m.p_WE[0] - m.p_WC[0], m.p_WE[1] - m.p_WC[1], m.p_WE[2] - m.p_WC[2]];
         let Some((p_s, yaw_s)) = m.surface else {
             if self.phase != Phase::Hover || self.hover_p_c_w.is_none() {
                 self.phase = Phase::Hover;
-                self.hover_p_c_w = Some(m.p_c_w);
+                self.hover_p_c_w = Some(m.p_WC);
                 self.hover_yaw_rad = m.yaw_rad;
                 self.speed = VelocityEstimator::new();
                 self.delta_m = 0.0;
                 self.cap_m = f64::INFINITY;
             }
-            let h = self.hover_p_c_w.unwrap_or(m.p_c_w);
+            let h = self.hover_p_c_w.unwrap_or(m.p_WC);
             return ReferenceOutput {
                 phase: Phase::Hover,
                 p_e_r_w: [h[0] + offset[0], h[1] + offset[1], h[2] + offset[2]],
@@ -340,7 +342,7 @@ impl PushReference {
         };
         let n_now = normal(yaw_s);
         // Signed distance from the end-effector to the surface along the inward normal.
-        let gap = (p_s[0] - m.p_e_w[0]) * n_now[0] + (p_s[1] - m.p_e_w[1]) * n_now[1];
+        let gap = (p_s[0] - m.p_WE[0]) * n_now[0] + (p_s[1] - m.p_WE[1]) * n_now[1];
         if self.phase == Phase::Hover {
             self.phase = Phase::Approach;
             self.standoff_m = gap.max(0.0);

@@ -60,7 +60,7 @@ fn run(
         let e = body.euler();
         traj.push(e);
         let out = lp.update(&g, h, &body.q, &q_r, &body.w);
-        let mut tau = torque_from_angular_acceleration(&J_NOM, &body.w, &out.alpha_rad_s2);
+        let mut tau = torque_from_angular_acceleration(&J_NOM, &body.w, &out.alpha_B_rad_s2);
         if let Some(p) = &dob_p {
             let model = NominalAttitudeModel::new(&J_NOM, &e, &body.w);
             let c = dob.update(p, &e, &model);

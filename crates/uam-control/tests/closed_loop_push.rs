@@ -39,10 +39,10 @@ fn run(variant: Variant) -> Outcome {
         if k % 10 == 0 {
             cmd = c.position_tick(&PositionMeasurement {
                 t_s: k as f64 * dt,
-                p_c_W: p,
-                p_e_W: p_e,
+                p_WC: p,
+                p_WE: p_e,
                 euler_rad: e,
-                surface: Some(SurfaceMeasurement { p_s_W: [x_s, 0.0, 0.95], yaw_s_rad: 0.0 }),
+                surface: Some(SurfaceMeasurement { p_WS: [x_s, 0.0, 0.95], yaw_s_rad: 0.0 }),
             });
             out.peak_pitch_ref_deg =
                 out.peak_pitch_ref_deg.max(cmd.attitude_ref_rad[1].to_degrees());

@@ -77,11 +77,11 @@ fn measurement(k: usize) -> (PositionMeasurement, AttitudeMeasurement) {
     (
         PositionMeasurement {
             t_s: t,
-            p_c_W: [0.1 * t, 0.01 * t.sin(), 1.0],
-            p_e_W: [0.1 * t + 0.45, 0.0, 0.95],
+            p_WC: [0.1 * t, 0.01 * t.sin(), 1.0],
+            p_WE: [0.1 * t + 0.45, 0.0, 0.95],
             euler_rad: e,
             surface: Some(SurfaceMeasurement {
-                p_s_W: [1.0 + 0.01 * t, 0.0, 0.95],
+                p_WS: [1.0 + 0.01 * t, 0.0, 0.95],
                 yaw_s_rad: 0.05,
             }),
         },
@@ -135,8 +135,8 @@ fn variants_switch_the_observers_and_arm_follows_attitude() {
             assert_eq!(a.joint_ref_rad, [-am.euler_rad[0], -am.euler_rad[1]]);
             assert!((p.attitude_ref_rad[2] - 0.05).abs() < 1e-15, "yaw reference = surface yaw");
             any_u |= p.internals.u_u_m_s2 != [0.0; 2];
-            any_z |= p.internals.u_z != 0.0;
-            any_f |= a.internals.u_f != [0.0; 3];
+            any_z |= p.internals.u_z_sqrt_kg_m_s2 != 0.0;
+            any_f |= a.internals.u_f_sqrt_kg_m_rad_s2 != [0.0; 3];
             any_i |= p.internals.pid_integral_m_s2 != [0.0; 3];
         }
         assert_eq!(any_u, v == Variant::Dob, "{v}: horizontal DOB");
@@ -177,8 +177,8 @@ fn altitude_dob_is_fed_the_achieved_collective_thrust() {
         if k % pos_steps == 0 {
             let p = c.position_tick(&PositionMeasurement {
                 t_s: t,
-                p_c_W: [0.0, 0.0, z],
-                p_e_W: [0.45, 0.0, z - 0.05],
+                p_WC: [0.0, 0.0, z],
+                p_WE: [0.45, 0.0, z - 0.05],
                 euler_rad: [0.0; 3],
                 surface: None,
             });
@@ -197,7 +197,7 @@ fn altitude_dob_is_fed_the_achieved_collective_thrust() {
                 omega_B_rad_s: [rate, 0.0, 0.0],
                 joint_rad: [0.0; 2],
             });
-            t_achieved = a.internals.achieved_wrench[0];
+            t_achieved = a.internals.achieved_thrust_n;
             max_shift = max_shift.max((t_achieved - c.last_position_output().thrust_n).abs());
         }
         vz += 0.001 * (t_achieved / m - g + d);

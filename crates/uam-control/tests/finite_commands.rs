@@ -74,10 +74,10 @@ fn check(variant: Variant, door: bool, ticks: &[Tick]) -> Result<(), TestCaseErr
     for (k, t) in ticks.iter().enumerate() {
         let po = c.position_tick(&PositionMeasurement {
             t_s: k as f64 * 0.01,
-            p_c_W: t.p_c,
-            p_e_W: t.p_e,
+            p_WC: t.p_c,
+            p_WE: t.p_e,
             euler_rad: t.e_pos,
-            surface: t.surface.map(|(p, y)| SurfaceMeasurement { p_s_W: p, yaw_s_rad: y }),
+            surface: t.surface.map(|(p, y)| SurfaceMeasurement { p_WS: p, yaw_s_rad: y }),
         });
         prop_assert!(po.attitude_ref_rad.iter().all(|x| x.is_finite()));
         prop_assert!(po.joint_ref_rad.iter().all(|x| x.is_finite()));
@@ -91,9 +91,9 @@ fn check(variant: Variant, door: bool, ticks: &[Tick]) -> Result<(), TestCaseErr
             (r.cos() * p.cos()).acos()
         );
         let i = &po.internals;
-        prop_assert!(i.delta_m.is_finite() && i.p_e_r_W.iter().all(|x| x.is_finite()));
+        prop_assert!(i.delta_m.is_finite() && i.p_WE_ref.iter().all(|x| x.is_finite()));
         prop_assert!(i.u_u_m_s2.iter().chain(&i.phi_r).chain(&i.phi_0).all(|x| x.is_finite()));
-        prop_assert!(i.u_z.is_finite() && i.structure_speed_m_s.is_finite());
+        prop_assert!(i.u_z_sqrt_kg_m_s2.is_finite() && i.structure_speed_m_s.is_finite());
         for _ in 0..2 {
             let ao = c.attitude_tick(&AttitudeMeasurement {
                 euler_rad: t.e_att,
@@ -102,7 +102,7 @@ fn check(variant: Variant, door: bool, ticks: &[Tick]) -> Result<(), TestCaseErr
             });
             prop_assert!(ao.tau_B_n_m.iter().all(|x| x.is_finite()));
             prop_assert!(ao.joint_ref_rad.iter().all(|x| x.is_finite()));
-            prop_assert!(ao.internals.u_f.iter().all(|x| x.is_finite()));
+            prop_assert!(ao.internals.u_f_sqrt_kg_m_rad_s2.iter().all(|x| x.is_finite()));
             for (j, f) in ao.rotor_thrust_n.iter().enumerate() {
                 let rot = &nominal.rotors[j];
                 prop_assert!(
@@ -189,13 +189,13 @@ fn nan_is_flagged_and_previous_command_held() {
     let mut c = Controller::new(params);
     let m = PositionMeasurement {
         t_s: 0.0,
-        p_c_W: [0.0, 0.0, 1.0],
-        p_e_W: [0.45, 0.0, 1.0],
+        p_WC: [0.0, 0.0, 1.0],
+        p_WE: [0.45, 0.0, 1.0],
         euler_rad: [0.0; 3],
         surface: None,
     };
     let good = c.position_tick(&m);
-    let bad = c.position_tick(&PositionMeasurement { p_c_W: [f64::NAN, 0.0, 1.0], ..m });
+    let bad = c.position_tick(&PositionMeasurement { p_WC: [f64::NAN, 0.0, 1.0], ..m });
     assert!(bad.internals.nonfinite_input && !good.internals.nonfinite_input);
     assert_eq!(bad.attitude_ref_rad, good.attitude_ref_rad);
     assert_eq!(bad.thrust_n, good.thrust_n);

@@ -58,11 +58,11 @@ fn ticks_never_allocate() {
         for k in 0..500 {
             let x = 0.001 * k as f64;
             let surface =
-                (k > 50).then_some(SurfaceMeasurement { p_s_W: [1.0, 0.0, 1.0], yaw_s_rad: 0.0 });
+                (k > 50).then_some(SurfaceMeasurement { p_WS: [1.0, 0.0, 1.0], yaw_s_rad: 0.0 });
             let po = c.position_tick(&PositionMeasurement {
                 t_s: 0.01 * k as f64,
-                p_c_W: [x, 0.0, 1.0],
-                p_e_W: [x + 0.45 + if k > 200 { 0.1 } else { 0.0 }, 0.0, 0.95],
+                p_WC: [x, 0.0, 1.0],
+                p_WE: [x + 0.45 + if k > 200 { 0.1 } else { 0.0 }, 0.0, 0.95],
                 euler_rad: [0.01, 0.02, 0.0],
                 surface,
             });

@@ -45,8 +45,8 @@ fn input(pen: f64, yaw: f64, tilt_deg: f64, demand_deg: f64, kept: f64) -> Refer
     let p_e = [1.0 + pen, 0.0, 1.0];
     ReferenceInput {
         surface: Some((p_s, 0.0)),
-        p_e_w: p_e,
-        p_c_w: [p_e[0] - 0.45, 0.0, 1.1],
+        p_WE: p_e,
+        p_WC: [p_e[0] - 0.45, 0.0, 1.1],
         yaw_rad: yaw,
         tilt_rad: tilt_deg.to_radians(),
         tilt_demand_rad: demand_deg.to_radians(),
@@ -227,8 +227,8 @@ fn heading_backs_off_only_at_rest() {
         let x = 0.001 * k as f64;
         let mut m = input(0.01, yaw, 20.0, 20.0, 1.0);
         m.surface = Some(([1.0 + x, 0.0, 1.0], 0.0));
-        m.p_e_w[0] += x;
-        m.p_c_w[0] += x;
+        m.p_WE[0] += x;
+        m.p_WC[0] += x;
         o = rg.update(&p, &m);
         if k > 50 {
             assert!(!o.structure_at_rest);
@@ -272,8 +272,8 @@ fn push_budget_holds_then_caps_the_penetration_on_the_force_estimate() {
         let mut m = input(0.01, 0.0, 20.0, 20.0, 1.0);
         m.push_force_hat_n = f;
         m.surface = Some(([1.0 + x, 0.0, 1.0], 0.0));
-        m.p_e_w[0] += x;
-        m.p_c_w[0] += x;
+        m.p_WE[0] += x;
+        m.p_WC[0] += x;
         m
     };
     let mut rg = PushReference::new();

@@ -35,8 +35,8 @@ fn input(p_s: [f64; 3], yaw_s: f64, gap: f64, yaw: f64) -> ReferenceInput {
     let p_c = [p_e[0] - 0.45 * n[0], p_e[1] - 0.45 * n[1], p_e[2] + 0.1];
     ReferenceInput {
         surface: Some((p_s, yaw_s)),
-        p_e_w: p_e,
-        p_c_w: p_c,
+        p_WE: p_e,
+        p_WC: p_c,
         yaw_rad: yaw,
         tilt_rad: 0.0,
         tilt_demand_rad: 0.0,
@@ -233,8 +233,8 @@ fn approach_moves_along_the_normal_at_bounded_speed_then_pushes() {
     none.surface = None;
     let o = rg.update(&p, &none);
     assert_eq!(o.phase, Phase::Hover);
-    assert_eq!(o.q_u_r_m, [none.p_c_w[0], none.p_c_w[1]]);
-    assert_eq!(o.z_r_m, none.p_c_w[2]);
+    assert_eq!(o.q_u_r_m, [none.p_WC[0], none.p_WC[1]]);
+    assert_eq!(o.z_r_m, none.p_WC[2]);
 }
 
 /// GIVEN the vehicle yawed 0.3 rad off the surface yaw with its pad on the surface (the arm's
@@ -251,8 +251,8 @@ fn line_8_offset_turned_to_the_yaw_reference() {
     let p_c = [p_e[0] - 0.45 * yaw.cos(), p_e[1] - 0.45 * yaw.sin(), p_e[2] + 0.1];
     let m = ReferenceInput {
         surface: Some((p_s, yaw_s)),
-        p_e_w: p_e,
-        p_c_w: p_c,
+        p_WE: p_e,
+        p_WC: p_c,
         yaw_rad: yaw,
         tilt_rad: 0.0,
         tilt_demand_rad: 0.0,

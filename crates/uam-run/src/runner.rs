@@ -504,12 +504,12 @@ pub fn run_setup_with(
                 let surface = mocap_s.latest(t).map(|ms| {
                     let s_meas = structure_state_from_pose(&setup.structure, &ms);
                     let (p_s, yaw_s) = surface_target(&setup.structure, &s_meas, pad_r);
-                    SurfaceMeasurement { p_s_W: p_s.into(), yaw_s_rad: yaw_s }
+                    SurfaceMeasurement { p_WS: p_s.into(), yaw_s_rad: yaw_s }
                 });
                 let out = controller.position_tick(&PositionMeasurement {
                     t_s: t,
-                    p_c_W: p_c.into(),
-                    p_e_W: p_e.into(),
+                    p_WC: p_c.into(),
+                    p_WE: p_e.into(),
                     euler_rad: euler_zyx(&att),
                     surface,
                 });
@@ -530,7 +530,7 @@ pub fn run_setup_with(
                 }
                 let pad = plant.vehicle_mut().end_effector(&x.vehicle).p_WE;
                 let face = setup.structure.face(&x.structure).signed_distance_m(&pad).abs();
-                let r = out.internals.p_e_r_W;
+                let r = out.internals.p_WE_ref;
                 let to_ref = (pad - Vector3::new(r[0], r[1], r[2])).norm();
                 let d = face.max(to_ref);
                 if d > end.max_pad_distance_m && outcome.is_completed() {
@@ -570,7 +570,7 @@ pub fn run_setup_with(
                 input.joint_pos_ref_rad[j] = out.joint_ref_rad[j] + servo_offset[j];
             }
             saturation.attitude_tick(
-                out.internals.achieved_wrench[0],
+                out.internals.achieved_thrust_n,
                 controller.last_position_output().thrust_n,
             );
         }
@@ -678,9 +678,9 @@ fn log_row(
 ) -> LogRow {
     let it = &o.internals;
     LogRow {
-        pe_ref_x_m: it.p_e_r_W[0],
-        pe_ref_y_m: it.p_e_r_W[1],
-        pe_ref_z_m: it.p_e_r_W[2],
+        pe_ref_x_m: it.p_WE_ref[0],
+        pe_ref_y_m: it.p_WE_ref[1],
+        pe_ref_z_m: it.p_WE_ref[2],
         roll_ref_rad: o.attitude_ref_rad[0],
         pitch_ref_rad: o.attitude_ref_rad[1],
         yaw_ref_rad: o.attitude_ref_rad[2],

@@ -11,10 +11,19 @@
 //!    `alpha`. Substituting (6) this is exactly `tau_0 = J_B alpha + omega x J_B omega`, which is
 //!    what is computed (no `Q^-1`, so no Euler singularity); a test checks the identity.
 
+#![allow(non_snake_case)] // frame-annotated names (docs/ARCHITECTURE.md, "Conventions in code")
+
+use crate::error::{ParamError, non_negative, non_negative3, positive3, within};
 use crate::math::{Quat, Vec3, cross3, quat_conj, quat_mul};
 
-/// Gains of the attitude P-PID, per body axis `[x, y, z]`.
+/// Gains of the attitude P-PID, per body axis `[x, y, z]` (the scenario's
+/// `[controller_config.attitude]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct AttitudeGains {
     /// Attitude P gain [1/s].
     pub kp_per_s: Vec3,
@@ -30,6 +39,35 @@ pub struct AttitudeGains {
     pub max_rate_rad_s: Vec3,
 }
 
+impl Default for AttitudeGains {
+    fn default() -> Self {
+        Self {
+            kp_per_s: [6.0, 6.0, 3.0],
+            rate_kp_per_s: [20.0, 20.0, 8.0],
+            rate_ki_per_s2: [5.0, 5.0, 2.0],
+            rate_kd: [0.0; 3],
+            rate_integral_limit_rad_s2: 10.0,
+            max_rate_rad_s: [4.0, 4.0, 2.0],
+        }
+    }
+}
+
+impl AttitudeGains {
+    /// Checks the P gains and rate bounds are > 0, the I and D gains and the integral bound
+    /// >= 0, all finite; errors name `path.<field>`.
+    pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
+        within(path, || {
+            positive3("kp_per_s", &self.kp_per_s)?;
+            positive3("rate_kp_per_s", &self.rate_kp_per_s)?;
+            non_negative3("rate_ki_per_s2", &self.rate_ki_per_s2)?;
+            non_negative3("rate_kd", &self.rate_kd)?;
+            non_negative("rate_integral_limit_rad_s2", self.rate_integral_limit_rad_s2)?;
+            positive3("max_rate_rad_s", &self.max_rate_rad_s)?;
+            Ok(())
+        })
+    }
+}
+
 /// State of the attitude loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeLoop {
@@ -41,9 +79,9 @@ pub struct AttitudeLoop {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeLoopOutput {
     /// Rate setpoint [rad/s] in B.
-    pub omega_sp_rad_s: Vec3,
+    pub omega_sp_B_rad_s: Vec3,
     /// Commanded body angular acceleration [rad/s^2].
-    pub alpha_rad_s2: Vec3,
+    pub alpha_B_rad_s2: Vec3,
 }
 
 /// Rate setpoint `2 K_p vec(q_e)` for attitude `q` and reference `q_r`, `q_e = q^* q_r`, shortest way.
@@ -98,6 +136,6 @@ impl AttitudeLoop {
             alpha[i] = g.rate_kp_per_s[i] * e + self.integral_rad_s2[i] - g.rate_kd[i] * w_dot;
         }
         self.omega_prev_rad_s = Some(*omega_b);
-        AttitudeLoopOutput { omega_sp_rad_s: w_sp, alpha_rad_s2: alpha }
+        AttitudeLoopOutput { omega_sp_B_rad_s: w_sp, alpha_B_rad_s2: alpha }
     }
 }

@@ -288,7 +288,7 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
         Ok(p) => Some(p),
         Err(e) => {
             errs.push(FieldError::new(
-                format!("controller_config.{}", e.parameter),
+                format!("controller_config.{}", e.path()),
                 format!("got {}", e.value),
                 e.requirement,
             ));
@@ -397,32 +397,11 @@ impl ThrustSaturation {
     }
 }
 
-/// The per-step tilt limit check, `acos(R_WB[2][2]) > limit` \[deg\], without an `acos` on the steps
-/// that are clearly inside the limit: there `cos(tilt) = R_WB[2][2]` exceeds `cos(limit)` by a margin
-/// (1e-9, so the tilt is below the limit by at least 1e-9 rad) far above the rounding of the exact
-/// check, which runs on every other step; both give the same decision and the same reported tilt.
-#[derive(Debug, Clone, Copy)]
-struct TiltCheck {
-    limit_deg: f64,
-    /// `cos(limit) + margin`, for limits where the margin argument holds (0.01 to 179 deg).
-    cos_clear: Option<f64>,
-}
-
-impl TiltCheck {
-    fn new(limit_deg: f64) -> Self {
-        let cos_clear =
-            (limit_deg > 0.01 && limit_deg < 179.0).then(|| limit_deg.to_radians().cos() + 1e-9);
-        Self { limit_deg, cos_clear }
-    }
-    /// The tilt \[deg\] if it exceeds the limit, from `R_WB[2][2]`.
-    #[inline]
-    fn exceeded_deg(&self, r22: f64) -> Option<f64> {
-        if self.cos_clear.is_some_and(|c| r22 > c) {
-            return None;
-        }
-        let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
-        (tilt > self.limit_deg).then_some(tilt)
-    }
+/// The tilt \[deg\] if it exceeds `limit_deg`, from `R_WB[2][2] = cos(tilt)`.
+#[inline]
+fn tilt_exceeded_deg(r22: f64, limit_deg: f64) -> Option<f64> {
+    let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
+    (tilt > limit_deg).then_some(tilt)
 }
 
 /// `R_WB[2][2]` of a unit quaternion, the entry nalgebra's `to_rotation_matrix` gives (same
@@ -488,7 +467,6 @@ pub fn run_setup_with(
     let mut outcome = Outcome::Completed;
     let end = &sc.end;
     let progress_every = (setup.n_steps / 100).max(1);
-    let tilt_check = TiltCheck::new(end.max_tilt_deg);
     let mut last_pos_out = None;
 
     for k in 0..=setup.n_steps {
@@ -526,12 +504,12 @@ pub fn run_setup_with(
                 let surface = mocap_s.latest(t).map(|ms| {
                     let s_meas = structure_state_from_pose(&setup.structure, &ms);
                     let (p_s, yaw_s) = surface_target(&setup.structure, &s_meas, pad_r);
-                    SurfaceMeasurement { p_s_W: p_s.into(), yaw_s_rad: yaw_s }
+                    SurfaceMeasurement { p_WS: p_s.into(), yaw_s_rad: yaw_s }
                 });
                 let out = controller.position_tick(&PositionMeasurement {
                     t_s: t,
-                    p_c_W: p_c.into(),
-                    p_e_W: p_e.into(),
+                    p_WC: p_c.into(),
+                    p_WE: p_e.into(),
                     euler_rad: euler_zyx(&att),
                     surface,
                 });
@@ -552,7 +530,7 @@ pub fn run_setup_with(
                 }
                 let pad = plant.vehicle_mut().end_effector(&x.vehicle).p_WE;
                 let face = setup.structure.face(&x.structure).signed_distance_m(&pad).abs();
-                let r = out.internals.p_e_r_W;
+                let r = out.internals.p_WE_ref;
                 let to_ref = (pad - Vector3::new(r[0], r[1], r[2])).norm();
                 let d = face.max(to_ref);
                 if d > end.max_pad_distance_m && outcome.is_completed() {
@@ -592,7 +570,7 @@ pub fn run_setup_with(
                 input.joint_pos_ref_rad[j] = out.joint_ref_rad[j] + servo_offset[j];
             }
             saturation.attitude_tick(
-                out.internals.achieved_wrench[0],
+                out.internals.achieved_thrust_n,
                 controller.last_position_output().thrust_n,
             );
         }
@@ -615,7 +593,7 @@ pub fn run_setup_with(
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
         capture_due(&mut mocap_v, &mut mocap_s, &plant, &x_next, &x, t, dt);
-        if let Some(tilt) = tilt_check.exceeded_deg(r22(&x.vehicle.attitude())) {
+        if let Some(tilt) = tilt_exceeded_deg(r22(&x.vehicle.attitude()), end.max_tilt_deg) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
             break;
@@ -700,9 +678,9 @@ fn log_row(
 ) -> LogRow {
     let it = &o.internals;
     LogRow {
-        pe_ref_x_m: it.p_e_r_W[0],
-        pe_ref_y_m: it.p_e_r_W[1],
-        pe_ref_z_m: it.p_e_r_W[2],
+        pe_ref_x_m: it.p_WE_ref[0],
+        pe_ref_y_m: it.p_WE_ref[1],
+        pe_ref_z_m: it.p_WE_ref[2],
         roll_ref_rad: o.attitude_ref_rad[0],
         pitch_ref_rad: o.attitude_ref_rad[1],
         yaw_ref_rad: o.attitude_ref_rad[2],
@@ -710,8 +688,8 @@ fn log_row(
         theta2_ref_rad: o.joint_ref_rad[1],
         thrust_n: o.thrust_n,
         delta_m: it.delta_m,
-        d_u_hat_x_mps2: it.d_u_hat_m_s2[0],
-        d_u_hat_y_mps2: it.d_u_hat_m_s2[1],
+        d_u_hat_x_m_s2: it.d_u_hat_m_s2[0],
+        d_u_hat_y_m_s2: it.d_u_hat_m_s2[1],
         ref_phase: it.phase.as_index(),
         forward_deferred: u8::from(it.forward_deferred),
         envelope: it.envelope.as_index(),
@@ -762,9 +740,9 @@ pub fn truth_row(
         structure_x_m: p_S.x,
         structure_y_m: p_S.y,
         structure_yaw_rad: euler_zyx(&q_S)[2],
-        structure_speed_mps: speed,
-        d_u_true_x_mps2: f.x / mass_kg,
-        d_u_true_y_mps2: f.y / mass_kg,
+        structure_speed_m_s: speed,
+        d_u_true_x_m_s2: f.x / mass_kg,
+        d_u_true_y_m_s2: f.y / mass_kg,
         in_contact: u8::from(contact.active),
         ..LogRow::default()
     }
@@ -819,35 +797,6 @@ mod tests {
         }
     }
 
-    /// The shortcut never changes the decision or the reported tilt: a dense sweep of `R_WB[2][2]`
-    /// around `cos(limit)` (every float within 4000 ulps and a wider grid) and over `[-1, 1]`,
-    /// for several limits, against the exact check.
-    #[test]
-    fn tilt_check_matches_the_exact_acos_check() {
-        for limit_deg in [0.005, 0.5, 10.0, 40.0, 45.0, 89.9, 120.0, 178.9, 179.5, 180.0] {
-            let check = TiltCheck::new(limit_deg);
-            let exact = |r22: f64| {
-                let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
-                (tilt > limit_deg).then_some(tilt)
-            };
-            let c = limit_deg.to_radians().cos();
-            let mut values: Vec<f64> = (-4000_i64..=4000)
-                .map(|k| f64::from_bits((c.to_bits() as i64 + k) as u64))
-                .collect();
-            values.extend((-2000..=2000).map(|k| c + k as f64 * 1e-12));
-            values.extend((0..=20_000).map(|k| -1.0 + k as f64 * 1e-4));
-            values.extend([1.0 + 1e-15, -1.0 - 1e-15]);
-            let mut exceeded = 0;
-            for r22 in values {
-                assert_eq!(check.exceeded_deg(r22), exact(r22), "limit {limit_deg}, r22 {r22:e}");
-                exceeded += usize::from(exact(r22).is_some());
-            }
-            if limit_deg < 180.0 {
-                assert!(exceeded > 0, "the sweep reaches past the limit {limit_deg}");
-            }
-        }
-    }
-
     /// The paper's five scenarios keep the shared calibration: no `[structure.physics]` or
     /// `[contact]` in their files, and the structure and contact law they run are the simulator's
     /// defaults with only the scenario's geometry and mass.
@@ -888,13 +837,13 @@ mod tests {
     /// One gravity: the controller's nominal `g`, the structures' and the vehicle's are the model's.
     #[test]
     fn one_gravity_everywhere() {
-        let g = uam_model::GRAVITY_MPS2.to_bits();
+        let g = uam_model::GRAVITY_M_S2.to_bits();
         assert_eq!(uam_control::math::GRAVITY_M_S2.to_bits(), g);
         assert_eq!(uam_sim::structures::GRAVITY_M_S2.to_bits(), g);
         let robot = RobotParams::from_file(
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/s500-2dof.toml"),
         )
         .unwrap();
-        assert_eq!(VehiclePlant::new(robot).gravity_mps2().to_bits(), g);
+        assert_eq!(VehiclePlant::new(robot).gravity_m_s2().to_bits(), g);
     }
 }

@@ -43,7 +43,8 @@ use uam_sim::noise::{
 use uam_sim::sensors::{Encoder, Gyro, MocapChannel, SensorParams};
 use uam_sim::structures::{CartParams, DoorParams, StructureParams, WallParams};
 use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
-use uam_sim::world::{World, WorldState};
+use uam_sim::integrator::Tangent;
+use uam_sim::world::{World, WorldState, WorldTangent};
 
 /// Everything a run needs, validated: built once from a scenario by [`prepare`].
 #[derive(Debug, Clone)]
@@ -478,6 +479,8 @@ pub fn run_setup_with(
         Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0 + 1)),
     ];
     let mut est = AttitudeEstimator::new();
+    // The state derivative at each step's start (its first stage), for the gyro's interpolation.
+    let mut d0 = WorldTangent::zero();
     let mut est_data = Data::new();
 
     let mut log =
@@ -495,13 +498,11 @@ pub fn run_setup_with(
         let t = k as f64 * dt;
         // 1. Sensors observe the truth.
         // (The true poses are computed only on the steps a motion-capture sample is due.)
+        // (Gyro samples due inside a step were taken after it, at their instants.)
         if k == 0 {
             capture_due(&mut mocap_v, &mut mocap_s, &plant, &x, &x, t, 0.0);
-        }
-        if let Some(g) =
-            gyro.observe(t, &Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]))
-        {
-            est.add_gyro(gyro_sample(&g));
+            let w0 = Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]);
+            gyro.sample_due_in(t, 0.0, |_| w0, |g| est.add_gyro(gyro_sample(&g)));
         }
         if let Some(m) = mocap_v.latest(t) {
             est.set_mocap(mocap_sample(&m));
@@ -604,7 +605,7 @@ pub fn run_setup_with(
         }
 
         // 4. Plant step.
-        match plant.step_from_into(&x, &contact, &input, dt, &mut x_next) {
+        match plant.step_from_into_with_rate(&x, &contact, &input, dt, &mut x_next, &mut d0) {
             Ok(()) if x_next.is_finite() => std::mem::swap(&mut x, &mut x_next),
             _ => {
                 outcome = Outcome::NonFinite { t_s: t, what: "plant state".into() };
@@ -615,6 +616,12 @@ pub fn run_setup_with(
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
         capture_due(&mut mocap_v, &mut mocap_s, &plant, &x_next, &x, t, dt);
+        gyro.sample_due_in(
+            t,
+            dt,
+            |s| World::body_rate_between(&x_next, &x, &d0, dt, s),
+            |g| est.add_gyro(gyro_sample(&g)),
+        );
         if let Some(tilt) = tilt_check.exceeded_deg(r22(&x.vehicle.attitude())) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };

@@ -7,9 +7,11 @@
 //! - [`Encoder`]: one joint angle with noise and quantization.
 //!
 //! Every sensor draws from its own [`NoiseRng`] stream (ids in [`crate::noise`]), seeded from the
-//! scenario, so runs are bit-reproducible. Timing: sensors are fed the truth at physics time
-//! `t_s`; a sample due at `k / rate_hz` is taken at the first physics time at or after it, so its
-//! capture time is exact to one physics step. Times are compared with a tolerance of 1e-9 s, so
+//! scenario, so runs are bit-reproducible. Timing: [`MocapChannel::capture_due`] and
+//! [`Gyro::sample_due_in`] take each sample at its exact due time `k / rate_hz` from the truth the
+//! caller interpolated inside the physics step (what the runner does, docs/ACCURACY.md);
+//! [`MocapChannel::observe`] and [`Gyro::observe`], fed the truth at physics time `t_s`, take a
+//! sample due at `k / rate_hz` at the first physics time at or after it (exact to one step). Times are compared with a tolerance of 1e-9 s, so
 //! `t = k dt` accumulated in floating point does not miss a sample.
 //!
 //! Calibration (docs/MODEL.md, estimates): motion capture 120 Hz, 7 ms latency (estimated 5-10 ms),
@@ -349,9 +351,68 @@ impl Gyro {
         Some(m)
     }
 
+    /// Time \[s\] the next sample is due, `k / rate_hz` (exact, not quantized to a physics step).
+    #[inline]
+    pub fn next_due_s(&self) -> f64 {
+        self.schedule.next_index as f64 / self.schedule.rate_hz
+    }
+
+    /// Takes the sample due at [`Self::next_due_s`] from the true body rate `w_B` \[rad/s\] at that
+    /// instant (which the caller computed there, e.g. interpolated inside a physics step); its
+    /// time is the due time itself. Same noise draws as [`Self::observe`].
+    pub fn sample_due(&mut self, w_B: &Vector3<f64>) -> GyroMeasurement {
+        let t_s = self.next_due_s();
+        self.schedule.next_index += 1;
+        let noise = Vector3::new(
+            self.rng.normal(self.noise_rad_s),
+            self.rng.normal(self.noise_rad_s),
+            self.rng.normal(self.noise_rad_s),
+        );
+        let m = GyroMeasurement { t_s, w_B: w_B + self.bias_rad_s + noise };
+        self.last = Some(m);
+        m
+    }
+
+    /// Every sample due in `(t_s, t_s + h_s]` of a physics step of `h_s` from `t_s` (and at `t_s`
+    /// itself when `h_s` is 0, the first call), in time order, each taken at its exact instant
+    /// from `rate_at(s)`, the true body rate at `t_s + s h_s` (`s` in \[0, 1\], snapped to 0 and 1
+    /// within 1e-9 s), and handed to `sink`. The samples and their times are those of a gyro read
+    /// at its own instants: they do not depend on the physics step (docs/ACCURACY.md).
+    pub fn sample_due_in(
+        &mut self,
+        t_s: f64,
+        h_s: f64,
+        mut rate_at: impl FnMut(f64) -> Vector3<f64>,
+        mut sink: impl FnMut(GyroMeasurement),
+    ) {
+        while self.next_due_s() <= t_s + h_s + TIME_EPS_S {
+            let s = step_fraction(self.next_due_s(), t_s, h_s);
+            let w = rate_at(s);
+            sink(self.sample_due(&w));
+        }
+    }
+
     /// The newest sample, if any.
     pub fn latest(&self) -> Option<GyroMeasurement> {
         self.last
+    }
+}
+
+/// Where `t_due_s` falls inside a step of `h_s` from `t_s`, as a fraction `s` in \[0, 1\]: 0 for
+/// a zero step, snapped to 0 or 1 within the time tolerance (an instant on the step's ends takes
+/// the end state exactly).
+#[inline]
+pub fn step_fraction(t_due_s: f64, t_s: f64, h_s: f64) -> f64 {
+    if h_s <= 0.0 {
+        return 0.0;
+    }
+    let s = (t_due_s - t_s) / h_s;
+    if s < TIME_EPS_S / h_s {
+        0.0
+    } else if s > 1.0 - TIME_EPS_S / h_s {
+        1.0
+    } else {
+        s
     }
 }
 

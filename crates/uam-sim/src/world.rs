@@ -276,13 +276,20 @@ impl World {
         u: &VehicleInput,
         h_s: f64,
         out: &mut WorldState,
+        mut d0: Option<&mut WorldTangent>,
     ) -> Result<bool, PlantError> {
         let mut first = c_x;
         let mut mode0 = None;
         let mut uniform = true;
         try_rk4_step_into(x, h_s, out, |s, d| {
             let m = match first.take() {
-                Some(c) => self.derivative_into(s, u, c, d)?,
+                Some(c) => {
+                    let m = self.derivative_into(s, u, c, d)?;
+                    if let Some(d0) = d0.take() {
+                        *d0 = *d;
+                    }
+                    m
+                }
                 None => {
                     let c = self.contact_at(s);
                     self.derivative_into(s, u, &c, d)?
@@ -307,14 +314,15 @@ impl World {
         h_s: f64,
         out: &mut WorldState,
         depth: u32,
+        d0: Option<&mut WorldTangent>,
     ) -> Result<(), PlantError> {
-        if self.rk4_one_mode(x, c_x, u, h_s, out)? || depth == 0 {
+        if self.rk4_one_mode(x, c_x, u, h_s, out, d0)? || depth == 0 {
             return Ok(());
         }
         let h = 0.5 * h_s;
         let mut mid = *x;
-        self.step_located(x, None, u, h, &mut mid, depth - 1)?;
-        self.step_located(&mid, None, u, h, out, depth - 1)
+        self.step_located(x, None, u, h, &mut mid, depth - 1, None)?;
+        self.step_located(&mid, None, u, h, out, depth - 1, None)
     }
 
     /// One step of `dt_s` under held input `u`: RK4, split where a switched law changes mode
@@ -349,7 +357,48 @@ impl World {
         dt_s: f64,
         out: &mut WorldState,
     ) -> Result<(), PlantError> {
-        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH)
+        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, None)
+    }
+
+    /// [`World::step_from_into`] that also writes the state derivative at `x` under `u` (the
+    /// step's first stage, computed anyway) into `d0`, for [`World::body_rate_between`].
+    #[inline]
+    pub fn step_from_into_with_rate(
+        &mut self,
+        x: &WorldState,
+        c_x: &ContactResult,
+        u: &VehicleInput,
+        dt_s: f64,
+        out: &mut WorldState,
+        d0: &mut WorldTangent,
+    ) -> Result<(), PlantError> {
+        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, Some(d0))
+    }
+
+    /// The true body rate `w_B` \[rad/s, FLU\] at `t0 + s h`, `s` in \[0, 1\], inside a step of
+    /// `h_s` from `x0` to `x1`, whose state derivative at `x0` is `d0`
+    /// ([`World::step_from_into_with_rate`]): the quadratic through `w(x0)` with slope
+    /// `w_dot(x0)` and through `w(x1)`, `w0 + s h w_dot0 + s^2 (w1 - w0 - h w_dot0)`. Exact for a
+    /// rate that varies linearly or quadratically in time, error O(h^3) otherwise, so a gyro sample
+    /// due between two physics steps is taken at its instant (docs/ACCURACY.md). `s = 0` and
+    /// `s = 1` give the end states' rates exactly.
+    pub fn body_rate_between(
+        x0: &WorldState,
+        x1: &WorldState,
+        d0: &WorldTangent,
+        h_s: f64,
+        s: f64,
+    ) -> Vector3<f64> {
+        let w = |x: &WorldState| Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]);
+        let (w0, w1) = (w(x0), w(x1));
+        if s <= 0.0 {
+            return w0;
+        }
+        if s >= 1.0 {
+            return w1;
+        }
+        let slope = Vector3::new(d0.vehicle.dv[3], d0.vehicle.dv[4], d0.vehicle.dv[5]) * h_s;
+        w0 + slope * s + (w1 - w0 - slope) * (s * s)
     }
 
     /// The true poses at `t0 + s h`, `s` in \[0, 1\], inside a step of `h_s` from `x0` to `x1`:

@@ -151,7 +151,7 @@ pub struct TimingSpec {
 
 impl Default for TimingSpec {
     fn default() -> Self {
-        Self { physics_dt_s: 0.001, position_period_s: 0.01, attitude_period_s: 0.004 }
+        Self { physics_dt_s: 0.002, position_period_s: 0.01, attitude_period_s: 0.004 }
     }
 }
 

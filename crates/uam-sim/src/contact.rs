@@ -80,7 +80,7 @@ impl Default for ContactParams {
             stiffness_n_per_m: 5000.0,
             damping_n_s_per_m: 100.0,
             friction_mu: 0.5,
-            v_eps_m_s: 0.08,
+            v_eps_m_s: 0.12,
         }
     }
 }

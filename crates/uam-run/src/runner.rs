@@ -43,8 +43,7 @@ use uam_sim::noise::{
 use uam_sim::sensors::{Encoder, Gyro, MocapChannel, SensorParams};
 use uam_sim::structures::{CartParams, DoorParams, StructureParams, WallParams};
 use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
-use uam_sim::integrator::Tangent;
-use uam_sim::world::{World, WorldState, WorldTangent};
+use uam_sim::world::{BodyRateStages, World, WorldState};
 
 /// Everything a run needs, validated: built once from a scenario by [`prepare`].
 #[derive(Debug, Clone)]
@@ -479,8 +478,8 @@ pub fn run_setup_with(
         Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0 + 1)),
     ];
     let mut est = AttitudeEstimator::new();
-    // The state derivative at each step's start (its first stage), for the gyro's interpolation.
-    let mut d0 = WorldTangent::zero();
+    // The body's angular acceleration at each step's RK4 stages, for the gyro's interpolation.
+    let mut rates = BodyRateStages::default();
     let mut est_data = Data::new();
 
     let mut log =
@@ -605,7 +604,7 @@ pub fn run_setup_with(
         }
 
         // 4. Plant step.
-        match plant.step_from_into_with_rate(&x, &contact, &input, dt, &mut x_next, &mut d0) {
+        match plant.step_from_into_with_rates(&x, &contact, &input, dt, &mut x_next, &mut rates) {
             Ok(()) if x_next.is_finite() => std::mem::swap(&mut x, &mut x_next),
             _ => {
                 outcome = Outcome::NonFinite { t_s: t, what: "plant state".into() };
@@ -619,7 +618,7 @@ pub fn run_setup_with(
         gyro.sample_due_in(
             t,
             dt,
-            |s| World::body_rate_between(&x_next, &x, &d0, dt, s),
+            |s| World::body_rate_between(&x_next, &x, &rates, dt, s),
             |g| est.add_gyro(gyro_sample(&g)),
         );
         if let Some(tilt) = tilt_check.exceeded_deg(r22(&x.vehicle.attitude())) {

@@ -26,6 +26,14 @@ pub type Pose = (Vector3<f64>, UnitQuaternion<f64>);
 /// event is located to `dt / 2^EVENT_DEPTH` (1 ms / 64 = 16 us at the default step).
 pub const EVENT_DEPTH: u32 = 6;
 
+/// The body's angular acceleration `w_dot_B` \[rad/s^2, FLU\] at the four RK4 stages of a step
+/// ([`World::step_from_into_with_rates`]): what [`World::body_rate_between`] interpolates with.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BodyRateStages {
+    /// `k1 .. k4` of the body rate.
+    pub w_dot_B_rad_s2: [Vector3<f64>; 4],
+}
+
 /// The contact's part of [`World::mode_of`].
 #[inline]
 fn contact_mode(c: &ContactResult) -> u32 {
@@ -276,25 +284,25 @@ impl World {
         u: &VehicleInput,
         h_s: f64,
         out: &mut WorldState,
-        mut d0: Option<&mut WorldTangent>,
+        mut stages: Option<&mut BodyRateStages>,
     ) -> Result<bool, PlantError> {
         let mut first = c_x;
         let mut mode0 = None;
         let mut uniform = true;
+        let mut stage = 0;
         try_rk4_step_into(x, h_s, out, |s, d| {
             let m = match first.take() {
-                Some(c) => {
-                    let m = self.derivative_into(s, u, c, d)?;
-                    if let Some(d0) = d0.take() {
-                        *d0 = *d;
-                    }
-                    m
-                }
+                Some(c) => self.derivative_into(s, u, c, d)?,
                 None => {
                     let c = self.contact_at(s);
                     self.derivative_into(s, u, &c, d)?
                 }
             };
+            if let Some(st) = stages.as_deref_mut() {
+                st.w_dot_B_rad_s2[stage] =
+                    Vector3::new(d.vehicle.dv[3], d.vehicle.dv[4], d.vehicle.dv[5]);
+            }
+            stage += 1;
             uniform &= *mode0.get_or_insert(m) == m;
             Ok::<(), PlantError>(())
         })?;
@@ -314,9 +322,9 @@ impl World {
         h_s: f64,
         out: &mut WorldState,
         depth: u32,
-        d0: Option<&mut WorldTangent>,
+        stages: Option<&mut BodyRateStages>,
     ) -> Result<(), PlantError> {
-        if self.rk4_one_mode(x, c_x, u, h_s, out, d0)? || depth == 0 {
+        if self.rk4_one_mode(x, c_x, u, h_s, out, stages)? || depth == 0 {
             return Ok(());
         }
         let h = 0.5 * h_s;
@@ -360,32 +368,34 @@ impl World {
         self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, None)
     }
 
-    /// [`World::step_from_into`] that also writes the state derivative at `x` under `u` (the
-    /// step's first stage, computed anyway) into `d0`, for [`World::body_rate_between`].
+    /// [`World::step_from_into`] that also writes the body's angular acceleration at the four
+    /// RK4 stages of the step (its first attempt, before any split) into `stages`, for
+    /// [`World::body_rate_between`]; they are computed anyway.
     #[inline]
-    pub fn step_from_into_with_rate(
+    pub fn step_from_into_with_rates(
         &mut self,
         x: &WorldState,
         c_x: &ContactResult,
         u: &VehicleInput,
         dt_s: f64,
         out: &mut WorldState,
-        d0: &mut WorldTangent,
+        stages: &mut BodyRateStages,
     ) -> Result<(), PlantError> {
-        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, Some(d0))
+        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, Some(stages))
     }
 
     /// The true body rate `w_B` \[rad/s, FLU\] at `t0 + s h`, `s` in \[0, 1\], inside a step of
-    /// `h_s` from `x0` to `x1`, whose state derivative at `x0` is `d0`
-    /// ([`World::step_from_into_with_rate`]): the quadratic through `w(x0)` with slope
-    /// `w_dot(x0)` and through `w(x1)`, `w0 + s h w_dot0 + s^2 (w1 - w0 - h w_dot0)`. Exact for a
-    /// rate that varies linearly or quadratically in time, error O(h^3) otherwise, so a gyro sample
-    /// due between two physics steps is taken at its instant (docs/ACCURACY.md). `s = 0` and
-    /// `s = 1` give the end states' rates exactly.
+    /// `h_s` from `x0` to `x1` whose RK4 stages' angular accelerations are `stages`
+    /// ([`World::step_from_into_with_rates`]): RK4's continuous extension
+    /// `w0 + h (b1(s) k1 + b2(s) (k2 + k3) + b4(s) k4)` (`b1 = s - 3 s^2 / 2 + 2 s^3 / 3`,
+    /// `b2 = s^2 - 2 s^3 / 3`, `b4 = 2 s^3 / 3 - s^2 / 2`; third order, exact for a rate cubic in
+    /// time), plus `s` times what it misses of `w(x1)` (nothing but rounding unless the step was
+    /// split at an event), so `s = 0` and `s = 1` give the end states' rates exactly. A gyro sample
+    /// due between two physics steps is taken at its instant (docs/ACCURACY.md).
     pub fn body_rate_between(
         x0: &WorldState,
         x1: &WorldState,
-        d0: &WorldTangent,
+        stages: &BodyRateStages,
         h_s: f64,
         s: f64,
     ) -> Vector3<f64> {
@@ -397,8 +407,15 @@ impl World {
         if s >= 1.0 {
             return w1;
         }
-        let slope = Vector3::new(d0.vehicle.dv[3], d0.vehicle.dv[4], d0.vehicle.dv[5]) * h_s;
-        w0 + slope * s + (w1 - w0 - slope) * (s * s)
+        let k = &stages.w_dot_B_rad_s2;
+        let dense = |s: f64| {
+            let (s2, s3) = (s * s, s * s * s);
+            let b1 = s - 1.5 * s2 + s3 * (2.0 / 3.0);
+            let b2 = s2 - s3 * (2.0 / 3.0);
+            let b4 = s3 * (2.0 / 3.0) - 0.5 * s2;
+            (k[0] * b1 + (k[1] + k[2]) * b2 + k[3] * b4) * h_s
+        };
+        w0 + dense(s) + (w1 - w0 - dense(1.0)) * s
     }
 
     /// The true poses at `t0 + s h`, `s` in \[0, 1\], inside a step of `h_s` from `x0` to `x1`:
@@ -476,6 +493,7 @@ impl World {
 mod tests {
     use super::*;
     use crate::structures::CartParams;
+    use crate::vehicle::VehicleTangent;
     use uam_model::MAX_ROTORS;
 
     fn robot() -> RobotParams {
@@ -542,6 +560,115 @@ mod tests {
                 ((ps - xs.vehicle.position_W()).norm(), qs.angle_to(&xs.vehicle.attitude()));
             assert!(e_p < 1e-6 && e_q < 1e-5, "s = {s}: {e_p:e} m, {e_q:e} rad");
         }
+    }
+
+    /// The body rate inside a step (the gyro's interpolation): the end states' rates exactly at
+    /// s = 0 and 1, and inside a 2 ms step of a rotating vehicle whose rate changes by 0.07 rad/s
+    /// (servos driving the arm, a rotor off hover; no contact) the rate 16 part steps reach,
+    /// within 1e-5 rad/s (measured 3e-6; RK4's own error at the step's end is 1e-6), far below the
+    /// gyro's 0.003 rad/s noise and over 100 times closer than linear interpolation (2e-3 rad/s;
+    /// a wrong stage weight or a missing factor h fails).
+    #[test]
+    fn body_rate_between_interpolates_inside_the_step() {
+        let mut p = with_cart(CartParams { position_m: [5.0, 0.0], ..CartParams::default() });
+        let (mut v, mut u) =
+            p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.3, &[0.0; 2]).unwrap();
+        v.v[3] = 0.8;
+        v.v[5] = -0.5;
+        u.joint_pos_ref_rad[0] += 0.1;
+        u.joint_pos_ref_rad[1] -= 0.05;
+        u.rotor_thrust_cmd_n[0] *= 1.3;
+        let x0 = p.initial_state(v);
+        let h = 2e-3;
+        let c = p.contact_at(&x0);
+        let (mut x1, mut d0) = (x0, BodyRateStages::default());
+        p.step_from_into_with_rates(&x0, &c, &u, h, &mut x1, &mut d0).unwrap();
+        assert_eq!(p.step(&x0, &u, h).unwrap(), x1, "the same step");
+        let k1 = p.derivative(&x0, &u).unwrap().vehicle.dv;
+        assert_eq!(d0.w_dot_B_rad_s2[0], Vector3::new(k1[3], k1[4], k1[5]), "k1 at x0");
+        let w = |x: &WorldState| Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]);
+        assert_eq!(World::body_rate_between(&x0, &x1, &d0, h, 0.0), w(&x0));
+        assert_eq!(World::body_rate_between(&x0, &x1, &d0, h, 1.0), w(&x1));
+        let changed = (w(&x1) - w(&x0)).norm();
+        assert!(changed > 1e-3, "the rate changes inside the step: {changed:e} rad/s");
+        for s in [0.25, 0.5, 0.8] {
+            let mut xs = x0;
+            for _ in 0..16 {
+                xs = p.step(&xs, &u, s * h / 16.0).unwrap();
+            }
+            let e = (World::body_rate_between(&x0, &x1, &d0, h, s) - w(&xs)).norm();
+            let e_lin = (w(&x0) * (1.0 - s) + w(&x1) * s - w(&xs)).norm();
+            assert!(e < 1e-5 && e < e_lin / 100.0, "s = {s}: {e:e} rad/s (linear {e_lin:e})");
+        }
+    }
+
+    /// A body rate that varies as a cubic in time is interpolated exactly from its end values and
+    /// its stages' accelerations (`k1 = w_dot(0)`, `k2 = k3 = w_dot(h / 2)`, `k4 = w_dot(h)`).
+    #[test]
+    fn body_rate_between_is_exact_for_a_cubic_rate() {
+        let mut p = plant();
+        let (v, _) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let a = Vector3::new(0.1, -0.2, 0.3);
+        let b = Vector3::new(5.0, 1.0, -2.0);
+        let c = Vector3::new(-300.0, 40.0, 7.0);
+        let d = Vector3::new(2.0e4, -5.0e3, 1.0e3);
+        let w = |t: f64| a + b * t + c * (t * t) + d * (t * t * t);
+        let w_dot = |t: f64| b + c * (2.0 * t) + d * (3.0 * t * t);
+        let h = 2e-3;
+        let (mut x0, mut x1) = (p.initial_state(v), p.initial_state(v));
+        for i in 0..3 {
+            x0.vehicle.v[3 + i] = w(0.0)[i];
+            x1.vehicle.v[3 + i] = w(h)[i];
+        }
+        let st = BodyRateStages {
+            w_dot_B_rad_s2: [w_dot(0.0), w_dot(h / 2.0), w_dot(h / 2.0), w_dot(h)],
+        };
+        for s in [0.1, 0.5, 0.75] {
+            let e = (World::body_rate_between(&x0, &x1, &st, h, s) - w(s * h)).norm();
+            assert!(e < 1e-14, "s = {s}: {e:e}");
+        }
+    }
+
+    /// The pad friction's zero-slip slope is inside RK4's stability interval at the default 2 ms
+    /// step (docs/ACCURACY.md, section 8): `h lambda < 2.785` with `lambda = (mu F_n / v_eps)
+    /// m_t^-1`, the pad point's tangential inverse inertia `m_t^-1` measured from the dynamics (the
+    /// pad's acceleration per newton of tangential force, `J M^-1 J^T`), at 25 N (the largest
+    /// normal force of the shipped runs, cart-42kg and the wall) and several arm poses. With the
+    /// former `v_eps` = 0.08 m/s it is outside (2 ms steps then diverged from their 1/16 ms runs by
+    /// 164 mm); the test checks both.
+    #[test]
+    fn pad_friction_slope_is_inside_rk4_stability_at_the_default_step() {
+        const RK4_REAL_LIMIT: f64 = 2.785;
+        let h = 0.002;
+        let f_n = 25.0;
+        let mut p = plant();
+        let link = p.robot().end_effector().link;
+        let mut worst = 0.0_f64;
+        for joints in [[0.0, 0.0], [0.4, -0.4], [-0.6, 0.6], [0.7, 0.0]] {
+            let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &joints).unwrap();
+            let pad = p.vehicle_mut().pad_position_W(&v);
+            let mut free = VehicleTangent::zero();
+            p.vehicle_mut().derivative_into(&v, &u, &[], &mut free).unwrap();
+            // The face's normal is x (the cart's rear face); y and z are tangential.
+            for dir in [Vector3::y(), Vector3::z()] {
+                let mut pushed = VehicleTangent::zero();
+                let f = [ExternalForce::at_point(link, pad, dir)];
+                p.vehicle_mut().derivative_into(&v, &u, &f, &mut pushed).unwrap();
+                let mut dv = v;
+                dv.v = pushed.dv - free.dv;
+                let inv_mass = p.vehicle_mut().pad_velocity_W(&dv).dot(&dir);
+                assert!(inv_mass > 1.0, "a light arm: {inv_mass} 1/kg");
+                worst = worst.max(inv_mass);
+            }
+        }
+        let mu = p.contact().friction_mu;
+        let h_lambda = |v_eps: f64| h * mu * f_n / v_eps * worst;
+        let now = h_lambda(p.contact().v_eps_m_s);
+        assert!(now < RK4_REAL_LIMIT, "h lambda {now:.2} at v_eps {}", p.contact().v_eps_m_s);
+        assert!(h_lambda(0.08) > RK4_REAL_LIMIT, "the former 0.08 m/s: {:.2}", h_lambda(0.08));
+        // RK4's amplification on the real axis: below 1 in magnitude inside the limit.
+        let r = |z: f64| 1.0 - z + z * z / 2.0 - z.powi(3) / 6.0 + z.powi(4) / 24.0;
+        assert!(r(now).abs() < 1.0 && r(h_lambda(0.08)).abs() > 1.0);
     }
 
     /// A step across contact onset (the damping's jump at zero penetration) is split: one 1 ms

@@ -174,6 +174,66 @@ fn mocap_same_seed_same_measurements() {
     assert_ne!(run(9), run(10));
 }
 
+/// All gyro samples over `duration_s`, stepping the physics at `h_s` and taking each sample due
+/// inside a step from the true rate `w(t)` at its instant ([`Gyro::sample_due_in`], as the
+/// runner does from the rate interpolated inside the step).
+fn gyro_stepped(
+    p: &GyroParams,
+    h_s: f64,
+    duration_s: f64,
+    w: impl Fn(f64) -> Vector3<f64>,
+) -> Vec<uam_sim::sensors::GyroMeasurement> {
+    let mut g = Gyro::new(p, NoiseRng::new(5, noise::STREAM_GYRO));
+    let mut out = Vec::new();
+    g.sample_due_in(0.0, 0.0, |_| w(0.0), |m| out.push(m));
+    let n = (duration_s / h_s).round() as usize;
+    for k in 0..n {
+        let t = k as f64 * h_s;
+        g.sample_due_in(t, h_s, |s| w(t + s * h_s), |m| out.push(m));
+    }
+    out
+}
+
+/// The gyro's samples are at its own instants `k / rate_hz`, whatever the physics step: a 1 kHz
+/// gyro under a linearly varying rate (and noise) stepped at 2 ms, 1 ms, 0.7 ms (instants off its
+/// grid) and 1/16 ms gives the same samples (times exact, values within 1e-12 rad/s: the same
+/// noise draws in the same order, the rate at the instant); and at a 1 ms step, where every
+/// instant is a step end, the samples of [`Gyro::observe`] at the step times (up to the rounding
+/// of `k dt` against `k / rate_hz`).
+#[test]
+fn gyro_samples_are_at_their_instants_whatever_the_physics_step() {
+    let p = GyroParams::default();
+    let w = |t: f64| Vector3::new(0.3 + 20.0 * t, -0.2 - 5.0 * t, 1.0 + 3.0 * t);
+    let reference = gyro_stepped(&p, 0.0000625, 0.5, w);
+    assert_eq!(reference.len(), 501, "1 kHz over 0.5 s, both ends");
+    for (k, m) in reference.iter().enumerate() {
+        assert_eq!(m.t_s, k as f64 / 1000.0, "sample {k} at its instant");
+    }
+    for h in [0.002, 0.001, 0.0007] {
+        let got = gyro_stepped(&p, h, 0.5, w);
+        assert!(got.len() >= 500, "h = {h}: {} samples", got.len());
+        for (a, b) in got.iter().zip(&reference) {
+            assert_eq!(a.t_s, b.t_s, "h = {h}");
+            assert!((a.w_B - b.w_B).norm() < 1e-12, "h = {h}, t = {}", a.t_s);
+        }
+    }
+    // Noiseless: the sample is the true rate at its instant plus the bias.
+    let quiet = GyroParams { noise_rad_s: 0.0, ..GyroParams::default() };
+    for m in gyro_stepped(&quiet, 0.002, 0.1, w) {
+        let want = w(m.t_s) + Vector3::from(quiet.bias_rad_s);
+        assert!((m.w_B - want).norm() < 1e-12, "t = {}", m.t_s);
+    }
+    // At a 1 ms step the instants are the step ends: the same bits as observing at step times.
+    let mut g = Gyro::new(&p, NoiseRng::new(5, noise::STREAM_GYRO));
+    let observed: Vec<_> =
+        (0..=500).filter_map(|k| g.observe(k as f64 * 1e-3, &w(k as f64 * 1e-3))).collect();
+    let stepped = gyro_stepped(&p, 0.001, 0.5, w);
+    assert_eq!(observed.len(), stepped.len());
+    for (a, b) in observed.iter().zip(&stepped) {
+        assert!((a.t_s - b.t_s).abs() < 1e-15 && (a.w_B - b.w_B).norm() < 1e-12, "{a:?} {b:?}");
+    }
+}
+
 #[test]
 fn gyro_has_its_rate_bias_and_noise() {
     let p = GyroParams { rate_hz: 500.0, ..GyroParams::default() };

@@ -1,4 +1,4 @@
-//! A 10 s cart run (1 ms RK4 physics with contact, sensors, both controller loops, logging):
+//! A 10 s cart run, cart-33kg and cart-42kg (2 ms RK4 physics with contact, sensors, both controller loops, logging):
 //! the goal is at least 1000x faster than real time on one core (docs/EXPERIMENTS.md). Beside it, one
 //! plant step (RK4, four derivatives with the pad pressed on the cart's face), to tell the loop's
 //! cost from the plant's; and that step chained (each from the last one's result), to show the
@@ -16,17 +16,20 @@ use uam_sim::structures::{CartParams, StructureParams};
 use uam_sim::world::World;
 
 fn cart_run(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/cart-33kg.toml");
-    let scenario = Scenario::from_file(&path).expect("scenario");
-    let setup = prepare(&scenario).expect("setup");
     let mut g = c.benchmark_group("run");
     g.sample_size(10);
-    g.bench_function("cart-33kg 10 s", |b| {
-        b.iter(|| {
-            let r = run_setup(black_box(&setup), &mut |_| {});
-            black_box(r.log.rows.len())
-        })
-    });
+    for name in ["cart-33kg", "cart-42kg"] {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
+        let scenario = Scenario::from_file(&path).expect("scenario");
+        let setup = prepare(&scenario).expect("setup");
+        g.bench_function(format!("{name} 10 s"), |b| {
+            b.iter(|| {
+                let r = run_setup(black_box(&setup), &mut |_| {});
+                black_box(r.log.rows.len())
+            })
+        });
+    }
     g.finish();
 }
 

@@ -18,8 +18,7 @@ use std::path::Path;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = args.iter().find(|a| a.parse::<usize>().is_err()).map_or("cart-33kg", |a| a);
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
     let scenario = uam_run::Scenario::from_file(&path).expect("the shipped scenario loads");
     let setup = uam_run::runner::prepare(&scenario).expect("the shipped scenario prepares");
     let runs: usize = args.iter().find_map(|a| a.parse().ok()).unwrap_or(1);

@@ -43,7 +43,7 @@ use uam_sim::noise::{
 use uam_sim::sensors::{Encoder, Gyro, MocapChannel, SensorParams};
 use uam_sim::structures::{CartParams, DoorParams, StructureParams, WallParams};
 use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
-use uam_sim::world::{BodyRateStages, World, WorldState};
+use uam_sim::world::{StepExtras, World, WorldState};
 
 /// Everything a run needs, validated: built once from a scenario by [`prepare`].
 #[derive(Debug, Clone)]
@@ -478,8 +478,9 @@ pub fn run_setup_with(
         Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0 + 1)),
     ];
     let mut est = AttitudeEstimator::new();
-    // The body's angular acceleration at each step's RK4 stages, for the gyro's interpolation.
-    let mut rates = BodyRateStages::default();
+    // What each step computed besides its end state: the body's angular acceleration at its RK4
+    // stages (the gyro's interpolation) and the contact at its end state (this step's contact).
+    let mut extras = StepExtras::default();
     let mut est_data = Data::new();
 
     let mut log =
@@ -506,7 +507,7 @@ pub fn run_setup_with(
         if let Some(m) = mocap_v.latest(t) {
             est.set_mocap(mocap_sample(&m));
         }
-        let contact = plant.contact_at(&x);
+        let contact = extras.end_contact.take().unwrap_or_else(|| plant.contact_at(&x));
         if contact.active && first_contact.is_none() {
             first_contact = Some(t);
         }
@@ -604,7 +605,7 @@ pub fn run_setup_with(
         }
 
         // 4. Plant step.
-        match plant.step_from_into_with_rates(&x, &contact, &input, dt, &mut x_next, &mut rates) {
+        match plant.step_from_into_with_rates(&x, &contact, &input, dt, &mut x_next, &mut extras) {
             Ok(()) if x_next.is_finite() => std::mem::swap(&mut x, &mut x_next),
             _ => {
                 outcome = Outcome::NonFinite { t_s: t, what: "plant state".into() };
@@ -618,7 +619,7 @@ pub fn run_setup_with(
         gyro.sample_due_in(
             t,
             dt,
-            |s| World::body_rate_between(&x_next, &x, &rates, dt, s),
+            |s| World::body_rate_between(&x_next, &x, &extras, dt, s),
             |g| est.add_gyro(gyro_sample(&g)),
         );
         if let Some(tilt) = tilt_check.exceeded_deg(r22(&x.vehicle.attitude())) {

@@ -26,12 +26,17 @@ pub type Pose = (Vector3<f64>, UnitQuaternion<f64>);
 /// event is located to `dt / 2^EVENT_DEPTH` (1 ms / 64 = 16 us at the default step).
 pub const EVENT_DEPTH: u32 = 6;
 
-/// The body's angular acceleration `w_dot_B` \[rad/s^2, FLU\] at the four RK4 stages of a step
-/// ([`World::step_from_into_with_rates`]): what [`World::body_rate_between`] interpolates with.
+/// What a step computes anyway besides its end state ([`World::step_from_into_with_rates`]): the
+/// body's angular acceleration `w_dot_B` \[rad/s^2, FLU\] at the four RK4 stages of the step, what
+/// [`World::body_rate_between`] interpolates with; and the contact at the end state when the
+/// step's last mode check computed it (the next step's first stage and the caller's contact
+/// there: [`World::contact_at`] of the end state, the same bits).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct BodyRateStages {
+pub struct StepExtras {
     /// `k1 .. k4` of the body rate.
     pub w_dot_B_rad_s2: [Vector3<f64>; 4],
+    /// The contact at the step's end state, if the step computed it.
+    pub end_contact: Option<ContactResult>,
 }
 
 /// The contact's part of [`World::mode_of`].
@@ -265,13 +270,19 @@ impl World {
     /// touches the face, bit 1 the normal law `k d + c d_dot` is clamped at zero, bits 2-7 the
     /// structure's friction mode, bits 8 on the servos' clamps (speed command, torque). The force jumps or kinks where the mode changes.
     pub fn mode_of(&mut self, x: &WorldState, u: &VehicleInput) -> u32 {
+        self.mode_and_contact(x, u).0
+    }
+
+    /// [`World::mode_of`] and the contact at `x` it computed on the way.
+    #[inline]
+    fn mode_and_contact(&mut self, x: &WorldState, u: &VehicleInput) -> (u32, ContactResult) {
         let c = self.contact_at(x);
         let (_, mode) = self.structure.derivative_with_mode(
             &x.structure,
             &(-c.force_on_pad_W),
             &c.contact_point_W,
         );
-        contact_mode(&c) | (mode << 2) | (self.servo_mode(x, u) << 8)
+        (contact_mode(&c) | (mode << 2) | (self.servo_mode(x, u) << 8), c)
     }
 
     /// One RK4 step from `x` into `out` (the first stage's contact `c_x` when given); returns
@@ -284,7 +295,7 @@ impl World {
         u: &VehicleInput,
         h_s: f64,
         out: &mut WorldState,
-        mut stages: Option<&mut BodyRateStages>,
+        mut stages: Option<&mut StepExtras>,
     ) -> Result<bool, PlantError> {
         let mut first = c_x;
         let mut mode0 = None;
@@ -306,7 +317,17 @@ impl World {
             uniform &= *mode0.get_or_insert(m) == m;
             Ok::<(), PlantError>(())
         })?;
-        Ok(uniform && mode0 == Some(self.mode_of(out, u)))
+        if !uniform {
+            if let Some(st) = stages {
+                st.end_contact = None;
+            }
+            return Ok(false);
+        }
+        let (mode1, c1) = self.mode_and_contact(out, u);
+        if let Some(st) = stages {
+            st.end_contact = Some(c1);
+        }
+        Ok(mode0 == Some(mode1))
     }
 
     /// A step of `h_s` from `x` into `out` located to `h_s / 2^depth`: one RK4 step; if it
@@ -322,15 +343,20 @@ impl World {
         h_s: f64,
         out: &mut WorldState,
         depth: u32,
-        stages: Option<&mut BodyRateStages>,
+        mut extras: Option<&mut StepExtras>,
     ) -> Result<(), PlantError> {
-        if self.rk4_one_mode(x, c_x, u, h_s, out, stages)? || depth == 0 {
+        if self.rk4_one_mode(x, c_x, u, h_s, out, extras.as_deref_mut())? || depth == 0 {
             return Ok(());
         }
         let h = 0.5 * h_s;
         let mut mid = *x;
         self.step_located(x, None, u, h, &mut mid, depth - 1, None)?;
-        self.step_located(&mid, None, u, h, out, depth - 1, None)
+        self.step_located(&mid, None, u, h, out, depth - 1, None)?;
+        // The first attempt's end contact is not the split step's.
+        if let Some(st) = extras {
+            st.end_contact = None;
+        }
+        Ok(())
     }
 
     /// One step of `dt_s` under held input `u`: RK4, split where a switched law changes mode
@@ -368,9 +394,10 @@ impl World {
         self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, None)
     }
 
-    /// [`World::step_from_into`] that also writes the body's angular acceleration at the four
-    /// RK4 stages of the step (its first attempt, before any split) into `stages`, for
-    /// [`World::body_rate_between`]; they are computed anyway.
+    /// [`World::step_from_into`] that also writes what the step computes anyway into `extras`
+    /// ([`StepExtras`]): the body's angular acceleration at the four RK4 stages of the step (its
+    /// first attempt, before any split), for [`World::body_rate_between`], and the contact at the
+    /// end state when the step's mode check computed it (steps without an event).
     #[inline]
     pub fn step_from_into_with_rates(
         &mut self,
@@ -379,7 +406,7 @@ impl World {
         u: &VehicleInput,
         dt_s: f64,
         out: &mut WorldState,
-        stages: &mut BodyRateStages,
+        stages: &mut StepExtras,
     ) -> Result<(), PlantError> {
         self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, Some(stages))
     }
@@ -395,7 +422,7 @@ impl World {
     pub fn body_rate_between(
         x0: &WorldState,
         x1: &WorldState,
-        stages: &BodyRateStages,
+        stages: &StepExtras,
         h_s: f64,
         s: f64,
     ) -> Vector3<f64> {
@@ -530,6 +557,13 @@ mod tests {
         let mut b = x;
         p.step_from_into(&x, &c, &u, 1e-3, &mut b).unwrap();
         assert_eq!(a, b);
+        // With its extras: the same step; it contains an event (the cart breaks away), so the
+        // end state's contact was not computed by the step (the caller computes it).
+        let (mut e, mut extras) = (x, StepExtras::default());
+        p.step_from_into_with_rates(&x, &c, &u, 1e-3, &mut e, &mut extras).unwrap();
+        assert_eq!(a, e);
+        assert_ne!(p.mode_of(&x, &u), p.mode_of(&e, &u));
+        assert_eq!(extras.end_contact, None);
     }
 
     /// The interpolated poses inside a step: the end states exactly at s = 0 and 1, and at the
@@ -581,9 +615,11 @@ mod tests {
         let x0 = p.initial_state(v);
         let h = 2e-3;
         let c = p.contact_at(&x0);
-        let (mut x1, mut d0) = (x0, BodyRateStages::default());
+        let (mut x1, mut d0) = (x0, StepExtras::default());
         p.step_from_into_with_rates(&x0, &c, &u, h, &mut x1, &mut d0).unwrap();
         assert_eq!(p.step(&x0, &u, h).unwrap(), x1, "the same step");
+        assert_eq!(p.mode_of(&x0, &u), p.mode_of(&x1, &u), "no event");
+        assert_eq!(d0.end_contact, Some(p.contact_at(&x1)), "the end contact, same bits");
         let k1 = p.derivative(&x0, &u).unwrap().vehicle.dv;
         assert_eq!(d0.w_dot_B_rad_s2[0], Vector3::new(k1[3], k1[4], k1[5]), "k1 at x0");
         let w = |x: &WorldState| Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]);
@@ -620,8 +656,9 @@ mod tests {
             x0.vehicle.v[3 + i] = w(0.0)[i];
             x1.vehicle.v[3 + i] = w(h)[i];
         }
-        let st = BodyRateStages {
+        let st = StepExtras {
             w_dot_B_rad_s2: [w_dot(0.0), w_dot(h / 2.0), w_dot(h / 2.0), w_dot(h)],
+            end_contact: None,
         };
         for s in [0.1, 0.5, 0.75] {
             let e = (World::body_rate_between(&x0, &x1, &st, h, s) - w(s * h)).norm();

@@ -1,8 +1,9 @@
 //! The run loop: multi-rate scheduling of plant, sensors, estimator and the two controller loops.
 //!
-//! Every physics step `k` (time `t = k dt`, default 1 ms):
-//! 1. the sensors observe the truth at `t` (motion capture of vehicle and structure at their rate,
-//!    delivered after their latency; gyro; encoders when read), the estimator takes the samples;
+//! Every physics step `k` (time `t = k dt`, default 2 ms):
+//! 1. the estimator takes the sensors' samples (motion capture of vehicle and structure and the
+//!    gyro, each taken at its exact instant inside the previous step, motion capture delivered
+//!    after its latency; encoders when read);
 //! 2. every `position_period_s` (default 10 ms): the position loop runs on the newest delivered
 //!    measurements, and one [`LogRow`] is recorded (from the first tick with a measurement on);
 //! 3. every `attitude_period_s` (default 4 ms): the attitude loop runs and gives rotor thrusts and
@@ -782,7 +783,7 @@ mod tests {
     use super::*;
 
     /// The saturation condition holds at every physics step while the allocation keeps falling short
-    /// of the commanded collective, with the default 1 ms / 10 ms / 4 ms schedule (before, the
+    /// of the commanded collective, with a 1 ms / 10 ms / 4 ms schedule (before, the
     /// position tick reset the flag on steps without an attitude tick, every 20 ms); it clears at
     /// the first attitude tick that delivers; a clamped command alone also holds it.
     #[test]

@@ -55,12 +55,14 @@ use crate::error::check_range;
 ///   is a damping ratio `c / (2 sqrt(k m))` of about 0.45 for the pad-on-face mode
 ///   (`sqrt(k / m)` about 45 rad/s).
 /// - `friction_mu = 0.5`: rubber pad on painted wood or metal, the estimated "about 0.5".
-/// - `v_eps_m_s = 0.08`: friction reaches 70 % of `mu F_n` at 8 cm/s of sliding. The law's slope
-///   at zero slip, `mu F_n / v_eps`, acts on the pad's small effective mass (the light arm); at
-///   0.01 m/s (the first calibration) the 1 ms RK4 step did not resolve it and a run's answer
-///   depended on the step (cart-42kg 86 mm from its 1/16 ms run; at 0.05 m/s 1.2 mm and the
-///   wall 1.6 deg; at 0.08 m/s 0.01 mm and 0.01 deg). docs/ACCURACY.md has the measurements and
-///   the change's effect on every paper observation.
+/// - `v_eps_m_s = 0.12`: friction reaches 71 % of `mu F_n` at 12 cm/s of sliding. The law's slope
+///   at zero slip, `mu F_n / v_eps`, acts on the pad's small effective mass (the light arm, 85 g
+///   tangentially); at 0.01 m/s (the first calibration) the 1 ms RK4 step did not resolve it and
+///   a run's answer depended on the step (cart-42kg 86 mm from its 1/16 ms run; at 0.05 m/s
+///   1.2 mm and the wall 1.6 deg; at 0.08 m/s 0.01 mm and 0.01 deg at 1 ms). At the default 2 ms
+///   step 0.08 m/s gives `h lambda` 3.7 at 25 N, outside RK4's stability limit 2.785 (cart-42kg
+///   19 mm off); 0.12 m/s gives 2.47 (0.02 mm). docs/ACCURACY.md has the measurements and the
+///   change's effect on every paper observation.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContactParams {

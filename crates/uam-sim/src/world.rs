@@ -23,7 +23,7 @@ use uam_model::{ExternalForce, RobotParams};
 pub type Pose = (Vector3<f64>, UnitQuaternion<f64>);
 
 /// How many times a step that contains an event (a change of [`World::mode_of`]) is halved: the
-/// event is located to `dt / 2^EVENT_DEPTH` (1 ms / 64 = 16 us at the default step).
+/// event is located to `dt / 2^EVENT_DEPTH` (2 ms / 64 = 31 us at the default step).
 pub const EVENT_DEPTH: u32 = 6;
 
 /// What a step computes anyway besides its end state ([`World::step_from_into_with_rates`]): the

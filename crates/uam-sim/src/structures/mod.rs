@@ -32,7 +32,7 @@
 //!   turning it needs 7.4 N and 8.2 N. Hinge viscous 0.5 N m s/rad; closer spring off
 //!   (0 N m/rad) by default.
 //! - Stick bands: 1 mm/s for the cart, 2 mrad/s for the hinge, both below any motion the logs
-//!   resolve; residual-velocity time constant 0.02 s (20 physics steps at 1 ms).
+//!   resolve; residual-velocity time constant 0.02 s (10 physics steps at the default 2 ms).
 //!
 //! Frames: world W is ENU with z up and the floor at z = 0; every vector here is in W.
 

@@ -80,7 +80,7 @@ fn every_experiment_shares_the_friction_and_contact_calibration() {
 #[test]
 fn one_log_row_per_position_tick() {
     let mut s = setup("cart-33kg");
-    s.n_steps = 2000; // 2 s
+    s.n_steps = (2.0 / s.scenario.timing.physics_dt_s).round() as u64; // 2 s
     let r = run_setup(&s, &mut |_| {});
     assert!(r.outcome.is_completed());
     let rows = &r.log.rows;
@@ -100,7 +100,7 @@ fn one_log_row_per_position_tick() {
 #[test]
 fn the_run_starts_hovering_at_rest() {
     let mut s = setup("cart-33kg");
-    s.n_steps = 500;
+    s.n_steps = (0.5 / s.scenario.timing.physics_dt_s).round() as u64; // 0.5 s
     let r = run_setup(&s, &mut |_| {});
     let z0 = r.log.rows[0].pe_z_m;
     for row in &r.log.rows {

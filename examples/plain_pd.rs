@@ -192,9 +192,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| root.join("scenarios/cart-33kg.toml"));
     let s = run(&path)?;
     println!(
-        "{}: controller plain-pd, outcome {}, structure moved {:.3} m, peak tilt {:.1} deg, {} log rows",
+        "{}: controller plain-pd, outcome {}{}, structure moved {:.3} m, peak tilt {:.1} deg, {} log rows",
         path.display(),
         s.outcome,
+        if s.completed { "" } else { " (the run ended early)" },
         s.moved_m,
         s.peak_tilt_deg,
         s.rows

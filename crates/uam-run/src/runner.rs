@@ -1,8 +1,9 @@
 //! The run loop: multi-rate scheduling of plant, sensors, estimator and the two controller loops.
 //!
-//! Every physics step `k` (time `t = k dt`, default 1 ms):
-//! 1. the sensors observe the truth at `t` (motion capture of vehicle and structure at their rate,
-//!    delivered after their latency; gyro; encoders when read), the estimator takes the samples;
+//! Every physics step `k` (time `t = k dt`, default 2 ms):
+//! 1. the estimator takes the sensors' samples (motion capture of vehicle and structure and the
+//!    gyro, each taken at its exact instant inside the previous step, motion capture delivered
+//!    after its latency; encoders when read);
 //! 2. every `position_period_s` (default 10 ms): the position loop runs on the newest delivered
 //!    measurements, and one [`LogRow`] is recorded (from the first tick with a measurement on);
 //! 3. every `attitude_period_s` (default 4 ms): the attitude loop runs and gives rotor thrusts and
@@ -43,7 +44,7 @@ use uam_sim::noise::{
 use uam_sim::sensors::{Encoder, Gyro, MocapChannel, SensorParams};
 use uam_sim::structures::{CartParams, DoorParams, StructureParams, WallParams};
 use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
-use uam_sim::world::{World, WorldState};
+use uam_sim::world::{StepExtras, World, WorldState};
 
 /// Everything a run needs, validated: built once from a scenario by [`prepare`].
 #[derive(Debug, Clone)]
@@ -457,6 +458,9 @@ pub fn run_setup_with(
         Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0 + 1)),
     ];
     let mut est = AttitudeEstimator::new();
+    // What each step computed besides its end state: the body's angular acceleration at its RK4
+    // stages (the gyro's interpolation) and the contact at its end state (this step's contact).
+    let mut extras = StepExtras::default();
     let mut est_data = Data::new();
 
     let mut log =
@@ -473,18 +477,16 @@ pub fn run_setup_with(
         let t = k as f64 * dt;
         // 1. Sensors observe the truth.
         // (The true poses are computed only on the steps a motion-capture sample is due.)
+        // (Gyro samples due inside a step were taken after it, at their instants.)
         if k == 0 {
             capture_due(&mut mocap_v, &mut mocap_s, &plant, &x, &x, t, 0.0);
-        }
-        if let Some(g) =
-            gyro.observe(t, &Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]))
-        {
-            est.add_gyro(gyro_sample(&g));
+            let w0 = Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]);
+            gyro.sample_due_in(t, 0.0, |_| w0, |g| est.add_gyro(gyro_sample(&g)));
         }
         if let Some(m) = mocap_v.latest(t) {
             est.set_mocap(mocap_sample(&m));
         }
-        let contact = plant.contact_at(&x);
+        let contact = extras.end_contact.take().unwrap_or_else(|| plant.contact_at(&x));
         if contact.active && first_contact.is_none() {
             first_contact = Some(t);
         }
@@ -582,7 +584,7 @@ pub fn run_setup_with(
         }
 
         // 4. Plant step.
-        match plant.step_from_into(&x, &contact, &input, dt, &mut x_next) {
+        match plant.step_from_into_with_rates(&x, &contact, &input, dt, &mut x_next, &mut extras) {
             Ok(()) if x_next.is_finite() => std::mem::swap(&mut x, &mut x_next),
             _ => {
                 outcome = Outcome::NonFinite { t_s: t, what: "plant state".into() };
@@ -593,6 +595,12 @@ pub fn run_setup_with(
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
         capture_due(&mut mocap_v, &mut mocap_s, &plant, &x_next, &x, t, dt);
+        gyro.sample_due_in(
+            t,
+            dt,
+            |s| World::body_rate_between(&x_next, &x, &extras, dt, s),
+            |g| est.add_gyro(gyro_sample(&g)),
+        );
         if let Some(tilt) = tilt_exceeded_deg(r22(&x.vehicle.attitude()), end.max_tilt_deg) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
@@ -753,7 +761,7 @@ mod tests {
     use super::*;
 
     /// The saturation condition holds at every physics step while the allocation keeps falling short
-    /// of the commanded collective, with the default 1 ms / 10 ms / 4 ms schedule (before, the
+    /// of the commanded collective, with a 1 ms / 10 ms / 4 ms schedule (before, the
     /// position tick reset the flag on steps without an attitude tick, every 20 ms); it clears at
     /// the first attitude tick that delivers; a clamped command alone also holds it.
     #[test]

@@ -15,7 +15,9 @@ cargo build --release -p uam-cli
 UAM="${CARGO_TARGET_DIR:-target}/release/uam"
 jobs_arg=()
 if [ "$JOBS" != "0" ]; then jobs_arg=(--jobs "$JOBS"); fi
-rm -rf "$OUT" docs/figures
+# Only the figures this script writes (docs/figures/work-precision.png is scripts/work_precision's).
+rm -rf "$OUT"
+rm -f docs/figures/compare-*.png docs/figures/*-success.png docs/figures/theorem1*.png
 mkdir -p "$OUT" docs/figures
 
 for s in wall cart-33kg cart-42kg door-95cm door-85cm; do
@@ -172,6 +174,31 @@ def sweep_section(name, title):
               ", ".join(f"`{c}` {k}" for c, k in by.items()) +
               f"), tilting {tilts[0]:.1f} to {tilts[-1]:.1f} deg: past the tilt limit the feasibility test assumes, "
               "on draws whose break-away force is just above the authority.\n")
+    # The same split by thirds of the rotors' time constant (the sweep's strongest sensitivity):
+    # how much of the unsafe holds is the motor lag, how much the push.
+    lag = "robot.rotors.0.time_constant_s"
+    if runs and lag in runs[0]:
+        vals = sorted(float(x[lag]) for x in runs)
+        t1, t2 = vals[len(vals) // 3], vals[2 * len(vals) // 3]
+        def third(x):
+            v = float(x[lag])
+            return 0 if v < t1 else (1 if v < t2 else 2)
+        def safe(x):
+            tilt = float(x["max_tilt_deg"]) if x["max_tilt_deg"] else None
+            pad = float(x["max_pad_distance_m"]) if x["max_pad_distance_m"] else None
+            return (x["outcome"] == "completed" and x["success"] != "1" and tilt is not None
+                    and tilt < 50.0 and pad is not None and pad < 0.3)
+        def frac(rs, f):
+            return f"{100.0 * sum(map(f, rs)) / len(rs):.0f} % ({sum(map(f, rs))}/{len(rs)})" if rs else "-"
+        print(f"By the rotors' time constant (`{lag}`, thirds: below {1000 * t1:.1f} ms, "
+              f"{1000 * t1:.1f}-{1000 * t2:.1f} ms, above {1000 * t2:.1f} ms):\n")
+        print("| controller | success on feasible draws, low / mid / high lag | safe hold on infeasible draws, low / mid / high lag |\n|---|---|---|")
+        for c in rate:
+            rs = [x for x in runs if x["controller"] == c]
+            fe = [" / ".join(frac([x for x in rs if x["feasible"] == "1" and third(x) == k], lambda x: x["success"] == "1") for k in range(3))]
+            sh = [" / ".join(frac([x for x in rs if x["feasible"] == "0" and third(x) == k], safe) for k in range(3))]
+            print(f"| {c} | {fe[0]} | {sh[0]} |")
+        print()
     why = {}
     for x in runs:
         if x["success"] != "1":

@@ -321,19 +321,10 @@ impl ParamSpace {
         Ok(Prepared { scenario: s, robot_toml, plant_structure })
     }
 
-    /// Checks that putting `value` at `target`, after the sweep's fixed `[[set]]` assignments
-    /// `fixed`, leaves a scenario that the runner accepts (a grid of loop periods may need the
-    /// physics step a `[[set]]` chooses).
-    pub fn probe(
-        &self,
-        fixed: &[(Target, Value)],
-        target: &Target,
-        value: &Value,
-        field: &str,
-    ) -> Result<(), FieldError> {
-        let mut assignments = fixed.to_vec();
-        assignments.push((target.clone(), value.clone()));
-        let p = self.prepare(&assignments, self.base_controller(), 0, field)?;
+    /// Checks that putting `value` at `target` leaves a scenario that the runner accepts.
+    pub fn probe(&self, target: &Target, value: &Value, field: &str) -> Result<(), FieldError> {
+        let p =
+            self.prepare(&[(target.clone(), value.clone())], self.base_controller(), 0, field)?;
         setup(&p).map(|_| ()).map_err(|e| {
             FieldError::new(field, format!("{} = {}: {e}", target.paths.join(", "), value), "")
         })

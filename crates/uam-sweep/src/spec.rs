@@ -387,7 +387,7 @@ impl SweepSpec {
                 ));
                 continue;
             }
-            match space.probe(&fixed, &t, &s.value, &field) {
+            match space.probe(&t, &s.value, &field) {
                 Ok(()) => fixed.push((t, s.value.clone())),
                 Err(e) => errs.push(e),
             }
@@ -411,7 +411,7 @@ impl SweepSpec {
                 .validate(&field)?;
                 let target = Target { paths, mode };
                 for v in probes(&dist) {
-                    space.probe(&fixed, &target, &v, &format!("{field}.path"))?;
+                    space.probe(&target, &v, &format!("{field}.path"))?;
                 }
                 Ok(Param { target, dist })
             })();
@@ -463,7 +463,7 @@ impl SweepSpec {
                     paths.iter().map(|p| Target { paths: vec![p.clone()], mode }).collect();
                 for point in &points {
                     for (t, v) in targets.iter().zip(point) {
-                        space.probe(&fixed, t, v, &format!("{field}.path"))?;
+                        space.probe(t, v, &format!("{field}.path"))?;
                     }
                 }
                 let labels = match &g.labels {

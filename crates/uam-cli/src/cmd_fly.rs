@@ -25,7 +25,7 @@ use uam_mavlink::link::{Link, read_key_file};
 use uam_mavlink::mavlink::dialects::common::*;
 use uam_mavlink::px4::{FlightMode, MAIN_OFFBOARD};
 use uam_run::Scenario;
-use uam_run::estimator::{com_and_pad_W, euler_zyx, structure_state_from_pose, surface_target};
+use uam_run::estimator::{com_and_pad_W, euler_zyx, surface_target};
 use uam_run::runner::{Setup, prepare};
 use uam_sim::sensors::PoseMeasurement;
 
@@ -464,7 +464,7 @@ fn fly(f: &mut Fly, setup: &Setup, stale_s: f64) -> Result<(), String> {
         let s = f.structure.expect("fresh");
         let (p_c, p_e) = com_and_pad_W(&setup.nominal_robot, &mut data, &v.p_W, &v.q_WB, &joints);
         let pm = PoseMeasurement { t_capture_s: s.t_us as f64 * 1e-6, p_W: s.p_W, q_WB: s.q_WB };
-        let s_state = structure_state_from_pose(&setup.structure, &pm);
+        let s_state = setup.structure.state_from_pose(&pm.p_W, &pm.q_WB);
         let (p_s, yaw_s) = surface_target(&setup.structure, &s_state, pad_r);
         push_yaw = yaw_s;
         let out = ctrl.position_tick(&PositionMeasurement {

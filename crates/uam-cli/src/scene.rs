@@ -11,9 +11,8 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use uam_model::{ConfigVector, Data, RobotParams, forward_kinematics};
 use uam_run::LogRow;
-use uam_run::estimator::{structure_state_from_pose, wrap};
+use uam_run::estimator::wrap;
 use uam_sim::contact::Face;
-use uam_sim::sensors::PoseMeasurement;
 use uam_sim::structures::{StructureParams, StructureState};
 
 /// Depth drawn behind a wall's face \[m\] (the wall is a face only in the simulator).
@@ -130,12 +129,10 @@ pub struct SceneScratch {
 
 /// The structure's state from its logged pose (the estimator's own conversion).
 fn structure_state(p: &StructureParams, r: &LogRow) -> StructureState {
-    let m = PoseMeasurement {
-        t_capture_s: r.t_s,
-        p_W: Vector3::new(r.structure_x_m, r.structure_y_m, 0.0),
-        q_WB: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), r.structure_yaw_rad),
-    };
-    structure_state_from_pose(p, &m)
+    p.state_from_pose(
+        &Vector3::new(r.structure_x_m, r.structure_y_m, 0.0),
+        &UnitQuaternion::from_axis_angle(&Vector3::z_axis(), r.structure_yaw_rad),
+    )
 }
 
 /// The structure's body box at a state.

@@ -29,7 +29,7 @@ impl ParamError {
     }
 
     /// The same error inside section `section`: `kp_per_s2` becomes `horizontal.kp_per_s2`. An
-    /// empty section leaves the path as it is. Beyond [`MAX_PATH_SEGMENTS`] segments the innermost
+    /// empty section leaves the path as it is. Beyond four segments the innermost
     /// is dropped (no configuration is that deep).
     #[must_use]
     pub const fn within(self, section: &'static str) -> Self {

@@ -68,19 +68,6 @@ pub fn com_and_pad_W(
     (uam_model::com_position_W(robot, data), x.pos + x.rot * ee.offset_m)
 }
 
-/// The structure state implied by a motion-capture pose of its body frame (see
-/// [`StructureParams::pose_W`]): cart `[x, y, yaw]`, door opening angle, wall nothing.
-pub fn structure_state_from_pose(params: &StructureParams, m: &PoseMeasurement) -> StructureState {
-    let yaw = euler_zyx(&m.q_WB)[2];
-    let mut s = StructureState::default();
-    match params {
-        StructureParams::Wall(_) => {}
-        StructureParams::Cart(_) => s.q = [m.p_W.x, m.p_W.y, yaw],
-        StructureParams::Door(d) => s.q[0] = wrap(yaw - d.closed_yaw_rad),
-    }
-    s
-}
-
 /// The controller's view of the surface from a structure state: the point where the pad centre
 /// touches the face at zero penetration [m, W] and the yaw of the face's inward normal \[rad\].
 pub fn surface_target(

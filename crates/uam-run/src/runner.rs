@@ -23,8 +23,7 @@
 
 use crate::error::{FieldError, LoadError};
 use crate::estimator::{
-    com_and_pad_W, euler_zyx, gyro_sample, mocap_sample, structure_state_from_pose, surface_target,
-    unit_quaternion,
+    com_and_pad_W, euler_zyx, gyro_sample, mocap_sample, surface_target, unit_quaternion,
 };
 use crate::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
 use crate::metrics::{RunMeta, Summary, summarize, tilt_of};
@@ -502,7 +501,7 @@ pub fn run_setup_with(
                     &joints,
                 );
                 let surface = mocap_s.latest(t).map(|ms| {
-                    let s_meas = structure_state_from_pose(&setup.structure, &ms);
+                    let s_meas = setup.structure.state_from_pose(&ms.p_W, &ms.q_WB);
                     let (p_s, yaw_s) = surface_target(&setup.structure, &s_meas, pad_r);
                     SurfaceMeasurement { p_WS: p_s.into(), yaw_s_rad: yaw_s }
                 });

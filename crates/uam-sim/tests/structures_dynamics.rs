@@ -548,3 +548,32 @@ fn structures_honour_the_vehicles_gravity() {
     let a1 = cart.derivative(&s, &f, &p);
     assert!(a0.dv[0] > 0.0 && a1.dv[0] == 0.0, "{:?} {:?}", a0.dv, a1.dv);
 }
+
+/// `state_from_pose` inverts `pose_W` on what a pose shows: the cart's `[x, y, yaw]`, the door's
+/// opening angle (wrapped), nothing for the wall; rates are zero.
+#[test]
+fn state_from_pose_inverts_pose_w() {
+    let structures = [
+        StructureParams::Wall(Default::default()),
+        StructureParams::Cart(Default::default()),
+        StructureParams::Door(Default::default()),
+    ];
+    for p in structures {
+        for k in 0..40 {
+            let a = k as f64 * 0.37 - 7.0;
+            let mut s = p.initial_state();
+            match p {
+                StructureParams::Wall(_) => {}
+                StructureParams::Cart(_) => s.q = [a * 0.1, -a * 0.05, (0.7 * a).sin() * 3.0],
+                StructureParams::Door(_) => s.q[0] = (0.3 * a).sin() * 1.5,
+            }
+            s.v = [0.0; 3];
+            let (p_W, q_WB) = p.pose_W(&s);
+            let back = p.state_from_pose(&p_W, &q_WB);
+            for i in 0..3 {
+                assert!((back.q[i] - s.q[i]).abs() < 1e-12, "{p:?} {s:?} -> {back:?}");
+            }
+            assert_eq!(back.v, [0.0; 3]);
+        }
+    }
+}

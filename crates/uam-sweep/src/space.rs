@@ -127,31 +127,10 @@ fn defaults() -> Value {
     Value::Table(t)
 }
 
-/// The structure calibration constants a sweep may change, by name.
-fn structure_knobs(s: &mut StructureParams) -> Vec<(&'static str, &mut f64)> {
-    match s {
-        StructureParams::Cart(c) => vec![
-            ("mu_static", &mut c.mu_static),
-            ("mu_rolling", &mut c.mu_rolling),
-            ("viscous_n_s_per_m", &mut c.viscous_n_s_per_m),
-        ],
-        StructureParams::Door(d) => vec![
-            ("mass_kg", &mut d.mass_kg),
-            ("hinge_friction_n_m", &mut d.hinge_friction_n_m),
-            ("hinge_breakaway_ratio", &mut d.hinge_breakaway_ratio),
-            ("hinge_viscous_n_m_s_per_rad", &mut d.hinge_viscous_n_m_s_per_rad),
-            ("closer_stiffness_n_m_per_rad", &mut d.closer_stiffness_n_m_per_rad),
-        ],
-        StructureParams::Wall(_) => Vec::new(),
-    }
-}
-
 fn knob_table(s: &StructureParams) -> Value {
     let mut s = s.clone();
-    let t: toml::Table = structure_knobs(&mut s)
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), Value::Float(*v)))
-        .collect();
+    let t: toml::Table =
+        s.calibration_knobs().into_iter().map(|(k, v)| (k.to_string(), Value::Float(*v))).collect();
     let mut root = toml::Table::new();
     root.insert("structure".into(), Value::Table(t));
     Value::Table(root)
@@ -341,7 +320,7 @@ pub fn setup(p: &Prepared) -> Result<Setup, String> {
             uam_model::RobotParams::from_toml_str(text).map_err(|e| format!("robot: {e}"))?;
     }
     if !p.plant_structure.is_empty() {
-        let mut knobs = structure_knobs(&mut setup.structure);
+        let mut knobs = setup.structure.calibration_knobs();
         for (k, v) in &p.plant_structure {
             if let Some((_, slot)) = knobs.iter_mut().find(|(n, _)| n == k) {
                 **slot = *v;

@@ -235,6 +235,52 @@ impl StructureParams {
         };
         (p, UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
     }
+
+    /// The state implied by a motion-capture pose of the structure's body frame (position
+    /// `p_W` \[m, W\] and orientation `q_WB`, as [`StructureParams::pose_W`] gives them): cart
+    /// `[x, y, yaw]`, door opening angle (the yaw from the closed slab, wrapped to (-pi, pi]),
+    /// wall nothing; rates zero (the estimator differentiates).
+    pub fn state_from_pose(
+        &self,
+        p_W: &Vector3<f64>,
+        q_WB: &UnitQuaternion<f64>,
+    ) -> StructureState {
+        let yaw = q_WB.euler_angles().2;
+        let mut s = StructureState::default();
+        match self {
+            Self::Wall(_) => {}
+            Self::Cart(_) => s.q = [p_W.x, p_W.y, yaw],
+            Self::Door(d) => s.q[0] = wrap_angle(yaw - d.closed_yaw_rad),
+        }
+        s
+    }
+
+    /// The calibration constants a sweep may change (`plant.structure.<name>` of a sweep file),
+    /// by name: the cart's friction, the door's mass and hinge; none for the wall.
+    pub fn calibration_knobs(&mut self) -> Vec<(&'static str, &mut f64)> {
+        match self {
+            Self::Cart(c) => vec![
+                ("mu_static", &mut c.mu_static),
+                ("mu_rolling", &mut c.mu_rolling),
+                ("viscous_n_s_per_m", &mut c.viscous_n_s_per_m),
+            ],
+            Self::Door(d) => vec![
+                ("mass_kg", &mut d.mass_kg),
+                ("hinge_friction_n_m", &mut d.hinge_friction_n_m),
+                ("hinge_breakaway_ratio", &mut d.hinge_breakaway_ratio),
+                ("hinge_viscous_n_m_s_per_rad", &mut d.hinge_viscous_n_m_s_per_rad),
+                ("closer_stiffness_n_m_per_rad", &mut d.closer_stiffness_n_m_per_rad),
+            ],
+            Self::Wall(_) => Vec::new(),
+        }
+    }
+}
+
+/// Wraps an angle to (-pi, pi].
+fn wrap_angle(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let r = a - t * (a / t).round();
+    if r <= -std::f64::consts::PI { r + t } else { r }
 }
 
 /// Horizontal unit vector at `yaw_rad` from +x.

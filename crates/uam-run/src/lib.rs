@@ -13,7 +13,8 @@
 //! use uam_run::{Scenario, runner};
 //! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/cart-42kg.toml");
 //! let mut setup = runner::prepare(&Scenario::from_file(path.as_ref()).unwrap()).unwrap();
-//! setup.n_steps = 1500; // 1.5 s: from hover, the approach to the cart's face
+//! // 1.5 s (at the scenario's physics step): from hover, the approach to the cart's face.
+//! setup.n_steps = (1.5 / setup.scenario.timing.physics_dt_s).round() as u64;
 //! let r = runner::run_setup(&setup, &mut |_| {});
 //! assert!(r.outcome.is_completed());
 //! // One log row per 10 ms position-loop tick.

@@ -127,15 +127,59 @@ pub struct World {
     /// The floor under the landing gear ([`crate::ground`]); `None` (the default) keeps the world
     /// without ground.
     ground: Option<GroundParams>,
+    /// An upper bound of the pad point's inverse inertia `J M^-1 J^T` \[1/kg\] (its largest
+    /// eigenvalue over a few arm configurations), for the friction's stiffness check
+    /// ([`World::friction_splits`]).
+    pad_inverse_mass_per_kg: f64,
+}
+
+/// The largest `h lambda` of the pad friction's zero-slip slope a step may take unsplit: RK4's
+/// real stability limit is 2.785; 2.5 leaves 10 % for the normal force growing inside the step.
+pub const FRICTION_H_LAMBDA_MAX: f64 = 2.5;
+
+/// The largest eigenvalue of the pad point's inverse inertia `J M^-1 J^T` \[1/kg\] over a few arm
+/// configurations at hover (the response of the pad's acceleration to a unit force along x, y and
+/// z); 0 if the robot cannot hover (such a robot is refused before a run).
+fn pad_inverse_mass_bound_per_kg(vehicle: &mut VehiclePlant) -> f64 {
+    let link = vehicle.robot().end_effector().link;
+    let mut worst = 0.0_f64;
+    for joints in [[0.0, 0.0], [0.4, -0.4], [-0.6, 0.6], [0.7, 0.0], [-0.7, -0.3]] {
+        let Ok((v, u)) = vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &joints) else {
+            continue;
+        };
+        let pad = vehicle.pad_position_W(&v);
+        let mut free = VehicleTangent::zero();
+        if vehicle.derivative_into(&v, &u, &[], &mut free).is_err() {
+            continue;
+        }
+        let mut m = nalgebra::Matrix3::zeros();
+        for (k, dir) in [Vector3::x(), Vector3::y(), Vector3::z()].into_iter().enumerate() {
+            let mut pushed = VehicleTangent::zero();
+            let f = [ExternalForce::at_point(link, pad, dir)];
+            if vehicle.derivative_into(&v, &u, &f, &mut pushed).is_err() {
+                continue;
+            }
+            let mut dv = v;
+            dv.v = pushed.dv - free.dv;
+            m.set_column(k, &vehicle.pad_velocity_W(&dv));
+        }
+        let sym = (m + m.transpose()) * 0.5;
+        let top = sym.symmetric_eigenvalues().max();
+        if top.is_finite() {
+            worst = worst.max(top);
+        }
+    }
+    worst
 }
 
 impl World {
     /// A world of the robot `robot` (standard gravity), the structure (put under the vehicle's
     /// gravity: one gravity everywhere) and the contact law, without a floor.
     pub fn new(robot: RobotParams, structure: StructureParams, contact: ContactParams) -> Self {
-        let vehicle = VehiclePlant::new(robot);
+        let mut vehicle = VehiclePlant::new(robot);
         let structure = structure.with_gravity(vehicle.gravity_m_s2());
-        Self { vehicle, structure, contact, ground: None }
+        let pad_inverse_mass_per_kg = pad_inverse_mass_bound_per_kg(&mut vehicle);
+        Self { vehicle, structure, contact, ground: None, pad_inverse_mass_per_kg }
     }
 
     /// The same world with a floor under the landing gear.
@@ -335,6 +379,8 @@ impl World {
     /// half steps, each located to `depth - 1`. The jump or kink then falls in a sub-step of
     /// `h_s / 2^depth` and the sub-steps on either side see one smooth law each
     /// (docs/ACCURACY.md). Bounded recursion on the stack: no allocation.
+    /// `min_splits` levels are split whatever the modes ([`World::friction_splits`]: the pad
+    /// friction too stiff for a step of `h_s`).
     fn step_located(
         &mut self,
         x: &WorldState,
@@ -343,20 +389,50 @@ impl World {
         h_s: f64,
         out: &mut WorldState,
         depth: u32,
+        min_splits: u32,
         mut extras: Option<&mut StepExtras>,
     ) -> Result<(), PlantError> {
-        if self.rk4_one_mode(x, c_x, u, h_s, out, extras.as_deref_mut())? || depth == 0 {
-            return Ok(());
+        if min_splits == 0 || depth == 0 {
+            if self.rk4_one_mode(x, c_x, u, h_s, out, extras.as_deref_mut())? || depth == 0 {
+                return Ok(());
+            }
+        } else if let Some(st) = extras.as_deref_mut() {
+            // Split for the friction's stiffness: the whole step's stages still give the body-rate
+            // interpolation its shape (its end rates are exact whatever they are).
+            self.rk4_one_mode(x, c_x, u, h_s, out, Some(st))?;
         }
         let h = 0.5 * h_s;
         let mut mid = *x;
-        self.step_located(x, None, u, h, &mut mid, depth - 1, None)?;
-        self.step_located(&mid, None, u, h, out, depth - 1, None)?;
+        let below = min_splits.saturating_sub(1);
+        self.step_located(x, None, u, h, &mut mid, depth - 1, below, None)?;
+        self.step_located(&mid, None, u, h, out, depth - 1, below, None)?;
         // The first attempt's end contact is not the split step's.
         if let Some(st) = extras {
             st.end_contact = None;
         }
         Ok(())
+    }
+
+    /// How many times a step of `h_s` starting in contact `c` must be halved so that the pad
+    /// friction's zero-slip slope, `lambda = mu F_n / v_eps` on the pad's inverse inertia, stays
+    /// inside RK4's stability interval: `h lambda <= FRICTION_H_LAMBDA_MAX` (0 for the shipped
+    /// runs at the 2 ms default, whose normal force stays under about 25 N; a harder push, e.g.
+    /// 50 N, is stepped in halves instead of leaving the stability interval). At most
+    /// [`EVENT_DEPTH`].
+    pub fn friction_splits(&self, c: &ContactResult, h_s: f64) -> u32 {
+        if !c.active {
+            return 0;
+        }
+        let p = &self.contact;
+        let h_lambda =
+            h_s * p.friction_mu * c.normal_force_n / p.v_eps_m_s * self.pad_inverse_mass_per_kg;
+        let mut n = 0;
+        let mut hl = h_lambda;
+        while hl > FRICTION_H_LAMBDA_MAX && n < EVENT_DEPTH {
+            hl *= 0.5;
+            n += 1;
+        }
+        n
     }
 
     /// One step of `dt_s` under held input `u`: RK4, split where a switched law changes mode
@@ -391,7 +467,8 @@ impl World {
         dt_s: f64,
         out: &mut WorldState,
     ) -> Result<(), PlantError> {
-        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, None)
+        let splits = self.friction_splits(c_x, dt_s);
+        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, splits, None)
     }
 
     /// [`World::step_from_into`] that also writes what the step computes anyway into `extras`
@@ -408,7 +485,8 @@ impl World {
         out: &mut WorldState,
         stages: &mut StepExtras,
     ) -> Result<(), PlantError> {
-        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, Some(stages))
+        let splits = self.friction_splits(c_x, dt_s);
+        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, splits, Some(stages))
     }
 
     /// The true body rate `w_B` \[rad/s, FLU\] at `t0 + s h`, `s` in \[0, 1\], inside a step of
@@ -741,6 +819,56 @@ mod tests {
         let dv = |a: &WorldState| (a.vehicle.v[0] - fine.vehicle.v[0]).abs();
         assert!(dv(&one) < 1e-4, "located step: {:e}, plain {:e}", dv(&one), dv(&plain));
         assert!(dv(&plain) > 10.0 * dv(&one), "plain {:e}, located {:e}", dv(&plain), dv(&one));
+    }
+
+    /// A push harder than the 2 ms step's friction stability (about 50 N of normal force: `h
+    /// lambda` about 5 unsplit, RK4 amplifies the pad's slip by about 12 per step) is stepped in
+    /// halves ([`World::friction_splits`]): five 2 ms steps land within 1e-5 m/s of the 1/64 ms
+    /// run in the pad's tangential velocity, where plain RK4 steps are far off. Below the bound
+    /// (a 10 N push) no step is split.
+    #[test]
+    fn a_hard_push_is_split_for_the_friction_stiffness() {
+        let mut p = plant();
+        let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
+        let pad = p.vehicle_mut().end_effector(&v).p_WE;
+        let r = p.robot().end_effector().pad_radius_m;
+        let cart = CartParams::default();
+        let pressed = |depth_m: f64| {
+            with_cart(CartParams {
+                position_m: [pad.x + r - depth_m + cart.length_m / 2.0, pad.y],
+                ..cart.clone()
+            })
+        };
+        let h = 0.002;
+        let mut soft = pressed(0.002);
+        let c_soft = soft.contact_at(&soft.initial_state(v));
+        assert!(c_soft.active && c_soft.normal_force_n < 15.0, "{}", c_soft.normal_force_n);
+        assert_eq!(soft.friction_splits(&c_soft, h), 0);
+        let mut p = pressed(0.01);
+        let mut x = p.initial_state(v);
+        x.vehicle.v[1] = 0.02; // sliding along the face at 2 cm/s
+        let c = p.contact_at(&x);
+        assert!(c.active && c.normal_force_n > 40.0, "{}", c.normal_force_n);
+        assert!(p.friction_splits(&c, h) >= 1);
+        let (mut split, mut fine, mut plain) = (x, x, x);
+        for _ in 0..5 {
+            split = p.step(&split, &u, h).unwrap();
+            for _ in 0..64 {
+                fine = p.step(&fine, &u, h / 64.0).unwrap();
+            }
+            let from = plain;
+            try_rk4_step_into(&from, h, &mut plain, |s, d| {
+                let c = p.contact_at(s);
+                p.derivative_into(s, &u, &c, d).map(|_| ())
+            })
+            .unwrap();
+        }
+        let slip = |p: &mut World, a: &WorldState| p.vehicle_mut().pad_velocity_W(&a.vehicle).y;
+        let want = slip(&mut p, &fine);
+        let (e_split, e_plain) =
+            ((slip(&mut p, &split) - want).abs(), (slip(&mut p, &plain) - want).abs());
+        assert!(e_split < 1e-5, "split {e_split:e}, plain {e_plain:e}");
+        assert!(e_plain > 10.0 * e_split, "plain {e_plain:e}, split {e_split:e}");
     }
 
     /// The lazy contact (velocities only when touching) equals the full law on the full

@@ -33,7 +33,13 @@ pub struct DynamicsArgs {
     pub v: String,
 }
 
-fn parse_list(name: &str, s: &str, len: usize) -> Result<Vec<f64>, CliError> {
+/// `s` as `len` finite numbers for `--name`; the error names the robot file whose size it is.
+fn parse_list(
+    name: &str,
+    s: &str,
+    len: usize,
+    robot: &std::path::Path,
+) -> Result<Vec<f64>, CliError> {
     let vals: Vec<f64> = s
         .split(',')
         .map(|t| t.trim())
@@ -46,8 +52,9 @@ fn parse_list(name: &str, s: &str, len: usize) -> Result<Vec<f64>, CliError> {
         .collect::<Result<_, _>>()?;
     if vals.len() != len {
         return Err(CliError::BadInput(format!(
-            "--{name}: {} values given (allowed: exactly {len} for this robot)",
-            vals.len()
+            "--{name}: {} values given (allowed: exactly {len} for the robot in {})",
+            vals.len(),
+            robot.display()
         )));
     }
     Ok(vals)
@@ -58,8 +65,8 @@ pub fn run(args: &DynamicsArgs) -> Result<(), CliError> {
     let robot =
         RobotParams::from_file(&args.robot).map_err(|e| CliError::BadInput(e.to_string()))?;
     let (nq, nv) = (robot.nq(), robot.nv());
-    let qv = parse_list("q", &args.q, nq)?;
-    let vv = parse_list("v", &args.v, nv)?;
+    let qv = parse_list("q", &args.q, nq, &args.robot)?;
+    let vv = parse_list("v", &args.v, nv, &args.robot)?;
     let quat_norm = qv[3..7].iter().map(|x| x * x).sum::<f64>().sqrt();
     if (quat_norm - 1.0).abs() > 1e-6 {
         return Err(CliError::BadInput(format!(

@@ -412,13 +412,25 @@ fn r22(q: &nalgebra::UnitQuaternion<f64>) -> f64 {
     w * w - i * i - j * j + k * k
 }
 
+/// Whether the setup's (true) robot can hover at the scenario's start pose, which
+/// [`run_setup_with`] needs (it panics otherwise). [`prepare`] checks it for the robot it builds;
+/// a caller that replaces `setup.robot` afterwards (the sweeps' true robot) checks it again.
+pub fn check_hover(setup: &Setup) -> Result<(), String> {
+    let sc = &setup.scenario;
+    VehiclePlant::new(setup.robot.clone())
+        .hover(Vector3::from(sc.p_WB0_m), sc.yaw0_rad, &[0.0; 2])
+        .map(|_| ())
+        .map_err(|e| format!("cannot hover: {e}"))
+}
+
 /// Runs a prepared scenario with the scenario's controller (the paper's `dob` or a comparison
 /// variant, [`uam_control::Controller`]).
 pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
     run_setup_with(setup, &mut Controller::new(setup.controller), progress)
 }
 
-/// Runs a prepared scenario with any controller behind the [`FlightController`] boundary: its
+/// Runs a prepared scenario with any controller behind the [`FlightController`] boundary (a
+/// robot that cannot hover at the start pose panics: [`prepare`] and [`check_hover`] refuse it): its
 /// position loop every `timing.position_period_s`, its attitude loop every
 /// `timing.attitude_period_s`, on measurements only (`examples/plain_pd.rs`). The summary names
 /// the controller by [`FlightController::name`].

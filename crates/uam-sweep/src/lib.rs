@@ -234,6 +234,32 @@ labels = ["50Hz", "100Hz"]
         })
     }
 
+    /// A draw whose true robot cannot hover where the run starts (six times the base mass: beyond
+    /// the rotors' thrust) is refused when the sweep file is read, and a draw that gets past that
+    /// (the file's values are probed one at a time; here the plan is edited after the check) is a
+    /// run that could not be set up (an `error:` row), not a panic of the runner
+    /// (`runner::check_hover`; the fuzz test found the panic).
+    #[test]
+    fn a_true_robot_that_cannot_hover_is_a_setup_error_not_a_panic() {
+        let d = Dir::new(
+            "scenario = \"cart.toml\"\nseed = 1\nsamples = 1\ncontrollers = [\"dob\"]\n\
+             [[set]]\npath = \"duration_s\"\nvalue = 1.0\n\
+             [[param]]\npath = \"robot.base.mass_kg\"\nmode = \"scale\"\nkind = \"list\"\nvalues = [6.0]\n",
+        );
+        let e = d.spec().unwrap_err().to_string();
+        assert!(e.contains("cannot hover"), "{e}");
+        std::fs::write(
+            d.0.join("sweep.toml"),
+            std::fs::read_to_string(d.0.join("sweep.toml")).unwrap().replace("[6.0]", "[1.0]"),
+        )
+        .unwrap();
+        let spec = d.spec().unwrap();
+        let mut plan = spec.plan(0);
+        plan.values[0] = toml::Value::Float(6.0);
+        let e = run::run_planned(&spec, &plan).unwrap_err();
+        assert!(e.contains("cannot hover"), "{e}");
+    }
+
     #[test]
     fn plans_follow_the_index_layout_and_share_draws_across_controllers() {
         let d = Dir::new(SWEEP);

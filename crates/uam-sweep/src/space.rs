@@ -318,6 +318,8 @@ pub fn setup(p: &Prepared) -> Result<Setup, String> {
     if let Some(text) = &p.robot_toml {
         setup.robot =
             uam_model::RobotParams::from_toml_str(text).map_err(|e| format!("robot: {e}"))?;
+        // The true robot of this draw must hover where the run starts (prepare checked the file's).
+        runner::check_hover(&setup).map_err(|e| format!("robot: {e}"))?;
     }
     if !p.plant_structure.is_empty() {
         let mut knobs = setup.structure.calibration_knobs();

@@ -152,7 +152,9 @@ def check_rest(args, out):
     dts = {b.time_usec - a.time_usec for a, b in zip(s, s[1:])}
     assert dts == {STEP_US}, f"lockstep steps {sorted(dts)[:5]} us, expected {STEP_US}"
     stats = json.load(open(os.path.join(out, "sitl.json")))
-    assert stats["lockstep_flag"] is True and stats["physics_substeps"] == 4, stats
+    # Each lockstep step is whole physics steps of the scenario's (default) 2 ms step.
+    assert stats["lockstep_flag"] is True, stats
+    assert stats["physics_substeps"] * 0.002 == stats["step_s"] == STEP_US * 1e-6, stats
     # After 0.2 s (the gear has settled): specific force (0, 0, -g) FRD within bias + noise, gyro 0.
     late = s[50:]
     acc = [mean(getattr(m, k) for m in late) for k in ("xacc", "yacc", "zacc")]

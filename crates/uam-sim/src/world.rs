@@ -131,6 +131,9 @@ pub struct World {
     /// eigenvalue over a few arm configurations), for the friction's stiffness check
     /// ([`World::friction_splits`]).
     pad_inverse_mass_per_kg: f64,
+    /// The same bound at the landing-gear points \[1/kg\] (0 without ground), for the floor
+    /// friction's stiffness check.
+    gear_inverse_mass_per_kg: f64,
 }
 
 /// The largest `h lambda` of the pad friction's zero-slip slope a step may take unsplit: RK4's
@@ -142,12 +145,51 @@ pub const FRICTION_H_LAMBDA_MAX: f64 = 2.5;
 /// z); 0 if the robot cannot hover (such a robot is refused before a run).
 fn pad_inverse_mass_bound_per_kg(vehicle: &mut VehiclePlant) -> f64 {
     let link = vehicle.robot().end_effector().link;
+    inverse_mass_bound_per_kg(
+        vehicle,
+        link,
+        |v, vehicle| vehicle.pad_position_W(v),
+        |dv, vehicle| vehicle.pad_velocity_W(dv),
+    )
+}
+
+/// The largest eigenvalue of the inverse inertia `J M^-1 J^T` \[1/kg\] of the base's points
+/// `gear_B_m` (the landing gear), over the same arm configurations; 0 if the robot cannot hover.
+fn gear_inverse_mass_bound_per_kg(vehicle: &mut VehiclePlant, gear_B_m: &[[f64; 3]; 4]) -> f64 {
+    let mut worst = 0.0_f64;
+    for g in gear_B_m {
+        let r_B = Vector3::new(g[0], g[1], g[2]);
+        let w = inverse_mass_bound_per_kg(
+            vehicle,
+            0,
+            |v, _| v.position_W() + v.attitude() * r_B,
+            |dv, _| {
+                // Velocity of the base point r_B (FLU) from the base twist (body frame).
+                let lin = Vector3::new(dv.v[0], dv.v[1], dv.v[2]);
+                let ang = Vector3::new(dv.v[3], dv.v[4], dv.v[5]);
+                dv.attitude() * (lin + ang.cross(&r_B))
+            },
+        );
+        worst = worst.max(w);
+    }
+    worst
+}
+
+/// The largest eigenvalue of the inverse inertia at a point of `link` (its position `point` and
+/// the velocity `vel` of that material point for the state with a given generalized velocity), over five arm
+/// configurations at hover: the response of the point's acceleration to unit forces along x, y, z.
+fn inverse_mass_bound_per_kg(
+    vehicle: &mut VehiclePlant,
+    link: usize,
+    point: impl Fn(&VehicleState, &mut VehiclePlant) -> Vector3<f64>,
+    vel: impl Fn(&VehicleState, &mut VehiclePlant) -> Vector3<f64>,
+) -> f64 {
     let mut worst = 0.0_f64;
     for joints in [[0.0, 0.0], [0.4, -0.4], [-0.6, 0.6], [0.7, 0.0], [-0.7, -0.3]] {
         let Ok((v, u)) = vehicle.hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &joints) else {
             continue;
         };
-        let pad = vehicle.pad_position_W(&v);
+        let pad = point(&v, vehicle);
         let mut free = VehicleTangent::zero();
         if vehicle.derivative_into(&v, &u, &[], &mut free).is_err() {
             continue;
@@ -161,7 +203,7 @@ fn pad_inverse_mass_bound_per_kg(vehicle: &mut VehiclePlant) -> f64 {
             }
             let mut dv = v;
             dv.v = pushed.dv - free.dv;
-            m.set_column(k, &vehicle.pad_velocity_W(&dv));
+            m.set_column(k, &vel(&dv, vehicle));
         }
         let sym = (m + m.transpose()) * 0.5;
         let top = sym.symmetric_eigenvalues().max();
@@ -179,11 +221,20 @@ impl World {
         let mut vehicle = VehiclePlant::new(robot);
         let structure = structure.with_gravity(vehicle.gravity_m_s2());
         let pad_inverse_mass_per_kg = pad_inverse_mass_bound_per_kg(&mut vehicle);
-        Self { vehicle, structure, contact, ground: None, pad_inverse_mass_per_kg }
+        Self {
+            vehicle,
+            structure,
+            contact,
+            ground: None,
+            pad_inverse_mass_per_kg,
+            gear_inverse_mass_per_kg: 0.0,
+        }
     }
 
     /// The same world with a floor under the landing gear.
     pub fn with_ground(mut self, ground: GroundParams) -> Self {
+        self.gear_inverse_mass_per_kg =
+            gear_inverse_mass_bound_per_kg(&mut self.vehicle, &ground.gear_points_B_m);
         self.ground = Some(ground);
         self
     }
@@ -426,6 +477,28 @@ impl World {
         let p = &self.contact;
         let h_lambda =
             h_s * p.friction_mu * c.normal_force_n / p.v_eps_m_s * self.pad_inverse_mass_per_kg;
+        Self::halvings(h_lambda)
+    }
+
+    /// [`World::friction_splits`] for the floor's friction under the landing gear at `x` (worlds
+    /// with ground only): `h mu N / v_slip` times the gear points' inverse-inertia bound, with `N`
+    /// the floor's total normal force (an upper bound of the legs' summed stiffness).
+    pub fn ground_friction_splits(&self, x: &WorldState, h_s: f64) -> u32 {
+        let Some(g) = &self.ground else {
+            return 0;
+        };
+        let n = g.wrench_on(&x.vehicle).force_W.z.max(0.0);
+        if n == 0.0 {
+            return 0;
+        }
+        Self::halvings(
+            h_s * g.friction_coefficient * n / g.slip_velocity_m_s * self.gear_inverse_mass_per_kg,
+        )
+    }
+
+    /// How often `h_lambda` must be halved to reach [`FRICTION_H_LAMBDA_MAX`] (at most
+    /// [`EVENT_DEPTH`]).
+    fn halvings(h_lambda: f64) -> u32 {
         let mut n = 0;
         let mut hl = h_lambda;
         while hl > FRICTION_H_LAMBDA_MAX && n < EVENT_DEPTH {
@@ -467,7 +540,7 @@ impl World {
         dt_s: f64,
         out: &mut WorldState,
     ) -> Result<(), PlantError> {
-        let splits = self.friction_splits(c_x, dt_s);
+        let splits = self.friction_splits(c_x, dt_s).max(self.ground_friction_splits(x, dt_s));
         self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, splits, None)
     }
 
@@ -485,7 +558,7 @@ impl World {
         out: &mut WorldState,
         stages: &mut StepExtras,
     ) -> Result<(), PlantError> {
-        let splits = self.friction_splits(c_x, dt_s);
+        let splits = self.friction_splits(c_x, dt_s).max(self.ground_friction_splits(x, dt_s));
         self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, splits, Some(stages))
     }
 

@@ -341,6 +341,12 @@ impl Gyro {
         if !self.schedule.due(t_s) {
             return None;
         }
+        Some(self.measure(t_s, w_B))
+    }
+
+    /// The sample at `t_s` of the true rate `w_B`: bias plus one noise draw per axis; kept as the
+    /// last sample.
+    fn measure(&mut self, t_s: f64, w_B: &Vector3<f64>) -> GyroMeasurement {
         let noise = Vector3::new(
             self.rng.normal(self.noise_rad_s),
             self.rng.normal(self.noise_rad_s),
@@ -348,7 +354,7 @@ impl Gyro {
         );
         let m = GyroMeasurement { t_s, w_B: w_B + self.bias_rad_s + noise };
         self.last = Some(m);
-        Some(m)
+        m
     }
 
     /// Time \[s\] the next sample is due, `k / rate_hz` (exact, not quantized to a physics step).
@@ -363,14 +369,7 @@ impl Gyro {
     pub fn sample_due(&mut self, w_B: &Vector3<f64>) -> GyroMeasurement {
         let t_s = self.next_due_s();
         self.schedule.next_index += 1;
-        let noise = Vector3::new(
-            self.rng.normal(self.noise_rad_s),
-            self.rng.normal(self.noise_rad_s),
-            self.rng.normal(self.noise_rad_s),
-        );
-        let m = GyroMeasurement { t_s, w_B: w_B + self.bias_rad_s + noise };
-        self.last = Some(m);
-        m
+        self.measure(t_s, w_B)
     }
 
     /// Every sample due in `(t_s, t_s + h_s]` of a physics step of `h_s` from `t_s` (and at `t_s`

@@ -688,18 +688,25 @@ mod tests {
         with_cart(CartParams { position_m: [0.82, 0.0], ..CartParams::default() })
     }
 
-    /// Reusing the first stage's contact gives the same step, bit for bit.
-    #[test]
-    fn step_from_into_equals_step() {
+    /// The default robot hovering at (0, 0, 1) m and a default cart whose face is `depth_m` into
+    /// the pad (a negative depth: a gap), with the hover state and input.
+    fn hover_at_face(depth_m: f64) -> (World, VehicleState, VehicleInput) {
         let mut p = plant();
         let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
         let pad = p.vehicle_mut().end_effector(&v).p_WE;
         let r = p.robot().end_effector().pad_radius_m;
         let cart = CartParams::default();
-        let mut p = with_cart(CartParams {
-            position_m: [pad.x + r - 0.005 + cart.length_m / 2.0, pad.y],
+        let p = with_cart(CartParams {
+            position_m: [pad.x + r - depth_m + cart.length_m / 2.0, pad.y],
             ..cart
         });
+        (p, v, u)
+    }
+
+    /// Reusing the first stage's contact gives the same step, bit for bit.
+    #[test]
+    fn step_from_into_equals_step() {
+        let (mut p, v, u) = hover_at_face(0.005);
         let mut x = p.initial_state(v);
         x.vehicle.v[0] = 0.3; // moving into the face
         let c = p.contact_at(&x);
@@ -863,16 +870,8 @@ mod tests {
     /// step lands within 1e-4 m/s of 64 steps of 1/64 ms, where a plain RK4 step is far off.
     #[test]
     fn a_step_across_contact_onset_is_located() {
-        let mut p = plant();
-        let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
-        let pad = p.vehicle_mut().end_effector(&v).p_WE;
-        let r = p.robot().end_effector().pad_radius_m;
-        let cart = CartParams::default();
         // The face 0.15 mm ahead of the pad, closing at 0.3 m/s: touches half a step in.
-        let mut p = with_cart(CartParams {
-            position_m: [pad.x + r + 0.00015 + cart.length_m / 2.0, pad.y],
-            ..cart
-        });
+        let (mut p, v, u) = hover_at_face(-0.00015);
         let mut x = p.initial_state(v);
         x.vehicle.v[0] = 0.3;
         assert!(!p.contact_at(&x).active);
@@ -901,23 +900,12 @@ mod tests {
     /// (a 10 N push) no step is split.
     #[test]
     fn a_hard_push_is_split_for_the_friction_stiffness() {
-        let mut p = plant();
-        let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
-        let pad = p.vehicle_mut().end_effector(&v).p_WE;
-        let r = p.robot().end_effector().pad_radius_m;
-        let cart = CartParams::default();
-        let pressed = |depth_m: f64| {
-            with_cart(CartParams {
-                position_m: [pad.x + r - depth_m + cart.length_m / 2.0, pad.y],
-                ..cart.clone()
-            })
-        };
         let h = 0.002;
-        let mut soft = pressed(0.002);
+        let (mut soft, v, _) = hover_at_face(0.002);
         let c_soft = soft.contact_at(&soft.initial_state(v));
         assert!(c_soft.active && c_soft.normal_force_n < 15.0, "{}", c_soft.normal_force_n);
         assert_eq!(soft.friction_splits(&c_soft, h), 0);
-        let mut p = pressed(0.01);
+        let (mut p, v, u) = hover_at_face(0.01);
         let mut x = p.initial_state(v);
         x.vehicle.v[1] = 0.02; // sliding along the face at 2 cm/s
         let c = p.contact_at(&x);

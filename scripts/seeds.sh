@@ -10,7 +10,9 @@
 #    shipped cart-overweight and door-locked, the variants nobody tuned for (cart-90kg,
 #    cart-42kg-braked, door-locked-85cm) and the wall, at the default step; cart-overweight and
 #    door-locked again at 1/16 ms. Every run must be safe: completed, the structure not moved, tilt
-#    under 50 deg, the pad within 0.3 m of the face after first contact. Prints the hold forces.
+#    under 50 deg, the pad within 0.3 m of the face after first contact, a hold force above 5 N
+#    reported. Prints the hold forces.
+# N_SEEDS = 0 skips part 1 (CI step 40 runs `uam reproduce --seeds 20` itself).
 # Uses target/release/uam (built here with `cargo build --release -p uam-cli` if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,6 +24,7 @@ UAM=${UAM:-target/release/uam}
 mkdir -p "$OUT"
 status=0
 for step in default fine; do
+    [ "$N" -gt 0 ] || break
     extra=()
     [ "$step" = fine ] && extra=(--physics-dt-s 0.0000625)
     echo "== reproduce over $N seeds, physics step: $step"
@@ -48,12 +51,13 @@ safe, forces, bad = 0, [], []
 for s in range(1, n + 1):
     j = json.load(open(os.path.join(d, f"seed-{s}", "summary.json")))
     ok = (j["outcome_detail"]["kind"] == "completed" and not j["structure_moved"]
-          and j["max_tilt_deg"] < 50.0 and (j["max_pad_distance_m"] or 9.9) <= 0.3)
+          and j["max_tilt_deg"] < 50.0 and (j["max_pad_distance_m"] or 9.9) <= 0.3
+          and (j["hold_force_n"] or 0.0) > 5.0)
     safe += ok
     if j["hold_force_n"] is not None:
         forces.append(j["hold_force_n"])
     if not ok:
-        bad.append(f'seed {s}: {j["outcome"]}, moved {j["structure_moved"]}, tilt {j["max_tilt_deg"]:.1f} deg, pad {j["max_pad_distance_m"]}')
+        bad.append(f'seed {s}: {j["outcome"]}, moved {j["structure_moved"]}, tilt {j["max_tilt_deg"]:.1f} deg, pad {j["max_pad_distance_m"]}, hold {j["hold_force_n"]} N')
     print(f'seed {s:3d}: {j["outcome"]}; max tilt {j["max_tilt_deg"]:.1f} deg; max pad distance {j["max_pad_distance_m"] or float("nan"):.3f} m; hold force {j["hold_force_n"] or float("nan"):.1f} N')
 forces.sort()
 print(f"{os.path.basename(d)}: {safe}/{n} safe; hold force median {forces[len(forces)//2] if forces else float('nan'):.1f} N, range {forces[0] if forces else float('nan'):.1f}-{forces[-1] if forces else float('nan'):.1f} N")

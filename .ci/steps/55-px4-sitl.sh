@@ -1,5 +1,5 @@
 # PX4 SITL's simulator interface (`uam sitl --px4`, docs/PX4_SITL.md) against a stand-in for PX4:
 # pymavlink plays PX4's simulator_mavlink over TCP (lockstep, sensors, motor order, servos, hover).
 ci_venv pymavlink
-cargo build -p uam-cli
-MAVLINK20=1 .venv-ci/bin/python scripts/px4_standin.py --uam target/debug/uam --port 4561
+cargo build --release -p uam-cli
+MAVLINK20=1 .venv-ci/bin/python scripts/px4_standin.py --uam target/release/uam --port 4561

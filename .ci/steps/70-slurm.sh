@@ -15,8 +15,8 @@ munged --version
 echo "install: $(( $(date +%s) - t_install )) s"
 
 step "slurm: the uam binary"
-cargo build -p uam-cli
-UAM=$PWD/target/debug/uam
+cargo build --release -p uam-cli
+UAM=$PWD/target/release/uam
 SWEEP=$PWD/scenarios/sweeps/cluster-smoke.toml
 
 SLURM_DIR=$(mktemp -d /tmp/uam-ci-slurm.XXXXXX)

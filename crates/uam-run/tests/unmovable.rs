@@ -7,9 +7,9 @@
 //! `cargo test` runs every variant at a few seeds (derived seeds: `uam_run::seeds::derived_seed`)
 //! at the default step (2 ms) and the two shipped ones at 1/16 ms (32 times finer). The full
 //! property (50 seeds per variant at the default step, 50 seeds of the two shipped ones at 1/16 ms) is the ignored test
-//! `unmovable_structures_over_50_seeds_and_both_steps`, run by CI step 40 in release
-//! (`cargo test --release -p uam-run --test unmovable -- --ignored`) and by `scripts/seeds.sh`
-//! through `uam run` (docs/SEEDS.md).
+//! `unmovable_structures_over_50_seeds_and_both_steps` (`cargo test --release -p uam-run --test
+//! unmovable -- --ignored`); CI step 40 checks the same property through the release `uam` binary
+//! (`scripts/seeds.sh 0 50`: `uam run --seed`, the same conditions; docs/SEEDS.md).
 
 use rayon::prelude::*;
 use std::path::Path;
@@ -106,7 +106,7 @@ fn unmovable_structures_are_held_safely_at_the_fine_step() {
 /// The full property (about 2 minutes in release on 2 cores): 50 derived seeds of every variant at
 /// the default step (2 ms), 50 of the overweight cart and the locked door at 1/16 ms.
 #[test]
-#[ignore = "about 2 minutes in release; CI step 40 and scripts/seeds.sh run it"]
+#[ignore = "about 2 minutes in release; CI step 40 checks it through scripts/seeds.sh"]
 fn unmovable_structures_over_50_seeds_and_both_steps() {
     assert_all_safe(&UNMOVABLE, 1..51, None);
     assert_all_safe(&["cart-overweight", "door-locked"], 1..51, Some(FINE_DT_S));

@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! CARGO_PROFILE_RELEASE_DEBUG=1 cargo build --release -p uam-run --example callgrind_run
-//! valgrind --tool=callgrind --callgrind-out-file=/tmp/run.cg --toggle-collect='*run_setup*' \
+//! valgrind --tool=callgrind --callgrind-out-file=/tmp/run.cg --toggle-collect='*run_setup_with*' \
 //!     $CARGO_TARGET_DIR/release/examples/callgrind_run
 //! callgrind_annotate /tmp/run.cg | head -40
 //! ```

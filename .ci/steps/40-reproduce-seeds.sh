@@ -5,9 +5,9 @@
 # 1/16 ms, every run safe (docs/SEEDS.md). The property runs through the release `uam` binary
 # (`scripts/seeds.sh 0 50`: `uam run --seed`, the same checks as the ignored test
 # `unmovable_structures_over_50_seeds_and_both_steps` in crates/uam-run/tests/unmovable.rs), so
-# CI builds no second release binary for it. The release build of the CLI is the step's cost
-# (fat LTO, several minutes on a fresh machine); the runs take about 2-4 minutes on 2 cores (mostly
-# the 1/16 ms runs). Steps 50, 55 and 70 use the same binary.
+# CI builds no second release binary for it. The release build of the CLI (a no-op after step 20)
+# stays for running this step alone; the runs take about 2-4 minutes on 2 cores (mostly
+# the 1/16 ms runs). Step 20 built the binary already; steps 50, 55 and 70 use it too.
 step "release build of the CLI"
 cargo build --release -p uam-cli
 

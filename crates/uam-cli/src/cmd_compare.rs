@@ -17,8 +17,11 @@ use uam_sweep::compare::{CompareRun, compare, to_csv, to_markdown};
 pub struct CompareArgs {
     /// Scenario file.
     pub scenario: PathBuf,
-    /// Comma-separated controller variants (pd, pid, dob-f, dob).
-    #[arg(long, default_value = "pd,pid,dob-f,dob")]
+    /// Comma-separated controller variants (default: every one, `uam_control::Variant::NAMES`).
+    #[arg(long, default_value = uam_control::Variant::NAMES, help = format!(
+        "Comma-separated controller variants ({})",
+        uam_control::Variant::NAMES
+    ))]
     pub controllers: String,
     /// Output folder (default `out/compare/<scenario name>`).
     #[arg(long)]

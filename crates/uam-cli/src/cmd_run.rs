@@ -1,4 +1,4 @@
-//! `uam run SCENARIO.toml [--out DIR] [--controller pd|pid|dob-f|dob] [--seed N] [--duration-s S]`.
+//! `uam run SCENARIO.toml [--out DIR] [--controller NAME] [--seed N] [--duration-s S]`.
 
 use crate::error::CliError;
 use crate::output::{progress_bar, write_run};
@@ -14,8 +14,11 @@ pub struct RunArgs {
     /// Output folder (default `out/<scenario name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Controller variant, overriding the scenario's: pd, pid, dob-f or dob.
-    #[arg(long)]
+    /// Controller variant, overriding the scenario's (one of `uam_control::Variant::NAMES`).
+    #[arg(long, value_name = "NAME", help = format!(
+        "Controller variant, overriding the scenario's: {}",
+        uam_control::Variant::NAMES
+    ))]
     pub controller: Option<String>,
     /// Seed, overriding the scenario's.
     #[arg(long)]

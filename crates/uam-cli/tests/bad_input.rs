@@ -13,7 +13,8 @@ const CASES: &[(&str, &str, &str, &str, &str)] = &[
         "controller = \"dob\"",
         "controller = \"lqr\"",
         "controller",
-        "pd, pid, dob-f, dob",
+        // (every variant, "pd, pid, dob-f, dob", built from `Variant::ALL`)
+        uam_control::Variant::NAMES,
     ),
     ("unknown top-level field", "seed = 42", "seed = 42\ncolour = \"red\"", "colour", "robot"),
     (
@@ -192,9 +193,10 @@ fn unknown_controller_flag_is_bad_input() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.starts_with(
-            "error: --controller: unknown controller \"mpc\" (allowed: pd, pid, dob-f, dob)"
-        ),
+        stderr.starts_with(&format!(
+            "error: --controller: unknown controller \"mpc\" (allowed: {})",
+            uam_control::Variant::NAMES
+        )),
         "{stderr}"
     );
 }

@@ -56,7 +56,7 @@ fn compare_writes_one_row_per_controller_and_refuses_unknown_names() {
     assert_eq!(bad.status.code(), Some(2));
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(
-        err.starts_with("error: --controllers") && err.contains("pd, pid, dob-f, dob"),
+        err.starts_with("error: --controllers") && err.contains(uam_control::Variant::NAMES),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&d);

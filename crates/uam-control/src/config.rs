@@ -50,6 +50,14 @@ impl Variant {
         }
     }
 
+    /// Every name of [`Variant::ALL`] in its order, comma-separated (`"pd, pid, dob-f, dob"`): the
+    /// allowed names in every error message and help text of the workspace, built at compile time
+    /// from [`Variant::ALL`] and [`Variant::as_str`] (a new variant needs no edit here).
+    pub const NAMES: &'static str = match core::str::from_utf8(&NAMES_BYTES) {
+        Ok(s) => s,
+        Err(_) => panic!("variant names are ASCII"),
+    };
+
     /// Whether the fully-actuated DOB (altitude and attitude) runs.
     pub const fn has_fully_actuated_dob(self) -> bool {
         matches!(self, Variant::DobF | Variant::Dob)
@@ -60,6 +68,46 @@ impl Variant {
         matches!(self, Variant::Dob)
     }
 }
+
+/// Separator of [`Variant::NAMES`].
+const NAMES_SEP: &[u8] = b", ";
+
+/// Length of [`Variant::NAMES`] in bytes.
+const NAMES_LEN: usize = {
+    let mut n = 0;
+    let mut i = 0;
+    while i < Variant::ALL.len() {
+        if i > 0 {
+            n += NAMES_SEP.len();
+        }
+        n += Variant::ALL[i].as_str().len();
+        i += 1;
+    }
+    n
+};
+
+/// The bytes of [`Variant::NAMES`] (no heap: a fixed array filled at compile time).
+const NAMES_BYTES: [u8; NAMES_LEN] = {
+    const fn copy(out: &mut [u8; NAMES_LEN], at: usize, part: &[u8]) -> usize {
+        let mut j = 0;
+        while j < part.len() {
+            out[at + j] = part[j];
+            j += 1;
+        }
+        at + part.len()
+    }
+    let mut out = [0u8; NAMES_LEN];
+    let mut at = 0;
+    let mut i = 0;
+    while i < Variant::ALL.len() {
+        if i > 0 {
+            at = copy(&mut out, at, NAMES_SEP);
+        }
+        at = copy(&mut out, at, Variant::ALL[i].as_str().as_bytes());
+        i += 1;
+    }
+    out
+};
 
 impl fmt::Display for Variant {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -73,7 +121,7 @@ pub struct UnknownVariant;
 
 impl fmt::Display for UnknownVariant {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("unknown controller variant; allowed: pd, pid, dob-f, dob")
+        write!(f, "unknown controller variant; allowed: {}", Variant::NAMES)
     }
 }
 

@@ -88,6 +88,7 @@ fn variant_names_round_trip_and_unknown_lists_allowed() {
         assert_eq!(v.to_string(), v.as_str());
     }
     assert_eq!(["pd", "pid", "dob-f", "dob"], Variant::ALL.map(Variant::as_str));
+    assert_eq!(Variant::NAMES, "pd, pid, dob-f, dob", "built from ALL");
     let e = "dobf".parse::<Variant>().unwrap_err().to_string();
     assert!(e.contains("pd, pid, dob-f, dob"), "{e}");
 }

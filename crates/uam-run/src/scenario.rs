@@ -15,7 +15,7 @@
 //! robot = "../robots/s500-2dof.toml"   # relative to this file
 //! duration_s = 10.0
 //! seed = 1
-//! controller = "dob"                  # pd | pid | dob-f | dob
+//! controller = "dob"                  # a name of uam_control::Variant::ALL
 //! [initial]
 //! position_m = [0.0, 0.0, 1.0]        # multirotor CoM in W
 //! yaw_deg = 0.0
@@ -43,8 +43,9 @@ use std::path::{Path, PathBuf};
 /// the controller crate's own [`Variant`](uam_control::Variant).
 pub type ControllerName = uam_control::Variant;
 
-/// The allowed controller names, for error messages.
-pub const CONTROLLER_NAMES: &str = "pd, pid, dob-f, dob";
+/// The allowed controller names, for error messages: [`uam_control::Variant::NAMES`], built from
+/// `Variant::ALL` (a new variant is listed without an edit here).
+pub const CONTROLLER_NAMES: &str = uam_control::Variant::NAMES;
 
 /// Parses a controller name; the error names `field` and the allowed names.
 pub fn parse_controller(name: &str, field: &str) -> Result<ControllerName, FieldError> {
@@ -541,7 +542,7 @@ position_m = [0.4, 0.0]
         let cases: &[(&str, &str, &str, &str)] = &[
             ("mass_kg = 42.0", "mass_kg = -1.0", "structure.mass_kg", "(0, 1000]"),
             ("kind = \"cart\"", "kind = \"boat\"", "structure.kind", "wall, cart, door"),
-            ("controller = \"dob-f\"", "controller = \"lqr\"", "controller", "pd, pid, dob-f, dob"),
+            ("controller = \"dob-f\"", "controller = \"lqr\"", "controller", CONTROLLER_NAMES),
             (
                 "robot = \"robot.toml\"",
                 "robot = \"nope.toml\"",

@@ -337,7 +337,7 @@ labels = ["50Hz", "100Hz"]
             ("values = [0.1, 0.2]", "values = []", "param[2].values", "impossible"),
             ("low = 20.0", "low = -5.0", "param[0].path", "structure.mass_kg"),
             ("samples = 5", "samples = 0", "samples", "1 to"),
-            ("[\"pd\", \"dob\"]", "[\"pd\", \"lqr\"]", "controllers", "pd, pid, dob-f, dob"),
+            ("[\"pd\", \"dob\"]", "[\"pd\", \"lqr\"]", "controllers", crate::spec::CONTROLLERS),
             ("seed = 42", "seed = 42\nsed = 1", "sed", "scenario"),
             (
                 "[[0.02, 50.0], [0.01, 100.0]]",

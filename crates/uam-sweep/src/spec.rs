@@ -46,8 +46,8 @@ use toml::Value;
 use uam_run::error::{FieldError, LoadError, field_error_from_toml};
 use uam_run::scenario::ControllerName;
 
-/// The controller names, for errors.
-pub const CONTROLLERS: &str = "pd, pid, dob-f, dob";
+/// The controller names, for errors: [`uam_control::Variant::NAMES`] (built from `Variant::ALL`).
+pub const CONTROLLERS: &str = uam_control::Variant::NAMES;
 
 /// A `[[set]]` entry: a fixed value for every run.
 #[derive(Debug, Clone, Deserialize)]

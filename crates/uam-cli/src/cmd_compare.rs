@@ -94,7 +94,9 @@ fn draw<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let (top, rest) = root.split_vertically(40);
     top.titled(title, (FONT_FAMILY, 22)).map_err(|x| e(&x))?;
-    let door = runs.first().is_some_and(|r| r.result.summary.structure == "door");
+    // A structure that turns (the door) is plotted by its angle, one that translates by its
+    // displacement (`StructureParams::motion`).
+    let door = runs.first().is_some_and(|r| r.result.summary.door_angle_deg.is_some());
     let panels: [(&str, Get); 3] = [
         ("end-effector x [m]", |r, _| r.pe_x_m),
         ("pitch [deg]", |r, _| r.pitch_rad.to_degrees()),

@@ -15,9 +15,6 @@ use uam_run::estimator::wrap;
 use uam_sim::contact::Face;
 use uam_sim::structures::{StructureParams, StructureState};
 
-/// Depth drawn behind a wall's face \[m\] (the wall is a face only in the simulator).
-const WALL_DEPTH_M: f64 = 0.10;
-
 /// An oriented box: centre, three unit axes (columns) and half extents \[m, W\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OrientedBox {
@@ -135,40 +132,10 @@ fn structure_state(p: &StructureParams, r: &LogRow) -> StructureState {
     )
 }
 
-/// The structure's body box at a state.
-fn structure_box(p: &StructureParams, s: &StructureState, face: &Face) -> OrientedBox {
-    let z = Vector3::z();
-    match p {
-        StructureParams::Wall(_) => {
-            let n = face.normal_W;
-            OrientedBox {
-                center_W: face.center_W - n * (0.5 * WALL_DEPTH_M),
-                R_W: Matrix3::from_columns(&[n, face.tangent_W, z]),
-                half_m: Vector3::new(0.5 * WALL_DEPTH_M, face.half_width_m, face.half_height_m),
-            }
-        }
-        StructureParams::Cart(c) => {
-            let x = Vector3::new(s.q[2].cos(), s.q[2].sin(), 0.0);
-            let top = c.face_center_height_m + c.face_half_height_m;
-            OrientedBox {
-                center_W: Vector3::new(s.q[0], s.q[1], 0.5 * top),
-                R_W: Matrix3::from_columns(&[x, z.cross(&x), z]),
-                half_m: Vector3::new(0.5 * c.length_m, 0.5 * c.width_m, 0.5 * top),
-            }
-        }
-        StructureParams::Door(d) => {
-            let yaw = d.slab_yaw_rad(s);
-            let u = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
-            let hinge = Vector3::new(d.hinge_m[0], d.hinge_m[1], 0.0);
-            OrientedBox {
-                center_W: hinge
-                    + u * (0.5 * d.width_m)
-                    + z * (d.bottom_height_m + 0.5 * d.height_m),
-                R_W: Matrix3::from_columns(&[u, z.cross(&u), z]),
-                half_m: Vector3::new(0.5 * d.width_m, 0.5 * d.thickness_m, 0.5 * d.height_m),
-            }
-        }
-    }
+/// The structure's body box at a state (the simulator's `StructureParams::body_box_W`).
+fn structure_box(p: &StructureParams, s: &StructureState) -> OrientedBox {
+    let b = p.body_box_W(s);
+    OrientedBox { center_W: b.center_W, R_W: b.R_W, half_m: b.half_m }
 }
 
 /// The scene at one log row.
@@ -200,7 +167,7 @@ pub fn scene_frame(p: &SceneParams, scratch: &mut SceneScratch, r: &LogRow) -> S
     arm_W.push(pad_W);
     let s = structure_state(&p.structure, r);
     let face = p.structure.face(&s);
-    let structure_box = structure_box(&p.structure, &s, &face);
+    let structure_box = structure_box(&p.structure, &s);
     let m = p.vehicle_mass_kg;
     SceneFrame {
         t_s: r.t_s,

@@ -635,6 +635,7 @@ fn serve(
     let meta = RunMeta {
         scenario: sc.name.clone(),
         structure: sc.structure.kind().to_string(),
+        motion: setup.structure.motion(),
         controller: "px4".into(),
         seed: sc.seed,
         has_horizontal_dob: false,

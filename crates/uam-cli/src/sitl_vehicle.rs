@@ -571,6 +571,7 @@ impl SitlVehicle {
         let meta = RunMeta {
             scenario: sc.name.clone(),
             structure: sc.structure.kind().to_string(),
+            motion: self.setup.structure.motion(),
             controller: match self.inner {
                 InnerLoop::Px4 => "sitl-px4-attitude".into(),
                 InnerLoop::Dob => "sitl-dob-attitude".into(),

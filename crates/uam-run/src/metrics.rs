@@ -3,6 +3,7 @@
 use crate::log::{LogRow, PHASE_PUSH, RunLog};
 use crate::outcome::Outcome;
 use serde::{Deserialize, Serialize};
+use uam_sim::structures::Motion;
 
 /// Speed of the contact surface above which the structure counts as moving [m/s]
 /// (docs/CONTROLLER.md, Algorithm 1's `v_rest`).
@@ -43,13 +44,15 @@ pub struct Summary {
     pub time_to_pitch_ref_20deg_s: Option<f64>,
     /// Number of separate pitch-reference build-ups (rises of at least 5 deg from a trough).
     pub pitch_ref_buildups: u32,
-    /// Horizontal displacement of the structure from its initial position \[m\] (cart), else null.
+    /// Horizontal displacement of the structure from its initial position \[m\] (a structure that
+    /// translates, [`Motion::Translation`]: the cart), else null.
     pub structure_displacement_m: Option<f64>,
-    /// When the cart had moved 0.3 m \[s\], null if never or not a cart.
+    /// When the structure had moved 0.3 m \[s\], null if never or it does not translate.
     pub time_to_move_0p3m_s: Option<f64>,
-    /// Final door angle \[deg\] (door), else null.
+    /// Final angle of the structure about the vertical from its start \[deg\] (a structure that
+    /// rotates, [`Motion::Rotation`]: the door), else null.
     pub door_angle_deg: Option<f64>,
-    /// When the door had opened 15 deg \[s\], null if never or not a door.
+    /// When the structure had turned 15 deg \[s\], null if never or it does not rotate.
     pub time_to_open_15deg_s: Option<f64>,
     /// Maximum contact force magnitude \[N\].
     pub max_contact_force_n: f64,
@@ -77,7 +80,7 @@ pub struct Summary {
     /// contact \[m\]; null before contact.
     #[serde(default)]
     pub max_pad_distance_m: Option<f64>,
-    /// Whether the structure moved (cart over 5 cm, door over 2 deg; a wall never).
+    /// Whether the structure moved (translated over 5 cm, rotated over 2 deg; a wall never).
     #[serde(default)]
     pub structure_moved: bool,
     /// For a structure that never moved: the median contact force over the second half of the
@@ -86,9 +89,9 @@ pub struct Summary {
     pub hold_force_n: Option<f64>,
 }
 
-/// A cart displaced less than this has not moved \[m\].
+/// A structure translated less than this has not moved \[m\].
 pub const MOVED_DISPLACEMENT_M: f64 = 0.05;
-/// A door opened less than this has not moved \[deg\].
+/// A structure rotated less than this has not moved \[deg\].
 pub const MOVED_DOOR_DEG: f64 = 2.0;
 
 /// What the metrics need besides the log.
@@ -96,8 +99,10 @@ pub const MOVED_DOOR_DEG: f64 = 2.0;
 pub struct RunMeta {
     /// Scenario name.
     pub scenario: String,
-    /// `wall`, `cart` or `door`.
+    /// The structure's kind (`wall`, `cart`, `door`: `StructureSection::kind`).
     pub structure: String,
+    /// How its motion is measured (`StructureParams::motion`).
+    pub motion: Motion,
     /// Controller variant name.
     pub controller: String,
     /// Seed.
@@ -123,18 +128,18 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
     });
     let first = rows.first().copied().unwrap_or_default();
     let last = rows.last().copied().unwrap_or_default();
-    let disp = |r: &LogRow| {
-        (r.structure_x_m - first.structure_x_m).hypot(r.structure_y_m - first.structure_y_m)
-    };
+    let pose = |r: &LogRow| [r.structure_x_m, r.structure_y_m, r.structure_yaw_rad];
+    let disp = |r: &LogRow| Motion::Translation.displacement(pose(&first), pose(r));
     // Wrapped to (-pi, pi]: the slab's yaw jumps by 2 pi when it crosses +-pi.
-    let door_angle =
-        |r: &LogRow| crate::estimator::wrap(r.structure_yaw_rad - first.structure_yaw_rad).abs();
-    let (structure_displacement_m, time_to_move_0p3m_s) = if meta.structure == "cart" {
+    let door_angle = |r: &LogRow| Motion::Rotation.displacement(pose(&first), pose(r));
+    let translates = meta.motion == Motion::Translation;
+    let rotates = meta.motion == Motion::Rotation;
+    let (structure_displacement_m, time_to_move_0p3m_s) = if translates {
         (Some(disp(&last)), rows.iter().find(|r| disp(r) >= 0.3).map(|r| r.t_s))
     } else {
         (None, None)
     };
-    let (door_angle_deg, time_to_open_15deg_s) = if meta.structure == "door" {
+    let (door_angle_deg, time_to_open_15deg_s) = if rotates {
         (
             Some(deg(door_angle(&last))),
             rows.iter().find(|r| door_angle(r) >= 15f64.to_radians()).map(|r| r.t_s),
@@ -168,11 +173,8 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
     let max_pad_distance_m = (!push.is_empty()).then(|| {
         push.iter().map(|r| (r.pe_x_m - r.ps_x_m).hypot(r.pe_y_m - r.ps_y_m)).fold(0.0, f64::max)
     });
-    let structure_moved =
-        rows.iter().any(|r| disp(r) > MOVED_DISPLACEMENT_M && meta.structure == "cart")
-            || rows
-                .iter()
-                .any(|r| door_angle(r) > MOVED_DOOR_DEG.to_radians() && meta.structure == "door");
+    let structure_moved = rows.iter().any(|r| disp(r) > MOVED_DISPLACEMENT_M && translates)
+        || rows.iter().any(|r| door_angle(r) > MOVED_DOOR_DEG.to_radians() && rotates);
     let hold_force_n = if structure_moved || push.is_empty() {
         None
     } else {
@@ -280,6 +282,11 @@ mod tests {
         RunMeta {
             scenario: "s".into(),
             structure: kind.into(),
+            motion: match kind {
+                "cart" => Motion::Translation,
+                "door" => Motion::Rotation,
+                _ => Motion::None,
+            },
             controller: "dob".into(),
             seed: 1,
             has_horizontal_dob: true,

@@ -41,7 +41,7 @@ use uam_sim::noise::{
     NoiseRng, STREAM_ENCODER_0, STREAM_GYRO, STREAM_MOCAP_STRUCTURE, STREAM_MOCAP_VEHICLE,
 };
 use uam_sim::sensors::{Encoder, Gyro, MocapChannel, SensorParams};
-use uam_sim::structures::{CartParams, DoorParams, StructureParams, WallParams};
+use uam_sim::structures::{SectionError, StructureParams};
 use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
 use uam_sim::world::{StepExtras, World, WorldState};
 
@@ -88,63 +88,31 @@ pub struct RunResult {
 /// overrides if any. For a validated scenario (an invalid override falls back to the defaults;
 /// [`structure_params_checked`] reports it).
 pub fn structure_params(spec: &StructureSpec) -> StructureParams {
-    structure_params_checked(spec).unwrap_or_else(|_| {
-        let mut s = spec.clone();
-        match &mut s {
-            StructureSpec::Wall(w) => w.physics = None,
-            StructureSpec::Cart(c) => c.physics = None,
-            StructureSpec::Door(d) => d.physics = None,
-        }
-        structure_params_checked(&s).expect("no overrides")
-    })
+    spec.params_or_defaults()
 }
 
 /// [`structure_params`], with the `[structure.physics]` overrides checked: unknown keys, wrong
 /// types, keys the structure section sets itself, and values the simulator rejects are errors
-/// naming `structure.physics.<field>`.
+/// naming `structure.physics.<field>` (or the section's own `structure.<field>`).
 pub fn structure_params_checked(spec: &StructureSpec) -> Result<StructureParams, FieldError> {
-    const SECTION: &str = "structure.physics";
-    fn base<T: serde::de::DeserializeOwned + Default>(
-        physics: &Option<toml::Table>,
-        own: &[&str],
-    ) -> Result<T, FieldError> {
-        let Some(t) = physics else { return Ok(T::default()) };
-        if let Some(k) = own.iter().find(|k| t.contains_key(**k)) {
-            return Err(FieldError::new(
-                format!("{SECTION}.{k}"),
-                "set in [structure] itself",
-                format!("structure.{k}"),
-            ));
+    spec.params().map_err(|e| structure_error(&e))
+}
+
+/// A problem of the simulator's `[structure]` section as a scenario field error: the simulator
+/// names the section's own fields (`mass_kg`, `physics.mu_static`, empty for the section); the
+/// file's section is `structure`.
+pub(crate) fn structure_error(e: &SectionError) -> FieldError {
+    const SECTION: &str = "structure";
+    match e {
+        SectionError::Field { field, problem, allowed } => FieldError::new(
+            if field.is_empty() { SECTION.to_string() } else { format!("{SECTION}.{field}") },
+            problem.clone(),
+            allowed.clone(),
+        ),
+        SectionError::Physics { text, error } => {
+            crate::scenario::generated_text_error(text, error, "structure.physics")
         }
-        from_table(t, SECTION)
     }
-    let p = match spec {
-        StructureSpec::Wall(w) => StructureParams::Wall(WallParams {
-            center_m: w.center_m,
-            ..base(&w.physics, &["center_m"])?
-        }),
-        StructureSpec::Cart(c) => StructureParams::Cart(CartParams {
-            mass_kg: c.mass_kg,
-            position_m: c.position_m,
-            ..base(&c.physics, &["mass_kg", "position_m"])?
-        }),
-        StructureSpec::Door(d) => StructureParams::Door(DoorParams {
-            lever_arm_m: d.lever_arm_m,
-            hinge_m: d.hinge_m,
-            ..base(&d.physics, &["lever_arm_m", "hinge_m"])?
-        }),
-    };
-    p.validate().map_err(|e| {
-        let leaf = e.field.split('[').next().unwrap_or(&e.field);
-        let section =
-            if ["mass_kg", "position_m", "lever_arm_m", "hinge_m", "center_m"].contains(&leaf) {
-                "structure"
-            } else {
-                SECTION
-            };
-        sim_param_error(section, &e)
-    })?;
-    Ok(p)
 }
 
 /// The contact law: the shared calibration with the scenario's `[contact]` overrides, validated;
@@ -274,10 +242,8 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
     };
     config.position_period_s = s.timing.position_period_s;
     config.attitude_period_s = s.timing.attitude_period_s;
-    config.reference.structure = match s.structure {
-        StructureSpec::Door(_) => StructureKind::Door,
-        _ => StructureKind::Cart,
-    };
+    config.reference.structure =
+        if structure.is_hinged() { StructureKind::Door } else { StructureKind::Cart };
     let nominal = match nominal_vehicle(&robot) {
         Ok(n) => Some(n),
         Err(e) => {
@@ -638,6 +604,7 @@ pub fn run_setup_with(
     let meta = RunMeta {
         scenario: sc.name.clone(),
         structure: sc.structure.kind().to_string(),
+        motion: setup.structure.motion(),
         controller: controller.name().to_string(),
         seed: sc.seed,
         has_horizontal_dob: controller
@@ -827,6 +794,7 @@ mod tests {
             assert!(s.contact.is_empty(), "{name}");
             let setup = prepare(&s).unwrap();
             assert_eq!(setup.contact, ContactParams::default(), "{name}");
+            use uam_sim::structures::{CartParams, DoorParams, WallParams};
             let expect = match &s.structure {
                 StructureSpec::Wall(w) => {
                     assert!(w.physics.is_none());

@@ -65,77 +65,16 @@ pub struct InitialSpec {
     pub yaw_deg: f64,
 }
 
-/// A static, immovable vertical wall facing -x (towards the vehicle).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WallSpec {
-    /// Centre of the face in W \[m\].
-    pub center_m: [f64; 3],
-    /// Overrides of the shared calibration of this structure's physics (`[structure.physics]`):
-    /// any field of the simulator's `WallParams` (`normal_yaw_rad`, `half_width_m`, `half_height_m`) except the ones set above. Absent: the shared
-    /// calibration (the paper's five scenarios use none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub physics: Option<toml::Table>,
-}
-
-/// A rolling cart on the floor, its contact face on its -x side (towards the vehicle).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CartSpec {
-    /// Cart mass \[kg\] (the paper: 33 or 42).
-    pub mass_kg: f64,
-    /// Initial position of the cart's centre of mass on the floor, `[x, y]` in W \[m\].
-    pub position_m: [f64; 2],
-    /// Overrides of the shared calibration of this structure's physics (`[structure.physics]`):
-    /// any field of the simulator's `CartParams` (friction `mu_static`, `mu_rolling`, `viscous_n_s_per_m`;
-    /// size `length_m`, `width_m`; face `face_center_height_m`, `face_half_width_m`,
-    /// `face_half_height_m`; `yaw_rad`; stick band) except the ones set above. Absent: the shared
-    /// calibration (the paper's five scenarios use none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub physics: Option<toml::Table>,
-}
-
-/// A hinged door, closed at the start, its face towards -x; pushing along +x opens it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DoorSpec {
-    /// Distance from the hinge to the contact point along the slab \[m\] (the paper: 0.95 or 0.85).
-    pub lever_arm_m: f64,
-    /// Hinge position on the floor, `[x, y]` in W \[m\].
-    pub hinge_m: [f64; 2],
-    /// Overrides of the shared calibration of this structure's physics (`[structure.physics]`):
-    /// any field of the simulator's `DoorParams` (size `width_m`, `height_m`, `thickness_m`;
-    /// mass distribution `mass_kg`, `inertia_kg_m2`; hinge `hinge_friction_n_m`,
-    /// `hinge_breakaway_ratio`, `hinge_viscous_n_m_s_per_rad`; closer
-    /// `closer_stiffness_n_m_per_rad`; ...). A locked door: `hinge_friction_n_m = 1000`,
-    /// `hinge_breakaway_ratio = 3` (break-away 3000 N m, over 3 kN at a 0.95 m lever) except the ones set above. Absent: the shared
-    /// calibration (the paper's five scenarios use none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub physics: Option<toml::Table>,
-}
-
-/// The structure pushed, tagged by `kind`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase")]
-pub enum StructureSpec {
-    /// `kind = "wall"`.
-    Wall(WallSpec),
-    /// `kind = "cart"`.
-    Cart(CartSpec),
-    /// `kind = "door"`.
-    Door(DoorSpec),
-}
-
-impl StructureSpec {
-    /// `"wall"`, `"cart"` or `"door"`.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            StructureSpec::Wall(_) => "wall",
-            StructureSpec::Cart(_) => "cart",
-            StructureSpec::Door(_) => "door",
-        }
-    }
-}
+/// The structure pushed, tagged by `kind`: the simulator's own `[structure]` section
+/// ([`uam_sim::structures::StructureSection`], each kind's section, its range checks and its
+/// `[structure.physics]` overrides there).
+pub type StructureSpec = uam_sim::structures::StructureSection;
+/// `kind = "wall"`: [`uam_sim::structures::WallSection`].
+pub type WallSpec = uam_sim::structures::WallSection;
+/// `kind = "cart"`: [`uam_sim::structures::CartSection`].
+pub type CartSpec = uam_sim::structures::CartSection;
+/// `kind = "door"`: [`uam_sim::structures::DoorSection`].
+pub type DoorSpec = uam_sim::structures::DoorSection;
 
 /// Loop periods (docs/CONTROLLER.md, "Loop rates"). Every period must be a whole multiple of the
 /// physics step.
@@ -303,13 +242,7 @@ impl Scenario {
         positive("end.max_lost_contact_s", f.end.max_lost_contact_s, 3600.0, "s");
         positive("end.max_heading_error_deg", f.end.max_heading_error_deg, 180.0, "deg");
         positive("end.max_pad_distance_m", f.end.max_pad_distance_m, 100.0, "m");
-        match &f.structure {
-            StructureSpec::Cart(c) => positive("structure.mass_kg", c.mass_kg, 1000.0, "kg"),
-            StructureSpec::Door(d) => {
-                positive("structure.lever_arm_m", d.lever_arm_m, 1.2, "m (the door is 1.2 m wide)");
-            }
-            StructureSpec::Wall(_) => {}
-        }
+        errs.extend(f.structure.check_values().iter().map(crate::runner::structure_error));
         // Below a microsecond a run of any length is hundreds of millions of steps: a typo, not a
         // reference run (the finest reference the docs use is 1/16 ms).
         if f.timing.physics_dt_s > 0.0 && f.timing.physics_dt_s < MIN_PHYSICS_DT_S {
@@ -350,13 +283,8 @@ impl Scenario {
                 "[-180, 180] deg",
             ));
         }
-        let finite_geometry = match &f.structure {
-            StructureSpec::Wall(w) => w.center_m.iter().all(|v| v.is_finite()),
-            StructureSpec::Cart(c) => c.position_m.iter().all(|v| v.is_finite()),
-            StructureSpec::Door(d) => d.hinge_m.iter().all(|v| v.is_finite()),
-        };
-        if !finite_geometry {
-            errs.push(FieldError::new("structure", "non-finite position", "finite numbers in m"));
+        if let Some(e) = f.structure.check_geometry() {
+            errs.push(crate::runner::structure_error(&e));
         }
         // (A field the checks above already reported is not reported twice.)
         if let Err(e) = crate::runner::structure_params_checked(&f.structure)
@@ -448,19 +376,20 @@ pub(crate) fn section_from_text<T: serde::de::DeserializeOwned>(
     text: &str,
     section: &str,
 ) -> Result<T, FieldError> {
-    toml::from_str::<T>(text).map_err(|e| {
-        let mut fe = field_error_from_toml(text, &e);
-        // Line numbers refer to the generated text, not the user's file: drop them.
-        if let Some(i) = fe.problem.find(" (line ") {
-            fe.problem.truncate(i);
-        }
-        fe.field = if fe.field == "(file)" {
-            section.to_string()
-        } else {
-            format!("{section}.{}", fe.field)
-        };
-        fe
-    })
+    toml::from_str::<T>(text).map_err(|e| generated_text_error(text, &e, section))
+}
+
+/// A parser's error on generated TOML text (a merged or re-serialized table) as a field error of
+/// `section`: the field named by the error's line in `text`, without that line number.
+pub(crate) fn generated_text_error(text: &str, e: &toml::de::Error, section: &str) -> FieldError {
+    let mut fe = field_error_from_toml(text, e);
+    // Line numbers refer to the generated text, not the user's file: drop them.
+    if let Some(i) = fe.problem.find(" (line ") {
+        fe.problem.truncate(i);
+    }
+    fe.field =
+        if fe.field == "(file)" { section.to_string() } else { format!("{section}.{}", fe.field) };
+    fe
 }
 
 fn merge_table(base: &mut toml::Table, over: &toml::Table) {

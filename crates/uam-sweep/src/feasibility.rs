@@ -44,15 +44,7 @@ pub fn push_feasibility(
     vehicle_mass_kg: f64,
     tilt_limit_rad: f64,
 ) -> Option<PushFeasibility> {
-    let breakaway_n = match structure {
-        StructureParams::Wall(_) => return None,
-        StructureParams::Cart(c) => c.mu_static * c.mass_kg * G_M_S2,
-        StructureParams::Door(d) => {
-            (d.hinge_breakaway_ratio * d.hinge_friction_n_m
-                + d.closer_stiffness_n_m_per_rad * d.angle_rad)
-                / d.lever_arm_m
-        }
-    };
+    let breakaway_n = structure.breakaway_force_n(G_M_S2)?;
     Some(PushFeasibility {
         breakaway_n,
         authority_n: vehicle_mass_kg * G_M_S2 * tilt_limit_rad.tan(),

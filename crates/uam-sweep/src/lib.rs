@@ -204,10 +204,11 @@ labels = ["50Hz", "100Hz"]
             .prepare(&spec.assignments(plan), plan.controller, plan.seed, "run")
             .map_err(|e| e.to_string())?;
         let s = &p.scenario;
-        let mass = match &s.structure {
-            uam_run::StructureSpec::Cart(c) => c.mass_kg,
-            _ => 0.0,
-        };
+        // The section's own `mass_kg` (a cart's), whatever the kind's section type.
+        let mass = toml::Table::try_from(&s.structure)
+            .ok()
+            .and_then(|t| t.get("mass_kg").and_then(toml::Value::as_float))
+            .unwrap_or(0.0);
         let robot_mass = p
             .robot_toml
             .as_ref()

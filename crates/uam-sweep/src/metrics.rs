@@ -211,6 +211,7 @@ mod tests {
         let meta = RunMeta {
             scenario: "s".into(),
             structure: "cart".into(),
+            motion: uam_sim::structures::Motion::Translation,
             controller: "dob".into(),
             seed: 1,
             has_horizontal_dob: true,

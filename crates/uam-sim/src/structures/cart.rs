@@ -17,11 +17,55 @@
 #![allow(non_snake_case)]
 
 use super::friction::StickSlip;
+use super::section::{SectionError, finite, physics_over_defaults, positive_at_most};
 use super::{GRAVITY_M_S2, StructureState, StructureStateDerivative, horizontal, moment_z};
 use crate::contact::Face;
 use crate::error::{ParamError, check_range};
 use nalgebra::{Vector2, Vector3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
+
+/// The scenario's `[structure]` section of a cart (`kind = "cart"`): a rolling cart on the floor,
+/// its contact face on its -x side (towards the vehicle).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CartSection {
+    /// Cart mass \[kg\] (the paper: 33 or 42).
+    pub mass_kg: f64,
+    /// Initial position of the cart's centre of mass on the floor, `[x, y]` in W \[m\].
+    pub position_m: [f64; 2],
+    /// Overrides of the shared calibration of this structure's physics (`[structure.physics]`):
+    /// any field of [`CartParams`] (friction `mu_static`, `mu_rolling`, `viscous_n_s_per_m`;
+    /// size `length_m`, `width_m`; face `face_center_height_m`, `face_half_width_m`,
+    /// `face_half_height_m`; `yaw_rad`; stick band) except the ones set above. Absent: the shared
+    /// calibration (the paper's five scenarios use none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<toml::Table>,
+}
+
+impl CartSection {
+    /// The fields the section sets itself (not allowed in `physics`).
+    pub const OWN: &'static [&'static str] = &["mass_kg", "position_m"];
+
+    /// The section's own values: the mass in (0, 1000] kg.
+    pub fn check_values(&self, errs: &mut Vec<SectionError>) {
+        positive_at_most(errs, "mass_kg", self.mass_kg, 1000.0, "kg");
+    }
+
+    /// Whether the geometry is finite.
+    pub fn geometry_is_finite(&self) -> bool {
+        finite(&self.position_m)
+    }
+
+    /// The shared calibration with the section's mass and position and the `physics` overrides
+    /// (not validated here: [`super::StructureSection::params`] does).
+    pub fn params(&self, physics: &Option<toml::Table>) -> Result<CartParams, SectionError> {
+        Ok(CartParams {
+            mass_kg: self.mass_kg,
+            position_m: self.position_m,
+            ..physics_over_defaults(physics, Self::OWN)?
+        })
+    }
+}
 
 /// Parameters of a rolling cart (read-only, validated). Calibration: see [`super`].
 #[derive(Debug, Clone, PartialEq, Deserialize)]

@@ -15,11 +15,57 @@
 #![allow(non_snake_case)]
 
 use super::friction::StickSlip;
+use super::section::{SectionError, finite, physics_over_defaults, positive_at_most};
 use super::{StructureState, StructureStateDerivative, horizontal, moment_z};
 use crate::contact::Face;
 use crate::error::{ParamError, check_range};
 use nalgebra::Vector3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
+
+/// The scenario's `[structure]` section of a door (`kind = "door"`): a hinged door, closed at the
+/// start, its face towards -x; pushing along +x opens it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DoorSection {
+    /// Distance from the hinge to the contact point along the slab \[m\] (the paper: 0.95 or 0.85).
+    pub lever_arm_m: f64,
+    /// Hinge position on the floor, `[x, y]` in W \[m\].
+    pub hinge_m: [f64; 2],
+    /// Overrides of the shared calibration of this structure's physics (`[structure.physics]`):
+    /// any field of [`DoorParams`] (size `width_m`, `height_m`, `thickness_m`; mass distribution
+    /// `mass_kg`, `inertia_kg_m2`; hinge `hinge_friction_n_m`, `hinge_breakaway_ratio`,
+    /// `hinge_viscous_n_m_s_per_rad`; closer `closer_stiffness_n_m_per_rad`; ...) except the ones
+    /// set above. A locked door: `hinge_friction_n_m = 1000`, `hinge_breakaway_ratio = 3`
+    /// (break-away 3000 N m, over 3 kN at a 0.95 m lever). Absent: the shared calibration (the
+    /// paper's five scenarios use none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<toml::Table>,
+}
+
+impl DoorSection {
+    /// The fields the section sets itself (not allowed in `physics`).
+    pub const OWN: &'static [&'static str] = &["lever_arm_m", "hinge_m"];
+
+    /// The section's own values: the lever arm in (0, 1.2] m.
+    pub fn check_values(&self, errs: &mut Vec<SectionError>) {
+        positive_at_most(errs, "lever_arm_m", self.lever_arm_m, 1.2, "m (the door is 1.2 m wide)");
+    }
+
+    /// Whether the geometry is finite.
+    pub fn geometry_is_finite(&self) -> bool {
+        finite(&self.hinge_m)
+    }
+
+    /// The shared calibration with the section's lever arm and hinge and the `physics` overrides
+    /// (not validated here: [`super::StructureSection::params`] does).
+    pub fn params(&self, physics: &Option<toml::Table>) -> Result<DoorParams, SectionError> {
+        Ok(DoorParams {
+            lever_arm_m: self.lever_arm_m,
+            hinge_m: self.hinge_m,
+            ..physics_over_defaults(physics, Self::OWN)?
+        })
+    }
+}
 
 /// Parameters of a hinged door (read-only, validated). Calibration: see [`super`].
 #[derive(Debug, Clone, PartialEq, Deserialize)]

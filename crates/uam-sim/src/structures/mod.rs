@@ -42,15 +42,17 @@
 pub mod cart;
 pub mod door;
 pub mod friction;
+pub mod section;
 pub mod wall;
 
-pub use cart::CartParams;
-pub use door::DoorParams;
-pub use wall::WallParams;
+pub use cart::{CartParams, CartSection};
+pub use door::{DoorParams, DoorSection};
+pub use section::{SectionError, StructureSection};
+pub use wall::{WallParams, WallSection};
 
 use crate::contact::Face;
 use crate::error::ParamError;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
 /// Standard gravity \[m/s^2\]: the one definition, `uam_model::GRAVITY_M_S2`. A structure's floor
@@ -272,6 +274,125 @@ impl StructureParams {
                 ("closer_stiffness_n_m_per_rad", &mut d.closer_stiffness_n_m_per_rad),
             ],
             Self::Wall(_) => Vec::new(),
+        }
+    }
+}
+
+/// How a run's summary measures a structure's motion, from the pose of its body frame
+/// ([`StructureParams::pose_W`]) at the start and later (`summary.json`, docs/CHANGELOG.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Motion {
+    /// It does not move (a wall): no displacement in the summary.
+    #[default]
+    None,
+    /// Translation: the horizontal distance of the body frame's origin from its start \[m\]
+    /// (summary `structure_displacement_m`, `time_to_move_0p3m_s`); the cart.
+    Translation,
+    /// Rotation about the vertical: the body frame's yaw from its start, wrapped to (-pi, pi], in
+    /// magnitude \[rad\] (summary `door_angle_deg`, in degrees, `time_to_open_15deg_s`); the door.
+    Rotation,
+}
+
+impl Motion {
+    /// The displacement between the poses `from` and `to`, each `[x_m, y_m, yaw_rad]` of the body
+    /// frame: \[m\] for [`Motion::Translation`], \[rad\] for [`Motion::Rotation`], 0 for
+    /// [`Motion::None`].
+    pub fn displacement(self, from: [f64; 3], to: [f64; 3]) -> f64 {
+        match self {
+            Motion::None => 0.0,
+            Motion::Translation => (to[0] - from[0]).hypot(to[1] - from[1]),
+            Motion::Rotation => wrap_angle(to[2] - from[2]).abs(),
+        }
+    }
+}
+
+/// A box standing for the structure's body in figures and animations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyBox {
+    /// Centre \[m, W\].
+    pub center_W: Vector3<f64>,
+    /// Orientation: the columns are the box's axes in W (a rotation).
+    pub R_W: Matrix3<f64>,
+    /// Half extents along the box's axes \[m\].
+    pub half_m: Vector3<f64>,
+}
+
+/// Depth of the box drawn behind a wall's face \[m\] (drawing only: the wall is a face only in the
+/// simulator).
+pub const WALL_DRAWN_DEPTH_M: f64 = 0.10;
+
+impl StructureParams {
+    /// How the summary measures this structure's motion.
+    pub fn motion(&self) -> Motion {
+        match self {
+            Self::Wall(_) => Motion::None,
+            Self::Cart(_) => Motion::Translation,
+            Self::Door(_) => Motion::Rotation,
+        }
+    }
+
+    /// Whether the face turns about a fixed hinge as it is pushed (the door): the controller's
+    /// reference then runs the hinged variant of Algorithm 1 (`uam_control::StructureKind::Door`,
+    /// docs/CONTROLLER.md), else the free-body one (`StructureKind::Cart`, also for a wall).
+    pub fn is_hinged(&self) -> bool {
+        matches!(self, Self::Door(_))
+    }
+
+    /// The push \[N\] at which the structure at rest starts to move, under gravity `g_m_s2`
+    /// (docs/MODEL.md, "Calibration"): the cart's static floor friction `mu_s M g`; the door's
+    /// break-away hinge torque plus its closer's at the initial angle, over the lever arm,
+    /// `(r T_c + k theta_0) / l`; `None` for a wall (it never moves).
+    pub fn breakaway_force_n(&self, g_m_s2: f64) -> Option<f64> {
+        match self {
+            Self::Wall(_) => None,
+            Self::Cart(c) => Some(c.mu_static * c.mass_kg * g_m_s2),
+            Self::Door(d) => Some(
+                (d.hinge_breakaway_ratio * d.hinge_friction_n_m
+                    + d.closer_stiffness_n_m_per_rad * d.angle_rad)
+                    / d.lever_arm_m,
+            ),
+        }
+    }
+
+    /// The box drawn for the structure's body in state `s`: the wall's slab behind its face
+    /// ([`WALL_DRAWN_DEPTH_M`] deep), the cart's footprint up to its face's top, the door's slab.
+    pub fn body_box_W(&self, s: &StructureState) -> BodyBox {
+        let z = Vector3::z();
+        match self {
+            Self::Wall(p) => {
+                let face = p.face();
+                let n = face.normal_W;
+                BodyBox {
+                    center_W: face.center_W - n * (0.5 * WALL_DRAWN_DEPTH_M),
+                    R_W: Matrix3::from_columns(&[n, face.tangent_W, z]),
+                    half_m: Vector3::new(
+                        0.5 * WALL_DRAWN_DEPTH_M,
+                        face.half_width_m,
+                        face.half_height_m,
+                    ),
+                }
+            }
+            Self::Cart(c) => {
+                let x = Vector3::new(s.q[2].cos(), s.q[2].sin(), 0.0);
+                let top = c.face_center_height_m + c.face_half_height_m;
+                BodyBox {
+                    center_W: Vector3::new(s.q[0], s.q[1], 0.5 * top),
+                    R_W: Matrix3::from_columns(&[x, z.cross(&x), z]),
+                    half_m: Vector3::new(0.5 * c.length_m, 0.5 * c.width_m, 0.5 * top),
+                }
+            }
+            Self::Door(d) => {
+                let yaw = d.slab_yaw_rad(s);
+                let u = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+                let hinge = Vector3::new(d.hinge_m[0], d.hinge_m[1], 0.0);
+                BodyBox {
+                    center_W: hinge
+                        + u * (0.5 * d.width_m)
+                        + z * (d.bottom_height_m + 0.5 * d.height_m),
+                    R_W: Matrix3::from_columns(&[u, z.cross(&u), z]),
+                    half_m: Vector3::new(0.5 * d.width_m, 0.5 * d.thickness_m, 0.5 * d.height_m),
+                }
+            }
         }
     }
 }

@@ -3,9 +3,43 @@
 #![allow(non_snake_case)]
 
 use super::horizontal;
+use super::section::{SectionError, finite, physics_over_defaults};
 use crate::contact::Face;
 use crate::error::{ParamError, check_range};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
+
+/// The scenario's `[structure]` section of a wall (`kind = "wall"`): a static, immovable vertical
+/// wall facing -x (towards the vehicle).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSection {
+    /// Centre of the face in W \[m\].
+    pub center_m: [f64; 3],
+    /// Overrides of the shared calibration of this structure's physics (`[structure.physics]`):
+    /// any field of [`WallParams`] (`normal_yaw_rad`, `half_width_m`, `half_height_m`) except the
+    /// ones set above. Absent: the shared calibration (the paper's five scenarios use none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<toml::Table>,
+}
+
+impl WallSection {
+    /// The fields the section sets itself (not allowed in `physics`).
+    pub const OWN: &'static [&'static str] = &["center_m"];
+
+    /// The section's own values (the centre's range is [`WallParams::validate`]'s).
+    pub fn check_values(&self, _errs: &mut Vec<SectionError>) {}
+
+    /// Whether the geometry is finite.
+    pub fn geometry_is_finite(&self) -> bool {
+        finite(&self.center_m)
+    }
+
+    /// The shared calibration with the section's centre and the `physics` overrides (not
+    /// validated here: [`super::StructureSection::params`] does).
+    pub fn params(&self, physics: &Option<toml::Table>) -> Result<WallParams, SectionError> {
+        Ok(WallParams { center_m: self.center_m, ..physics_over_defaults(physics, Self::OWN)? })
+    }
+}
 
 /// Parameters of a static wall (read-only, validated).
 #[derive(Debug, Clone, PartialEq, Deserialize)]

@@ -37,10 +37,8 @@ use uam_control::{
 };
 use uam_model::{Data, RobotParams};
 use uam_sim::contact::ContactParams;
-use uam_sim::noise::{
-    NoiseRng, STREAM_ENCODER_0, STREAM_GYRO, STREAM_MOCAP_STRUCTURE, STREAM_MOCAP_VEHICLE,
-};
-use uam_sim::sensors::{Encoder, Gyro, MocapChannel, SensorParams};
+use uam_sim::sensor_suite::{Sample, SensorSuite, StepTruth};
+use uam_sim::sensors::SensorParams;
 use uam_sim::structures::{SectionError, StructureParams};
 use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
 use uam_sim::world::{StepExtras, World, WorldState};
@@ -423,17 +421,7 @@ pub fn run_setup_with(
     // The servos hold the arm with a gravity offset; the controller's joint references are angles.
     let servo_offset = [hover_input.joint_pos_ref_rad[0], hover_input.joint_pos_ref_rad[1]];
 
-    let seed = sc.seed;
-    let sp = &setup.sensors;
-    let mut mocap_v =
-        MocapChannel::new(&sp.mocap_vehicle, NoiseRng::new(seed, STREAM_MOCAP_VEHICLE));
-    let mut mocap_s =
-        MocapChannel::new(&sp.mocap_structure, NoiseRng::new(seed, STREAM_MOCAP_STRUCTURE));
-    let mut gyro = Gyro::new(&sp.gyro, NoiseRng::new(seed, STREAM_GYRO));
-    let mut enc = [
-        Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0)),
-        Encoder::new(&sp.encoder, NoiseRng::new(seed, STREAM_ENCODER_0 + 1)),
-    ];
+    let mut sensors = SensorSuite::new(&setup.sensors, sc.seed);
     let mut est = AttitudeEstimator::new();
     // What each step computed besides its end state: the body's angular acceleration at its RK4
     // stages (the gyro's interpolation) and the contact at its end state (this step's contact).
@@ -456,11 +444,11 @@ pub fn run_setup_with(
         // (The true poses are computed only on the steps a motion-capture sample is due.)
         // (Gyro samples due inside a step were taken after it, at their instants.)
         if k == 0 {
-            capture_due(&mut mocap_v, &mut mocap_s, &plant, &x, &x, t, 0.0);
-            let w0 = Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]);
-            gyro.sample_due_in(t, 0.0, |_| w0, |g| est.add_gyro(gyro_sample(&g)));
+            let truth =
+                StepTruth { world: &plant, x0: &x, x1: &x, extras: &extras, t_s: t, h_s: 0.0 };
+            sensors.observe(&truth, |s| feed(&mut est, s));
         }
-        if let Some(m) = mocap_v.latest(t) {
+        if let Some(m) = sensors.mocap_vehicle(t) {
             est.set_mocap(mocap_sample(&m));
         }
         let contact = extras.end_contact.take().unwrap_or_else(|| plant.contact_at(&x));
@@ -472,7 +460,7 @@ pub fn run_setup_with(
         if k % setup.position_steps == 0 {
             if let (Some(mv), Some(att)) = (est.mocap(), est.attitude()) {
                 let att = unit_quaternion(&att);
-                let joints = [enc[0].measure(x.vehicle.q[7]), enc[1].measure(x.vehicle.q[8])];
+                let joints = sensors.joint_angles_rad(&x.vehicle);
                 let (p_c, p_e) = com_and_pad_W(
                     &setup.nominal_robot,
                     &mut est_data,
@@ -480,7 +468,7 @@ pub fn run_setup_with(
                     &att,
                     &joints,
                 );
-                let surface = mocap_s.latest(t).map(|ms| {
+                let surface = sensors.mocap_structure(t).map(|ms| {
                     let s_meas = setup.structure.state_from_pose(&ms.p_W, &ms.q_WB);
                     let (p_s, yaw_s) = surface_target(&setup.structure, &s_meas, pad_r);
                     SurfaceMeasurement { p_WS: p_s.into(), yaw_s_rad: yaw_s }
@@ -538,7 +526,7 @@ pub fn run_setup_with(
             && last_pos_out.is_some()
             && let (Some(att), Some(g)) = (est.attitude(), est.gyro())
         {
-            let joints = [enc[0].measure(x.vehicle.q[7]), enc[1].measure(x.vehicle.q[8])];
+            let joints = sensors.joint_angles_rad(&x.vehicle);
             let out = controller.attitude_tick(&AttitudeMeasurement {
                 euler_rad: euler_zyx(&unit_quaternion(&att)),
                 omega_B_rad_s: g.omega_B_rad_s,
@@ -571,13 +559,10 @@ pub fn run_setup_with(
 
         // 5. End conditions (at t + dt).
         let t1 = t + dt;
-        capture_due(&mut mocap_v, &mut mocap_s, &plant, &x_next, &x, t, dt);
-        gyro.sample_due_in(
-            t,
-            dt,
-            |s| World::body_rate_between(&x_next, &x, &extras, dt, s),
-            |g| est.add_gyro(gyro_sample(&g)),
-        );
+        // (x holds the step's end state, x_next its start.)
+        let truth =
+            StepTruth { world: &plant, x0: &x_next, x1: &x, extras: &extras, t_s: t, h_s: dt };
+        sensors.observe(&truth, |s| feed(&mut est, s));
         if let Some(tilt) = tilt_exceeded_deg(r22(&x.vehicle.attitude()), end.max_tilt_deg) {
             outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
@@ -617,37 +602,11 @@ pub fn run_setup_with(
     RunResult { log, outcome, summary }
 }
 
-/// Motion-capture samples due in `(t_s, t_s + h_s]` (at `t_s` itself on the first call), each
-/// captured at its exact due time from the poses interpolated inside the step from `x0` to `x1`
-/// ([`World::poses_between`]): capture instants are not rounded to the physics step
-/// (docs/ACCURACY.md).
-fn capture_due(
-    mocap_v: &mut MocapChannel,
-    mocap_s: &mut MocapChannel,
-    plant: &World,
-    x0: &WorldState,
-    x1: &WorldState,
-    t_s: f64,
-    h_s: f64,
-) {
-    const EPS_S: f64 = 1e-9;
-    let frac = |t_due: f64| if h_s > 0.0 { (t_due - t_s) / h_s } else { 0.0 };
-    let snap = |s: f64| {
-        if s < EPS_S / h_s {
-            0.0
-        } else if s > 1.0 - EPS_S / h_s {
-            1.0
-        } else {
-            s
-        }
-    };
-    while mocap_v.next_due_s() <= t_s + h_s + EPS_S {
-        let (p, q, _) = plant.poses_between(x0, x1, h_s, snap(frac(mocap_v.next_due_s())));
-        mocap_v.capture_due(&p, &q);
-    }
-    while mocap_s.next_due_s() <= t_s + h_s + EPS_S {
-        let (_, _, (p, q)) = plant.poses_between(x0, x1, h_s, snap(frac(mocap_s.next_due_s())));
-        mocap_s.capture_due(&p, &q);
+/// A sample the sensors handed out, to the flight software's estimator (as its own sample type,
+/// [`crate::estimator`]); a sensor the controller does not read is ignored.
+fn feed(est: &mut AttitudeEstimator, s: Sample) {
+    if let Sample::Gyro(g) = s {
+        est.add_gyro(gyro_sample(&g));
     }
 }
 

@@ -15,6 +15,7 @@ pub mod error;
 pub mod ground;
 pub mod nav_sensors;
 pub mod noise;
+pub mod sensor_suite;
 pub mod sensors;
 pub mod structures;
 

@@ -1,9 +1,9 @@
 //! The run loop: multi-rate scheduling of plant, sensors, estimator and the two controller loops.
 //!
 //! Every physics step `k` (time `t = k dt`, default 2 ms):
-//! 1. the estimator takes the sensors' samples (motion capture of vehicle and structure and the
-//!    gyro, each taken at its exact instant inside the previous step, motion capture delivered
-//!    after its latency; encoders when read);
+//! 1. the estimator takes the sensors' samples ([`uam_sim::sensor_suite::SensorSuite`]: motion
+//!    capture of vehicle and structure and the gyro, each taken at its exact instant inside the
+//!    previous step, motion capture delivered after its latency; encoders when read);
 //! 2. every `position_period_s` (default 10 ms): the position loop runs on the newest delivered
 //!    measurements, and one [`LogRow`] is recorded (from the first tick with a measurement on);
 //! 3. every `attitude_period_s` (default 4 ms): the attitude loop runs and gives rotor thrusts and
@@ -754,6 +754,8 @@ mod tests {
             let setup = prepare(&s).unwrap();
             assert_eq!(setup.contact, ContactParams::default(), "{name}");
             use uam_sim::structures::{CartParams, DoorParams, WallParams};
+            // (A kind added later is none of the paper's: the last arm keeps this test compiling.)
+            #[allow(unreachable_patterns)]
             let expect = match &s.structure {
                 StructureSpec::Wall(w) => {
                     assert!(w.physics.is_none());
@@ -775,6 +777,7 @@ mod tests {
                         ..Default::default()
                     })
                 }
+                _ => unreachable!("{name}: the paper's structures are a wall, carts and doors"),
             };
             assert_eq!(setup.structure, expect, "{name}");
         }

@@ -55,7 +55,7 @@ fn every_experiment_shares_the_friction_and_contact_calibration() {
                     "{id}"
                 );
             }
-            StructureParams::Wall(_) => {}
+            _ => {} // the wall (no friction)
         }
         // The controller configuration is the same too (apart from the structure kind).
         let mut c = s.controller.config;

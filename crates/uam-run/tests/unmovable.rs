@@ -16,7 +16,6 @@ use std::path::Path;
 use uam_run::Scenario;
 use uam_run::runner::{prepare, run_setup};
 use uam_run::seeds::derived_seed;
-use uam_sim::structures::StructureParams;
 
 /// The shipped unmovable scenarios and the variants nobody tuned for (the wall is immovable too).
 const UNMOVABLE: [&str; 6] =
@@ -72,13 +71,8 @@ fn unmovable_structures_are_beyond_the_push() {
         // Horizontal authority at the 40 deg tilt limit: m_c g tan(40 deg).
         let m_c = setup.robot.total_mass_kg();
         let authority_n = m_c * 9.81 * 40f64.to_radians().tan();
-        let breakaway_n = match &setup.structure {
-            StructureParams::Cart(c) => c.mu_static * c.mass_kg * 9.81,
-            StructureParams::Door(d) => {
-                d.hinge_friction_n_m * d.hinge_breakaway_ratio / d.lever_arm_m
-            }
-            StructureParams::Wall(_) => f64::INFINITY,
-        };
+        // (Cart: mu_s M g; door: r T_c / l, its closer off; a wall never moves.)
+        let breakaway_n = setup.structure.breakaway_force_n(9.81).unwrap_or(f64::INFINITY);
         assert!(breakaway_n > 1.5 * authority_n, "{id}: {breakaway_n} N vs {authority_n} N");
     }
 }

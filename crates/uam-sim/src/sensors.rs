@@ -7,9 +7,10 @@
 //! - [`Encoder`]: one joint angle with noise and quantization.
 //!
 //! Every sensor draws from its own [`NoiseRng`] stream (ids in [`crate::noise`]), seeded from the
-//! scenario, so runs are bit-reproducible. Timing: [`MocapChannel::capture_due`] and
+//! scenario, so runs are bit-reproducible; a run's sensors are fed together by
+//! [`crate::sensor_suite::SensorSuite`]. Timing: [`MocapChannel::capture_due`] and
 //! [`Gyro::sample_due_in`] take each sample at its exact due time `k / rate_hz` from the truth the
-//! caller interpolated inside the physics step (what the runner does, docs/ACCURACY.md);
+//! caller interpolated inside the physics step (what the suite does, docs/ACCURACY.md);
 //! [`MocapChannel::observe`] and [`Gyro::observe`], fed the truth at physics time `t_s`, take a
 //! sample due at `k / rate_hz` at the first physics time at or after it (exact to one step). Times are compared with a tolerance of 1e-9 s, so
 //! `t = k dt` accumulated in floating point does not miss a sample.

@@ -17,8 +17,11 @@ use uam_sweep::compare::{CompareRun, compare, to_csv, to_markdown};
 pub struct CompareArgs {
     /// Scenario file.
     pub scenario: PathBuf,
-    /// Comma-separated controller variants (pd, pid, dob-f, dob).
-    #[arg(long, default_value = "pd,pid,dob-f,dob")]
+    /// Comma-separated controller variants (default: every one, `uam_control::Variant::NAMES`).
+    #[arg(long, default_value = uam_control::Variant::NAMES, help = format!(
+        "Comma-separated controller variants ({})",
+        uam_control::Variant::NAMES
+    ))]
     pub controllers: String,
     /// Output folder (default `out/compare/<scenario name>`).
     #[arg(long)]
@@ -91,7 +94,9 @@ fn draw<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let (top, rest) = root.split_vertically(40);
     top.titled(title, (FONT_FAMILY, 22)).map_err(|x| e(&x))?;
-    let door = runs.first().is_some_and(|r| r.result.summary.structure == "door");
+    // A structure that turns (the door) is plotted by its angle, one that translates by its
+    // displacement (`StructureParams::motion`).
+    let door = runs.first().is_some_and(|r| r.result.summary.door_angle_deg.is_some());
     let panels: [(&str, Get); 3] = [
         ("end-effector x [m]", |r, _| r.pe_x_m),
         ("pitch [deg]", |r, _| r.pitch_rad.to_degrees()),

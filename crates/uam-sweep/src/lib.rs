@@ -204,10 +204,11 @@ labels = ["50Hz", "100Hz"]
             .prepare(&spec.assignments(plan), plan.controller, plan.seed, "run")
             .map_err(|e| e.to_string())?;
         let s = &p.scenario;
-        let mass = match &s.structure {
-            uam_run::StructureSpec::Cart(c) => c.mass_kg,
-            _ => 0.0,
-        };
+        // The section's own `mass_kg` (a cart's), whatever the kind's section type.
+        let mass = toml::Table::try_from(&s.structure)
+            .ok()
+            .and_then(|t| t.get("mass_kg").and_then(toml::Value::as_float))
+            .unwrap_or(0.0);
         let robot_mass = p
             .robot_toml
             .as_ref()
@@ -337,7 +338,7 @@ labels = ["50Hz", "100Hz"]
             ("values = [0.1, 0.2]", "values = []", "param[2].values", "impossible"),
             ("low = 20.0", "low = -5.0", "param[0].path", "structure.mass_kg"),
             ("samples = 5", "samples = 0", "samples", "1 to"),
-            ("[\"pd\", \"dob\"]", "[\"pd\", \"lqr\"]", "controllers", "pd, pid, dob-f, dob"),
+            ("[\"pd\", \"dob\"]", "[\"pd\", \"lqr\"]", "controllers", crate::spec::CONTROLLERS),
             ("seed = 42", "seed = 42\nsed = 1", "sed", "scenario"),
             (
                 "[[0.02, 50.0], [0.01, 100.0]]",

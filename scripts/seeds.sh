@@ -51,7 +51,7 @@ safe, forces, bad = 0, [], []
 for s in range(1, n + 1):
     j = json.load(open(os.path.join(d, f"seed-{s}", "summary.json")))
     ok = (j["outcome_detail"]["kind"] == "completed" and not j["structure_moved"]
-          and j["max_tilt_deg"] < 50.0 and (j["max_pad_distance_m"] or 9.9) <= 0.3
+          and j["max_tilt_deg"] < 50.0 and (j["max_pad_distance_m"] or 9.9) < 0.3
           and (j["hold_force_n"] or 0.0) > 5.0)
     safe += ok
     if j["hold_force_n"] is not None:

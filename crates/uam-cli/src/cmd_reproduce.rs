@@ -1,6 +1,5 @@
 //! `uam reproduce [--out DIR]`: the paper's five experiments, one folder each, and `report.md`.
 
-use crate::cmd_reproduce_spread::{SampledRun, sample, write_spread};
 use crate::error::{CliError, io_error};
 use crate::output::{progress_bar, write_run};
 use indicatif::MultiProgress;
@@ -8,6 +7,7 @@ use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use uam_run::Scenario;
 use uam_run::report::{EXPERIMENTS, observations, render_markdown};
+use uam_viz::spread::{SampledRun, sample, write_spread};
 
 /// Arguments of `uam reproduce`.
 #[derive(Debug, clap::Args)]

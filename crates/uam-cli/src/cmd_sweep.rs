@@ -10,12 +10,12 @@
 
 use crate::cluster::{self, SlurmPlan, Staged};
 use crate::error::{CliError, io_error};
-use crate::plot::{line_figure, success_figure};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use uam_sweep::shards::{merge_shards, read_shard_dir};
 use uam_sweep::summary;
 use uam_sweep::{RunsTable, Shard, SweepMeta, SweepSpec, execute, run_planned};
+use uam_viz::plot::{line_figure, success_figure};
 
 /// Arguments of `uam sweep`.
 #[derive(Debug, clap::Args)]
@@ -278,9 +278,11 @@ fn write_outputs(
             summary::to_markdown(&groups, &meta.grid_axes, &shown)
         ),
     )?;
-    success_figure(&groups, &meta.name, &out.join("success.png"), &out.join("success.svg"))?;
+    success_figure(&groups, &meta.name, &out.join("success.png"), &out.join("success.svg"))
+        .map_err(CliError::BadInput)?;
     if let Some(p) = &meta.plot {
-        line_figure(&groups, meta, p, &out.join("plot.png"), &out.join("plot.svg"))?;
+        line_figure(&groups, meta, p, &out.join("plot.png"), &out.join("plot.svg"))
+            .map_err(CliError::BadInput)?;
     }
     Ok(())
 }

@@ -7,24 +7,17 @@
 //! Bad input prints `error: <file>: <field>: <problem> (allowed: ...)` on stderr and exits with 2;
 //! a run that ends early exits with 1.
 
-mod animate;
 mod cluster;
 mod cmd_check;
 mod cmd_compare;
 mod cmd_dynamics;
 mod cmd_fly;
 mod cmd_reproduce;
-mod cmd_reproduce_spread;
 mod cmd_run;
 mod cmd_sitl;
 mod cmd_sweep;
 mod error;
-mod figure;
 mod output;
-mod plot;
-#[cfg(feature = "rerun")]
-mod record;
-mod scene;
 mod sitl_px4;
 mod sitl_vehicle;
 mod visual;

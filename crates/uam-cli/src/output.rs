@@ -1,10 +1,10 @@
 //! Writing one run's files: `log.csv`, `summary.json`, `figure.png`, `figure.svg`.
 
 use crate::error::{CliError, io_error};
-use crate::figure::write_figures;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 use uam_run::runner::RunResult;
+use uam_viz::figure::write_figures;
 
 /// Writes the four files of a run into `dir` (created if needed).
 pub fn write_run(dir: &Path, result: &RunResult) -> Result<(), CliError> {

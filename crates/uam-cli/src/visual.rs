@@ -2,12 +2,12 @@
 //! `--rrd` (a Rerun recording, with the `rerun` cargo feature), and `uam view` (opens recordings in
 //! the Rerun viewer). See docs/VISUALIZATION.md.
 
-use crate::animate::write_animation;
 use crate::error::{CliError, io_error};
-use crate::scene::SceneParams;
 use std::path::{Path, PathBuf};
 use uam_run::Scenario;
 use uam_run::runner::RunResult;
+use uam_viz::animate::write_animation;
+use uam_viz::scene::SceneParams;
 
 /// The `rerun` crate version the feature builds; the viewer must be the PyPI `rerun-sdk` of it.
 pub const RERUN_VERSION: &str = "0.36.3";
@@ -72,7 +72,7 @@ pub fn record(path: &Path, scenario: &Scenario, result: &RunResult) -> Result<()
         std::fs::create_dir_all(parent).map_err(|e| io_error(parent, e))?;
     }
     let params = scene_params(scenario)?;
-    crate::record::write_recording(path, &params, &result.log, &title(result))
+    uam_viz::record::write_recording(path, &params, &result.log, &title(result))
         .map_err(|e| io_error(path, e))
 }
 

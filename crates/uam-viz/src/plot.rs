@@ -1,11 +1,10 @@
 //! Plotting shared by the CLI's figures: the bundled font (embedded here, once), the categorical
 //! palette, axis-number formatting, and the sweep figures (`success.png/.svg`, `plot.png/.svg`).
 //!
-//! The run figure is drawn in `figure.rs` and the overlay of `uam compare` in `cmd_compare.rs`;
-//! both take their font and colours from here. Text is drawn with the bundled DejaVu Sans through
+//! The run figure is drawn in `figure.rs`, the overlay of `uam compare` in `compare.rs`, the
+//! spread of `uam reproduce --seeds` in `spread.rs`; they take their font and colours from here. Text is drawn with the bundled DejaVu Sans through
 //! plotters' `ab_glyph` feature, so figures render on a machine without fontconfig or system fonts.
 
-use crate::error::{CliError, io_error};
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -27,6 +26,11 @@ pub fn register_font() -> Result<(), String> {
                 .map_err(|_| "the bundled DejaVu Sans font is invalid".to_string())
         })
         .clone()
+}
+
+/// The message of an error writing `path`.
+fn io_error(path: &Path, e: impl std::fmt::Display) -> String {
+    format!("{}: cannot write: {e}", path.display())
 }
 
 /// A number for an axis label: 3 significant digits, no trailing zeros.
@@ -138,12 +142,13 @@ fn draw_success<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Writes the success-rate figure of a sweep's groups to `png` and `svg`.
 pub fn success_figure(
     groups: &[GroupSummary],
     title: &str,
     png: &Path,
     svg: &Path,
-) -> Result<(), CliError> {
+) -> Result<(), String> {
     register_font().map_err(|e| io_error(png, e))?;
     let w = (160 + 40 * groups.len() as u32).clamp(500, 2400);
     {
@@ -263,13 +268,14 @@ fn draw_lines<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Writes the sweep file's `[plot]` figure (median and quartiles of a metric) to `png` and `svg`.
 pub fn line_figure(
     groups: &[GroupSummary],
     meta: &SweepMeta,
     p: &uam_sweep::spec::PlotSpec,
     png: &Path,
     svg: &Path,
-) -> Result<(), CliError> {
+) -> Result<(), String> {
     register_font().map_err(|e| io_error(png, e))?;
     {
         let root = BitMapBackend::new(png, (1000, 650)).into_drawing_area();

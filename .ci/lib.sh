@@ -32,3 +32,27 @@ rr_build_wait() {
     echo "rerun feature build: exit $(cat "$RR_TARGET/build.rc"), finished $(( $(date +%s) - $(cat "$RR_TARGET/build.started") )) s after its start"
     if [ "$(cat "$RR_TARGET/build.rc")" != 0 ]; then tail -40 "$RR_TARGET/build.log"; return 1; fi
 }
+
+# free_port udp|tcp: a port on 127.0.0.1 free now (bound to port 0, the kernel's pick, then
+# released), so no two steps or runs contend for a fixed number.
+free_port() {
+    python3 -c 'import socket, sys
+kind = socket.SOCK_DGRAM if sys.argv[1] == "udp" else socket.SOCK_STREAM
+s = socket.socket(socket.AF_INET, kind)
+s.bind(("127.0.0.1", 0))
+print(s.getsockname()[1])' "$1"
+}
+# wait_for_line FILE TEXT PID [TIMEOUT_S]: waits until FILE holds TEXT (a process's readiness line),
+# failing early if PID exits or after TIMEOUT_S (default 60) with FILE's tail.
+wait_for_line() {
+    local file=$1 text=$2 pid=$3 timeout=${4:-60} t0=$SECONDS
+    until grep -qF -- "$text" "$file" 2>/dev/null; do
+        if ! kill -0 "$pid" 2>/dev/null; then
+            echo "process $pid exited before printing \"$text\":"; tail -20 "$file"; return 1
+        fi
+        if (( SECONDS - t0 > timeout )); then
+            echo "no \"$text\" in $file after $timeout s:"; tail -20 "$file"; return 1
+        fi
+        sleep 0.05
+    done
+}

@@ -14,7 +14,8 @@ uam=target/release/uam
 out=target/ci-mavlink
 mkdir -p "$out"
 
-# Start a sitl on ADDR with extra args, run a command, stop the sitl (SIGINT: it writes its files).
+# Start a sitl on ADDR with extra args, wait for its readiness line (printed once its socket is
+# bound), run a command, stop the sitl (SIGINT: it writes its files). Ports: `free_port` (.ci/lib.sh).
 with_sitl() {
     local addr=$1 dir=$2; shift 2
     local extra=()
@@ -23,7 +24,7 @@ with_sitl() {
     "$uam" sitl scenarios/cart-42kg.toml --mavlink "$addr" --out "$dir" \
         --duration-s 300 "${extra[@]+"${extra[@]}"}" > "$dir.log" 2>&1 &
     local pid=$!
-    sleep 1
+    wait_for_line "$dir.log" "uam sitl: " "$pid" || return 1
     local rc=0
     "$@" || rc=$?
     kill -INT "$pid"; wait "$pid" || rc=1
@@ -31,25 +32,29 @@ with_sitl() {
 }
 
 step "pymavlink drives uam sitl (UDP)"
-with_sitl udpin:127.0.0.1:14701 "$out/pymavlink" -- $py scripts/mavlink_interop.py flight 14701
+port=$(free_port udp)
+with_sitl "udpin:127.0.0.1:$port" "$out/pymavlink" -- $py scripts/mavlink_interop.py flight "$port"
 
 step "pymavlink over TCP (uam sitl --mavlink tcpin:)"
-with_sitl tcpin:127.0.0.1:14707 "$out/pymavlink-tcp" -- $py scripts/mavlink_interop.py tcp 14707
+port=$(free_port tcp)
+with_sitl "tcpin:127.0.0.1:$port" "$out/pymavlink-tcp" -- $py scripts/mavlink_interop.py tcp "$port"
 
 step "signing: good, wrong and missing key (pymavlink)"
 key=$(python3 -c "import secrets; print(secrets.token_hex(32))")
 echo "$key" > "$out/key.hex"
-with_sitl udpin:127.0.0.1:14702 "$out/signing" --signing-key "$out/key.hex" -- $py scripts/mavlink_interop.py signing 14702 "$key"
+port=$(free_port udp)
+with_sitl "udpin:127.0.0.1:$port" "$out/signing" --signing-key "$out/key.hex" -- $py scripts/mavlink_interop.py signing "$port" "$key"
 
 step "MAVSDK-Python drives uam sitl"
-with_sitl udpin:127.0.0.1:14703 "$out/mavsdk" -- $py scripts/mavsdk_interop.py 14703
+port=$(free_port udp)
+with_sitl "udpin:127.0.0.1:$port" "$out/mavsdk" -- $py scripts/mavsdk_interop.py "$port"
 
 step "uam fly against uam sitl: cart 42 kg and door 95 cm, paper's inner loop (every must-show number enforced)"
-UAM=$uam scripts/fly_sitl.sh scenarios/cart-42kg.toml dob 14704 "$out/cart-dob"
+UAM=$uam scripts/fly_sitl.sh scenarios/cart-42kg.toml dob 0 "$out/cart-dob"
 $py scripts/check_fly.py "$out/cart-dob" cart
-UAM=$uam scripts/fly_sitl.sh scenarios/door-95cm.toml dob 14705 "$out/door-dob"
+UAM=$uam scripts/fly_sitl.sh scenarios/door-95cm.toml dob 0 "$out/door-dob"
 $py scripts/check_fly.py "$out/door-dob" door
 
 step "uam fly against uam sitl with the PX4-style inner loop (reported, not required)"
-UAM=$uam scripts/fly_sitl.sh scenarios/cart-42kg.toml px4 14706 "$out/cart-px4" || true
+UAM=$uam scripts/fly_sitl.sh scenarios/cart-42kg.toml px4 0 "$out/cart-px4" || true
 $py scripts/check_fly.py "$out/cart-px4" cart --report-only

@@ -1,4 +1,8 @@
 //! `uam reproduce [--out DIR]`: the paper's five experiments, one folder each, and `report.md`.
+//!
+//! Exit code 1 (after `report.md` is written) when a run ends early or an observation fails; with
+//! `--seeds N`, when an observation passes on fewer than `--min-pass-rate` (default 0.95) of the
+//! seed sets. Exit code 2 for bad input.
 
 use crate::cmd_reproduce_spread::{SampledRun, sample, write_spread};
 use crate::error::{CliError, io_error};
@@ -120,11 +124,17 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     }
     let passed = obs.iter().filter(|o| o.pass).count();
     println!("{passed} of {} observations pass; wrote {}", obs.len(), report.display());
-    let failed: Vec<String> = done
+    // Exit 1 when a run ended early or any observation fails; report.md is written either way.
+    let mut failed: Vec<String> = done
         .iter()
         .filter(|(_, r)| !r.outcome.is_completed())
         .map(|(n, r)| format!("{n}: run ended early: {}", r.summary.outcome))
         .collect();
+    failed.extend(
+        obs.iter()
+            .filter(|o| !o.pass)
+            .map(|o| format!("{}: \"{}\" fails: {}", o.experiment, o.paper, o.measured)),
+    );
     if failed.is_empty() { Ok(()) } else { Err(CliError::RunFailed(failed.join("\n"))) }
 }
 

@@ -25,6 +25,7 @@ use crate::dob_fully_actuated::{
 };
 use crate::dob_horizontal::{HorizontalDob, tilt_reference};
 use crate::math::{EulerTrig, Quat, Vec3, all_finite, clamp_abs, norm2, psi_times_sc, wrap_angle};
+use crate::planar_reference::{PlanarCommand, PlanarReference, PlanarTask};
 use crate::position::{
     CascadedPid, MIN_THRUST_PROJECTION, altitude_pd, horizontal_pd_acceleration,
     phi_from_acceleration_sc, thrust_for_vertical_acceleration,
@@ -209,6 +210,10 @@ pub struct Controller {
     achieved_collective_sum_n: f64,
     /// Number of attitude ticks since the last position tick.
     achieved_collective_count: u32,
+    /// Pushing a box to a goal pose ([`crate::planar_reference`]): the task, its state and the
+    /// box's last measured pose `[x, y, yaw]`; `None`: the paper's Algorithm 1 alone.
+    planar: Option<(PlanarTask, PlanarReference)>,
+    structure_pose: Option<[f64; 3]>,
 }
 
 impl Controller {
@@ -230,6 +235,8 @@ impl Controller {
             dob_z_pending_cc: None,
             achieved_collective_sum_n: 0.0,
             achieved_collective_count: 0,
+            planar: None,
+            structure_pose: None,
         };
         c.reset();
         c
@@ -250,6 +257,10 @@ impl Controller {
         self.dob_z_pending_cc = None;
         self.achieved_collective_sum_n = 0.0;
         self.achieved_collective_count = 0;
+        if let Some((_, r)) = &mut self.planar {
+            *r = PlanarReference::new();
+        }
+        self.structure_pose = None;
         self.last_position =
             PositionOutput { thrust_n: params.hover_thrust_n, ..PositionOutput::default() };
         let alloc = params.mixer.allocate(params.hover_thrust_n, &[0.0; 3]);
@@ -281,6 +292,24 @@ impl Controller {
         &self.last_attitude
     }
 
+    /// Pushes a box to a goal pose (`None`: the paper's Algorithm 1 on the measured surface):
+    /// the side and contact point come from [`crate::planar_reference`], fed the box's pose by
+    /// [`Self::set_structure_pose`].
+    pub fn set_planar_task(&mut self, task: Option<PlanarTask>) {
+        self.planar = task.map(|t| (t, PlanarReference::new()));
+    }
+
+    /// The planar task's state, if any.
+    pub fn planar_state(&self) -> Option<&PlanarReference> {
+        self.planar.as_ref().map(|(_, r)| r)
+    }
+
+    /// The structure's measured pose `[x, y, yaw]` \[m, rad\] for the next position tick (read
+    /// only with a planar task).
+    pub fn set_structure_pose(&mut self, pose: [f64; 3]) {
+        self.structure_pose = Some(pose);
+    }
+
     /// One position-loop tick (call every `position_period_s`).
     pub fn position_tick(&mut self, m: &PositionMeasurement) -> PositionOutput {
         let surface_ok = m.surface.is_none_or(|s| all_finite(&s.p_WS) && s.yaw_s_rad.is_finite());
@@ -304,6 +333,19 @@ impl Controller {
         let trig = EulerTrig::new(&e);
         let (s_yaw, c_yaw) = (trig.s[2], trig.c[2]);
         let h = p.config.position_period_s;
+        // A planar task replaces the measured surface by its side and contact point, or moves the
+        // end-effector away from the box (then Algorithm 1 restarts at the next approach).
+        let mut planar_move = None;
+        let surface = match (&mut self.planar, self.structure_pose, surface) {
+            (Some((task, pr)), Some(pose), Some(_)) => match pr.update(task, &pose, &p_e, h) {
+                PlanarCommand::Push { p_s, yaw_s } => Some((p_s, yaw_s)),
+                PlanarCommand::Move { p_e_r, yaw_r } => {
+                    planar_move = Some((p_e_r, yaw_r));
+                    None
+                }
+            },
+            (_, _, s) => s,
+        };
 
         let (v, a) = self.vel.update(&p.velocity_filter, &p_c);
         // The envelope's inputs: the measured tilt, the last tick's tilt demand (before the tilt
@@ -327,20 +369,25 @@ impl Controller {
                 f_cmd
             }
         });
-        let r: ReferenceOutput = self.reference.update(
-            &p.reference,
-            &ReferenceInput {
-                surface,
-                p_WE: p_e,
-                p_WC: p_c,
-                yaw_rad: yaw,
-                tilt_rad: tilt,
-                tilt_demand_rad: if demand.is_finite() { demand } else { 0.0 },
-                yaw_torque_kept: yaw_kept,
-                tilt_limited: self.last_position.internals.tilt_limited,
-                push_force_hat_n,
-            },
-        );
+        let r: ReferenceOutput = if let Some((p_e_r, yaw_r)) = planar_move {
+            self.reference = PushReference::new();
+            crate::planar_reference::move_output(&p_e_r, yaw_r, &p_e, &p_c, yaw, &p.reference)
+        } else {
+            self.reference.update(
+                &p.reference,
+                &ReferenceInput {
+                    surface,
+                    p_WE: p_e,
+                    p_WC: p_c,
+                    yaw_rad: yaw,
+                    tilt_rad: tilt,
+                    tilt_demand_rad: if demand.is_finite() { demand } else { 0.0 },
+                    yaw_torque_kept: yaw_kept,
+                    tilt_limited: self.last_position.internals.tilt_limited,
+                    push_force_hat_n,
+                },
+            )
+        };
         let g_bar = p.dob_u.g_bar_m_s2;
         let cc = (trig.c[0] * trig.c[1]).max(MIN_THRUST_PROJECTION);
 

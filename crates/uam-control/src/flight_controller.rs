@@ -29,6 +29,13 @@ pub trait FlightController {
     fn last_position_output(&self) -> &PositionOutput;
     /// The last attitude-loop output (held between ticks; before the first tick, the hover command).
     fn last_attitude_output(&self) -> &AttitudeOutput;
+    /// The structure's measured pose `[x, y, yaw]` \[m, rad\] before a position tick (the runner
+    /// gives it for a box pushed to a goal; a controller without a planar task ignores it).
+    fn set_structure_pose(&mut self, _pose: [f64; 3]) {}
+    /// Contact switches of a planar task so far (0 without one).
+    fn contact_switches(&self) -> u32 {
+        0
+    }
 }
 
 impl FlightController for crate::Controller {
@@ -46,5 +53,11 @@ impl FlightController for crate::Controller {
     }
     fn last_attitude_output(&self) -> &AttitudeOutput {
         crate::Controller::last_attitude_output(self)
+    }
+    fn set_structure_pose(&mut self, pose: [f64; 3]) {
+        crate::Controller::set_structure_pose(self, pose)
+    }
+    fn contact_switches(&self) -> u32 {
+        self.planar_state().map_or(0, |r| r.contact_switches())
     }
 }

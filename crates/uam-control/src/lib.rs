@@ -56,6 +56,7 @@ pub mod dob_horizontal;
 pub mod error;
 pub mod flight_controller;
 pub mod math;
+pub mod planar_reference;
 pub mod position;
 pub mod push_reference;
 pub mod q_filter;
@@ -74,5 +75,6 @@ pub use controller::{
 };
 pub use error::{ParamError, ParamPath};
 pub use flight_controller::FlightController;
+pub use planar_reference::{PlanarParams, PlanarPhase, PlanarTask};
 pub use position::{CascadedPidGains, PdGains};
 pub use push_reference::{EnvelopeState, Phase, StructureKind};

@@ -87,6 +87,80 @@ pub struct Summary {
     /// pushing phase, the force it was held with \[N\]; null otherwise.
     #[serde(default)]
     pub hold_force_n: Option<f64>,
+    /// A box pushed to a goal pose (`[task]`): how close it got; null without a task.
+    #[serde(default)]
+    pub goal: Option<GoalSummary>,
+}
+
+/// How a push to a goal pose went (`summary.json`'s `goal`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalSummary {
+    /// The goal position of the box's centre `[x, y]` \[m\].
+    pub goal_m: [f64; 2],
+    /// The goal yaw \[deg\], null if any yaw.
+    pub goal_yaw_deg: Option<f64>,
+    /// Distance of the box's centre from the goal at the end \[m\].
+    pub goal_position_error_m: f64,
+    /// Yaw error at the end, wrapped to (-180, 180] \[deg\]; null without a goal yaw.
+    pub goal_yaw_error_deg: Option<f64>,
+    /// From which time on the box stayed within the task's tolerances \[s\]; null if it did not end
+    /// there.
+    pub time_to_goal_s: Option<f64>,
+    /// Times the pad left a side and approached the box again.
+    pub contact_switches: u32,
+    /// `"reached"` (within the tolerances at the end of a completed run), `"safe_hold"` (completed,
+    /// the box never moved: too heavy for the tilt limit, held as an immovable structure),
+    /// `"not_reached"` (completed, moved, outside the tolerances), `"failed"` (the run ended early).
+    pub goal_outcome: String,
+}
+
+/// The goal summary of a run from its log: the goal `goal_m`, `goal_yaw_rad`, the tolerances
+/// `tol_m`, `tol_yaw_rad`, the controller's contact switches, and the rest of the summary
+/// (outcome, whether the structure moved).
+pub fn goal_summary(
+    log: &RunLog,
+    goal_m: [f64; 2],
+    goal_yaw_rad: Option<f64>,
+    (tol_m, tol_yaw_rad): (f64, f64),
+    contact_switches: u32,
+    summary: &Summary,
+) -> GoalSummary {
+    let err = |r: &LogRow| {
+        let d = (r.structure_x_m - goal_m[0]).hypot(r.structure_y_m - goal_m[1]);
+        let y = goal_yaw_rad.map(|g| crate::estimator::wrap(r.structure_yaw_rad - g));
+        (d, y)
+    };
+    let within = |r: &LogRow| {
+        let (d, y) = err(r);
+        d <= tol_m && y.is_none_or(|y| y.abs() <= tol_yaw_rad)
+    };
+    let last = log.rows.last().copied().unwrap_or_default();
+    let (d, y) = err(&last);
+    let time_to_goal_s = if log.rows.last().is_some_and(within) {
+        let first_out = log.rows.iter().rposition(|r| !within(r));
+        Some(log.rows[first_out.map_or(0, |i| i + 1)].t_s)
+    } else {
+        None
+    };
+    let completed = summary.outcome_detail.is_completed();
+    let goal_outcome = if !completed {
+        "failed"
+    } else if time_to_goal_s.is_some() {
+        "reached"
+    } else if !summary.structure_moved {
+        "safe_hold"
+    } else {
+        "not_reached"
+    };
+    GoalSummary {
+        goal_m,
+        goal_yaw_deg: goal_yaw_rad.map(f64::to_degrees),
+        goal_position_error_m: d,
+        goal_yaw_error_deg: y.map(f64::to_degrees),
+        time_to_goal_s,
+        contact_switches,
+        goal_outcome: goal_outcome.into(),
+    }
 }
 
 /// A structure translated less than this has not moved \[m\].
@@ -220,6 +294,7 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
         max_pad_distance_m,
         structure_moved,
         hold_force_n,
+        goal: None,
     }
 }
 

@@ -302,6 +302,7 @@ mod tests {
             max_pad_distance_m: Some(0.02),
             structure_moved: true,
             hold_force_n: None,
+            goal: None,
         }
     }
 

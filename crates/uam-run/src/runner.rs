@@ -390,7 +390,25 @@ pub fn check_hover(setup: &Setup) -> Result<(), String> {
 /// Runs a prepared scenario with the scenario's controller (the paper's `dob` or a comparison
 /// variant, [`uam_control::Controller`]).
 pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
-    run_setup_with(setup, &mut Controller::new(setup.controller), progress)
+    let mut controller = Controller::new(setup.controller);
+    controller.set_planar_task(planar_task(setup));
+    run_setup_with(setup, &mut controller, progress)
+}
+
+/// The controller's planar task for a scenario with a `[task]` (a box pushed to a goal pose):
+/// the box's footprint and push height, the pad radius, the goal; `None` otherwise.
+pub fn planar_task(setup: &Setup) -> Option<uam_control::PlanarTask> {
+    let task = setup.scenario.task.as_ref()?;
+    let StructureParams::Box(b) = &setup.structure else { return None };
+    Some(uam_control::PlanarTask {
+        half_length_m: 0.5 * b.length_m,
+        half_width_m: 0.5 * b.width_m,
+        push_height_m: b.push_height_m,
+        pad_radius_m: setup.robot.end_effector().pad_radius_m,
+        goal_m: task.goal_m,
+        goal_yaw_rad: task.goal_yaw_deg.map(f64::to_radians),
+        params: uam_control::PlanarParams::DEFAULT,
+    })
 }
 
 /// Runs a prepared scenario with any controller behind the [`FlightController`] boundary (a
@@ -470,6 +488,9 @@ pub fn run_setup_with(
                 );
                 let surface = sensors.mocap_structure(t).map(|ms| {
                     let s_meas = setup.structure.state_from_pose(&ms.p_W, &ms.q_WB);
+                    if sc.task.is_some() {
+                        controller.set_structure_pose(s_meas.q);
+                    }
                     let (p_s, yaw_s) = surface_target(&setup.structure, &s_meas, pad_r);
                     SurfaceMeasurement { p_WS: p_s.into(), yaw_s_rad: yaw_s }
                 });
@@ -496,7 +517,8 @@ pub fn run_setup_with(
                     };
                 }
                 let pad = plant.vehicle_mut().end_effector(&x.vehicle).p_WE;
-                let face = setup.structure.face(&x.structure).signed_distance_m(&pad).abs();
+                let face =
+                    setup.structure.face_toward(&x.structure, &pad).signed_distance_m(&pad).abs();
                 let r = out.internals.p_WE_ref;
                 let to_ref = (pad - Vector3::new(r[0], r[1], r[2])).norm();
                 let d = face.max(to_ref);
@@ -598,7 +620,17 @@ pub fn run_setup_with(
             .is_ok_and(|v| v.has_horizontal_dob()),
         vehicle_mass_kg: m_c,
     };
-    let summary = summarize(&log, &meta, &outcome, clock.elapsed().as_secs_f64());
+    let mut summary = summarize(&log, &meta, &outcome, clock.elapsed().as_secs_f64());
+    if let Some(task) = &sc.task {
+        summary.goal = Some(crate::metrics::goal_summary(
+            &log,
+            task.goal_m,
+            task.goal_yaw_deg.map(f64::to_radians),
+            (task.tolerance_m, task.yaw_tolerance_deg.to_radians()),
+            controller.contact_switches(),
+            &summary,
+        ));
+    }
     RunResult { log, outcome, summary }
 }
 

@@ -134,6 +134,32 @@ impl Default for EndSpec {
     }
 }
 
+/// The scenario's `[task]`: push the structure (a box, `kind = "box"`) to a goal pose
+/// (`uam_control::planar_reference`). Absent: the paper's push (Algorithm 1 on the default face).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// Goal position of the box's centre on the floor, `[x, y]` in W \[m\].
+    pub goal_m: [f64; 2],
+    /// Goal yaw of the box's x axis \[deg\]; absent: any yaw.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_yaw_deg: Option<f64>,
+    /// The summary counts the goal reached within this distance \[m\].
+    #[serde(default = "default_goal_tolerance_m")]
+    pub tolerance_m: f64,
+    /// ... and within this yaw (with a goal yaw) \[deg\].
+    #[serde(default = "default_goal_yaw_tolerance_deg")]
+    pub yaw_tolerance_deg: f64,
+}
+
+fn default_goal_tolerance_m() -> f64 {
+    0.10
+}
+
+fn default_goal_yaw_tolerance_deg() -> f64 {
+    10.0
+}
+
 /// The file as written (before validation).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -171,6 +197,9 @@ pub struct ScenarioFile {
     /// calibration.
     #[serde(default)]
     pub contact: Option<toml::Table>,
+    /// A goal pose for the structure (a box only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<TaskSpec>,
 }
 
 /// A validated scenario: read-only parameters of one run.
@@ -204,6 +233,8 @@ pub struct Scenario {
     pub sensors: toml::Table,
     /// Contact-law overrides (validated here).
     pub contact: toml::Table,
+    /// A goal pose for the structure (a box only), validated.
+    pub task: Option<TaskSpec>,
 }
 
 impl Scenario {
@@ -242,6 +273,35 @@ impl Scenario {
         positive("end.max_lost_contact_s", f.end.max_lost_contact_s, 3600.0, "s");
         positive("end.max_heading_error_deg", f.end.max_heading_error_deg, 180.0, "deg");
         positive("end.max_pad_distance_m", f.end.max_pad_distance_m, 100.0, "m");
+        if let Some(t) = &f.task {
+            positive("task.tolerance_m", t.tolerance_m, 100.0, "m");
+            positive("task.yaw_tolerance_deg", t.yaw_tolerance_deg, 180.0, "deg");
+        }
+        if let Some(t) = &f.task {
+            for (i, g) in t.goal_m.iter().enumerate() {
+                if !(g.is_finite() && g.abs() <= 1.0e3) {
+                    errs.push(FieldError::new(
+                        format!("task.goal_m[{i}]"),
+                        format!("got {g}"),
+                        "a number in [-1000, 1000] m",
+                    ));
+                }
+            }
+            if let Some(y) = t.goal_yaw_deg.filter(|y| !(y.is_finite() && y.abs() <= 360.0)) {
+                errs.push(FieldError::new(
+                    "task.goal_yaw_deg",
+                    format!("got {y}"),
+                    "a number in [-360, 360] deg",
+                ));
+            }
+            if f.structure.kind() != "box" {
+                errs.push(FieldError::new(
+                    "task",
+                    format!("a goal pose for a {}", f.structure.kind()),
+                    "a [task] only with structure.kind = \"box\"",
+                ));
+            }
+        }
         errs.extend(f.structure.check_values().iter().map(crate::runner::structure_error));
         // Below a microsecond a run of any length is hundreds of millions of steps: a typo, not a
         // reference run (the finest reference the docs use is 1/16 ms).
@@ -339,6 +399,7 @@ impl Scenario {
             controller_config: f.controller_config.unwrap_or_default(),
             sensors: f.sensors.unwrap_or_default(),
             contact: f.contact.unwrap_or_default(),
+            task: f.task,
         })
     }
 }

@@ -283,9 +283,9 @@ impl World {
 
     /// The contact at a state (pad against the structure's face).
     pub fn contact_at(&mut self, x: &WorldState) -> ContactResult {
-        // The velocity kinematics only when the pad touches the face.
+        // The velocity kinematics only when the pad touches the face (a box: the side it faces).
         let p_WE = self.vehicle.pad_position_W(&x.vehicle);
-        let face = self.structure.face(&x.structure);
+        let face = self.structure.face_toward(&x.structure, &p_WE);
         let pad_r = self.vehicle.robot().end_effector().pad_radius_m;
         pad_contact_with(&self.contact, &face, &p_WE, pad_r, |contact_point_W| {
             let v_WE = self.vehicle.pad_velocity_W(&x.vehicle);

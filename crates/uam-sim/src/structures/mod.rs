@@ -5,6 +5,9 @@
 //!   resistance (the paper's Figs. 3, 4: 33 kg and 42 kg).
 //! - [`door`]: a hinged door rotating about a vertical axis with hinge friction and an optional closer
 //!   spring (the paper's Figs. 5, 6: lever arms 0.95 m and 0.85 m).
+//! - [`box_sliding`]: a box sliding and turning on the floor (x, y, yaw) with Coulomb friction
+//!   distributed over its footprint, pushed on any side (the paper's future work: a structure
+//!   movable in any direction in the plane).
 //!
 //! Parameters ([`StructureParams`], read-only, validated once) are apart from the state
 //! ([`StructureState`], fixed size, cheap to copy). The structure only gives derivatives; the runner
@@ -39,12 +42,14 @@
 // Frame-annotated names (`p_W`, `force_W`) are the house style (docs/MODEL.md, "Conventions").
 #![allow(non_snake_case)]
 
+pub mod box_sliding;
 pub mod cart;
 pub mod door;
 pub mod friction;
 pub mod section;
 pub mod wall;
 
+pub use box_sliding::{BoxParams, BoxSection};
 pub use cart::{CartParams, CartSection};
 pub use door::{DoorParams, DoorSection};
 pub use section::{SectionError, StructureSection};
@@ -114,6 +119,8 @@ pub enum StructureParams {
     Cart(CartParams),
     /// A hinged door.
     Door(DoorParams),
+    /// A box sliding on the floor.
+    Box(BoxParams),
 }
 
 impl Default for StructureParams {
@@ -126,8 +133,10 @@ impl StructureParams {
     /// The same structure under gravity `g_m_s2` (the vehicle's, `VehiclePlant::gravity_m_s2`):
     /// the cart's floor load and so its friction scale with it; wall and door do not depend on it.
     pub fn with_gravity(mut self, g_m_s2: f64) -> Self {
-        if let StructureParams::Cart(c) = &mut self {
-            c.gravity_m_s2 = g_m_s2;
+        match &mut self {
+            StructureParams::Cart(c) => c.gravity_m_s2 = g_m_s2,
+            StructureParams::Box(b) => b.gravity_m_s2 = g_m_s2,
+            StructureParams::Wall(_) | StructureParams::Door(_) => {}
         }
         self
     }
@@ -138,6 +147,7 @@ impl StructureParams {
             Self::Wall(p) => p.validate(),
             Self::Cart(p) => p.validate(),
             Self::Door(p) => p.validate(),
+            Self::Box(p) => p.validate(),
         }
     }
 
@@ -147,6 +157,7 @@ impl StructureParams {
             Self::Wall(_) => StructureState::default(),
             Self::Cart(p) => p.initial_state(),
             Self::Door(p) => p.initial_state(),
+            Self::Box(p) => p.initial_state(),
         }
     }
 
@@ -156,6 +167,16 @@ impl StructureParams {
             Self::Wall(p) => p.face(),
             Self::Cart(p) => p.face(s),
             Self::Door(p) => p.face(s),
+            Self::Box(p) => p.face(s),
+        }
+    }
+
+    /// The face the pad at `p_W` \[m, W\] touches or faces: the box's side the point is in front
+    /// of ([`BoxParams::face_toward`]), the one face of the other kinds ([`Self::face`]).
+    pub fn face_toward(&self, s: &StructureState, p_W: &Vector3<f64>) -> Face {
+        match self {
+            Self::Box(p) => p.face_toward(s, p_W),
+            _ => self.face(s),
         }
     }
 
@@ -166,6 +187,7 @@ impl StructureParams {
             Self::Wall(p) => p.face().center_W,
             Self::Cart(p) => p.face(s).center_W,
             Self::Door(p) => p.push_target_W(s),
+            Self::Box(p) => p.push_target_W(s),
         }
     }
 
@@ -175,6 +197,7 @@ impl StructureParams {
             Self::Wall(_) => Vector3::zeros(),
             Self::Cart(p) => p.point_velocity(s, p_W),
             Self::Door(p) => p.point_velocity(s, p_W),
+            Self::Box(p) => p.point_velocity(s, p_W),
         }
     }
 
@@ -190,6 +213,7 @@ impl StructureParams {
             Self::Wall(_) => StructureStateDerivative::default(),
             Self::Cart(p) => p.derivative(s, force_W, point_W),
             Self::Door(p) => p.derivative(s, force_W, point_W),
+            Self::Box(p) => p.derivative(s, force_W, point_W),
         }
     }
 
@@ -206,6 +230,7 @@ impl StructureParams {
             Self::Wall(_) => (StructureStateDerivative::default(), 0),
             Self::Cart(p) => p.derivative_with_mode(s, force_W, point_W),
             Self::Door(p) => p.derivative_with_mode(s, force_W, point_W),
+            Self::Box(p) => p.derivative_with_mode(s, force_W, point_W),
         }
     }
 
@@ -215,6 +240,7 @@ impl StructureParams {
             Self::Wall(_) => 0.0,
             Self::Cart(p) => p.kinetic_energy(s),
             Self::Door(p) => p.kinetic_energy(s),
+            Self::Box(p) => p.kinetic_energy(s),
         }
     }
 
@@ -222,7 +248,7 @@ impl StructureParams {
     pub fn potential_energy(&self, s: &StructureState) -> f64 {
         match self {
             Self::Door(p) => p.potential_energy(s),
-            Self::Wall(_) | Self::Cart(_) => 0.0,
+            Self::Wall(_) | Self::Cart(_) | Self::Box(_) => 0.0,
         }
     }
 
@@ -232,7 +258,7 @@ impl StructureParams {
     pub fn pose_W(&self, s: &StructureState) -> (Vector3<f64>, UnitQuaternion<f64>) {
         let (p, yaw) = match self {
             Self::Wall(p) => (p.face().center_W, p.normal_yaw_rad),
-            Self::Cart(_) => (Vector3::new(s.q[0], s.q[1], 0.0), s.q[2]),
+            Self::Cart(_) | Self::Box(_) => (Vector3::new(s.q[0], s.q[1], 0.0), s.q[2]),
             Self::Door(p) => (Vector3::new(p.hinge_m[0], p.hinge_m[1], 0.0), p.slab_yaw_rad(s)),
         };
         (p, UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
@@ -251,7 +277,7 @@ impl StructureParams {
         let mut s = StructureState::default();
         match self {
             Self::Wall(_) => {}
-            Self::Cart(_) => s.q = [p_W.x, p_W.y, yaw],
+            Self::Cart(_) | Self::Box(_) => s.q = [p_W.x, p_W.y, yaw],
             Self::Door(d) => s.q[0] = wrap_angle(yaw - d.closed_yaw_rad),
         }
         s
@@ -272,6 +298,11 @@ impl StructureParams {
                 ("hinge_breakaway_ratio", &mut d.hinge_breakaway_ratio),
                 ("hinge_viscous_n_m_s_per_rad", &mut d.hinge_viscous_n_m_s_per_rad),
                 ("closer_stiffness_n_m_per_rad", &mut d.closer_stiffness_n_m_per_rad),
+            ],
+            Self::Box(b) => vec![
+                ("mass_kg", &mut b.mass_kg),
+                ("mu_static", &mut b.mu_static),
+                ("mu_kinetic", &mut b.mu_kinetic),
             ],
             Self::Wall(_) => Vec::new(),
         }
@@ -326,7 +357,7 @@ impl StructureParams {
     pub fn motion(&self) -> Motion {
         match self {
             Self::Wall(_) => Motion::None,
-            Self::Cart(_) => Motion::Translation,
+            Self::Cart(_) | Self::Box(_) => Motion::Translation,
             Self::Door(_) => Motion::Rotation,
         }
     }
@@ -346,6 +377,7 @@ impl StructureParams {
         match self {
             Self::Wall(_) => None,
             Self::Cart(c) => Some(c.mu_static * c.mass_kg * g_m_s2),
+            Self::Box(b) => Some(b.mu_static * b.mass_kg * g_m_s2),
             Self::Door(d) => Some(
                 (d.hinge_breakaway_ratio * d.hinge_friction_n_m
                     + d.closer_stiffness_n_m_per_rad * d.angle_rad)
@@ -379,6 +411,14 @@ impl StructureParams {
                     center_W: Vector3::new(s.q[0], s.q[1], 0.5 * top),
                     R_W: Matrix3::from_columns(&[x, z.cross(&x), z]),
                     half_m: Vector3::new(0.5 * c.length_m, 0.5 * c.width_m, 0.5 * top),
+                }
+            }
+            Self::Box(b) => {
+                let x = horizontal(s.q[2]);
+                BodyBox {
+                    center_W: Vector3::new(s.q[0], s.q[1], 0.5 * b.height_m),
+                    R_W: Matrix3::from_columns(&[x, z.cross(&x), z]),
+                    half_m: Vector3::new(0.5 * b.length_m, 0.5 * b.width_m, 0.5 * b.height_m),
                 }
             }
             Self::Door(d) => {

@@ -4,7 +4,7 @@
 //!
 //! ```toml
 //! [structure]
-//! kind = "cart"                 # the tag: "wall" | "cart" | "door"
+//! kind = "cart"                 # the tag: "wall" | "cart" | "door" | "box"
 //! mass_kg = 42.0                # the kind's own section (CartSection)
 //! position_m = [1.0, 0.0]
 //! [structure.physics]           # optional: any other field of CartParams
@@ -14,7 +14,7 @@
 //! Errors ([`SectionError`]) name the section's own fields (`mass_kg`, `physics.mu_static`,
 //! `position_m[0]`); the runner prefixes the file's `structure.`.
 
-use super::{CartSection, DoorSection, StructureParams, WallSection};
+use super::{BoxSection, CartSection, DoorSection, StructureParams, WallSection};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
@@ -28,6 +28,8 @@ pub enum StructureSection {
     Cart(CartSection),
     /// `kind = "door"`.
     Door(DoorSection),
+    /// `kind = "box"`.
+    Box(BoxSection),
 }
 
 /// A problem with the `[structure]` section.
@@ -70,12 +72,13 @@ impl SectionError {
 
 impl StructureSection {
     /// The kind's name, the tag in files and `summary.json`'s `structure`: `"wall"`, `"cart"`,
-    /// `"door"`.
+    /// `"door"`, `"box"`.
     pub fn kind(&self) -> &'static str {
         match self {
             Self::Wall(_) => "wall",
             Self::Cart(_) => "cart",
             Self::Door(_) => "door",
+            Self::Box(_) => "box",
         }
     }
 
@@ -86,6 +89,7 @@ impl StructureSection {
             Self::Wall(w) => w.check_values(&mut errs),
             Self::Cart(c) => c.check_values(&mut errs),
             Self::Door(d) => d.check_values(&mut errs),
+            Self::Box(b) => b.check_values(&mut errs),
         }
         errs
     }
@@ -96,6 +100,7 @@ impl StructureSection {
             Self::Wall(w) => w.geometry_is_finite(),
             Self::Cart(c) => c.geometry_is_finite(),
             Self::Door(d) => d.geometry_is_finite(),
+            Self::Box(b) => b.geometry_is_finite(),
         };
         (!finite).then(|| SectionError::field("", "non-finite position", "finite numbers in m"))
     }
@@ -109,6 +114,7 @@ impl StructureSection {
             Self::Wall(w) => (StructureParams::Wall(w.params(&w.physics)?), WallSection::OWN),
             Self::Cart(c) => (StructureParams::Cart(c.params(&c.physics)?), CartSection::OWN),
             Self::Door(d) => (StructureParams::Door(d.params(&d.physics)?), DoorSection::OWN),
+            Self::Box(b) => (StructureParams::Box(b.params(&b.physics)?), BoxSection::OWN),
         };
         p.validate().map_err(|e| {
             let leaf = e.field.split('[').next().unwrap_or(&e.field);
@@ -127,6 +133,7 @@ impl StructureSection {
                 Self::Wall(w) => w.params(&None).map(StructureParams::Wall),
                 Self::Cart(c) => c.params(&None).map(StructureParams::Cart),
                 Self::Door(d) => d.params(&None).map(StructureParams::Door),
+                Self::Box(b) => b.params(&None).map(StructureParams::Box),
             };
             p.unwrap_or_else(|_| unreachable!("the defaults need no decoding"))
         })

@@ -13,7 +13,7 @@ const CASES: &[(&str, &str, &str, &str, &str)] = &[
         "controller = \"dob\"",
         "controller = \"lqr\"",
         "controller",
-        // (every variant, "pd, pid, dob-f, dob", built from `Variant::ALL`)
+        // (every variant, "pd, pid, dob-f, dob-paper, dob", built from `Variant::ALL`)
         uam_control::Variant::NAMES,
     ),
     ("unknown top-level field", "seed = 42", "seed = 42\ncolour = \"red\"", "colour", "robot"),

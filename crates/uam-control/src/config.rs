@@ -12,6 +12,7 @@ use crate::dob_fully_actuated::{AltitudeDobParams, AttitudeDobParams, FullyActua
 use crate::dob_horizontal::HorizontalDobParams;
 use crate::error::{ParamError, non_negative, positive, positive3, within};
 use crate::math::{GRAVITY_M_S2, sqrt};
+use crate::nominal_dynamics::{DELAY_SAMPLES, RotorLagParams};
 use crate::position::{CascadedPidGains, PdGains};
 use crate::push_reference::{EnvelopeParams, ReferenceParams, StructureKind};
 use crate::q_filter::QFilterParams;
@@ -30,7 +31,13 @@ pub enum Variant {
     /// DOB on the fully-actuated subsystem only (altitude and attitude), PD horizontally.
     #[cfg_attr(feature = "serde", serde(rename = "dob-f"))]
     DobF,
-    /// The paper's: DOB on both subsystems.
+    /// The paper's design as printed: DOB on both subsystems, each DOB's nominal model without the
+    /// rotors' lag and without the motion capture's delay, the horizontal DOB fed the commanded tilt.
+    #[cfg_attr(feature = "serde", serde(rename = "dob-paper"))]
+    DobPaper,
+    /// The recommended controller: DOB on both subsystems, with the nominal models of
+    /// docs/ROBUSTNESS.md (the robot file's rotor lag in the fully-actuated DOB, the nominal
+    /// position delay in the position-rate DOBs, the horizontal DOB fed the measured tilt).
     #[default]
     #[cfg_attr(feature = "serde", serde(rename = "dob"))]
     Dob,
@@ -38,19 +45,23 @@ pub enum Variant {
 
 impl Variant {
     /// All variants, in the order of the comparison.
-    pub const ALL: [Variant; 4] = [Variant::Pd, Variant::Pid, Variant::DobF, Variant::Dob];
+    pub const ALL: [Variant; 5] =
+        [Variant::Pd, Variant::Pid, Variant::DobF, Variant::DobPaper, Variant::Dob];
 
-    /// The name used on the command line and in files: `"pd"`, `"pid"`, `"dob-f"`, `"dob"`.
+    /// The name used on the command line and in files: `"pd"`, `"pid"`, `"dob-f"`, `"dob-paper"`,
+    /// `"dob"`.
     pub const fn as_str(self) -> &'static str {
         match self {
             Variant::Pd => "pd",
             Variant::Pid => "pid",
             Variant::DobF => "dob-f",
+            Variant::DobPaper => "dob-paper",
             Variant::Dob => "dob",
         }
     }
 
-    /// Every name of [`Variant::ALL`] in its order, comma-separated (`"pd, pid, dob-f, dob"`): the
+    /// Every name of [`Variant::ALL`] in its order, comma-separated
+    /// (`"pd, pid, dob-f, dob-paper, dob"`): the
     /// allowed names in every error message and help text of the workspace, built at compile time
     /// from [`Variant::ALL`] and [`Variant::as_str`] (a new variant needs no edit here).
     pub const NAMES: &'static str = match core::str::from_utf8(&NAMES_BYTES) {
@@ -60,12 +71,18 @@ impl Variant {
 
     /// Whether the fully-actuated DOB (altitude and attitude) runs.
     pub const fn has_fully_actuated_dob(self) -> bool {
-        matches!(self, Variant::DobF | Variant::Dob)
+        matches!(self, Variant::DobF | Variant::DobPaper | Variant::Dob)
     }
 
     /// Whether the horizontal DOB runs.
     pub const fn has_horizontal_dob(self) -> bool {
-        matches!(self, Variant::Dob)
+        matches!(self, Variant::DobPaper | Variant::Dob)
+    }
+
+    /// Whether the DOBs use the robust nominal models of docs/ROBUSTNESS.md (rotor lag, position
+    /// delay, measured tilt); the printed design (`dob-paper`) does not.
+    pub const fn has_robust_nominal(self) -> bool {
+        matches!(self, Variant::DobF | Variant::Dob)
     }
 }
 
@@ -180,6 +197,23 @@ pub struct DobConfig {
     pub saturation_z_m_s2: SaturationConfig,
     /// `Pi_f` of the attitude channels, in Euler-acceleration units [rad/s^2] (scaled by `sqrt(J_m)`).
     pub saturation_attitude_rad_s2: SaturationConfig,
+    /// The fully-actuated DOB's nominal model includes the rotors' first-order lag (the robot file's
+    /// `time_constant_s`): its command filters are fed the torque and collective thrust the rotors
+    /// deliver after that lag, not the commanded ones (docs/ROBUSTNESS.md). Without it the DOB spends
+    /// its bandwidth cancelling the lag and loses stability once the true lag is 50 ms or more.
+    pub model_rotor_lag: bool,
+    /// The horizontal DOB's command filter is fed the measured tilt `Phi` (from the gyro-propagated
+    /// attitude) instead of the commanded one: its nominal model then contains the attitude loop's
+    /// response, so the DOB estimates the disturbance without trying to cancel the attitude and
+    /// rotor lag (docs/ROBUSTNESS.md).
+    pub horizontal_measured_tilt: bool,
+    /// Nominal age of the motion-capture position at a position tick \[s\]: the system's latency
+    /// plus half its frame period (the calibration: 7 ms + 4 ms at 120 Hz). The position-rate DOBs
+    /// (horizontal, altitude) compare the position with their command inputs this much older, so
+    /// both sides of the observer refer to the same instant (as PX4's EKF2 fuses a delayed
+    /// measurement at its delayed time horizon, `EKF2_EV_DELAY`). In `[0, 0.1]`, at most
+    /// 15 position periods ([`crate::nominal_dynamics::DELAY_SAMPLES`] - 1).
+    pub position_delay_s: f64,
 }
 
 impl Default for DobConfig {
@@ -193,6 +227,9 @@ impl Default for DobConfig {
             saturation_u_m_s2: SaturationConfig { linear: 9.0, bound: 12.0 },
             saturation_z_m_s2: SaturationConfig { linear: 4.0, bound: 6.0 },
             saturation_attitude_rad_s2: SaturationConfig { linear: 40.0, bound: 60.0 },
+            model_rotor_lag: true,
+            horizontal_measured_tilt: true,
+            position_delay_s: 0.011,
         }
     }
 }
@@ -217,6 +254,10 @@ impl DobConfig {
             self.saturation_u_m_s2.to_saturation("saturation_u_m_s2")?;
             self.saturation_z_m_s2.to_saturation("saturation_z_m_s2")?;
             self.saturation_attitude_rad_s2.to_saturation("saturation_attitude_rad_s2")?;
+            let d = non_negative("position_delay_s", self.position_delay_s)?;
+            if d > 0.1 {
+                return Err(ParamError::new("position_delay_s", d, "must be in [0, 0.1] s"));
+            }
             Ok(())
         })
     }
@@ -646,6 +687,10 @@ pub struct RotorNominal {
     pub thrust_min_n: f64,
     /// Largest thrust \[N\].
     pub thrust_max_n: f64,
+    /// First-order time constant of the rotor's thrust response \[s\] (the robot file's
+    /// `time_constant_s`; 0 = instantaneous).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub time_constant_s: f64,
 }
 
 /// What the flight software knows about the vehicle (the nominal model).
@@ -670,12 +715,24 @@ impl VehicleNominal {
     pub fn validate(&self, path: &'static str) -> Result<(), ParamError> {
         within(path, || {
             positive("mass_kg", self.mass_kg)?;
-            positive3("inertia_kg_m2", &self.inertia_kg_m2)
+            positive3("inertia_kg_m2", &self.inertia_kg_m2)?;
+            for r in &self.rotors {
+                let t = non_negative("rotors.time_constant_s", r.time_constant_s)?;
+                if t > 1.0 {
+                    return Err(ParamError::new(
+                        "rotors.time_constant_s",
+                        t,
+                        "must be in [0, 1] s",
+                    ));
+                }
+            }
+            Ok(())
         })
     }
 
     /// The default S500 quad-X with its 2-DoF arm (docs/MODEL.md): 2.7 kg, `J_B = diag(0.03, 0.03, 0.05)`,
-    /// rotors at 0.24 m from the centre on the diagonals, 0-20 N each, `k_m/k_f = 0.016 m`.
+    /// rotors at 0.24 m from the centre on the diagonals, 0-20 N each, `k_m/k_f = 0.016 m`, 30 ms
+    /// rotor time constant.
     /// Rotors: 0 front-right and 1 back-left spin counter-clockwise (yaw coefficient `-0.016`),
     /// 2 front-left and 3 back-right clockwise (`+0.016`).
     pub fn s500() -> Self {
@@ -686,6 +743,7 @@ impl VehicleNominal {
             yaw_m,
             thrust_min_n: 0.0,
             thrust_max_n: 20.0,
+            time_constant_s: 0.03,
         };
         Self {
             mass_kg: 2.7,
@@ -737,6 +795,14 @@ pub struct ControllerParams {
     pub reference: ReferenceParams,
     /// Mixer.
     pub mixer: Mixer,
+    /// The rotors' nominal lag at the attitude period, in the fully-actuated DOB's command filters
+    /// ([`RotorLagParams::NONE`] without `dob.model_rotor_lag` or for `dob-paper`).
+    pub rotor_lag: RotorLagParams,
+    /// `dob.position_delay_s` in position periods (0 for `dob-paper`).
+    pub position_delay_periods: f64,
+    /// The horizontal DOB is fed the measured tilt (`dob.horizontal_measured_tilt`; not for
+    /// `dob-paper`).
+    pub horizontal_measured_tilt: bool,
 }
 
 impl ControllerParams {
@@ -776,6 +842,22 @@ impl ControllerParams {
                 "nominal.rotors.thrust_max_n",
                 mixer.max_collective_thrust_n(),
                 "the rotors together must lift more than m_c g",
+            ));
+        }
+
+        let robust = variant.has_robust_nominal();
+        let tau_n = nominal.rotors.iter().map(|r| r.time_constant_s).sum::<f64>() / 4.0;
+        let rotor_lag = if robust && d.model_rotor_lag {
+            RotorLagParams::new(tau_n, ha)
+        } else {
+            RotorLagParams::NONE
+        };
+        let position_delay_periods = if robust { d.position_delay_s / hp } else { 0.0 };
+        if !(position_delay_periods <= (DELAY_SAMPLES - 1) as f64) {
+            return Err(ParamError::new(
+                "dob.position_delay_s",
+                d.position_delay_s,
+                "at most 15 position periods (the delay line's length)",
             ));
         }
 
@@ -862,6 +944,9 @@ impl ControllerParams {
                 },
             },
             mixer,
+            rotor_lag,
+            position_delay_periods,
+            horizontal_measured_tilt: robust && d.horizontal_measured_tilt,
         })
     }
 }

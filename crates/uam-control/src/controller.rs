@@ -23,8 +23,9 @@ use crate::config::{ControllerParams, Variant};
 use crate::dob_fully_actuated::{
     AltitudeDob, AttitudeDob, ChannelCorrection, NominalAttitudeModel,
 };
-use crate::dob_horizontal::{HorizontalDob, tilt_reference};
+use crate::dob_horizontal::{HorizontalDob, nominal_acceleration, tilt_reference};
 use crate::math::{EulerTrig, Quat, Vec3, all_finite, clamp_abs, norm2, psi_times_sc, wrap_angle};
+use crate::nominal_dynamics::{DelayLine, RotorLag};
 use crate::position::{
     CascadedPid, MIN_THRUST_PROJECTION, altitude_pd, horizontal_pd_acceleration,
     phi_from_acceleration_sc, thrust_for_vertical_acceleration,
@@ -209,6 +210,14 @@ pub struct Controller {
     achieved_collective_sum_n: f64,
     /// Number of attitude ticks since the last position tick.
     achieved_collective_count: u32,
+    /// The rotors' nominal lag of the torque fed to the attitude DOB (roll, pitch, yaw).
+    torque_lag: [RotorLag; 3],
+    /// The rotors' nominal lag of the collective thrust fed to the altitude DOB.
+    collective_lag: RotorLag,
+    /// The horizontal DOB's command input, delayed to the position's instant.
+    delay_u: DelayLine<2>,
+    /// The altitude DOB's command input (thrust, thrust projection), delayed likewise.
+    delay_z: DelayLine<2>,
 }
 
 impl Controller {
@@ -230,6 +239,10 @@ impl Controller {
             dob_z_pending_cc: None,
             achieved_collective_sum_n: 0.0,
             achieved_collective_count: 0,
+            torque_lag: [RotorLag::new(); 3],
+            collective_lag: RotorLag::new(),
+            delay_u: DelayLine::new(),
+            delay_z: DelayLine::new(),
         };
         c.reset();
         c
@@ -250,6 +263,10 @@ impl Controller {
         self.dob_z_pending_cc = None;
         self.achieved_collective_sum_n = 0.0;
         self.achieved_collective_count = 0;
+        self.torque_lag = [RotorLag::new(); 3];
+        self.collective_lag = RotorLag::new();
+        self.delay_u = DelayLine::new();
+        self.delay_z = DelayLine::new();
         self.last_position =
             PositionOutput { thrust_n: params.hover_thrust_n, ..PositionOutput::default() };
         let alloc = params.mixer.allocate(params.hover_thrust_n, &[0.0; 3]);
@@ -383,7 +400,16 @@ impl Controller {
 
         // Horizontal DOB (8).
         let phi_r = if p.variant.has_horizontal_dob() {
-            let c = self.dob_u.update(&p.dob_u, [p_c[0], p_c[1]], phi_0, s_yaw, c_yaw);
+            let q_u = [p_c[0], p_c[1]];
+            let c = if p.horizontal_measured_tilt {
+                // The measured tilt's nominal acceleration at the position's instant.
+                let phi_meas = [trig.c[0] * trig.s[1], trig.s[0]];
+                let a = nominal_acceleration(&p.dob_u, phi_meas, s_yaw, c_yaw);
+                let a = self.delay_u.push(a, p.position_delay_periods);
+                self.dob_u.update_measured(&p.dob_u, q_u, a, phi_0, s_yaw, c_yaw)
+            } else {
+                self.dob_u.update(&p.dob_u, q_u, phi_0, s_yaw, c_yaw)
+            };
             it.u_u_m_s2 = c.u_u_m_s2;
             it.d_u_hat_m_s2 = [-c.u_u_m_s2[0], -c.u_u_m_s2[1]];
             it.u_u_saturated = c.saturated;
@@ -398,8 +424,10 @@ impl Controller {
         let (roll_r, pitch_r) = (tr.roll_rad, tr.pitch_rad);
         let phi_applied = tr.phi_applied;
         it.phi_applied = phi_applied;
-        if p.variant.has_horizontal_dob() {
-            self.dob_u.commit_sc(&p.dob_u, phi_applied, s_yaw, c_yaw);
+        if p.variant.has_horizontal_dob() && !p.horizontal_measured_tilt {
+            let a = nominal_acceleration(&p.dob_u, phi_applied, s_yaw, c_yaw);
+            let a = self.delay_u.push(a, p.position_delay_periods);
+            self.dob_u.commit_accel(&p.dob_u, a);
         }
 
         // Altitude channel of (22). First the command filter's step over the last period, fed the
@@ -413,6 +441,8 @@ impl Controller {
                 } else {
                     self.last_position.thrust_n
                 };
+                let [applied, cc_prev] =
+                    self.delay_z.push([applied, cc_prev], p.position_delay_periods);
                 self.dob_z.commit(&p.dob_z, applied, cc_prev);
             }
             let (c, dt): (ChannelCorrection, f64) = self.dob_z.update(&p.dob_z, p_c[2], cc);
@@ -505,10 +535,14 @@ impl Controller {
         };
         let alloc: Allocation = p.mixer.allocate(self.last_position.thrust_n, &tau);
         if let Some(model) = model {
-            let applied = [alloc.achieved[1], alloc.achieved[2], alloc.achieved[3]];
+            // What the rotors deliver over the coming period through their nominal lag (the
+            // command itself without it).
+            let applied: Vec3 = core::array::from_fn(|i| {
+                self.torque_lag[i].step(&p.rotor_lag, alloc.achieved[i + 1])
+            });
             self.dob_att.commit(&p.dob_att, &model, &applied);
         }
-        self.achieved_collective_sum_n += alloc.achieved[0];
+        self.achieved_collective_sum_n += self.collective_lag.step(&p.rotor_lag, alloc.achieved[0]);
         self.achieved_collective_count += 1;
         it.allocation_saturated = alloc.saturated;
         it.roll_pitch_scale = alloc.roll_pitch_scale;

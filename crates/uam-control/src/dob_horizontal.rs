@@ -100,6 +100,32 @@ impl HorizontalDob {
         }
     }
 
+    /// The recommended DOB's step (docs/ROBUSTNESS.md): as [`HorizontalDob::update`], but the
+    /// command filter is first advanced with the nominal acceleration of the MEASURED tilt,
+    /// `a_meas = G_u_bar Phi_meas` [m/s^2] in W (first-order hold: a sampled continuous signal),
+    /// taken at the instant the position refers to, so that `u_u = Q[a_meas] - Q[s^2 q_u] = -Q[d]`
+    /// for the plant `q_u'' = G_u_bar Phi + d` whatever the attitude loop's response. No
+    /// [`HorizontalDob::commit`] follows.
+    pub fn update_measured(
+        &mut self,
+        p: &HorizontalDobParams,
+        q_u_m: [f64; 2],
+        a_meas_m_s2: [f64; 2],
+        phi_0: [f64; 2],
+        sin_yaw: f64,
+        cos_yaw: f64,
+    ) -> HorizontalDobCorrection {
+        if !self.initialized {
+            self.q = [QFilter::at_rest(q_u_m[0]), QFilter::at_rest(q_u_m[1])];
+            self.p = [QFilter::at_rest(a_meas_m_s2[0]), QFilter::at_rest(a_meas_m_s2[1])];
+            self.initialized = true;
+        }
+        for i in 0..2 {
+            self.p[i].step_interpolated(&p.filter, a_meas_m_s2[i]);
+        }
+        self.update(p, q_u_m, phi_0, sin_yaw, cos_yaw)
+    }
+
     /// Advances the command filters with the applied `Phi` (after the tilt limit): `Phi_2 = G_u_bar Phi`.
     pub fn commit(&mut self, p: &HorizontalDobParams, phi_applied: [f64; 2], yaw_rad: f64) {
         let (s, c) = libm::sincos(yaw_rad);
@@ -114,11 +140,27 @@ impl HorizontalDob {
         sin_yaw: f64,
         cos_yaw: f64,
     ) {
-        let a = psi_times_sc(sin_yaw, cos_yaw, &phi_applied);
+        self.commit_accel(p, nominal_acceleration(p, phi_applied, sin_yaw, cos_yaw));
+    }
+
+    /// Advances the command filters with a nominal acceleration `Phi_2` [m/s^2] in W held over the
+    /// coming period (the applied command, possibly delayed to the position's instant).
+    pub fn commit_accel(&mut self, p: &HorizontalDobParams, a_m_s2: [f64; 2]) {
         for i in 0..2 {
-            self.p[i].step_held(&p.filter, p.g_bar_m_s2 * a[i]);
+            self.p[i].step_held(&p.filter, a_m_s2[i]);
         }
     }
+}
+
+/// The nominal horizontal acceleration `G_u_bar Phi = (T_bar / m_c) Psi(yaw) Phi` [m/s^2] in W.
+pub fn nominal_acceleration(
+    p: &HorizontalDobParams,
+    phi: [f64; 2],
+    sin_yaw: f64,
+    cos_yaw: f64,
+) -> [f64; 2] {
+    let a = psi_times_sc(sin_yaw, cos_yaw, &phi);
+    [p.g_bar_m_s2 * a[0], p.g_bar_m_s2 * a[1]]
 }
 
 /// Roll/pitch references extracted from `Phi_r` with the tilt limit.

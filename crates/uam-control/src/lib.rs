@@ -12,6 +12,8 @@
 //! - [`allocation`]: quad-X allocation with rotor limits and priorities;
 //! - [`arm`]: arm references `theta_d = -phi` and the yaw reference from the surface;
 //! - [`push_reference`]: the end-effector reference generator (Section IV, Algorithm 1);
+//! - [`nominal_dynamics`]: the rotor lag and the position delay of the recommended DOBs' nominal
+//!   models (docs/ROBUSTNESS.md);
 //! - [`velocity_estimator`]: velocities from sampled positions;
 //! - [`attitude_estimator`]: the attitude from delayed motion capture and the gyro;
 //! - [`config`]: configuration, nominal vehicle, variants, validation;
@@ -56,6 +58,7 @@ pub mod dob_horizontal;
 pub mod error;
 pub mod flight_controller;
 pub mod math;
+pub mod nominal_dynamics;
 pub mod position;
 pub mod push_reference;
 pub mod q_filter;

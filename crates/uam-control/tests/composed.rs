@@ -139,9 +139,10 @@ fn variants_switch_the_observers_and_arm_follows_attitude() {
             any_f |= a.internals.u_f_sqrt_kg_m_rad_s2 != [0.0; 3];
             any_i |= p.internals.pid_integral_m_s2 != [0.0; 3];
         }
-        assert_eq!(any_u, v == Variant::Dob, "{v}: horizontal DOB");
-        assert_eq!(any_z, matches!(v, Variant::Dob | Variant::DobF), "{v}: altitude DOB");
-        assert_eq!(any_f, matches!(v, Variant::Dob | Variant::DobF), "{v}: attitude DOB");
+        let both = matches!(v, Variant::Dob | Variant::DobPaper);
+        assert_eq!(any_u, both, "{v}: horizontal DOB");
+        assert_eq!(any_z, both || v == Variant::DobF, "{v}: altitude DOB");
+        assert_eq!(any_f, both || v == Variant::DobF, "{v}: attitude DOB");
         assert_eq!(any_i, v == Variant::Pid, "{v}: pid integral");
     }
 }

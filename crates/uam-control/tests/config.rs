@@ -87,10 +87,10 @@ fn variant_names_round_trip_and_unknown_lists_allowed() {
         assert_eq!(v.as_str().parse::<Variant>().unwrap(), v);
         assert_eq!(v.to_string(), v.as_str());
     }
-    assert_eq!(["pd", "pid", "dob-f", "dob"], Variant::ALL.map(Variant::as_str));
-    assert_eq!(Variant::NAMES, "pd, pid, dob-f, dob", "built from ALL");
+    assert_eq!(["pd", "pid", "dob-f", "dob-paper", "dob"], Variant::ALL.map(Variant::as_str));
+    assert_eq!(Variant::NAMES, "pd, pid, dob-f, dob-paper, dob", "built from ALL");
     let e = "dobf".parse::<Variant>().unwrap_err().to_string();
-    assert!(e.contains("pd, pid, dob-f, dob"), "{e}");
+    assert!(e.contains("pd, pid, dob-f, dob-paper, dob"), "{e}");
 }
 
 #[cfg(feature = "serde")]

@@ -145,6 +145,7 @@ pub fn nominal_vehicle(robot: &RobotParams) -> Result<VehicleNominal, FieldError
         yaw_m: rotors[i].spin.drag_sign() * rotors[i].drag_to_thrust_m,
         thrust_min_n: rotors[i].thrust_min_n,
         thrust_max_n: rotors[i].thrust_max_n,
+        time_constant_s: rotors[i].time_constant_s,
     };
     Ok(VehicleNominal {
         mass_kg: robot.total_mass_kg(),

@@ -256,7 +256,7 @@ def main():
     # Markdown table: per point and controller, the loops' phase margin / slowest pole, and the
     # simulated success.
     loops = ["att-pitch", "att-yaw", "hor-hover", "hor-push-cart42"]
-    print("| point | controller | " + " | ".join(f"{l} PM deg (GM dB)" for l in loops)
+    print("| point | controller | " + " | ".join(f"{l}: PM deg, slowest pole 1/s" for l in loops)
           + " | att-pitch small-gain | cart success | door success |")
     print("|---|---|" + "---|" * (len(loops) + 3))
     for tau, lat in POINTS:
@@ -266,8 +266,8 @@ def main():
             for l in loops:
                 r = next(x for x in rows if x["point"] == p and x["controller"] == ctrl
                          and x["loop"] == l)
-                st = "" if r["max_pole_real"] < 0 else " UNSTABLE"
-                cells.append(f"{r['phase_margin_deg']:.0f} ({r['gain_margin_db']:.1f}){st}")
+                st = "" if r["max_pole_real"] < 0 else " **unstable**"
+                cells.append(f"{r['phase_margin_deg']:.0f}, {r['max_pole_real']:+.2f}{st}")
             sg = next(x for x in rows if x["point"] == p and x["controller"] == ctrl
                       and x["loop"] == "att-pitch")["small_gain"]
             sc = grid.get(("cart", p, ctrl))

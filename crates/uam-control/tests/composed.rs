@@ -161,7 +161,11 @@ fn altitude_dob_is_fed_the_achieved_collective_thrust() {
     for r in &mut vehicle.rotors {
         r.thrust_max_n = 10.0;
     }
-    let params = ControllerParams::new(ControllerConfig::default(), vehicle, Variant::Dob).unwrap();
+    // The plant's thrust is instantaneous and its height undelayed: the nominal model says so.
+    let mut config = ControllerConfig::default();
+    config.dob.model_rotor_lag = false;
+    config.dob.position_delay_s = 0.0;
+    let params = ControllerParams::new(config, vehicle, Variant::Dob).unwrap();
     let (pos_steps, att_steps) = (
         (params.config.position_period_s / 0.001).round() as usize,
         (params.config.attitude_period_s / 0.001).round() as usize,

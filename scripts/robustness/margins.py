@@ -195,6 +195,12 @@ def horizontal_loop(tau, latency, robust, mu=1.0):
     return L
 
 
+def zeta_min(p):
+    """Damping ratio of the least-damped oscillatory pole (|Im| > 0.5 rad/s); < 0: growing."""
+    osc = p[np.abs(p.imag) > 0.5]
+    return float(np.min(-osc.real / np.abs(osc))) if len(osc) else 1.0
+
+
 def analyse(tau, latency):
     out = {}
     for name, robust in [("dob-paper", False), ("dob", True)]:
@@ -202,12 +208,12 @@ def analyse(tau, latency):
             L, _, sg = attitude_loop(axis, tau, robust)
             p = poles_of_feedback(L)
             gm, pm = margins(L(1j * W))
-            out[(name, f"att-{axis}")] = (max(p.real), gm, pm, sg)
+            out[(name, f"att-{axis}")] = (max(p.real), gm, pm, sg, zeta_min(p))
         for label, mu in [("hover", 1.0), ("push-cart42", M_C / (M_C + 42.0))]:
             L = horizontal_loop(tau, latency, robust, mu)
             p = poles_of_feedback(L)
             gm, pm = margins(L(1j * W))
-            out[(name, f"hor-{label}")] = (max(p.real), gm, pm, np.nan)
+            out[(name, f"hor-{label}")] = (max(p.real), gm, pm, np.nan, zeta_min(p))
     return out
 
 
@@ -244,10 +250,10 @@ def main():
     rows = []
     for tau, lat in POINTS:
         r = analyse(tau, lat)
-        for (ctrl, loop), (pmax, gm, pm, sg) in r.items():
+        for (ctrl, loop), (pmax, gm, pm, sg, z) in r.items():
             rows.append(dict(point=label(tau, lat), tau_s=tau, latency_s=lat, controller=ctrl,
                              loop=loop, max_pole_real=pmax, gain_margin_db=gm,
-                             phase_margin_deg=pm, small_gain=sg))
+                             phase_margin_deg=pm, small_gain=sg, zeta_min=z))
     with open(os.path.join(a.out, "margins.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
@@ -256,7 +262,7 @@ def main():
     # Markdown table: per point and controller, the loops' phase margin / slowest pole, and the
     # simulated success.
     loops = ["att-pitch", "att-yaw", "hor-hover", "hor-push-cart42"]
-    print("| point | controller | " + " | ".join(f"{l}: PM deg, slowest pole 1/s" for l in loops)
+    print("| point | controller | " + " | ".join(f"{l}: PM deg, least damping" for l in loops)
           + " | att-pitch small-gain | cart success | door success |")
     print("|---|---|" + "---|" * (len(loops) + 3))
     for tau, lat in POINTS:
@@ -267,7 +273,7 @@ def main():
                 r = next(x for x in rows if x["point"] == p and x["controller"] == ctrl
                          and x["loop"] == l)
                 st = "" if r["max_pole_real"] < 0 else " **unstable**"
-                cells.append(f"{r['phase_margin_deg']:.0f}, {r['max_pole_real']:+.2f}{st}")
+                cells.append(f"{r['phase_margin_deg']:.0f}, {r['zeta_min']:+.2f}{st}")
             sg = next(x for x in rows if x["point"] == p and x["controller"] == ctrl
                       and x["loop"] == "att-pitch")["small_gain"]
             sc = grid.get(("cart", p, ctrl))
@@ -284,24 +290,25 @@ def main():
     taus = np.linspace(0.015, 0.07, 23)
     lats = np.linspace(0.0, 0.035, 15)
     styles = {"dob-paper": ("tab:red", "--"), "dob": ("tab:blue", "-")}
+    def z(L):
+        return zeta_min(poles_of_feedback(L))
+
     for ctrl, robust in [("dob-paper", False), ("dob", True)]:
         c, ls = styles[ctrl]
-        pm_att = [margins(attitude_loop("pitch", t, robust)[0](1j * W))[1] for t in taus]
-        pm_yaw = [margins(attitude_loop("yaw", t, robust)[0](1j * W))[1] for t in taus]
-        pm_h = [margins(horizontal_loop(t, 0.0, robust)(1j * W))[1] for t in taus]
-        axes[0][0].plot(taus * 1000, pm_att, color=c, ls=ls, label=f"{ctrl}: attitude (pitch)")
-        axes[0][0].plot(taus * 1000, pm_yaw, color=c, ls=ls, alpha=0.5, lw=3,
+        z_att = [z(attitude_loop("pitch", t, robust)[0]) for t in taus]
+        z_yaw = [z(attitude_loop("yaw", t, robust)[0]) for t in taus]
+        z_h = [z(horizontal_loop(t, 0.0, robust)) for t in taus]
+        axes[0][0].plot(taus * 1000, z_att, color=c, ls=ls, label=f"{ctrl}: attitude (pitch)")
+        axes[0][0].plot(taus * 1000, z_yaw, color=c, ls=ls, alpha=0.4, lw=3,
                         label=f"{ctrl}: attitude (yaw)")
-        axes[0][0].plot(taus * 1000, pm_h, color=c, ls=":", label=f"{ctrl}: horizontal")
-        pm_hl = [margins(horizontal_loop(0.03, l, robust)(1j * W))[1] for l in lats]
-        pm_hp = [margins(horizontal_loop(0.03, l, robust, M_C / (M_C + 42))(1j * W))[1]
-                 for l in lats]
-        axes[0][1].plot(lats * 1000, pm_hl, color=c, ls=ls, label=f"{ctrl}: horizontal, hover")
-        axes[0][1].plot(lats * 1000, pm_hp, color=c, ls=":", label=f"{ctrl}: horizontal, 42 kg cart")
+        axes[0][0].plot(taus * 1000, z_h, color=c, ls=":", label=f"{ctrl}: horizontal")
+        z_hl = [z(horizontal_loop(0.03, l, robust)) for l in lats]
+        z_al = [z(attitude_loop("pitch", 0.03, robust)[0]) for l in lats]
+        axes[0][1].plot(lats * 1000, z_hl, color=c, ls=":", label=f"{ctrl}: horizontal")
+        axes[0][1].plot(lats * 1000, z_al, color=c, ls=ls, label=f"{ctrl}: attitude (pitch)")
     for ax in axes[0]:
         ax.axhline(0, color="k", lw=0.8)
-        ax.axhline(30, color="0.6", lw=0.8, ls="--")
-        ax.set_ylabel("phase margin [deg]")
+        ax.set_ylabel("least damping ratio of the linearized loop")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
     axes[0][0].set_title("true rotor time constant (latency 0; nominal 30 ms)")
@@ -314,15 +321,16 @@ def main():
                 if lat == 0 and (s, label(tau, lat), ctrl) in grid:
                     xs.append(tau * 1000)
                     ys.append(100 * grid[(s, label(tau, lat), ctrl)])
+            lw = 5 if ctrl == "pid" else 1.5
             if xs:
-                axes[1][0].plot(xs, ys, marker=mk, color=c, label=f"{ctrl} {s}")
+                axes[1][0].plot(xs, ys, marker=mk, color=c, lw=lw, alpha=0.8, label=f"{ctrl} {s}")
             xs, ys = [], []
             for tau, lat in POINTS:
                 if tau == 0.03 and (s, label(tau, lat), ctrl) in grid:
                     xs.append(lat * 1000)
                     ys.append(100 * grid[(s, label(tau, lat), ctrl)])
             if xs:
-                axes[1][1].plot(xs, ys, marker=mk, color=c, label=f"{ctrl} {s}")
+                axes[1][1].plot(xs, ys, marker=mk, color=c, lw=lw, alpha=0.8, label=f"{ctrl} {s}")
     for ax in axes[1]:
         ax.set_ylabel("simulated success [% of seeds]")
         ax.set_ylim(-5, 105)

@@ -17,12 +17,14 @@ mod common;
 use common::{repo, scratch};
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, FileFailurePersistence, TestRunner};
+use proptest::test_runner::{Config, FileFailurePersistence, RngSeed, TestRunner};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Mutants per run (each one `uam check` process).
 const CASES: u32 = 1024;
+/// The mutation generator's seed (both tests).
+const FUZZ_SEED: u64 = 0x7541_4D5F_4655_5A5A;
 
 /// Accepted scenario or robot mutants that are also run (each one `uam run` process).
 const RUNS: usize = 24;
@@ -227,6 +229,8 @@ fn mutated_files_are_accepted_or_rejected_cleanly() {
     let mut runner = TestRunner::new(Config {
         cases: CASES,
         failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
+        // A fixed seed: the same mutants on every run (a failure reproduces; none comes by chance).
+        rng_seed: RngSeed::Fixed(FUZZ_SEED),
         ..Config::default()
     });
     let counter = std::cell::Cell::new(0usize);
@@ -506,6 +510,8 @@ fn mutated_urdf_files_are_accepted_or_rejected_cleanly() {
     let mut runner = TestRunner::new(Config {
         cases: URDF_CASES,
         failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
+        // A fixed seed: the same mutants on every run (a failure reproduces; none comes by chance).
+        rng_seed: RngSeed::Fixed(FUZZ_SEED),
         ..Config::default()
     });
     let counter = std::cell::Cell::new(0usize);

@@ -100,6 +100,19 @@ fn dob_pushes_the_cart_and_pd_stalls() {
         );
     }
     assert!(dob.pushed && pd.pushed);
+    // pid's integrator builds the force past the break-away, with the penetration at its cap
+    // (measured 0.39 m against dob's 1.04 m).
+    assert!(
+        pid.cart_travel_m > 0.3 && pid.cart_travel_m < dob.cart_travel_m,
+        "pid {}",
+        pid.cart_travel_m
+    );
+    assert!(
+        pid.peak_delta_m > dob.peak_delta_m,
+        "pid {} m, dob {} m",
+        pid.peak_delta_m,
+        dob.peak_delta_m
+    );
     assert!(dob.cart_travel_m > 0.3, "dob must move the cart");
     assert!(pd.cart_travel_m < 0.01, "pd cannot exceed break-away with delta <= delta_max");
     // Break-away needs about 11 N: atan(11.3 / 29) = 21 deg of pitch, under the 50 deg limit.

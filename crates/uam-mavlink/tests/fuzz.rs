@@ -31,8 +31,14 @@ fn messages() -> [MavMessage; 3] {
     ]
 }
 
+// A fixed seed: the same 2000 cases on every run, so no test here can fail by chance (the flood
+// test's CRC-collision allowance below holds for these cases, not just on average).
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(ProptestConfig {
+        cases: 2000,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x4D41_564C_494E_4B32),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn garbage_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..600), signed in any::<bool>()) {
@@ -102,7 +108,7 @@ proptest! {
         // A half frame completed by garbage passes MAVLink's 16-bit CRC with probability 2^-16
         // (a property of the protocol, not of the decoder): such a frame carries a payload that is
         // none of the messages sent, and is allowed once in a case (2000 cases of up to ~70 half
-        // frames meet it about twice a run).
+        // frames meet it about twice a run; with the fixed seed, the same cases every run).
         let sent = messages();
         let genuine = out.iter().filter(|(_, m)| sent.contains(m)).count();
         prop_assert!(genuine <= want, "{genuine} genuine of {want} whole frames");

@@ -77,6 +77,23 @@ fn errors_name_the_sections_own_fields() {
 
 /// The generic properties: a cart translates, a door rotates (and is hinged), a wall neither;
 /// their displacement between two poses, their break-away force, their drawn box.
+/// The push at which a structure at rest starts to move, found from its dynamics (the
+/// acceleration it shows under a push along the face's inward normal at its push target), by
+/// bisection to 1e-9 N: the physics' break-away, not its formula.
+fn breakaway_by_push(p: &StructureParams) -> f64 {
+    let s = p.initial_state();
+    let face = p.face(&s);
+    let at = p.push_target_W(&s);
+    let moves = |f: f64| p.derivative(&s, &(-face.normal_W * f), &at).dv.iter().any(|a| *a != 0.0);
+    let (mut lo, mut hi) = (0.0, 200.0);
+    assert!(!moves(lo) && moves(hi));
+    while hi - lo > 1e-9 {
+        let mid = 0.5 * (lo + hi);
+        if moves(mid) { hi = mid } else { lo = mid }
+    }
+    hi
+}
+
 #[test]
 fn generic_properties_of_each_kind() {
     let cart = StructureParams::Cart(CartParams { mass_kg: 42.0, ..CartParams::default() });
@@ -95,8 +112,12 @@ fn generic_properties_of_each_kind() {
     let wrapped = Motion::Rotation.displacement([0.0, 0.0, 3.1], [0.0, 0.0, -3.1]);
     assert!((wrapped - (std::f64::consts::TAU - 6.2)).abs() < 1e-12, "{wrapped}");
     let g = 9.81;
-    assert_eq!(cart.breakaway_force_n(g), Some(0.038 * 42.0 * g));
-    assert_eq!(door.breakaway_force_n(g), Some(1.25 * 7.0 / 0.95));
+    // The break-away force each kind reports is the push at which its dynamics start to move it.
+    for p in [&cart, &door] {
+        let f = p.breakaway_force_n(g).unwrap();
+        let pushed = breakaway_by_push(p);
+        assert!((f - pushed).abs() < 1e-6, "{:?}: reported {f} N, dynamics {pushed} N", p.motion());
+    }
     assert_eq!(wall.breakaway_force_n(g), None);
     // The cart's box stands on the floor under its face's top; the door's slab spans its width.
     let s = cart.initial_state();

@@ -497,6 +497,23 @@ proptest! {
     }
 }
 
+/// The push at which a structure at rest starts to move, found from its dynamics (the
+/// acceleration it shows under a push along the face's inward normal at its push target), by
+/// bisection to 1e-9 N: the physics' break-away, not its formula.
+fn breakaway_by_push(p: &StructureParams) -> f64 {
+    let s = p.initial_state();
+    let face = p.face(&s);
+    let at = p.push_target_W(&s);
+    let moves = |f: f64| p.derivative(&s, &(-face.normal_W * f), &at).dv.iter().any(|a| *a != 0.0);
+    let (mut lo, mut hi) = (0.0, 200.0);
+    assert!(!moves(lo) && moves(hi));
+    while hi - lo > 1e-9 {
+        let mid = 0.5 * (lo + hi);
+        if moves(mid) { hi = mid } else { lo = mid }
+    }
+    hi
+}
+
 /// Calibration check (the argument the friction was chosen from, not a prediction): with the robot
 /// file's mass (2.51 kg, computed from its bodies, not a hard-coded 2.7 kg) a vehicle tilted by
 /// `phi` pushes `m g tan(phi)`; the 42 kg cart breaks away at a tilt over the paper's 30 deg and
@@ -512,12 +529,14 @@ fn calibration_check_breakaway_tilts_from_the_robot_mass() {
     let m = robot.total_mass_kg();
     assert!((m - 2.51).abs() < 1e-9, "robot mass {m}");
     let tilt = |force_n: f64| (force_n / (m * GRAVITY_M_S2)).atan().to_degrees();
-    let cart = |mass_kg| CartParams { mass_kg, ..CartParams::default() };
-    let (t42, t33) = (tilt(cart(42.0).breakaway_force_n()), tilt(cart(33.0).breakaway_force_n()));
+    // The break-away forces from the structures' dynamics (pushed at rest), not their formulas.
+    let cart = |mass_kg| StructureParams::Cart(CartParams { mass_kg, ..CartParams::default() });
+    let (t42, t33) = (tilt(breakaway_by_push(&cart(42.0))), tilt(breakaway_by_push(&cart(33.0))));
     assert!((30.0..40.0).contains(&t42), "42 kg: {t42} deg");
     assert!((t42 - 32.45).abs() < 0.05 && (t33 - 26.55).abs() < 0.05, "{t42} {t33}");
-    let door = |lever_arm_m| DoorParams { lever_arm_m, ..DoorParams::default() };
-    let d = |l: f64| tilt(door(l).hinge_breakaway_n_m() / l);
+    let door =
+        |lever_arm_m| StructureParams::Door(DoorParams { lever_arm_m, ..DoorParams::default() });
+    let d = |l: f64| tilt(breakaway_by_push(&door(l)));
     let (d95, d85) = (d(0.95), d(0.85));
     assert!(d85 > d95 && (d95 - 20.5).abs() < 0.1 && (d85 - 22.7).abs() < 0.1, "{d95} {d85}");
 }
@@ -538,11 +557,14 @@ fn structures_honour_the_vehicles_gravity() {
     let zero_g = cart.clone().with_gravity(v0.gravity_m_s2());
     let StructureParams::Cart(c0) = &zero_g else { panic!() };
     assert_eq!(c0.breakaway_force_n(), 0.0);
-    let StructureParams::Cart(c) = &cart else { panic!() };
-    assert!((c.breakaway_force_n() - 0.038 * 42.0 * 9.81).abs() < 1e-12);
     let s = cart.initial_state();
     let face = cart.face(&s);
     let p = cart.push_target_W(&s);
+    // Under standard gravity the 42 kg cart breaks away at docs/MODEL.md's 15.7 N
+    // (`0.038 * 42 * 9.81` = 15.66 N), found from its dynamics: a push of 15.6 N leaves it at rest,
+    // 15.7 N moves it.
+    let push = |f: f64| cart.derivative(&s, &(-face.normal_W * f), &p).dv[0];
+    assert!(push(15.6) == 0.0 && push(15.7) > 0.0, "{} {}", push(15.6), push(15.7));
     let f = -face.normal_W * 1.0;
     let a0 = zero_g.derivative(&s, &f, &p);
     let a1 = cart.derivative(&s, &f, &p);

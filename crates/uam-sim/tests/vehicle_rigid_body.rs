@@ -1,11 +1,12 @@
 //! With no arm, the multibody vehicle plant is a rigid body: it must follow a hand-written
 //! Newton-Euler model (m a_W = R_WB f_B + m g, J w_dot + w x J w = tau) for the same rotor-thrust
-//! history, and closed-form solutions for constant wrenches.
+//! history, integrated apart from the crate (plain quaternion RK4 at a 20x finer step), and
+//! closed-form solutions for constant wrenches.
 #![allow(non_snake_case)]
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use uam_model::{MAX_ROTORS, RobotParams, VelocityVector};
-use uam_sim::integrator::{LieState, Tangent, rk4_step, so3_dexp_inv, so3_retract};
+use uam_sim::integrator::rk4_step;
 use uam_sim::rotor;
 use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
 
@@ -20,68 +21,69 @@ fn quad() -> RobotParams {
     RobotParams::from_toml_str(&t).unwrap()
 }
 
-/// Hand-written rigid body: position, world velocity, attitude, body rate, rotor speeds.
-#[derive(Clone)]
-struct Rigid {
-    p_W: Vector3<f64>,
-    v_W: Vector3<f64>,
-    R_WB: UnitQuaternion<f64>,
-    w_B: Vector3<f64>,
-    rotor: [f64; 4],
+/// The reference, written apart from the crate's integrator (no Lie-group retraction, no dexp):
+/// plain RK4 on the flat 17-vector `[p_W, v_W, q = (w, x, y, z), w_B, rotor speeds]` of the
+/// Newton-Euler ODE, `q_dot = q (0, w_B) / 2`, the quaternion renormalised after each step.
+type Flat = [f64; 17];
+
+/// `R(q) v` for a quaternion `q = (w, x, y, z)` (normalised here).
+fn rotate(q: &[f64], v: Vector3<f64>) -> Vector3<f64> {
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    let (w, x, y, z) = (q[0] / n, q[1] / n, q[2] / n, q[3] / n);
+    let r = Matrix3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    );
+    r * v
 }
 
-#[derive(Clone, Copy)]
-struct RigidTangent([Vector3<f64>; 4], [f64; 4]);
-
-impl Tangent for RigidTangent {
-    fn zero() -> Self {
-        RigidTangent([Vector3::zeros(); 4], [0.0; 4])
-    }
-    fn axpy(&mut self, a: f64, x: &Self) {
-        for k in 0..4 {
-            self.0[k] += x.0[k] * a;
-            self.1[k] += x.1[k] * a;
-        }
-    }
-}
-
-impl LieState for Rigid {
-    type Tangent = RigidTangent;
-    fn retract(&self, d: &RigidTangent) -> Self {
-        let mut r = self.clone();
-        r.p_W += d.0[0];
-        r.v_W += d.0[1];
-        r.R_WB = so3_retract(&self.R_WB, &d.0[2]);
-        r.w_B += d.0[3];
-        for k in 0..4 {
-            r.rotor[k] += d.1[k];
-        }
-        r
-    }
-    fn dexp_inv(theta: &RigidTangent, rate: &RigidTangent) -> RigidTangent {
-        let mut r = *rate;
-        r.0[2] = so3_dexp_inv(&theta.0[2], &rate.0[2]);
-        r
-    }
-}
-
-fn newton_euler(robot: &RobotParams, s: &Rigid, cmd: &[f64; 4]) -> RigidTangent {
+fn newton_euler(robot: &RobotParams, y: &Flat, cmd: &[f64; 4]) -> Flat {
     let m = robot.total_mass_kg();
     let j: Matrix3<f64> = robot.base_inertia_kg_m2();
+    let w_B = Vector3::new(y[10], y[11], y[12]);
     let mut f = Vector3::zeros();
     let mut tau = Vector3::zeros();
-    let mut dr = [0.0; 4];
+    let mut d = [0.0; 17];
     for (k, r) in robot.rotors().iter().enumerate() {
-        let t = r.k_f * s.rotor[k] * s.rotor[k];
+        let t = r.k_f * y[13 + k] * y[13 + k];
         f.z += t;
         tau += r.position_B_m.cross(&Vector3::new(0.0, 0.0, t));
         tau.z += r.spin.drag_sign() * r.drag_to_thrust_m * t;
         let wc = (cmd[k].clamp(r.thrust_min_n, r.thrust_max_n) / r.k_f).sqrt();
-        dr[k] = (wc - s.rotor[k]) / r.time_constant_s;
+        d[13 + k] = (wc - y[13 + k]) / r.time_constant_s;
     }
-    let a_W = s.R_WB * f / m - Vector3::new(0.0, 0.0, 9.81);
-    let w_dot = j.try_inverse().unwrap() * (tau - s.w_B.cross(&(j * s.w_B)));
-    RigidTangent([s.v_W, a_W, s.w_B, w_dot], dr)
+    let a_W = rotate(&y[6..10], f) / m - Vector3::new(0.0, 0.0, 9.81);
+    let w_dot = j.try_inverse().unwrap() * (tau - w_B.cross(&(j * w_B)));
+    let (qw, qx, qy, qz) = (y[6], y[7], y[8], y[9]);
+    let (wx, wy, wz) = (w_B.x, w_B.y, w_B.z);
+    d[..3].copy_from_slice(&[y[3], y[4], y[5]]);
+    d[3..6].copy_from_slice(a_W.as_slice());
+    d[6] = 0.5 * (-qx * wx - qy * wy - qz * wz);
+    d[7] = 0.5 * (qw * wx + qy * wz - qz * wy);
+    d[8] = 0.5 * (qw * wy - qx * wz + qz * wx);
+    d[9] = 0.5 * (qw * wz + qx * wy - qy * wx);
+    d[10..13].copy_from_slice(w_dot.as_slice());
+    d
+}
+
+fn flat_rk4(robot: &RobotParams, y: &Flat, h: f64, cmd: &[f64; 4]) -> Flat {
+    let add = |a: &Flat, k: &Flat, c: f64| -> Flat { std::array::from_fn(|i| a[i] + c * k[i]) };
+    let k1 = newton_euler(robot, y, cmd);
+    let k2 = newton_euler(robot, &add(y, &k1, h / 2.0), cmd);
+    let k3 = newton_euler(robot, &add(y, &k2, h / 2.0), cmd);
+    let k4 = newton_euler(robot, &add(y, &k3, h), cmd);
+    let mut out: Flat =
+        std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    let n = (out[6..10].iter().map(|x| x * x).sum::<f64>()).sqrt();
+    out[6..10].iter_mut().for_each(|x| *x /= n);
+    out
 }
 
 /// A thrust history that tilts, spins and climbs: piecewise constant over 20 ms.
@@ -95,9 +97,32 @@ fn command(t: f64) -> [f64; 4] {
     ]
 }
 
-/// Runs both models for 3 s at step `dt`; returns the differences (position, velocity,
-/// attitude, body rate) and the hand model's final state.
-fn compare(dt: f64) -> ([f64; 4], Rigid) {
+/// The reference's step: 1/20 ms, 20 and 10 times finer than the plant's two, so its own RK4
+/// error (about h^4) is 1e-5 of theirs.
+const REFERENCE_DT_S: f64 = 5e-5;
+
+/// The thrust history's command at time `t` (held over 20 ms).
+fn held_command(t: f64) -> [f64; 4] {
+    command((t / 0.02 + 1e-9).floor() * 0.02)
+}
+
+/// The reference's state after 3 s.
+fn reference(robot: &RobotParams, w0: f64) -> Flat {
+    let mut y = [0.0; 17];
+    y[2] = 1.0;
+    y[6] = 1.0;
+    y[10] = 0.2; // initial body rate
+    y[12] = -0.4;
+    y[13..17].fill(w0);
+    for k in 0..(3.0 / REFERENCE_DT_S).round() as usize {
+        y = flat_rk4(robot, &y, REFERENCE_DT_S, &held_command(k as f64 * REFERENCE_DT_S));
+    }
+    y
+}
+
+/// Runs the plant for 3 s at step `dt`; returns its differences from the reference (position,
+/// velocity, attitude, body rate) and the reference's final state.
+fn compare(dt: f64) -> ([f64; 4], Flat) {
     let robot = quad();
     assert_eq!(robot.nv(), 6);
     let mut plant = VehiclePlant::new(robot.clone());
@@ -112,26 +137,21 @@ fn compare(dt: f64) -> ([f64; 4], Rigid) {
     s.v[3] = 0.2; // initial body rate
     s.v[5] = -0.4;
     s.rotor_speed_rad_s[..4].copy_from_slice(&[w0; 4]);
-    let mut h = Rigid {
-        p_W: Vector3::new(0.0, 0.0, 1.0),
-        v_W: Vector3::zeros(),
-        R_WB: UnitQuaternion::identity(),
-        w_B: Vector3::new(0.2, 0.0, -0.4),
-        rotor: [w0; 4],
-    };
     let mut u = VehicleInput::default();
     for k in 0..(3.0 / dt).round() as usize {
-        let t = k as f64 * dt;
-        let cmd = command((t / 0.02).floor() * 0.02);
+        let cmd = held_command(k as f64 * dt);
         u.rotor_thrust_cmd_n[..4].copy_from_slice(&cmd);
         s = rk4_step(&s, dt, |x| plant.derivative(x, &u, &[]).unwrap());
-        h = rk4_step(&h, dt, |x| newton_euler(&robot, x, &cmd));
     }
-    let dp = (s.position_W() - h.p_W).norm();
+    let h = reference(&robot, w0);
+    let p_W = Vector3::new(h[0], h[1], h[2]);
+    let v_ref = Vector3::new(h[3], h[4], h[5]);
+    let q_ref = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(h[6], h[7], h[8], h[9]));
+    let dp = (s.position_W() - p_W).norm();
     let v_W = s.attitude() * Vector3::new(s.v[0], s.v[1], s.v[2]);
-    let dv = (v_W - h.v_W).norm();
-    let da = s.attitude().angle_to(&h.R_WB);
-    let dw = (Vector3::new(s.v[3], s.v[4], s.v[5]) - h.w_B).norm();
+    let dv = (v_W - v_ref).norm();
+    let da = s.attitude().angle_to(&q_ref);
+    let dw = (Vector3::new(s.v[3], s.v[4], s.v[5]) - Vector3::new(h[10], h[11], h[12])).norm();
     ([dp, dv, da, dw], h)
 }
 
@@ -143,13 +163,19 @@ fn multibody_without_arm_follows_hand_written_newton_euler() {
         "after 3 s at 1 ms: |dp| {:.2e} m, |dv| {:.2e} m/s, attitude {:.2e} rad, |dw| {:.2e} rad/s",
         e1[0], e1[1], e1[2], e1[3]
     );
-    println!("after 3 s at 0.5 ms: |dp| {:.2e} m, |dv| {:.2e} m/s", e2[0], e2[1]);
+    println!(
+        "after 3 s at 0.5 ms: |dp| {:.2e} m, |dv| {:.2e} m/s, attitude {:.2e} rad, |dw| {:.2e} rad/s",
+        e2[0], e2[1], e2[2], e2[3]
+    );
     // The trajectory really moved (tilted and travelled) ...
-    assert!(h.R_WB.angle() > 0.3 && (h.p_W - Vector3::new(0.0, 0.0, 1.0)).norm() > 0.5);
-    // ... and both models agree: body- vs world-frame velocity coordinates of the same ODE differ
-    // only by the RK4 truncation error, which falls ~16x when the step halves.
+    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(h[6], h[7], h[8], h[9]));
+    assert!(q.angle() > 0.3 && (Vector3::new(h[0], h[1], h[2] - 1.0)).norm() > 0.5);
+    // ... and the plant converges on the independent reference at RK4's order: its error is
+    // small at 1 ms and falls ~16x (over 10x asserted) when the step halves.
     assert!(e1.iter().all(|e| *e < 1e-7), "{e1:?}");
-    assert!(e1[0] / e2[0] > 10.0 && e1[1] / e2[1] > 10.0, "{e1:?} vs {e2:?}");
+    for i in 0..4 {
+        assert!(e1[i] / e2[i] > 10.0, "{i}: {e1:?} vs {e2:?}");
+    }
 }
 
 #[test]

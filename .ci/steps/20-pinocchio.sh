@@ -4,4 +4,4 @@
 # test build's).
 ci_venv pin numpy
 cargo build --release -p uam-cli
-.venv-ci/bin/python scripts/pin_crosscheck.py --uam target/release/uam
+.venv-ci/bin/python scripts/pin_crosscheck.py --uam target/release/uam --tol 1e-14

@@ -1,5 +1,5 @@
-# Issue 11: the paper's observations over 20 noise seeds (the scenarios' and 19 derived), each
-# passing on at least 95 % of them, and the structures that cannot be moved held safely as a
+# The paper's observations over 20 noise seeds (the scenarios' and 19 derived), each passing on
+# every one of them (README.md: all 42 pass on 100 % of the seeds; docs/CLAIMS.md), and the structures that cannot be moved held safely as a
 # property: 50 derived seeds of each of cart-overweight, door-locked, cart-90kg, cart-42kg-braked,
 # door-locked-85cm and the wall at the default 2 ms, and 50 of cart-overweight and door-locked at
 # 1/16 ms, every run safe (docs/SEEDS.md). The property runs through the release `uam` binary
@@ -11,10 +11,12 @@
 step "release build of the CLI"
 cargo build --release -p uam-cli
 
-step "uam reproduce --seeds 20 (every observation >= 95 %)"
-target/release/uam reproduce --seeds 20 --min-pass-rate 0.95 --out out/ci-reproduce-seeds
+step "uam reproduce --seeds 20 (every observation on every seed set, as README.md states)"
+target/release/uam reproduce --seeds 20 --min-pass-rate 1.0 --out out/ci-reproduce-seeds
 
 step "unmovable structures: safe hold over 50 seeds, six structures, 2 ms and 1/16 ms"
 UAM=target/release/uam scripts/seeds.sh 0 50 out/ci-unmovable > out/ci-unmovable.log || {
     grep -E "UNSAFE|safe;" out/ci-unmovable.log; exit 1; }
 grep -E "safe;" out/ci-unmovable.log
+step "step convergence: every shipped scenario at 2 ms within 0.1 mm and 0.02 deg of its 1/16 ms run (release)"
+cargo test --release -p uam-run --test convergence -- --ignored

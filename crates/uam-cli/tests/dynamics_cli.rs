@@ -201,3 +201,103 @@ fn bad_input_exits_2_naming_file_and_field() {
         }
     }
 }
+
+/// `q (+) h d`: the base moved by `h d[0..3]` in its own frame and turned by `exp(h d[3..6])` in
+/// its own frame (first-order equal to Pinocchio's free-flyer integration, which is all a central
+/// difference sees to O(h^2)), the joints by `h d[6..]`.
+fn step_config(q: &[f64], d: &[f64], h: f64) -> uam_model::ConfigVector {
+    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+    let mut out = uam_model::ConfigVector::zeros();
+    out.as_mut_slice()[..q.len()].copy_from_slice(q);
+    let r = UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]));
+    let p = Vector3::new(q[0], q[1], q[2]) + r * Vector3::new(d[0], d[1], d[2]) * h;
+    let r = r * UnitQuaternion::from_scaled_axis(Vector3::new(d[3], d[4], d[5]) * h);
+    out.as_mut_slice()[..3].copy_from_slice(p.as_slice());
+    let c = r.quaternion().coords; // (x, y, z, w)
+    out.as_mut_slice()[3..7].copy_from_slice(c.as_slice());
+    for j in 6..d.len() {
+        out[j + 1] += h * d[j];
+    }
+    out
+}
+
+/// The whole of `uam dynamics`' output against computations apart from the CRBA and the RNEA
+/// behind it, from the robot's energies (body twists and centre of mass, `uam_model::energy`):
+/// the mass matrix from the kinetic energy by polarisation (`T(v) = v^T M v / 2` is quadratic, so
+/// `M_ij = T(e_i + e_j) - T(e_i) - T(e_j)` exactly), gravity as the gradient of the potential
+/// energy (central differences along each velocity coordinate), and the bias through the power
+/// balance `v^T (bias - gravity) = v^T C v = v^T Mdot v / 2 = dT/dt` at fixed `v` along the motion,
+/// for several velocities. Tolerances: 1e-12 relative for M (round-off), 1e-7 N for gravity and
+/// 1e-6 W for the power (the central differences' O(h^2) at h = 1e-5).
+#[test]
+fn whole_output_agrees_with_energy_based_computations() {
+    let robot = uam_model::RobotParams::from_file(ROBOT).unwrap();
+    let nv = robot.nv();
+    assert_eq!(nv, 8);
+    let qs = "0.1,0.2,1.0,0.0,0.0,0.38941834230865,0.921060994002885,0.3,-0.2";
+    let q: Vec<f64> = qs.split(',').map(|x| x.parse().unwrap()).collect();
+    let mut data = uam_model::Data::new();
+    let energy = |qc: &uam_model::ConfigVector, v: &[f64], data: &mut uam_model::Data| {
+        let mut vv = uam_model::VelocityVector::zeros();
+        vv.as_mut_slice()[..nv].copy_from_slice(v);
+        uam_model::update_kinematics(&robot, data, qc, &vv);
+        (
+            uam_model::kinetic_energy_J(&robot, data),
+            uam_model::potential_energy_J(&robot, data, 9.81),
+        )
+    };
+    let q0 = step_config(&q, &vec![0.0; nv], 0.0);
+    let velocities = [
+        [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8],
+        [-0.7, 0.3, 0.0, 1.1, -0.4, 0.2, -1.5, 0.9],
+        [0.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, -2.0],
+    ];
+    for v in velocities {
+        let vs = v.map(|x| x.to_string()).join(",");
+        let (code, out, err) = uam(&["dynamics", ROBOT, "--q", qs, "--v", &vs]);
+        assert_eq!(code, 0, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let get = |k: &str| -> Vec<f64> {
+            j[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+        };
+        let m: Vec<Vec<f64>> = j["mass_matrix"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect())
+            .collect();
+        let (bias, g) = (get("bias"), get("gravity"));
+        // M by polarisation of the kinetic energy.
+        let e = |i: usize| -> Vec<f64> { (0..nv).map(|k| f64::from(u8::from(k == i))).collect() };
+        let t = |v: &[f64], data: &mut uam_model::Data| energy(&q0, v, data).0;
+        for r in 0..nv {
+            for c in 0..nv {
+                let want = if r == c {
+                    2.0 * t(&e(r), &mut data)
+                } else {
+                    let sum: Vec<f64> = (0..nv).map(|k| e(r)[k] + e(c)[k]).collect();
+                    t(&sum, &mut data) - t(&e(r), &mut data) - t(&e(c), &mut data)
+                };
+                assert!(
+                    (m[r][c] - want).abs() < 1e-12 * (1.0 + want.abs()),
+                    "M[{r}][{c}]: {} vs energy {want}",
+                    m[r][c]
+                );
+            }
+        }
+        // Gravity: dV/dq along each velocity coordinate.
+        let h = 1e-5;
+        for (i, gi) in g.iter().enumerate() {
+            let (_, vp) = energy(&step_config(&q, &e(i), h), &v, &mut data);
+            let (_, vm) = energy(&step_config(&q, &e(i), -h), &v, &mut data);
+            let want = (vp - vm) / (2.0 * h);
+            assert!((gi - want).abs() < 1e-7, "gravity[{i}]: {gi} vs dV/dq {want}");
+        }
+        // Bias: the power balance at fixed v along q (+) t v.
+        let (tp, _) = energy(&step_config(&q, &v, h), &v, &mut data);
+        let (tm, _) = energy(&step_config(&q, &v, -h), &v, &mut data);
+        let dt_dt = (tp - tm) / (2.0 * h);
+        let power: f64 = (0..nv).map(|k| v[k] * (bias[k] - g[k])).sum();
+        assert!((power - dt_dt).abs() < 1e-6, "v^T C v {power} vs dT/dt {dt_dt} (v = {vs})");
+    }
+}

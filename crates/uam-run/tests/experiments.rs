@@ -137,13 +137,17 @@ fn horizontal_dob_estimates_the_contact_force() {
     let r = run_setup(&s, &mut |_| {});
     let err = r.summary.dob_force_error_rms_n.unwrap();
     assert!(r.summary.max_contact_force_n > 10.0);
-    assert!(err < 0.5 * r.summary.mean_push_force_moving_n.unwrap(), "DOB force error {err} N");
+    let push = r.summary.mean_push_force_moving_n.unwrap();
+    println!("DOB force error RMS {err:.3} N, mean push while moving {push:.3} N");
+    // Measured 2.50 N of 9.48 N (26 %).
+    assert!(err < 0.3 * push, "DOB force error {err} N against a {push} N push");
     // Same sign and scale: the estimate regressed on the truth while pushing has a slope near 1.
     let push: Vec<_> = r.log.rows.iter().filter(|row| row.in_contact == 1).collect();
     let sxy: f64 = push.iter().map(|row| row.d_u_hat_x_m_s2 * row.d_u_true_x_m_s2).sum();
     let sxx: f64 = push.iter().map(|row| row.d_u_true_x_m_s2 * row.d_u_true_x_m_s2).sum();
     let slope = sxy / sxx;
-    assert!((0.5..1.5).contains(&slope), "estimate/truth slope {slope}");
+    println!("estimate/truth slope {slope:.3}");
+    assert!((SLOPE_LO..SLOPE_HI).contains(&slope), "estimate/truth slope {slope}");
 }
 
 /// Plant apart from flight software: the estimator's kinematics (CoM and pad from the measured pose
@@ -176,3 +180,8 @@ fn the_estimator_uses_the_nominal_robot_not_the_true_one() {
     // Same inputs, same result.
     assert_eq!(pc(&r0), pc(&run_setup(&base, &mut |_| {})));
 }
+
+/// The DOB's estimate regressed on the true disturbance while pushing: its slope's range
+/// (measured 0.797: the Q-filtered estimate lags the rising push).
+const SLOPE_LO: f64 = 0.7;
+const SLOPE_HI: f64 = 0.9;

@@ -1,5 +1,7 @@
 //! Hover: the rotor speeds and servo references from `VehiclePlant::hover` keep the default robot
-//! still (drift < 1 mm in 10 s); the servo limits hold in the plant.
+//! still (drift under 1e-10 m, attitude under 1e-11 rad, joints under 1e-12 rad in 10 s: RK4's
+//! round-off; measured at most 8.2e-11 m, 1.0e-12 rad, 2e-18 rad); the servo limits hold in the
+//! plant.
 #![allow(non_snake_case)]
 
 use nalgebra::Vector3;
@@ -39,7 +41,7 @@ fn hover_state_stays_still_for_ten_seconds() {
             "joints {joints:?}: drift {drift:.2e} m, attitude {tilt:.2e} rad, joints {dj:.2e} rad"
         );
         assert!(
-            drift < 1e-3 && tilt < 1e-3 && dj < 1e-3,
+            drift < 1e-10 && tilt < 1e-11 && dj < 1e-12,
             "drift {drift}, tilt {tilt}, joints {dj}"
         );
     }

@@ -4,6 +4,7 @@ use crate::error::{CliError, io_error};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 use uam_run::runner::RunResult;
+use uam_sim::structures::Motion;
 use uam_viz::figure::write_figures;
 
 /// Writes the four files of a run into `dir` (created if needed).
@@ -19,7 +20,17 @@ pub fn write_run(dir: &Path, result: &RunResult) -> Result<(), CliError> {
         "{} ({}, seed {})",
         result.summary.scenario, result.summary.controller, result.summary.seed
     );
-    write_figures(&result.log, &title, &dir.join("figure.png"), &dir.join("figure.svg"))
+    // How the structure moved, from the summary's metrics (the door's angle, the cart's
+    // displacement; neither for a wall).
+    let s = &result.summary;
+    let motion = if s.door_angle_deg.is_some() {
+        Motion::Rotation
+    } else if s.structure_displacement_m.is_some() {
+        Motion::Translation
+    } else {
+        Motion::None
+    };
+    write_figures(&result.log, &title, motion, &dir.join("figure.png"), &dir.join("figure.svg"))
         .map_err(CliError::BadInput)
 }
 

@@ -174,17 +174,17 @@ fn draw_background<DB: DrawingBackend>(
     ))
     .map_err(derr)?;
     // Legend.
-    let legend: [(RGBColor, &str); 6] = [
-        (BODY, "vehicle"),
-        (ARM, "arm, pad"),
-        (STRUCT, "structure"),
-        (TRUE_F, "contact force (true)"),
-        (EST_F, "DOB estimate"),
-        (REF, "EE reference"),
+    let legend: [(RGBColor, u32, &str); 6] = [
+        (BODY, 3, "vehicle"),
+        (ARM, 3, "arm, pad"),
+        (STRUCT, 3, "structure"),
+        (TRUE_F, TRUE_F_WIDTH, "contact force (true, wide)"),
+        (EST_F, EST_F_WIDTH, "DOB estimate (thin)"),
+        (REF, 3, "EE reference"),
     ];
     let mut x = 10;
-    for (c, text) in legend {
-        root.draw(&PathElement::new(vec![(x, 40), (x + 18, 40)], c.stroke_width(3)))
+    for (c, w, text) in legend {
+        root.draw(&PathElement::new(vec![(x, 40), (x + 18, 40)], c.stroke_width(w)))
             .map_err(derr)?;
         root.draw(&Text::new(text.to_string(), (x + 22, 33), small.clone())).map_err(derr)?;
         x += 30 + 7 * text.len() as i32;
@@ -248,13 +248,21 @@ fn line<DB: DrawingBackend>(
     root.draw(&PathElement::new(pts, c.stroke_width(w))).map_err(derr)
 }
 
-/// An arrow from `from` along `vec` \[m, W\] in a view; nothing when it is shorter than 2 px.
+/// Line width of the true contact force's arrow: drawn first and wider than the estimate's
+/// ([`EST_F_WIDTH`]), so where the two agree the estimate shows as a thin core inside the true one.
+const TRUE_F_WIDTH: u32 = 7;
+/// Line width of the DOB estimate's arrow.
+const EST_F_WIDTH: u32 = 2;
+
+/// An arrow of width `w` from `from` along `vec` \[m, W\] in a view; nothing when it is shorter
+/// than 2 px.
 fn arrow<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     v: &View,
     from: &Vector3<f64>,
     vec: &Vector3<f64>,
     c: RGBColor,
+    w: u32,
 ) -> DrawResult {
     let a = v.px(from);
     let b = v.px(&(from + vec));
@@ -263,14 +271,14 @@ fn arrow<DB: DrawingBackend>(
     if !len.is_finite() || len < 2.0 {
         return Ok(());
     }
-    line(root, vec![a, b], c, 3)?;
+    line(root, vec![a, b], c, w)?;
     let (ux, uy) = (dx / len, dy / len);
-    let head = len.min(12.0);
+    let head = len.min(10.0 + 2.0 * w as f64);
     for s in [-1.0, 1.0] {
         let (cs, sn) = (0.93_f64, 0.37_f64 * s);
         let hx = -(ux * cs - uy * sn) * head;
         let hy = -(ux * sn + uy * cs) * head;
-        line(root, vec![b, (b.0 + hx.round() as i32, b.1 + hy.round() as i32)], c, 3)?;
+        line(root, vec![b, (b.0 + hx.round() as i32, b.1 + hy.round() as i32)], c, w)?;
     }
     Ok(())
 }
@@ -324,8 +332,10 @@ fn draw_frame<DB: DrawingBackend>(
         line(root, vec![(rx - 6, ry - 6), (rx + 6, ry + 6)], REF, 2)?;
         line(root, vec![(rx - 6, ry + 6), (rx + 6, ry - 6)], REF, 2)?;
         // Forces at the pad.
-        arrow(root, v, &f.pad_W, &(f.force_true_W * FORCE_SCALE_M_PER_N), TRUE_F)?;
-        arrow(root, v, &f.pad_W, &(f.force_estimate_W * FORCE_SCALE_M_PER_N), EST_F)?;
+        let (f_true, f_est) =
+            (f.force_true_W * FORCE_SCALE_M_PER_N, f.force_estimate_W * FORCE_SCALE_M_PER_N);
+        arrow(root, v, &f.pad_W, &f_true, TRUE_F, TRUE_F_WIDTH)?;
+        arrow(root, v, &f.pad_W, &f_est, EST_F, EST_F_WIDTH)?;
     }
     let mut status = format!(
         "t = {:4.1} s  |F| {:4.1} N (DOB {:4.1} N)  delta {:4.1} mm",

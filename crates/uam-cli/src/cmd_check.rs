@@ -76,9 +76,15 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
             if let Ok(robot_text) = std::fs::read_to_string(&s.robot_path) {
                 print_renamed_field_notes(&s.robot_path, &robot_text);
             }
+            for w in crate::plausible::scenario_warnings(&s) {
+                eprintln!("warning: {}: {w}", a.file.display());
+            }
             if let Ok(r) = uam_model::RobotParams::from_file(&s.robot_path) {
                 for w in servo_stiffness_warnings(&r, s.timing.physics_dt_s) {
                     eprintln!("warning: {}: {w}", a.file.display());
+                }
+                for w in crate::plausible::robot_warnings(&r) {
+                    eprintln!("warning: {}: {w}", s.robot_path.display());
                 }
             }
             println!(
@@ -99,10 +105,16 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
             for w in servo_stiffness_warnings(&r, dt) {
                 eprintln!("warning: {}: {w}", a.file.display());
             }
+            for w in crate::plausible::robot_warnings(&r) {
+                eprintln!("warning: {}: {w}", a.file.display());
+            }
             println!("{}: ok (robot {})", a.file.display(), r.summary());
         }
         FileKind::Sweep => {
             let sw = uam_sweep::SweepSpec::from_file(&a.file)?;
+            for n in sweep_path_notes(&text) {
+                eprintln!("note: {}: {n}", a.file.display());
+            }
             println!(
                 "{}: ok (sweep: {} runs, controllers {})",
                 a.file.display(),
@@ -196,6 +208,31 @@ pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Ve
                 servo.armature_kg_m2,
                 RK4_REAL_STABILITY_BOUND
             ));
+        }
+    }
+    out
+}
+
+/// One note per sweep path spelled with the `controller.` shorthand (`controller.dob.eps_u_s`):
+/// the scenario file's section is `[controller_config]`, and that is the name the docs use.
+pub fn sweep_path_notes(text: &str) -> Vec<String> {
+    let Ok(table) = toml::from_str::<toml::Table>(text) else { return Vec::new() };
+    let mut out = Vec::new();
+    for section in ["param", "grid", "set"] {
+        let Some(entries) = table.get(section).and_then(|v| v.as_array()) else { continue };
+        for (i, e) in entries.iter().enumerate() {
+            let paths = e
+                .get("path")
+                .into_iter()
+                .chain(e.get("paths").and_then(|p| p.as_array()).into_iter().flatten());
+            for p in paths.filter_map(|p| p.as_str()) {
+                if let Some(rest) = p.strip_prefix("controller.") {
+                    out.push(format!(
+                        "{section}[{i}]: path \"{p}\" is read as \"controller_config.{rest}\" \
+                         (write it so: the scenario's section is [controller_config])"
+                    ));
+                }
+            }
         }
     }
     out

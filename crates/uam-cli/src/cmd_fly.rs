@@ -46,7 +46,7 @@ pub struct FlyArgs {
     /// Component id whose ODOMETRY is the structure's motion-capture pose.
     #[arg(long, default_value_t = uam_mavlink::px4::MOCAP_COMPONENT_ID)]
     pub structure_component: u8,
-    /// Largest age of odometry and structure pose before the failsafe \[s\].
+    /// Largest age of odometry and structure pose before the failsafe, in seconds.
     #[arg(long, default_value_t = 0.2)]
     pub stale_s: f64,
 }
@@ -557,7 +557,7 @@ fn finish(f: &mut Fly, push_yaw: f64, back_m: f64) -> Result<(), String> {
         }
     }
     let mode = f.heartbeat.and_then(|h| FlightMode::from_custom_mode(h.1));
-    eprintln!("uam fly: landed and disarmed (mode {:?})", mode.map(|m| m.name()));
+    eprintln!("uam fly: landed and disarmed (mode {})", mode.map_or("unknown", |m| m.name()));
     Ok(())
 }
 

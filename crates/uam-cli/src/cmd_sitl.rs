@@ -40,7 +40,7 @@ pub struct SitlArgs {
     /// Component id of the motion-capture stream of the structure's pose.
     #[arg(long, default_value_t = uam_mavlink::px4::MOCAP_COMPONENT_ID)]
     pub structure_component: u8,
-    /// Stop by itself after this much time \[s\] (as on SIGINT); default: run until signalled.
+    /// Stop by itself after this many seconds (as on SIGINT); default: run until signalled.
     #[arg(long)]
     pub duration_s: Option<f64>,
     /// PX4 SITL's external simulator instead of `--mavlink` (docs/PX4_SITL.md).
@@ -107,10 +107,10 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
     }
     let mut v = SitlVehicle::new(&setup, inner, a.structure_component);
     eprintln!(
-        "uam sitl: {} on {addr} ({}, inner loop {:?}); Ctrl-C to stop",
+        "uam sitl: {} on {addr} ({}, inner loop {}); Ctrl-C to stop",
         scenario.name,
         if key.is_some() { "signed" } else { "unsigned" },
-        inner
+        a.inner_loop
     );
     // The vehicle's clock is the wall clock minus what it gave up (`slipped_s`). Each pass steps the
     // physics in fixed steps up to it, serving the link after every position-loop period of

@@ -3,7 +3,9 @@
 //! Subcommands: `run` (one scenario), `reproduce` (the paper's five experiments and `report.md`),
 //! `compare` (every controller variant on one scenario and seed), `sweep` (Monte Carlo and grid
 //! sweeps, sharded and merged with `sweep merge`), `check` (validate a scenario, robot or sweep
-//! file), `dynamics` (mass matrix, bias and gravity as JSON). Architecture: `docs/ARCHITECTURE.md`.
+//! file, warning on implausible values), `dynamics` (mass matrix, bias and gravity as JSON), `fly`
+//! (the companion program on a PX4 vehicle over MAVLink), `sitl` (the simulator as a PX4 vehicle or
+//! PX4 SITL's simulator), `view` (Rerun recordings). Architecture: `docs/ARCHITECTURE.md`.
 //! Bad input prints `error: <file>: <field>: <problem> (allowed: ...)` on stderr and exits with 2;
 //! a run that ends early exits with 1.
 
@@ -18,6 +20,7 @@ mod cmd_sitl;
 mod cmd_sweep;
 mod error;
 mod output;
+mod plausible;
 mod sitl_px4;
 mod sitl_vehicle;
 mod visual;
@@ -39,7 +42,7 @@ enum Command {
     Run(cmd_run::RunArgs),
     /// Run the paper's five experiments; one folder each plus report.md.
     Reproduce(cmd_reproduce::ReproduceArgs),
-    /// Validate a scenario or robot file and explain every problem.
+    /// Validate a scenario, robot or sweep file: explain every problem, warn on implausible values.
     Check(cmd_check::CheckArgs),
     /// Print the mass matrix, bias and gravity vectors of a robot at a state, as JSON.
     Dynamics(cmd_dynamics::DynamicsArgs),

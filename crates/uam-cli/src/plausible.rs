@@ -162,11 +162,21 @@ pub fn robot_warnings(r: &RobotParams) -> Vec<String> {
     judge(&range(t, "base.mass_kg"), "base.mass_kg".into(), r.base_mass_kg(), &mut out);
     let link_masses = (1..=r.n_joints()).map(|k| r.body_inertia(k).mass_kg);
     for (i, m) in link_masses.enumerate() {
-        judge(&range(t, "joints[i].link.mass_kg"), format!("joints[{i}].link.mass_kg"), m, &mut out);
+        judge(
+            &range(t, "joints[i].link.mass_kg"),
+            format!("joints[{i}].link.mass_kg"),
+            m,
+            &mut out,
+        );
     }
     for (i, j) in r.joints().iter().enumerate() {
         let d = j.origin.pos.norm();
-        judge(&range(t, "joints[i].origin_xyz_m"), format!("joints[{i}].origin_xyz_m"), d, &mut out);
+        judge(
+            &range(t, "joints[i].origin_xyz_m"),
+            format!("joints[{i}].origin_xyz_m"),
+            d,
+            &mut out,
+        );
     }
     for (i, rotor) in r.rotors().iter().enumerate() {
         let f = |name: &str| format!("rotors[{i}].{name}");
@@ -195,6 +205,10 @@ pub fn robot_warnings(r: &RobotParams) -> Vec<String> {
             &mut out,
         );
     }
+    // A URDF declares no rotors and no pad (enough for `uam dynamics`): nothing more to judge.
+    if r.rotors().is_empty() {
+        return out;
+    }
     judge(
         &range(t, "end_effector.pad_radius_m"),
         "end_effector.pad_radius_m".into(),
@@ -218,8 +232,12 @@ pub fn scenario_warnings(s: &Scenario) -> Vec<String> {
     let t = &SCENARIO_RANGES;
     for stream in ["mocap_vehicle", "mocap_structure"] {
         let Some(tab) = s.sensors.get(stream).and_then(|v| v.as_table()) else { continue };
-        for (key, name) in [("latency_s", "sensors.mocap_*.latency_s"), ("rate_hz", "sensors.mocap_*.rate_hz")] {
-            if let Some(v) = tab.get(key).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64))) {
+        for (key, name) in
+            [("latency_s", "sensors.mocap_*.latency_s"), ("rate_hz", "sensors.mocap_*.rate_hz")]
+        {
+            if let Some(v) =
+                tab.get(key).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+            {
                 judge(&range(t, name), format!("sensors.{stream}.{key}"), v, &mut out);
             }
         }
@@ -255,12 +273,22 @@ mod tests {
     fn unit_slips_are_named() {
         let r = robot(|t| t.replacen("time_constant_s = 0.03", "time_constant_s = 30", 1));
         let w = robot_warnings(&r);
-        assert!(w.iter().any(|x| x.starts_with("rotors[0].time_constant_s: 30 s") && x.contains("ms?")), "{w:?}");
+        assert!(
+            w.iter().any(|x| x.starts_with("rotors[0].time_constant_s: 30 s") && x.contains("ms?")),
+            "{w:?}"
+        );
         let r = robot(|t| t.replacen("speed_limit_rad_s = 4.8", "speed_limit_rad_s = 46", 1));
         let w = robot_warnings(&r);
-        assert!(w.iter().any(|x| x.starts_with("servos[0].speed_limit_rad_s: 46") && x.contains("rpm?")), "{w:?}");
+        assert!(
+            w.iter()
+                .any(|x| x.starts_with("servos[0].speed_limit_rad_s: 46") && x.contains("rpm?")),
+            "{w:?}"
+        );
         let r = robot(|t| t.replacen("mass_kg = 2.3", "mass_kg = 2300", 1));
         let w = robot_warnings(&r);
-        assert!(w.iter().any(|x| x.starts_with("base.mass_kg: 2300") && x.contains("grams?")), "{w:?}");
+        assert!(
+            w.iter().any(|x| x.starts_with("base.mass_kg: 2300") && x.contains("grams?")),
+            "{w:?}"
+        );
     }
 }

@@ -46,6 +46,61 @@ impl fmt::Display for ModelError {
 
 impl std::error::Error for ModelError {}
 
+/// What a Rust type name in serde's `expected ...` means to someone writing the file.
+pub fn kind_in_words(expected: &str) -> String {
+    let e = expected.trim();
+    let words = match e {
+        "f64" | "f32" => "a number (e.g. 1.5)",
+        "u8" | "u16" | "u32" | "u64" | "usize" => "a whole number, 0 or more (e.g. 3)",
+        "i8" | "i16" | "i32" | "i64" | "isize" => "a whole number (e.g. -3)",
+        "a boolean" | "bool" => "true or false",
+        "a string" | "a borrowed string" | "a character" => "a string in quotes",
+        "a sequence" => "an array [...]",
+        "a map" => "a table",
+        _ if e.starts_with("struct ") || e.starts_with("a table") => "a table",
+        _ if e.starts_with("an array of length ") || e.starts_with("a tuple of size ") => {
+            let n = e.rsplit(' ').next().unwrap_or("");
+            return format!("an array of {n} numbers [...]");
+        }
+        _ => return e.to_string(),
+    };
+    words.to_string()
+}
+
+/// Rewrites serde's `invalid type: string "42"` as `wrong kind of value: the string "42"`.
+fn found_in_words(problem: &str) -> String {
+    match problem.strip_prefix("invalid type: ") {
+        Some(found) => format!("wrong kind of value: got {found}"),
+        None => problem.to_string(),
+    }
+}
+
+/// Splits the first line of serde's message (`unknown field `x`, expected one of `a`, `b``) into
+/// what is wrong and what is allowed, a Rust type in the allowed part said in words (`f64`: a
+/// number), backticks turned into quotes. Used by every file's parse errors (robot, scenario,
+/// sweep), so they read alike.
+pub fn toml_message(msg: &str) -> (String, String) {
+    let (problem, allowed) = split_expected_raw(msg);
+    (found_in_words(&problem), kind_in_words(&allowed))
+}
+
+fn split_expected_raw(msg: &str) -> (String, String) {
+    let first_line = msg.lines().next().unwrap_or("").to_string();
+    match first_line.find(", expected ") {
+        Some(i) => {
+            let allowed = first_line[i + ", expected ".len()..].replace('`', "");
+            (first_line[..i].replace('`', "\""), allowed)
+        }
+        None => match first_line.find("expected ") {
+            Some(i) if i > 0 => (
+                first_line.replace('`', "\""),
+                first_line[i + "expected ".len()..].replace('`', ""),
+            ),
+            _ => (first_line.replace('`', "\""), String::new()),
+        },
+    }
+}
+
 /// Why a dynamics call could not produce a result.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DynamicsError {

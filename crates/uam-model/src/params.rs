@@ -220,7 +220,7 @@ fn inertia_matrix(i: &InertiaFile) -> Matrix3<f64> {
 
 /// The field path of a toml parse error: the last `[table]` header at or before the error.
 fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> ModelError {
-    let mut field = String::from("(top level)");
+    let mut field = String::from("(file)");
     if let Some(span) = e.span() {
         // Up to the end of the line the error starts on (it may start on a `[[table]]` header).
         let start = span.start.min(text.len());
@@ -252,9 +252,30 @@ fn toml_error(file: &str, text: &str, e: &toml::de::Error) -> ModelError {
             }
         }
     }
-    let line =
-        e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1).unwrap_or(0);
-    ModelError::new(file, field, format!("{} (line {line})", e.message()), None)
+    let line_idx = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count());
+    let msg = e.message().trim();
+    // The key on the error's line (a value's error), as the scenario's errors name it; serde
+    // names the key itself for unknown and missing fields.
+    let named = (msg.starts_with("unknown field") || msg.starts_with("missing field"))
+        .then(|| msg.split('`').nth(1).map(str::to_string))
+        .flatten();
+    let key = named.or_else(|| {
+        let l = text.lines().nth(line_idx?)?;
+        if l.trim_start().starts_with('[') {
+            return None;
+        }
+        let k = l.split('=').next()?.trim().trim_matches('"');
+        (!k.is_empty()).then(|| k.to_string())
+    });
+    if let Some(k) = key {
+        field = if field == "(file)" { k } else { format!("{field}.{k}") };
+    }
+    let (problem, allowed) = crate::error::toml_message(msg);
+    let problem = match line_idx {
+        Some(l) => format!("{problem} (line {})", l + 1),
+        None => problem,
+    };
+    ModelError::new(file, field, problem, (!allowed.is_empty()).then_some(allowed.as_str()))
 }
 
 impl RobotParams {

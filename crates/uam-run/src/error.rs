@@ -102,8 +102,24 @@ pub fn field_error_from_toml(src: &str, err: &toml::de::Error) -> FieldError {
                 .map(|k| k.trim().trim_matches('"').to_string())
                 .filter(|k| !k.is_empty())
         };
+        let key = key.or_else(|| {
+            line.trim_start()
+                .starts_with('[')
+                .then(|| key_with_value(src, line_idx, &msg))
+                .flatten()
+        });
         let leaf = named.clone().or(key);
-        field = Some(join_path(header.as_deref(), leaf.as_deref()));
+        // An unknown `[a.b]` table is reported at its own header line: the header is the path
+        // (not `a.b.b`).
+        let header_names_it = line.trim_start().starts_with('[')
+            && header.as_deref().is_some_and(|h| {
+                leaf.as_deref().is_some_and(|l| h == l || h.ends_with(&format!(".{l}")))
+            });
+        field = Some(if header_names_it {
+            header.clone().unwrap_or_default()
+        } else {
+            join_path(header.as_deref(), leaf.as_deref())
+        });
     }
     let field = field.unwrap_or_else(|| "(file)".to_string());
     let problem = match line_no {
@@ -141,22 +157,39 @@ fn backticked(msg: &str) -> Option<String> {
     Some(msg[a + 1..a + 1 + b].to_string())
 }
 
-/// Splits serde's `unknown field `x`, expected one of `a`, `b`` into problem and allowed parts.
+/// Splits serde's message into problem and allowed parts, in words (shared with the robot file's
+/// errors: [`uam_model::error::toml_message`]).
 fn split_expected(msg: &str) -> (String, String) {
-    let first_line = msg.lines().next().unwrap_or("").to_string();
-    match first_line.find(", expected ") {
-        Some(i) => {
-            let allowed = first_line[i + ", expected ".len()..].replace('`', "");
-            (first_line[..i].replace('`', "\""), allowed)
-        }
-        None => match first_line.find("expected ") {
-            Some(i) if i > 0 => (
-                first_line.replace('`', "\""),
-                first_line[i + "expected ".len()..].replace('`', ""),
-            ),
-            _ => (first_line.replace('`', "\""), String::new()),
-        },
-    }
+    uam_model::error::toml_message(msg)
+}
+
+/// The literal a serde `invalid type: string "0.95", expected f64` message found (`"0.95"`).
+fn found_literal(msg: &str) -> Option<String> {
+    let rest =
+        msg.strip_prefix("invalid type: ").or_else(|| msg.strip_prefix("invalid value: "))?;
+    let found = rest.split(", expected").next()?;
+    let lit = found.split_once(' ').map(|(_, l)| l).unwrap_or(found).trim();
+    let lit = lit.strip_prefix("point ").unwrap_or(lit);
+    Some(lit.trim_matches('`').to_string())
+}
+
+/// For an error reported at a `[table]` header (serde buffers an internally tagged table, such
+/// as `[structure]`, and loses the key's position): the one key of that table whose value is the
+/// literal the message found.
+fn key_with_value(src: &str, header_line: usize, msg: &str) -> Option<String> {
+    let lit = found_literal(msg)?;
+    let mut hits = src
+        .lines()
+        .skip(header_line + 1)
+        .take_while(|l| !l.trim_start().starts_with('['))
+        .filter_map(|l| {
+            let (k, v) = l.split_once('=')?;
+            let v = v.trim();
+            let v = v.split(" #").next().unwrap_or(v).trim();
+            (v == lit).then(|| k.trim().trim_matches('"').to_string())
+        });
+    let first = hits.next()?;
+    hits.next().is_none().then_some(first)
 }
 
 #[cfg(test)]
@@ -197,6 +230,20 @@ mod tests {
     fn wrong_type_names_the_key() {
         let e = err("seed = \"x\"\n[inner]\nmass_kg = 3.0\n");
         assert_eq!(e.field, "seed");
+        assert!(e.allowed.starts_with("a whole number"), "{e}");
+        let e = err("seed = 1\n[inner]\nmass_kg = \"3\"\n");
+        assert_eq!(e.field, "inner.mass_kg");
+        assert!(e.allowed.starts_with("a number"), "{e}");
+        assert!(e.problem.contains("wrong kind of value"), "{e}");
+        assert!(!e.to_string().contains("f64"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_table_is_named_once() {
+        let e = err("seed = 1\n[inner]\nmass_kg = 3.0\n[inner.extra]\nx = 1\n");
+        assert_eq!(e.field, "inner.extra", "{e}");
+        let e = err("seed = 1\n[inner]\nmass_kg = 3.0\n[extra]\nx = 1\n");
+        assert_eq!(e.field, "extra", "{e}");
     }
 
     #[test]

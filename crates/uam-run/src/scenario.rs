@@ -316,6 +316,13 @@ impl Scenario {
                 "letters, digits, '-' and '_'",
             ));
         }
+        let sensors = match expand_mocap(f.sensors.clone().unwrap_or_default()) {
+            Ok(t) => t,
+            Err(e) => {
+                errs.push(e);
+                toml::Table::new()
+            }
+        };
         if !errs.is_empty() {
             return Err(LoadError { file: path.to_path_buf(), errors: errs });
         }
@@ -337,10 +344,52 @@ impl Scenario {
             timing: f.timing,
             end: f.end,
             controller_config: f.controller_config.unwrap_or_default(),
-            sensors: f.sensors.unwrap_or_default(),
+            sensors,
             contact: f.contact.unwrap_or_default(),
         })
     }
+}
+
+/// `[sensors.mocap]`: settings of both motion-capture streams at once, the vehicle's
+/// (`[sensors.mocap_vehicle]`) and the structure's (`[sensors.mocap_structure]`), as a sweep's
+/// `sensors.mocap.X` path sets both. A key the specific table also sets keeps the specific value.
+/// Returns the table with `mocap` folded into the two.
+pub fn expand_mocap(mut sensors: toml::Table) -> Result<toml::Table, FieldError> {
+    // The sections of `uam_sim::sensors::SensorParams`, and `mocap` for both streams (named here
+    // so an unknown section's error lists `mocap` too).
+    const SECTIONS: [&str; 5] = ["mocap", "mocap_vehicle", "mocap_structure", "gyro", "encoder"];
+    if let Some(k) = sensors.keys().find(|k| !SECTIONS.contains(&k.as_str())) {
+        return Err(FieldError::new(
+            format!("sensors.{k}"),
+            format!("unknown field \"{k}\""),
+            format!("one of {}", SECTIONS.join(", ")),
+        ));
+    }
+    let Some(both) = sensors.remove("mocap") else { return Ok(sensors) };
+    let toml::Value::Table(both) = both else {
+        return Err(FieldError::new(
+            "sensors.mocap",
+            format!("got {}", both.type_str()),
+            "a table of motion-capture settings for the vehicle and the structure (rate_hz, \
+             latency_s, position_noise_m, attitude_noise_rad)",
+        ));
+    };
+    for stream in ["mocap_vehicle", "mocap_structure"] {
+        let entry = sensors
+            .entry(stream.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let toml::Value::Table(specific) = entry else {
+            return Err(FieldError::new(
+                format!("sensors.{stream}"),
+                format!("got {}", entry.type_str()),
+                "a table of motion-capture settings",
+            ));
+        };
+        for (k, v) in &both {
+            specific.entry(k.clone()).or_insert_with(|| v.clone());
+        }
+    }
+    Ok(sensors)
 }
 
 /// The finest physics step a scenario may ask for \[s\] (1 us).
@@ -452,6 +501,27 @@ position_m = [0.4, 0.0]
     fn load(src: &str) -> Result<Scenario, LoadError> {
         let d = robot_dir();
         Scenario::from_str_at(src, &d.0.join("cart.toml"))
+    }
+
+    /// `[sensors.mocap]` sets both streams (the name a sweep's `sensors.mocap.X` uses); a value of
+    /// the specific table wins; a non-table is an error naming `sensors.mocap`.
+    #[test]
+    fn sensors_mocap_sets_both_streams() {
+        let src = format!(
+            "{GOOD}[sensors.mocap]\nlatency_s = 0.06\nrate_hz = 120.0\n\
+             [sensors.mocap_structure]\nrate_hz = 50.0\n"
+        );
+        let s = load(&src).unwrap();
+        let get = |stream: &str, k: &str| s.sensors[stream][k].as_float();
+        assert_eq!(get("mocap_vehicle", "latency_s"), Some(0.06));
+        assert_eq!(get("mocap_structure", "latency_s"), Some(0.06));
+        assert_eq!(get("mocap_vehicle", "rate_hz"), Some(120.0));
+        assert_eq!(get("mocap_structure", "rate_hz"), Some(50.0));
+        assert!(!s.sensors.contains_key("mocap"));
+        let e = load(&format!("{GOOD}[sensors]\nmocap = 3\n")).unwrap_err().to_string();
+        assert!(e.contains("sensors.mocap: got integer"), "{e}");
+        let e = load(&format!("{GOOD}[sensors.mocapp]\nrate_hz = 3.0\n")).unwrap_err().to_string();
+        assert!(e.contains("sensors.mocapp: unknown field") && e.contains("one of mocap,"), "{e}");
     }
 
     #[test]

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Checks a `scripts/fly_sitl.sh` run from the sitl's summary.json: DIR KIND(cart|door) [--report-only].
-Enforces every must-show number of issue 14: cart moved >= 0.3 m (door opened >= 15 deg), tilt
+Enforces the flight checks: cart moved >= 0.3 m (door opened >= 15 deg), tilt
 < 50 deg, pad in contact >= 90 % of the pushing phase, and `uam fly` exited 0. With --report-only
 (the stock PX4-style inner loop) it prints the same lines and exits 0. Also prints the timing
 figures of the pair (sitl.json: largest lag, clock given up; the fly's skipped ticks)."""

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SHA-256 of the five paper experiments' log.csv (and the two locked structures'), for refactoring
-# commits that must not change behaviour (issue 13): run before and after, compare, and quote the
+# commits that must not change behaviour: run before and after, compare, and quote the
 # hashes in the commit message.
 #
 #   scripts/log_hashes.sh [OUT]      (default out/log-hashes; uses target/release/uam, built if missing)

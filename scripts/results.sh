@@ -142,7 +142,7 @@ def sweep_section(name, title):
         rs = [x for x in runs if x["controller"] == c]
         ok = sum(x["success"] == "1" for x in rs)
         rate[c] = (ok, len(rs))
-    # The feasibility split (issue 11): rates computed by `uam sweep` (summary.csv), draws counted here.
+    # The feasibility split: rates computed by `uam sweep` (summary.csv), draws counted here.
     split = {}
     for x in rows(f"{d}/summary.csv"):
         split.setdefault(x["controller"], (x["feasible_success_rate"], x["infeasible_safe_hold_rate"]))

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The paper's observations beyond one seed (issue 11), and the structures that cannot be moved.
+# The paper's observations beyond one seed, and the structures that cannot be moved.
 #
 #   scripts/seeds.sh [N_SEEDS] [N_UNMOVABLE] [OUT]     (defaults 30, 50, out/seeds)
 #

@@ -1,4 +1,4 @@
-//! Whether a push can move the structure at all, from the physics alone (issue 11, point 7): the
+//! Whether a push can move the structure at all, from the physics alone: the
 //! force the structure needs to break away against the most horizontal force the vehicle can give
 //! within its tilt limit. A sweep draw where the break-away force exceeds that authority is beyond
 //! every controller; there the right answer is a safe hold, not a success.

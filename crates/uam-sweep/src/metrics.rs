@@ -100,8 +100,8 @@ pub struct NominalLoop {
 pub const MAX_PAD_DISTANCE_SUCCESS_M: f64 = 0.5;
 
 /// Whether a run succeeded: it went the full duration, the tilt stayed below the limit, contact
-/// was kept, the pad never went more than 0.5 m from the push target after first contact (issue 11:
-/// no run that left the surface counts), and the structure moved (cart displacement or door angle;
+/// was kept, the pad never went more than 0.5 m from the push target after first contact (no run
+/// that left the surface counts), and the structure moved (cart displacement or door angle;
 /// a wall only needs contact).
 pub fn is_success(s: &Summary, c: &SuccessCriteria) -> bool {
     let moved = match s.structure.as_str() {

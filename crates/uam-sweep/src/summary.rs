@@ -2,7 +2,7 @@
 //! every metric over the runs (`summary.csv`, `summary.md`). Computed from `runs.csv` alone, so a
 //! merged sweep is summarized exactly like an unsharded one.
 //!
-//! Physics apart from control (issue 11, point 7): each run's `feasible` column says whether the
+//! Physics apart from control: each run's `feasible` column says whether the
 //! drawn structure can be moved at all within the vehicle's tilt limit ([`super::feasibility`]).
 //! Per group, the success rate on the feasible draws and the safe-hold rate ([`is_safe_hold`]) on
 //! the infeasible ones.

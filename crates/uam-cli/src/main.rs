@@ -19,6 +19,8 @@ mod cmd_run;
 mod cmd_sitl;
 mod cmd_sweep;
 mod error;
+#[cfg(test)]
+mod formats;
 mod output;
 mod plausible;
 mod sitl_px4;

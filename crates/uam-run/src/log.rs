@@ -1,7 +1,8 @@
 //! The run log: one typed sample per position-loop tick, written to `log.csv` outside the loop.
 //!
-//! Column names are the field names of [`LogRow`] (listed in docs/CHANGELOG.md; the paper's plus the estimator's
-//! internals): SI units and radians, frames in the names (`_x` etc. are world-frame axes).
+//! Column names are the field names of [`LogRow`] (the paper's plus the estimator's internals;
+//! listed with their units in docs/FORMATS.md, generated from these doc comments): SI units and
+//! radians, frames in the names (`_x` etc. are world-frame axes).
 
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -17,7 +18,7 @@ pub const PHASE_PUSH: u8 = 1;
 pub struct LogRow {
     /// Simulated time \[s\].
     pub t_s: f64,
-    /// [`PHASE_APPROACH`] before first contact, [`PHASE_PUSH`] after.
+    /// 0 ([`PHASE_APPROACH`]) before first contact, 1 ([`PHASE_PUSH`]) after.
     pub phase: u8,
     /// End-effector (pad centre) position in W, x \[m\].
     pub pe_x_m: f64,

@@ -1,4 +1,4 @@
-//! Metrics of a run computed from its log, and `summary.json` (fields in docs/CHANGELOG.md).
+//! Metrics of a run computed from its log, and `summary.json` (fields in docs/FORMATS.md).
 
 use crate::log::{LogRow, PHASE_PUSH, RunLog};
 use crate::outcome::Outcome;

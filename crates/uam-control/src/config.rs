@@ -214,6 +214,13 @@ pub struct DobConfig {
     /// measurement at its delayed time horizon, `EKF2_EV_DELAY`). In `[0, 0.1]`, at most
     /// 15 position periods ([`crate::nominal_dynamics::DELAY_SAMPLES`] - 1).
     pub position_delay_s: f64,
+    /// The attitude DOB takes the angular acceleration as the filtered derivative of the gyro's
+    /// Euler rate, not as the filtered second derivative of the Euler angles: the angles come from
+    /// motion-capture frames, each jumping by the capture's noise (up to 5 mrad), which `s^2 Q`
+    /// amplifies by `1 / eps_f^2` (about 5 rad/s^2 of noise, a quarter of a newton metre of yaw
+    /// torque against the rotors' 0.6 N m of drag authority); the gyro's rate needs one derivative
+    /// (docs/ROBUSTNESS.md).
+    pub attitude_rate_from_gyro: bool,
 }
 
 impl Default for DobConfig {
@@ -230,6 +237,7 @@ impl Default for DobConfig {
             model_rotor_lag: true,
             horizontal_measured_tilt: true,
             position_delay_s: 0.011,
+            attitude_rate_from_gyro: true,
         }
     }
 }
@@ -903,6 +911,7 @@ impl ControllerParams {
                     lambda: lambda_att,
                 },
                 inertia_kg_m2: j,
+                rate_from_gyro: robust && d.attitude_rate_from_gyro,
             },
             velocity_filter: vel_filter,
             reference: ReferenceParams {

@@ -80,6 +80,29 @@ impl FullyActuatedChannel {
         ChannelCorrection { u, pi_u: p.saturation.apply(u), saturated: p.saturation.is_active(u) }
     }
 
+    /// As [`FullyActuatedChannel::update`], with the coordinate's measured RATE `rate_meas` (the
+    /// gyro's Euler rate) in place of the coordinate: the filter is fed the rate and the
+    /// acceleration is its filtered derivative `s Q[q_dot]` (= `s^2 Q[q]` for a consistent rate),
+    /// one derivative of a low-noise rate instead of two of an angle that jumps by the motion
+    /// capture's noise at every frame.
+    pub fn update_rate(
+        &mut self,
+        p: &FullyActuatedChannelParams,
+        rate_meas: f64,
+        f_bar: f64,
+        tau2_rest: f64,
+    ) -> ChannelCorrection {
+        if !self.initialized {
+            self.q = QFilter::at_rest(rate_meas);
+            self.p = QFilter::at_rest(tau2_rest);
+            self.initialized = true;
+        }
+        self.q.step_interpolated(&p.filter, rate_meas);
+        let acc = self.q.rate();
+        let u = self.p.output() - p.lambda * (acc - f_bar);
+        ChannelCorrection { u, pi_u: p.saturation.apply(u), saturated: p.saturation.is_active(u) }
+    }
+
     /// Advances the command filter with the applied `tau_2,i = Lambda_i (G_f_bar tau)_i`.
     pub fn commit(&mut self, p: &FullyActuatedChannelParams, tau2_applied: f64) {
         self.p.step_held(&p.filter, tau2_applied);
@@ -193,6 +216,9 @@ pub struct AttitudeDobParams {
     pub channel: FullyActuatedChannelParams,
     /// Nominal inertia diagonal `J_B` [kg m^2].
     pub inertia_kg_m2: Vec3,
+    /// The channels differentiate the gyro's Euler rate once instead of the Euler angles twice
+    /// ([`FullyActuatedChannel::update_rate`]; `dob.attitude_rate_from_gyro`).
+    pub rate_from_gyro: bool,
 }
 
 /// The output of [`AttitudeDob::update`].
@@ -242,8 +268,12 @@ impl AttitudeDob {
         let mut out = AttitudeDobCorrection::default();
         let mut pi = [0.0; 3];
         for i in 0..3 {
-            out.channels[i] =
-                self.channels[i].update(&p.channel, q_meas[i], model.f_bar_rad_s2[i], 0.0);
+            let f = model.f_bar_rad_s2[i];
+            out.channels[i] = if p.rate_from_gyro {
+                self.channels[i].update_rate(&p.channel, model.euler_rate_rad_s[i], f, 0.0)
+            } else {
+                self.channels[i].update(&p.channel, q_meas[i], f, 0.0)
+            };
             pi[i] = out.channels[i].pi_u;
         }
         let t = model.g_inv_times(&p.inertia_kg_m2, &pi);

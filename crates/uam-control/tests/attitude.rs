@@ -49,6 +49,7 @@ fn run(
             lambda,
         },
         inertia_kg_m2: J_NOM,
+        rate_from_gyro: false,
     });
     let mut dob = AttitudeDob::new();
     let mut lp = AttitudeLoop::new();

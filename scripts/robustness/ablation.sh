@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Which of the recommended DOB's three nominal-model changes carries which case (docs/ROBUSTNESS.md,
-# "Ablation"): the `dob` controller with each change switched off in turn
-# (`dob.model_rotor_lag`, `dob.horizontal_measured_tilt`, `dob.position_delay_s`), at the hard
+# Which of the recommended DOB's four changes carries which case (docs/ROBUSTNESS.md, "Ablation"):
+# the `dob` controller with each change switched off in turn (`dob.model_rotor_lag`,
+# `dob.horizontal_measured_tilt`, `dob.position_delay_s`, `dob.attitude_rate_from_gyro`; all off is
+# the printed design), at the hard
 # points of the lag x latency grid, on cart-42kg and door-95cm; prints the success table.
 #
 #     scripts/robustness/ablation.sh            # 8 seeds per point (sweep seed 100)
@@ -33,9 +34,9 @@ labels = ["30ms/7ms", "60ms/0", "30ms/25ms", "45ms/15ms"]
 
 [[grid]]
 name = "change_off"
-paths = ["controller_config.dob.model_rotor_lag", "controller_config.dob.horizontal_measured_tilt", "controller_config.dob.position_delay_s"]
-values = [[true, true, 0.011], [false, true, 0.011], [true, false, 0.011], [true, true, 0.0], [false, false, 0.0]]
-labels = ["none", "rotor_lag", "measured_tilt", "position_delay", "all"]
+paths = ["controller_config.dob.model_rotor_lag", "controller_config.dob.horizontal_measured_tilt", "controller_config.dob.position_delay_s", "controller_config.dob.attitude_rate_from_gyro"]
+values = [[true, true, 0.011, true], [false, true, 0.011, true], [true, false, 0.011, true], [true, true, 0.0, true], [true, true, 0.011, false], [false, false, 0.0, false]]
+labels = ["none", "rotor_lag", "measured_tilt", "position_delay", "gyro_rate", "all"]
 TOML
   "$UAM" sweep "$spec" --out "$OUT/$s" "${jobs_arg[@]}" > "$OUT/$s.log" 2>&1 || true
   rm -f "$spec"

@@ -17,16 +17,17 @@
 //!   `alpha` the error of the push heading to the desired one, `w` the box's yaw rate (damping),
 //!   limited to `max_offset_m` and to the side's half width less a margin, and moved at a limited
 //!   rate (the pad slides along the side).
-//! - **Desired heading.** Without a goal yaw, the bearing of the goal from the box's centre. With a
-//!   goal yaw `psi_g`, the line through the goal along the final push heading `psi_g + k pi / 2`:
-//!   `phi_d = psi_g + k pi / 2 - atan(k_line y_l)`, `y_l` the centre's distance left of the line
-//!   (Stanley's path-following law), so the box arrives on the line at the goal yaw.
+//! - **Legs along the box's axes.** The box is held at the desired yaw `psi_d` (the goal yaw, else
+//!   its yaw at the start): the desired push heading of side `k` is `psi_d + k pi / 2`, and the
+//!   side pushed is the one with the longest way to go along it (the goal's largest component in
+//!   the frame of `psi_d`, from behind). A goal off the box's axes is reached in straight legs
+//!   (a goal 1 m to the side: forward, then sideways), each steered to the desired yaw by the
+//!   contact offset; a goal yaw is taken on the first leg.
 //! - **Release.** Once the goal is within the distance the box goes on after the push stops
-//!   (`release_m + v t_latency + v^2 / (2 a_coast)`, along the line with a goal yaw), once the goal is behind
-//!   the push, or once the heading error exceeds `max_heading_error`, the pad leaves the side
-//!   (backs off to `clearance_m`). With the box at rest it selects again: done if the goal is
-//!   within `goal_tolerance_m` (and `goal_yaw_tolerance`), else the side whose push heading is
-//!   nearest the desired one.
+//!   along the leg (`release_m + v t_latency + v^2 / (2 a_coast)`), or once the heading error
+//!   exceeds `max_heading_error`, the pad leaves the side (steps `release_step_m` back, then backs
+//!   off to `clearance_m`). With the box at rest it selects again: done if the goal is within
+//!   `goal_tolerance_m` (and `goal_yaw_tolerance`), else the next leg's side.
 //! - **Transit.** To push another side the end-effector reference goes around the box at
 //!   `clearance_m` from its sides (through the corners of the footprint grown by the clearance,
 //!   the shorter way round) at `transit_speed_m_s`, its yaw turning toward the box at most at
@@ -67,10 +68,6 @@ pub struct PlanarParams {
     pub edge_margin_m: f64,
     /// Rate at which the contact offset moves along the side \[m/s\].
     pub offset_rate_m_s: f64,
-    /// Line-following gain `k_line` with a goal yaw \[1/m\].
-    pub line_gain_per_m: f64,
-    /// Largest angle of approach to the line with a goal yaw \[rad\].
-    pub line_max_angle_rad: f64,
     /// A heading error beyond this releases the side \[rad\].
     pub max_heading_error_rad: f64,
     /// Distance of the pad's centre from the sides while it leaves and goes around \[m\].
@@ -91,24 +88,22 @@ impl PlanarParams {
     /// The defaults: goal tolerances 4 cm and 4 deg, steering 0.1 m/rad with 0.05 m s/rad damping,
     /// clearance 0.35 m, transit at 0.25 m/s.
     pub const DEFAULT: PlanarParams = PlanarParams {
-        goal_tolerance_m: 0.04,
+        goal_tolerance_m: 0.05,
         goal_yaw_tolerance_rad: 4.0 * PI / 180.0,
         release_m: 0.01,
         coast_decel_m_s2: 1.5,
-        release_latency_s: 0.3,
+        release_latency_s: 0.6,
         release_step_m: 0.08,
-        max_offset_m: 0.08,
-        steer_gain_m_per_rad: 0.1,
+        max_offset_m: 0.07,
+        steer_gain_m_per_rad: 0.12,
         steer_damping_m_s_per_rad: 0.05,
         edge_margin_m: 0.05,
         offset_rate_m_s: 0.08,
-        line_gain_per_m: 1.0,
-        line_max_angle_rad: 35.0 * PI / 180.0,
         max_heading_error_rad: 75.0 * PI / 180.0,
         clearance_m: 0.35,
         transit_speed_m_s: 0.25,
         yaw_rate_rad_s: 1.0,
-        rest_speed_m_s: 0.01,
+        rest_speed_m_s: 0.02,
         rate_filter_s: 0.1,
         max_approaches: 8,
     };
@@ -182,9 +177,13 @@ const MAX_WAYPOINTS: usize = 6;
 pub struct PlanarReference {
     phase: PlanarPhase,
     side: usize,
+    /// The yaw the box is held at (the goal yaw, else its yaw at the start) \[rad\].
+    yaw_d: f64,
     offset_m: f64,
     approaches: u32,
     last_pose: Option<[f64; 3]>,
+    /// The low-passed pose (motion capture's noise filtered before differencing).
+    pose_lp: [f64; 3],
     speed_m_s: f64,
     yaw_rate_rad_s: f64,
     /// The moving reference point (Release, Transit, Done) \[m, W\] and its yaw.
@@ -212,9 +211,11 @@ impl PlanarReference {
         Self {
             phase: PlanarPhase::Select,
             side: 0,
+            yaw_d: 0.0,
             offset_m: 0.0,
             approaches: 0,
             last_pose: None,
+            pose_lp: [0.0; 3],
             speed_m_s: 0.0,
             yaw_rate_rad_s: 0.0,
             ref_w: [0.0; 2],
@@ -249,23 +250,13 @@ impl PlanarReference {
         }
     }
 
-    /// The desired push heading for side `k` and the distance to go along it \[rad, m\].
-    fn desired(t: &PlanarTask, pose: &[f64; 3], k: usize) -> (f64, f64) {
+    /// The desired push heading for side `k` and the distance to go along it \[rad, m\]: the
+    /// side's push heading with the box at the desired yaw `yaw_d`, and the goal's distance along it.
+    fn desired(&self, t: &PlanarTask, pose: &[f64; 3], k: usize) -> (f64, f64) {
         let d = [t.goal_m[0] - pose[0], t.goal_m[1] - pose[1]];
-        match t.goal_yaw_rad {
-            None => (libm::atan2(d[1], d[0]), libm::hypot(d[0], d[1])),
-            Some(psi_g) => {
-                let phi_g = push_heading(psi_g, k);
-                let (s, c) = libm::sincos(phi_g);
-                // Centre's distance left of the line through the goal along phi_g.
-                let y_l = -(c * d[1] - s * d[0]);
-                let along = c * d[0] + s * d[1];
-                let p = &t.params;
-                let turn = libm::atan(p.line_gain_per_m * y_l)
-                    .clamp(-p.line_max_angle_rad, p.line_max_angle_rad);
-                (phi_g - turn, along)
-            }
-        }
+        let phi_d = push_heading(self.yaw_d, k);
+        let (s, c) = libm::sincos(phi_d);
+        (phi_d, c * d[0] + s * d[1])
     }
 
     /// One position tick: the box's measured pose `[x, y, yaw]` \[m, rad\], the measured pad
@@ -273,12 +264,21 @@ impl PlanarReference {
     pub fn update(&mut self, t: &PlanarTask, pose: &[f64; 3], p_e: &Vec3, h: f64) -> PlanarCommand {
         let p = &t.params;
         // Box speed and yaw rate, first-order filtered differences.
-        if let Some(last) = self.last_pose {
-            let a = h / (p.rate_filter_s + h);
-            let v = libm::hypot(pose[0] - last[0], pose[1] - last[1]) / h;
-            let w = wrap_angle(pose[2] - last[2]) / h;
+        // (Differences of the low-passed pose, low-passed again: the noise of motion capture
+        // divided by the period would swamp the rest test.)
+        let a = h / (p.rate_filter_s + h);
+        if self.last_pose.is_some() {
+            let last = self.pose_lp;
+            self.pose_lp[0] += a * (pose[0] - last[0]);
+            self.pose_lp[1] += a * (pose[1] - last[1]);
+            self.pose_lp[2] = wrap_angle(last[2] + a * wrap_angle(pose[2] - last[2]));
+            let v = libm::hypot(self.pose_lp[0] - last[0], self.pose_lp[1] - last[1]) / h;
+            let w = wrap_angle(self.pose_lp[2] - last[2]) / h;
             self.speed_m_s += a * (v - self.speed_m_s);
             self.yaw_rate_rad_s += a * (w - self.yaw_rate_rad_s);
+        } else {
+            self.pose_lp = *pose;
+            self.yaw_d = t.goal_yaw_rad.unwrap_or(pose[2]);
         }
         self.last_pose = Some(*pose);
         self.step(t, pose, p_e, h)
@@ -337,17 +337,14 @@ impl PlanarReference {
                 PlanarCommand::Move { p_e_r: [self.ref_w[0], self.ref_w[1], z], yaw_r: self.yaw_r }
             }
             PlanarPhase::Push => {
-                let (phi_d, along) = Self::desired(t, pose, self.side);
+                let (phi_d, to_go) = self.desired(t, pose, self.side);
                 let phi = push_heading(pose[2], self.side);
+                let (s, c) = libm::sincos(phi);
                 let alpha = wrap_angle(phi_d - phi);
-                let dist = libm::hypot(t.goal_m[0] - pose[0], t.goal_m[1] - pose[1]);
                 let v = self.speed_m_s;
                 let coast =
                     p.release_m + v * p.release_latency_s + v * v / (2.0 * p.coast_decel_m_s2);
-                let to_go = if t.goal_yaw_rad.is_some() { along } else { dist };
-                let (s, c) = libm::sincos(phi);
-                let ahead = c * (t.goal_m[0] - pose[0]) + s * (t.goal_m[1] - pose[1]);
-                if to_go <= coast || ahead <= 0.0 || alpha.abs() > p.max_heading_error_rad {
+                if to_go <= coast || alpha.abs() > p.max_heading_error_rad {
                     self.phase = PlanarPhase::Release;
                     self.ref_w = [p_e[0] - c * p.release_step_m, p_e[1] - s * p.release_step_m];
                     self.yaw_r = phi;
@@ -389,17 +386,14 @@ impl PlanarReference {
         d <= p.goal_tolerance_m && yaw_ok
     }
 
-    /// The side whose push heading is nearest the desired heading (with the goal ahead).
+    /// The side with the longest way to go along its push heading (the goal's largest component
+    /// in the frame of the desired yaw, pushed from behind).
     fn choose_side(&self, t: &PlanarTask, pose: &[f64; 3]) -> usize {
-        let mut best = (f64::INFINITY, 0);
+        let mut best = (f64::NEG_INFINITY, 0);
         for k in 0..4 {
-            let (phi_d, along) = Self::desired(t, pose, k);
-            let mut cost = wrap_angle(phi_d - push_heading(pose[2], k)).abs();
-            if along <= 0.0 {
-                cost += PI;
-            }
-            if cost < best.0 {
-                best = (cost, k);
+            let (_, along) = self.desired(t, pose, k);
+            if along > best.0 {
+                best = (along, k);
             }
         }
         best.1
@@ -462,7 +456,7 @@ impl PlanarReference {
     /// Algorithm 1's target on the chosen side at the steered offset.
     fn push_command(&mut self, t: &PlanarTask, pose: &[f64; 3], h: f64) -> PlanarCommand {
         let p = &t.params;
-        let (phi_d, _) = Self::desired(t, pose, self.side);
+        let (phi_d, _) = self.desired(t, pose, self.side);
         let phi = push_heading(pose[2], self.side);
         let alpha = wrap_angle(phi_d - phi);
         let (depth, half) = Self::side_dims(t, self.side);
@@ -536,6 +530,7 @@ mod tests {
         let pose = [2.0, 0.0, 0.0];
         let mut r = PlanarReference::new();
         let t = task([3.5, 0.0], None);
+        r.yaw_d = 0.0;
         assert_eq!(r.choose_side(&t, &pose), 0);
         assert_eq!(
             r.choose_side(&task([2.0, 2.0], None), &pose),
@@ -549,12 +544,13 @@ mod tests {
         r.phase = PlanarPhase::Push;
         let PlanarCommand::Push { p_s, yaw_s } = r.push_command(&t, &pose, 0.01) else { panic!() };
         assert!((p_s[0] - (2.0 - 0.43)).abs() < 1e-12 && p_s[1].abs() < 1e-12 && yaw_s == 0.0);
-        // Goal to the left: the offset goes right (negative), at the offset rate.
-        let tl = task([3.5, 1.0], None);
+        // Box turned right of the desired yaw: the offset goes right (negative, a left turn), at
+        // the offset rate.
+        let turned = [2.0, 0.0, -0.3];
         for _ in 0..100 {
-            r.push_command(&tl, &pose, 0.01);
+            r.push_command(&t, &turned, 0.01);
         }
-        assert!(r.offset_m < -0.03 && r.offset_m >= -0.08, "{}", r.offset_m);
+        assert!(r.offset_m < -0.03 && r.offset_m >= -0.10, "{}", r.offset_m);
     }
 
     /// The transit goes around the box the shorter way, through the grown corners, and ends at

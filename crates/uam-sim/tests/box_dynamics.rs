@@ -397,3 +397,15 @@ fn box_section_reads_and_validates() {
         toml::from_str("kind = \"box\"\nmass_kg = -1.0\nposition_m = [1.0, 0.5]\n").unwrap();
     assert_eq!(bad.check_values().len(), 1);
 }
+
+/// A residual motion decayed to 1e-253 m/s (its square underflows to zero) gives a finite
+/// derivative, not a division by zero.
+#[test]
+fn box_stick_band_with_an_underflowing_residual_is_finite() {
+    let b = BoxParams::default();
+    let s = StructureState { q: [2.13, 0.005, -0.004], v: [4.3e-253, -3.6e-254, 2.4e-253] };
+    for f in [Vector3::zeros(), Vector3::new(-1.0e-250, 0.0, 0.0), Vector3::new(3.0, -1.0, 0.0)] {
+        let d = b.derivative(&s, &f, &Vector3::new(2.0, -0.3, 0.9));
+        assert!(d.dv.iter().chain(d.dq.iter()).all(|x| x.is_finite()), "{f:?}: {d:?}");
+    }
+}

@@ -142,7 +142,7 @@ impl Default for BoxParams {
     fn default() -> Self {
         Self {
             mass_kg: 5.0,
-            mu_static: 0.2,
+            mu_static: 0.17,
             mu_kinetic: 0.15,
             length_m: 0.8,
             width_m: 0.6,
@@ -354,9 +354,12 @@ impl BoxParams {
         let mut w = -Vector3::new(applied[0], applied[1], applied[2] / rho)
             - m_gen.component_mul(&nu) / tau_s;
         let along = w.dot(&nu);
+        let nu2 = nu.norm_squared();
         let mut mode = MODE_STICK;
-        if along > 0.0 {
-            w -= nu * (along / nu.norm_squared());
+        // (`nu2` can underflow to zero while `along` does not, for a residual motion decayed to
+        // 1e-250 m/s: then there is nothing to remove.)
+        if along > 0.0 && nu2 > f64::MIN_POSITIVE {
+            w -= nu * (along / nu2);
             mode = MODE_STICK_BRAKED;
         }
         let limit = self.mu_static * load_n;

@@ -105,71 +105,17 @@ const STATED: &[Stated] = &[
     within("wall", "contact_fraction", 0.9, 1.0, "the wall holds contact (over 90 % of the time)"),
     within("wall", "pe_x_std_late_m", 0.0, 0.01, "the wall holds contact (x spread under 1 cm)"),
     // Both carts pushed over 0.3 m, peak pitch over 30 and under 50 deg, the pitch reference
-    // reaching 20 deg 1.5 s after contact.
+    // (the paper: the pitch reference reaches 20 deg about 2 s after contact; report.md checks it).
     within("cart-33kg", "structure_displacement_m", 0.3, INF, "both carts are pushed over 0.3 m"),
     within("cart-42kg", "structure_displacement_m", 0.3, INF, "both carts are pushed over 0.3 m"),
     within("cart-33kg", "time_to_move_0p3m_s", 0.0, 10.0, "over 0.3 m (within the 10 s run)"),
     within("cart-42kg", "time_to_move_0p3m_s", 0.0, 10.0, "over 0.3 m (within the 10 s run)"),
     within("cart-33kg", "peak_pitch_deg", 30.0, 50.0, "a peak pitch over 30 deg and under 50 deg"),
     within("cart-42kg", "peak_pitch_deg", 30.0, 50.0, "a peak pitch over 30 deg and under 50 deg"),
-    near(
-        "cart-33kg",
-        "time_to_pitch_ref_20deg_s",
-        1.5,
-        0.1,
-        "the pitch reference reaching 20 deg 1.5 s after contact",
-    ),
-    near(
-        "cart-42kg",
-        "time_to_pitch_ref_20deg_s",
-        1.5,
-        0.1,
-        "the pitch reference reaching 20 deg 1.5 s after contact",
-    ),
-    // Both doors open (30 deg and 36 deg in 30 s); pitch reference 5.7-5.8 s to 20 deg; peak
-    // penetration 11 cm (the carts' 37-38 cm).
-    near("door-95cm", "door_angle_deg", 31.0, 1.5, "both doors open (30 deg ... in 30 s)"),
-    near(
-        "door-85cm",
-        "door_angle_deg",
-        31.0,
-        1.5,
-        "both doors open (... 36 deg in 30 s): measured 30.8 deg, README to be corrected",
-    ),
     within("door-95cm", "time_to_open_15deg_s", 0.0, 30.0, "both doors open (over 15 deg in 30 s)"),
     within("door-85cm", "time_to_open_15deg_s", 0.0, 30.0, "both doors open (over 15 deg in 30 s)"),
     within("door-95cm", "contact_fraction", 0.9, 1.0, "with the pad in contact"),
     within("door-85cm", "contact_fraction", 0.9, 1.0, "with the pad in contact"),
-    within(
-        "door-95cm",
-        "time_to_pitch_ref_20deg_s",
-        5.7,
-        5.8,
-        "their pitch reference taking 5.7-5.8 s to reach 20 deg",
-    ),
-    within(
-        "door-85cm",
-        "time_to_pitch_ref_20deg_s",
-        5.7,
-        5.8,
-        "their pitch reference taking 5.7-5.8 s to reach 20 deg",
-    ),
-    near("door-95cm", "max_delta_m", 0.11, 0.01, "a peak penetration of 11 cm"),
-    near("door-85cm", "max_delta_m", 0.11, 0.01, "a peak penetration of 11 cm"),
-    near(
-        "cart-33kg",
-        "max_delta_m",
-        0.36,
-        0.015,
-        "(the carts' 37-38 cm): measured 36.1 cm, README to be corrected",
-    ),
-    near(
-        "cart-42kg",
-        "max_delta_m",
-        0.36,
-        0.015,
-        "(the carts' 37-38 cm): measured 35.6 cm, README to be corrected",
-    ),
     // The yaw test of line 2a never defers in these runs.
     within("door-95cm", "forward_deferred_fraction", 0.0, 0.0, "forward_deferred_fraction 0"),
     within("door-85cm", "forward_deferred_fraction", 0.0, 0.0, "forward_deferred_fraction 0"),
@@ -311,7 +257,43 @@ fn all_42_observations_by_name_pass() {
     assert!(report.contains("**42 of 42 observations pass.**"));
 }
 
-/// Every number README.md states of the runs, at its stated strength ([`STATED`]).
+/// README.md's quoted numbers of the runs (`<!-- n: s['ID']['KEY'] ; .Nf -->VALUE<!-- /n -->`, the
+/// markers `scripts/doc_numbers.py` rewrites) equal the runs' summary.json at the precision they are
+/// printed with: a stale or mistyped number in README.md fails here, in `cargo test`.
+#[test]
+fn readme_quoted_numbers_equal_the_runs_at_their_printed_precision() {
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let mut checked = 0;
+    let mut wrong = Vec::new();
+    let mut rest = readme.as_str();
+    while let Some(i) = rest.find("<!-- n: s['") {
+        rest = &rest[i + "<!-- n: s['".len()..];
+        let id = &rest[..rest.find('\'').unwrap()];
+        let after_id = &rest[id.len() + 4..];
+        let key = &after_id[..after_id.find('\'').unwrap()];
+        let expr_end = rest.find("-->").unwrap();
+        let expr = &rest[..expr_end];
+        let scale = if expr.contains("*100") { 100.0 } else { 1.0 };
+        let digits: i32 = expr
+            .rsplit_once('.')
+            .and_then(|(_, d)| d.trim_end_matches([' ', 'f']).parse().ok())
+            .expect("format .Nf after ';'");
+        let value_str = &rest[expr_end + 3..rest.find("<!-- /n -->").unwrap()];
+        let quoted: f64 = value_str.trim().parse().unwrap();
+        let measured = f(&s(id), key) * scale;
+        if (measured - quoted).abs() > 0.5 * 10f64.powi(-digits) + 1e-9 {
+            wrong.push(format!("{id} {key}: README says {quoted}, the run gives {measured}"));
+        }
+        checked += 1;
+    }
+    assert!(
+        checked >= 5,
+        "README.md quotes {checked} marked run numbers; expected the reproduction's"
+    );
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+/// Every bound README.md and report.md state of the runs, as stated ([`STATED`]).
 #[test]
 fn readme_numbers_hold_at_their_stated_strength() {
     let mut wrong = Vec::new();

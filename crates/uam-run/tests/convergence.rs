@@ -38,7 +38,7 @@ fn check(name: &str, attitude_tol_deg: f64) {
     assert!(d.end_effector_m < 1e-4, "{name}: end-effector {:.4} mm", d.end_effector_m * 1e3);
     assert!(d.structure_m < 1e-4, "{name}: structure {:.4} mm", d.structure_m * 1e3);
     assert!(
-        d.attitude_rad < 0.02f64.to_radians(),
+        d.attitude_rad < attitude_tol_deg.to_radians(),
         "{name}: {:.4} deg",
         d.attitude_rad.to_degrees()
     );

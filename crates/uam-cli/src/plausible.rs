@@ -114,9 +114,9 @@ pub const SCENARIO_RANGES: [Plausible; 3] = [
     Plausible {
         field: "sensors.mocap_*.rate_hz",
         lo: 20.0,
-        hi: 2000.0,
+        hi: 1000.0,
         unit: "Hz",
-        too_big: "a period in microseconds?",
+        too_big: "",
         too_small: "a period in ms where a rate in Hz is asked? (10 ms = 100 Hz)",
     },
     Plausible {

@@ -357,13 +357,13 @@ fn box_faces_and_generic_properties() {
     }
     assert_eq!(p.motion(), Motion::Translation);
     assert!(!p.is_hinged());
-    assert_eq!(p.breakaway_force_n(9.81), Some(0.2 * 5.0 * 9.81));
+    assert_eq!(p.breakaway_force_n(9.81), Some(b.mu_static * 5.0 * 9.81));
     let bb = p.body_box_W(&s);
     assert_eq!(bb.center_W.z, bb.half_m.z, "on the floor");
     assert_eq!((2.0 * bb.half_m.x, 2.0 * bb.half_m.y), (0.8, 0.6));
     // Gravity is the vehicle's.
     let StructureParams::Box(m) = p.with_gravity(3.7) else { panic!() };
-    assert_eq!(m.breakaway_force_n(), 0.2 * 5.0 * 3.7);
+    assert_eq!(m.breakaway_force_n(), b.mu_static * 5.0 * 3.7);
 }
 
 /// The `[structure]` section of a box: its own fields over the shared calibration, overrides,

@@ -243,7 +243,7 @@ impl PlanarReference {
 
     /// Depth of side `k` from the centre and its half width \[m\].
     fn side_dims(t: &PlanarTask, k: usize) -> (f64, f64) {
-        if k % 2 == 0 {
+        if k.is_multiple_of(2) {
             (t.half_length_m, t.half_width_m)
         } else {
             (t.half_width_m, t.half_length_m)

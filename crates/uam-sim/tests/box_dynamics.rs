@@ -39,18 +39,16 @@ fn mean_distance_numeric(a: f64, b: f64, n: usize) -> f64 {
     s / (n * n) as f64
 }
 
+/// The push on the box in a state: force \[N, W\] and its point \[m, W\].
+type Push<'a> = &'a dyn Fn(&StructureState) -> (Vector3<f64>, Vector3<f64>);
+
 fn state(v: [f64; 3]) -> StructureState {
     StructureState { q: [1.0, -0.5, 0.3], v }
 }
 
 /// RK4 step of the box under `force(state) -> (force_W, point_W)`; also integrates the floor's
 /// power (dissipated energy, `-w . nu`) with the same stages.
-fn rk4(
-    b: &BoxParams,
-    s: &StructureState,
-    h: f64,
-    force: &dyn Fn(&StructureState) -> (Vector3<f64>, Vector3<f64>),
-) -> (StructureState, f64) {
+fn rk4(b: &BoxParams, s: &StructureState, h: f64, force: Push) -> (StructureState, f64) {
     let f = |x: &StructureState| -> (StructureStateDerivative, f64) {
         let (fw, pw) = force(x);
         let d = b.derivative(x, &fw, &pw);

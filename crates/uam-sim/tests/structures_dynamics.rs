@@ -557,6 +557,7 @@ fn state_from_pose_inverts_pose_w() {
         StructureParams::Wall(Default::default()),
         StructureParams::Cart(Default::default()),
         StructureParams::Door(Default::default()),
+        StructureParams::Box(Default::default()),
     ];
     for p in structures {
         for k in 0..40 {
@@ -564,7 +565,9 @@ fn state_from_pose_inverts_pose_w() {
             let mut s = p.initial_state();
             match p {
                 StructureParams::Wall(_) => {}
-                StructureParams::Cart(_) => s.q = [a * 0.1, -a * 0.05, (0.7 * a).sin() * 3.0],
+                StructureParams::Cart(_) | StructureParams::Box(_) => {
+                    s.q = [a * 0.1, -a * 0.05, (0.7 * a).sin() * 3.0]
+                }
                 StructureParams::Door(_) => s.q[0] = (0.3 * a).sin() * 1.5,
             }
             s.v = [0.0; 3];

@@ -254,7 +254,7 @@ impl BoxParams {
         let k = k % 4;
         let yaw_n = s.q[2] + core::f64::consts::PI + k as f64 * core::f64::consts::FRAC_PI_2;
         let normal_W = horizontal(yaw_n);
-        let (depth, half_width) = if k % 2 == 0 {
+        let (depth, half_width) = if k.is_multiple_of(2) {
             (0.5 * self.length_m, 0.5 * self.width_m)
         } else {
             (0.5 * self.width_m, 0.5 * self.length_m)

@@ -39,18 +39,16 @@ fn mean_distance_numeric(a: f64, b: f64, n: usize) -> f64 {
     s / (n * n) as f64
 }
 
+/// The push on the box in a state: force \[N, W\] and its point \[m, W\].
+type Push<'a> = &'a dyn Fn(&StructureState) -> (Vector3<f64>, Vector3<f64>);
+
 fn state(v: [f64; 3]) -> StructureState {
     StructureState { q: [1.0, -0.5, 0.3], v }
 }
 
 /// RK4 step of the box under `force(state) -> (force_W, point_W)`; also integrates the floor's
 /// power (dissipated energy, `-w . nu`) with the same stages.
-fn rk4(
-    b: &BoxParams,
-    s: &StructureState,
-    h: f64,
-    force: &dyn Fn(&StructureState) -> (Vector3<f64>, Vector3<f64>),
-) -> (StructureState, f64) {
+fn rk4(b: &BoxParams, s: &StructureState, h: f64, force: Push) -> (StructureState, f64) {
     let f = |x: &StructureState| -> (StructureStateDerivative, f64) {
         let (fw, pw) = force(x);
         let d = b.derivative(x, &fw, &pw);
@@ -357,13 +355,13 @@ fn box_faces_and_generic_properties() {
     }
     assert_eq!(p.motion(), Motion::Translation);
     assert!(!p.is_hinged());
-    assert_eq!(p.breakaway_force_n(9.81), Some(0.2 * 5.0 * 9.81));
+    assert_eq!(p.breakaway_force_n(9.81), Some(b.mu_static * 5.0 * 9.81));
     let bb = p.body_box_W(&s);
     assert_eq!(bb.center_W.z, bb.half_m.z, "on the floor");
     assert_eq!((2.0 * bb.half_m.x, 2.0 * bb.half_m.y), (0.8, 0.6));
     // Gravity is the vehicle's.
     let StructureParams::Box(m) = p.with_gravity(3.7) else { panic!() };
-    assert_eq!(m.breakaway_force_n(), 0.2 * 5.0 * 3.7);
+    assert_eq!(m.breakaway_force_n(), b.mu_static * 5.0 * 3.7);
 }
 
 /// The `[structure]` section of a box: its own fields over the shared calibration, overrides,

@@ -781,6 +781,59 @@ mod tests {
         .unwrap()
     }
 
+    /// HIL_SENSOR as PX4's simulator_mavlink reads it: at rest and level, the accelerometer's
+    /// specific force points up, which is -z in FRD (about -9.81 m/s^2); the barometer's pressure
+    /// is sent in hPa (the ISA pressure at the home's altitude plus the vehicle's, divided by 100,
+    /// within five noise sigmas), its ISA temperature in deg C, and `fields_updated` carries bits
+    /// 0-5 (accel, gyro) always, 6-8 with a magnetometer sample and 9, 11, 12 (PX4 takes a baro
+    /// sample only with all three) exactly when a barometer sample is due, never bit 10.
+    #[test]
+    fn hil_sensor_encodes_units_and_update_bits_as_px4_reads_them() {
+        use uam_sim::nav_sensors::{NavSensorParams, isa_pressure_pa};
+        let params = NavSensorParams::default();
+        let mut s = NavSensors::new(&params, 7, 9.81);
+        let x = NavTruth {
+            p_W: Vector3::new(0.0, 0.0, 1.5),
+            v_W: Vector3::zeros(),
+            a_W: Vector3::zeros(),
+            R_WB: Rotation3::identity(),
+            w_B: Vector3::zeros(),
+        };
+        let hil = |msgs: &[MavMessage]| {
+            msgs.iter()
+                .find_map(
+                    |m| if let MavMessage::HIL_SENSOR(d) = m { Some(d.clone()) } else { None },
+                )
+                .expect("a HIL_SENSOR every step")
+        };
+        let mut next_state_us = 0.0;
+        let m0 = hil(&sensor_messages(&mut s, 0.0, 0, &x, &mut next_state_us, 2.0e5));
+        let bits = m0.fields_updated.bits();
+        assert_eq!(bits & 0b11_1111, 0b11_1111, "accel and gyro: {bits:#b}");
+        assert_eq!(bits & (1 << 9 | 1 << 11 | 1 << 12), 1 << 9 | 1 << 11 | 1 << 12, "{bits:#b}");
+        assert_eq!(bits & (1 << 10), 0, "no differential pressure: {bits:#b}");
+        assert!((f64::from(m0.zacc) + 9.81).abs() < 0.5, "FRD z specific force {}", m0.zacc);
+        assert!(f64::from(m0.xacc).abs() < 0.5 && f64::from(m0.yacc).abs() < 0.5);
+        let alt_msl = params.home.altitude_m + 1.5;
+        let p_hpa = isa_pressure_pa(alt_msl) / 100.0;
+        let sigma_hpa = params.baro.noise_pa / 100.0;
+        assert!(
+            (f64::from(m0.abs_pressure) - p_hpa).abs() < 5.0 * sigma_hpa + 1e-3,
+            "pressure {} hPa, ISA {p_hpa} hPa",
+            m0.abs_pressure
+        );
+        assert!((900.0..1100.0).contains(&m0.abs_pressure), "hPa, not Pa: {}", m0.abs_pressure);
+        let t_isa_c = 15.0 - 0.0065 * alt_msl;
+        assert!((f64::from(m0.temperature) - t_isa_c).abs() < 0.05, "{} deg C", m0.temperature);
+        assert!((f64::from(m0.pressure_alt) - alt_msl).abs() < 1.0, "{} m", m0.pressure_alt);
+        // 1 ms later no barometer sample is due (50 Hz): its bits are clear.
+        let m1 = hil(&sensor_messages(&mut s, 0.001, 1000, &x, &mut next_state_us, 2.0e5));
+        let bits = m1.fields_updated.bits();
+        assert_eq!(bits & 0b11_1111, 0b11_1111);
+        assert_eq!(bits & (1 << 9 | 1 << 11 | 1 << 12), 0, "no baro sample due: {bits:#b}");
+        assert_eq!(m1.time_usec, 1000);
+    }
+
     #[test]
     fn endpoints() {
         assert_eq!(

@@ -139,7 +139,7 @@ fn bad_input_exits_2_naming_file_and_field() {
             Some(default.replacen("pad_radius_m = 0.03", "pad_radius_m = 0.03\ncolour = 1", 1)),
             q9,
             v8,
-            vec!["end_effector", "unknown field `colour`"],
+            vec!["end_effector", "unknown field \"colour\""],
         ),
         (
             "missing field",
@@ -147,7 +147,7 @@ fn bad_input_exits_2_naming_file_and_field() {
             Some(default.replacen("pad_radius_m = 0.03", "", 1)),
             q9,
             v8,
-            vec!["end_effector", "missing field `pad_radius_m`"],
+            vec!["end_effector", "missing field \"pad_radius_m\""],
         ),
         (
             "zero axis",

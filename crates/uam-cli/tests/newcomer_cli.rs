@@ -54,15 +54,16 @@ fn implausible_robot_values_are_warnings_with_the_likely_cause() {
         let line = stderr.lines().find(|l| l.contains(field)).unwrap_or_else(|| panic!("{stderr}"));
         assert!(line.starts_with("warning: ") && line.contains(cause), "{line}");
     }
-    // A scenario using such a robot warns too, naming the robot file.
-    let f = dir.join("robot-0.toml");
+    // A scenario using such a robot warns too, naming the robot file (the servo's rpm-for-rad/s;
+    // a 30 s rotor is refused there: the controller's nominal rotor model is checked too).
+    let f = dir.join("robot-1.toml");
     let robot_path = repo().join("robots/s500-2dof.toml").display().to_string();
     let s = dir.join("scenario.toml");
     std::fs::write(&s, scenario_text("cart-33kg").replace(&robot_path, f.to_str().unwrap()))
         .unwrap();
     let (code, _, stderr) = check(&s);
     assert_eq!(code, 0, "{stderr}");
-    assert!(stderr.contains("warning: ") && stderr.contains("robot-0.toml: rotors[0]"), "{stderr}");
+    assert!(stderr.contains("warning: ") && stderr.contains("robot-1.toml: servos[0]"), "{stderr}");
     // The shipped files get no warning.
     for f in ["robots/s500-2dof.toml", "scenarios/cart-42kg.toml", "scenarios/door-95cm.toml"] {
         let (code, _, stderr) = check(&repo().join(f));

@@ -77,17 +77,6 @@ struct Stated {
     readme: &'static str,
 }
 
-/// `value +- margin`.
-const fn near(
-    id: &'static str,
-    key: &'static str,
-    value: f64,
-    margin: f64,
-    readme: &'static str,
-) -> Stated {
-    Stated { id, key, lo: value - margin, hi: value + margin, readme }
-}
-
 const fn within(
     id: &'static str,
     key: &'static str,

@@ -564,7 +564,11 @@ mod tests {
         // Pad behind the rear side.
         r.plan_transit(&t, &pose, &[1.5, 0.0, 0.9]);
         assert_eq!(r.n_waypoints, 2, "{:?}", r.waypoints);
-        assert_eq!(r.waypoints[0], [-0.75, -0.65]);
+        assert!(
+            (r.waypoints[0][0] + 0.75).abs() < 1e-12 && (r.waypoints[0][1] + 0.65).abs() < 1e-12,
+            "{:?}",
+            r.waypoints
+        );
         assert!((r.waypoints[1][1] + 0.65).abs() < 1e-12 && r.waypoints[1][0].abs() < 1e-12);
         // From the rear to the front: two corners.
         r.side = 2;

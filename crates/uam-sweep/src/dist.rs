@@ -342,11 +342,27 @@ mod tests {
         assert!(counts.iter().all(|c| (9_500..10_500).contains(c)), "{counts:?}");
     }
 
+    /// The streams against an implementation written apart from this one (Python, from the
+    /// algorithms' papers: Vigna's SplitMix64, O'Neill's PCG 128-bit MCG with the XSL-RR output):
+    /// SplitMix64's published first output for state 0, and the first words of three streams, so
+    /// a changed constant, seed mix or output function fails here (sweeps' draws would change).
     #[test]
-    fn streams_depend_on_seed_and_stream_only() {
-        let a: Vec<u64> = (0..4).map(|_| SampleRng::new(5, 3).next_u64()).collect();
-        assert!(a.windows(2).all(|w| w[0] == w[1]));
-        assert_ne!(SampleRng::new(5, 3).next_u64(), SampleRng::new(5, 4).next_u64());
-        assert_ne!(SampleRng::new(5, 3).next_u64(), SampleRng::new(6, 3).next_u64());
+    fn streams_match_an_independent_implementation() {
+        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+        let words = |seed: u64, stream: u64, n: usize| -> Vec<u64> {
+            let mut r = SampleRng::new(seed, stream);
+            (0..n).map(|_| r.next_u64()).collect()
+        };
+        assert_eq!(
+            words(5, 3, 4),
+            [
+                0xd63d_7241_de24_71eb,
+                0x5def_3432_116e_dafa,
+                0x43af_ad21_f339_91f9,
+                0xaa16_54b2_fe7a_4fd0
+            ]
+        );
+        assert_eq!(words(6, 3, 2), [0xf299_9263_5aa7_8c20, 0x92df_fdc9_cb95_7091]);
+        assert_eq!(words(5, 4, 2), [0x158e_6ce5_d542_0fbc, 0x06c1_f226_307f_31b1]);
     }
 }

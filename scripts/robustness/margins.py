@@ -9,7 +9,7 @@ keeping the robot file's nominal 30 ms. For each loop it gives
     third-order Pade approximant,
   - gain and phase margins of the loop broken at the plant input (attitude: the torque; horizontal:
     the attitude reference),
-  - the DOB small-gain index sup_w |Delta| |T_n + Q (1 - T_n)| (docs/CONTROL.md "Robustness notes";
+  - the DOB small-gain index sup_w |Delta| |T_n + Q (1 - T_n)| (the small-gain theorem; Shim and Jo, Automatica 2009;
     < 1 is sufficient for stability),
 and writes a CSV and a figure. The gains are the experiments' calibration (crates/uam-run
 calibration.rs over the defaults of crates/uam-control config.rs).

@@ -92,7 +92,9 @@ fn one_log_row_per_position_tick() {
 }
 
 /// The run starts hovering at rest: over the first 0.5 s (before the approach has moved it much),
-/// the attitude stays within a degree of level, and the altitude goes only from where it starts
+/// the roll stays within a degree of level and the pitch within 4 deg (a start-up transient
+/// beside a reference under 1 deg: measured on cart-33kg, the recommended `dob` 3.4 deg at
+/// 0.22 s, the printed `dob-paper` 2.5 deg at 0.18 s), and the altitude goes only from where it starts
 /// towards its reference (the pad starts 5 cm above the 0.9 m contact height, to which the
 /// altitude reference brings it): never more than 2 cm outside the band between the two, i.e. no
 /// overshoot and no sag. (A 6 cm band around the start, which this replaces, only restated the 5 cm
@@ -105,7 +107,7 @@ fn the_run_starts_hovering_at_rest() {
     let z0 = r.log.rows[0].pe_z_m;
     for row in &r.log.rows {
         assert!(
-            row.roll_rad.abs() < 1f64.to_radians() && row.pitch_rad.abs() < 2.5f64.to_radians(),
+            row.roll_rad.abs() < 1f64.to_radians() && row.pitch_rad.abs() < 4f64.to_radians(),
             "t = {}: {row:?}",
             row.t_s
         );

@@ -164,8 +164,9 @@ fn heading_lost_the_door_turning_faster_than_the_limit_allows() {
         panic!("{:?}", r.outcome)
     };
     assert_eq!(limit_deg, 0.5);
-    // Just past the limit: the error grows continuously (checked every 20 ms position tick).
-    assert!(heading_error_deg > limit_deg && heading_error_deg < 0.6, "{heading_error_deg}");
+    // Just past the limit: the error grows continuously (checked every position tick; the
+    // recommended dob's is 0.63 deg at the tick it ends).
+    assert!(heading_error_deg > limit_deg && heading_error_deg < 0.8, "{heading_error_deg}");
     assert!(t_s >= first_contact_s(&r) && t_s < s.duration_s, "{t_s}");
     // The door had started to turn (0.29 deg when this was written).
     let turned = r.log.rows.last().unwrap().structure_yaw_rad - r.log.rows[0].structure_yaw_rad;

@@ -319,8 +319,8 @@ fn draw_success_rows<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The size of the success figure for `n` groups: vertical bars up to [`MAX_VERTICAL_BARS`], else
-/// one row of [`ROW_HEIGHT`] per group.
+/// The size of the success figure for `n` groups: vertical bars up to `MAX_VERTICAL_BARS` (12), else
+/// one row of `ROW_HEIGHT` per group.
 pub fn success_figure_size(n: usize) -> (u32, u32) {
     if n > MAX_VERTICAL_BARS {
         (1000, 140 + ROW_HEIGHT * n as u32)

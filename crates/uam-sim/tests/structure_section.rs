@@ -3,6 +3,8 @@
 //! section's own fields, and the generic properties the runner, metrics, sweeps and figures read
 //! instead of the kind (motion, hinge, break-away force, drawn box).
 
+mod common;
+use common::breakaway_by_push;
 use uam_sim::structures::{
     CartParams, DoorParams, Motion, SectionError, StructureParams, StructureSection, WallParams,
 };
@@ -77,23 +79,6 @@ fn errors_name_the_sections_own_fields() {
 
 /// The generic properties: a cart translates, a door rotates (and is hinged), a wall neither;
 /// their displacement between two poses, their break-away force, their drawn box.
-/// The push at which a structure at rest starts to move, found from its dynamics (the
-/// acceleration it shows under a push along the face's inward normal at its push target), by
-/// bisection to 1e-9 N: the physics' break-away, not its formula.
-fn breakaway_by_push(p: &StructureParams) -> f64 {
-    let s = p.initial_state();
-    let face = p.face(&s);
-    let at = p.push_target_W(&s);
-    let moves = |f: f64| p.derivative(&s, &(-face.normal_W * f), &at).dv.iter().any(|a| *a != 0.0);
-    let (mut lo, mut hi) = (0.0, 200.0);
-    assert!(!moves(lo) && moves(hi));
-    while hi - lo > 1e-9 {
-        let mid = 0.5 * (lo + hi);
-        if moves(mid) { hi = mid } else { lo = mid }
-    }
-    hi
-}
-
 #[test]
 fn generic_properties_of_each_kind() {
     let cart = StructureParams::Cart(CartParams { mass_kg: 42.0, ..CartParams::default() });

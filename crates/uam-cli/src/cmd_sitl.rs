@@ -1,16 +1,16 @@
 //! `uam sitl SCENARIO --mavlink ADDR [--out DIR] [--signing-key FILE] [--inner-loop px4|dob]`:
-//! the simulator as a PX4 vehicle on MAVLink 2, in real time (sitl_vehicle.rs has the vehicle; this
+//! the simulator as a PX4 vehicle on MAVLink 2, in real time (`uam_flight::emulator` has the vehicle; this
 //! file the link and the clock). On SIGINT or SIGTERM (or after `--duration-s`) it writes
 //! `log.csv` and `summary.json` (the fields of `uam run`) and `sitl.json` (link counters, events)
 //! into DIR and exits 0.
 
 use crate::error::{CliError, io_error};
 use crate::output::write_run;
-use crate::sitl_vehicle::{AUTOPILOT_COMPONENT, InnerLoop, SYSTEM_ID, SitlVehicle};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+use uam_flight::emulator::{AUTOPILOT_COMPONENT, InnerLoop, SYSTEM_ID, SitlVehicle};
 use uam_mavlink::link::{Link, read_key_file};
 use uam_mavlink::mavlink::dialects::common::MavResult;
 use uam_run::Scenario;
@@ -75,6 +75,19 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
         if a.mavlink.is_some() {
             return Err(CliError::BadInput(
                 "--px4 and --mavlink: give one (allowed: --mavlink ADDR or --px4 tcpin:HOST:PORT)"
+                    .into(),
+            ));
+        }
+        // The HIL interface has no MAVLink signing, no emulated inner loop (PX4 flies) and no
+        // motion-capture stream: these options would be ignored, so they are errors.
+        let default_component = uam_mavlink::px4::MOCAP_COMPONENT_ID;
+        if a.signing_key.is_some()
+            || a.inner_loop != "dob"
+            || a.structure_component != default_component
+        {
+            return Err(CliError::BadInput(
+                "--px4: --signing-key, --inner-loop and --structure-component apply to --mavlink \
+                 only (allowed with --px4: --out, --duration-s, --step-s, --px4-params)"
                     .into(),
             ));
         }

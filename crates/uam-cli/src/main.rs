@@ -24,7 +24,6 @@ mod formats;
 mod output;
 mod plausible;
 mod sitl_px4;
-mod sitl_vehicle;
 mod visual;
 
 use clap::{Parser, Subcommand};

@@ -249,12 +249,13 @@ impl ActuatorMap {
         self.servo_center_rad[servo] + self.servo_half_rad[servo] * u
     }
 
-    /// The plant input for one HIL_ACTUATOR_CONTROLS (motors stopped while disarmed).
+    /// The plant input for one HIL_ACTUATOR_CONTROLS (motors stopped, zero thrust, while
+    /// disarmed; armed, output 0 is the rotor's minimum thrust).
     pub fn input(&self, controls: &[f32; 16], armed: bool) -> VehicleInput {
         let mut u = VehicleInput::default();
         for i in 0..4 {
-            let c = if armed { controls[self.rotor_output[i]] } else { 0.0 };
-            u.rotor_thrust_cmd_n[i] = self.thrust_n(i, c);
+            u.rotor_thrust_cmd_n[i] =
+                if armed { self.thrust_n(i, controls[self.rotor_output[i]]) } else { 0.0 };
         }
         for j in 0..2 {
             u.joint_pos_ref_rad[j] = self.joint_ref_rad(j, controls[self.servo_output[j]]);
@@ -382,9 +383,20 @@ pub fn run(
     let listener = TcpListener::bind(&addr).map_err(|e| mav_err(format!("bind {addr}: {e}")))?;
     listener.set_nonblocking(true).map_err(mav_err)?;
     eprintln!("uam sitl: waiting for PX4 on tcpin:{addr}");
+    let wait0 = Instant::now();
     let stream = loop {
-        if stop.load(Ordering::Relaxed) {
-            eprintln!("uam sitl: stopped before PX4 connected");
+        let timed_out = duration_s.is_some_and(|d| wait0.elapsed().as_secs_f64() >= d);
+        if stop.load(Ordering::Relaxed) || timed_out {
+            let why = if timed_out { "no PX4 within --duration-s" } else { "signal" };
+            eprintln!("uam sitl: stopped before PX4 connected ({why})");
+            std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
+            let path = out.join("sitl.json");
+            let stats = StepStats {
+                end: format!("stopped before PX4 connected: {why}"),
+                ..StepStats::default()
+            };
+            let json = serde_json::to_string_pretty(&stats).map_err(|e| io_error(&path, e))?;
+            std::fs::write(&path, json + "\n").map_err(|e| io_error(&path, e))?;
             return Ok(());
         }
         match listener.accept() {
@@ -864,6 +876,22 @@ mod tests {
         assert!((u.joint_pos_ref_rad[0] + 90f64.to_radians()).abs() < 1e-12);
         assert!((u.joint_pos_ref_rad[1] - 45f64.to_radians()).abs() < 1e-12);
         assert_eq!(m.input(&c, false).rotor_thrust_cmd_n[1], 0.0, "disarmed: motors stop");
+        // Disarmed is zero thrust even for a rotor whose minimum thrust is not zero.
+        let mut r_min = r.clone();
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/s500-2dof.toml"
+        ))
+        .unwrap()
+        .replace("thrust_min_n = 0.0", "thrust_min_n = 0.5");
+        if let Ok(rm) = uam_model::RobotParams::from_toml_str(&text) {
+            r_min = rm;
+        }
+        if r_min.rotors()[0].thrust_min_n > 0.0 {
+            let mm = ActuatorMap::new(&r_min, &ActuatorParams::default()).unwrap();
+            assert!(mm.input(&c, false).rotor_thrust_cmd_n[..4].iter().all(|t| *t == 0.0));
+            assert_eq!(mm.input(&[0.0; 16], true).rotor_thrust_cmd_n[0], 0.5);
+        }
         assert_eq!(m.thrust_n(0, 2.0), t_max);
         assert_eq!(m.thrust_n(0, f32::NAN), 0.0);
         assert_eq!(m.joint_ref_rad(0, f32::NAN), 0.0);

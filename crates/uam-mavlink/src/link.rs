@@ -6,9 +6,16 @@
 //! framing, CRC, payload parsing and signatures are the `mavlink` crate's (0.21, common dialect).
 //!
 //! Addresses (as the `mavlink` crate and MAVSDK spell them):
-//! - `udpin:HOST:PORT`: bind and listen; replies go to the last sender.
-//! - `udpout:HOST:PORT`: send to HOST:PORT from an ephemeral port; replies come back to it.
+//! - `udpin:HOST:PORT`: bind and listen; replies go to the first peer that sent a valid frame
+//!   (as PX4's UDP link keeps its first remote); frames from other peers are still decoded, but
+//!   never take the link: they are counted and named ([`Link::other_peers`]). On a shared network,
+//!   use signing (`--signing-key`) so that no other peer's frame is accepted at all.
+//! - `udpout:HOST:PORT`: send to HOST:PORT from an ephemeral port; replies come back to it (the
+//!   target never changes).
 //! - `tcpout:HOST:PORT`: connect as a client. `tcpin:HOST:PORT`: accept one client.
+//!
+//! Sending on TCP never stops mid-frame: what the socket does not take at once waits in a
+//! bounded buffer (whole frames beyond it are dropped and counted in `send_failures`).
 
 use mavlink::dialects::common::MavMessage;
 use mavlink::{MAVLinkV2MessageRaw, MavHeader, Message, SigningConfig, SigningData};
@@ -20,6 +27,33 @@ use std::time::{Duration, Instant};
 const STX_V2: u8 = 0xFD;
 /// MAVLink 1 start-of-frame marker.
 const STX_V1: u8 = 0xFE;
+
+/// MAVLink's CRC-16/MCRF4XX (X.25) of `bytes` from `crc`.
+fn crc_x25(mut crc: u16, bytes: &[u8]) -> u16 {
+    for &b in bytes {
+        let mut tmp = b ^ (crc & 0xff) as u8;
+        tmp ^= tmp << 4;
+        let t = u16::from(tmp);
+        crc = (crc >> 8) ^ (t << 8) ^ (t << 3) ^ (t >> 4);
+    }
+    crc
+}
+
+/// Whether a whole MAVLink 1 frame (STX, len, seq, sys, comp, msgid, payload, crc) has a valid CRC
+/// for a message of the common dialect (CRC_EXTRA by id).
+fn v1_crc_ok(frame: &[u8]) -> bool {
+    let n = frame.len();
+    if n < 8 {
+        return false;
+    }
+    let id = u32::from(frame[5]);
+    if MavMessage::default_message_from_id(id).is_none() {
+        return false;
+    }
+    let extra = MavMessage::extra_crc(id);
+    let crc = crc_x25(crc_x25(0xffff, &frame[1..n - 2]), &[extra]);
+    crc == u16::from_le_bytes([frame[n - 2], frame[n - 1]])
+}
 const IFLAG_SIGNED: u8 = 0x01;
 const IFLAG_SYSID32: u8 = 0x02;
 const SIGNATURE_SIZE: usize = 13;
@@ -176,10 +210,24 @@ impl Decoder {
                 }
                 let n = 8 + buf[i + 1] as usize;
                 if buf.len() - i < n {
+                    if datagram {
+                        // A datagram holds whole frames: a marker whose frame would run past
+                        // its end is a stray byte.
+                        self.stats.garbage_bytes += 1;
+                        i += 1;
+                        continue;
+                    }
                     return self.cut(buf, i, datagram);
                 }
-                self.stats.mavlink1 += 1;
-                i += n;
+                // Only a frame whose CRC checks is skipped whole; a stray 0xFE is one garbage
+                // byte (the frames after it are not lost).
+                if v1_crc_ok(&buf[i..i + n]) {
+                    self.stats.mavlink1 += 1;
+                    i += n;
+                } else {
+                    self.stats.garbage_bytes += 1;
+                    i += 1;
+                }
                 continue;
             }
             if buf.len() - i < 3 {
@@ -444,9 +492,23 @@ impl Address {
 }
 
 enum Transport {
-    Udp { sock: UdpSocket, peer: Option<SocketAddr> },
-    Tcp { listener: Option<TcpListener>, stream: Option<TcpStream> },
+    /// `fixed`: udpout's target (never replaced); otherwise the first valid sender.
+    Udp {
+        sock: UdpSocket,
+        peer: Option<SocketAddr>,
+        fixed: bool,
+    },
+    Tcp {
+        listener: Option<TcpListener>,
+        stream: Option<TcpStream>,
+    },
 }
+
+/// Largest number of other peers named in [`Link::other_peers`] (more are counted in the last
+/// slot's total only).
+pub const MAX_OTHER_PEERS: usize = 16;
+/// Largest backlog of bytes waiting for a TCP socket \[B\].
+pub const MAX_TX_BACKLOG: usize = 256 * 1024;
 
 /// A MAVLink 2 link: a transport, a decoder and an encoder.
 pub struct Link {
@@ -455,9 +517,16 @@ pub struct Link {
     pub decoder: Decoder,
     /// The encoder.
     pub encoder: Encoder,
-    /// Frames that could not be sent (no peer yet, or a send error).
+    /// Frames that could not be sent (no peer yet, a send error, or the TCP backlog full).
     pub send_failures: u64,
+    /// Peers other than the link's (udpin: after the first; udpout: other than the target) that
+    /// sent datagrams, with how many (the first [`MAX_OTHER_PEERS`] named).
+    pub other_peers: Vec<(SocketAddr, u64)>,
+    /// Datagrams from other peers.
+    pub other_peer_datagrams: u64,
     buf: Vec<u8>,
+    /// Bytes the TCP socket has not taken yet (always whole frames once flushed).
+    tx: Vec<u8>,
 }
 
 impl std::fmt::Debug for Link {
@@ -481,7 +550,7 @@ impl Link {
             Address::UdpIn(addr) => {
                 let sock = UdpSocket::bind(addr).map_err(io)?;
                 sock.set_nonblocking(true).map_err(io)?;
-                Transport::Udp { sock, peer: None }
+                Transport::Udp { sock, peer: None, fixed: false }
             }
             Address::UdpOut(addr) => {
                 let local: SocketAddr = if addr.is_ipv4() {
@@ -491,7 +560,7 @@ impl Link {
                 };
                 let sock = UdpSocket::bind(local).map_err(io)?;
                 sock.set_nonblocking(true).map_err(io)?;
-                Transport::Udp { sock, peer: Some(addr) }
+                Transport::Udp { sock, peer: Some(addr), fixed: true }
             }
             Address::TcpIn(addr) => {
                 let l = TcpListener::bind(addr).map_err(io)?;
@@ -510,7 +579,10 @@ impl Link {
             decoder: Decoder::new(key),
             encoder: Encoder::new(system_id, component_id, key),
             send_failures: 0,
+            other_peers: Vec::new(),
+            other_peer_datagrams: 0,
             buf: vec![0u8; 65536],
+            tx: Vec::new(),
         })
     }
 
@@ -525,13 +597,20 @@ impl Link {
     /// Reads everything waiting (without blocking) into `out`.
     pub fn poll(&mut self, out: &mut Vec<(MavHeader, MavMessage)>) {
         match &mut self.transport {
-            Transport::Udp { sock, peer } => {
+            Transport::Udp { sock, peer, fixed } => {
                 while let Ok((n, from)) = sock.recv_from(&mut self.buf) {
                     let before = self.decoder.stats.accepted;
                     self.decoder.decode_datagram(&self.buf[..n], out);
-                    // Reply to whoever last sent a valid frame (udpin); udpout keeps its target.
-                    if self.decoder.stats.accepted > before && peer.is_none_or(|p| p != from) {
-                        *peer = Some(from);
+                    let valid = self.decoder.stats.accepted > before;
+                    match *peer {
+                        // udpin: the first peer with a valid frame becomes the link's.
+                        None if valid && !*fixed => *peer = Some(from),
+                        Some(p) if p == from => {}
+                        None => {}
+                        Some(_) => {
+                            self.other_peer_datagrams += 1;
+                            note_peer(&mut self.other_peers, from);
+                        }
                     }
                 }
             }
@@ -564,8 +643,18 @@ impl Link {
                 if closed {
                     self.decoder.finish_stream();
                     *stream = None;
+                    self.tx.clear();
                 }
             }
+        }
+        self.flush();
+    }
+
+    /// Writes what the TCP socket will take of the backlog (never blocks).
+    fn flush(&mut self) {
+        if let Transport::Tcp { stream: Some(s), .. } = &mut self.transport {
+            let n = write_some(s, &self.tx);
+            self.tx.drain(..n);
         }
     }
 
@@ -610,14 +699,52 @@ impl Link {
     fn send_raw(&mut self, raw: &MAVLinkV2MessageRaw) {
         let bytes = raw.raw_bytes();
         let ok = match &mut self.transport {
-            Transport::Udp { sock, peer: Some(p) } => sock.send_to(bytes, *p).is_ok(),
+            Transport::Udp { sock, peer: Some(p), .. } => sock.send_to(bytes, *p).is_ok(),
             Transport::Udp { peer: None, .. } => false,
-            Transport::Tcp { stream: Some(s), .. } => s.write_all(bytes).is_ok(),
+            Transport::Tcp { stream: Some(s), .. } => {
+                // Whole frames only: a frame the backlog cannot hold is dropped, not cut.
+                if self.tx.len() + bytes.len() > MAX_TX_BACKLOG {
+                    false
+                } else {
+                    self.tx.extend_from_slice(bytes);
+                    let n = write_some(s, &self.tx);
+                    self.tx.drain(..n);
+                    true
+                }
+            }
             Transport::Tcp { stream: None, .. } => false,
         };
         if !ok {
             self.send_failures += 1;
         }
+    }
+}
+
+/// Writes as much of `bytes` as `w` takes without blocking; returns how many. A write error other
+/// than `WouldBlock`/`Interrupted` counts as everything written (the connection is lost; the
+/// next read notices).
+fn write_some(w: &mut impl Write, bytes: &[u8]) -> usize {
+    let mut done = 0;
+    while done < bytes.len() {
+        match w.write(&bytes[done..]) {
+            Ok(0) => return bytes.len(),
+            Ok(n) => done += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+            Err(_) => return bytes.len(),
+        }
+    }
+    done
+}
+
+/// Counts a datagram from `from` among the other peers.
+fn note_peer(peers: &mut Vec<(SocketAddr, u64)>, from: SocketAddr) {
+    if let Some(e) = peers.iter_mut().find(|e| e.0 == from) {
+        e.1 += 1;
+    } else if peers.len() < MAX_OTHER_PEERS {
+        peers.push((from, 1));
+    } else if let Some(last) = peers.last_mut() {
+        last.1 += 1;
     }
 }
 
@@ -792,5 +919,96 @@ mod tests {
         assert!(matches!(Address::parse("udpout://127.0.0.1:1").unwrap(), Address::UdpOut(_)));
         assert!(Address::parse("serial:/dev/x:57600").is_err());
         assert!(Address::parse("udpin:nohost").is_err());
+    }
+
+    /// A stray 0xFE (MAVLink 1 marker) before a frame costs one garbage byte, not the frames
+    /// within the 263 bytes after it.
+    #[test]
+    fn stray_v1_marker_does_not_swallow_frames() {
+        let mut e = Encoder::new(1, 1, None);
+        let mut d = Decoder::new(None);
+        let mut bytes = vec![0xFE, 200];
+        for _ in 0..3 {
+            bytes.extend_from_slice(e.encode(&heartbeat()).raw_bytes());
+        }
+        let mut out = Vec::new();
+        d.decode_datagram(&bytes, &mut out);
+        assert_eq!(out.len(), 3, "{:?}", d.stats);
+        assert_eq!(d.stats.mavlink1, 0);
+    }
+
+    /// A valid MAVLink 1 frame (CRC checked) is still skipped whole and counted.
+    #[test]
+    fn valid_v1_frame_is_skipped_whole() {
+        // HEARTBEAT v1: len 9, seq 0, sys 1, comp 1, id 0, payload, CRC with CRC_EXTRA 50.
+        let mut f = vec![0xFE, 9, 0, 1, 1, 0, 0, 0, 0, 0, 2, 12, 0, 3, 3];
+        let crc = crc_x25(crc_x25(0xffff, &f[1..]), &[MavMessage::extra_crc(0)]);
+        f.extend_from_slice(&crc.to_le_bytes());
+        let mut e = Encoder::new(1, 1, None);
+        f.extend_from_slice(e.encode(&heartbeat()).raw_bytes());
+        let mut d = Decoder::new(None);
+        let mut out = Vec::new();
+        d.decode_datagram(&f, &mut out);
+        assert_eq!(
+            (out.len(), d.stats.mavlink1, d.stats.garbage_bytes),
+            (1, 1, 0),
+            "{:?}",
+            d.stats
+        );
+    }
+
+    fn udp(addr: &str) -> UdpSocket {
+        let s = UdpSocket::bind(addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_millis(200))).unwrap();
+        s
+    }
+
+    /// udpin keeps its first peer: a third socket's heartbeats do not take the link; they are
+    /// counted and named.
+    #[test]
+    fn udpin_keeps_its_first_peer() {
+        let probe = udp("127.0.0.1:0");
+        let port = probe.local_addr().unwrap().port();
+        drop(probe);
+        let mut link = Link::open(&format!("udpin:127.0.0.1:{port}"), 1, 1, None).unwrap();
+        let first = udp("127.0.0.1:0");
+        let third = udp("127.0.0.1:0");
+        let mut e = Encoder::new(255, 190, None);
+        let to = format!("127.0.0.1:{port}");
+        first.send_to(e.encode(&heartbeat()).raw_bytes(), &to).unwrap();
+        let mut out = Vec::new();
+        link.recv_timeout(Duration::from_secs(1), &mut out);
+        for _ in 0..5 {
+            third.send_to(e.encode(&heartbeat()).raw_bytes(), &to).unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(50));
+        link.poll(&mut out);
+        link.send(&heartbeat());
+        let mut buf = [0u8; 300];
+        assert!(first.recv_from(&mut buf).is_ok(), "the first peer still gets the frames");
+        assert!(third.recv_from(&mut buf).is_err(), "the third peer gets nothing");
+        assert_eq!(link.other_peer_datagrams, 5);
+        assert_eq!(link.other_peers, vec![(third.local_addr().unwrap(), 5)]);
+    }
+
+    /// udpout keeps its target whoever else sends to its port.
+    #[test]
+    fn udpout_keeps_its_target() {
+        let target = udp("127.0.0.1:0");
+        let ta = target.local_addr().unwrap();
+        let mut link = Link::open(&format!("udpout:{ta}"), 1, 1, None).unwrap();
+        link.send(&heartbeat());
+        let mut buf = [0u8; 300];
+        let (_, link_addr) = target.recv_from(&mut buf).unwrap();
+        let third = udp("127.0.0.1:0");
+        let mut e = Encoder::new(9, 1, None);
+        third.send_to(e.encode(&heartbeat()).raw_bytes(), link_addr).unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+        let mut out = Vec::new();
+        link.poll(&mut out);
+        link.send(&heartbeat());
+        assert!(target.recv_from(&mut buf).is_ok());
+        assert!(third.recv_from(&mut buf).is_err());
+        assert_eq!(link.other_peer_datagrams, 1);
     }
 }

@@ -79,6 +79,10 @@ pub const MOCAP_COMPONENT_ID: u8 = 197;
 /// Force-arm/disarm magic number of MAV_CMD_COMPONENT_ARM_DISARM's param2.
 pub const FORCE_ARM_MAGIC: f32 = 21196.0;
 
+/// Arm actuator scale of the project's airframe: MAV_CMD_DO_SET_ACTUATOR value 1 (and a servo
+/// output of 1) is this joint angle \[rad\] (docs/FLYING.md).
+pub const ACTUATOR_RANGE_RAD: f64 = core::f64::consts::FRAC_PI_2;
+
 #[cfg(test)]
 mod tests {
     use super::*;

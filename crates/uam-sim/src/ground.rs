@@ -40,7 +40,8 @@ use uam_model::ExternalForce;
 /// each axis (a 0.30 m square, inside the 0.34 m rotor square, and below the arm's pad, which
 /// hangs 0.05 m below the centre of mass at zero joint angles); 2e4 N/m per foot (a stiff rubber
 /// foot: the 2.7 kg vehicle sinks about 0.33 mm at rest, and the bounce frequency
-/// `sqrt(4 k / m) = 170 rad/s` stays well inside the stable range of a 1 ms RK4 step);
+/// `sqrt(4 k / m) = 170 rad/s` stays well inside the stable range of the default 2 ms RK4 step:
+/// `omega h = 0.34` against RK4's limit of about 2.8);
 /// 150 N s/m per foot (about 0.7 of critical damping per foot); friction 0.6 (rubber on concrete
 /// or wood), slip velocity 0.01 m/s.
 #[derive(Debug, Clone, PartialEq)]

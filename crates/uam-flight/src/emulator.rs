@@ -15,26 +15,21 @@
 #![allow(deprecated)]
 
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
-use uam_control::{AttitudeMeasurement, Controller, ControllerParams, Variant};
+use uam_control::{Controller, ControllerParams, Variant};
 use uam_mavlink::frames::{
     attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, enu_to_ned, flu_to_frd, frd_to_flu,
     quat_from_mavlink, quat_to_mavlink, time_boot_ms, time_usec, yaw_ned_to_enu,
 };
 use uam_mavlink::mavlink::dialects::common::*;
+pub use uam_mavlink::px4::ACTUATOR_RANGE_RAD;
 use uam_mavlink::px4::{FORCE_ARM_MAGIC, FlightMode, MAIN_AUTO, MAIN_OFFBOARD};
 use uam_run::estimator::euler_zyx;
-use uam_run::log::{LogRow, RunLog};
-use uam_run::metrics::{RunMeta, Summary, summarize};
+use uam_run::log::RunLog;
+use uam_run::metrics::Summary;
 use uam_run::outcome::Outcome;
-use uam_run::runner::{Setup, truth_row};
+use uam_run::runner::{RunResult, Setup};
+use uam_run::sim::{NavEstimate, Sim, Start};
 use uam_sim::ground::GroundParams;
-use uam_sim::noise::{NoiseRng, STREAM_MOCAP_STRUCTURE, STREAM_MOCAP_VEHICLE};
-use uam_sim::sensors::MocapChannel;
-use uam_sim::vehicle::VehicleInput;
-use uam_sim::world::{World, WorldState};
-
-/// Arm actuator scale: DO_SET_ACTUATOR value 1 is this joint angle \[rad\] (docs/FLYING.md).
-pub const ACTUATOR_RANGE_RAD: f64 = core::f64::consts::FRAC_PI_2;
 /// Our system id.
 pub const SYSTEM_ID: u8 = 1;
 /// The autopilot's component id.
@@ -77,8 +72,11 @@ enum Setpoint {
         q_WB: UnitQuaternion<f64>,
         thrust_n: f64,
     },
+    /// Body rates (FLU) for the rate controller; `given[i]` false where the type mask ignores
+    /// the axis (held at zero rate).
     Rates {
-        w_B: Vector3<f64>,
+        w_B: [f64; 3],
+        given: [bool; 3],
         thrust_n: f64,
     },
 }
@@ -98,18 +96,27 @@ pub struct SitlCounters {
     pub offboard_refused: u64,
     /// Offboard losses (failsafe).
     pub offboard_losses: u64,
+    /// Events not kept (beyond [`MAX_EVENTS`]).
+    pub events_dropped: u64,
+    /// Interval changes refused (HEARTBEAT's, as PX4; unknown ids).
+    pub interval_refused: u64,
 }
 
-/// The emulated vehicle.
+/// Largest number of events kept; later ones are counted in [`SitlCounters::events_dropped`].
+pub const MAX_EVENTS: usize = 1000;
+/// Largest number of log rows kept (a run of any length: the log is thinned when full,
+/// [`uam_run::sim::Sim::with_max_log_rows`]).
+pub const MAX_LOG_ROWS: usize = 200_000;
+
+/// The emulated vehicle: the stepping core ([`uam_run::sim::Sim`], on the floor) with a PX4-like
+/// flight stack that sees what PX4 would see: the sensors' samples through the estimator, never
+/// the truth.
 pub struct SitlVehicle {
-    setup: Setup,
-    plant: World,
+    sim: Sim,
     ground: GroundParams,
-    x: WorldState,
+    /// Steps done (the core stops stepping once the run has ended; the vehicle's clock goes on).
     k: u64,
     dt: f64,
-    input: VehicleInput,
-    servo_offset: [f64; 2],
     ctrl: Controller,
     inner: InnerLoop,
     params: Vec<Param>,
@@ -119,6 +126,11 @@ pub struct SitlVehicle {
     vel_int: Vector3<f64>,
     /// Attitude and thrust the position controller or the setpoint asks for.
     att_target: (UnitQuaternion<f64>, f64),
+    /// Body-rate setpoint (FLU) and per-axis "given" flags, with the thrust, from an offboard
+    /// rate setpoint: fed to the rate controller.
+    rate_target: Option<([f64; 3], [bool; 3], f64)>,
+    /// Whether the position controller clamped its thrust on its last tick.
+    thrust_clamped: bool,
     armed: bool,
     armed_at: f64,
     flew_since_arming: bool,
@@ -132,18 +144,13 @@ pub struct SitlVehicle {
     last_setpoint_t: Option<f64>,
     failsafe_since: Option<f64>,
     joint_cmd_rad: [f64; 2],
-    mocap_v: MocapChannel,
-    mocap_s: MocapChannel,
     structure_component: u8,
-    log: RunLog,
-    first_contact: Option<f64>,
-    outcome: Outcome,
-    stopped: bool,
+    failure_noted: bool,
     /// Message id -> (interval s, next due s).
     streams: Vec<(u32, f64, f64)>,
     /// Counters.
     pub counters: SitlCounters,
-    /// Notable events (mode changes, arming, failsafes), with their time.
+    /// Notable events (mode changes, arming, failsafes), with their time (at most [`MAX_EVENTS`]).
     pub events: Vec<(f64, String)>,
 }
 
@@ -157,32 +164,22 @@ impl SitlVehicle {
     pub fn new(setup: &Setup, inner: InnerLoop, structure_component: u8) -> Self {
         let robot = setup.robot.clone();
         let ground = GroundParams::default();
-        let mut plant = World::new(robot.clone(), setup.structure.clone(), setup.contact.clone())
-            .with_ground(ground.clone());
+        let mut sim = Sim::new(setup, Start::OnFloor(ground.clone()))
+            .continuing_after_end()
+            .with_max_log_rows(MAX_LOG_ROWS);
+        sim.set_task_active(false);
         let sc = &setup.scenario;
-        let z0 = ground.touchdown_height_m() - 0.0003;
-        let p0 = Vector3::new(sc.p_WB0_m[0], sc.p_WB0_m[1], z0);
-        let (mut v, hover) =
-            plant.vehicle_mut().hover(p0, sc.yaw0_rad, &[0.0; 2]).expect("checked");
-        v.rotor_speed_rad_s = [0.0; uam_model::MAX_ROTORS];
-        let mut input = hover;
-        input.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
-        let servo_offset = [hover.joint_pos_ref_rad[0], hover.joint_pos_ref_rad[1]];
+        let p0 = sim.vehicle().position_W();
         let mass_kg = robot.total_mass_kg();
         let max_thrust_n: f64 = robot.rotors().iter().map(|r| r.thrust_max_n).sum();
         let hover_u = mass_kg * uam_model::GRAVITY_M_S2 / max_thrust_n;
-        let sp = &setup.sensors;
         let mut s = Self {
             ctrl: Controller::new(Self::inner_params(&setup.controller, inner)),
             inner,
-            setup: setup.clone(),
-            x: plant.initial_state(v),
-            plant,
+            sim,
             ground,
             k: 0,
             dt: sc.timing.physics_dt_s,
-            input,
-            servo_offset,
             params: vec![
                 p("COM_OF_LOSS_T", 1.0, 0.0, 60.0),
                 p("COM_DISARM_LAND", 2.0, -1.0, 20.0),
@@ -205,6 +202,8 @@ impl SitlVehicle {
             max_thrust_n,
             vel_int: Vector3::zeros(),
             att_target: (UnitQuaternion::from_euler_angles(0.0, 0.0, sc.yaw0_rad), 0.0),
+            rate_target: None,
+            thrust_clamped: false,
             armed: false,
             armed_at: 0.0,
             flew_since_arming: false,
@@ -218,19 +217,8 @@ impl SitlVehicle {
             last_setpoint_t: None,
             failsafe_since: None,
             joint_cmd_rad: [0.0; 2],
-            mocap_v: MocapChannel::new(
-                &sp.mocap_vehicle,
-                NoiseRng::new(sc.seed, STREAM_MOCAP_VEHICLE),
-            ),
-            mocap_s: MocapChannel::new(
-                &sp.mocap_structure,
-                NoiseRng::new(sc.seed, STREAM_MOCAP_STRUCTURE),
-            ),
             structure_component,
-            log: RunLog { rows: Vec::new() },
-            first_contact: None,
-            outcome: Outcome::Completed,
-            stopped: false,
+            failure_noted: false,
             streams: vec![
                 (0, 1.0, 0.0),    // HEARTBEAT
                 (1, 0.5, 0.0),    // SYS_STATUS
@@ -243,7 +231,7 @@ impl SitlVehicle {
             counters: SitlCounters::default(),
             events: Vec::new(),
         };
-        s.events.push((0.0, "disarmed on the floor".into()));
+        s.event("disarmed on the floor".into());
         s
     }
 
@@ -268,14 +256,20 @@ impl SitlVehicle {
         self.dt
     }
     /// Armed.
-    #[cfg(test)]
     pub fn armed(&self) -> bool {
         self.armed
     }
     /// Flight mode.
-    #[cfg(test)]
     pub fn mode(&self) -> FlightMode {
         self.mode
+    }
+    /// The stepping core (truth, log, outcome), for tests and reports.
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+    /// The inner loop running.
+    pub fn inner_loop(&self) -> InnerLoop {
+        self.inner
     }
 
     fn param(&self, name: &str) -> f64 {
@@ -283,7 +277,19 @@ impl SitlVehicle {
     }
 
     fn event(&mut self, what: String) {
-        self.events.push((self.t_s(), what));
+        if self.events.len() < MAX_EVENTS {
+            self.events.push((self.t_s(), what));
+        } else {
+            self.counters.events_dropped += 1;
+        }
+    }
+
+    /// The estimated base position and yaw, or the start's before the first estimate.
+    fn estimated_pose(&self) -> (Vector3<f64>, f64) {
+        match self.sim.nav_estimate() {
+            Some(n) => (n.p_W, euler_zyx(&n.q_WB)[2]),
+            None => (self.hold_p_W, self.hold_yaw),
+        }
     }
 
     fn set_mode(&mut self, m: FlightMode) {
@@ -292,11 +298,10 @@ impl SitlVehicle {
             self.event(what);
         }
         if m == FlightMode::Hold || m == FlightMode::Position {
-            self.hold_p_W = self.x.vehicle.position_W();
-            self.hold_yaw = euler_zyx(&self.x.vehicle.attitude())[2];
+            (self.hold_p_W, self.hold_yaw) = self.estimated_pose();
         }
         if m == FlightMode::Takeoff {
-            self.hold_p_W = self.x.vehicle.position_W();
+            self.hold_p_W = self.estimated_pose().0;
             self.takeoff_z = self.ground.touchdown_height_m() + self.param("MIS_TAKEOFF_ALT");
         }
         if m != FlightMode::Hold {
@@ -315,80 +320,87 @@ impl SitlVehicle {
             self.flew_since_arming = false;
             self.vel_int = Vector3::zeros();
             self.ctrl.reset();
-            self.hold_p_W = self.x.vehicle.position_W();
-            self.hold_yaw = euler_zyx(&self.x.vehicle.attitude())[2];
+            (self.hold_p_W, self.hold_yaw) = self.estimated_pose();
         }
     }
 
-    /// Advances the physics one step (and the flight stack's loops on their ticks).
+    /// Advances the physics one step (and the flight stack's loops on their ticks), through the
+    /// stepping core: the flight stack runs on the sensors' samples and the estimate.
     pub fn step(&mut self) {
-        if self.stopped {
-            self.k += 1;
-            return;
-        }
         let t = self.t_s();
-        let x = &self.x;
-        self.mocap_v.observe_with(t, || (x.vehicle.position_W(), x.vehicle.attitude()));
-        let st = &self.setup.structure;
-        self.mocap_s.observe_with(t, || st.pose_W(&x.structure));
-        let contact = self.plant.contact_at(&self.x);
-        let pushing = self.is_pushing();
-        if contact.active && pushing && self.first_contact.is_none() {
-            self.first_contact = Some(t);
-        }
-        if self.k.is_multiple_of(self.setup.position_steps) {
+        self.sim.observe();
+        if self.sim.position_due() {
             self.supervise(t);
             self.position_loop();
-            self.log_row(t, &contact, pushing);
+            let yaw_ref = euler_zyx(&self.att_target.0)[2];
+            // The loss-of-control rules hold while the companion pushes (offboard attitude or
+            // rate setpoints), as they hold in `uam run` during its task.
+            let pushing = self.is_pushing();
+            self.sim.set_task_active(pushing);
+            if pushing {
+                self.sim.judge_loss_of_control(yaw_ref, None);
+            }
+            let er = euler_zyx(&self.att_target.0);
+            let (j, thrust) = (self.joint_cmd_rad, self.att_target.1);
+            self.sim.record(|row| {
+                (row.roll_ref_rad, row.pitch_ref_rad, row.yaw_ref_rad) = (er[0], er[1], er[2]);
+                (row.theta1_ref_rad, row.theta2_ref_rad) = (j[0], j[1]);
+                row.thrust_n = thrust;
+            });
         }
-        if self.k.is_multiple_of(self.setup.attitude_steps) {
+        if self.sim.position_due() || self.sim.attitude_due() {
+            self.note_failure();
+        }
+        if self.sim.attitude_due() {
             self.attitude_loop();
         }
-        for j in 0..2 {
-            self.input.joint_pos_ref_rad[j] = self.joint_cmd_rad[j] + self.servo_offset[j];
-        }
-        let mut next = self.x;
-        match self.plant.step_from_into(&self.x, &contact, &self.input, self.dt, &mut next) {
-            Ok(()) if next.is_finite() => self.x = next,
-            _ => {
-                self.fail(Outcome::NonFinite { t_s: t, what: "plant state".into() });
-                self.stopped = true;
-            }
-        }
+        self.sim.set_joint_refs(self.joint_cmd_rad);
+        self.sim.advance();
+        self.note_failure();
         self.k += 1;
-        let tilt = self.x.vehicle.attitude().to_rotation_matrix()[(2, 2)].clamp(-1.0, 1.0).acos();
-        let limit = self.setup.scenario.end.max_tilt_deg;
-        if tilt.to_degrees() > limit && self.outcome.is_completed() {
-            self.fail(Outcome::TiltExceeded {
-                t_s: self.t_s(),
-                tilt_deg: tilt.to_degrees(),
-                limit_deg: limit,
-            });
-            // A crashed vehicle: motors off.
-            self.arm(false);
-        }
     }
 
-    fn fail(&mut self, o: Outcome) {
-        if self.outcome.is_completed() {
+    /// The first end condition the core judged: an event, and (a crashed or lost vehicle) the
+    /// motors off, as PX4's failure detector.
+    fn note_failure(&mut self) {
+        if !self.failure_noted && !self.sim.outcome().is_completed() {
+            self.failure_noted = true;
+            let o = self.sim.outcome().clone();
             self.event(format!("failure: {o:?}"));
-            self.outcome = o;
+            self.arm(false);
+            self.sim.set_rotor_thrusts(&[0.0; 4]);
         }
     }
 
+    /// Whether the last setpoint is an attitude or rate setpoint in offboard (the companion
+    /// pushes).
     fn is_pushing(&self) -> bool {
         self.armed
             && self.mode == FlightMode::Offboard
             && matches!(self.setpoint, Some(Setpoint::Attitude { .. } | Setpoint::Rates { .. }))
     }
 
-    /// Landed detection, auto-disarm, offboard loss.
+    /// The log and summary up to `t_end_s` (the same fields as `uam run`).
+    pub fn result_until(&self, t_end_s: f64) -> RunResult {
+        let name = match self.inner {
+            InnerLoop::Px4 => "sitl-px4-attitude",
+            InnerLoop::Dob => "sitl-dob-attitude",
+        };
+        self.sim.finish_until(t_end_s, name, false, 0.0)
+    }
+
+    /// Land detection (from the estimate, as PX4's land detector: near the floor and not moving),
+    /// auto-disarm, offboard loss.
     fn supervise(&mut self, t: f64) {
-        let w = self.ground.wrench_on(&self.x.vehicle);
-        let v = &self.x.vehicle.v;
-        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let mg = self.mass_kg * uam_model::GRAVITY_M_S2;
-        let on_ground = w.n_contacts > 0 && (w.normal_force_n > 0.3 * mg || speed < 0.1);
+        let on_ground = match self.sim.nav_estimate() {
+            Some(n) => {
+                let low = n.p_W.z < self.ground.touchdown_height_m() + 0.05;
+                let still = n.v_W.norm() < 0.25;
+                let idle = !self.armed || self.att_target.1 < 0.3 * self.mass_kg * 9.81;
+                low && (still || idle)
+            }
+            None => self.on_ground,
+        };
         if on_ground != self.on_ground {
             self.on_ground = on_ground;
             self.on_ground_since = t;
@@ -426,18 +438,21 @@ impl SitlVehicle {
             self.event("offboard lost: land".into());
             self.set_mode(FlightMode::Land);
         }
-        if self.mode == FlightMode::Takeoff && (self.x.vehicle.q[2] - self.takeoff_z).abs() < 0.05 {
+        if self.mode == FlightMode::Takeoff
+            && (self.estimated_pose().0.z - self.takeoff_z).abs() < 0.05
+        {
             self.set_mode(FlightMode::Hold);
         }
     }
 
-    /// The position side (PX4-like cascade: position P -> velocity PID -> thrust vector).
+    /// The position side (PX4-like cascade: position P -> velocity PID -> thrust vector), on the
+    /// estimate.
     fn position_loop(&mut self) {
-        let pos = self.x.vehicle.position_W();
-        let att = self.x.vehicle.attitude();
-        let v_W = att * Vector3::new(self.x.vehicle.v[0], self.x.vehicle.v[1], self.x.vehicle.v[2]);
-        let yaw_now = euler_zyx(&att)[2];
-        let h = self.setup.position_steps as f64 * self.dt;
+        self.rate_target = None;
+        let Some(nav) = self.sim.nav_estimate() else { return };
+        let pos = nav.p_W;
+        let v_W = nav.v_W;
+        let yaw_now = euler_zyx(&nav.q_WB)[2];
         // Axis by axis, as PX4's PositionControl: position target, velocity target (feed-forward
         // where a position is given), acceleration feed-forward; `None` = not given.
         let all = |v: Vector3<f64>| [Some(v.x), Some(v.y), Some(v.z)];
@@ -448,11 +463,16 @@ impl SitlVehicle {
                 }
                 Some(Setpoint::Attitude { q_WB, thrust_n }) => {
                     self.att_target = (q_WB, thrust_n);
+                    self.thrust_clamped = false;
                     return;
                 }
-                Some(Setpoint::Rates { w_B, thrust_n }) => {
-                    let q = self.att_target.0 * UnitQuaternion::from_scaled_axis(w_B * h);
-                    self.att_target = (q, thrust_n);
+                Some(Setpoint::Rates { w_B, given, thrust_n }) => {
+                    // PX4 feeds body rates to its rate controller; an axis not given holds zero
+                    // rate. The attitude target follows the estimate (for the log and the yaw
+                    // reference).
+                    self.rate_target = Some((w_B, given, thrust_n));
+                    self.att_target = (nav.q_WB, thrust_n);
+                    self.thrust_clamped = false;
                     return;
                 }
                 None => (all(self.hold_p_W), [None; 3], [None; 3], self.hold_yaw),
@@ -471,6 +491,7 @@ impl SitlVehicle {
                 (all(self.hold_p_W), [None; 3], [None; 3], self.hold_yaw)
             }
         };
+        let h = self.sim.setup().position_steps as f64 * self.dt;
         // PX4's defaults: MPC_XY_P 0.95, MPC_Z_P 1, MPC_XY_VEL_P_ACC 1.8, I 0.4, MPC_Z_VEL_P_ACC 4, I 2.
         let kp = [0.95, 0.95, 1.0];
         let (kv, ki) = ([1.8, 1.8, 4.0], [0.4, 0.4, 2.0]);
@@ -518,70 +539,59 @@ impl SitlVehicle {
             f.x *= s;
             f.y *= s;
         }
+        self.thrust_clamped = !idle && f.norm() > self.max_thrust_n;
         let thrust = if idle { 0.0 } else { f.norm().min(self.max_thrust_n) };
         self.att_target = (attitude_from_thrust_and_yaw(&f, yaw), thrust);
     }
 
+    /// The attitude (or, for a rate setpoint, the rate) controller on the estimate and the gyro,
+    /// then the allocation.
     fn attitude_loop(&mut self) {
         if !self.armed {
-            self.input.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
+            self.sim.set_rotor_thrusts(&[0.0; 4]);
+            self.sim.note_thrust_clamped(false);
+            self.sim.note_collective(0.0, 0.0);
             return;
         }
         let (q, thrust) = self.att_target;
         if thrust <= 0.0 && self.on_ground {
             // Idle on the ground.
-            self.input.rotor_thrust_cmd_n = [0.0; uam_model::MAX_ROTORS];
-            for k in 0..4 {
-                self.input.rotor_thrust_cmd_n[k] = 0.02 * self.max_thrust_n / 4.0;
-            }
+            self.sim.set_rotor_thrusts(&[0.02 * self.max_thrust_n / 4.0; 4]);
+            self.sim.note_thrust_clamped(false);
+            self.sim.note_collective(0.0, 0.0);
             self.ctrl.reset();
             return;
         }
-        let c = q.coords;
-        self.ctrl.set_attitude_target([c.w, c.x, c.y, c.z], thrust);
-        let att = self.x.vehicle.attitude();
-        let v = &self.x.vehicle.v;
-        let out = self.ctrl.attitude_tick(&AttitudeMeasurement {
-            euler_rad: euler_zyx(&att),
-            omega_B_rad_s: [v[3], v[4], v[5]],
-            joint_rad: [self.x.vehicle.q[7], self.x.vehicle.q[8]],
-        });
-        self.input.rotor_thrust_cmd_n[..4].copy_from_slice(&out.rotor_thrust_n);
-    }
-
-    fn log_row(&mut self, t: f64, contact: &uam_sim::contact::ContactResult, pushing: bool) {
-        let er = euler_zyx(&self.att_target.0);
-        let push = pushing && self.first_contact.is_some();
-        let st = &self.setup.structure;
-        let truth = truth_row(&mut self.plant, st, &self.x, t, contact, push, self.mass_kg);
-        self.log.rows.push(LogRow {
-            roll_ref_rad: er[0],
-            pitch_ref_rad: er[1],
-            yaw_ref_rad: er[2],
-            theta1_ref_rad: self.joint_cmd_rad[0],
-            theta2_ref_rad: self.joint_cmd_rad[1],
-            thrust_n: self.att_target.1,
-            ..truth
-        });
-    }
-
-    /// The log and its summary (the same fields as `uam run`).
-    pub fn result(&self, wall_time_s: f64) -> (RunLog, Outcome, Summary) {
-        let sc = &self.setup.scenario;
-        let meta = RunMeta {
-            scenario: sc.name.clone(),
-            structure: sc.structure.kind().to_string(),
-            motion: self.setup.structure.motion(),
-            controller: match self.inner {
-                InnerLoop::Px4 => "sitl-px4-attitude".into(),
-                InnerLoop::Dob => "sitl-dob-attitude".into(),
-            },
-            seed: sc.seed,
-            has_horizontal_dob: false,
-            vehicle_mass_kg: self.mass_kg,
+        let Some(m) = self.sim.attitude_measurement() else { return };
+        let out = match self.rate_target {
+            Some((w, given, thrust_n)) => {
+                let w_sp: [f64; 3] = core::array::from_fn(|i| if given[i] { w[i] } else { 0.0 });
+                let kp = self.ctrl.params().config.attitude.kp_per_s;
+                let q_now = euler_to_quat(&m.euler_rad);
+                let q_r = attitude_for_rate(&q_now, &w_sp, &kp);
+                let c = q_r.coords;
+                self.ctrl.set_attitude_target([c.w, c.x, c.y, c.z], thrust_n);
+                self.ctrl.attitude_tick(&m)
+            }
+            None => {
+                let c = q.coords;
+                self.ctrl.set_attitude_target([c.w, c.x, c.y, c.z], thrust);
+                self.ctrl.attitude_tick(&m)
+            }
         };
-        let summary = summarize(&self.log, &meta, &self.outcome, wall_time_s);
-        (self.log.clone(), self.outcome.clone(), summary)
+        self.sim.set_rotor_thrusts(&out.rotor_thrust_n);
+        self.sim.note_thrust_clamped(self.thrust_clamped);
+        self.sim.note_collective(out.internals.achieved_thrust_n, thrust);
+    }
+
+    /// The log and its summary (the same fields as `uam run`, judged by the same core).
+    pub fn result(&self, wall_time_s: f64) -> (RunLog, Outcome, Summary) {
+        let name = match self.inner {
+            InnerLoop::Px4 => "sitl-px4-attitude",
+            InnerLoop::Dob => "sitl-dob-attitude",
+        };
+        let r = self.sim.finish(name, false, wall_time_s);
+        (r.log, r.outcome, r.summary)
     }
 
     // ----- MAVLink in -----
@@ -673,12 +683,19 @@ impl SitlVehicle {
                     let Some(q) = quat_from_mavlink(&s.q) else { return self.reject() };
                     Setpoint::Attitude { q_WB: attitude_ned_frd_to_enu_flu(&q), thrust_n }
                 } else {
+                    // Bits 0-2: body roll, pitch, yaw rate ignored.
+                    let given_frd = [mask & 1 == 0, mask & 2 == 0, mask & 4 == 0];
                     let w = Vector3::new(s.body_roll_rate, s.body_pitch_rate, s.body_yaw_rate)
                         .map(f64::from);
-                    if !w.iter().all(|c| c.is_finite()) || w.amax() > 20.0 {
+                    let bad =
+                        (0..3).any(|i| given_frd[i] && !(w[i].is_finite() && w[i].abs() <= 20.0));
+                    if bad || !given_frd.iter().any(|g| *g) {
                         return self.reject();
                     }
-                    Setpoint::Rates { w_B: frd_to_flu(&w), thrust_n }
+                    let w = Vector3::from_fn(|i, _| if given_frd[i] { w[i] } else { 0.0 });
+                    let w = frd_to_flu(&w);
+                    // FRD -> FLU flips y and z; the flags follow their axes.
+                    Setpoint::Rates { w_B: [w.x, w.y, w.z], given: given_frd, thrust_n }
                 };
                 self.setpoint_in(sp, t);
                 Vec::new()
@@ -728,8 +745,10 @@ impl SitlVehicle {
                     let inner = if v >= 0.5 { InnerLoop::Dob } else { InnerLoop::Px4 };
                     if inner != self.inner {
                         self.inner = inner;
-                        self.ctrl =
-                            Controller::new(Self::inner_params(&self.setup.controller, inner));
+                        self.ctrl = Controller::new(Self::inner_params(
+                            &self.sim.setup().controller,
+                            inner,
+                        ));
                         self.event(format!("inner loop {inner:?}"));
                     }
                 }
@@ -761,6 +780,11 @@ impl SitlVehicle {
             && self.mode == FlightMode::Offboard
         {
             self.att_target = (q_WB, thrust_n);
+        }
+        if let Setpoint::Rates { w_B, given, thrust_n } = sp
+            && self.mode == FlightMode::Offboard
+        {
+            self.rate_target = Some((w_B, given, thrust_n));
         }
     }
 
@@ -860,42 +884,64 @@ impl SitlVehicle {
                     MavResult::MAV_RESULT_ACCEPTED
                 }
             }
-            MAV_CMD_REQUEST_MESSAGE => match self.make_message(p[0] as u32) {
-                Some(m) if p[0].is_finite() => {
-                    out.push((AUTOPILOT_COMPONENT, m));
-                    MavResult::MAV_RESULT_ACCEPTED
+            MAV_CMD_REQUEST_MESSAGE => {
+                match message_id(p[0]).and_then(|id| self.make_message(id)) {
+                    Some(m) => {
+                        out.push((AUTOPILOT_COMPONENT, m));
+                        MavResult::MAV_RESULT_ACCEPTED
+                    }
+                    None => {
+                        self.counters.rejected_content += 1;
+                        MavResult::MAV_RESULT_DENIED
+                    }
                 }
-                _ => MavResult::MAV_RESULT_DENIED,
-            },
+            }
             MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
                 out.push((AUTOPILOT_COMPONENT, self.make_message(148).expect("autopilot version")));
                 MavResult::MAV_RESULT_ACCEPTED
             }
             MAV_CMD_SET_MESSAGE_INTERVAL => {
-                let id = p[0];
+                // PX4 (mavlink_main.cpp): HEARTBEAT's interval cannot be changed; -1 stops a
+                // stream, 0 restores its default, a positive value sets it.
                 let us = p[1];
-                if !(id.is_finite() && us.is_finite()) || self.make_message(id as u32).is_none() {
-                    self.counters.rejected_content += 1;
-                    MavResult::MAV_RESULT_DENIED
-                } else {
-                    let id = id as u32;
-                    let interval = if us < 0.0 {
-                        f64::INFINITY
-                    } else if us == 0.0 {
-                        self.default_interval(id)
-                    } else {
-                        (f64::from(us) * 1e-6).max(0.005)
-                    };
-                    let now = self.t_s();
-                    match self.streams.iter_mut().find(|s| s.0 == id) {
-                        Some(s) => s.1 = interval,
-                        None => self.streams.push((id, interval, now)),
+                match message_id(p[0])
+                    .filter(|id| matches!(id, 0 | 1 | 245 | 30 | 31 | 32 | 331 | 148))
+                {
+                    Some(0) => {
+                        self.counters.interval_refused += 1;
+                        MavResult::MAV_RESULT_DENIED
                     }
-                    MavResult::MAV_RESULT_ACCEPTED
+                    Some(id) if us.is_finite() && (us == -1.0 || us >= 0.0) => {
+                        let interval = if us < 0.0 {
+                            f64::INFINITY
+                        } else if us == 0.0 {
+                            self.default_interval(id)
+                        } else {
+                            (f64::from(us) * 1e-6).max(0.005)
+                        };
+                        let now = self.t_s();
+                        match self.streams.iter_mut().find(|s| s.0 == id) {
+                            Some(s) => s.1 = interval,
+                            None => self.streams.push((id, interval, now)),
+                        }
+                        MavResult::MAV_RESULT_ACCEPTED
+                    }
+                    _ => {
+                        self.counters.interval_refused += 1;
+                        self.counters.rejected_content += 1;
+                        MavResult::MAV_RESULT_DENIED
+                    }
                 }
             }
             MAV_CMD_GET_MESSAGE_INTERVAL => {
-                let id = p[0] as u32;
+                let Some(id) = message_id(p[0]) else {
+                    self.counters.rejected_content += 1;
+                    out.insert(
+                        0,
+                        (AUTOPILOT_COMPONENT, self.ack(cmd, MavResult::MAV_RESULT_DENIED, from)),
+                    );
+                    return out;
+                };
                 let us = self
                     .streams
                     .iter()
@@ -943,15 +989,27 @@ impl SitlVehicle {
         }
     }
 
-    /// One message by id, now (`None` for ids this vehicle does not produce).
+    /// One message by id, now (`None` for ids this vehicle does not produce, and for the
+    /// estimate's messages before the first estimate). Attitude, position and odometry are the
+    /// autopilot's estimate ([`uam_run::sim::Sim::nav_estimate`]), never the truth.
     pub fn make_message(&self, id: u32) -> Option<MavMessage> {
         let t = self.t_s();
-        let v = &self.x.vehicle;
-        let att = v.attitude();
-        let q_nf = attitude_enu_flu_to_ned_frd(&att);
-        let w_frd = flu_to_frd(&Vector3::new(v.v[3], v.v[4], v.v[5]));
-        let v_ned = enu_to_ned(&(att * Vector3::new(v.v[0], v.v[1], v.v[2])));
-        let p_ned = enu_to_ned(&v.position_W());
+        let nav = self.sim.nav_estimate();
+        let needs_nav = matches!(id, 30 | 31 | 32 | 331);
+        if needs_nav && nav.is_none() {
+            return None;
+        }
+        let n = nav.unwrap_or(NavEstimate {
+            p_W: Vector3::zeros(),
+            v_W: Vector3::zeros(),
+            q_WB: UnitQuaternion::identity(),
+            w_B: Vector3::zeros(),
+            t_capture_s: 0.0,
+        });
+        let q_nf = attitude_enu_flu_to_ned_frd(&n.q_WB);
+        let w_frd = flu_to_frd(&n.w_B);
+        let v_ned = enu_to_ned(&n.v_W);
+        let p_ned = enu_to_ned(&n.p_W);
         Some(match id {
             0 => {
                 let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
@@ -1017,21 +1075,14 @@ impl SitlVehicle {
                 vz: v_ned.z as f32,
             }),
             331 => {
-                // The autopilot's estimate, as EKF2 fusing the motion capture gives it: the newest
-                // motion-capture pose (its noise kept) carried from its capture time to now with the
-                // velocity and body rates (the truth here; EKF2's output predictor does this with
-                // the IMU), stamped now. Velocity and rates from the truth.
-                let m = self.mocap_v.latest(t)?;
-                let age = (t - m.t_capture_s).max(0.0);
-                let v_W = att * Vector3::new(v.v[0], v.v[1], v.v[2]);
-                let w_B = Vector3::new(v.v[3], v.v[4], v.v[5]);
-                let p_now = m.p_W + v_W * age;
-                let q_now = m.q_WB * UnitQuaternion::from_scaled_axis(w_B * age);
+                // The autopilot's estimate (child frame BODY_FRD: the velocity in the body's FRD
+                // axes, as MAVLink's ODOMETRY specifies and PX4 sends it).
+                let v_frd = flu_to_frd(&(n.q_WB.inverse() * n.v_W));
                 odometry(
                     time_usec(t),
-                    &enu_to_ned(&p_now),
-                    &attitude_enu_flu_to_ned_frd(&q_now),
-                    Some((&v_ned, &w_frd)),
+                    &p_ned,
+                    &q_nf,
+                    Some((&v_frd, &w_frd)),
                     MavEstimatorType::MAV_ESTIMATOR_TYPE_AUTOPILOT,
                 )
             }
@@ -1068,13 +1119,12 @@ impl SitlVehicle {
     /// Motion-capture ODOMETRY messages for samples delivered since the last call (structure on
     /// the configured component, vehicle on [`VEHICLE_MOCAP_COMPONENT`]).
     pub fn mocap(&mut self, last_sent: &mut [f64; 2]) -> Vec<(u8, MavMessage)> {
-        let t = self.t_s();
         let mut out = Vec::new();
-        for (i, ch, comp) in [
-            (0usize, &self.mocap_s, self.structure_component),
-            (1, &self.mocap_v, VEHICLE_MOCAP_COMPONENT),
+        for (i, m, comp) in [
+            (0usize, self.sim.structure_mocap(), self.structure_component),
+            (1, self.sim.vehicle_mocap(), VEHICLE_MOCAP_COMPONENT),
         ] {
-            if let Some(m) = ch.latest(t)
+            if let Some(m) = m
                 && m.t_capture_s > last_sent[i]
             {
                 last_sent[i] = m.t_capture_s;
@@ -1092,6 +1142,12 @@ impl SitlVehicle {
         }
         out
     }
+}
+
+/// A MAVLink message id from a command's float parameter: finite, integral, in 0..2^24 (`None`
+/// otherwise: -1 is not HEARTBEAT).
+pub fn message_id(p: f32) -> Option<u32> {
+    (p.is_finite() && p >= 0.0 && p.fract() == 0.0 && p < 16_777_216.0).then_some(p as u32)
 }
 
 /// Stock PX4's attitude and rate controller defaults (mc_att_control, mc_rate_control, v1.14/1.15)
@@ -1124,6 +1180,29 @@ pub fn px4_default_attitude(n: &uam_control::VehicleNominal) -> uam_control::Att
         rate_integral_limit_rad_s2: lim,
         max_rate_rad_s: [220f64.to_radians(), 220f64.to_radians(), 200f64.to_radians()],
     }
+}
+
+/// The attitude from Euler angles `[roll, pitch, yaw]` (ZYX), as the controller builds it.
+fn euler_to_quat(e: &[f64; 3]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(e[0], e[1], e[2])
+}
+
+/// The attitude reference whose attitude error makes the controller's P stage ask exactly for
+/// the body rate `w_sp` (FLU) at attitude `q`: the stage gives `2 K_p vec(q^* q_r)`, so
+/// `q_r = q (sqrt(1 - |e|^2), e)` with `e = w_sp / (2 K_p)` (scaled to a unit quaternion if
+/// larger; the rate limit then applies as PX4's). This feeds a body-rate setpoint to the rate
+/// controller, as PX4 does with SET_ATTITUDE_TARGET's rates.
+pub fn attitude_for_rate(
+    q: &UnitQuaternion<f64>,
+    w_sp: &[f64; 3],
+    kp_per_s: &[f64; 3],
+) -> UnitQuaternion<f64> {
+    let mut e = Vector3::from_fn(|i, _| w_sp[i] / (2.0 * kp_per_s[i]));
+    if e.norm() > 0.999 {
+        e *= 0.999 / e.norm();
+    }
+    let w = (1.0 - e.norm_squared()).sqrt();
+    q * UnitQuaternion::new_normalize(nalgebra::Quaternion::new(w, e.x, e.y, e.z))
 }
 
 /// Position, velocity and acceleration targets axis by axis (`None`: not given), and the yaw.
@@ -1177,8 +1256,8 @@ fn local_setpoint(s: &SET_POSITION_TARGET_LOCAL_NED_DATA) -> Option<Setpoint> {
     Some(Setpoint::Local { p_W: p, v_W: v, a_W: a, yaw })
 }
 
-/// An ODOMETRY message (LOCAL_FRD/NED frame, BODY_FRD child); unknown velocities are NaN, as
-/// MAVLink specifies.
+/// An ODOMETRY message (LOCAL_NED frame, BODY_FRD child: `vel` is the body-FRD velocity and
+/// rate); unknown velocities are NaN, as MAVLink specifies.
 fn odometry(
     t_us: u64,
     p_ned: &Vector3<f64>,
@@ -1293,11 +1372,11 @@ mod tests {
     #[test]
     fn rests_on_the_floor_disarmed() {
         let mut v = vehicle();
-        let z0 = v.x.vehicle.q[2];
+        let z0 = v.sim().vehicle().q[2];
         run(&mut v, 2.0, |_| {});
         assert!(!v.armed());
-        assert!((v.x.vehicle.q[2] - z0).abs() < 1e-3, "{} {z0}", v.x.vehicle.q[2]);
-        assert!(v.outcome.is_completed());
+        assert!((v.sim().vehicle().q[2] - z0).abs() < 1e-3, "{} {z0}", v.sim().vehicle().q[2]);
+        assert!(v.sim().outcome().is_completed());
     }
 
     /// PX4's offboard rules: refused without a fresh setpoint; accepted after streaming; climbs to
@@ -1317,7 +1396,7 @@ mod tests {
             MavResult::MAV_RESULT_ACCEPTED
         );
         run(&mut v, 6.0, |v| pos_sp(v, -1.0));
-        assert!((v.x.vehicle.q[2] - 1.0).abs() < 0.1, "z = {}", v.x.vehicle.q[2]);
+        assert!((v.sim().vehicle().q[2] - 1.0).abs() < 0.1, "z = {}", v.sim().vehicle().q[2]);
         assert_eq!(v.mode(), FlightMode::Offboard);
         // Disarming in the air is refused without force.
         assert_eq!(
@@ -1331,7 +1410,7 @@ mod tests {
         assert_eq!(v.mode(), FlightMode::Land);
         run(&mut v, 6.0, |_| {});
         assert!(!v.armed(), "auto-disarmed after landing: {:?}", v.events);
-        assert!(v.x.vehicle.q[2] < 0.25, "on the floor: {}", v.x.vehicle.q[2]);
+        assert!(v.sim().vehicle().q[2] < 0.25, "on the floor: {}", v.sim().vehicle().q[2]);
     }
 
     /// Malformed setpoints are refused and counted, never obeyed; unknown commands are UNSUPPORTED.
@@ -1451,11 +1530,11 @@ mod tests {
         run(&mut v, 4.0, |v| {
             v.handle((255, 190), &m);
         });
-        let w = v.x.vehicle.attitude()
-            * Vector3::new(v.x.vehicle.v[0], v.x.vehicle.v[1], v.x.vehicle.v[2]);
+        let x = v.sim().vehicle();
+        let w = x.attitude() * Vector3::new(x.v[0], x.v[1], x.v[2]);
         // North is ENU y.
         assert!((w.y - 0.5).abs() < 0.1 && w.x.abs() < 0.1, "velocity {w:?}");
-        assert!((v.x.vehicle.q[2] - 1.0).abs() < 0.1, "z = {}", v.x.vehicle.q[2]);
+        assert!((v.sim().vehicle().q[2] - 1.0).abs() < 0.1, "z = {}", v.sim().vehicle().q[2]);
         assert_eq!(v.counters.rejected_content, 0);
     }
 
@@ -1464,14 +1543,14 @@ mod tests {
     #[test]
     fn px4_defaults_in_vehicle_units() {
         let v = vehicle();
-        let n = v.setup.controller.nominal;
+        let n = v.sim().setup().controller.nominal;
         let a = px4_default_attitude(&n);
         let all = a.rate_kp_per_s.iter().chain(&a.rate_ki_per_s2).chain(&a.kp_per_s);
         assert!(all.clone().all(|g| g.is_finite() && *g > 0.0), "{a:?}");
         let held_n_m = a.rate_integral_limit_rad_s2 * n.inertia_kg_m2[1];
         assert!(held_n_m > 1.5, "integrator holds {held_n_m} N m: {a:?}");
         // The paper's configuration validates with these gains.
-        let p = SitlVehicle::inner_params(&v.setup.controller, InnerLoop::Px4);
+        let p = SitlVehicle::inner_params(&v.sim().setup().controller, InnerLoop::Px4);
         assert_eq!(p.config.attitude, a);
     }
 
@@ -1490,12 +1569,133 @@ mod tests {
     #[test]
     fn telemetry_encodes_px4_conventions() {
         let mut v = vehicle();
+        assert!(v.make_message(30).is_none(), "no attitude before the first estimate");
+        run(&mut v, 0.1, |_| {});
         let Some(MavMessage::HEARTBEAT(h)) = v.make_message(0) else { panic!() };
         assert_eq!(h.custom_mode, FlightMode::Hold.custom_mode());
         assert_eq!(h.autopilot, MavAutopilot::MAV_AUTOPILOT_PX4);
         let Some(MavMessage::ATTITUDE(a)) = v.make_message(30) else { panic!() };
-        assert!((a.yaw - core::f32::consts::FRAC_PI_2).abs() < 1e-3, "{a:?}");
+        // (The estimate: motion capture's 0.1 deg noise.)
+        assert!((a.yaw - core::f32::consts::FRAC_PI_2).abs() < 1e-2, "{a:?}");
         let out = v.telemetry();
         assert!(out.iter().any(|(_, m)| matches!(m, MavMessage::EXTENDED_SYS_STATE(_))));
+    }
+
+    /// The heartbeat cannot be switched off: SET_MESSAGE_INTERVAL for HEARTBEAT (id 0) is refused,
+    /// and so is id -1 (which a saturating cast made 0); heartbeats keep coming (4 in 4 s).
+    /// REQUEST_MESSAGE -1 is refused, not answered with a heartbeat.
+    #[test]
+    fn heartbeat_cannot_be_switched_off() {
+        let mut v = vehicle();
+        let smi = MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL;
+        for id in [0.0, -1.0, 0.5] {
+            assert_eq!(
+                cmd(&mut v, smi, [id, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+                MavResult::MAV_RESULT_DENIED,
+                "id {id}"
+            );
+        }
+        assert_eq!(
+            cmd(&mut v, MavCmd::MAV_CMD_REQUEST_MESSAGE, [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            MavResult::MAV_RESULT_DENIED
+        );
+        // Another stream can still be stopped.
+        assert_eq!(
+            cmd(&mut v, smi, [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        let mut beats = 0;
+        let mut att = 0;
+        run(&mut v, 4.0, |v| {
+            for (_, m) in v.telemetry() {
+                beats += usize::from(matches!(m, MavMessage::HEARTBEAT(_)));
+                att += usize::from(matches!(m, MavMessage::ATTITUDE(_)));
+            }
+        });
+        assert!(beats >= 4, "{beats} heartbeats in 4 s");
+        assert_eq!(att, 0, "ATTITUDE stopped");
+    }
+
+    /// ODOMETRY's velocity is in its child frame BODY_FRD: the NED velocity of LOCAL_POSITION_NED
+    /// rotated into the body (here yawed 90 deg: north velocity is body -y FRD... i.e. along the
+    /// body axes, not NED's).
+    #[test]
+    fn odometry_velocity_is_in_body_frd() {
+        let mut v = vehicle();
+        let off = [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        pos_sp(&mut v, -1.0);
+        cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, off);
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        run(&mut v, 4.0, |v| pos_sp(v, -1.0));
+        let nan = f32::NAN;
+        let m = MavMessage::SET_POSITION_TARGET_LOCAL_NED(local_sp(
+            [nan, nan, -1.0],
+            [0.5, 0.0, nan],
+            0,
+        ));
+        run(&mut v, 3.0, |v| {
+            v.handle((255, 190), &m);
+        });
+        let (Some(MavMessage::ODOMETRY(o)), Some(MavMessage::LOCAL_POSITION_NED(l))) =
+            (v.make_message(331), v.make_message(32))
+        else {
+            panic!()
+        };
+        assert_eq!(o.child_frame_id, MavFrame::MAV_FRAME_BODY_FRD);
+        let q = quat_from_mavlink(&o.q).unwrap();
+        let v_ned = Vector3::new(l.vx, l.vy, l.vz).map(f64::from);
+        let v_frd = q.inverse() * v_ned;
+        let got = Vector3::new(o.vx, o.vy, o.vz).map(f64::from);
+        assert!(v_ned.x > 0.3, "flying north: {v_ned}");
+        assert!((got - v_frd).norm() < 1e-4, "{got} vs {v_frd}");
+        // Nose east (yaw 90 deg): north is the body's left, FRD -y.
+        assert!(got.y < -0.3, "{got}");
+    }
+
+    /// Network input cannot grow the event list without bound: 5000 refused offboard requests
+    /// keep at most MAX_EVENTS events and count the rest.
+    #[test]
+    fn events_are_bounded() {
+        let mut v = vehicle();
+        let off = [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        for _ in 0..5000 {
+            cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, off);
+        }
+        assert!(v.events.len() <= MAX_EVENTS);
+        assert_eq!(v.counters.offboard_refused, 5000);
+        assert!(v.counters.events_dropped >= 5000 - MAX_EVENTS as u64);
+    }
+
+    /// A body-rate setpoint (attitude ignored) is flown by the rate controller: a yaw-rate-only
+    /// setpoint (roll and pitch rates ignored, bits 0-1) turns the vehicle at that rate.
+    #[test]
+    fn body_rate_setpoints_feed_the_rate_controller() {
+        let mut v = vehicle();
+        let off = [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        pos_sp(&mut v, -1.0);
+        cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, off);
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        run(&mut v, 4.0, |v| pos_sp(v, -1.0));
+        let hover = v.param("MPC_THR_HOVER") as f32;
+        // FRD yaw rate +0.5 rad/s (clockwise from above: ENU yaw decreases).
+        let m = MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
+            q: [1.0, 0.0, 0.0, 0.0],
+            body_yaw_rate: 0.5,
+            body_roll_rate: 3.0,
+            thrust: hover,
+            target_system: 1,
+            type_mask: AttitudeTargetTypemask::from_bits_truncate(128 | 1 | 2),
+            ..Default::default()
+        });
+        let yaw0 = euler_zyx(&v.sim().vehicle().attitude())[2];
+        run(&mut v, 1.0, |v| {
+            v.handle((255, 190), &m);
+        });
+        let w = v.sim().vehicle().v;
+        assert!((w[5] + 0.5).abs() < 0.1, "FLU yaw rate {}", w[5]);
+        assert!(w[3].abs() < 0.2, "roll rate ignored (bit 0): {}", w[3]);
+        let yaw1 = euler_zyx(&v.sim().vehicle().attitude())[2];
+        assert!(yaw1 < yaw0 - 0.3, "{yaw0} -> {yaw1}");
+        assert_eq!(v.counters.rejected_content, 0);
     }
 }

@@ -360,15 +360,22 @@ impl SitlVehicle {
         self.k += 1;
     }
 
-    /// The first end condition the core judged: an event, and (a crashed or lost vehicle) the
-    /// motors off, as PX4's failure detector.
+    /// The first end condition the core judged: an event; and for a crash (the tilt beyond its
+    /// limit, as PX4's failure detector sees it, the floor, a non-finite state) the motors off.
+    /// A task's loss of control (heading, pad off the surface, contact lost, thrust saturated)
+    /// is the run's outcome but nothing an autopilot detects: the vehicle flies on.
     fn note_failure(&mut self) {
         if !self.failure_noted && !self.sim.outcome().is_completed() {
             self.failure_noted = true;
             let o = self.sim.outcome().clone();
             self.event(format!("failure: {o:?}"));
-            self.arm(false);
-            self.sim.set_rotor_thrusts(&[0.0; 4]);
+            if matches!(
+                o,
+                Outcome::TiltExceeded { .. } | Outcome::FloorCrash { .. } | Outcome::NonFinite { .. }
+            ) {
+                self.arm(false);
+                self.sim.set_rotor_thrusts(&[0.0; 4]);
+            }
         }
     }
 
@@ -1664,6 +1671,56 @@ mod tests {
         assert!(v.events.len() <= MAX_EVENTS);
         assert_eq!(v.counters.offboard_refused, 5000);
         assert!(v.counters.events_dropped >= 5000 - MAX_EVENTS as u64);
+    }
+
+    /// A test flight that touches the structure outside any push (a velocity setpoint into the
+    /// cart, as `scripts/mavlink_interop.py flight` flies) and then flies an attitude setpoint
+    /// away from it: the touch is not the task's first contact, so no loss-of-control rule
+    /// judges the attitude setpoint's flight (the pad is far from the face, contact lost) and the
+    /// vehicle holds the commanded 0.1 rad roll, armed. (Before, the touch started the rules,
+    /// the attitude setpoint counted as the push, and the judged loss of contact cut the motors.)
+    #[test]
+    fn attitude_setpoint_after_touching_the_structure_is_flown() {
+        let mut v = vehicle();
+        let off = [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        pos_sp(&mut v, -1.2);
+        assert_eq!(cmd(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, off), MavResult::MAV_RESULT_ACCEPTED);
+        cmd(&mut v, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        run(&mut v, 5.0, |v| pos_sp(v, -1.2));
+        // East (ENU +x) at 0.3 m/s into the cart's face, 0.17 m ahead of the pad.
+        let nan = f32::NAN;
+        let east = MavMessage::SET_POSITION_TARGET_LOCAL_NED(local_sp(
+            [nan, nan, -1.2],
+            [0.0, 0.3, nan],
+            0,
+        ));
+        run(&mut v, 2.0, |v| {
+            v.handle((255, 190), &east);
+        });
+        assert!(
+            v.sim().log().rows.iter().any(|r| r.in_contact == 1),
+            "the pad touched the cart"
+        );
+        run(&mut v, 3.0, |v| pos_sp(v, -1.2));
+        let hover = v.param("MPC_THR_HOVER");
+        let (roll, yaw_ned) = (0.1_f64, core::f64::consts::FRAC_PI_2);
+        let (cr, sr, cy, sy) = ((roll / 2.0).cos(), (roll / 2.0).sin(), (yaw_ned / 2.0).cos(), (yaw_ned / 2.0).sin());
+        let att = MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
+            q: [(cr * cy) as f32, (sr * cy) as f32, (sr * sy) as f32, (cr * sy) as f32],
+            thrust: (hover / roll.cos()) as f32,
+            target_system: 1,
+            type_mask: AttitudeTargetTypemask::from_bits_truncate(7),
+            ..Default::default()
+        });
+        run(&mut v, 0.6, |v| {
+            v.handle((255, 190), &att);
+        });
+        assert!(v.armed(), "{:?}", v.events);
+        assert!(v.sim().outcome().is_completed(), "{:?}", v.sim().outcome());
+        let MavMessage::ATTITUDE(a) = v.make_message(30).unwrap() else { panic!() };
+        assert!((f64::from(a.roll) - roll).abs() < 0.04, "estimated roll {}", a.roll);
+        let r = euler_zyx(&v.sim().vehicle().attitude())[0];
+        assert!((r - roll).abs() < 0.04, "true roll {r}");
     }
 
     /// A body-rate setpoint (attitude ignored) is flown by the rate controller: a yaw-rate-only

@@ -15,9 +15,23 @@ fn scenario(name: &str, extra: &str) -> Scenario {
     Scenario::from_str_at(&text, &path).unwrap()
 }
 
+/// The scenario's own seed and three others: the agreement is a property of the two paths,
+/// not of one noise draw.
+const SEEDS: [Option<u64>; 4] = [None, Some(1), Some(2), Some(3)];
+
 fn same_flight(name: &str) {
-    let sc = scenario(name, "");
-    let setup = prepare(&sc).unwrap();
+    for seed in SEEDS {
+        let mut sc = scenario(name, "");
+        if let Some(s) = seed {
+            sc.seed = s;
+        }
+        same_flight_seed(&sc);
+    }
+}
+
+fn same_flight_seed(sc: &Scenario) {
+    let name = format!("{} seed {}", sc.name, sc.seed);
+    let setup = prepare(sc).unwrap();
     let run = run_setup(&setup, &mut |_| {});
     let r = rehearse(&setup, InnerLoop::Dob, sc.duration_s + 60.0);
     let (a, b) = (&run.summary, &r.run.summary);

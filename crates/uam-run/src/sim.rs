@@ -280,9 +280,11 @@ impl Sim {
         self
     }
 
-    /// Whether the scenario's task runs (default: always, as in `uam run`). The lost-contact rule
-    /// holds only while it does: a flight around the task (take-off, back-off, landing through
-    /// the emulator) leaves the structure on purpose.
+    /// Whether the scenario's task runs (default: always, as in `uam run`). Only a contact made
+    /// while it runs is the first contact that starts the pushing phase and the loss-of-control
+    /// rules, and the lost-contact rule holds only while it runs: a flight around the task
+    /// (take-off, back-off, landing, a test flight through the emulator) may touch or leave the
+    /// structure without being judged as a push.
     pub fn set_task_active(&mut self, on: bool) {
         if !on {
             self.lost_timer = Timer::default();
@@ -347,7 +349,8 @@ impl Sim {
     }
 
     /// First half of a step: the sensors' samples due at the step's start go to the estimator;
-    /// the contact at the start is found (and the first contact noted).
+    /// the contact at the start is found (and the first contact noted, while the task runs:
+    /// [`Sim::set_task_active`]).
     pub fn observe(&mut self) {
         let t = self.t_s();
         if self.k == 0 {
@@ -368,7 +371,10 @@ impl Sim {
         }
         let contact =
             self.extras.end_contact.take().unwrap_or_else(|| self.plant.contact_at(&self.x));
-        if contact.active && self.first_contact.is_none() {
+        // A touch outside the task (a flight through the emulator passing the structure before
+        // or after its push) is not the task's first contact: the loss-of-control rules and the
+        // pushing phase start at a contact made while the task runs.
+        if contact.active && self.task_active && self.first_contact.is_none() {
             self.first_contact = Some(t);
         }
         self.contact = Some(contact);

@@ -371,7 +371,9 @@ impl SitlVehicle {
             self.event(format!("failure: {o:?}"));
             if matches!(
                 o,
-                Outcome::TiltExceeded { .. } | Outcome::FloorCrash { .. } | Outcome::NonFinite { .. }
+                Outcome::TiltExceeded { .. }
+                    | Outcome::FloorCrash { .. }
+                    | Outcome::NonFinite { .. }
             ) {
                 self.arm(false);
                 self.sim.set_rotor_thrusts(&[0.0; 4]);
@@ -1674,11 +1676,11 @@ mod tests {
     }
 
     /// A test flight that touches the structure outside any push (a velocity setpoint into the
-    /// cart, as `scripts/mavlink_interop.py flight` flies) and then flies an attitude setpoint
-    /// away from it: the touch is not the task's first contact, so no loss-of-control rule
-    /// judges the attitude setpoint's flight (the pad is far from the face, contact lost) and the
-    /// vehicle holds the commanded 0.1 rad roll, armed. (Before, the touch started the rules,
-    /// the attitude setpoint counted as the push, and the judged loss of contact cut the motors.)
+    /// cart) and then flies an attitude setpoint away from it for longer than the lost-contact
+    /// limit (2 s): the touch is not the task's first contact, so no loss-of-control rule
+    /// judges that flight, and the vehicle holds the commanded 0.1 rad roll, armed. (Counting
+    /// the touch as the first contact judged the attitude flight as a push: lost contact after
+    /// 2 s, and the motors cut.)
     #[test]
     fn attitude_setpoint_after_touching_the_structure_is_flown() {
         let mut v = vehicle();
@@ -1697,14 +1699,12 @@ mod tests {
         run(&mut v, 2.0, |v| {
             v.handle((255, 190), &east);
         });
-        assert!(
-            v.sim().log().rows.iter().any(|r| r.in_contact == 1),
-            "the pad touched the cart"
-        );
+        assert!(v.sim().log().rows.iter().any(|r| r.in_contact == 1), "the pad touched the cart");
         run(&mut v, 3.0, |v| pos_sp(v, -1.2));
         let hover = v.param("MPC_THR_HOVER");
         let (roll, yaw_ned) = (0.1_f64, core::f64::consts::FRAC_PI_2);
-        let (cr, sr, cy, sy) = ((roll / 2.0).cos(), (roll / 2.0).sin(), (yaw_ned / 2.0).cos(), (yaw_ned / 2.0).sin());
+        let (cr, sr, cy, sy) =
+            ((roll / 2.0).cos(), (roll / 2.0).sin(), (yaw_ned / 2.0).cos(), (yaw_ned / 2.0).sin());
         let att = MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
             q: [(cr * cy) as f32, (sr * cy) as f32, (sr * sy) as f32, (cr * sy) as f32],
             thrust: (hover / roll.cos()) as f32,
@@ -1712,7 +1712,7 @@ mod tests {
             type_mask: AttitudeTargetTypemask::from_bits_truncate(7),
             ..Default::default()
         });
-        run(&mut v, 0.6, |v| {
+        run(&mut v, 2.5, |v| {
             v.handle((255, 190), &att);
         });
         assert!(v.armed(), "{:?}", v.events);

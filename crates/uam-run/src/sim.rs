@@ -530,7 +530,9 @@ impl Sim {
         }
         let t = self.t_s();
         let contact = self.contact();
-        let pushing = self.first_contact.is_some();
+        // The pushing phase: after the first contact, while the task runs (a flight through
+        // the emulator backs off and lands after its push; those rows are not the push).
+        let pushing = self.first_contact.is_some() && self.task_active;
         let mut row = truth_row(
             &mut self.plant,
             &self.setup.structure,

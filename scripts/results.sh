@@ -347,4 +347,16 @@ print("- Success rates and distributions are of this simulator with its single c
       "- Theorem 1 is asymptotic (eps -> 0); the sweep shows where, on this plant and these loop rates, "
       "the discrete-time loop stops following it.\n")
 PY
+
+# The planar box: pushing to goal poses nobody tuned for (docs/BOX.md), appended to RESULTS.md;
+# the same table is BOX.md's sweep section, and box-yaw's top view its figure.
+start=$(date +%s.%N)
+"$UAM" sweep scenarios/sweeps/box-goals.toml --out "$OUT/sweeps/box-goals" "${jobs_arg[@]}" || true
+end=$(date +%s.%N)
+python3 -c "print(f'{$end - $start:.1f}')" > "$OUT/sweeps/box-goals/wall_s.txt"
+"$UAM" run scenarios/box-yaw.toml --out "$OUT/box-yaw" > /dev/null || true
+cp "$OUT/box-yaw/topview.png" docs/figures/box-yaw-topview.png
+python3 scripts/box_section.py "$OUT/sweeps/box-goals" > "$OUT/box-section.md"
+cat "$OUT/box-section.md" >> docs/RESULTS.md
+python3 scripts/box_section.py "$OUT/sweeps/box-goals" --replace docs/BOX.md
 echo "wrote docs/RESULTS.md and docs/figures/"

@@ -57,6 +57,27 @@ fn title(r: &RunResult) -> String {
     format!("{} ({}, seed {})", r.summary.scenario, r.summary.controller, r.summary.seed)
 }
 
+/// Writes `dir/topview.png` and `dir/topview.svg` for a run pushing a box (its footprint along
+/// the path, the pad's contact points, the goal); nothing for another structure. Returns whether
+/// it wrote them.
+pub fn top_view(dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<bool, CliError> {
+    let setup = uam_run::runner::prepare(scenario)?;
+    let uam_sim::structures::StructureParams::Box(b) = &setup.structure else {
+        return Ok(false);
+    };
+    let goal = result.summary.goal.as_ref();
+    let p = uam_viz::topview::TopViewParams {
+        length_m: b.length_m,
+        width_m: b.width_m,
+        goal_m: goal.map(|g| g.goal_m),
+        goal_yaw_rad: goal.and_then(|g| g.goal_yaw_deg).map(f64::to_radians),
+    };
+    let (png, svg) = (dir.join("topview.png"), dir.join("topview.svg"));
+    uam_viz::topview::write_top_view(&result.log, &p, &title(result), &png, &svg)
+        .map_err(|e| io_error(&png, e))?;
+    Ok(true)
+}
+
 /// Writes `dir/animation.gif`; returns its path.
 pub fn animate(dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<PathBuf, CliError> {
     let params = scene_params(scenario)?;
@@ -90,6 +111,7 @@ impl RunVisualArgs {
         scenario: &Scenario,
         result: &RunResult,
     ) -> Result<(), CliError> {
+        top_view(dir, scenario, result)?;
         if self.animate {
             let p = animate(dir, scenario, result)?;
             println!("wrote {}", p.display());

@@ -354,7 +354,7 @@ impl Controller {
         // end-effector away from the box (then Algorithm 1 restarts at the next approach).
         let mut planar_move = None;
         let surface = match (&mut self.planar, self.structure_pose, surface) {
-            (Some((task, pr)), Some(pose), Some(_)) => match pr.update(task, &pose, &p_e, h) {
+            (Some((task, pr)), Some(pose), Some(_)) => match pr.update(task, &pose, &p_e, yaw, h) {
                 PlanarCommand::Push { p_s, yaw_s } => Some((p_s, yaw_s)),
                 PlanarCommand::Move { p_e_r, yaw_r } => {
                     planar_move = Some((p_e_r, yaw_r));

@@ -82,6 +82,21 @@ pub struct PlanarParams {
     pub rate_filter_s: f64,
     /// Approaches after which the task stops (holds where it is) \[1\].
     pub max_approaches: u32,
+    /// Within this of the goal along the leg the push becomes the finish: the pad follows a
+    /// position reference to the contact point of the box at the goal \[m\].
+    pub finish_m: f64,
+    /// Speed of the finish's position reference \[m/s\].
+    pub finish_speed_m_s: f64,
+    /// The finish's reference leads the measured pad by at most this along the normal \[m\].
+    pub finish_lead_m: f64,
+    /// The finish's reference ends this far past the contact point of the box at the goal (the
+    /// pad's indentation carrying the sliding friction) \[m\].
+    pub finish_overshoot_m: f64,
+    /// The steering offset fades to zero as the vehicle's heading error to the pushed side's
+    /// normal grows to this \[rad\].
+    pub steer_fade_rad: f64,
+    /// A vehicle heading error to the pushed side's normal beyond this releases the side \[rad\].
+    pub max_vehicle_heading_error_rad: f64,
 }
 
 impl PlanarParams {
@@ -94,7 +109,7 @@ impl PlanarParams {
         coast_decel_m_s2: 1.5,
         release_latency_s: 0.6,
         release_step_m: 0.08,
-        max_offset_m: 0.07,
+        max_offset_m: 0.05,
         steer_gain_m_per_rad: 0.12,
         steer_damping_m_s_per_rad: 0.05,
         edge_margin_m: 0.05,
@@ -106,6 +121,12 @@ impl PlanarParams {
         rest_speed_m_s: 0.02,
         rate_filter_s: 0.1,
         max_approaches: 8,
+        finish_m: 0.3,
+        finish_speed_m_s: 0.05,
+        finish_lead_m: 0.05,
+        finish_overshoot_m: 0.01,
+        steer_fade_rad: 6.0 * PI / 180.0,
+        max_vehicle_heading_error_rad: 25.0 * PI / 180.0,
     };
 }
 
@@ -144,6 +165,9 @@ pub enum PlanarPhase {
     Transit,
     /// Algorithm 1 approaches and pushes the chosen side.
     Push,
+    /// Near the goal: the pad follows a position reference to where it is with the box at the
+    /// goal (the disturbance observer carries the floor's friction; no stick-slip lurch past it).
+    Finish,
     /// Leaving the side.
     Release,
     /// The goal is reached (or the attempts are spent): hold.
@@ -193,6 +217,8 @@ pub struct PlanarReference {
     waypoints: [[f64; 2]; MAX_WAYPOINTS],
     n_waypoints: usize,
     next: usize,
+    /// The finish's reference along the pushed side's normal \[m\].
+    finish_along_m: f64,
 }
 
 /// Push heading of side `k` of a box at yaw `psi` \[rad\].
@@ -223,6 +249,7 @@ impl PlanarReference {
             waypoints: [[0.0; 2]; MAX_WAYPOINTS],
             n_waypoints: 0,
             next: 0,
+            finish_along_m: 0.0,
         }
     }
 
@@ -260,8 +287,15 @@ impl PlanarReference {
     }
 
     /// One position tick: the box's measured pose `[x, y, yaw]` \[m, rad\], the measured pad
-    /// centre `p_e` \[m, W\], the tick period `h` \[s\].
-    pub fn update(&mut self, t: &PlanarTask, pose: &[f64; 3], p_e: &Vec3, h: f64) -> PlanarCommand {
+    /// centre `p_e` \[m, W\], the vehicle's measured yaw \[rad\], the tick period `h` \[s\].
+    pub fn update(
+        &mut self,
+        t: &PlanarTask,
+        pose: &[f64; 3],
+        p_e: &Vec3,
+        yaw_rad: f64,
+        h: f64,
+    ) -> PlanarCommand {
         let p = &t.params;
         // Box speed and yaw rate, first-order filtered differences.
         // (Differences of the low-passed pose, low-passed again: the noise of motion capture
@@ -281,11 +315,18 @@ impl PlanarReference {
             self.yaw_d = t.goal_yaw_rad.unwrap_or(pose[2]);
         }
         self.last_pose = Some(*pose);
-        self.step(t, pose, p_e, h)
+        self.step(t, pose, p_e, yaw_rad, h)
     }
 
     /// [`Self::update`] after the rate estimates.
-    fn step(&mut self, t: &PlanarTask, pose: &[f64; 3], p_e: &Vec3, h: f64) -> PlanarCommand {
+    fn step(
+        &mut self,
+        t: &PlanarTask,
+        pose: &[f64; 3],
+        p_e: &Vec3,
+        yaw_rad: f64,
+        h: f64,
+    ) -> PlanarCommand {
         let p = &t.params;
         let at_rest = self.speed_m_s < p.rest_speed_m_s;
         let z = t.push_height_m;
@@ -305,7 +346,7 @@ impl PlanarReference {
                 self.plan_transit(t, pose, p_e);
                 self.phase = PlanarPhase::Transit;
                 self.ref_w = [p_e[0], p_e[1]];
-                self.step(t, pose, p_e, h)
+                self.step(t, pose, p_e, yaw_rad, h)
             }
             PlanarPhase::Transit => {
                 let target = self.waypoints[self.next];
@@ -321,7 +362,7 @@ impl PlanarReference {
                     } else if pad_there {
                         self.phase = PlanarPhase::Push;
                         self.approaches += 1;
-                        return self.push_command(t, pose, h);
+                        return self.push_command(t, pose, yaw_rad, h);
                     }
                 } else {
                     self.ref_w =
@@ -344,13 +385,43 @@ impl PlanarReference {
                 let v = self.speed_m_s;
                 let coast =
                     p.release_m + v * p.release_latency_s + v * v / (2.0 * p.coast_decel_m_s2);
-                if to_go <= coast || alpha.abs() > p.max_heading_error_rad {
+                let vehicle_off = wrap_angle(yaw_rad - phi).abs() > p.max_vehicle_heading_error_rad;
+                if to_go <= coast || alpha.abs() > p.max_heading_error_rad || vehicle_off {
                     self.phase = PlanarPhase::Release;
                     self.ref_w = [p_e[0] - c * p.release_step_m, p_e[1] - s * p.release_step_m];
                     self.yaw_r = phi;
-                    return self.step(t, pose, p_e, h);
+                    return self.step(t, pose, p_e, yaw_rad, h);
                 }
-                self.push_command(t, pose, h)
+                if to_go <= p.finish_m {
+                    self.phase = PlanarPhase::Finish;
+                    self.finish_along_m = c * p_e[0] + s * p_e[1];
+                    return self.step(t, pose, p_e, yaw_rad, h);
+                }
+                self.push_command(t, pose, yaw_rad, h)
+            }
+            PlanarPhase::Finish => {
+                let (_, to_go) = self.desired(t, pose, self.side);
+                let phi = push_heading(pose[2], self.side);
+                let (s, c) = libm::sincos(phi);
+                let vehicle_off = wrap_angle(yaw_rad - phi).abs() > p.max_vehicle_heading_error_rad;
+                let (p_s, _) = self.contact_point(t, pose, yaw_rad, h);
+                // Along the normal: the contact point now, and where it is with the box at the goal.
+                let contact_along = c * p_s[0] + s * p_s[1];
+                let end_along = contact_along + to_go + p.finish_overshoot_m;
+                let pad_along = c * p_e[0] + s * p_e[1];
+                self.finish_along_m = (self.finish_along_m + p.finish_speed_m_s * h)
+                    .min(pad_along + p.finish_lead_m)
+                    .min(end_along);
+                let done = to_go <= p.release_m || (at_rest && self.finish_along_m >= end_along);
+                if done || vehicle_off {
+                    self.phase = PlanarPhase::Release;
+                    self.ref_w = [p_e[0] - c * p.release_step_m, p_e[1] - s * p.release_step_m];
+                    self.yaw_r = phi;
+                    return self.step(t, pose, p_e, yaw_rad, h);
+                }
+                let d = self.finish_along_m - contact_along;
+                self.yaw_r = phi;
+                PlanarCommand::Move { p_e_r: [p_s[0] + c * d, p_s[1] + s * d, p_s[2]], yaw_r: phi }
             }
             PlanarPhase::Release => {
                 let phi = push_heading(pose[2], self.side);
@@ -454,15 +525,45 @@ impl PlanarReference {
     }
 
     /// Algorithm 1's target on the chosen side at the steered offset.
-    fn push_command(&mut self, t: &PlanarTask, pose: &[f64; 3], h: f64) -> PlanarCommand {
+    ///
+    /// The steering fades out as the vehicle's heading falls behind the side's normal: the pad
+    /// sits ahead of the vehicle's centre of mass, so a push at a heading error `Delta` turns the
+    /// vehicle further off by `l F sin(Delta)` against the rotors' small yaw authority; the box
+    /// turns only as fast as the vehicle follows.
+    fn push_command(
+        &mut self,
+        t: &PlanarTask,
+        pose: &[f64; 3],
+        yaw_rad: f64,
+        h: f64,
+    ) -> PlanarCommand {
+        let (p_s, yaw_s) = self.contact_point(t, pose, yaw_rad, h);
+        PlanarCommand::Push { p_s, yaw_s }
+    }
+
+    /// The steered contact point (the pad's centre at contact) \[m, W\] and the side's push
+    /// heading \[rad\]; moves the offset one tick.
+    fn contact_point(
+        &mut self,
+        t: &PlanarTask,
+        pose: &[f64; 3],
+        yaw_rad: f64,
+        h: f64,
+    ) -> (Vec3, f64) {
         let p = &t.params;
         let (phi_d, _) = self.desired(t, pose, self.side);
         let phi = push_heading(pose[2], self.side);
         let alpha = wrap_angle(phi_d - phi);
         let (depth, half) = Self::side_dims(t, self.side);
         let lim = (half - p.edge_margin_m).clamp(0.0, p.max_offset_m);
-        let want = (-p.steer_gain_m_per_rad * alpha
+        let fade = if p.steer_fade_rad > 0.0 {
+            (1.0 - wrap_angle(yaw_rad - phi).abs() / p.steer_fade_rad).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let want = ((-p.steer_gain_m_per_rad * alpha
             + p.steer_damping_m_s_per_rad * self.yaw_rate_rad_s)
+            * fade)
             .clamp(-lim, lim);
         let step = p.offset_rate_m_s * h;
         self.offset_m += (want - self.offset_m).clamp(-step, step);
@@ -474,7 +575,7 @@ impl PlanarReference {
             t.push_height_m,
         ];
         self.yaw_r = phi;
-        PlanarCommand::Push { p_s, yaw_s: phi }
+        (p_s, phi)
     }
 }
 
@@ -542,15 +643,88 @@ mod tests {
         // Straight: the contact at the rear side's centre.
         r.side = 0;
         r.phase = PlanarPhase::Push;
-        let PlanarCommand::Push { p_s, yaw_s } = r.push_command(&t, &pose, 0.01) else { panic!() };
+        let PlanarCommand::Push { p_s, yaw_s } = r.push_command(&t, &pose, 0.0, 0.01) else {
+            panic!()
+        };
         assert!((p_s[0] - (2.0 - 0.43)).abs() < 1e-12 && p_s[1].abs() < 1e-12 && yaw_s == 0.0);
         // Box turned right of the desired yaw: the offset goes right (negative, a left turn), at
         // the offset rate.
         let turned = [2.0, 0.0, -0.3];
         for _ in 0..100 {
-            r.push_command(&t, &turned, 0.01);
+            r.push_command(&t, &turned, -0.3, 0.01);
         }
         assert!(r.offset_m < -0.03 && r.offset_m >= -0.10, "{}", r.offset_m);
+    }
+
+    /// The finish: within `finish_m` of the goal the pad follows a position reference that
+    /// advances at most `finish_speed_m_s`, leads the pad by at most `finish_lead_m` and ends
+    /// `finish_overshoot_m` past the contact point of the box at the goal. A box that follows the
+    /// pad (perfect tracking, the pad's radius in front of the rear side) stops at the goal.
+    #[test]
+    fn the_finish_follows_a_bounded_ramp_to_the_goal() {
+        let t = task([2.5, 0.0], None);
+        let p = t.params;
+        let h = 0.01;
+        let mut r = PlanarReference::new();
+        let back = t.half_length_m + t.pad_radius_m;
+        let mut pose = [2.3, 0.0, 0.0];
+        let mut p_e = [pose[0] - back, 0.0, t.push_height_m];
+        r.update(&t, &pose, &p_e, 0.0, h); // first tick: the filters start at the pose
+        r.phase = PlanarPhase::Push;
+        r.side = 0;
+        let mut last_ref = p_e[0];
+        let mut finished = false;
+        for _ in 0..3000 {
+            match r.update(&t, &pose, &p_e, 0.0, h) {
+                PlanarCommand::Move { p_e_r, yaw_r } if r.phase == PlanarPhase::Finish => {
+                    assert!(p_e_r[0] - last_ref <= p.finish_speed_m_s * h + 1e-12, "ramp rate");
+                    assert!(p_e_r[0] - p_e[0] <= p.finish_lead_m + 1e-12, "lead");
+                    assert!(p_e_r[1].abs() < 1e-12 && yaw_r == 0.0);
+                    last_ref = p_e_r[0];
+                    // The pad tracks its reference; the box is pushed ahead of it.
+                    p_e[0] = p_e_r[0];
+                    pose[0] = pose[0].max(p_e[0] + back - p.finish_overshoot_m);
+                }
+                _ => {
+                    if r.phase == PlanarPhase::Release || r.phase == PlanarPhase::Select {
+                        finished = true;
+                        break;
+                    }
+                }
+            }
+        }
+        assert!(finished, "the finish ends");
+        assert!((pose[0] - 2.5).abs() < p.release_m + 1e-9, "box at {} for the goal 2.5", pose[0]);
+    }
+
+    /// The steering fades out as the vehicle's heading falls behind the side's normal, and a
+    /// vehicle heading error beyond `max_vehicle_heading_error_rad` releases the side.
+    #[test]
+    fn steering_waits_for_the_vehicle_heading() {
+        let t = task([4.0, 0.0], Some(0.5));
+        let pose = [2.0, 0.0, 0.0];
+        let run = |vehicle_yaw: f64| {
+            let mut r = PlanarReference::new();
+            r.yaw_d = 0.5;
+            r.side = 0;
+            for _ in 0..200 {
+                r.contact_point(&t, &pose, vehicle_yaw, 0.01);
+            }
+            r.offset_m
+        };
+        let aligned = run(0.0);
+        assert!(aligned.abs() > 0.05, "the goal yaw steers: offset {aligned}");
+        let behind = run(-t.params.steer_fade_rad * 0.5);
+        assert!((behind - 0.5 * aligned).abs() < 1e-9, "half faded: {behind} vs {aligned}");
+        assert_eq!(run(-t.params.steer_fade_rad), 0.0, "no steering at the fade angle");
+        let mut r = PlanarReference::new();
+        let p_e = [2.0 - 0.43, 0.0, 0.9];
+        r.update(&t, &pose, &p_e, 0.0, 0.01);
+        r.phase = PlanarPhase::Push;
+        r.update(&t, &pose, &p_e, -0.9 * t.params.max_vehicle_heading_error_rad, 0.01);
+        assert_eq!(r.phase, PlanarPhase::Push);
+        r.update(&t, &pose, &p_e, -1.1 * t.params.max_vehicle_heading_error_rad, 0.01);
+        assert_eq!(r.phase, PlanarPhase::Release);
     }
 
     /// The transit goes around the box the shorter way, through the grown corners, and ends at

@@ -102,8 +102,15 @@ pub const MAX_PAD_DISTANCE_SUCCESS_M: f64 = 0.5;
 /// Whether a run succeeded: it went the full duration, the tilt stayed below the limit, contact
 /// was kept, the pad never went more than 0.5 m from the push target after first contact (no run
 /// that left the surface counts), and the structure moved (cart displacement or door angle;
-/// a wall only needs contact).
+/// a wall only needs contact). A push to a goal pose (a box with a `[task]`) succeeds when it went
+/// the full duration below the tilt limit and the goal was reached (`summary.goal`): the pad leaves
+/// the box on purpose to push another side, so contact and distance are not criteria.
 pub fn is_success(s: &Summary, c: &SuccessCriteria) -> bool {
+    if let Some(g) = &s.goal {
+        return s.outcome_detail.is_completed()
+            && s.max_tilt_deg < c.max_tilt_deg
+            && g.goal_outcome == "reached";
+    }
     let moved = match s.structure.as_str() {
         "cart" => s.structure_displacement_m.is_some_and(|d| d >= c.min_displacement_m),
         "door" => s.door_angle_deg.is_some_and(|a| a >= c.min_door_angle_deg),
@@ -257,5 +264,32 @@ mod tests {
         assert!(!is_success(&s, &SuccessCriteria { min_displacement_m: 2.0, ..c.clone() }));
         assert!(!is_success(&s, &SuccessCriteria { max_tilt_deg: 10.0, ..c.clone() }));
         assert!(is_success(&s, &c));
+    }
+
+    /// A push to a goal succeeds on the goal alone (with the duration and the tilt limit): not
+    /// reached fails however far the box moved, reached succeeds though the pad left the box.
+    #[test]
+    fn a_goal_push_succeeds_when_the_goal_is_reached() {
+        let l = log();
+        let c = SuccessCriteria::default();
+        let mut s = summary(&l, Outcome::Completed);
+        s.contact_fraction = 0.3;
+        s.max_pad_distance_m = Some(0.9);
+        let goal = |outcome: &str| uam_run::metrics::GoalSummary {
+            goal_m: [2.5, 0.0],
+            goal_yaw_deg: None,
+            goal_position_error_m: 0.04,
+            goal_yaw_error_deg: None,
+            time_to_goal_s: Some(20.0),
+            contact_switches: 2,
+            goal_outcome: outcome.to_string(),
+        };
+        s.goal = Some(goal("reached"));
+        assert!(is_success(&s, &c));
+        assert!(!is_success(&s, &SuccessCriteria { max_tilt_deg: 10.0, ..c.clone() }));
+        for o in ["not_reached", "safe_hold", "failed"] {
+            s.goal = Some(goal(o));
+            assert!(!is_success(&s, &c), "{o}");
+        }
     }
 }

@@ -13,3 +13,4 @@ pub mod plot;
 pub mod record;
 pub mod scene;
 pub mod spread;
+pub mod topview;

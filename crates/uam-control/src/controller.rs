@@ -538,6 +538,20 @@ impl Controller {
         true
     }
 
+    /// For a position loop flown without this controller's attitude loop (an autopilot's attitude
+    /// controller tracks the attitude and thrust setpoints: a companion computer): what an attitude
+    /// tick gives the altitude DOB, the collective thrust `thrust_n` \[N\] commanded over one
+    /// attitude period through the nominal rotor lag. Call once per attitude period between
+    /// position ticks, with the thrust last sent; without it the altitude DOB takes the commanded
+    /// thrust as applied at once, and reads the rotors' lag as an altitude disturbance.
+    pub fn note_collective_command(&mut self, thrust_n: f64) {
+        let p = &self.params;
+        let [t_min, t_max] = p.thrust_range_n;
+        let t = if thrust_n.is_finite() { thrust_n.clamp(t_min, t_max) } else { p.hover_thrust_n };
+        self.achieved_collective_sum_n += self.collective_lag.step(&p.rotor_lag, t);
+        self.achieved_collective_count += 1;
+    }
+
     /// One attitude-loop tick (call every `attitude_period_s`), tracking the latest position-loop
     /// attitude reference and thrust.
     pub fn attitude_tick(&mut self, m: &AttitudeMeasurement) -> AttitudeOutput {

@@ -212,3 +212,61 @@ fn altitude_dob_is_fed_the_achieved_collective_thrust() {
     assert!(max_err_burst < 0.1, "estimate during the burst: error {max_err_burst} m/s^2");
     assert!(max_err_after < 0.005, "estimate after it: error {max_err_after} m/s^2");
 }
+
+/// A position loop flown without this controller's attitude loop (a companion computer, the
+/// autopilot's attitude loop tracking the setpoints) feeds the altitude DOB through
+/// `note_collective_command`, once per attitude period: GIVEN a vertical plant under a disturbance
+/// and a thrust step (the reference climbs), a controller ticking its attitude loop at level
+/// attitude (the allocation unsaturated: it achieves the commanded collective) and one fed the
+/// commanded thrust by `note_collective_command` give the same position outputs to rounding;
+/// without the calls (the thrust taken as applied at once) they differ.
+#[test]
+fn collective_command_feeds_the_altitude_dob_as_attitude_ticks_do() {
+    let params =
+        ControllerParams::new(ControllerConfig::default(), VehicleNominal::s500(), Variant::Dob)
+            .unwrap();
+    let (pos_steps, att_steps) = (
+        (params.config.position_period_s / 0.001).round() as usize,
+        (params.config.attitude_period_s / 0.001).round() as usize,
+    );
+    let m = params.nominal.mass_kg;
+    let g = uam_control::math::GRAVITY_M_S2;
+    let d = -0.8;
+    let mut a = Controller::new(params);
+    let mut b = Controller::new(params);
+    let mut c = Controller::new(params);
+    let (mut z, mut vz) = (1.0f64, 0.0f64);
+    let (mut max_ab, mut max_ac): (f64, f64) = (0.0, 0.0);
+    for k in 0..6000 {
+        let t = k as f64 * 0.001;
+        if k % att_steps == 0 && k > 0 {
+            a.attitude_tick(&AttitudeMeasurement {
+                euler_rad: [0.0; 3],
+                omega_B_rad_s: [0.0; 3],
+                joint_rad: [0.0; 2],
+            });
+            b.note_collective_command(b.last_position_output().thrust_n);
+        }
+        if k % pos_steps == 0 {
+            let z_meas = if t < 2.0 { z } else { z - 0.3 };
+            let m_p = PositionMeasurement {
+                t_s: t,
+                p_WC: [0.0, 0.0, z_meas],
+                p_WE: [0.45, 0.0, z_meas - 0.05],
+                euler_rad: [0.0; 3],
+                surface: None,
+            };
+            let (pa, pb, pc) =
+                (a.position_tick(&m_p), b.position_tick(&m_p), c.position_tick(&m_p));
+            max_ab = max_ab
+                .max((pa.thrust_n - pb.thrust_n).abs())
+                .max((pa.internals.d_z_hat_m_s2 - pb.internals.d_z_hat_m_s2).abs());
+            max_ac = max_ac.max((pa.thrust_n - pc.thrust_n).abs());
+        }
+        let thrust = a.last_position_output().thrust_n;
+        vz += 0.001 * (thrust / m - g + d);
+        z += 0.001 * vz;
+    }
+    assert!(max_ab < 1e-9, "fed by note_collective_command: {max_ab}");
+    assert!(max_ac > 1e-3, "without it the outputs differ: {max_ac}");
+}

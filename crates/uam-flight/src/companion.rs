@@ -171,6 +171,8 @@ pub struct Companion {
     climb_s: f64,
     task_t0_s: f64,
     k: u64,
+    /// The tick the position loop last ran on.
+    last_tick: Option<u64>,
     n_ticks: u64,
     skipped: u64,
     back_target: Vector3<f64>,
@@ -217,6 +219,7 @@ impl Companion {
             climb_s: 0.0,
             task_t0_s: 0.0,
             k: 0,
+            last_tick: None,
             n_ticks: (sc.duration_s / sc.timing.position_period_s).round() as u64,
             skipped: 0,
             back_target: Vector3::zeros(),
@@ -611,6 +614,7 @@ impl Companion {
                         Some(t) => {
                             self.task_t0_s = t;
                             self.k = 0;
+                            self.last_tick = None;
                             self.note(now, format!("task started ({} ticks)", self.n_ticks));
                             self.enter(Phase::Task, now);
                         }
@@ -713,6 +717,20 @@ impl Companion {
         let s_state = setup.structure.state_from_pose(&s.p_W, &s.q_WB);
         let (p_s, yaw_s) = surface_target(&setup.structure, &s_state, pad_r);
         self.push_yaw = yaw_s;
+        // The altitude DOB's applied thrust: on `uam run`'s schedule the attitude ticks since the
+        // last position tick feed it the collective through the nominal rotor lag; here the
+        // autopilot's attitude loop flies the thrust sent, so the same periods are fed that thrust
+        // (taken as applied at once, the DOB reads the rotors' lag as an altitude disturbance: the
+        // cart rehearsal pushed 6-11 % less than `uam run`).
+        if let Some(k0) = self.last_tick {
+            let (ps, as_) = (self.setup.position_steps, self.setup.attitude_steps.max(1));
+            let n = (self.k * ps).div_ceil(as_) - (k0 * ps).div_ceil(as_);
+            let thrust_n = self.ctrl.last_position_output().thrust_n;
+            for _ in 0..n {
+                self.ctrl.note_collective_command(thrust_n);
+            }
+        }
+        self.last_tick = Some(self.k);
         let out = self.ctrl.position_tick(&PositionMeasurement {
             t_s: t_v - self.task_t0_s,
             p_WC: p_c.into(),
@@ -748,10 +766,11 @@ impl Companion {
             type_mask: AttitudeTargetTypemask::from_bits_truncate(7),
             ..Default::default()
         }));
+        // The arm's reference on every tick: sent on every second one, it lagged the vehicle's
+        // tilt when the structure gave way (over six seeds the largest gap to `uam run`'s door
+        // angle was 6.0 %, 3.9 % on every tick).
         self.joints = out.joint_ref_rad;
-        if self.k.is_multiple_of(2) {
-            self.actuators(self.joints);
-        }
+        self.actuators(self.joints);
         let mut row = self.row(now, "task");
         row.pe_x_m = p_e.x;
         row.pc_x_m = p_c.x;

@@ -15,9 +15,9 @@ fn scenario(name: &str, extra: &str) -> Scenario {
     Scenario::from_str_at(&text, &path).unwrap()
 }
 
-/// The scenario's own seed and three others: the agreement is a property of the two paths,
+/// The scenario's own seed and five others: the agreement is a property of the two paths,
 /// not of one noise draw.
-const SEEDS: [Option<u64>; 4] = [None, Some(1), Some(2), Some(3)];
+const SEEDS: [Option<u64>; 6] = [None, Some(1), Some(2), Some(3), Some(4), Some(5)];
 
 fn same_flight(name: &str) {
     for seed in SEEDS {
@@ -86,13 +86,11 @@ fn same_flight_seed(sc: &Scenario) {
 }
 
 #[test]
-#[ignore = "open: over seeds the rehearsal pushes the cart less: 0.406-0.420 m against uam run's 0.434-0.460 m (seed 3: 11.3 %, limit 10 %)"]
 fn cart_42kg_same_outcome_in_run_and_rehearsal() {
     same_flight("cart-42kg");
 }
 
 #[test]
-#[ignore = "open: over seeds the rehearsal opens the door less: 31.6-35.2 deg against uam run's 34.8-35.3 deg (seed 3: 10.2 %, limit 10 %)"]
 fn door_95cm_same_outcome_in_run_and_rehearsal() {
     same_flight("door-95cm");
 }

@@ -9,9 +9,12 @@
 //!
 //! Lockstep (as Gazebo's `mavlink_interface`): until the first HIL_ACTUATOR_CONTROLS arrives the
 //! simulator steps in real time, sending sensors; from then on (if PX4 set the lockstep flag) every
-//! step waits for one HIL_ACTUATOR_CONTROLS, applies it (zero-order hold), advances the physics by
-//! one interface step (`step_s`, 4 ms by default: `step_s / physics_dt_s` RK4 steps of the
-//! scenario's plant) and sends the sensors at the new time. Without the lockstep flag the
+//! step waits for PX4's answer to its sensors (the HIL_ACTUATOR_CONTROLS stamped with the step's
+//! time; surplus and late frames are dropped, a lost one times out after 0.5 s and the step goes
+//! ahead on the held controls; 20 unanswered steps in a row end the run: `uam_flight::lockstep`),
+//! applies it (zero-order hold), advances the physics by one interface step (`step_s`, 4 ms by
+//! default: `step_s / physics_dt_s` RK4 steps of the scenario's plant) and sends the sensors at
+//! the new time; `sitl.json` counts the frames. Without the lockstep flag the
 //! simulator keeps real time and holds the latest controls.
 //!
 //! The world is `uam run`'s (the scenario's structure, contact law and robot) with the floor of
@@ -38,6 +41,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+use uam_flight::lockstep::{Frame, Lockstep, LockstepCounters, Next};
 use uam_mavlink::frames;
 use uam_model::MAX_ROTORS;
 use uam_run::log::{LogRow, RunLog};
@@ -323,7 +327,14 @@ struct StepStats {
     sim_time_s: f64,
     wall_time_s: f64,
     end: String,
+    /// The lockstep's counters (frames applied, stale, replaced; steps timed out).
+    lockstep: LockstepCounters,
 }
+
+/// How long a lockstep step waits for PX4's answer before it goes ahead on the held controls \[s\].
+const LOCKSTEP_TIMEOUT_S: f64 = 0.5;
+/// Unanswered lockstep steps in a row after which PX4 is taken to have stopped.
+const LOCKSTEP_MAX_TIMEOUTS: u32 = 20;
 
 /// Runs the PX4 simulator interface for a scenario.
 pub fn run(
@@ -532,6 +543,7 @@ fn serve(
     let mut state_interval_us = 20_000.0; // until PX4 asks (it asks for 5 ms)
     let mut next_state_us = 0.0;
     let mut lockstep = false;
+    let mut ls = Lockstep::new(LOCKSTEP_TIMEOUT_S, LOCKSTEP_MAX_TIMEOUTS);
     let mut log = RunLog::default();
     let log_every = period_steps(sc.timing.position_period_s, step_s).unwrap_or(1).max(1);
     let m_c = setup.robot.total_mass_kg();
@@ -572,15 +584,39 @@ fn serve(
         let w0 = Instant::now();
         let mut got = None;
         let mut closed = false;
+        let mut gave_up = false;
         if lockstep {
-            while got.is_none() && !stop.load(Ordering::Relaxed) {
+            // Answers matched to this step by PX4's time stamp; surplus and late ones dropped; a
+            // lost one times out (uam_flight::lockstep).
+            ls.sent(t_us, clock.elapsed().as_secs_f64());
+            while !stop.load(Ordering::Relaxed) {
                 match poll(conn, false, &mut state_interval_us)? {
-                    Inbound::Actuators(a) => got = Some(a),
+                    Inbound::Actuators(a) => {
+                        stats.actuator_messages += 1;
+                        ls.receive(Frame {
+                            time_usec: a.time_usec,
+                            controls: a.controls,
+                            armed: a.mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+                        });
+                    }
                     Inbound::Closed => {
                         closed = true;
                         break;
                     }
                     Inbound::Nothing => {}
+                }
+                match ls.next(clock.elapsed().as_secs_f64()) {
+                    Next::Wait => {}
+                    Next::Step(f) => {
+                        if let Some(f) = f {
+                            input = map.input(&f.controls, f.armed);
+                        }
+                        break;
+                    }
+                    Next::GiveUp => {
+                        gave_up = true;
+                        break;
+                    }
                 }
             }
         } else {
@@ -604,6 +640,9 @@ fn serve(
         wait_s += w0.elapsed().as_secs_f64();
         if closed {
             break "PX4 disconnected";
+        }
+        if gave_up {
+            break "PX4 stopped answering (lockstep)";
         }
         if let Some(a) = got {
             stats.actuator_messages += 1;
@@ -644,6 +683,7 @@ fn serve(
     stats.sim_time_s = k as f64 * step_s;
     stats.wall_time_s = clock.elapsed().as_secs_f64();
     stats.end = end.to_string();
+    stats.lockstep = ls.counters;
     let meta = RunMeta {
         scenario: sc.name.clone(),
         structure: sc.structure.kind().to_string(),

@@ -6,9 +6,12 @@
 //!   ([`uam_run::sim::Sim`]): it sees the sensors' samples and the estimate, never the truth;
 //! - [`companion`]: `uam fly`'s state machine (take-off, the paper's position loop on odometry,
 //!   back-off, landing, failsafes) on a clock its caller gives;
+//! - [`lockstep`]: PX4 SITL's lockstep with `uam sitl --px4` (time-matched answers, surplus and
+//!   late frames dropped, a timeout on lost ones);
 //! - [`rehearsal`]: an in-process rehearsal of a scenario through the emulator (the emulator and a
 //!   companion exchanging MAVLink messages in memory, in simulated time).
 
 pub mod companion;
 pub mod emulator;
+pub mod lockstep;
 pub mod rehearsal;

@@ -68,8 +68,8 @@ def test_must_show_one_liner():
 
 
 def test_overrides_change_the_run_and_name_bad_keys():
-    base = uam.run(scenario("cart-33kg"), duration_s=3.0)
-    farther = uam.run(scenario("cart-33kg"), duration_s=3.0,
+    base = uam.run(scenario("cart-33kg"), duration_s=4.0)
+    farther = uam.run(scenario("cart-33kg"), duration_s=4.0,
                       overrides={"structure.position_m": [1.05, 0.0], "structure.mass_kg": 60.0})
     assert base.log["t_s"].shape == farther.log["t_s"].shape
     assert base.log["structure_x_m"][0] == 1.0 and farther.log["structure_x_m"][0] == 1.05

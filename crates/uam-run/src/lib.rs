@@ -37,6 +37,7 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod seeds;
+pub mod sim;
 
 pub use error::{FieldError, LoadError};
 pub use log::{LogRow, RunLog};

@@ -1,4 +1,5 @@
-//! The run loop: multi-rate scheduling of plant, sensors, estimator and the two controller loops.
+//! Preparing a scenario ([`prepare`]) and `uam run`'s loop ([`run_setup_with`]): the stepping core
+//! ([`crate::sim::Sim`], shared with `uam sitl`) driven step by step with the scenario's controller.
 //!
 //! Every physics step `k` (time `t = k dt`, default 2 ms):
 //! 1. the estimator takes the sensors' samples ([`uam_sim::sensor_suite::SensorSuite`]: motion
@@ -23,25 +24,22 @@
 #![allow(non_snake_case)]
 
 use crate::error::{FieldError, LoadError};
-use crate::estimator::{
-    com_and_pad_W, euler_zyx, gyro_sample, mocap_sample, surface_target, unit_quaternion,
-};
+use crate::estimator::euler_zyx;
 use crate::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
-use crate::metrics::{RunMeta, Summary, summarize, tilt_of};
+use crate::metrics::{Summary, tilt_of};
 use crate::outcome::Outcome;
 use crate::scenario::{Scenario, StructureSpec, merge_overrides, period_steps};
+use crate::sim::{Sim, Start, Status};
 use nalgebra::Vector3;
 use uam_control::{
-    AttitudeEstimator, AttitudeMeasurement, Controller, ControllerParams, FlightController,
-    PositionMeasurement, RotorNominal, StructureKind, SurfaceMeasurement, VehicleNominal,
+    Controller, ControllerParams, FlightController, RotorNominal, StructureKind, VehicleNominal,
 };
-use uam_model::{Data, RobotParams};
+use uam_model::RobotParams;
 use uam_sim::contact::ContactParams;
-use uam_sim::sensor_suite::{Sample, SensorSuite, StepTruth};
 use uam_sim::sensors::SensorParams;
 use uam_sim::structures::{SectionError, StructureParams};
-use uam_sim::vehicle::{VehicleInput, VehiclePlant, VehicleState};
-use uam_sim::world::{StepExtras, World, WorldState};
+use uam_sim::vehicle::{VehiclePlant, VehicleState};
+use uam_sim::world::{World, WorldState};
 
 /// Everything a run needs, validated: built once from a scenario by [`prepare`].
 #[derive(Debug, Clone)]
@@ -318,65 +316,6 @@ pub fn run(s: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<RunResult, Loa
     Ok(run_setup(&setup, progress))
 }
 
-/// Tracks how long a condition has held.
-#[derive(Debug, Clone, Copy, Default)]
-struct Timer {
-    since_s: Option<f64>,
-}
-
-impl Timer {
-    /// Updates with the condition at `t_s`; returns how long it has held.
-    fn update(&mut self, cond: bool, t_s: f64) -> f64 {
-        if !cond {
-            self.since_s = None;
-            return 0.0;
-        }
-        t_s - *self.since_s.get_or_insert(t_s)
-    }
-}
-
-/// Whether the thrust is saturated (the `end.max_thrust_saturated_s` condition): the vehicle does
-/// not get the collective thrust the controller asks for, because the position loop clamped its
-/// thrust command to `[T_min, T_max]`, or the allocation delivered another collective (the air-mode
-/// moved it to fit the torque, or rotors sit at their limits). Each loop's flag holds from its tick
-/// to its next tick, so the condition is defined at every physics step whatever the two periods.
-/// A torque the allocation scales down at the commanded collective is not thrust saturation.
-#[derive(Debug, Clone, Copy, Default)]
-struct ThrustSaturation {
-    command_clamped: bool,
-    collective_short: bool,
-}
-
-impl ThrustSaturation {
-    /// After a position tick: was the thrust command clamped?
-    fn position_tick(&mut self, thrust_limited: bool) {
-        self.command_clamped = thrust_limited;
-    }
-    /// After an attitude tick: the collective the allocation achieved against the command \[N\].
-    fn attitude_tick(&mut self, achieved_n: f64, commanded_n: f64) {
-        self.collective_short =
-            (achieved_n - commanded_n).abs() > 1e-9 * commanded_n.abs().max(1.0);
-    }
-    fn active(&self) -> bool {
-        self.command_clamped || self.collective_short
-    }
-}
-
-/// The tilt \[deg\] if it exceeds `limit_deg`, from `R_WB[2][2] = cos(tilt)`.
-#[inline]
-fn tilt_exceeded_deg(r22: f64, limit_deg: f64) -> Option<f64> {
-    let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
-    (tilt > limit_deg).then_some(tilt)
-}
-
-/// `R_WB[2][2]` of a unit quaternion, the entry nalgebra's `to_rotation_matrix` gives (same
-/// operations), without the other eight.
-#[inline]
-fn r22(q: &nalgebra::UnitQuaternion<f64>) -> f64 {
-    let (i, j, k, w) = (q.i, q.j, q.k, q.w);
-    w * w - i * i - j * j + k * k
-}
-
 /// Whether the setup's (true) robot can hover at the scenario's start pose, which
 /// [`run_setup_with`] needs (it panics otherwise). [`prepare`] checks it for the robot it builds;
 /// a caller that replaces `setup.robot` afterwards (the sweeps' true robot) checks it again.
@@ -423,228 +362,38 @@ pub fn run_setup_with(
     progress: &mut dyn FnMut(f64),
 ) -> RunResult {
     let clock = std::time::Instant::now();
-    let sc = &setup.scenario;
-    let dt = sc.timing.physics_dt_s;
-    let robot = &setup.robot;
-    let pad_r = robot.end_effector().pad_radius_m;
-    let m_c = robot.total_mass_kg();
-    // One gravity: the world puts the structure's floor load under the vehicle's.
-    let mut plant = World::new(robot.clone(), setup.structure.clone(), setup.contact.clone());
-    let (vehicle0, hover_input) = plant
-        .vehicle_mut()
-        .hover(Vector3::from(sc.p_WB0_m), sc.yaw0_rad, &[0.0; 2])
-        .expect("hover was checked by prepare");
-    let mut x = plant.initial_state(vehicle0);
-    let mut x_next = x;
-    let mut input: VehicleInput = hover_input;
-    // The servos hold the arm with a gravity offset; the controller's joint references are angles.
-    let servo_offset = [hover_input.joint_pos_ref_rad[0], hover_input.joint_pos_ref_rad[1]];
-
-    let mut sensors = SensorSuite::new(&setup.sensors, sc.seed);
-    let mut est = AttitudeEstimator::new();
-    // What each step computed besides its end state: the body's angular acceleration at its RK4
-    // stages (the gyro's interpolation) and the contact at its end state (this step's contact).
-    let mut extras = StepExtras::default();
-    let mut est_data = Data::new();
-
-    let mut log =
-        RunLog { rows: Vec::with_capacity((setup.n_steps / setup.position_steps + 2) as usize) };
-    let mut first_contact: Option<f64> = None;
-    let (mut sat_timer, mut lost_timer) = (Timer::default(), Timer::default());
-    let mut saturation = ThrustSaturation::default();
-    let mut outcome = Outcome::Completed;
-    let end = &sc.end;
+    let mut sim = Sim::new(setup, Start::Hovering);
     let progress_every = (setup.n_steps / 100).max(1);
-    let mut last_pos_out = None;
-
-    for k in 0..=setup.n_steps {
-        let t = k as f64 * dt;
-        // 1. Sensors observe the truth.
-        // (The true poses are computed only on the steps a motion-capture sample is due.)
-        // (Gyro samples due inside a step were taken after it, at their instants.)
-        if k == 0 {
-            let truth =
-                StepTruth { world: &plant, x0: &x, x1: &x, extras: &extras, t_s: t, h_s: 0.0 };
-            sensors.observe(&truth, |s| feed(&mut est, s));
-        }
-        if let Some(m) = sensors.mocap_vehicle(t) {
-            est.set_mocap(mocap_sample(&m));
-        }
-        let contact = extras.end_contact.take().unwrap_or_else(|| plant.contact_at(&x));
-        if contact.active && first_contact.is_none() {
-            first_contact = Some(t);
-        }
-
-        // 2. Position loop (and the log).
-        if k % setup.position_steps == 0 {
-            if let (Some(mv), Some(att)) = (est.mocap(), est.attitude()) {
-                let att = unit_quaternion(&att);
-                let joints = sensors.joint_angles_rad(&x.vehicle);
-                let (p_c, p_e) = com_and_pad_W(
-                    &setup.nominal_robot,
-                    &mut est_data,
-                    &mv.p_W_m.into(),
-                    &att,
-                    &joints,
-                );
-                let surface = sensors.mocap_structure(t).map(|ms| {
-                    let s_meas = setup.structure.state_from_pose(&ms.p_W, &ms.q_WB);
-                    if sc.task.is_some() {
-                        controller.set_structure_pose(s_meas.q);
-                    }
-                    let (p_s, yaw_s) = surface_target(&setup.structure, &s_meas, pad_r);
-                    SurfaceMeasurement { p_WS: p_s.into(), yaw_s_rad: yaw_s }
-                });
-                let out = controller.position_tick(&PositionMeasurement {
-                    t_s: t,
-                    p_WC: p_c.into(),
-                    p_WE: p_e.into(),
-                    euler_rad: euler_zyx(&att),
-                    surface,
-                });
-                saturation.position_tick(out.internals.thrust_limited);
-                last_pos_out = Some(out);
-            }
-            // Loss of control after first contact (truth): heading, pad far from face/reference.
-            if let (Some(out), Some(_)) = (&last_pos_out, first_contact) {
-                let yaw = euler_zyx(&x.vehicle.attitude())[2];
-                let err =
-                    uam_control::math::wrap_angle(yaw - out.attitude_ref_rad[2]).abs().to_degrees();
-                if err > end.max_heading_error_deg {
-                    outcome = Outcome::HeadingLost {
-                        t_s: t,
-                        heading_error_deg: err,
-                        limit_deg: end.max_heading_error_deg,
-                    };
-                }
-                let pad = plant.vehicle_mut().end_effector(&x.vehicle).p_WE;
-                let face =
-                    setup.structure.face_toward(&x.structure, &pad).signed_distance_m(&pad).abs();
-                let r = out.internals.p_WE_ref;
-                let to_ref = (pad - Vector3::new(r[0], r[1], r[2])).norm();
-                let d = face.max(to_ref);
-                if d > end.max_pad_distance_m && outcome.is_completed() {
-                    outcome = Outcome::LeftSurface {
-                        t_s: t,
-                        distance_m: d,
-                        limit_m: end.max_pad_distance_m,
-                    };
-                }
-            }
-            // Rows start with the controller's first tick (the first motion-capture delivery).
-            if let Some(out) = &last_pos_out {
-                let mut row = log_row(setup, &mut plant, &x, t, &contact, first_contact, out, m_c);
-                let att = controller.last_attitude_output().internals;
-                row.alloc_saturated = u8::from(att.allocation_saturated);
-                row.yaw_torque_kept = att.yaw_scale;
-                log.rows.push(row);
-            }
-            if !outcome.is_completed() {
-                break;
-            }
-        }
-
-        // 3. Attitude loop.
-        if k % setup.attitude_steps == 0
-            && last_pos_out.is_some()
-            && let (Some(att), Some(g)) = (est.attitude(), est.gyro())
-        {
-            let joints = sensors.joint_angles_rad(&x.vehicle);
-            let out = controller.attitude_tick(&AttitudeMeasurement {
-                euler_rad: euler_zyx(&unit_quaternion(&att)),
-                omega_B_rad_s: g.omega_B_rad_s,
-                joint_rad: joints,
-            });
-            input.rotor_thrust_cmd_n[..4].copy_from_slice(&out.rotor_thrust_n);
-            for j in 0..2 {
-                input.joint_pos_ref_rad[j] = out.joint_ref_rad[j] + servo_offset[j];
-            }
-            saturation.attitude_tick(
-                out.internals.achieved_thrust_n,
-                controller.last_position_output().thrust_n,
-            );
-        }
-        if k == setup.n_steps {
-            break;
-        }
-        if k % progress_every == 0 {
+    loop {
+        let k = sim.k();
+        // (The progress is reported before the plant step, as the step's time.)
+        if k < setup.n_steps && k.is_multiple_of(progress_every) {
             progress(k as f64 / setup.n_steps as f64);
         }
-
-        // 4. Plant step.
-        match plant.step_from_into_with_rates(&x, &contact, &input, dt, &mut x_next, &mut extras) {
-            Ok(()) if x_next.is_finite() => std::mem::swap(&mut x, &mut x_next),
-            _ => {
-                outcome = Outcome::NonFinite { t_s: t, what: "plant state".into() };
-                break;
-            }
-        }
-
-        // 5. End conditions (at t + dt).
-        let t1 = t + dt;
-        // (x holds the step's end state, x_next its start.)
-        let truth =
-            StepTruth { world: &plant, x0: &x_next, x1: &x, extras: &extras, t_s: t, h_s: dt };
-        sensors.observe(&truth, |s| feed(&mut est, s));
-        if let Some(tilt) = tilt_exceeded_deg(r22(&x.vehicle.attitude()), end.max_tilt_deg) {
-            outcome =
-                Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
+        if sim.step(controller) == Status::Ended {
             break;
-        }
-        if x.vehicle.q[2] < end.min_altitude_m {
-            outcome = Outcome::FloorCrash { t_s: t1, z_m: x.vehicle.q[2] };
-            break;
-        }
-        let sat_s = sat_timer.update(saturation.active(), t1);
-        if sat_s > end.max_thrust_saturated_s {
-            outcome = Outcome::ThrustSaturated { t_s: t1, duration_s: sat_s };
-            break;
-        }
-        if end.lost_contact_fails && first_contact.is_some() {
-            let lost_s = lost_timer.update(!contact.active, t1);
-            if lost_s > end.max_lost_contact_s {
-                outcome = Outcome::LostContact { t_s: t1, duration_s: lost_s };
-                break;
-            }
         }
     }
     progress(1.0);
-    let meta = RunMeta {
-        scenario: sc.name.clone(),
-        structure: sc.structure.kind().to_string(),
-        motion: setup.structure.motion(),
-        controller: controller.name().to_string(),
-        seed: sc.seed,
-        has_horizontal_dob: controller
-            .name()
-            .parse::<uam_control::Variant>()
-            .is_ok_and(|v| v.has_horizontal_dob()),
-        vehicle_mass_kg: m_c,
-    };
-    let mut summary = summarize(&log, &meta, &outcome, clock.elapsed().as_secs_f64());
-    if let Some(task) = &sc.task {
-        summary.goal = Some(crate::metrics::goal_summary(
-            &log,
+    let has_horizontal_dob =
+        controller.name().parse::<uam_control::Variant>().is_ok_and(|v| v.has_horizontal_dob());
+    let mut result =
+        sim.finish(controller.name(), has_horizontal_dob, clock.elapsed().as_secs_f64());
+    if let Some(task) = &setup.scenario.task {
+        result.summary.goal = Some(crate::metrics::goal_summary(
+            &result.log,
             task.goal_m,
             task.goal_yaw_deg.map(f64::to_radians),
             (task.tolerance_m, task.yaw_tolerance_deg.to_radians()),
             controller.contact_switches(),
-            &summary,
+            &result.summary,
         ));
     }
-    RunResult { log, outcome, summary }
-}
-
-/// A sample the sensors handed out, to the flight software's estimator (as its own sample type,
-/// [`crate::estimator`]); a sensor the controller does not read is ignored.
-fn feed(est: &mut AttitudeEstimator, s: Sample) {
-    if let Sample::Gyro(g) = s {
-        est.add_gyro(gyro_sample(&g));
-    }
+    result
 }
 
 /// One log row: the truth at `t` beside what the controller computed on this tick.
-fn log_row(
+pub(crate) fn log_row(
     setup: &Setup,
     plant: &mut World,
     x: &WorldState,
@@ -729,6 +478,7 @@ pub fn truth_row(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::{ThrustSaturation, Timer, r22};
 
     /// The saturation condition holds at every physics step while the allocation keeps falling short
     /// of the commanded collective, with a 1 ms / 10 ms / 4 ms schedule (before, the

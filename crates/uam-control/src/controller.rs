@@ -215,6 +215,9 @@ pub struct Controller {
     /// box's last measured pose `[x, y, yaw]`; `None`: the paper's Algorithm 1 alone.
     planar: Option<(PlanarTask, PlanarReference)>,
     structure_pose: Option<[f64; 3]>,
+    /// An end-effector reference `(p_e_r in W, yaw_r)` set from outside
+    /// ([`Controller::set_end_effector_target`]) in place of the reference generator.
+    external_target: Option<(Vec3, f64)>,
     /// The rotors' nominal lag of the torque fed to the attitude DOB (roll, pitch, yaw).
     torque_lag: [RotorLag; 3],
     /// The rotors' nominal lag of the collective thrust fed to the altitude DOB.
@@ -246,6 +249,7 @@ impl Controller {
             achieved_collective_count: 0,
             planar: None,
             structure_pose: None,
+            external_target: None,
             torque_lag: [RotorLag::new(); 3],
             collective_lag: RotorLag::new(),
             delay_u: DelayLine::new(),
@@ -327,6 +331,22 @@ impl Controller {
         self.structure_pose = Some(pose);
     }
 
+    /// Replaces the reference generator (approach and Algorithm 1) by an end-effector reference
+    /// set from outside: `Some((p_e_r, yaw_r))` \[m in W, rad\] from the next position tick on, the
+    /// CoM reference being `p_e_r` less the measured pad-to-CoM offset as for a planar task's
+    /// move; the position loop, the observers, the attitude loop and the allocation run as
+    /// always. `None` gives the reference back to Algorithm 1, which starts again from its
+    /// approach. A non-finite target is refused (returns `false`, nothing changes).
+    pub fn set_end_effector_target(&mut self, target: Option<(Vec3, f64)>) -> bool {
+        if let Some((p, yaw)) = target
+            && !(all_finite(&p) && yaw.is_finite())
+        {
+            return false;
+        }
+        self.external_target = target;
+        true
+    }
+
     /// One position-loop tick (call every `position_period_s`).
     pub fn position_tick(&mut self, m: &PositionMeasurement) -> PositionOutput {
         let surface_ok = m.surface.is_none_or(|s| all_finite(&s.p_WS) && s.yaw_s_rad.is_finite());
@@ -363,6 +383,9 @@ impl Controller {
             },
             (_, _, s) => s,
         };
+        if let Some((p_e_r, yaw_r)) = self.external_target {
+            planar_move = Some((p_e_r, yaw_r));
+        }
 
         let (v, a) = self.vel.update(&p.velocity_filter, &p_c);
         // The envelope's inputs: the measured tilt, the last tick's tilt demand (before the tilt

@@ -134,6 +134,51 @@ pub struct World {
     /// The same bound at the landing-gear points \[1/kg\] (0 without ground), for the floor
     /// friction's stiffness check.
     gear_inverse_mass_per_kg: f64,
+    /// An external wrench held on the vehicle and the structure ([`World::set_external`]).
+    external: ExternalWrench,
+}
+
+/// Forces from outside the world (a gust, a tether, a user's hand), held until changed: a force
+/// and a torque on the vehicle's base at its origin, and a force on the structure at a point.
+/// All in W (ENU), N and N m; zero by default (then the dynamics are exactly those without it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ExternalWrench {
+    /// Force on the vehicle's base at the base origin \[N\] in W.
+    pub vehicle_force_W_n: Vector3<f64>,
+    /// Torque on the vehicle's base [N m] in W.
+    pub vehicle_torque_W_n_m: Vector3<f64>,
+    /// Force on the structure \[N\] in W.
+    pub structure_force_W_n: Vector3<f64>,
+    /// Its point of application \[m\] in W (moves with the structure only if the caller moves it).
+    pub structure_point_W_m: Vector3<f64>,
+}
+
+impl ExternalWrench {
+    fn on_vehicle(&self) -> bool {
+        self.vehicle_force_W_n != Vector3::zeros() || self.vehicle_torque_W_n_m != Vector3::zeros()
+    }
+    fn on_structure(&self) -> bool {
+        self.structure_force_W_n != Vector3::zeros()
+    }
+}
+
+/// The contact force on the structure and the external one as one force at one point: their sum,
+/// at the point of its line of action nearest the contact point (the external point without
+/// contact), so the moment about any vertical axis is theirs (the structures move in the plane:
+/// the forces are horizontal there and the moments vertical). A sum below 1e-9 N (a pure couple)
+/// acts at the contact point, without the couple.
+fn structure_resultant(c: &ContactResult, e: &ExternalWrench) -> (Vector3<f64>, Vector3<f64>) {
+    if !c.active {
+        return (e.structure_force_W_n, e.structure_point_W_m);
+    }
+    let f_c = -c.force_on_pad_W;
+    let f = f_c + e.structure_force_W_n;
+    let m = (e.structure_point_W_m - c.contact_point_W).cross(&e.structure_force_W_n);
+    let n2 = f.norm_squared();
+    if n2 < 1e-18 {
+        return (f, c.contact_point_W);
+    }
+    (f, c.contact_point_W + f.cross(&m) / n2)
 }
 
 /// The largest `h lambda` of the pad friction's zero-slip slope a step may take unsplit: RK4's
@@ -226,6 +271,7 @@ impl World {
             structure,
             contact,
             ground: None,
+            external: ExternalWrench::default(),
             pad_inverse_mass_per_kg,
             gear_inverse_mass_per_kg: 0.0,
         }
@@ -237,6 +283,16 @@ impl World {
             gear_inverse_mass_bound_per_kg(&mut self.vehicle, &ground.gear_points_B_m);
         self.ground = Some(ground);
         self
+    }
+
+    /// Holds `w` on the vehicle and the structure from the next derivative on (zero: none).
+    pub fn set_external(&mut self, w: ExternalWrench) {
+        self.external = w;
+    }
+
+    /// The external wrench held ([`World::set_external`]).
+    pub fn external(&self) -> &ExternalWrench {
+        &self.external
     }
 
     /// The robot (true model).
@@ -328,18 +384,39 @@ impl World {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
-        if let Some(g) = &self.ground {
+        if self.external.on_vehicle() {
+            let e = &self.external;
+            let mut all = [ext[0]; 3];
+            let mut n = 0;
+            if c.active {
+                all[n] = ext[0];
+                n += 1;
+            }
+            if let Some(g) = &self.ground {
+                all[n] = g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W());
+                n += 1;
+            }
+            all[n] = ExternalForce {
+                link: 0,
+                point_W: x.vehicle.position_W(),
+                force_W: e.vehicle_force_W_n,
+                torque_W: e.vehicle_torque_W_n_m,
+            };
+            n += 1;
+            self.vehicle.derivative_into(&x.vehicle, u, &all[..n], &mut d.vehicle)?;
+        } else if let Some(g) = &self.ground {
             let ext = [ext[0], g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W())];
             let ext = if c.active { &ext[..] } else { &ext[1..] };
             self.vehicle.derivative_into(&x.vehicle, u, ext, &mut d.vehicle)?;
         } else {
             self.vehicle.derivative_into(&x.vehicle, u, &ext[..n_ext], &mut d.vehicle)?;
         }
-        let (ds, mode) = self.structure.derivative_with_mode(
-            &x.structure,
-            &(-c.force_on_pad_W),
-            &c.contact_point_W,
-        );
+        let (f_s, p_s) = if self.external.on_structure() {
+            structure_resultant(c, &self.external)
+        } else {
+            (-c.force_on_pad_W, c.contact_point_W)
+        };
+        let (ds, mode) = self.structure.derivative_with_mode(&x.structure, &f_s, &p_s);
         d.structure = ds;
         Ok(contact_mode(c) | (mode << 2) | (self.servo_mode(x, u) << 8))
     }

@@ -13,7 +13,11 @@ use pyo3::create_exception;
 use pyo3::prelude::*;
 
 mod convert;
+mod core;
+mod env;
 mod run;
+mod shipped;
+mod sim;
 
 create_exception!(
     _uam,
@@ -35,7 +39,13 @@ fn _uam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("ControllerError", m.py().get_type::<ControllerError>())?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::run_python, m)?)?;
+    m.add_class::<sim::PySim>()?;
+    m.add_class::<env::PyPushEnv>()?;
+    m.add_class::<env::PyVecPushEnv>()?;
     m.add_function(wrap_pyfunction!(run::log_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(shipped::write_shipped, m)?)?;
+    m.add_function(wrap_pyfunction!(shipped::shipped_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(run::controller_names, m)?)?;
     Ok(())
 }

@@ -23,6 +23,7 @@ import numpy as np
 
 from . import _uam
 from ._uam import ControllerError, ScenarioError
+from .sim import Sim
 
 __version__: str = _uam.__version__
 
@@ -30,9 +31,12 @@ __all__ = [
     "ControllerError",
     "RunResult",
     "ScenarioError",
+    "Sim",
     "controller_names",
     "log_columns",
     "run",
+    "scenario",
+    "scenario_names",
 ]
 
 
@@ -100,8 +104,38 @@ def run(
     else:
         from .sim import _run_python_controller
 
+        if ov is not None and "controller" in ov:
+            raise ScenarioError("overrides: the controller is set by the controller argument")
         summary_json, log = _run_python_controller(path, obj, seed, ov, duration_s)
     return RunResult(json.loads(summary_json), log)
+
+
+try:  # Gymnasium environments, registered on import when Gymnasium is installed.
+    from . import gym as _gym  # noqa: F401
+except ImportError as _e:  # pragma: no cover
+    if "gymnasium" not in str(_e):
+        raise
+
+
+def scenario(name: str) -> str:
+    """The path of a scenario shipped with the package (``"cart-42kg"``, ``"door-95cm"``, ...;
+    :func:`scenario_names`): the repository's file when the package runs from a checkout, else a
+    copy written under ``$UAM_CACHE`` (default ``~/.cache/uam/<version>``)."""
+    if name not in _uam.shipped_scenarios():
+        raise ScenarioError(
+            f"scenario: unknown name {name!r} (allowed: {', '.join(_uam.shipped_scenarios())})")
+    here = os.path.dirname(os.path.abspath(__file__))
+    repo = os.path.normpath(os.path.join(here, "..", "..", "scenarios", f"{name}.toml"))
+    if os.path.isfile(repo):
+        return repo
+    cache = os.environ.get("UAM_CACHE") or os.path.join(
+        os.path.expanduser("~"), ".cache", "uam", __version__)
+    return os.path.join(str(_uam.write_shipped(cache)), f"{name}.toml")
+
+
+def scenario_names() -> list[str]:
+    """The scenarios shipped with the package."""
+    return list(_uam.shipped_scenarios())
 
 
 def controller_names() -> list[str]:

@@ -63,6 +63,14 @@ pub enum Outcome {
         /// Limit \[m\].
         limit_m: f64,
     },
+    /// The flight software failed: a controller outside Rust (the Python package's) raised or
+    /// returned a command that cannot be flown (wrong size, not finite).
+    ControllerFailed {
+        /// When \[s\].
+        t_s: f64,
+        /// What it said.
+        error: String,
+    },
 }
 
 impl Outcome {
@@ -94,6 +102,9 @@ impl Outcome {
             Outcome::LeftSurface { t_s, distance_m, limit_m } => format!(
                 "left the surface: pad {distance_m:.2} m away (limit {limit_m} m) at t = {t_s:.2} s"
             ),
+            Outcome::ControllerFailed { t_s, error } => {
+                format!("controller failed at t = {t_s:.3} s: {error}")
+            }
         }
     }
 }

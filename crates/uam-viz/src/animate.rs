@@ -461,6 +461,29 @@ pub fn write_animation(
     Ok(AnimationInfo { frames: frames.len(), size: GIF_SIZE, bytes })
 }
 
+/// One frame of the animation's scene as RGB pixels (row-major, 3 bytes per pixel, `GIF_SIZE`):
+/// the log rows `rows` set the views' extent (pass the whole run so far for a steady camera) and
+/// the last of them is drawn. For a live view such as a Gymnasium environment's `rgb_array`.
+pub fn render_rgb(p: &SceneParams, rows: &[uam_run::LogRow], title: &str) -> Result<Vec<u8>, String> {
+    register_font()?;
+    let Some(last) = rows.last() else {
+        return Err("no log row to draw yet".into());
+    };
+    let mut scratch = SceneScratch::default();
+    let frames: Vec<SceneFrame> = rows.iter().map(|r| scene_frame(p, &mut scratch, r)).collect();
+    let views = layout(&frames, p);
+    let (w, h) = GIF_SIZE;
+    let mut rgb = vec![0u8; 3 * (w * h) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, GIF_SIZE).into_drawing_area();
+        draw_background(&root, &views, title)?;
+        let f = scene_frame(p, &mut scratch, last);
+        draw_frame(&root, &views, p, &f)?;
+        root.present().map_err(derr)?;
+    }
+    Ok(rgb)
+}
+
 /// The sub-frame covering the pixels that changed from `old` to `new`, the unchanged ones in it
 /// transparent (a 1x1 transparent frame when nothing changed).
 fn changed_rect(old: &[u8], new: &[u8], w: usize, h: usize, delay: u16) -> gif::Frame<'static> {

@@ -1,0 +1,119 @@
+"""Typed stubs of the Rust extension `uam._uam` (the Python side wraps it: use `uam.*`)."""
+
+from os import PathLike
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class ScenarioError(ValueError): ...
+
+class ControllerError(RuntimeError):
+    summary_json: str
+    log: dict[str, np.ndarray]
+    result: Any
+
+def run(
+    scenario: str | PathLike[str],
+    controller: str | None = None,
+    seed: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    duration_s: float | None = None,
+) -> tuple[str, dict[str, np.ndarray]]: ...
+def run_python(
+    scenario: str | PathLike[str],
+    controller: Any,
+    seed: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    duration_s: float | None = None,
+) -> tuple[str, dict[str, np.ndarray]]: ...
+def log_columns() -> list[str]: ...
+def controller_names() -> list[str]: ...
+def write_shipped(dir: str | PathLike[str]) -> str: ...
+def shipped_scenarios() -> list[str]: ...
+
+class Sim:
+    def __init__(
+        self,
+        scenario: str | PathLike[str],
+        seed: int | None = None,
+        controller: str | None = None,
+        overrides: Mapping[str, Any] | None = None,
+        duration_s: float | None = None,
+    ) -> None: ...
+    def reset(self, seed: int | None = None) -> None: ...
+    def step(
+        self,
+        reference: tuple[Sequence[float], float] | None = None,
+        rotor_thrust_n: Sequence[float] | npt.ArrayLike | None = None,
+        joint_ref_rad: Sequence[float] | npt.ArrayLike | None = None,
+        periods: int = 1,
+    ) -> bool: ...
+    @property
+    def done(self) -> bool: ...
+    @property
+    def t_s(self) -> float: ...
+    @property
+    def dt_s(self) -> float: ...
+    @property
+    def control_period_s(self) -> float: ...
+    @property
+    def duration_s(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def structure(self) -> str: ...
+    @property
+    def outcome(self) -> str: ...
+    @property
+    def outcome_kind(self) -> str: ...
+    def measurements(self) -> dict[str, Any]: ...
+    def truth(self) -> dict[str, Any]: ...
+    def set_external_wrench(
+        self,
+        vehicle_force_W: Sequence[float] | None = None,
+        vehicle_torque_W: Sequence[float] | None = None,
+        structure_force_W: Sequence[float] | None = None,
+        structure_point_W: Sequence[float] | None = None,
+    ) -> None: ...
+    def vehicle_nominal(self) -> dict[str, Any]: ...
+    def result(self, name: str | None = None) -> tuple[str, dict[str, np.ndarray]]: ...
+
+class PushEnv:
+    def __init__(
+        self,
+        scenario: str | PathLike[str],
+        duration_s: float | None = None,
+        frame_skip: int = 10,
+        seed: int | None = None,
+    ) -> None: ...
+    def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
+    def step(self, action: Sequence[float]) -> tuple[npt.NDArray[np.float32], float, bool, bool]: ...
+    @property
+    def outcome(self) -> str: ...
+    @property
+    def t_s(self) -> float: ...
+    def render(self) -> npt.NDArray[np.uint8]: ...
+
+class VecPushEnv:
+    def __init__(
+        self,
+        scenario: str | PathLike[str],
+        num_envs: int,
+        duration_s: float | None = None,
+        frame_skip: int = 10,
+        num_threads: int | None = None,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def num_threads(self) -> int: ...
+    def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
+    def step(
+        self, actions: npt.NDArray[np.float64], reset_mask: Sequence[bool] | None = None
+    ) -> tuple[
+        npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_]
+    ]: ...
+    def t_s(self) -> npt.NDArray[np.float64]: ...

@@ -96,7 +96,7 @@ def test_vector_env_bad_actions_are_named():
     venv.reset(seed=0)
     with pytest.raises(ValueError, match=r"actions: got shape \[3, 2\], expected \(2, 2\)"):
         venv.step(np.zeros((3, 2)))
-    with pytest.raises(ValueError, match=r"action 1\[0\] is nan"):
+    with pytest.raises(ValueError, match=r"action 1\[0\] is NaN"):
         venv.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
     with pytest.raises(ValueError, match="num_envs"):
         PushVectorEnv(0)

@@ -158,7 +158,7 @@ def test_bad_input_to_sim_is_a_python_exception():
     sim = uam.Sim(scenario("wall"))
     with pytest.raises(ValueError, match="rotor_thrust_n: got 3 numbers, expected 4"):
         sim.step(rotor_thrust_n=[1.0, 2.0, 3.0])
-    with pytest.raises(ValueError, match=r"rotor_thrust_n\[2\] is nan"):
+    with pytest.raises(ValueError, match=r"rotor_thrust_n\[2\] is NaN"):
         sim.step(rotor_thrust_n=np.array([1.0, 2.0, np.nan, 3.0]))
     with pytest.raises(ValueError, match="reference"):
         sim.step(reference=([0.0, 0.0], 0.0))

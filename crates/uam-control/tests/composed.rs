@@ -212,3 +212,38 @@ fn altitude_dob_is_fed_the_achieved_collective_thrust() {
     assert!(max_err_burst < 0.1, "estimate during the burst: error {max_err_burst} m/s^2");
     assert!(max_err_after < 0.005, "estimate after it: error {max_err_after} m/s^2");
 }
+
+/// An end-effector reference set from outside replaces Algorithm 1: the position loop's reference
+/// is that target (phase approach, no penetration) and its CoM reference the target less the
+/// measured pad-to-CoM offset; `None` gives the reference back to Algorithm 1 (its phase that of a
+/// controller that never had a target); a non-finite target is refused.
+#[test]
+fn an_external_end_effector_target_replaces_algorithm_1() {
+    let params =
+        ControllerParams::new(ControllerConfig::default(), VehicleNominal::s500(), Variant::Dob)
+            .unwrap();
+    let mut c = Controller::new(params);
+    let target = [0.4, 0.1, 0.95];
+    assert!(!c.set_end_effector_target(Some(([f64::NAN, 0.0, 0.0], 0.0))));
+    assert!(c.set_end_effector_target(Some((target, 0.2))));
+    for k in 0..50 {
+        let (pm, am) = measurement(k);
+        let out = c.position_tick(&pm);
+        c.attitude_tick(&am);
+        let it = out.internals;
+        assert_eq!(it.p_WE_ref, target);
+        assert_eq!(it.delta_m, 0.0);
+        let off = [pm.p_WE[0] - pm.p_WC[0], pm.p_WE[1] - pm.p_WC[1], pm.p_WE[2] - pm.p_WC[2]];
+        // (The configuration turns the offset to the yaw reference: its length stays.)
+        let got = [target[0] - it.q_u_r_m[0], target[1] - it.q_u_r_m[1]];
+        assert!((got[0].hypot(got[1]) - off[0].hypot(off[1])).abs() < 1e-12, "tick {k}");
+        assert!((target[2] - it.z_r_m - off[2]).abs() < 1e-12, "tick {k}");
+        assert!((out.attitude_ref_rad[2] - 0.2).abs() < 1e-12);
+    }
+    assert!(c.set_end_effector_target(None));
+    let mut fresh = Controller::new(params);
+    let (pm, _) = measurement(0);
+    let (a, b) = (c.position_tick(&pm), fresh.position_tick(&pm));
+    assert_eq!(a.internals.phase, b.internals.phase);
+    assert_ne!(a.internals.p_WE_ref, target);
+}

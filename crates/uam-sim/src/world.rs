@@ -780,6 +780,63 @@ mod tests {
         (p, v, u)
     }
 
+    /// An external force on the free vehicle (no contact, no floor) accelerates its centre of
+    /// mass by `F / m` whatever the torque it also makes about the CoM (Newton for the whole
+    /// multibody): over one 1 ms RK4 step the CoM moves `F h^2 / (2 m)` farther than without it.
+    /// A zero wrench leaves the step bit for bit as it was.
+    #[test]
+    fn external_force_on_the_vehicle_moves_its_com_by_f_over_m() {
+        let mut p = plant();
+        let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.2, &[0.0; 2]).unwrap();
+        let x = p.initial_state(v);
+        let h = 1e-3;
+        let base = p.step(&x, &u, h).unwrap();
+        p.set_external(ExternalWrench::default());
+        assert_eq!(p.step(&x, &u, h).unwrap(), base);
+        let m = p.robot().total_mass_kg();
+        let f = Vector3::new(1.5, -2.0, 3.0);
+        p.set_external(ExternalWrench {
+            vehicle_force_W_n: f,
+            vehicle_torque_W_n_m: Vector3::new(0.02, -0.01, 0.03),
+            ..ExternalWrench::default()
+        });
+        let pushed = p.step(&x, &u, h).unwrap();
+        let d = p.com_W(&pushed) - p.com_W(&base);
+        let want = f * (0.5 * h * h / m);
+        assert!((d - want).norm() < 1e-3 * want.norm(), "{d:?} vs {want:?}");
+    }
+
+    /// The contact force and an external force on the structure act as one force at one point:
+    /// the same sum, and the same moment about the vertical through any point.
+    #[test]
+    fn the_structures_resultant_keeps_force_and_vertical_moment() {
+        let c = ContactResult {
+            active: true,
+            force_on_pad_W: Vector3::new(-12.0, 3.0, 0.5),
+            contact_point_W: Vector3::new(0.6, 0.1, 0.9),
+            penetration_m: 0.01,
+            penetration_rate_m_s: 0.0,
+            normal_force_n: 12.0,
+            friction_force_W: Vector3::new(0.0, 3.0, 0.5),
+        };
+        let e = ExternalWrench {
+            structure_force_W_n: Vector3::new(5.0, 7.0, 0.0),
+            structure_point_W_m: Vector3::new(1.0, -0.3, 0.7),
+            ..ExternalWrench::default()
+        };
+        let (f, p) = structure_resultant(&c, &e);
+        assert!((f - (-c.force_on_pad_W + e.structure_force_W_n)).norm() < 1e-12);
+        for o in [Vector3::zeros(), Vector3::new(1.0, 2.0, 0.0), Vector3::new(-0.4, 0.3, 5.0)] {
+            let want = (c.contact_point_W - o).cross(&(-c.force_on_pad_W))
+                + (e.structure_point_W_m - o).cross(&e.structure_force_W_n);
+            let got = (p - o).cross(&f);
+            assert!((got.z - want.z).abs() < 1e-9, "about {o:?}: {} vs {}", got.z, want.z);
+        }
+        // Without contact the external force acts alone, at its point.
+        let off = ContactResult { active: false, ..c };
+        assert_eq!(structure_resultant(&off, &e), (e.structure_force_W_n, e.structure_point_W_m));
+    }
+
     /// Reusing the first stage's contact gives the same step, bit for bit.
     #[test]
     fn step_from_into_equals_step() {

@@ -58,6 +58,7 @@ def run_uam(robot, p0):
     zero = np.zeros(3)
     period = sim.control_period_s
     going = True
+    pd_s = 0.0
     while going:
         m = sim.measurements()
         pos, att = m["position"], m["attitude"]
@@ -68,11 +69,14 @@ def run_uam(robot, p0):
         if prev is not None:
             v = v + 0.3 * ((p - prev) / period - v)
         prev = p
+        t1 = time.perf_counter()
         R = euler_to_R(att["euler_rad"])
         f = ctl.update(sim.t_s, p, v, R, att["omega_B_rad_s"], zero)
-        going = sim.step(rotor_thrust_n=f, joint_ref_rad=c.arm_level_reference_rad(R))
+        q = c.arm_level_reference_rad(R)
+        pd_s += time.perf_counter() - t1
+        going = sim.step(rotor_thrust_n=f, joint_ref_rad=q)
     wall = time.perf_counter() - t0
-    return wall, sim.result()
+    return wall, (sim.result(), pd_s)
 
 
 def mujoco_runs(robot):
@@ -123,10 +127,10 @@ def main() -> int:
     steps = round(DURATION_S / DT_S)
     print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, nproc {os.cpu_count()}, "
           f"load {os.getloadavg()[0]:.1f}, uam {uam.__version__}, numpy {np.__version__}")
-    best, r = min((run_uam(robot, p0) for _ in range(3)), key=lambda x: x[0])
+    best, (r, pd_s) = min((run_uam(robot, p0) for _ in range(3)), key=lambda x: x[0])
     moved = r.log["structure_x_m"][-1] - r.log["structure_x_m"][0]
     print(f"uam.Sim + Python PD          | {steps / best:10,.0f} steps/s | {DURATION_S / best:8.1f}x real time "
-          f"| outcome {r['outcome']}, cart moved {moved:.3f} m")
+          f"| outcome {r['outcome']}, cart moved {moved:.3f} m; {pd_s / best:.0%} of it in the Python PD")
     if not a.no_mujoco:
         mj, ver = mujoco_runs(robot)
         for name, (wall, cart) in mj.items():

@@ -29,7 +29,11 @@ pub fn to_toml(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let items: Vec<Bound<'_, PyAny>> = v.try_iter()?.collect::<PyResult<_>>()?;
-        return items.iter().map(|x| to_toml(key, x)).collect::<PyResult<Vec<_>>>().map(toml::Value::Array);
+        return items
+            .iter()
+            .map(|x| to_toml(key, x))
+            .collect::<PyResult<Vec<_>>>()
+            .map(toml::Value::Array);
     }
     // NumPy scalars and anything else that is a number.
     if let Ok(x) = v.extract::<f64>() {
@@ -47,7 +51,9 @@ pub fn overrides(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, toml::V
     let mut out = Vec::with_capacity(d.len());
     for (k, v) in d.iter() {
         let key: String = k.extract().map_err(|_| {
-            PyTypeError::new_err("overrides: keys must be dotted parameter paths such as \"structure.mass_kg\"")
+            PyTypeError::new_err(
+                "overrides: keys must be dotted parameter paths such as \"structure.mass_kg\"",
+            )
         })?;
         let val = to_toml(&key, &v)?;
         out.push((key, val));
@@ -69,7 +75,8 @@ fn integer_columns() -> Vec<String> {
 /// CLI writes, so every value is the file's (floats round-trip exactly; flags as int64).
 pub fn log_to_dict<'py>(py: Python<'py>, log: &RunLog) -> PyResult<Bound<'py, PyDict>> {
     let mut buf = Vec::new();
-    log.write_csv(&mut buf).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    log.write_csv(&mut buf)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     let mut rd = csv::Reader::from_reader(buf.as_slice());
     let header: Vec<String> = rd
         .headers()

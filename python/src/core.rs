@@ -79,7 +79,6 @@ impl Core {
         self.sim.world_mut().set_external(w);
     }
 
-
     /// Runs `periods` control periods (or until the run ends) under `cmd`; returns whether the
     /// run goes on.
     pub fn step(&mut self, cmd: Command, periods: u32) -> bool {
@@ -132,8 +131,6 @@ impl Core {
         }
         self.sim.advance()
     }
-
-
 
     /// The run's summary and log so far.
     pub fn result(&self, name: Option<&str>) -> RunResult {

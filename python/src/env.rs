@@ -123,7 +123,8 @@ impl EnvWorld {
         let d = self.core.ctrl.last_position_output().internals.d_u_hat_m_s2;
         o[10] = d[0] as f32;
         o[11] = d[1] as f32;
-        o[12] = (self.core.sim.t_s() / (self.core.setup.n_steps as f64 * self.core.sim.dt_s())) as f32;
+        o[12] =
+            (self.core.sim.t_s() / (self.core.setup.n_steps as f64 * self.core.sim.dt_s())) as f32;
         o
     }
 
@@ -139,11 +140,7 @@ impl EnvWorld {
         let depth = 0.15 + 0.25 * a0;
         let side = 0.15 * a1;
         let (sn, cs) = s.yaw_s_rad.sin_cos();
-        let p = [
-            s.p_WS[0] + depth * cs - side * sn,
-            s.p_WS[1] + depth * sn + side * cs,
-            s.p_WS[2],
-        ];
+        let p = [s.p_WS[0] + depth * cs - side * sn, s.p_WS[1] + depth * sn + side * cs, s.p_WS[2]];
         Command::Reference(p, s.yaw_s_rad)
     }
 
@@ -151,14 +148,19 @@ impl EnvWorld {
     /// `(reward, terminated, truncated)`; the observation is in `last_obs`.
     pub fn step(&mut self, a: [f64; ACT_DIM]) -> (f64, bool, bool) {
         if self.core.ended() {
-            return (0.0, !self.core.sim.outcome().is_completed(), self.core.sim.outcome().is_completed());
+            return (
+                0.0,
+                !self.core.sim.outcome().is_completed(),
+                self.core.sim.outcome().is_completed(),
+            );
         }
         let cmd = self.command(a);
         self.core.step(cmd, self.frame_skip);
         let p = self.true_progress();
         let e = uam_run::estimator::euler_zyx(&self.core.sim.vehicle().attitude());
         let a2 = a[0].clamp(-1.0, 1.0).powi(2) + a[1].clamp(-1.0, 1.0).powi(2);
-        let mut r = PROGRESS_GAIN * (p - self.progress) - TILT_COST * (e[0] * e[0] + e[1] * e[1])
+        let mut r = PROGRESS_GAIN * (p - self.progress)
+            - TILT_COST * (e[0] * e[0] + e[1] * e[1])
             - ACTION_COST * a2;
         self.progress = p;
         let ended = self.core.ended();
@@ -177,7 +179,10 @@ impl EnvWorld {
 
 fn check_action(a: &[f64], which: usize) -> PyResult<[f64; ACT_DIM]> {
     let arr: [f64; ACT_DIM] = a.try_into().map_err(|_| {
-        PyValueError::new_err(format!("action {which}: got {} numbers, expected {ACT_DIM}", a.len()))
+        PyValueError::new_err(format!(
+            "action {which}: got {} numbers, expected {ACT_DIM}",
+            a.len()
+        ))
     })?;
     if let Some(i) = arr.iter().position(|x| !x.is_finite()) {
         return Err(PyValueError::new_err(format!(
@@ -188,8 +193,14 @@ fn check_action(a: &[f64], which: usize) -> PyResult<[f64; ACT_DIM]> {
     Ok(arr)
 }
 
-fn build(scenario: &PathBuf, seed: Option<u64>, duration_s: Option<f64>, frame_skip: u32) -> PyResult<EnvWorld> {
-    let setup = load_setup(&RunSpec { scenario, controller: None, seed, overrides: &[], duration_s })?;
+fn build(
+    scenario: &PathBuf,
+    seed: Option<u64>,
+    duration_s: Option<f64>,
+    frame_skip: u32,
+) -> PyResult<EnvWorld> {
+    let setup =
+        load_setup(&RunSpec { scenario, controller: None, seed, overrides: &[], duration_s })?;
     Ok(EnvWorld::new(Core::new(setup), frame_skip))
 }
 
@@ -204,7 +215,12 @@ pub struct PyPushEnv {
 impl PyPushEnv {
     #[new]
     #[pyo3(signature = (scenario, duration_s=None, frame_skip=DEFAULT_FRAME_SKIP, seed=None))]
-    fn new(scenario: PathBuf, duration_s: Option<f64>, frame_skip: u32, seed: Option<u64>) -> PyResult<Self> {
+    fn new(
+        scenario: PathBuf,
+        duration_s: Option<f64>,
+        frame_skip: u32,
+        seed: Option<u64>,
+    ) -> PyResult<Self> {
         let world = build(&scenario, seed, duration_s, frame_skip)?;
         let title = world.core.setup.scenario.name.clone();
         Ok(Self { world, title })
@@ -219,7 +235,11 @@ impl PyPushEnv {
     }
 
     /// One step; returns `(obs, reward, terminated, truncated)`.
-    fn step<'py>(&mut self, py: Python<'py>, action: Vec<f64>) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool)> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: Vec<f64>,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool)> {
         let a = check_action(&action, 0)?;
         let w = &mut self.world;
         let (r, term, trunc) = py.detach(|| w.step(a));
@@ -248,7 +268,8 @@ impl PyPushEnv {
             vec![255u8; (3 * w * h) as usize]
         } else {
             let title = format!("{} t = {:.2} s", self.title, self.world.core.sim.t_s());
-            uam_viz::animate::render_rgb(&p, rows, &title).map_err(pyo3::exceptions::PyRuntimeError::new_err)?
+            uam_viz::animate::render_rgb(&p, rows, &title)
+                .map_err(pyo3::exceptions::PyRuntimeError::new_err)?
         };
         let a = numpy::ndarray::Array3::from_shape_vec((h as usize, w as usize, 3), rgb)
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
@@ -291,7 +312,12 @@ impl PyVecPushEnv {
             .num_threads(num_threads.unwrap_or(0))
             .build()
             .map_err(|e| PyValueError::new_err(format!("num_threads: {e}")))?;
-        Ok(Self { seeds: vec![setup.scenario.seed; num_envs], episode: vec![0; num_envs], worlds, pool })
+        Ok(Self {
+            seeds: vec![setup.scenario.seed; num_envs],
+            episode: vec![0; num_envs],
+            worlds,
+            pool,
+        })
     }
 
     /// Number of worlds.
@@ -335,7 +361,12 @@ impl PyVecPushEnv {
         py: Python<'py>,
         actions: PyReadonlyArray2<'py, f64>,
         reset_mask: Option<Vec<bool>>,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
         let n = self.worlds.len();
         let shape = actions.shape();
         if shape != [n, ACT_DIM] {
@@ -350,7 +381,10 @@ impl PyVecPushEnv {
         }
         let mask = reset_mask.unwrap_or_else(|| vec![false; n]);
         if mask.len() != n {
-            return Err(PyValueError::new_err(format!("reset_mask: got {} entries, expected {n}", mask.len())));
+            return Err(PyValueError::new_err(format!(
+                "reset_mask: got {} entries, expected {n}",
+                mask.len()
+            )));
         }
         for i in 0..n {
             if mask[i] {
@@ -364,18 +398,14 @@ impl PyVecPushEnv {
         let (worlds, pool) = (&mut self.worlds, &self.pool);
         py.detach(|| {
             pool.install(|| {
-                worlds
-                    .par_iter_mut()
-                    .zip(out.par_iter_mut())
-                    .enumerate()
-                    .for_each(|(i, (w, o))| {
-                        if mask[i] {
-                            w.reset(Some(seeds[i]));
-                            *o = (0.0, false, false);
-                        } else {
-                            *o = w.step(acts[i]);
-                        }
-                    })
+                worlds.par_iter_mut().zip(out.par_iter_mut()).enumerate().for_each(|(i, (w, o))| {
+                    if mask[i] {
+                        w.reset(Some(seeds[i]));
+                        *o = (0.0, false, false);
+                    } else {
+                        *o = w.step(acts[i]);
+                    }
+                })
             })
         });
         let r: Vec<f64> = out.iter().map(|o| o.0).collect();

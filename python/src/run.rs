@@ -1,7 +1,7 @@
 //! `uam.run`: one run as `uam run` does it, through the runner's library API.
 
-use crate::convert::{load_error, log_to_dict};
 use crate::ScenarioError;
+use crate::convert::{load_error, log_to_dict};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
@@ -124,4 +124,3 @@ pub fn log_columns() -> Vec<String> {
 pub fn controller_names() -> Vec<String> {
     ControllerName::ALL.iter().map(|c| c.as_str().to_string()).collect()
 }
-

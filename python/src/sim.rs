@@ -60,7 +60,10 @@ fn v3<'py>(py: Python<'py>, x: &nalgebra::Vector3<f64>) -> Bound<'py, PyArray1<f
 }
 
 /// The position loop's measurement as a dict of arrays.
-pub fn position_dict<'py>(py: Python<'py>, m: &PositionMeasurement) -> PyResult<Bound<'py, PyDict>> {
+pub fn position_dict<'py>(
+    py: Python<'py>,
+    m: &PositionMeasurement,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("t_s", m.t_s)?;
     d.set_item("p_WC", arr(py, &m.p_WC))?;
@@ -79,7 +82,10 @@ pub fn position_dict<'py>(py: Python<'py>, m: &PositionMeasurement) -> PyResult<
 }
 
 /// The attitude loop's measurement as a dict of arrays.
-pub fn attitude_dict<'py>(py: Python<'py>, m: &AttitudeMeasurement) -> PyResult<Bound<'py, PyDict>> {
+pub fn attitude_dict<'py>(
+    py: Python<'py>,
+    m: &AttitudeMeasurement,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("euler_rad", arr(py, &m.euler_rad))?;
     d.set_item("omega_B_rad_s", arr(py, &m.omega_B_rad_s))?;
@@ -90,7 +96,9 @@ pub fn attitude_dict<'py>(py: Python<'py>, m: &AttitudeMeasurement) -> PyResult<
 /// A mapping's item `key` (the error names the method that returned it).
 fn item<'py>(d: &Bound<'py, PyAny>, key: &str, method: &str) -> PyResult<Bound<'py, PyAny>> {
     d.get_item(key).map_err(|_| {
-        PyValueError::new_err(format!("{method} returned no \"{key}\" (a dict with \"{key}\" is expected)"))
+        PyValueError::new_err(format!(
+            "{method} returned no \"{key}\" (a dict with \"{key}\" is expected)"
+        ))
     })
 }
 
@@ -123,7 +131,9 @@ impl<'py> PyController<'py> {
         }
         let name = match obj.getattr("name") {
             Ok(n) => n.extract::<String>().unwrap_or_else(|_| "python".into()),
-            Err(_) => obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "python".into()),
+            Err(_) => {
+                obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "python".into())
+            }
         };
         Ok(Self {
             py,
@@ -169,9 +179,17 @@ impl<'py> PyController<'py> {
         let d = attitude_dict(self.py, m)?;
         let out = self.obj.call_method1("attitude_tick", (d,))?;
         let mth = "attitude_tick";
-        let rotor = floats::<4>("attitude_tick()[\"rotor_thrust_n\"]", &item(&out, "rotor_thrust_n", mth)?)?;
-        let joints = floats::<2>("attitude_tick()[\"joint_ref_rad\"]", &item(&out, "joint_ref_rad", mth)?)?;
-        let mut o = AttitudeOutput { rotor_thrust_n: rotor, joint_ref_rad: joints, ..AttitudeOutput::default() };
+        let rotor = floats::<4>(
+            "attitude_tick()[\"rotor_thrust_n\"]",
+            &item(&out, "rotor_thrust_n", mth)?,
+        )?;
+        let joints =
+            floats::<2>("attitude_tick()[\"joint_ref_rad\"]", &item(&out, "joint_ref_rad", mth)?)?;
+        let mut o = AttitudeOutput {
+            rotor_thrust_n: rotor,
+            joint_ref_rad: joints,
+            ..AttitudeOutput::default()
+        };
         // The thrust-saturation rule compares the delivered collective with the command: the
         // rotors' sum is what a Python allocation delivers.
         o.internals.achieved_thrust_n = rotor.iter().sum();
@@ -252,7 +270,11 @@ impl FlightController for PyController<'_> {
 /// The Python exception for a controller error at `t_s`: `uam.ControllerError` with the
 /// original exception as its cause.
 fn controller_error(py: Python<'_>, e: PyErr, t_s: f64) -> (PyErr, String) {
-    let text = format!("{}: {}", e.get_type(py).name().map(|n| n.to_string()).unwrap_or_default(), e.value(py));
+    let text = format!(
+        "{}: {}",
+        e.get_type(py).name().map(|n| n.to_string()).unwrap_or_default(),
+        e.value(py)
+    );
     let err = ControllerError::new_err(format!("the controller failed at t = {t_s:.3} s: {text}"));
     err.set_cause(py, Some(e));
     (err, text)
@@ -271,7 +293,13 @@ pub fn run_python<'py>(
     duration_s: Option<f64>,
 ) -> PyResult<(String, Bound<'py, PyDict>)> {
     let ov = crate::convert::overrides(overrides)?;
-    let setup = load_setup(&RunSpec { scenario: &scenario, controller: None, seed, overrides: &ov, duration_s })?;
+    let setup = load_setup(&RunSpec {
+        scenario: &scenario,
+        controller: None,
+        seed,
+        overrides: &ov,
+        duration_s,
+    })?;
     let mut core = Core::new(setup);
     let mut pc = PyController::new(py, controller, core.ctrl)?;
     let has_dob = pc.inner.is_some() && core.ctrl.params().variant.has_horizontal_dob();
@@ -519,14 +547,21 @@ impl PySim {
         d.set_item("inertia_kg_m2", arr(py, &p.nominal.inertia_kg_m2))?;
         d.set_item("hover_thrust_n", p.hover_thrust_n)?;
         let r = &p.nominal.rotors;
-        let xs: Vec<[f64; 6]> = r.iter().map(|r| [r.x_m, r.y_m, r.yaw_m, r.thrust_min_n, r.thrust_max_n, r.time_constant_s]).collect();
+        let xs: Vec<[f64; 6]> = r
+            .iter()
+            .map(|r| [r.x_m, r.y_m, r.yaw_m, r.thrust_min_n, r.thrust_max_n, r.time_constant_s])
+            .collect();
         d.set_item("rotors_x_y_yaw_min_max_tau", xs)?;
         Ok(d)
     }
 
     /// `(summary JSON, log)` of the run so far (`uam.Sim.result()` makes it a `RunResult`).
     #[pyo3(signature = (name=None))]
-    fn result<'py>(&self, py: Python<'py>, name: Option<String>) -> PyResult<(String, Bound<'py, PyDict>)> {
+    fn result<'py>(
+        &self,
+        py: Python<'py>,
+        name: Option<String>,
+    ) -> PyResult<(String, Bound<'py, PyDict>)> {
         summary_and_log(py, &self.core.result(name.as_deref()))
     }
 }

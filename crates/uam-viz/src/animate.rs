@@ -464,7 +464,11 @@ pub fn write_animation(
 /// One frame of the animation's scene as RGB pixels (row-major, 3 bytes per pixel, `GIF_SIZE`):
 /// the log rows `rows` set the views' extent (pass the whole run so far for a steady camera) and
 /// the last of them is drawn. For a live view such as a Gymnasium environment's `rgb_array`.
-pub fn render_rgb(p: &SceneParams, rows: &[uam_run::LogRow], title: &str) -> Result<Vec<u8>, String> {
+pub fn render_rgb(
+    p: &SceneParams,
+    rows: &[uam_run::LogRow],
+    title: &str,
+) -> Result<Vec<u8>, String> {
     register_font()?;
     let Some(last) = rows.last() else {
         return Err("no log row to draw yet".into());

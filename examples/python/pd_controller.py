@@ -11,9 +11,12 @@ in, rotor thrusts and joint references out.
 
 prints the summary; with `--rust-line` (the line `cargo run --release -p uam-run --example
 plain_pd` prints) it checks the Rust controller's outcome, log rows, cart displacement (within
-1 mm) and peak tilt (within 0.1 deg). The two differ only in floating-point rounding (the
-allocation is inverted by NumPy here, by the controller crate's Gauss-Jordan there; the mixer's
-priorities never act: no rotor reaches a limit in this push).
+1 mm) and peak tilt (within 0.1 deg), beyond the line's own rounding. On the 33 kg cart (the
+example's scenario) the two differ only in floating-point rounding: the allocation is inverted by
+NumPy here, by the controller crate's Gauss-Jordan there, and no rotor reaches a limit, so the
+Rust mixer's priorities (roll and pitch first, then thrust, then yaw) never act. Where rotors
+saturate (the wall, the doors, the 42 kg cart: the plain PD loses control there in both) this
+port clips each rotor instead, and the runs part.
 """
 
 from __future__ import annotations
@@ -121,10 +124,11 @@ def summary_line(r) -> dict:
 
 
 def parse_rust_line(line: str) -> dict:
-    m = re.search(r"outcome (\S+).*structure moved ([\d.]+) m, peak tilt ([\d.]+) deg, (\d+) log rows", line)
+    m = re.search(r"outcome (.*?)(?: \(the run ended early\))?, structure moved ([\d.]+) m, "
+                  r"peak tilt ([\d.]+) deg, (\d+) log rows", line)
     if not m:
         raise SystemExit(f"cannot read the plain_pd line: {line!r}")
-    return {"outcome": m[1].rstrip(","), "moved_m": float(m[2]), "peak_tilt_deg": float(m[3]), "rows": int(m[4])}
+    return {"outcome": m[1], "moved_m": float(m[2]), "peak_tilt_deg": float(m[3]), "rows": int(m[4])}
 
 
 def main() -> int:

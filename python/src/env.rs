@@ -277,6 +277,14 @@ impl PyPushEnv {
     }
 }
 
+/// What a vector step returns: observations, rewards, terminated, truncated.
+type VecStep<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+);
+
 /// N worlds stepped together in Rust threads (rayon, a pool of `num_threads`), the GIL released.
 /// Autoreset is the caller's (Gymnasium's next-step mode: `step(actions, reset_mask)` resets the
 /// worlds of the mask instead of stepping them).
@@ -361,12 +369,7 @@ impl PyVecPushEnv {
         py: Python<'py>,
         actions: PyReadonlyArray2<'py, f64>,
         reset_mask: Option<Vec<bool>>,
-    ) -> PyResult<(
-        Bound<'py, PyArray2<f32>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray1<bool>>,
-    )> {
+    ) -> PyResult<VecStep<'py>> {
         let n = self.worlds.len();
         let shape = actions.shape();
         if shape != [n, ACT_DIM] {

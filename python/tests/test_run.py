@@ -1,6 +1,7 @@
 """`uam.run`: the same run as the CLI's `uam run`, bit for bit, and its errors."""
 
 import csv
+import os
 import json
 import math
 
@@ -106,3 +107,23 @@ def test_bad_arguments_are_python_exceptions():
 def test_controller_names():
     names = uam.controller_names()
     assert "dob" in names and "pd" in names and "dob-paper" in names
+
+
+def test_an_unknown_key_in_a_scenario_file_is_named(tmp_path):
+    text = open(scenario("wall")).read() + "\nspeed_limit = 3\n"
+    p = tmp_path / "scenarios"
+    p.mkdir()
+    (p / "bad.toml").write_text(text)
+    with pytest.raises(uam.ScenarioError, match="speed_limit"):
+        uam.run(str(p / "bad.toml"))
+
+
+def test_shipped_scenarios_run_without_the_repository(tmp_path, monkeypatch):
+    import uam._uam as ext
+
+    d = ext.write_shipped(str(tmp_path))
+    assert sorted(uam.scenario_names()) == sorted(f[:-5] for f in os.listdir(d))
+    r = uam.run(os.path.join(d, "wall.toml"), duration_s=1.0)
+    assert r["outcome"] == "completed"
+    with pytest.raises(uam.ScenarioError, match="unknown name"):
+        uam.scenario("no-such")

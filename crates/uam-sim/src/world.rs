@@ -134,6 +134,51 @@ pub struct World {
     /// The same bound at the landing-gear points \[1/kg\] (0 without ground), for the floor
     /// friction's stiffness check.
     gear_inverse_mass_per_kg: f64,
+    /// An external wrench held on the vehicle and the structure ([`World::set_external`]).
+    external: ExternalWrench,
+}
+
+/// Forces from outside the world (a gust, a tether, a user's hand), held until changed: a force
+/// and a torque on the vehicle's base at its origin, and a force on the structure at a point.
+/// All in W (ENU), N and N m; zero by default (then the dynamics are exactly those without it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ExternalWrench {
+    /// Force on the vehicle's base at the base origin \[N\] in W.
+    pub vehicle_force_W_n: Vector3<f64>,
+    /// Torque on the vehicle's base [N m] in W.
+    pub vehicle_torque_W_n_m: Vector3<f64>,
+    /// Force on the structure \[N\] in W.
+    pub structure_force_W_n: Vector3<f64>,
+    /// Its point of application \[m\] in W (moves with the structure only if the caller moves it).
+    pub structure_point_W_m: Vector3<f64>,
+}
+
+impl ExternalWrench {
+    fn on_vehicle(&self) -> bool {
+        self.vehicle_force_W_n != Vector3::zeros() || self.vehicle_torque_W_n_m != Vector3::zeros()
+    }
+    fn on_structure(&self) -> bool {
+        self.structure_force_W_n != Vector3::zeros()
+    }
+}
+
+/// The contact force on the structure and the external one as one force at one point: their sum,
+/// at the point of its line of action nearest the contact point (the external point without
+/// contact), so the moment about any vertical axis is theirs (the structures move in the plane:
+/// the forces are horizontal there and the moments vertical). A sum below 1e-9 N (a pure couple)
+/// acts at the contact point, without the couple.
+fn structure_resultant(c: &ContactResult, e: &ExternalWrench) -> (Vector3<f64>, Vector3<f64>) {
+    if !c.active {
+        return (e.structure_force_W_n, e.structure_point_W_m);
+    }
+    let f_c = -c.force_on_pad_W;
+    let f = f_c + e.structure_force_W_n;
+    let m = (e.structure_point_W_m - c.contact_point_W).cross(&e.structure_force_W_n);
+    let n2 = f.norm_squared();
+    if n2 < 1e-18 {
+        return (f, c.contact_point_W);
+    }
+    (f, c.contact_point_W + f.cross(&m) / n2)
 }
 
 /// The largest `h lambda` of the pad friction's zero-slip slope a step may take unsplit: RK4's
@@ -226,6 +271,7 @@ impl World {
             structure,
             contact,
             ground: None,
+            external: ExternalWrench::default(),
             pad_inverse_mass_per_kg,
             gear_inverse_mass_per_kg: 0.0,
         }
@@ -237,6 +283,16 @@ impl World {
             gear_inverse_mass_bound_per_kg(&mut self.vehicle, &ground.gear_points_B_m);
         self.ground = Some(ground);
         self
+    }
+
+    /// Holds `w` on the vehicle and the structure from the next derivative on (zero: none).
+    pub fn set_external(&mut self, w: ExternalWrench) {
+        self.external = w;
+    }
+
+    /// The external wrench held ([`World::set_external`]).
+    pub fn external(&self) -> &ExternalWrench {
+        &self.external
     }
 
     /// The robot (true model).
@@ -328,18 +384,39 @@ impl World {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
-        if let Some(g) = &self.ground {
+        if self.external.on_vehicle() {
+            let e = &self.external;
+            let mut all = [ext[0]; 3];
+            let mut n = 0;
+            if c.active {
+                all[n] = ext[0];
+                n += 1;
+            }
+            if let Some(g) = &self.ground {
+                all[n] = g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W());
+                n += 1;
+            }
+            all[n] = ExternalForce {
+                link: 0,
+                point_W: x.vehicle.position_W(),
+                force_W: e.vehicle_force_W_n,
+                torque_W: e.vehicle_torque_W_n_m,
+            };
+            n += 1;
+            self.vehicle.derivative_into(&x.vehicle, u, &all[..n], &mut d.vehicle)?;
+        } else if let Some(g) = &self.ground {
             let ext = [ext[0], g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W())];
             let ext = if c.active { &ext[..] } else { &ext[1..] };
             self.vehicle.derivative_into(&x.vehicle, u, ext, &mut d.vehicle)?;
         } else {
             self.vehicle.derivative_into(&x.vehicle, u, &ext[..n_ext], &mut d.vehicle)?;
         }
-        let (ds, mode) = self.structure.derivative_with_mode(
-            &x.structure,
-            &(-c.force_on_pad_W),
-            &c.contact_point_W,
-        );
+        let (f_s, p_s) = if self.external.on_structure() {
+            structure_resultant(c, &self.external)
+        } else {
+            (-c.force_on_pad_W, c.contact_point_W)
+        };
+        let (ds, mode) = self.structure.derivative_with_mode(&x.structure, &f_s, &p_s);
         d.structure = ds;
         Ok(contact_mode(c) | (mode << 2) | (self.servo_mode(x, u) << 8))
     }
@@ -701,6 +778,63 @@ mod tests {
             ..cart
         });
         (p, v, u)
+    }
+
+    /// An external force on the free vehicle (no contact, no floor) accelerates its centre of
+    /// mass by `F / m` whatever the torque it also makes about the CoM (Newton for the whole
+    /// multibody): over one 1 ms RK4 step the CoM moves `F h^2 / (2 m)` farther than without it.
+    /// A zero wrench leaves the step bit for bit as it was.
+    #[test]
+    fn external_force_on_the_vehicle_moves_its_com_by_f_over_m() {
+        let mut p = plant();
+        let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.2, &[0.0; 2]).unwrap();
+        let x = p.initial_state(v);
+        let h = 1e-3;
+        let base = p.step(&x, &u, h).unwrap();
+        p.set_external(ExternalWrench::default());
+        assert_eq!(p.step(&x, &u, h).unwrap(), base);
+        let m = p.robot().total_mass_kg();
+        let f = Vector3::new(1.5, -2.0, 3.0);
+        p.set_external(ExternalWrench {
+            vehicle_force_W_n: f,
+            vehicle_torque_W_n_m: Vector3::new(0.02, -0.01, 0.03),
+            ..ExternalWrench::default()
+        });
+        let pushed = p.step(&x, &u, h).unwrap();
+        let d = p.com_W(&pushed) - p.com_W(&base);
+        let want = f * (0.5 * h * h / m);
+        assert!((d - want).norm() < 1e-3 * want.norm(), "{d:?} vs {want:?}");
+    }
+
+    /// The contact force and an external force on the structure act as one force at one point:
+    /// the same sum, and the same moment about the vertical through any point.
+    #[test]
+    fn the_structures_resultant_keeps_force_and_vertical_moment() {
+        let c = ContactResult {
+            active: true,
+            force_on_pad_W: Vector3::new(-12.0, 3.0, 0.5),
+            contact_point_W: Vector3::new(0.6, 0.1, 0.9),
+            penetration_m: 0.01,
+            penetration_rate_m_s: 0.0,
+            normal_force_n: 12.0,
+            friction_force_W: Vector3::new(0.0, 3.0, 0.5),
+        };
+        let e = ExternalWrench {
+            structure_force_W_n: Vector3::new(5.0, 7.0, 0.0),
+            structure_point_W_m: Vector3::new(1.0, -0.3, 0.7),
+            ..ExternalWrench::default()
+        };
+        let (f, p) = structure_resultant(&c, &e);
+        assert!((f - (-c.force_on_pad_W + e.structure_force_W_n)).norm() < 1e-12);
+        for o in [Vector3::zeros(), Vector3::new(1.0, 2.0, 0.0), Vector3::new(-0.4, 0.3, 5.0)] {
+            let want = (c.contact_point_W - o).cross(&(-c.force_on_pad_W))
+                + (e.structure_point_W_m - o).cross(&e.structure_force_W_n);
+            let got = (p - o).cross(&f);
+            assert!((got.z - want.z).abs() < 1e-9, "about {o:?}: {} vs {}", got.z, want.z);
+        }
+        // Without contact the external force acts alone, at its point.
+        let off = ContactResult { active: false, ..c };
+        assert_eq!(structure_resultant(&off, &e), (e.structure_force_W_n, e.structure_point_W_m));
     }
 
     /// Reusing the first stage's contact gives the same step, bit for bit.

@@ -27,6 +27,9 @@ pub struct CompareArgs {
     /// Seed, overriding the scenario's.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// `--controller-file FILE`.
+    #[command(flatten)]
+    pub controller_file: crate::controller_args::ControllerFileArgs,
 }
 
 /// Parses `pd,dob` into variants; the error names `--controllers` and the allowed names.
@@ -59,6 +62,7 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
     if let Some(s) = a.seed {
         scenario.seed = s;
     }
+    a.controller_file.apply(&mut scenario, None, false)?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out/compare").join(&scenario.name));
     let runs = compare(&scenario, &controllers, &SuccessCriteria::default())?;
     std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;

@@ -49,6 +49,9 @@ pub struct FlyArgs {
     /// Largest age of odometry and structure pose before the failsafe, in seconds.
     #[arg(long, default_value_t = 0.2)]
     pub stale_s: f64,
+    /// `--controller-file FILE`.
+    #[command(flatten)]
+    pub controller_file: crate::controller_args::ControllerFileArgs,
 }
 
 const AUTOPILOT: u8 = 1;
@@ -287,7 +290,8 @@ impl Fly {
 
 /// Runs `uam fly`.
 pub fn run(a: &FlyArgs) -> Result<(), CliError> {
-    let scenario = Scenario::from_file(&a.scenario)?;
+    let mut scenario = Scenario::from_file(&a.scenario)?;
+    a.controller_file.apply(&mut scenario, None, true)?;
     let setup = prepare(&scenario)?;
     if !(a.stale_s.is_finite() && a.stale_s > 0.0) {
         return Err(CliError::BadInput("--stale-s: allowed: a positive number of seconds".into()));

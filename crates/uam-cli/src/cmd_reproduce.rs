@@ -37,6 +37,9 @@ pub struct ReproduceArgs {
     /// With N > 1: fail (exit 1) if an observation passes on fewer than this fraction of the seeds.
     #[arg(long, default_value_t = 0.95)]
     pub min_pass_rate: f64,
+    /// `--controller-file FILE`.
+    #[command(flatten)]
+    pub controller_file: crate::controller_args::ControllerFileArgs,
     /// `--animate`, `--rrd DIR`.
     #[command(flatten)]
     pub visual: crate::visual::ReproduceVisualArgs,
@@ -62,7 +65,10 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     let mut problems = Vec::new();
     for id in EXPERIMENTS {
         match Scenario::from_file(&dir.join(format!("{id}.toml"))) {
-            Ok(s) => scenarios.push(s),
+            Ok(mut s) => {
+                a.controller_file.apply(&mut s, None, true)?;
+                scenarios.push(s)
+            }
             Err(e) => problems.push(e.to_string()),
         }
     }

@@ -26,6 +26,9 @@ pub struct RunArgs {
     /// Simulated duration in seconds, overriding the scenario's `duration_s` (0 < S <= 3600).
     #[arg(long, allow_hyphen_values = true)]
     pub duration_s: Option<f64>,
+    /// `--controller-file FILE`.
+    #[command(flatten)]
+    pub controller_file: crate::controller_args::ControllerFileArgs,
     /// `--animate`, `--rrd FILE`.
     #[command(flatten)]
     pub visual: crate::visual::RunVisualArgs,
@@ -35,10 +38,16 @@ pub struct RunArgs {
 pub fn run(a: &RunArgs) -> Result<(), CliError> {
     crate::visual::check_rrd_available(&a.visual.rrd)?;
     let mut scenario = Scenario::from_file(&a.scenario)?;
-    if let Some(c) = &a.controller {
-        scenario.controller =
-            parse_controller(c, "--controller").map_err(|e| CliError::BadInput(e.to_string()))?;
+    let controller = match &a.controller {
+        Some(c) => Some(
+            parse_controller(c, "--controller").map_err(|e| CliError::BadInput(e.to_string()))?,
+        ),
+        None => None,
+    };
+    if let Some(c) = controller {
+        scenario.controller = c;
     }
+    a.controller_file.apply(&mut scenario, controller, true)?;
     if let Some(s) = a.seed {
         scenario.seed = s;
     }

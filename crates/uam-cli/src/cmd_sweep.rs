@@ -52,6 +52,9 @@ pub struct SweepArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// `--controller-file FILE`.
+    #[command(flatten)]
+    pub controller_file: crate::controller_args::ControllerFileArgs,
     /// `merge`: join shards.
     #[command(subcommand)]
     pub merge: Option<SweepSub>,
@@ -81,7 +84,13 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         return merge(out, shards);
     }
     let Some(file) = &a.sweep else { return Err(bad("sweep: a sweep file is needed")) };
-    let spec = SweepSpec::from_file(file)?;
+    let mut spec = SweepSpec::from_file(file)?;
+    spec.space.controller_files = a.controller_file.load()?;
+    if a.slurm.is_some() && !spec.space.controller_files.is_empty() {
+        return Err(bad(
+            "--controller-file: not with --slurm (allowed: name the file in the scenario's [controller_config] file)",
+        ));
+    }
     if let Some(n) = a.slurm {
         return slurm(a, &spec, n);
     }

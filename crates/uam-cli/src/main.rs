@@ -18,6 +18,8 @@ mod cmd_reproduce;
 mod cmd_run;
 mod cmd_sitl;
 mod cmd_sweep;
+mod cmd_tune;
+mod controller_args;
 mod error;
 #[cfg(test)]
 mod formats;
@@ -50,6 +52,8 @@ enum Command {
     Dynamics(cmd_dynamics::DynamicsArgs),
     /// Run every controller variant on one scenario and seed; a table and an overlay figure.
     Compare(cmd_compare::CompareArgs),
+    /// Search a controller's gains over training scenarios and seeds; write a controller file.
+    Tune(cmd_tune::TuneArgs),
     /// Monte Carlo / grid sweep (runs.csv, summary, figures); `uam sweep merge` joins shards.
     Sweep(cmd_sweep::SweepArgs),
     /// Fly a scenario on a PX4 vehicle over MAVLink 2 (the companion-computer program).
@@ -70,6 +74,7 @@ fn main() {
         Command::Dynamics(a) => cmd_dynamics::run(a),
         Command::Compare(a) => cmd_compare::run(a),
         Command::Sweep(a) => cmd_sweep::run(a),
+        Command::Tune(a) => cmd_tune::run(a),
         Command::Fly(a) => cmd_fly::run(a),
         Command::Sitl(a) => cmd_sitl::run(a),
         Command::View(a) => visual::view(a),

@@ -27,6 +27,7 @@
 //! ```
 
 pub mod calibration;
+pub mod controller_file;
 pub mod convergence;
 pub mod error;
 pub mod estimator;
@@ -38,6 +39,7 @@ pub mod runner;
 pub mod scenario;
 pub mod seeds;
 
+pub use controller_file::ControllerFile;
 pub use error::{FieldError, LoadError};
 pub use log::{LogRow, RunLog};
 pub use metrics::{Summary, summarize};

@@ -208,8 +208,9 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
             SensorParams::default()
         }
     };
+    let overrides = s.controller_overrides();
     for key in ["position_period_s", "attitude_period_s"] {
-        if s.controller_config.contains_key(key) {
+        if overrides.contains_key(key) {
             errs.push(FieldError::new(
                 format!("controller_config.{key}"),
                 "loop periods are set once, in [timing]",
@@ -217,7 +218,7 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
             ));
         }
     }
-    if s.controller_config
+    if overrides
         .get("reference")
         .and_then(|r| r.as_table())
         .is_some_and(|r| r.contains_key("structure"))
@@ -230,7 +231,7 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
     }
     let mut config = match merge_overrides(
         &crate::calibration::controller_config(),
-        &s.controller_config,
+        &overrides,
         "controller_config",
     ) {
         Ok(c) => c,

@@ -35,6 +35,7 @@
 
 #![allow(non_snake_case)]
 
+use crate::controller_file::ControllerFile;
 use crate::error::{FieldError, LoadError, field_error_from_toml};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -227,8 +228,12 @@ pub struct Scenario {
     pub timing: TimingSpec,
     /// Early-end conditions.
     pub end: EndSpec,
-    /// Controller configuration overrides (validated when the controller is built).
+    /// Controller configuration overrides (validated when the controller is built), without the
+    /// `file` key (its file is in `controller_files`).
     pub controller_config: toml::Table,
+    /// Controller-gains files ([`crate::controller_file`]): the one for the run's variant, if any,
+    /// goes under `controller_config` ([`Scenario::controller_overrides`]).
+    pub controller_files: Vec<ControllerFile>,
     /// Sensor parameter overrides (validated when the sensors are built).
     pub sensors: toml::Table,
     /// Contact-law overrides (validated here).
@@ -238,6 +243,26 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// The overrides of the shared calibration a run of this scenario's controller gets: the
+    /// controller file for that variant (if any), overlaid by the scenario's own
+    /// `[controller_config]` keys.
+    pub fn controller_overrides(&self) -> toml::Table {
+        let mut t = self
+            .controller_files
+            .iter()
+            .find(|f| f.controller == self.controller)
+            .map(|f| f.gains.clone())
+            .unwrap_or_default();
+        merge_table(&mut t, &self.controller_config);
+        t
+    }
+
+    /// Adds a controller file, replacing one for the same variant.
+    pub fn set_controller_file(&mut self, file: ControllerFile) {
+        self.controller_files.retain(|f| f.controller != file.controller);
+        self.controller_files.push(file);
+    }
+
     /// Reads, parses and validates a scenario file.
     pub fn from_file(path: &Path) -> Result<Scenario, LoadError> {
         let src = LoadError::read_toml_text(path)?;
@@ -376,6 +401,14 @@ impl Scenario {
                 "letters, digits, '-' and '_'",
             ));
         }
+        let mut controller_config = f.controller_config.clone().unwrap_or_default();
+        let mut controller_files = Vec::new();
+        if let Some(v) = controller_config.remove("file") {
+            match crate::controller_file::named_by_scenario(&v, path, f.controller) {
+                Ok(cf) => controller_files.push(cf),
+                Err(e) => errs.push(e),
+            }
+        }
         let sensors = match expand_mocap(f.sensors.clone().unwrap_or_default()) {
             Ok(t) => t,
             Err(e) => {
@@ -403,7 +436,8 @@ impl Scenario {
             structure: f.structure,
             timing: f.timing,
             end: f.end,
-            controller_config: f.controller_config.unwrap_or_default(),
+            controller_config,
+            controller_files,
             sensors,
             contact: f.contact.unwrap_or_default(),
             task: f.task,

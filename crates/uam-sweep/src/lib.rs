@@ -22,6 +22,7 @@ pub mod spec;
 pub mod summary;
 pub mod table;
 pub mod theorem1;
+pub mod tune;
 
 pub use metrics::{METRIC_COLUMNS, NominalLoop, RunMetrics, run_metrics};
 pub use run::run_planned;

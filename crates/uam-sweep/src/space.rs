@@ -51,6 +51,9 @@ pub struct ParamSpace {
     pub plant_structure: Value,
     /// The defaults overlaid by the scenario: every path a scenario parameter may take.
     view: Value,
+    /// Controller-gains files for the runs of their variants (`uam sweep --controller-file`),
+    /// replacing a file the scenario names for the same variant.
+    pub controller_files: Vec<uam_run::ControllerFile>,
 }
 
 /// `over` deep-merged onto `base`.
@@ -167,6 +170,7 @@ impl ParamSpace {
             defaults,
             plant_structure,
             view,
+            controller_files: Vec::new(),
         })
     }
 
@@ -275,7 +279,7 @@ impl ParamSpace {
             FieldError::new(field, format!("makes the {what} invalid: {e}"), "")
         };
         let text = toml::to_string(&scenario).map_err(|e| invalid("scenario", &e))?;
-        let s = Scenario::from_str_at(&text, &self.scenario_path).map_err(|e| {
+        let mut s = Scenario::from_str_at(&text, &self.scenario_path).map_err(|e| {
             let first = e
                 .errors
                 .first()
@@ -283,6 +287,9 @@ impl ParamSpace {
                 .unwrap_or_else(|| FieldError::new("(file)", "invalid", ""));
             FieldError { allowed: first.allowed.clone(), ..invalid("scenario", &first) }
         })?;
+        for f in &self.controller_files {
+            s.set_controller_file(f.clone());
+        }
         let robot_toml = match (&robot, &self.robot) {
             (Some(r), Some(orig)) if r != orig => {
                 let text = toml::to_string(r).map_err(|e| invalid("robot", &e))?;

@@ -5,12 +5,22 @@
 #
 #     scripts/results.sh            # about 5-10 minutes on 2 cores
 #
+# With the tuned gains of controllers/*.toml (scripts/tune.sh makes them): the comparison again
+# with each baseline tuned, the paper's experiments over HELDOUT held-out noise seeds at the shared
+# calibration and tuned, and the robustness sweeps with the tuned gains (shard TUNED_SHARD of the
+# sweep: every controller on the same subset of draws, compared with the shared calibration's runs
+# of the same draws).
+#
 # Environment: OUT (work folder, default out/results), JOBS (threads, default all cores),
-# CARGO_TARGET_DIR (as for cargo). Needs cargo and python3 (for the text of RESULTS.md only).
+# HELDOUT (held-out seeds per experiment, default 8), TUNED_SHARD (default 1/5; 1/1: the whole
+# sweeps), CARGO_TARGET_DIR (as for cargo). Needs cargo and python3 (for the text of RESULTS.md
+# only).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${OUT:-out/results}"
 JOBS="${JOBS:-0}"
+HELDOUT="${HELDOUT:-8}"
+TUNED_SHARD="${TUNED_SHARD:-1/5}"
 cargo build --release -p uam-cli
 UAM="${CARGO_TARGET_DIR:-target}/release/uam"
 jobs_arg=()
@@ -25,6 +35,29 @@ for s in wall cart-33kg cart-42kg door-95cm door-85cm; do
   cp "$OUT/compare/$s/overlay.png" "docs/figures/compare-$s.png"
 done
 
+# The tuned gains: one file per tuned controller, each applied to the runs of its controller only.
+tuned=(pd pid dob-f dob)
+files=()
+for c in "${tuned[@]}"; do files+=(--controller-file "controllers/$c.toml"); done
+for s in wall cart-33kg cart-42kg door-95cm door-85cm; do
+  "$UAM" compare "scenarios/$s.toml" --controllers pd,pid,dob-f,dob "${files[@]}" \
+    --out "$OUT/compare-tuned/$s" > /dev/null
+  # Held-out noise seeds: a sweep without parameters draws only the noise seed of each sample
+  # (from the sweep seed 7919, not the tune's training seeds nor the scenario's own).
+  mkdir -p "$OUT/heldout"
+  printf 'name = "heldout-%s"\nscenario = "%s"\nseed = 7919\nsamples = %s\ncontrollers = ["pd", "pid", "dob-f", "dob-paper", "dob"]\n' \
+    "$s" "$PWD/scenarios/$s.toml" "$HELDOUT" > "$OUT/heldout/$s.toml"
+  "$UAM" sweep "$OUT/heldout/$s.toml" --out "$OUT/heldout/shared/$s" "${jobs_arg[@]}" > /dev/null 2>&1 || true
+  "$UAM" sweep "$OUT/heldout/$s.toml" --out "$OUT/heldout/tuned/$s" "${files[@]}" "${jobs_arg[@]}" > /dev/null 2>&1 || true
+done
+for sw in robustness-cart robustness-door; do
+  start=$(date +%s.%N)
+  "$UAM" sweep "scenarios/sweeps/$sw.toml" --shard "$TUNED_SHARD" --out "$OUT/sweeps-tuned/$sw" \
+    "${files[@]}" "${jobs_arg[@]}" || true
+  end=$(date +%s.%N)
+  python3 -c "print(f'{$end - $start:.1f}')" > "$OUT/sweeps-tuned/$sw/wall_s.txt"
+done
+
 for sw in throughput-cart robustness-cart robustness-door theorem1 theorem1-attitude; do
   start=$(date +%s.%N)
   "$UAM" sweep "scenarios/sweeps/$sw.toml" --out "$OUT/sweeps/$sw" "${jobs_arg[@]}" || true
@@ -34,9 +67,10 @@ for sw in throughput-cart robustness-cart robustness-door theorem1 theorem1-atti
   if [ -f "$OUT/sweeps/$sw/plot.png" ]; then cp "$OUT/sweeps/$sw/plot.png" "docs/figures/$sw.png"; fi
 done
 
-python3 - "$OUT" > docs/RESULTS.md <<'PY'
-import csv, json, sys, os, subprocess
+python3 - "$OUT" "$TUNED_SHARD" > docs/RESULTS.md <<'PY'
+import csv, json, sys, os, subprocess, tomllib
 out = sys.argv[1]
+tuned_shard = sys.argv[2]
 def read(p): return open(p).read()
 def rows(p): return list(csv.DictReader(open(p)))
 commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
@@ -67,6 +101,91 @@ for s in ["wall", "cart-33kg", "cart-42kg", "door-95cm", "door-85cm"]:
     wins.append((s, [c for c in r if r[c]["success"] == "yes"]))
 print("Successful controllers per experiment: " + "; ".join(
     f"`{s}`: {', '.join(w) if w else 'none'}" for s, w in wins) + ".\n")
+
+# ---- Tuned baselines ------------------------------------------------------------------------
+EXPS = ["wall", "cart-33kg", "cart-42kg", "door-95cm", "door-85cm"]
+TUNED = ["pd", "pid", "dob-f", "dob"]
+ALLC = ["pd", "pid", "dob-f", "dob-paper", "dob"]
+files = {c: tomllib.load(open(f"controllers/{c}.toml", "rb")) for c in TUNED}
+hist = {c: rows(f"controllers/{c}.history.csv") for c in TUNED}
+t0 = files["pid"]["tuned"]
+print("## 1b. Every baseline tuned: equal terms\n")
+print("**The same reference generator and safety envelope.** Every variant runs the same position tick "
+      "(`crates/uam-control/src/controller.rs`): the approach, Algorithm 1, the safety envelope and the push "
+      "budget (`push_reference.rs`) come before the variant's outer loop and observers, with the same "
+      "`[reference]` and `[reference.envelope]` settings and the same tilt limit. None of the five is by "
+      "definition without them. The one difference is the push budget's force estimate: the larger of the "
+      "horizontal DOB's estimate and the applied horizontal command for `dob-paper` and `dob`, the applied "
+      "command alone for `pd`, `pid` and `dob-f`, which have no horizontal DOB.\n")
+print(f"**The same tuning effort.** `scripts/tune.sh` runs `uam tune` (docs/TUNING.md) for each of "
+      f"{', '.join(f'`{c}`' for c in TUNED)} with the same budget of {t0['budget_runs']} runs on the same "
+      f"training set ({', '.join(t0['scenarios'])}; {t0['seeds_per_scenario']} training noise seeds each, "
+      f"derived from the tune seed {t0['seed']}, none of them a scenario's own seed or a seed below) and the "
+      f"same objective: {t0['objective']}. Search: {t0['optimizer']}. Each controller's searched gains, "
+      "bounds and reasons are in docs/TUNING.md; the reference generator, the envelope and the tilt limit are "
+      "not searched. `dob-paper`, the printed design, keeps the shared calibration.\n")
+print("| controller | gains searched | candidates | training successes, shared calibration | training successes, tuned | training runs ended by the tilt, shared / tuned |")
+print("|---|---|---|---|---|---|")
+for c in TUNED:
+    t = files[c]["tuned"]
+    b, k = t["best"], t["calibration"]
+    print(f"| {c} | {len(t['bounds'])} | {len(hist[c])} | {k['successes']}/{k['runs']} | {b['successes']}/{b['runs']} | "
+          f"{k['tilt_ended']} / {b['tilt_ended']} |")
+print()
+print("Each experiment at its scenario's own seed (held out: not a training seed), every controller at the "
+      "shared calibration and tuned (`uam compare scenarios/<id>.toml --controller-file controllers/<c>.toml ...`):\n")
+def crow(x):
+    f = lambda k, d=3: (f"{float(x[k]):.{d}f}" if x[k] not in ("", None) else "-")
+    moved = f("structure_displacement_m") if x["structure_displacement_m"] else f("door_angle_deg", 1)
+    return f"{x['outcome']} | {x['success']} | {f('tracking_rms_m')} | {f('max_tilt_deg', 1)} | {moved}"
+for s in EXPS:
+    sh = {x["controller"]: x for x in rows(f"{out}/compare/{s}/compare.csv")}
+    tu = {x["controller"]: x for x in rows(f"{out}/compare-tuned/{s}/compare.csv")}
+    print(f"### `{s}`: shared calibration and tuned\n")
+    print("| controller | gains | outcome | success | tracking_rms_m | max_tilt_deg | cart moved m / door deg |\n|---|---|---|---|---|---|---|")
+    for c in ALLC:
+        if c in sh:
+            print(f"| {c} | shared | {crow(sh[c])} |")
+        if c in tu:
+            print(f"| {c} | tuned | {crow(tu[c])} |")
+    print()
+print("### Held-out noise seeds\n")
+def held(kind, s):
+    p = f"{out}/heldout/{kind}/{s}/runs.csv"
+    return rows(p) if os.path.exists(p) else []
+n_held = len({x["sample_index"] for x in held("shared", EXPS[0])})
+print(f"Each experiment over {n_held} noise seeds nobody tuned on (a sweep without parameters, seed 7919: only "
+      "the sensors' noise differs between its runs): successes, and in brackets the runs that reached the "
+      "run-ending tilt (70 deg). Shared calibration / tuned (`dob-paper`: shared only).\n")
+print("| experiment | " + " | ".join(f"`{c}`" for c in ALLC) + " |\n|---|" + "---|" * len(ALLC))
+held_tab = {}
+for s in EXPS:
+    cells = []
+    for c in ALLC:
+        parts = []
+        for kind in (["shared", "tuned"] if c in TUNED else ["shared"]):
+            rs = [x for x in held(kind, s) if x["controller"] == c]
+            ok = sum(x["success"] == "1" for x in rs)
+            tilt = sum(x["outcome"].startswith("tilt") for x in rs)
+            held_tab[(s, c, kind)] = (ok, tilt, len(rs))
+            parts.append(f"{ok}/{len(rs)} ({tilt})")
+        cells.append(" / ".join(parts))
+    print(f"| `{s}` | " + " | ".join(cells) + " |")
+print()
+carts = ["cart-33kg", "cart-42kg"]
+pid_tilt = sum(held_tab.get((s, "pid", "tuned"), (0, 0, 0))[1] for s in carts)
+pid_n = sum(held_tab.get((s, "pid", "tuned"), (0, 0, 0))[2] for s in carts)
+pid_ok = sum(held_tab.get((s, "pid", "tuned"), (0, 0, 0))[0] for s in carts)
+pid_sh_tilt = sum(held_tab.get((s, "pid", "shared"), (0, 0, 0))[1] for s in carts)
+print(f"**`pid` on the paper's carts:** at the shared calibration {pid_sh_tilt} of {pid_n} held-out runs reached the "
+      f"run-ending tilt; tuned, {pid_tilt} of {pid_n} did, and {pid_ok} of {pid_n} succeeded.")
+h = hist["pid"]
+cols = [k for k in h[0] if k.endswith(":tilt_ended")]
+cart_cols = [k for k in cols if k.split(":")[0] in carts]
+free = [x for x in h if all(x[k] == "0" for k in cart_cols)]
+print(f" In the search history (`controllers/pid.history.csv`, {len(h)} candidates), {len(free)} candidates "
+      f"kept every training cart run under the run-ending tilt" +
+      (f"; the first at step {free[0]['step']}." if free else "; none did.") + "\n")
 
 def tercile_cuts(samples, prm):
     """Boundaries of the low, middle and high third of a sampled value: third k is
@@ -257,6 +376,57 @@ print("Uncertainties (docs/EXPERIMENTS.md), drawn per run: the TRUE robot's base
 top_sensitivity = [sweep_section("robustness-cart", "3a. Cart (10 s per run)"),
                    sweep_section("robustness-door", "3b. Door (30 s per run)")]
 
+def tuned_sweep_section(name, title):
+    d = f"{out}/sweeps-tuned/{name}"
+    if not os.path.exists(f"{d}/runs.csv"):
+        return
+    tr = rows(f"{d}/runs.csv")
+    cal = rows(f"{out}/sweeps/{name}/runs.csv")
+    draws = {x["sample_index"] for x in tr}
+    cal = [x for x in cal if x["sample_index"] in draws]
+    wall = read(f"{d}/wall_s.txt").strip()
+    print(f"## {title}\n")
+    print(f"`uam sweep scenarios/sweeps/{name}.toml --shard {tuned_shard} --controller-file controllers/<c>.toml ...` "
+          f"({len(tr)} runs in {wall} s): {len(draws)} of the sweep's draws (shard {tuned_shard}: every controller "
+          "meets the same draws and noise seeds), with the tuned gains of "
+          + ", ".join(f"`{c}`" for c in TUNED) + ", beside the shared calibration's runs of the same draws "
+          "(from section 3). The draws are the sweep's, not the tune's: other masses, friction, lags, latencies "
+          "and noise seeds than the training set.\n")
+    print("| controller | success, shared | success, tuned | on feasible draws, shared | on feasible draws, tuned | run-ending tilt, shared / tuned |\n|---|---|---|---|---|---|")
+    def rate(rs, f=lambda x: True):
+        rs = [x for x in rs if f(x)]
+        ok = sum(x["success"] == "1" for x in rs)
+        return f"{100.0 * ok / len(rs):.1f} % ({ok}/{len(rs)})" if rs else "-"
+    feas = lambda x: x["feasible"] != "0"
+    for c in ALLC:
+        a = [x for x in cal if x["controller"] == c]
+        b = [x for x in tr if x["controller"] == c]
+        ta = sum(x["outcome"].startswith("tilt") for x in a)
+        tb = sum(x["outcome"].startswith("tilt") for x in b)
+        tuned_cells = (rate(b), rate(b, feas)) if c in TUNED else ("(not tuned)", "(not tuned)")
+        print(f"| {c} | {rate(a)} | {tuned_cells[0]} | {rate(a, feas)} | {tuned_cells[1]} | {ta} / {tb if c in TUNED else '-'} |")
+    print()
+    why = {}
+    for x in tr:
+        if x["success"] != "1" and x["controller"] in TUNED:
+            o = x["outcome"]
+            key = o.split(" at t")[0].split(" (")[0]
+            key = "tilt over the run-ending limit" if key.startswith("tilt") else key
+            key = key.split(":")[0] if key.startswith(("heading lost", "left the surface")) else key
+            if o == "completed":
+                key = "completed but missed a criterion"
+            why.setdefault(x["controller"], {}).setdefault(key, 0)
+            why[x["controller"]][key] += 1
+    if why:
+        print("Why tuned runs failed:\n")
+        for c in TUNED:
+            if c in why:
+                print(f"- `{c}`: " + "; ".join(f"{k}: {v}" for k, v in sorted(why[c].items(), key=lambda kv: -kv[1])))
+        print()
+
+tuned_sweep_section("robustness-cart", "3c. Cart sweep with the tuned gains")
+tuned_sweep_section("robustness-door", "3d. Door sweep with the tuned gains")
+
 print("## 4. Theorem 1: deviation from the nominal closed loop against eps_u\n")
 d = f"{out}/sweeps/theorem1"
 runs = rows(f"{d}/runs.csv")
@@ -342,8 +512,9 @@ if lags:
 print("- Success rates and distributions are of this simulator with its single calibration (uam-sim "
       "structures and contact), not of the paper's hardware; they rank controllers under the same "
       "uncertainties rather than predict flight results.\n"
-      "- Where a baseline matches or beats `dob`, this is stated above as measured; no gain was retuned "
-      "per controller or per sweep.\n"
+      "- Where a baseline matches or beats `dob`, this is stated above as measured. Sections 1 and 3 use the "
+      "shared calibration for every controller; sections 1b, 3c and 3d give every baseline the same tuning "
+      "budget on the paper's nominal experiments (never on the seeds or draws they are judged on).\n"
       "- Theorem 1 is asymptotic (eps -> 0); the sweep shows where, on this plant and these loop rates, "
       "the discrete-time loop stops following it.\n")
 PY

@@ -105,10 +105,8 @@ pub fn run(a: &TuneArgs) -> Result<(), CliError> {
         pb.set_style(style.progress_chars("=> "));
     }
     pb.set_prefix(format!("tune {controller}"));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.jobs.unwrap_or(0))
-        .build()
-        .map_err(bad)?;
+    let pool =
+        rayon::ThreadPoolBuilder::new().num_threads(a.jobs.unwrap_or(0)).build().map_err(bad)?;
     let result = pool.install(|| spec.run(&|| pb.inc(1))).map_err(bad)?;
     pb.finish_and_clear();
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -120,8 +118,15 @@ pub fn run(a: &TuneArgs) -> Result<(), CliError> {
     let text = format!("{header}{}", result.file.to_toml_string());
     std::fs::write(&a.out, text).map_err(|e| io_error(&a.out, e))?;
     let hist = a.out.with_extension("history.csv");
-    std::fs::write(&hist, history_csv(&spec.space, &result.history))
-        .map_err(|e| io_error(&hist, e))?;
+    std::fs::write(
+        &hist,
+        history_csv(
+            &spec.space,
+            &spec.scenarios.iter().map(|s| s.name.clone()).collect::<Vec<_>>(),
+            &result.history,
+        ),
+    )
+    .map_err(|e| io_error(&hist, e))?;
     let b = &result.history[result.best];
     let c = &result.history[0];
     println!(

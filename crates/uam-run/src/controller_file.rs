@@ -64,7 +64,12 @@ impl ControllerFile {
             .map_err(|e| LoadError::one(path, field_error_from_toml(src, &e)))?;
         let controller = crate::scenario::parse_controller(&f.controller, "controller")
             .map_err(|e| LoadError::one(path, e))?;
-        let cf = ControllerFile { path: path.to_path_buf(), controller, gains: f.controller_config, tuned: f.tuned };
+        let cf = ControllerFile {
+            path: path.to_path_buf(),
+            controller,
+            gains: f.controller_config,
+            tuned: f.tuned,
+        };
         cf.validate().map_err(|e| LoadError::one(path, e))?;
         Ok(cf)
     }
@@ -83,11 +88,7 @@ impl ControllerFile {
     /// The configuration a run of this variant starts from: the shared calibration with the
     /// file's gains; errors name `controller_config.<field>`.
     pub fn config(&self) -> Result<uam_control::ControllerConfig, FieldError> {
-        merge_overrides(
-            &crate::calibration::controller_config(),
-            &self.gains,
-            "controller_config",
-        )
+        merge_overrides(&crate::calibration::controller_config(), &self.gains, "controller_config")
     }
 
     fn validate(&self) -> Result<(), FieldError> {
@@ -121,7 +122,11 @@ impl ControllerFile {
         }
         let config = self.config()?;
         config.validate().map_err(|e| {
-            FieldError::new(format!("controller_config.{}", e.path()), format!("got {}", e.value), e.requirement)
+            FieldError::new(
+                format!("controller_config.{}", e.path()),
+                format!("got {}", e.value),
+                e.requirement,
+            )
         })
     }
 
@@ -161,7 +166,10 @@ pub(crate) fn named_by_scenario(
     if cf.controller != controller {
         return Err(FieldError::new(
             "controller_config.file",
-            format!("\"{rel}\" holds gains for {}, the scenario's controller is {controller}", cf.controller),
+            format!(
+                "\"{rel}\" holds gains for {}, the scenario's controller is {controller}",
+                cf.controller
+            ),
             format!("a file for the scenario's controller (one of {CONTROLLER_NAMES})"),
         ));
     }
@@ -178,8 +186,10 @@ mod tests {
 
     #[test]
     fn gains_merge_on_the_shared_calibration() {
-        let f = load("controller = \"pid\"\n[controller_config]\npid.vel_ki_per_s2 = [3.0, 3.0, 2.0]\n")
-            .unwrap();
+        let f = load(
+            "controller = \"pid\"\n[controller_config]\npid.vel_ki_per_s2 = [3.0, 3.0, 2.0]\n",
+        )
+        .unwrap();
         assert_eq!(f.controller, ControllerName::Pid);
         let c = f.config().unwrap();
         assert_eq!(c.pid.vel_ki_per_s2, [3.0, 3.0, 2.0]);
@@ -197,11 +207,26 @@ mod tests {
         let cases: &[(&str, &str)] = &[
             ("controller = \"lqr\"\n", "controller"),
             ("controller = \"pd\"\ncolour = 1\n", "colour"),
-            ("controller = \"pd\"\n[controller_config]\nhorizontal.kp_per_s2 = -1.0\n", "controller_config.horizontal.kp_per_s2"),
-            ("controller = \"pd\"\n[controller_config]\nhorizontal.kq = 1.0\n", "controller_config.horizontal.kq"),
-            ("controller = \"pd\"\n[controller_config]\nposition_period_s = 0.02\n", "controller_config.position_period_s"),
-            ("controller = \"pd\"\n[controller_config]\nreference.structure = \"door\"\n", "controller_config.reference.structure"),
-            ("controller = \"pd\"\n[controller_config]\nlimits.tilt_limit_deg = 80.0\n", "controller_config.limits.tilt_limit_deg"),
+            (
+                "controller = \"pd\"\n[controller_config]\nhorizontal.kp_per_s2 = -1.0\n",
+                "controller_config.horizontal.kp_per_s2",
+            ),
+            (
+                "controller = \"pd\"\n[controller_config]\nhorizontal.kq = 1.0\n",
+                "controller_config.horizontal.kq",
+            ),
+            (
+                "controller = \"pd\"\n[controller_config]\nposition_period_s = 0.02\n",
+                "controller_config.position_period_s",
+            ),
+            (
+                "controller = \"pd\"\n[controller_config]\nreference.structure = \"door\"\n",
+                "controller_config.reference.structure",
+            ),
+            (
+                "controller = \"pd\"\n[controller_config]\nlimits.tilt_limit_deg = 80.0\n",
+                "controller_config.limits.tilt_limit_deg",
+            ),
         ];
         for (src, field) in cases {
             let e = load(src).expect_err(src);

@@ -19,7 +19,7 @@ pub const UAM_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// The hash of one file a sweep's runs depend on.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct InputHash {
-    /// What the file is: `sweep`, `scenario` or `robot`.
+    /// What the file is: `sweep`, `scenario`, `robot` or `controller-file <variant>`.
     pub role: String,
     /// Its path as the shard saw it (not compared: shards may run from different folders).
     pub path: String,
@@ -36,21 +36,24 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 pub fn input_hashes(spec: &SweepSpec) -> Result<Vec<InputHash>, String> {
     let scenario =
         uam_run::Scenario::from_file(&spec.space.scenario_path).map_err(|e| e.to_string())?;
-    [
-        ("sweep", &spec.file),
-        ("scenario", &spec.space.scenario_path),
-        ("robot", &scenario.robot_path),
-    ]
-    .into_iter()
-    .map(|(role, p)| {
-        let bytes = std::fs::read(p).map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
-        Ok(InputHash {
-            role: role.into(),
-            path: p.display().to_string(),
-            sha256: sha256_hex(&bytes),
+    // Controller-gains files (the scenario's and `--controller-file`'s): shards run with other
+    // gains are not one sweep.
+    let mut files: Vec<(String, &std::path::Path)> = vec![
+        ("sweep".into(), spec.file.as_path()),
+        ("scenario".into(), spec.space.scenario_path.as_path()),
+        ("robot".into(), scenario.robot_path.as_path()),
+    ];
+    for f in scenario.controller_files.iter().chain(&spec.space.controller_files) {
+        files.push((format!("controller-file {}", f.controller), f.path.as_path()));
+    }
+    files
+        .into_iter()
+        .map(|(role, p)| {
+            let bytes =
+                std::fs::read(p).map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
+            Ok(InputHash { role, path: p.display().to_string(), sha256: sha256_hex(&bytes) })
         })
-    })
-    .collect()
+        .collect()
 }
 
 /// One shard's output folder, read.

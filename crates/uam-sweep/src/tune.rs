@@ -236,7 +236,10 @@ pub fn search_space(v: ControllerName) -> Vec<Gain> {
 }
 
 /// Applies `bounds` (`(name, low, high)`) to `space`; errors name the gain.
-pub fn with_bounds(mut space: Vec<Gain>, bounds: &[(String, f64, f64)]) -> Result<Vec<Gain>, String> {
+pub fn with_bounds(
+    mut space: Vec<Gain>,
+    bounds: &[(String, f64, f64)],
+) -> Result<Vec<Gain>, String> {
     for (name, low, high) in bounds {
         let names: Vec<String> = space.iter().map(Gain::name).collect();
         let Some(g) = space.iter_mut().find(|g| &g.name() == name || g.path == name) else {
@@ -246,9 +249,7 @@ pub fn with_bounds(mut space: Vec<Gain>, bounds: &[(String, f64, f64)]) -> Resul
             ));
         };
         if !(low.is_finite() && high.is_finite() && low < high) {
-            return Err(format!(
-                "--bound {name}={low}:{high}: allowed: finite LOW < HIGH"
-            ));
+            return Err(format!("--bound {name}={low}:{high}: allowed: finite LOW < HIGH"));
         }
         g.low = *low;
         g.high = *high;
@@ -333,7 +334,8 @@ pub fn gains_table(_v: ControllerName, space: &[Gain], values: &[f64]) -> toml::
             }
             toml::Value::Array(arr)
         };
-        let entry = out.entry(sec.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry =
+            out.entry(sec.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
         if let toml::Value::Table(t) = entry {
             t.insert(key.to_string(), value);
         }
@@ -409,6 +411,8 @@ pub struct Evaluated {
     pub tilt_ended: usize,
     /// Largest tilt over the runs \[deg\].
     pub max_tilt_deg: f64,
+    /// Per training scenario (in the spec's order): `(successes, runs ended by the tilt)`.
+    pub per_scenario: Vec<(usize, usize)>,
     /// Objective.
     pub cost: f64,
 }
@@ -512,6 +516,14 @@ impl TuneSpec {
             .enumerate()
             .map(|(c, values)| {
                 let rs = &out[c * n..(c + 1) * n];
+                let per_scenario = (0..self.scenarios.len())
+                    .map(|k| {
+                        let mine = jobs.iter().zip(rs).filter(|((s, _), _)| *s == k);
+                        mine.fold((0, 0), |(ok, tilt), (_, (_, m))| {
+                            (ok + m.success as usize, tilt + m.outcome.starts_with("tilt") as usize)
+                        })
+                    })
+                    .collect();
                 Evaluated {
                     step,
                     particle: c,
@@ -520,6 +532,7 @@ impl TuneSpec {
                     runs: n,
                     tilt_ended: rs.iter().filter(|(_, m)| m.outcome.starts_with("tilt")).count(),
                     max_tilt_deg: rs.iter().map(|(_, m)| m.max_tilt_deg).fold(0.0, f64::max),
+                    per_scenario,
                     cost: rs.iter().map(|(c, _)| c).sum::<f64>() / n as f64,
                 }
             })
@@ -541,9 +554,8 @@ impl TuneSpec {
         for _ in 1..particles {
             starts.push((0..dim).map(|_| unit_f64(&mut rng)).collect());
         }
-        let velocities: Vec<Vec<f64>> = (0..particles)
-            .map(|_| (0..dim).map(|_| unit_f64(&mut rng) - 0.5).collect())
-            .collect();
+        let velocities: Vec<Vec<f64>> =
+            (0..particles).map(|_| (0..dim).map(|_| unit_f64(&mut rng) - 0.5).collect()).collect();
         let first = self.evaluate(&starts, 0, on_run);
         let population: Vec<Particle<Vec<f64>, f64>> = starts
             .iter()
@@ -551,7 +563,8 @@ impl TuneSpec {
             .zip(&first)
             .map(|((p, v), e)| Particle::new(p.clone(), e.cost, v))
             .collect();
-        let problem = SwarmProblem { spec: self, history: Mutex::new(first), step: Mutex::new(0), on_run };
+        let problem =
+            SwarmProblem { spec: self, history: Mutex::new(first), step: Mutex::new(0), on_run };
         if steps > 0 {
             let solver = ParticleSwarm::new((vec![0.0; dim], vec![1.0; dim]), particles)
                 .with_rng_generator(rng);
@@ -561,7 +574,12 @@ impl TuneSpec {
                 .cloned()
                 .ok_or("empty swarm")?;
             Executor::new(&problem, solver)
-                .configure(|s| s.population(population).individual(best.clone()).cost(best.cost).max_iters(steps))
+                .configure(|s| {
+                    s.population(population)
+                        .individual(best.clone())
+                        .cost(best.cost)
+                        .max_iters(steps)
+                })
                 .timer(false)
                 .run()
                 .map_err(|e| format!("particle swarm: {e}"))?;
@@ -574,8 +592,12 @@ impl TuneSpec {
             .map(|(i, _)| i)
             .ok_or("no candidate evaluated")?;
         let gains = gains_table(self.controller, &self.space, &history[best].values);
-        let file = ControllerFile::new(self.controller, gains, Some(self.record(&history, best, particles, steps)))
-            .map_err(|e| e.to_string())?;
+        let file = ControllerFile::new(
+            self.controller,
+            gains,
+            Some(self.record(&history, best, particles, steps)),
+        )
+        .map_err(|e| e.to_string())?;
         Ok(TuneResult { history, best, file, particles, steps })
     }
 
@@ -597,7 +619,10 @@ impl TuneSpec {
         t.insert("seeds_per_scenario".into(), toml::Value::Integer(self.seeds as i64));
         let mut bounds = toml::Table::new();
         for g in &self.space {
-            bounds.insert(g.name(), toml::Value::Array(vec![toml::Value::Float(g.low), toml::Value::Float(g.high)]));
+            bounds.insert(
+                g.name(),
+                toml::Value::Array(vec![toml::Value::Float(g.low), toml::Value::Float(g.high)]),
+            );
         }
         t.insert("bounds".into(), toml::Value::Table(bounds));
         let score = |e: &Evaluated| {
@@ -676,12 +701,17 @@ impl CostFunction for &SwarmProblem<'_> {
 }
 
 /// The search history as CSV: one row per candidate (step, particle, each gain, successes, runs,
-/// runs ended by the tilt, largest tilt, cost).
-pub fn history_csv(space: &[Gain], h: &[Evaluated]) -> String {
+/// runs ended by the tilt, largest tilt, cost, then successes and tilt-ended runs per scenario,
+/// `names` in the spec's order).
+pub fn history_csv(space: &[Gain], names: &[String], h: &[Evaluated]) -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut head = vec!["step".to_string(), "particle".to_string()];
     head.extend(space.iter().map(Gain::name));
     head.extend(["successes", "runs", "tilt_ended", "max_tilt_deg", "cost"].map(String::from));
+    for n in names {
+        head.push(format!("{n}:successes"));
+        head.push(format!("{n}:tilt_ended"));
+    }
     let _ = w.write_record(&head);
     for e in h {
         let mut r = vec![e.step.to_string(), e.particle.to_string()];
@@ -693,6 +723,10 @@ pub fn history_csv(space: &[Gain], h: &[Evaluated]) -> String {
             format!("{:.3}", e.max_tilt_deg),
             format!("{:.6}", e.cost),
         ]);
+        for (ok, tilt) in &e.per_scenario {
+            r.push(ok.to_string());
+            r.push(tilt.to_string());
+        }
         let _ = w.write_record(&r);
     }
     String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
@@ -715,8 +749,18 @@ mod tests {
         let best_fail = RunMetrics { structure_displacement_m: Some(1.0), ..metrics(false) };
         assert!(run_cost(&worst_ok, 10.0, &c) <= 2.0);
         assert!(run_cost(&best_fail, 10.0, &c) >= FAIL_COST);
-        let early = RunMetrics { sim_time_s: 4.0, max_tilt_deg: 70.0, structure_displacement_m: Some(0.05), ..metrics(false) };
-        let later = RunMetrics { sim_time_s: 8.0, max_tilt_deg: 70.0, structure_displacement_m: Some(0.05), ..metrics(false) };
+        let early = RunMetrics {
+            sim_time_s: 4.0,
+            max_tilt_deg: 70.0,
+            structure_displacement_m: Some(0.05),
+            ..metrics(false)
+        };
+        let later = RunMetrics {
+            sim_time_s: 8.0,
+            max_tilt_deg: 70.0,
+            structure_displacement_m: Some(0.05),
+            ..metrics(false)
+        };
         assert!(run_cost(&later, 10.0, &c) < run_cost(&early, 10.0, &c));
         // Mean of n runs: k + 1 successes always below k, for n up to MAX_RUNS_PER_CANDIDATE.
         let n = MAX_RUNS_PER_CANDIDATE as f64;
@@ -750,8 +794,16 @@ mod tests {
     fn each_variant_searches_only_the_loops_it_flies() {
         let names = |v| search_space(v).iter().map(Gain::name).collect::<Vec<_>>();
         assert!(names(ControllerName::Pid).iter().any(|n| n.starts_with("pid.")));
-        assert!(!names(ControllerName::Pid).iter().any(|n| n.starts_with("horizontal.") || n.starts_with("dob.")));
-        assert!(!names(ControllerName::Pd).iter().any(|n| n.starts_with("pid.") || n.starts_with("dob.")));
+        assert!(
+            !names(ControllerName::Pid)
+                .iter()
+                .any(|n| n.starts_with("horizontal.") || n.starts_with("dob."))
+        );
+        assert!(
+            !names(ControllerName::Pd)
+                .iter()
+                .any(|n| n.starts_with("pid.") || n.starts_with("dob."))
+        );
         assert!(names(ControllerName::DobF).contains(&"dob.eps_f_s".to_string()));
         assert!(!names(ControllerName::DobF).contains(&"dob.eps_u_s".to_string()));
         assert!(names(ControllerName::Dob).contains(&"dob.eps_u_s".to_string()));
@@ -764,7 +816,8 @@ mod tests {
         let s = with_bounds(search_space(v), &[("attitude.kp_per_s".into(), -1.0, 5.0)]).unwrap();
         let e = check_bounds(v, &s).unwrap_err();
         assert!(e.contains("attitude.kp_per_s[0,1]") && e.contains("low bound -1"), "{e}");
-        let e = with_bounds(search_space(v), &[("horizontal.kp_per_s2".into(), 1.0, 5.0)]).unwrap_err();
+        let e =
+            with_bounds(search_space(v), &[("horizontal.kp_per_s2".into(), 1.0, 5.0)]).unwrap_err();
         assert!(e.contains("horizontal.kp_per_s2") && e.contains("pid.vel_kp_per_s"), "{e}");
         let e = with_bounds(search_space(v), &[("pid.vel_kp_per_s".into(), 5.0, 1.0)]).unwrap_err();
         assert!(e.contains("LOW < HIGH"), "{e}");
@@ -783,5 +836,50 @@ mod tests {
         let cal = uam_run::calibration::controller_config();
         assert_eq!(c.attitude.kp_per_s, [9.0, 9.0, cal.attitude.kp_per_s[2]]);
         assert_eq!(c.horizontal, cal.horizontal);
+    }
+
+    /// The same spec and seed give the same history and file on 1 and 2 threads; the calibration
+    /// is particle 0 of step 0; every candidate stays in its bounds; the best is the lowest cost.
+    #[test]
+    fn a_tune_is_deterministic_and_stays_in_bounds() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/cart-42kg.toml");
+        let mut s = Scenario::from_file(path.as_ref()).unwrap();
+        s.duration_s = 1.0;
+        let spec = TuneSpec {
+            controller: ControllerName::Pd,
+            scenarios: vec![s],
+            seeds: 1,
+            seed: 3,
+            budget_runs: 8,
+            space: search_space(ControllerName::Pd),
+            success: SuccessCriteria::default(),
+        };
+        assert_eq!(spec.plan().unwrap(), (2, 3));
+        let on = |n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+                .install(|| spec.run(&|| {}).unwrap())
+        };
+        let (a, b) = (on(1), on(2));
+        assert_eq!(a.history, b.history);
+        assert_eq!(a.file.to_toml_string(), b.file.to_toml_string());
+        assert_eq!(a.history.len(), 8);
+        let cal = calibrated(spec.controller, &spec.space);
+        assert_eq!(
+            a.history[0].values,
+            cal.iter().zip(&spec.space).map(|(&x, g)| g.at(g.unit(x))).collect::<Vec<_>>()
+        );
+        for e in &a.history {
+            for (g, &x) in spec.space.iter().zip(&e.values) {
+                assert!(x >= g.low && x <= g.high, "{} = {x}", g.name());
+            }
+        }
+        let min = a.history.iter().map(|e| e.cost).fold(f64::INFINITY, f64::min);
+        assert_eq!(a.history[a.best].cost, min);
+        // The file holds the best candidate's gains.
+        let c = a.file.config().unwrap();
+        assert_eq!(c.horizontal.kp_per_s2, a.history[a.best].values[4]);
     }
 }

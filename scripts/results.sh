@@ -7,20 +7,34 @@
 #
 # With the tuned gains of controllers/*.toml (scripts/tune.sh makes them): the comparison again
 # with each baseline tuned, the paper's experiments over HELDOUT held-out noise seeds at the shared
-# calibration and tuned, and the robustness sweeps with the tuned gains (shard TUNED_SHARD of the
-# sweep: every controller on the same subset of draws, compared with the shared calibration's runs
-# of the same draws).
+# calibration and tuned, and the robustness sweeps again with the tuned gains (the same draws).
 #
 # Environment: OUT (work folder, default out/results), JOBS (threads, default all cores),
-# HELDOUT (held-out seeds per experiment, default 8), TUNED_SHARD (default 1/5; 1/1: the whole
-# sweeps), CARGO_TARGET_DIR (as for cargo). Needs cargo and python3 (for the text of RESULTS.md
-# only).
+# HELDOUT (held-out seeds per experiment, default 8), SAMPLES (the robustness sweeps' first N draws
+# only, the same draws for the shared and the tuned gains; default: all 500), THROUGHPUT (0: skip
+# the throughput sweep), CARGO_TARGET_DIR (as for cargo). Needs cargo and python3 (for the text
+# of RESULTS.md only).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${OUT:-out/results}"
 JOBS="${JOBS:-0}"
 HELDOUT="${HELDOUT:-8}"
-TUNED_SHARD="${TUNED_SHARD:-1/5}"
+SAMPLES="${SAMPLES:-}"
+THROUGHPUT="${THROUGHPUT:-1}"
+# The sweep file to run: the shipped one, or for SAMPLES=N a copy of a robustness sweep with its
+# first N draws (a draw depends only on the sweep seed and its index, so these are the full
+# sweep's first N).
+sweep_file() {
+  if [ -n "$SAMPLES" ] && [[ $1 == robustness-* ]]; then
+    mkdir -p "$OUT/sweep-files"
+    sed -e "s|^samples = .*|samples = $SAMPLES|" \
+        -e "s|^scenario = \"\.\./|scenario = \"$PWD/scenarios/|" \
+        "scenarios/sweeps/$1.toml" > "$OUT/sweep-files/$1.toml"
+    echo "$OUT/sweep-files/$1.toml"
+  else
+    echo "scenarios/sweeps/$1.toml"
+  fi
+}
 cargo build --release -p uam-cli
 UAM="${CARGO_TARGET_DIR:-target}/release/uam"
 jobs_arg=()
@@ -52,25 +66,27 @@ for s in wall cart-33kg cart-42kg door-95cm door-85cm; do
 done
 for sw in robustness-cart robustness-door; do
   start=$(date +%s.%N)
-  "$UAM" sweep "scenarios/sweeps/$sw.toml" --shard "$TUNED_SHARD" --out "$OUT/sweeps-tuned/$sw" \
-    "${files[@]}" "${jobs_arg[@]}" || true
+  "$UAM" sweep "$(sweep_file "$sw")" --out "$OUT/sweeps-tuned/$sw" "${files[@]}" "${jobs_arg[@]}" || true
   end=$(date +%s.%N)
   python3 -c "print(f'{$end - $start:.1f}')" > "$OUT/sweeps-tuned/$sw/wall_s.txt"
 done
 
 for sw in throughput-cart robustness-cart robustness-door theorem1 theorem1-attitude; do
+  if [ "$sw" = throughput-cart ] && [ "$THROUGHPUT" = 0 ]; then continue; fi
   start=$(date +%s.%N)
-  "$UAM" sweep "scenarios/sweeps/$sw.toml" --out "$OUT/sweeps/$sw" "${jobs_arg[@]}" || true
+  "$UAM" sweep "$(sweep_file "$sw")" --out "$OUT/sweeps/$sw" "${jobs_arg[@]}" || true
   end=$(date +%s.%N)
   python3 -c "print(f'{$end - $start:.1f}')" > "$OUT/sweeps/$sw/wall_s.txt"
   cp "$OUT/sweeps/$sw/success.png" "docs/figures/$sw-success.png"
   if [ -f "$OUT/sweeps/$sw/plot.png" ]; then cp "$OUT/sweeps/$sw/plot.png" "docs/figures/$sw.png"; fi
 done
 
-python3 - "$OUT" "$TUNED_SHARD" > docs/RESULTS.md <<'PY'
+python3 - "$OUT" "$SAMPLES" > docs/RESULTS.md <<'PY'
 import csv, json, sys, os, subprocess, tomllib
 out = sys.argv[1]
-tuned_shard = sys.argv[2]
+samples = sys.argv[2]
+reduced = (f" (its first {samples} draws: `SAMPLES={samples} scripts/results.sh`; the shipped file has 500)"
+           if samples else "")
 def read(p): return open(p).read()
 def rows(p): return list(csv.DictReader(open(p)))
 commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
@@ -257,7 +273,7 @@ def sweep_section(name, title):
     runs = rows(f"{d}/runs.csv")
     wall = read(f"{d}/wall_s.txt").strip()
     print(f"## {title}\n")
-    print(f"`uam sweep scenarios/sweeps/{name}.toml`: {len(runs)} runs ({meta['total_runs']} planned) in {wall} s "
+    print(f"`uam sweep scenarios/sweeps/{name}.toml`{reduced}: {len(runs)} runs ({meta['total_runs']} planned) in {wall} s "
           "wall-clock on this 2-core machine. Every controller meets the same draws and noise seeds.\n")
     rate = {}
     for c in meta["controllers"]:
@@ -358,15 +374,18 @@ def sweep_section(name, title):
 
 print("## 2. Throughput\n")
 d = f"{out}/sweeps/throughput-cart"
-runs = rows(f"{d}/runs.csv")
+if not os.path.exists(f"{d}/runs.csv"):
+    print("Not measured in this run (`THROUGHPUT=0 scripts/results.sh`); docs/PERFORMANCE.md has the benchmark.\n")
+runs = rows(f"{d}/runs.csv") if os.path.exists(f"{d}/runs.csv") else []
 sim = sum(float(x["sim_time_s"]) for x in runs if x["sim_time_s"])
 full = sum(1 for x in runs if x["sim_time_s"] and float(x["sim_time_s"]) >= 10.0 - 1e-9)
-wall = float(read(d + "/wall_s.txt"))
-print(f"`uam sweep scenarios/sweeps/throughput-cart.toml` (release build, all cores of this 2-core machine): "
-      f"**{len(runs)} runs of the 10 s cart push in {wall:.1f} s** wall-clock (goal: under 60 s); "
-      f"{full} of them flew the full 10 s, {sim:.0f} s simulated in all ({sim / max(wall, 1e-9):.0f}x real time). "
-      "The Criterion bench `cargo bench -p uam-sweep --bench sweep` measures the same on 16 full-length runs per "
-      "iteration.\n")
+if runs:
+    wall = float(read(d + "/wall_s.txt"))
+    print(f"`uam sweep scenarios/sweeps/throughput-cart.toml` (release build, all cores of this 2-core machine): "
+          f"**{len(runs)} runs of the 10 s cart push in {wall:.1f} s** wall-clock (goal: under 60 s); "
+          f"{full} of them flew the full 10 s, {sim:.0f} s simulated in all ({sim / max(wall, 1e-9):.0f}x real time). "
+          "The Criterion bench `cargo bench -p uam-sweep --bench sweep` measures the same on 16 full-length runs per "
+          "iteration.\n")
 
 print("## 3. Robustness (Monte Carlo)\n")
 print("Uncertainties (docs/EXPERIMENTS.md), drawn per run: the TRUE robot's base mass +-20 % and inertia +-30 % and a "
@@ -386,9 +405,8 @@ def tuned_sweep_section(name, title):
     cal = [x for x in cal if x["sample_index"] in draws]
     wall = read(f"{d}/wall_s.txt").strip()
     print(f"## {title}\n")
-    print(f"`uam sweep scenarios/sweeps/{name}.toml --shard {tuned_shard} --controller-file controllers/<c>.toml ...` "
-          f"({len(tr)} runs in {wall} s): {len(draws)} of the sweep's draws (shard {tuned_shard}: every controller "
-          "meets the same draws and noise seeds), with the tuned gains of "
+    print(f"`uam sweep scenarios/sweeps/{name}.toml --controller-file controllers/<c>.toml ...`{reduced} "
+          f"({len(tr)} runs in {wall} s): the same {len(draws)} draws and noise seeds as section 3, with the tuned gains of "
           + ", ".join(f"`{c}`" for c in TUNED) + ", beside the shared calibration's runs of the same draws "
           "(from section 3). The draws are the sweep's, not the tune's: other masses, friction, lags, latencies "
           "and noise seeds than the training set.\n")

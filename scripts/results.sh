@@ -43,6 +43,8 @@ if [ "$JOBS" != "0" ]; then jobs_arg=(--jobs "$JOBS"); fi
 rm -rf "$OUT"
 rm -f docs/figures/compare-*.png docs/figures/*-success.png docs/figures/theorem1*.png
 mkdir -p "$OUT" docs/figures
+# THROUGHPUT=0 quotes the previous measurement (with its commit) instead of measuring again.
+cp docs/RESULTS.md "$OUT/RESULTS.previous.md" 2>/dev/null || true
 
 for s in wall cart-33kg cart-42kg door-95cm door-85cm; do
   "$UAM" compare "scenarios/$s.toml" --out "$OUT/compare/$s" > /dev/null
@@ -375,7 +377,17 @@ def sweep_section(name, title):
 print("## 2. Throughput\n")
 d = f"{out}/sweeps/throughput-cart"
 if not os.path.exists(f"{d}/runs.csv"):
-    print("Not measured in this run (`THROUGHPUT=0 scripts/results.sh`); docs/PERFORMANCE.md has the benchmark.\n")
+    import re
+    prev = read(f"{out}/RESULTS.previous.md") if os.path.exists(f"{out}/RESULTS.previous.md") else ""
+    m = re.search(r"\*\*1000 runs of the 10 s cart push in ([0-9.]+) s\*\*", prev)
+    c = re.search(r"commit `([0-9a-f]+)`", prev)
+    if m and c:
+        print(f"Not measured again in this run (`THROUGHPUT=0 scripts/results.sh`, on a loaded machine); the "
+              f"previous generation of this file (commit `{c.group(1)}`) measured `uam sweep "
+              f"scenarios/sweeps/throughput-cart.toml`: **1000 runs of the 10 s cart push in {m.group(1)} s** "
+              "wall-clock (goal: under 60 s).\n")
+    else:
+        print("Not measured in this run (`THROUGHPUT=0 scripts/results.sh`).\n")
 runs = rows(f"{d}/runs.csv") if os.path.exists(f"{d}/runs.csv") else []
 sim = sum(float(x["sim_time_s"]) for x in runs if x["sim_time_s"])
 full = sum(1 for x in runs if x["sim_time_s"] and float(x["sim_time_s"]) >= 10.0 - 1e-9)

@@ -6,11 +6,11 @@
 #
 #     scripts/tune.sh
 #
-# Environment: BUDGET (runs per controller, default 600), SEEDS (training seeds per scenario,
+# Environment: BUDGET (runs per controller, default 1000), SEEDS (training seeds per scenario,
 # default 2), SEED (default 1), JOBS (threads, default all cores), CARGO_TARGET_DIR (as for cargo).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BUDGET="${BUDGET:-600}"
+BUDGET="${BUDGET:-1000}"
 SEEDS="${SEEDS:-2}"
 SEED="${SEED:-1}"
 JOBS="${JOBS:-0}"

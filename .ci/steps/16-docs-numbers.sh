@@ -23,7 +23,7 @@ if grep -rnE "$pattern" README.md docs scenarios robots scripts crates/*/src cra
     exit 1
 fi
 # `uam --help` and every subcommand's help: no Rust formatting.
-for c in "" run reproduce compare sweep check dynamics fly sitl view; do
+for c in "" run reproduce compare sweep tune check dynamics fly sitl view; do
     if target/release/uam $c --help | grep -nE '\\\[|\\\]|Some\(|None\b'; then
         echo "error: uam $c --help shows Rust formatting"; exit 1
     fi

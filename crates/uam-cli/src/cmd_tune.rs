@@ -25,7 +25,7 @@ pub struct TuneArgs {
     ))]
     pub controller: String,
     /// Simulated runs the search may spend (each candidate: scenarios x seeds runs).
-    #[arg(long, value_name = "RUNS", default_value_t = 600)]
+    #[arg(long, value_name = "RUNS", default_value_t = 1000)]
     pub budget: u64,
     /// Training noise seeds per scenario (derived from `--seed`, never the scenario's own).
     #[arg(long, value_name = "K", default_value_t = 2)]

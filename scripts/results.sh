@@ -21,6 +21,10 @@ JOBS="${JOBS:-0}"
 HELDOUT="${HELDOUT:-8}"
 SAMPLES="${SAMPLES:-}"
 THROUGHPUT="${THROUGHPUT:-1}"
+# RESUME=1 keeps OUT and does not rerun the shared-calibration runs already there; SHARED_ONLY=1
+# stops after them (the tuned runs and the text need controllers/*.toml).
+RESUME="${RESUME:-0}"
+SHARED_ONLY="${SHARED_ONLY:-0}"
 # The sweep file to run: the shipped one, or for SAMPLES=N a copy of a robustness sweep with its
 # first N draws (a draw depends only on the sweep seed and its index, so these are the full
 # sweep's first N).
@@ -35,21 +39,40 @@ sweep_file() {
     echo "scenarios/sweeps/$1.toml"
   fi
 }
-cargo build --release -p uam-cli
-UAM="${CARGO_TARGET_DIR:-target}/release/uam"
+# UAM: a uam binary to use instead of building one.
+if [ -z "${UAM:-}" ]; then
+  cargo build --release -p uam-cli
+  UAM="${CARGO_TARGET_DIR:-target}/release/uam"
+fi
 jobs_arg=()
 if [ "$JOBS" != "0" ]; then jobs_arg=(--jobs "$JOBS"); fi
 # Only the figures this script writes (docs/figures/work-precision.png is scripts/work_precision's).
-rm -rf "$OUT"
-rm -f docs/figures/compare-*.png docs/figures/*-success.png docs/figures/theorem1*.png
+if [ "$RESUME" != 1 ]; then
+  rm -rf "$OUT"
+  rm -f docs/figures/compare-*.png docs/figures/robustness-*-success.png docs/figures/theorem1*.png
+  if [ "$THROUGHPUT" != 0 ]; then rm -f docs/figures/throughput-cart-success.png; fi
+fi
 mkdir -p "$OUT" docs/figures
 # THROUGHPUT=0 quotes the previous measurement (with its commit) instead of measuring again.
-cp docs/RESULTS.md "$OUT/RESULTS.previous.md" 2>/dev/null || true
+if [ ! -f "$OUT/RESULTS.previous.md" ]; then cp docs/RESULTS.md "$OUT/RESULTS.previous.md" 2>/dev/null || true; fi
 
 for s in wall cart-33kg cart-42kg door-95cm door-85cm; do
+  if [ "$RESUME" = 1 ] && [ -f "$OUT/compare/$s/compare.csv" ]; then continue; fi
   "$UAM" compare "scenarios/$s.toml" --out "$OUT/compare/$s" > /dev/null
   cp "$OUT/compare/$s/overlay.png" "docs/figures/compare-$s.png"
 done
+
+for sw in throughput-cart robustness-cart robustness-door theorem1 theorem1-attitude; do
+  if [ "$sw" = throughput-cart ] && [ "$THROUGHPUT" = 0 ]; then continue; fi
+  if [ "$RESUME" = 1 ] && [ -f "$OUT/sweeps/$sw/wall_s.txt" ]; then continue; fi
+  start=$(date +%s.%N)
+  "$UAM" sweep "$(sweep_file "$sw")" --out "$OUT/sweeps/$sw" "${jobs_arg[@]}" || true
+  end=$(date +%s.%N)
+  python3 -c "print(f'{$end - $start:.1f}')" > "$OUT/sweeps/$sw/wall_s.txt"
+  cp "$OUT/sweeps/$sw/success.png" "docs/figures/$sw-success.png"
+  if [ -f "$OUT/sweeps/$sw/plot.png" ]; then cp "$OUT/sweeps/$sw/plot.png" "docs/figures/$sw.png"; fi
+done
+if [ "$SHARED_ONLY" = 1 ]; then echo "shared-calibration runs done in $OUT"; exit 0; fi
 
 # The tuned gains: one file per tuned controller, each applied to the runs of its controller only.
 tuned=(pd pid dob-f dob)
@@ -73,15 +96,6 @@ for sw in robustness-cart robustness-door; do
   python3 -c "print(f'{$end - $start:.1f}')" > "$OUT/sweeps-tuned/$sw/wall_s.txt"
 done
 
-for sw in throughput-cart robustness-cart robustness-door theorem1 theorem1-attitude; do
-  if [ "$sw" = throughput-cart ] && [ "$THROUGHPUT" = 0 ]; then continue; fi
-  start=$(date +%s.%N)
-  "$UAM" sweep "$(sweep_file "$sw")" --out "$OUT/sweeps/$sw" "${jobs_arg[@]}" || true
-  end=$(date +%s.%N)
-  python3 -c "print(f'{$end - $start:.1f}')" > "$OUT/sweeps/$sw/wall_s.txt"
-  cp "$OUT/sweeps/$sw/success.png" "docs/figures/$sw-success.png"
-  if [ -f "$OUT/sweeps/$sw/plot.png" ]; then cp "$OUT/sweeps/$sw/plot.png" "docs/figures/$sw.png"; fi
-done
 
 python3 - "$OUT" "$SAMPLES" > docs/RESULTS.md <<'PY'
 import csv, json, sys, os, subprocess, tomllib
@@ -532,6 +546,35 @@ print("With the faster attitude loop the deviation keeps shrinking down to a sma
       "horizontal DOB the measured tilt instead, which takes the attitude loop's lag out of its lumped "
       "disturbance (docs/ROBUSTNESS.md); it does not aim at the nominal closed loop (7) through the attitude "
       "loop, so its deviation in section 4 need not shrink with eps_u.\n")
+# ---- What the observers buy, on equal terms -------------------------------------------------
+print("## What the observers buy, on equal terms\n")
+print("Every baseline tuned with the same budget and judged where it was not tuned (held-out seeds of "
+      "section 1b, the sweeps' draws of sections 3c and 3d). `dob-f` adds the fully-actuated (attitude and "
+      "altitude) DOB to `pd`; `dob` adds the horizontal DOB and the robust nominal models to that.\n")
+def frac(t):
+    ok, _, n = t
+    return ok / n if n else 0.0
+for s in EXPS:
+    best = max(["pd", "pid", "dob-f"], key=lambda c: (frac(held_tab.get((s, c, "tuned"), (0, 0, 0))), c))
+    b = held_tab.get((s, best, "tuned"), (0, 0, 0))
+    d = held_tab.get((s, "dob", "tuned"), (0, 0, 0))
+    ds = held_tab.get((s, "dob", "shared"), (0, 0, 0))
+    verdict = ("the observers add successes" if d[0] > b[0] else
+               ("no difference in successes" if d[0] == b[0] else "the best tuned baseline does better"))
+    print(f"- `{s}`, held-out seeds: best tuned baseline `{best}` {b[0]}/{b[2]}, `dob` tuned {d[0]}/{d[2]} "
+          f"(shared {ds[0]}/{ds[2]}): {verdict}.")
+for name in ["robustness-cart", "robustness-door"]:
+    p = f"{out}/sweeps-tuned/{name}/runs.csv"
+    if not os.path.exists(p):
+        continue
+    tr = rows(p)
+    r = {c: [x for x in tr if x["controller"] == c] for c in ALLC}
+    pct = lambda c: 100.0 * sum(x["success"] == "1" for x in r[c]) / max(len(r[c]), 1)
+    best = max(["pd", "pid", "dob-f"], key=pct)
+    print(f"- `{name}` with the tuned gains: best baseline `{best}` {pct(best):.1f} %, `dob-f` {pct('dob-f'):.1f} %, "
+          f"`dob` {pct('dob'):.1f} % ({len(r['dob'])} draws each).")
+print()
+
 print("## How to read these results\n")
 lags = sorted({p for p in top_sensitivity if p and ("time_constant" in p or "latency" in p)})
 if lags:

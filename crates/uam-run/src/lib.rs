@@ -38,6 +38,7 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod seeds;
+pub mod sim;
 
 pub use controller_file::ControllerFile;
 pub use error::{FieldError, LoadError};

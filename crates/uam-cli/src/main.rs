@@ -2,7 +2,7 @@
 //!
 //! Subcommands: `run` (one scenario), `reproduce` (the paper's five experiments and `report.md`),
 //! `compare` (every controller variant on one scenario and seed), `sweep` (Monte Carlo and grid
-//! sweeps, sharded and merged with `sweep merge`), `check` (validate a scenario, robot or sweep
+//! sweeps, sharded and merged with `sweep merge`), `tune` (search a controller's gains), `check` (validate a scenario, robot or sweep
 //! file, warning on implausible values), `dynamics` (mass matrix, bias and gravity as JSON), `fly`
 //! (the companion program on a PX4 vehicle over MAVLink), `sitl` (the simulator as a PX4 vehicle or
 //! PX4 SITL's simulator), `view` (Rerun recordings). Architecture: `docs/ARCHITECTURE.md`.

@@ -178,10 +178,14 @@ fn sweep_paths_in_the_shorthand_get_a_note_and_shipped_sweeps_use_one_spelling()
 fn help_texts_have_no_rust_formatting_and_name_every_command() {
     let top = String::from_utf8_lossy(&uam(&["--help"]).stdout).into_owned();
     let first = top.lines().next().unwrap();
-    for c in ["run", "reproduce", "compare", "sweep", "check", "dynamics", "fly", "sitl", "view"] {
+    for c in
+        ["run", "reproduce", "compare", "sweep", "tune", "check", "dynamics", "fly", "sitl", "view"]
+    {
         assert!(first.contains(c), "{c} missing from {first:?}");
     }
-    for c in ["run", "reproduce", "compare", "sweep", "check", "dynamics", "fly", "sitl", "view"] {
+    for c in
+        ["run", "reproduce", "compare", "sweep", "tune", "check", "dynamics", "fly", "sitl", "view"]
+    {
         let help = String::from_utf8_lossy(&uam(&[c, "--help"]).stdout).into_owned();
         for bad in ["\\[", "\\]", "Some(", "None)"] {
             assert!(!help.contains(bad), "uam {c} --help shows {bad:?}:\n{help}");

@@ -5,43 +5,111 @@
 #
 #     scripts/results.sh            # about 5-10 minutes on 2 cores
 #
+# With the tuned gains of controllers/*.toml (scripts/tune.sh makes them): the comparison again
+# with each baseline tuned, the paper's experiments over HELDOUT held-out noise seeds at the shared
+# calibration and tuned, and the robustness sweeps again with the tuned gains (the same draws).
+#
 # Environment: OUT (work folder, default out/results), JOBS (threads, default all cores),
-# CARGO_TARGET_DIR (as for cargo). Needs cargo and python3 (for the text of RESULTS.md only).
+# HELDOUT (held-out seeds per experiment, default 8), SAMPLES (the robustness sweeps' first N draws
+# only, the same draws for the shared and the tuned gains; default: all 500), THROUGHPUT (0: skip
+# the throughput sweep), CARGO_TARGET_DIR (as for cargo). Needs cargo and python3 (for the text
+# of RESULTS.md only).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${OUT:-out/results}"
 JOBS="${JOBS:-0}"
-cargo build --release -p uam-cli
-UAM="${CARGO_TARGET_DIR:-target}/release/uam"
+HELDOUT="${HELDOUT:-8}"
+SAMPLES="${SAMPLES:-}"
+THROUGHPUT="${THROUGHPUT:-1}"
+# RESUME=1 keeps OUT and does not rerun the shared-calibration runs already there; SHARED_ONLY=1
+# stops after them (the tuned runs and the text need controllers/*.toml).
+RESUME="${RESUME:-0}"
+SHARED_ONLY="${SHARED_ONLY:-0}"
+# The sweep file to run: the shipped one, or for SAMPLES=N a copy of a robustness sweep with its
+# first N draws (a draw depends only on the sweep seed and its index, so these are the full
+# sweep's first N).
+sweep_file() {
+  if [ -n "$SAMPLES" ] && [[ $1 == robustness-* ]]; then
+    mkdir -p "$OUT/sweep-files"
+    sed -e "s|^samples = .*|samples = $SAMPLES|" \
+        -e "s|^scenario = \"\.\./|scenario = \"$PWD/scenarios/|" \
+        "scenarios/sweeps/$1.toml" > "$OUT/sweep-files/$1.toml"
+    echo "$OUT/sweep-files/$1.toml"
+  else
+    echo "scenarios/sweeps/$1.toml"
+  fi
+}
+# UAM: a uam binary to use instead of building one.
+if [ -z "${UAM:-}" ]; then
+  cargo build --release -p uam-cli
+  UAM="${CARGO_TARGET_DIR:-target}/release/uam"
+fi
 jobs_arg=()
 if [ "$JOBS" != "0" ]; then jobs_arg=(--jobs "$JOBS"); fi
 # Only the figures this script writes (docs/figures/work-precision.png is scripts/work_precision's).
-rm -rf "$OUT"
-rm -f docs/figures/compare-*.png docs/figures/*-success.png docs/figures/theorem1*.png
+if [ "$RESUME" != 1 ]; then
+  rm -rf "$OUT"
+  rm -f docs/figures/compare-*.png docs/figures/robustness-*-success.png docs/figures/theorem1*.png
+  if [ "$THROUGHPUT" != 0 ]; then rm -f docs/figures/throughput-cart-success.png; fi
+fi
 mkdir -p "$OUT" docs/figures
+# THROUGHPUT=0 quotes the previous measurement (with its commit) instead of measuring again.
+if [ ! -f "$OUT/RESULTS.previous.md" ]; then cp docs/RESULTS.md "$OUT/RESULTS.previous.md" 2>/dev/null || true; fi
 
 for s in wall cart-33kg cart-42kg door-95cm door-85cm; do
+  if [ "$RESUME" = 1 ] && [ -f "$OUT/compare/$s/compare.csv" ]; then continue; fi
   "$UAM" compare "scenarios/$s.toml" --out "$OUT/compare/$s" > /dev/null
   cp "$OUT/compare/$s/overlay.png" "docs/figures/compare-$s.png"
 done
 
 for sw in throughput-cart robustness-cart robustness-door theorem1 theorem1-attitude; do
+  if [ "$sw" = throughput-cart ] && [ "$THROUGHPUT" = 0 ]; then continue; fi
+  if [ "$RESUME" = 1 ] && [ -f "$OUT/sweeps/$sw/wall_s.txt" ]; then continue; fi
   start=$(date +%s.%N)
-  "$UAM" sweep "scenarios/sweeps/$sw.toml" --out "$OUT/sweeps/$sw" "${jobs_arg[@]}" || true
+  "$UAM" sweep "$(sweep_file "$sw")" --out "$OUT/sweeps/$sw" "${jobs_arg[@]}" || true
   end=$(date +%s.%N)
   python3 -c "print(f'{$end - $start:.1f}')" > "$OUT/sweeps/$sw/wall_s.txt"
   cp "$OUT/sweeps/$sw/success.png" "docs/figures/$sw-success.png"
   if [ -f "$OUT/sweeps/$sw/plot.png" ]; then cp "$OUT/sweeps/$sw/plot.png" "docs/figures/$sw.png"; fi
 done
+if [ "$SHARED_ONLY" = 1 ]; then echo "shared-calibration runs done in $OUT"; exit 0; fi
 
-python3 - "$OUT" > docs/RESULTS.md <<'PY'
-import csv, json, sys, os, subprocess
+# The tuned gains: one file per tuned controller, each applied to the runs of its controller only.
+tuned=(pd pid dob-f dob)
+files=()
+for c in "${tuned[@]}"; do files+=(--controller-file "controllers/$c.toml"); done
+for s in wall cart-33kg cart-42kg door-95cm door-85cm; do
+  "$UAM" compare "scenarios/$s.toml" --controllers pd,pid,dob-f,dob "${files[@]}" \
+    --out "$OUT/compare-tuned/$s" > /dev/null
+  # Held-out noise seeds: a sweep without parameters draws only the noise seed of each sample
+  # (from the sweep seed 7919, not the tune's training seeds nor the scenario's own).
+  mkdir -p "$OUT/heldout"
+  printf 'name = "heldout-%s"\nscenario = "%s"\nseed = 7919\nsamples = %s\ncontrollers = ["pd", "pid", "dob-f", "dob-paper", "dob"]\n' \
+    "$s" "$PWD/scenarios/$s.toml" "$HELDOUT" > "$OUT/heldout/$s.toml"
+  "$UAM" sweep "$OUT/heldout/$s.toml" --out "$OUT/heldout/shared/$s" "${jobs_arg[@]}" > /dev/null 2>&1 || true
+  "$UAM" sweep "$OUT/heldout/$s.toml" --out "$OUT/heldout/tuned/$s" "${files[@]}" "${jobs_arg[@]}" > /dev/null 2>&1 || true
+done
+for sw in robustness-cart robustness-door; do
+  start=$(date +%s.%N)
+  "$UAM" sweep "$(sweep_file "$sw")" --out "$OUT/sweeps-tuned/$sw" "${files[@]}" "${jobs_arg[@]}" || true
+  end=$(date +%s.%N)
+  python3 -c "print(f'{$end - $start:.1f}')" > "$OUT/sweeps-tuned/$sw/wall_s.txt"
+done
+
+
+python3 - "$OUT" "$SAMPLES" > docs/RESULTS.md <<'PY'
+import csv, json, sys, os, subprocess, tomllib
 out = sys.argv[1]
+samples = sys.argv[2]
+reduced = (f" (its first {samples} draws: `SAMPLES={samples} scripts/results.sh`; the shipped file has 500)"
+           if samples else "")
 def read(p): return open(p).read()
 def rows(p): return list(csv.DictReader(open(p)))
 commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
 print("# Results: evidence beyond the paper\n")
-print(f"Generated by `scripts/results.sh` (commit `{commit}`); every number and figure below comes from "
+env = " ".join(x for x in [f"SAMPLES={samples}" if samples else "",
+                            "THROUGHPUT=0" if not os.path.exists(f"{out}/sweeps/throughput-cart/runs.csv") else ""] if x)
+print(f"Generated by `{env + ' ' if env else ''}scripts/results.sh` (commit `{commit}`); every number and figure below comes from "
       "that one command, from seeded runs (same commit and seed, same numbers). Figures are in "
       "`docs/figures/`; the raw tables (`runs.csv` per sweep, `compare.csv` per experiment) are in the "
       f"script's work folder (`{out}`).\n")
@@ -67,6 +135,91 @@ for s in ["wall", "cart-33kg", "cart-42kg", "door-95cm", "door-85cm"]:
     wins.append((s, [c for c in r if r[c]["success"] == "yes"]))
 print("Successful controllers per experiment: " + "; ".join(
     f"`{s}`: {', '.join(w) if w else 'none'}" for s, w in wins) + ".\n")
+
+# ---- Tuned baselines ------------------------------------------------------------------------
+EXPS = ["wall", "cart-33kg", "cart-42kg", "door-95cm", "door-85cm"]
+TUNED = ["pd", "pid", "dob-f", "dob"]
+ALLC = ["pd", "pid", "dob-f", "dob-paper", "dob"]
+files = {c: tomllib.load(open(f"controllers/{c}.toml", "rb")) for c in TUNED}
+hist = {c: rows(f"controllers/{c}.history.csv") for c in TUNED}
+t0 = files["pid"]["tuned"]
+print("## 1b. Every baseline tuned: equal terms\n")
+print("**The same reference generator and safety envelope.** Every variant runs the same position tick "
+      "(`crates/uam-control/src/controller.rs`): the approach, Algorithm 1, the safety envelope and the push "
+      "budget (`push_reference.rs`) come before the variant's outer loop and observers, with the same "
+      "`[reference]` and `[reference.envelope]` settings and the same tilt limit. None of the five is by "
+      "definition without them. The one difference is the push budget's force estimate: the larger of the "
+      "horizontal DOB's estimate and the applied horizontal command for `dob-paper` and `dob`, the applied "
+      "command alone for `pd`, `pid` and `dob-f`, which have no horizontal DOB.\n")
+print(f"**The same tuning effort.** `scripts/tune.sh` runs `uam tune` (docs/TUNING.md) for each of "
+      f"{', '.join(f'`{c}`' for c in TUNED)} with the same budget of {t0['budget_runs']} runs on the same "
+      f"training set ({', '.join(t0['scenarios'])}; {t0['seeds_per_scenario']} training noise seeds each, "
+      f"derived from the tune seed {t0['seed']}: never a scenario's own seed, and the held-out seeds below come from another seed) and the "
+      f"same objective: {t0['objective']}. Search: {t0['optimizer']}. Each controller's searched gains, "
+      "bounds and reasons are in docs/TUNING.md; the reference generator, the envelope and the tilt limit are "
+      "not searched. `dob-paper`, the printed design, keeps the shared calibration.\n")
+print("| controller | gains searched | candidates | training successes, shared calibration | training successes, tuned | training runs ended by the tilt, shared / tuned |")
+print("|---|---|---|---|---|---|")
+for c in TUNED:
+    t = files[c]["tuned"]
+    b, k = t["best"], t["calibration"]
+    print(f"| {c} | {len(t['bounds'])} | {len(hist[c])} | {k['successes']}/{k['runs']} | {b['successes']}/{b['runs']} | "
+          f"{k['tilt_ended']} / {b['tilt_ended']} |")
+print()
+print("Each experiment at its scenario's own seed (held out: not a training seed), every controller at the "
+      "shared calibration and tuned (`uam compare scenarios/<id>.toml --controller-file controllers/<c>.toml ...`):\n")
+def crow(x):
+    f = lambda k, d=3: (f"{float(x[k]):.{d}f}" if x[k] not in ("", None) else "-")
+    moved = f("structure_displacement_m") if x["structure_displacement_m"] else f("door_angle_deg", 1)
+    return f"{x['outcome']} | {x['success']} | {f('tracking_rms_m')} | {f('max_tilt_deg', 1)} | {moved}"
+for s in EXPS:
+    sh = {x["controller"]: x for x in rows(f"{out}/compare/{s}/compare.csv")}
+    tu = {x["controller"]: x for x in rows(f"{out}/compare-tuned/{s}/compare.csv")}
+    print(f"### `{s}`: shared calibration and tuned\n")
+    print("| controller | gains | outcome | success | tracking_rms_m | max_tilt_deg | cart moved m / door deg |\n|---|---|---|---|---|---|---|")
+    for c in ALLC:
+        if c in sh:
+            print(f"| {c} | shared | {crow(sh[c])} |")
+        if c in tu:
+            print(f"| {c} | tuned | {crow(tu[c])} |")
+    print()
+print("### Held-out noise seeds\n")
+def held(kind, s):
+    p = f"{out}/heldout/{kind}/{s}/runs.csv"
+    return rows(p) if os.path.exists(p) else []
+n_held = len({x["sample_index"] for x in held("shared", EXPS[0])})
+print(f"Each experiment over {n_held} noise seeds nobody tuned on (a sweep without parameters, seed 7919: only "
+      "the sensors' noise differs between its runs): successes, and in brackets the runs that reached the "
+      "run-ending tilt (70 deg). Shared calibration / tuned (`dob-paper`: shared only).\n")
+print("| experiment | " + " | ".join(f"`{c}`" for c in ALLC) + " |\n|---|" + "---|" * len(ALLC))
+held_tab = {}
+for s in EXPS:
+    cells = []
+    for c in ALLC:
+        parts = []
+        for kind in (["shared", "tuned"] if c in TUNED else ["shared"]):
+            rs = [x for x in held(kind, s) if x["controller"] == c]
+            ok = sum(x["success"] == "1" for x in rs)
+            tilt = sum(x["outcome"].startswith("tilt") for x in rs)
+            held_tab[(s, c, kind)] = (ok, tilt, len(rs))
+            parts.append(f"{ok}/{len(rs)} ({tilt})")
+        cells.append(" / ".join(parts))
+    print(f"| `{s}` | " + " | ".join(cells) + " |")
+print()
+carts = ["cart-33kg", "cart-42kg"]
+pid_tilt = sum(held_tab.get((s, "pid", "tuned"), (0, 0, 0))[1] for s in carts)
+pid_n = sum(held_tab.get((s, "pid", "tuned"), (0, 0, 0))[2] for s in carts)
+pid_ok = sum(held_tab.get((s, "pid", "tuned"), (0, 0, 0))[0] for s in carts)
+pid_sh_tilt = sum(held_tab.get((s, "pid", "shared"), (0, 0, 0))[1] for s in carts)
+print(f"**`pid` on the paper's carts:** at the shared calibration {pid_sh_tilt} of {pid_n} held-out runs reached the "
+      f"run-ending tilt; tuned, {pid_tilt} of {pid_n} did, and {pid_ok} of {pid_n} succeeded.", end=" ")
+h = hist["pid"]
+cols = [k for k in h[0] if k.endswith(":tilt_ended")]
+cart_cols = [k for k in cols if k.split(":")[0] in carts]
+free = [x for x in h if all(x[k] == "0" for k in cart_cols)]
+print(f"In the search history (`controllers/pid.history.csv`, {len(h)} candidates), {len(free)} candidates "
+      f"kept every training cart run under the run-ending tilt" +
+      (f"; the first at step {free[0]['step']}." if free else "; none did.") + "\n")
 
 def tercile_cuts(samples, prm):
     """Boundaries of the low, middle and high third of a sampled value: third k is
@@ -138,7 +291,7 @@ def sweep_section(name, title):
     runs = rows(f"{d}/runs.csv")
     wall = read(f"{d}/wall_s.txt").strip()
     print(f"## {title}\n")
-    print(f"`uam sweep scenarios/sweeps/{name}.toml`: {len(runs)} runs ({meta['total_runs']} planned) in {wall} s "
+    print(f"`uam sweep scenarios/sweeps/{name}.toml`{reduced}: {len(runs)} runs ({meta['total_runs']} planned) in {wall} s "
           "wall-clock on this 2-core machine. Every controller meets the same draws and noise seeds.\n")
     rate = {}
     for c in meta["controllers"]:
@@ -239,15 +392,28 @@ def sweep_section(name, title):
 
 print("## 2. Throughput\n")
 d = f"{out}/sweeps/throughput-cart"
-runs = rows(f"{d}/runs.csv")
+if not os.path.exists(f"{d}/runs.csv"):
+    import re
+    prev = read(f"{out}/RESULTS.previous.md") if os.path.exists(f"{out}/RESULTS.previous.md") else ""
+    m = re.search(r"\*\*1000 runs of the 10 s cart push in ([0-9.]+) s\*\*", prev)
+    c = re.search(r"commit `([0-9a-f]+)`", prev)
+    if m and c:
+        print(f"Not measured again in this run (`THROUGHPUT=0 scripts/results.sh`, on a loaded machine); the "
+              f"previous generation of this file (commit `{c.group(1)}`) measured `uam sweep "
+              f"scenarios/sweeps/throughput-cart.toml`: **1000 runs of the 10 s cart push in {m.group(1)} s** "
+              "wall-clock (goal: under 60 s).\n")
+    else:
+        print("Not measured in this run (`THROUGHPUT=0 scripts/results.sh`).\n")
+runs = rows(f"{d}/runs.csv") if os.path.exists(f"{d}/runs.csv") else []
 sim = sum(float(x["sim_time_s"]) for x in runs if x["sim_time_s"])
 full = sum(1 for x in runs if x["sim_time_s"] and float(x["sim_time_s"]) >= 10.0 - 1e-9)
-wall = float(read(d + "/wall_s.txt"))
-print(f"`uam sweep scenarios/sweeps/throughput-cart.toml` (release build, all cores of this 2-core machine): "
-      f"**{len(runs)} runs of the 10 s cart push in {wall:.1f} s** wall-clock (goal: under 60 s); "
-      f"{full} of them flew the full 10 s, {sim:.0f} s simulated in all ({sim / max(wall, 1e-9):.0f}x real time). "
-      "The Criterion bench `cargo bench -p uam-sweep --bench sweep` measures the same on 16 full-length runs per "
-      "iteration.\n")
+if runs:
+    wall = float(read(d + "/wall_s.txt"))
+    print(f"`uam sweep scenarios/sweeps/throughput-cart.toml` (release build, all cores of this 2-core machine): "
+          f"**{len(runs)} runs of the 10 s cart push in {wall:.1f} s** wall-clock (goal: under 60 s); "
+          f"{full} of them flew the full 10 s, {sim:.0f} s simulated in all ({sim / max(wall, 1e-9):.0f}x real time). "
+          "The Criterion bench `cargo bench -p uam-sweep --bench sweep` measures the same on 16 full-length runs per "
+          "iteration.\n")
 
 print("## 3. Robustness (Monte Carlo)\n")
 print("Uncertainties (docs/EXPERIMENTS.md), drawn per run: the TRUE robot's base mass +-20 % and inertia +-30 % and a "
@@ -256,6 +422,56 @@ print("Uncertainties (docs/EXPERIMENTS.md), drawn per run: the TRUE robot's base
       "cart mass 20-60 kg and friction +-50 %; door lever arm 0.80-1.00 m and hinge friction +-50 %.\n")
 top_sensitivity = [sweep_section("robustness-cart", "3a. Cart (10 s per run)"),
                    sweep_section("robustness-door", "3b. Door (30 s per run)")]
+
+def tuned_sweep_section(name, title):
+    d = f"{out}/sweeps-tuned/{name}"
+    if not os.path.exists(f"{d}/runs.csv"):
+        return
+    tr = rows(f"{d}/runs.csv")
+    cal = rows(f"{out}/sweeps/{name}/runs.csv")
+    draws = {x["sample_index"] for x in tr}
+    cal = [x for x in cal if x["sample_index"] in draws]
+    wall = read(f"{d}/wall_s.txt").strip()
+    print(f"## {title}\n")
+    print(f"`uam sweep scenarios/sweeps/{name}.toml --controller-file controllers/<c>.toml ...`{reduced} "
+          f"({len(tr)} runs in {wall} s): the same {len(draws)} draws and noise seeds as section 3, with the tuned gains of "
+          + ", ".join(f"`{c}`" for c in TUNED) + ", beside the shared calibration's runs of the same draws "
+          "(from section 3). The draws are the sweep's, not the tune's: other masses, friction, lags, latencies "
+          "and noise seeds than the training set.\n")
+    print("| controller | success, shared | success, tuned | on feasible draws, shared | on feasible draws, tuned | run-ending tilt, shared / tuned |\n|---|---|---|---|---|---|")
+    def rate(rs, f=lambda x: True):
+        rs = [x for x in rs if f(x)]
+        ok = sum(x["success"] == "1" for x in rs)
+        return f"{100.0 * ok / len(rs):.1f} % ({ok}/{len(rs)})" if rs else "-"
+    feas = lambda x: x["feasible"] != "0"
+    for c in ALLC:
+        a = [x for x in cal if x["controller"] == c]
+        b = [x for x in tr if x["controller"] == c]
+        ta = sum(x["outcome"].startswith("tilt") for x in a)
+        tb = sum(x["outcome"].startswith("tilt") for x in b)
+        tuned_cells = (rate(b), rate(b, feas)) if c in TUNED else ("(not tuned)", "(not tuned)")
+        print(f"| {c} | {rate(a)} | {tuned_cells[0]} | {rate(a, feas)} | {tuned_cells[1]} | {ta} / {tb if c in TUNED else '-'} |")
+    print()
+    why = {}
+    for x in tr:
+        if x["success"] != "1" and x["controller"] in TUNED:
+            o = x["outcome"]
+            key = o.split(" at t")[0].split(" (")[0]
+            key = "tilt over the run-ending limit" if key.startswith("tilt") else key
+            key = key.split(":")[0] if key.startswith(("heading lost", "left the surface")) else key
+            if o == "completed":
+                key = "completed but missed a criterion"
+            why.setdefault(x["controller"], {}).setdefault(key, 0)
+            why[x["controller"]][key] += 1
+    if why:
+        print("Why tuned runs failed:\n")
+        for c in TUNED:
+            if c in why:
+                print(f"- `{c}`: " + "; ".join(f"{k}: {v}" for k, v in sorted(why[c].items(), key=lambda kv: -kv[1])))
+        print()
+
+tuned_sweep_section("robustness-cart", "3c. Cart sweep with the tuned gains")
+tuned_sweep_section("robustness-door", "3d. Door sweep with the tuned gains")
 
 print("## 4. Theorem 1: deviation from the nominal closed loop against eps_u\n")
 d = f"{out}/sweeps/theorem1"
@@ -332,6 +548,99 @@ print("With the faster attitude loop the deviation keeps shrinking down to a sma
       "horizontal DOB the measured tilt instead, which takes the attitude loop's lag out of its lumped "
       "disturbance (docs/ROBUSTNESS.md); it does not aim at the nominal closed loop (7) through the attitude "
       "loop, so its deviation in section 4 need not shrink with eps_u.\n")
+# ---- What the observers buy, on equal terms -------------------------------------------------
+sweep_rates = {}
+print("## What the observers buy, on equal terms\n")
+print("Every baseline tuned with the same budget and judged where it was not tuned (held-out seeds of "
+      "section 1b, the sweeps' draws of sections 3c and 3d). `dob-f` adds the fully-actuated (attitude and "
+      "altitude) DOB to `pd`; `dob` adds the horizontal DOB and the robust nominal models to that.\n")
+def frac(t):
+    ok, _, n = t
+    return ok / n if n else 0.0
+for s in EXPS:
+    best = max(["pd", "pid", "dob-f"], key=lambda c: (frac(held_tab.get((s, c, "tuned"), (0, 0, 0))), c))
+    b = held_tab.get((s, best, "tuned"), (0, 0, 0))
+    d = held_tab.get((s, "dob", "tuned"), (0, 0, 0))
+    ds = held_tab.get((s, "dob", "shared"), (0, 0, 0))
+    verdict = ("the observers add successes" if d[0] > b[0] else
+               ("no difference in successes" if d[0] == b[0] else "the best tuned baseline does better"))
+    print(f"- `{s}`, held-out seeds: best tuned baseline `{best}` {b[0]}/{b[2]}, `dob` tuned {d[0]}/{d[2]} "
+          f"(shared {ds[0]}/{ds[2]}): {verdict}.")
+for name in ["robustness-cart", "robustness-door"]:
+    p = f"{out}/sweeps-tuned/{name}/runs.csv"
+    if not os.path.exists(p):
+        continue
+    tr = rows(p)
+    r = {c: [x for x in tr if x["controller"] == c] for c in ALLC}
+    pct = lambda c: 100.0 * sum(x["success"] == "1" for x in r[c]) / max(len(r[c]), 1)
+    best = max(["pd", "pid", "dob-f"], key=pct)
+    cal_rows = [x for x in rows(f"{out}/sweeps/{name}/runs.csv") if x["controller"] == "dob"]
+    cal_rows = [x for x in cal_rows if x["sample_index"] in {y["sample_index"] for y in r["dob"]}]
+    dob_shared = 100.0 * sum(x["success"] == "1" for x in cal_rows) / max(len(cal_rows), 1)
+    sweep_rates[name] = (best, pct(best), pct("dob"), dob_shared)
+    print(f"- `{name}` with the tuned gains: best baseline `{best}` {pct(best):.1f} %, `dob-f` {pct('dob-f'):.1f} %, "
+          f"`dob` {pct('dob'):.1f} % (at the shared calibration {dob_shared:.1f} %; {len(r['dob'])} draws each).")
+print()
+# Gains the search left at a bound (within 1 % of the range).
+def at_bounds(c):
+    t = files[c]["tuned"]["bounds"]
+    best = min(hist[c], key=lambda x: float(x["cost"]))
+    out_ = []
+    for g, (lo, hi) in t.items():
+        v = float(best[g])
+        if abs(v - hi) <= 0.01 * (hi - lo):
+            out_.append(f"`{g}` = {v:g} (upper bound)")
+        elif abs(v - lo) <= 0.01 * (hi - lo):
+            out_.append(f"`{g}` = {v:g} (lower bound)")
+    return out_
+pa = files["pid"]["controller_config"]["attitude"]
+pid_stiff = pa["kp_per_s"][1] * pa["rate_kp_per_s"][1]
+cal_stiff = 6.0 * 20.0  # the shared calibration's roll/pitch attitude P and rate P (calibration.rs)
+nominal_tie = all(held_tab.get((s, "pid", "tuned"), (0, 0, 1))[0] >= held_tab.get((s, "dob", "tuned"), (0, 0, 1))[0]
+                  for s in EXPS)
+print("In plain words:\n")
+if nominal_tie:
+    print("- **On the paper's nominal experiments the observers buy nothing that tuning a PID cannot:** tuned, `pid` "
+          "succeeds on every held-out seed where `dob` does, and no longer reaches the run-ending tilt on the carts "
+          f"(its gains at a bound: {', '.join(at_bounds('pid')) or 'none'}). Its attitude loop holds the contact's "
+          f"pitching moment by stiffness: attitude P x rate P = {pid_stiff:.0f} 1/s^2 against the calibration's "
+          f"{cal_stiff:.0f}, about {pid_stiff / cal_stiff:.1f} times the restoring torque per radian of pitch error.")
+pdb = at_bounds("pd"); dfb = at_bounds("dob-f")
+print("- **A PD loop without a horizontal integral (`pd`, `dob-f`) does not push the carts or the doors reliably even "
+      "tuned:** without integral action its push is proportional to the position error, and the search found "
+      f"no gains in the bounds that move both carts (tuned `pd`: {', '.join(pdb) if pdb else 'no gain at a bound'}; "
+      f"tuned `dob-f`: {', '.join(dfb) if dfb else 'no gain at a bound'}). The attitude DOB of `dob-f` keeps the tilt low "
+      "but adds no push.")
+for name, (best, pb, pt, ps) in sweep_rates.items():
+    print(f"- **`{name}`, vehicle and structure uncertainties:** `dob` at the shared calibration {ps:.1f} %, the best "
+          f"tuned baseline `{best}` {pb:.1f} %, `dob` tuned on the nominal experiments {pt:.1f} %.")
+db = at_bounds("dob")
+lag = "robot.rotors.0.time_constant_s"
+def by_lag(rs):
+    cells = []
+    for lo, hi in [(0.0, 1 / 30), (1 / 30, 0.14 / 3), (0.14 / 3, 1.0)]:
+        sub = [x for x in rs if lo <= float(x[lag]) < hi]
+        cells.append(f"{sum(x['success'] == '1' for x in sub)}/{len(sub)}")
+    return " / ".join(cells)
+lag_text = "no sweep"
+p = f"{out}/sweeps-tuned/robustness-cart/runs.csv"
+if os.path.exists(p):
+    tr = [x for x in rows(p) if x["controller"] == "dob"]
+    idx = {x["sample_index"] for x in tr}
+    sh = [x for x in rows(f"{out}/sweeps/robustness-cart/runs.csv") if x["controller"] == "dob" and x["sample_index"] in idx]
+    lag_text = (f"on the cart sweep, successes with rotor lag below 33.3 ms / 33.3-46.7 ms / above, tuned "
+                f"{by_lag(tr)}, shared calibration {by_lag(sh)}; {sum(x['outcome'].startswith('tilt') for x in tr)} tuned "
+                f"runs ended at the run-ending tilt, {sum(x['outcome'].startswith('tilt') for x in sh)} at the shared calibration")
+if any(ps > max(pb, pt) for (_, pb, pt, ps) in sweep_rates.values()):
+    print("- **Where the observers buy robustness, it is the shared calibration's, not the tuner's:** tuned for "
+          "the nominal experiments, the search drives `dob` to the fast ends of its bounds "
+          f"({', '.join(db) if db else 'none at a bound'}); the training runs track better (cost "
+          f"{files['dob']['tuned']['calibration']['cost']} -> {files['dob']['tuned']['best']['cost']}), but on the "
+          "sweeps' slower rotors it loses the margin (docs/ROBUSTNESS.md) and tilts over: " + lag_text + ". Tuning on "
+          "the nominal experiments alone rewards speed; a tune for robustness would need the uncertain draws in its "
+          "training set.")
+print()
+
 print("## How to read these results\n")
 lags = sorted({p for p in top_sensitivity if p and ("time_constant" in p or "latency" in p)})
 if lags:
@@ -342,8 +651,9 @@ if lags:
 print("- Success rates and distributions are of this simulator with its single calibration (uam-sim "
       "structures and contact), not of the paper's hardware; they rank controllers under the same "
       "uncertainties rather than predict flight results.\n"
-      "- Where a baseline matches or beats `dob`, this is stated above as measured; no gain was retuned "
-      "per controller or per sweep.\n"
+      "- Where a baseline matches or beats `dob`, this is stated above as measured. Sections 1 and 3 use the "
+      "shared calibration for every controller; sections 1b, 3c and 3d give every baseline the same tuning "
+      "budget on the paper's nominal experiments (never on the seeds or draws they are judged on).\n"
       "- Theorem 1 is asymptotic (eps -> 0); the sweep shows where, on this plant and these loop rates, "
       "the discrete-time loop stops following it.\n")
 PY

@@ -2,7 +2,7 @@
 //!
 //! Subcommands: `run` (one scenario), `reproduce` (the paper's five experiments and `report.md`),
 //! `compare` (every controller variant on one scenario and seed), `sweep` (Monte Carlo and grid
-//! sweeps, sharded and merged with `sweep merge`), `check` (validate a scenario, robot or sweep
+//! sweeps, sharded and merged with `sweep merge`), `tune` (search a controller's gains), `check` (validate a scenario, robot or sweep
 //! file, warning on implausible values), `dynamics` (mass matrix, bias and gravity as JSON), `fly`
 //! (the companion program on a PX4 vehicle over MAVLink), `sitl` (the simulator as a PX4 vehicle or
 //! PX4 SITL's simulator), `view` (Rerun recordings). Architecture: `docs/ARCHITECTURE.md`.
@@ -18,6 +18,8 @@ mod cmd_reproduce;
 mod cmd_run;
 mod cmd_sitl;
 mod cmd_sweep;
+mod cmd_tune;
+mod controller_args;
 mod error;
 #[cfg(test)]
 mod formats;
@@ -49,6 +51,8 @@ enum Command {
     Dynamics(cmd_dynamics::DynamicsArgs),
     /// Run every controller variant on one scenario and seed; a table and an overlay figure.
     Compare(cmd_compare::CompareArgs),
+    /// Search a controller's gains over training scenarios and seeds; write a controller file.
+    Tune(cmd_tune::TuneArgs),
     /// Monte Carlo / grid sweep (runs.csv, summary, figures); `uam sweep merge` joins shards.
     Sweep(cmd_sweep::SweepArgs),
     /// Fly a scenario on a PX4 vehicle over MAVLink 2 (the companion-computer program).
@@ -69,6 +73,7 @@ fn main() {
         Command::Dynamics(a) => cmd_dynamics::run(a),
         Command::Compare(a) => cmd_compare::run(a),
         Command::Sweep(a) => cmd_sweep::run(a),
+        Command::Tune(a) => cmd_tune::run(a),
         Command::Fly(a) => cmd_fly::run(a),
         Command::Sitl(a) => cmd_sitl::run(a),
         Command::View(a) => visual::view(a),

@@ -27,6 +27,7 @@
 //! ```
 
 pub mod calibration;
+pub mod controller_file;
 pub mod convergence;
 pub mod error;
 pub mod estimator;
@@ -39,6 +40,7 @@ pub mod scenario;
 pub mod seeds;
 pub mod sim;
 
+pub use controller_file::ControllerFile;
 pub use error::{FieldError, LoadError};
 pub use log::{LogRow, RunLog};
 pub use metrics::{Summary, summarize};

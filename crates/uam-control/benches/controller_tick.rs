@@ -1,6 +1,10 @@
 //! One full controller tick: a position-loop tick (velocity estimate, reference generator, horizontal
 //! and altitude DOBs) plus an attitude-loop tick (P-PID, attitude DOB, allocation).
 //!
+//! `dob` (the recommended design: rotor-lag models, delay lines, measured tilt, gyro rate) beside
+//! `dob-paper` (the printed design) and `pd` (no observers) price what the observers and the robust
+//! nominal models cost per tick.
+//!
 //! Two input sets, both held constant (the bench has no plant):
 //! - `hover`: at rest at the reference, level, so every observer is quiet (the common case);
 //! - `blocked`: pushing a surface that does not move while the attitude never changes, so the
@@ -41,7 +45,7 @@ fn setup(
 
 fn bench(cr: &mut Criterion) {
     for blocked in [false, true] {
-        for variant in [Variant::Dob, Variant::Pd] {
+        for variant in [Variant::Dob, Variant::DobPaper, Variant::Pd] {
             let (mut c, pm, am) = setup(variant, blocked);
             let name = format!("full_tick_{variant}_{}", if blocked { "blocked" } else { "hover" });
             cr.bench_function(&name, |b| {

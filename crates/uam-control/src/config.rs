@@ -372,8 +372,12 @@ pub struct ReferenceConfig {
     pub approach_speed_m_s: f64,
     /// Contact is declared when the end-effector is this close to the surface \[m\].
     pub contact_tolerance_m: f64,
-    /// Time constant of the structure-velocity filter \[s\].
+    /// Time constant of the structure-velocity filter \[s\] (line 6 and the logs).
     pub structure_speed_filter_eps_s: f64,
+    /// Time constant of the rest test's own structure-velocity filter \[s\] (line 1: at rest while
+    /// its speed is at most `v_rest_m_s`). See [`ReferenceParams::rest_filter`]: its default 0.2 s
+    /// keeps the speed the motion capture's noise alone shows at a third of `v_rest_m_s`.
+    pub rest_speed_filter_eps_s: f64,
     /// The safety envelope of the push (`[reference.envelope]`).
     pub envelope: EnvelopeConfig,
 }
@@ -397,6 +401,16 @@ pub struct ReferenceConfig {
 ///   rest the push must fall for the heading to come back (docs/HEADING.md). While the structure
 ///   moves the heading test does not back off: a turning door face makes the yaw reference run
 ///   ahead (errors of 6-7 deg measured on the doors) and lines 5-6 already shrink the penetration.
+/// - `yaw_moment_backoff_n_m = 0.3`: what the heading can bear is a moment, not an angle: the push
+///   `F` at the pad `L` ahead of the CoM turns a heading error `psi` further with `L F sin(psi)`,
+///   and the rotors' drag holds at most about 0.6 N m, about half of it while the allocation spends
+///   rotor range on the push's tilt and the contact's pitching moment (`yaw_torque_kept` 0.3-0.5
+///   measured). So the push backs off, at rest and while the structure moves, once
+///   `L F_hat |sin(psi)|` exceeds 0.3 N m. The doors' stick-slip needs it: a high-friction door
+///   that slips turns its face 10-15 deg in a second with the push still at its kinetic friction
+///   (the pad follows the face), the heading falls 7 deg behind at 9 N (0.5 N m) and, once the door
+///   sticks again, runs away before the 10 deg angle test acts (`robustness-door`'s
+///   `heading_lost`; docs/ROBUSTNESS.md). The nominal doors' largest moment is 0.15-0.21 N m.
 /// - `yaw_authority_min = 0` (off), `yaw_authority_tau_s = 0.2`: optionally, with the structure at
 ///   rest, back off once the allocation keeps less than this fraction of the yaw torque, low-passed
 ///   over 0.2 s. A persistent cut preceded the heading losses on the wall at the 1/16 ms step, but
@@ -447,6 +461,9 @@ pub struct EnvelopeConfig {
     pub heading_hold_deg: f64,
     /// E2: back off while the heading error exceeds this \[deg\].
     pub heading_backoff_deg: f64,
+    /// E2: back off, at rest or moving, while the push's yaw moment `L F_hat |sin(heading error)|`
+    /// exceeds this \[N m\].
+    pub yaw_moment_backoff_n_m: f64,
     /// E2: fraction of the commanded yaw torque the allocation must keep (low-passed) \[1\].
     pub yaw_authority_min: f64,
     /// Time constant of that low-pass filter \[s\].
@@ -478,6 +495,7 @@ impl Default for EnvelopeConfig {
             tilt_backoff_above_limit_deg: 4.0,
             heading_hold_deg: 3.0,
             heading_backoff_deg: 10.0,
+            yaw_moment_backoff_n_m: 0.3,
             yaw_authority_min: 0.0,
             yaw_authority_tau_s: 0.2,
             hold_force_at_tilt_limit: false,
@@ -498,6 +516,7 @@ impl EnvelopeConfig {
         within(path, || {
             positive("tilt_margin_deg", self.tilt_margin_deg)?;
             positive("heading_hold_deg", self.heading_hold_deg)?;
+            positive("yaw_moment_backoff_n_m", self.yaw_moment_backoff_n_m)?;
             positive("r_backoff_m_s", self.r_backoff_m_s)?;
             non_negative("yaw_authority_tau_s", self.yaw_authority_tau_s)?;
             positive("backoff_max_m", self.backoff_max_m)?;
@@ -583,6 +602,7 @@ impl Default for ReferenceConfig {
             approach_speed_m_s: 0.2,
             contact_tolerance_m: 0.02,
             structure_speed_filter_eps_s: 0.1,
+            rest_speed_filter_eps_s: 0.2,
             envelope: EnvelopeConfig::default(),
         }
     }
@@ -603,6 +623,7 @@ impl ReferenceConfig {
             positive("approach_speed_m_s", self.approach_speed_m_s)?;
             positive("contact_tolerance_m", self.contact_tolerance_m)?;
             positive("structure_speed_filter_eps_s", self.structure_speed_filter_eps_s)?;
+            positive("rest_speed_filter_eps_s", self.rest_speed_filter_eps_s)?;
             self.envelope.validate("envelope")
         })
     }
@@ -881,6 +902,9 @@ impl ControllerParams {
             .map_err(|e| {
                 ParamError::new("reference.structure_speed_filter_eps_s", e.value, e.requirement)
             })?;
+        let rest_filter = QFilterParams::new(1.0, 2.0, r.rest_speed_filter_eps_s, hp).map_err(|e| {
+            ParamError::new("reference.rest_speed_filter_eps_s", e.value, e.requirement)
+        })?;
 
         Ok(Self {
             config,
@@ -928,6 +952,7 @@ impl ControllerParams {
                 approach_speed_m_s: r.approach_speed_m_s,
                 contact_tolerance_m: r.contact_tolerance_m,
                 speed_filter,
+                rest_filter,
                 period_s: hp,
                 envelope: if r.envelope.enabled {
                     EnvelopeParams {
@@ -938,6 +963,7 @@ impl ControllerParams {
                             .to_radians(),
                         heading_hold_rad: r.envelope.heading_hold_deg.to_radians(),
                         heading_backoff_rad: r.envelope.heading_backoff_deg.to_radians(),
+                        yaw_moment_backoff_n_m: r.envelope.yaw_moment_backoff_n_m,
                         yaw_authority_min: r.envelope.yaw_authority_min,
                         yaw_authority_tau_s: r.envelope.yaw_authority_tau_s,
                         hold_force_at_tilt_limit: r.envelope.hold_force_at_tilt_limit,

@@ -9,7 +9,7 @@
 //!   `Push` once the measured end-effector is within `contact_tolerance_m` of the surface (along `n_s`).
 //! - `Push`, every tick of period `h`:
 //! ```text
-//! 1: if |p_s_dot| <= v_rest:                         structure at rest
+//! 1: if |p_s_dot| <= v_rest:                         structure at rest (rest_filter)
 //! 2:     p_s_hat <- p_s ; n_s <- inward normal of the contact surface
 //! 2a:    [door] if |phi_z - phi_s,z| > yaw_tol: skip 3   (defer until orientation matches)
 //! 3:     delta <- min(delta + r_fwd h, delta_max)     forward update (door: r_fwd_door)
@@ -49,6 +49,7 @@
 #![allow(non_snake_case)] // frame-annotated names (docs/ARCHITECTURE.md, "Conventions in code")
 
 use crate::math::{Vec3, norm2, wrap_angle};
+use core::f64::consts::FRAC_PI_2;
 use crate::q_filter::QFilterParams;
 use crate::velocity_estimator::VelocityEstimator;
 
@@ -104,6 +105,10 @@ pub struct EnvelopeParams {
     pub heading_hold_rad: f64,
     /// E2: back off while the heading error exceeds this \[rad\].
     pub heading_backoff_rad: f64,
+    /// E2: back off, at rest or moving, while the push's yaw moment about the CoM,
+    /// `L F_hat |sin(phi_z - phi_s,z)|` (`L` the measured horizontal distance from the CoM to the
+    /// pad), exceeds this \[N m\]: the negative yaw spring's torque the rotors' drag must hold.
+    pub yaw_moment_backoff_n_m: f64,
     /// E1/E2: fraction of the commanded yaw torque the allocation must keep (below it the rotors
     /// have no yaw authority left against the push's negative yaw stiffness) \[1\].
     pub yaw_authority_min: f64,
@@ -135,6 +140,7 @@ impl EnvelopeParams {
         tilt_backoff_rad: f64::INFINITY,
         heading_hold_rad: f64::INFINITY,
         heading_backoff_rad: f64::INFINITY,
+        yaw_moment_backoff_n_m: f64::INFINITY,
         yaw_authority_min: 0.0,
         yaw_authority_tau_s: 0.0,
         hold_force_at_tilt_limit: false,
@@ -208,8 +214,18 @@ pub struct ReferenceParams {
     pub approach_speed_m_s: f64,
     /// Distance of the end-effector to the surface below which contact is declared \[m\].
     pub contact_tolerance_m: f64,
-    /// Filter for the structure velocity (`eps` = `structure_speed_filter_eps_s`, position period).
+    /// Filter for the structure velocity (`eps` = `structure_speed_filter_eps_s`, position period):
+    /// line 6 and the logged speed.
     pub speed_filter: QFilterParams,
+    /// The rest test's (line 1) own, slower velocity filter (`eps` = `rest_speed_filter_eps_s`).
+    /// The surface point is measured by motion capture: a door's from its slab's yaw, so an
+    /// attitude noise `sigma_a` moves it by `l sigma_a` at the lever arm `l` on every frame
+    /// (5 mm at 5 mrad and 1 m). The filter `s / (eps s + 1)^2` turns white noise `sigma_p` sampled
+    /// at period `h` into a speed of standard deviation `sigma_p sqrt(h / (4 eps^3))`: 7.9 mm/s at
+    /// `eps = 0.1` s and `h = 10` ms, so a 1 cm/s `v_rest` calls the door moving on about one tick in
+    /// five and the backward update (`r_back`, 13 times the door's forward rate) keeps the
+    /// penetration at zero. At `eps = 0.2` s the noise is 2.8 mm/s, under a third of `v_rest`.
+    pub rest_filter: QFilterParams,
     /// The loop period `h` \[s\].
     pub period_s: f64,
     /// The safety envelope.
@@ -277,6 +293,7 @@ pub struct PushReference {
     hover_p_c_w: Option<Vec3>,
     hover_yaw_rad: f64,
     speed: VelocityEstimator<2>,
+    rest_speed: VelocityEstimator<2>,
     yaw_kept_lp: f64,
     /// The push budget's cap on the penetration \[m\] (infinite: none) and where the face was when
     /// it was set.
@@ -284,6 +301,8 @@ pub struct PushReference {
     cap_anchor_w: [f64; 2],
     /// How long the estimate has been over the budget with the structure at rest \[s\].
     over_budget_s: f64,
+    /// The yaw-moment back-off acted on an earlier tick and has not yet handed back.
+    moment_backed_off: bool,
 }
 
 impl PushReference {
@@ -298,10 +317,12 @@ impl PushReference {
             hover_p_c_w: None,
             hover_yaw_rad: 0.0,
             speed: VelocityEstimator::new(),
+            rest_speed: VelocityEstimator::new(),
             yaw_kept_lp: 1.0,
             cap_m: f64::INFINITY,
             cap_anchor_w: [0.0; 2],
             over_budget_s: 0.0,
+            moment_backed_off: false,
         }
     }
 
@@ -319,6 +340,7 @@ impl PushReference {
                 self.hover_p_c_w = Some(m.p_WC);
                 self.hover_yaw_rad = m.yaw_rad;
                 self.speed = VelocityEstimator::new();
+                self.rest_speed = VelocityEstimator::new();
                 self.delta_m = 0.0;
                 self.cap_m = f64::INFINITY;
             }
@@ -335,7 +357,8 @@ impl PushReference {
         };
         let (v, _) = self.speed.update(&p.speed_filter, &[p_s[0], p_s[1]]);
         let speed = norm2(&v);
-        let at_rest = speed <= p.v_rest_m_s;
+        let (v_rest, _) = self.rest_speed.update(&p.rest_filter, &[p_s[0], p_s[1]]);
+        let at_rest = norm2(&v_rest) <= p.v_rest_m_s;
         let normal = |yaw: f64| {
             let (s, c) = libm::sincos(yaw);
             [c, s]
@@ -361,6 +384,7 @@ impl PushReference {
                 if gap <= p.contact_tolerance_m {
                     self.phase = Phase::Push;
                     self.delta_m = 0.0;
+                    self.moment_backed_off = false;
                     self.cap_m = f64::INFINITY;
                 }
             }
@@ -377,11 +401,18 @@ impl PushReference {
                 // A non-finite estimate counts as over the budget (back off: the safe side).
                 let f_hat =
                     if m.push_force_hat_n.is_nan() { f64::INFINITY } else { m.push_force_hat_n };
-                let backoff = e.enabled
-                    && (m.tilt_rad > e.tilt_backoff_rad
-                        || (at_rest
-                            && (heading_err > e.heading_backoff_rad
-                                || self.yaw_kept_lp < e.yaw_authority_min)));
+                // The push's yaw moment about the CoM (docs/HEADING.md): the face's force at the
+                // pad, a lever `L` ahead of the CoM, turns a heading error further.
+                let lever_m = libm::hypot(offset[0], offset[1]);
+                let yaw_moment_n_m =
+                    lever_m * f_hat.max(0.0) * libm::sin(heading_err.min(FRAC_PI_2));
+                let moment_over = e.enabled && yaw_moment_n_m > e.yaw_moment_backoff_n_m;
+                let backoff = moment_over
+                    || e.enabled
+                        && (m.tilt_rad > e.tilt_backoff_rad
+                            || (at_rest
+                                && (heading_err > e.heading_backoff_rad
+                                    || self.yaw_kept_lp < e.yaw_authority_min)));
                 let hold = e.enabled
                     && (heading_err > e.heading_hold_rad
                         || m.tilt_demand_rad > e.tilt_hold_rad
@@ -419,14 +450,21 @@ impl PushReference {
                     envelope = EnvelopeState::Hold;
                     self.delta_m = self.delta_m.min(-gap);
                 }
+                // Measured penetration of the pad beyond the surface point, along the normal.
+                let pen = -gap;
                 if backoff {
                     envelope = EnvelopeState::BackOff;
-                    // Measured penetration of the pad beyond the surface point, along the normal.
-                    let pen = -gap;
                     self.delta_m = (self.delta_m.min(pen) - e.r_backoff_m_s * p.period_s)
                         .max(-e.backoff_max_m)
                         .min(self.delta_m);
+                } else if self.moment_backed_off {
+                    // The yaw moment is back inside its budget: the force it shed stays shed, but
+                    // the reference returns at once to the pad (or to the face if the pad left
+                    // it), so the contact is kept; the forward update rebuilds the push once the
+                    // heading is back within heading_hold.
+                    self.delta_m = self.delta_m.max(pen.min(0.0));
                 }
+                self.moment_backed_off = moment_over;
                 // The push budget (E2): at rest and over the budget, cap the penetration at the pad
                 // and lower the cap at r_backoff; between the hold threshold and the budget the cap
                 // stays; below the hold threshold it rises again at r_fwd until it no longer cuts.

@@ -22,6 +22,7 @@ fn params(structure: StructureKind) -> ReferenceParams {
         approach_speed_m_s: 0.2,
         contact_tolerance_m: 0.02,
         speed_filter: QFilterParams::new(1.0, 2.0, 0.1, H).unwrap(),
+        rest_filter: QFilterParams::new(1.0, 2.0, 0.2, H).unwrap(),
         period_s: H,
         envelope: EnvelopeParams::OFF,
     }

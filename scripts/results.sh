@@ -161,10 +161,13 @@ def sweep_section(name, title):
     print()
     draws = {x["sample_index"]: x["feasible"] for x in runs}
     print(f"**Physics apart from control.** A draw is *feasible* when the structure's break-away force "
-          f"(cart: mu_s M g; door: hinge break-away torque over the lever arm, plus the closer's) is below "
-          f"the vehicle's horizontal authority at the tilt limit, m g tan(tilt_limit) with the drawn true total "
-          f"mass (`crates/uam-sweep/src/feasibility.rs`): {sum(v == '1' for v in draws.values())} of "
-          f"{len(draws)} draws are feasible. On an infeasible draw no controller can succeed while it keeps to the tilt limit; a *safe hold* "
+          f"(cart: mu_s M g; door: hinge break-away torque over the lever arm, plus the closer's; both the "
+          f"thresholds of the simulator's dynamics) is below the vehicle's horizontal authority m g tan(theta) "
+          f"with the drawn true total mass, at the tilt theta the controller lets the vehicle reach while it "
+          f"pushes (the push's envelope backs off once the measured tilt exceeds the 40 deg tilt limit by 4 deg: "
+          f"44 deg) and within the rotors' total thrust (`crates/uam-sweep/src/feasibility.rs`): "
+          f"{sum(v == '1' for v in draws.values())} of "
+          f"{len(draws)} draws are feasible. On an infeasible draw no controller can succeed while it keeps to that tilt; a *safe hold* "
           "there is a run that completed (no crash, no loss of control) with its tilt under 50 deg and the pad "
           "within 0.3 m of the surface.\n")
     beyond = [x for x in runs if x["feasible"] == "0" and x["success"] == "1"]
@@ -175,7 +178,7 @@ def sweep_section(name, title):
             by[x["controller"]] = by.get(x["controller"], 0) + 1
         print(f"{len(beyond)} runs on infeasible draws moved the structure anyway (" +
               ", ".join(f"`{c}` {k}" for c, k in by.items()) +
-              f"), tilting {tilts[0]:.1f} to {tilts[-1]:.1f} deg: past the tilt limit the feasibility test assumes, "
+              f"), tilting {tilts[0]:.1f} to {tilts[-1]:.1f} deg: past the tilt the feasibility test assumes, "
               "on draws whose break-away force is just above the authority.\n")
     # The same split by thirds of the rotors' time constant (the sweep's strongest sensitivity):
     # how much of the unsafe holds is the motor lag, how much the push.

@@ -411,6 +411,12 @@ pub struct ReferenceConfig {
 ///   (the pad follows the face), the heading falls 7 deg behind at 9 N (0.5 N m) and, once the door
 ///   sticks again, runs away before the 10 deg angle test acts (`robustness-door`'s
 ///   `heading_lost`; docs/ROBUSTNESS.md). The nominal doors' largest moment is 0.15-0.21 N m.
+/// - `yaw_moment_backoff_max_m = 0.3`: the horizontal DOB holds the push as a disturbance, and a
+///   reference `d` behind the pad unwinds it only at about `m_c K_p d / eps_u` (4.4 N/s for a 2.2 kg
+///   vehicle at the 0.1 m of `backoff_max_m`: a door that sticks again after a slip keeps 5 N for a
+///   second, past what the light vehicle's drag torque holds). So this back-off alone may take the
+///   reference 0.3 m out (13 N/s), and once the moment is back inside the budget the reference
+///   returns at once to the pad, or to the face if the pad left it, and the contact is kept.
 /// - `yaw_authority_min = 0` (off), `yaw_authority_tau_s = 0.2`: optionally, with the structure at
 ///   rest, back off once the allocation keeps less than this fraction of the yaw torque, low-passed
 ///   over 0.2 s. A persistent cut preceded the heading losses on the wall at the 1/16 ms step, but
@@ -464,6 +470,9 @@ pub struct EnvelopeConfig {
     /// E2: back off, at rest or moving, while the push's yaw moment `L F_hat |sin(heading error)|`
     /// exceeds this \[N m\].
     pub yaw_moment_backoff_n_m: f64,
+    /// E2: how far in front of the surface the yaw-moment back-off alone may take the reference
+    /// \[m\] (at least `backoff_max_m`).
+    pub yaw_moment_backoff_max_m: f64,
     /// E2: fraction of the commanded yaw torque the allocation must keep (low-passed) \[1\].
     pub yaw_authority_min: f64,
     /// Time constant of that low-pass filter \[s\].
@@ -496,6 +505,7 @@ impl Default for EnvelopeConfig {
             heading_hold_deg: 3.0,
             heading_backoff_deg: 10.0,
             yaw_moment_backoff_n_m: 0.3,
+            yaw_moment_backoff_max_m: 0.3,
             yaw_authority_min: 0.0,
             yaw_authority_tau_s: 0.2,
             hold_force_at_tilt_limit: false,
@@ -517,6 +527,7 @@ impl EnvelopeConfig {
             positive("tilt_margin_deg", self.tilt_margin_deg)?;
             positive("heading_hold_deg", self.heading_hold_deg)?;
             positive("yaw_moment_backoff_n_m", self.yaw_moment_backoff_n_m)?;
+            positive("yaw_moment_backoff_max_m", self.yaw_moment_backoff_max_m)?;
             positive("r_backoff_m_s", self.r_backoff_m_s)?;
             non_negative("yaw_authority_tau_s", self.yaw_authority_tau_s)?;
             positive("backoff_max_m", self.backoff_max_m)?;
@@ -964,6 +975,7 @@ impl ControllerParams {
                         heading_hold_rad: r.envelope.heading_hold_deg.to_radians(),
                         heading_backoff_rad: r.envelope.heading_backoff_deg.to_radians(),
                         yaw_moment_backoff_n_m: r.envelope.yaw_moment_backoff_n_m,
+                        yaw_moment_backoff_max_m: r.envelope.yaw_moment_backoff_max_m,
                         yaw_authority_min: r.envelope.yaw_authority_min,
                         yaw_authority_tau_s: r.envelope.yaw_authority_tau_s,
                         hold_force_at_tilt_limit: r.envelope.hold_force_at_tilt_limit,

@@ -109,6 +109,8 @@ pub struct EnvelopeParams {
     /// `L F_hat |sin(phi_z - phi_s,z)|` (`L` the measured horizontal distance from the CoM to the
     /// pad), exceeds this \[N m\]: the negative yaw spring's torque the rotors' drag must hold.
     pub yaw_moment_backoff_n_m: f64,
+    /// E2: how far in front of the surface the yaw-moment back-off alone may take the reference \[m\].
+    pub yaw_moment_backoff_max_m: f64,
     /// E1/E2: fraction of the commanded yaw torque the allocation must keep (below it the rotors
     /// have no yaw authority left against the push's negative yaw stiffness) \[1\].
     pub yaw_authority_min: f64,
@@ -141,6 +143,7 @@ impl EnvelopeParams {
         heading_hold_rad: f64::INFINITY,
         heading_backoff_rad: f64::INFINITY,
         yaw_moment_backoff_n_m: f64::INFINITY,
+        yaw_moment_backoff_max_m: 0.0,
         yaw_authority_min: 0.0,
         yaw_authority_tau_s: 0.0,
         hold_force_at_tilt_limit: false,
@@ -407,12 +410,12 @@ impl PushReference {
                 let yaw_moment_n_m =
                     lever_m * f_hat.max(0.0) * libm::sin(heading_err.min(FRAC_PI_2));
                 let moment_over = e.enabled && yaw_moment_n_m > e.yaw_moment_backoff_n_m;
-                let backoff = moment_over
-                    || e.enabled
-                        && (m.tilt_rad > e.tilt_backoff_rad
-                            || (at_rest
-                                && (heading_err > e.heading_backoff_rad
-                                    || self.yaw_kept_lp < e.yaw_authority_min)));
+                let other_backoff = e.enabled
+                    && (m.tilt_rad > e.tilt_backoff_rad
+                        || (at_rest
+                            && (heading_err > e.heading_backoff_rad
+                                || self.yaw_kept_lp < e.yaw_authority_min)));
+                let backoff = moment_over || other_backoff;
                 let hold = e.enabled
                     && (heading_err > e.heading_hold_rad
                         || m.tilt_demand_rad > e.tilt_hold_rad
@@ -454,15 +457,23 @@ impl PushReference {
                 let pen = -gap;
                 if backoff {
                     envelope = EnvelopeState::BackOff;
+                    // The yaw-moment back-off alone may go deeper: the horizontal DOB holds the push
+                    // as a disturbance and unwinds it at the rate of the PD's pull, which the
+                    // reference's distance sets; it hands the reference back once the moment is in.
+                    let depth_m = if other_backoff {
+                        e.backoff_max_m
+                    } else {
+                        e.yaw_moment_backoff_max_m.max(e.backoff_max_m)
+                    };
                     self.delta_m = (self.delta_m.min(pen) - e.r_backoff_m_s * p.period_s)
-                        .max(-e.backoff_max_m)
+                        .max(-depth_m)
                         .min(self.delta_m);
                 } else if self.moment_backed_off {
                     // The yaw moment is back inside its budget: the force it shed stays shed, but
                     // the reference returns at once to the pad (or to the face if the pad left
                     // it), so the contact is kept; the forward update rebuilds the push once the
                     // heading is back within heading_hold.
-                    self.delta_m = self.delta_m.max(pen.min(0.0));
+                    self.delta_m = self.delta_m.max(pen.max(0.0));
                 }
                 self.moment_backed_off = moment_over;
                 // The push budget (E2): at rest and over the budget, cap the penetration at the pad

@@ -350,3 +350,88 @@ fn blocked_push_settles_inside_the_push_budget() {
         );
     }
 }
+
+/// The push's yaw moment `L F_hat |sin(psi)|` (L = 0.45 m here): under its budget nothing happens,
+/// over it the reference backs off whether the structure rests or moves, down to
+/// `yaw_moment_backoff_max_m` (deeper than the other back-offs), and once the moment is back inside
+/// the reference returns at once to the pad (here 1 cm in) and holds there.
+#[test]
+fn the_yaw_moment_backs_off_deeper_and_hands_back_to_the_pad() {
+    let e = envelope();
+    assert!((e.yaw_moment_backoff_n_m - 0.3).abs() < 1e-12);
+    assert!(e.yaw_moment_backoff_max_m > e.backoff_max_m);
+    for kind in [StructureKind::Cart, StructureKind::Door] {
+        let p = params(kind, e);
+        let with = |pen: f64, yaw_deg: f64, f_n: f64| ReferenceInput {
+            push_force_hat_n: f_n,
+            ..input(pen, yaw_deg.to_radians(), 20.0, 20.0, 1.0)
+        };
+        // 2.5 deg at 12 N: 0.45 * 12 * sin(2.5 deg) = 0.236 N m, under the budget (and under the
+        // 3 deg heading hold and the push hold: delta keeps growing).
+        let mut rg = PushReference::new();
+        let before = push(&p, &mut rg, 300, &with(0.01, 0.0, 5.0)).delta_m;
+        let o = push(&p, &mut rg, 10, &with(0.01, 2.5, 12.0));
+        assert_eq!(o.envelope, EnvelopeState::Free, "{kind:?}");
+        assert!(o.delta_m > before);
+        // 5 deg at 12 N: 0.471 N m: back off, below the 10 deg heading test and the push budget.
+        let over = with(0.01, 5.0, 12.0);
+        assert!(0.45 * 12.0 * 5f64.to_radians().sin() > e.yaw_moment_backoff_n_m);
+        assert!(12.0 < e.push_budget_n);
+        let o = rg.update(&p, &over);
+        assert_eq!(o.envelope, EnvelopeState::BackOff, "{kind:?}");
+        assert!((o.delta_m - (0.01 - e.r_backoff_m_s * H)).abs() < 1e-12, "{}", o.delta_m);
+        let far = push(&p, &mut rg, 500, &over);
+        assert_eq!(far.delta_m, -e.yaw_moment_backoff_max_m, "{kind:?}");
+        // Back inside the budget (the force shed): at once back to the pad, which is 1 cm in.
+        let back = rg.update(&p, &with(0.01, 2.5, 8.0));
+        assert_eq!(back.delta_m, 0.01, "{kind:?}");
+        // A pad that left the face: the reference goes to the face, not to the pad.
+        let mut rg = PushReference::new();
+        push(&p, &mut rg, 300, &with(0.01, 0.0, 5.0));
+        push(&p, &mut rg, 500, &over);
+        let back = rg.update(&p, &with(-0.05, 2.5, 1.0));
+        assert_eq!(back.delta_m, 0.0, "{kind:?}");
+    }
+}
+
+/// A door's surface point measured through its slab's yaw at 5 mrad of attitude noise on a 0.9 m
+/// lever (4.5 mm per frame, a frame every tick): the rest test's own 0.2 s filter keeps the door at
+/// rest and the door's penetration builds at its forward rate; with the rest test on the 0.1 s
+/// filter the backward update keeps it near zero (the `robustness-door` failures at high attitude
+/// noise, docs/ROBUSTNESS.md).
+#[test]
+fn motion_capture_noise_on_a_door_does_not_read_as_motion() {
+    let mut rng = 0x2545_f491_4f6c_dd1d_u64;
+    let mut normal = || {
+        // Sum of 12 uniforms minus 6: unit variance, deterministic.
+        (0..12)
+            .map(|_| {
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                (rng >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .sum::<f64>()
+            - 6.0
+    };
+    let noise: Vec<f64> = (0..1000).map(|_| 0.9 * 0.005 * normal()).collect();
+    let mut grown = [0.0; 2];
+    for (slot, rest_eps) in [(0, 0.2), (1, 0.1)] {
+        let mut p = params(StructureKind::Door, envelope());
+        p.rest_filter = QFilterParams::new(1.0, 2.0, rest_eps, H).unwrap();
+        let mut rg = PushReference::new();
+        let mut o = None;
+        for n in &noise {
+            let mut m = input(0.0, 0.0, 10.0, 10.0, 1.0);
+            // The slab's yaw error moves the surface point along the normal (x) by the lever arm.
+            m.surface = Some(([1.0 + n, 0.0, 1.0], 0.0));
+            m.p_WE = [1.0 + n, 0.0, 1.0];
+            m.p_WC = [0.55 + n, 0.0, 1.1];
+            o = Some(rg.update(&p, &m));
+        }
+        grown[slot] = o.unwrap().delta_m;
+    }
+    // 10 s at 0.015 m/s would be 0.15 m without noise.
+    assert!(grown[0] > 0.12, "0.2 s rest filter: {}", grown[0]);
+    assert!(grown[1] < 0.05, "0.1 s rest filter: {}", grown[1]);
+}

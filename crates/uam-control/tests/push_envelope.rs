@@ -225,8 +225,9 @@ fn heading_backs_off_only_at_rest() {
     let mut o = rg.update(&p, &input(0.01, 0.0, 20.0, 20.0, 1.0));
     for k in 1..200 {
         // The surface (and the pad on it) moves along +x at 0.1 m/s.
+        // The heading error comes once the rest test (its own 0.2 s filter) has seen the motion.
         let x = 0.001 * k as f64;
-        let mut m = input(0.01, yaw, 20.0, 20.0, 1.0);
+        let mut m = input(0.01, if k > 30 { yaw } else { 0.0 }, 20.0, 20.0, 1.0);
         m.surface = Some(([1.0 + x, 0.0, 1.0], 0.0));
         m.p_WE[0] += x;
         m.p_WC[0] += x;
@@ -384,7 +385,7 @@ fn the_yaw_moment_backs_off_deeper_and_hands_back_to_the_pad() {
         assert_eq!(far.delta_m, -e.yaw_moment_backoff_max_m, "{kind:?}");
         // Back inside the budget (the force shed): at once back to the pad, which is 1 cm in.
         let back = rg.update(&p, &with(0.01, 2.5, 8.0));
-        assert_eq!(back.delta_m, 0.01, "{kind:?}");
+        assert!((back.delta_m - 0.01).abs() < 1e-12, "{kind:?}: {}", back.delta_m);
         // A pad that left the face: the reference goes to the face, not to the pad.
         let mut rg = PushReference::new();
         push(&p, &mut rg, 300, &with(0.01, 0.0, 5.0));

@@ -913,9 +913,10 @@ impl ControllerParams {
             .map_err(|e| {
                 ParamError::new("reference.structure_speed_filter_eps_s", e.value, e.requirement)
             })?;
-        let rest_filter = QFilterParams::new(1.0, 2.0, r.rest_speed_filter_eps_s, hp).map_err(|e| {
-            ParamError::new("reference.rest_speed_filter_eps_s", e.value, e.requirement)
-        })?;
+        let rest_filter =
+            QFilterParams::new(1.0, 2.0, r.rest_speed_filter_eps_s, hp).map_err(|e| {
+                ParamError::new("reference.rest_speed_filter_eps_s", e.value, e.requirement)
+            })?;
 
         Ok(Self {
             config,

@@ -49,9 +49,9 @@
 #![allow(non_snake_case)] // frame-annotated names (docs/ARCHITECTURE.md, "Conventions in code")
 
 use crate::math::{Vec3, norm2, wrap_angle};
-use core::f64::consts::FRAC_PI_2;
 use crate::q_filter::QFilterParams;
 use crate::velocity_estimator::VelocityEstimator;
+use core::f64::consts::FRAC_PI_2;
 
 /// The kind of structure, which selects the variant of Algorithm 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

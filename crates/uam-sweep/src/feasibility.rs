@@ -32,7 +32,11 @@ impl PushFeasibility {
 /// 41-44 deg at the calibration's 40 deg limit and 44 deg back-off.
 pub fn pushing_tilt_rad(controller: &uam_control::ControllerParams) -> f64 {
     let backoff = controller.reference.envelope.tilt_backoff_rad;
-    if backoff.is_finite() { backoff.max(controller.tilt_limit_rad) } else { controller.tilt_limit_rad }
+    if backoff.is_finite() {
+        backoff.max(controller.tilt_limit_rad)
+    } else {
+        controller.tilt_limit_rad
+    }
 }
 
 /// Break-away force of `structure` against the vehicle's horizontal authority at tilt
@@ -121,14 +125,19 @@ mod tests {
             closer_stiffness_n_m_per_rad: 0.0,
             ..Default::default()
         };
-        let f = push_feasibility(&StructureParams::Door(door.clone()), 2.7, 80.0, 40f64.to_radians())
-            .unwrap();
+        let f =
+            push_feasibility(&StructureParams::Door(door.clone()), 2.7, 80.0, 40f64.to_radians())
+                .unwrap();
         assert!((f.breakaway_n - 9.210526).abs() < 1e-5 && f.feasible(), "{f:?}");
         // With a closer of 20 N m/rad held open at 0.5 rad: (8.75 + 10) / 0.95 = 19.7368 N.
         let closer = DoorParams { closer_stiffness_n_m_per_rad: 20.0, angle_rad: 0.5, ..door };
-        let f = push_feasibility(&StructureParams::Door(closer), 2.7, 80.0, 40f64.to_radians()).unwrap();
+        let f = push_feasibility(&StructureParams::Door(closer), 2.7, 80.0, 40f64.to_radians())
+            .unwrap();
         assert!((f.breakaway_n - 19.736842).abs() < 1e-5, "{f:?}");
-        assert_eq!(push_feasibility(&StructureParams::Wall(WallParams::default()), 2.7, 80.0, 0.7), None);
+        assert_eq!(
+            push_feasibility(&StructureParams::Wall(WallParams::default()), 2.7, 80.0, 0.7),
+            None
+        );
     }
 
     /// The least push along the face's inward normal, at the push target, under which the
@@ -163,7 +172,12 @@ mod tests {
             let d = breakaway_in_the_dynamics(&cart);
             assert!((f - d).abs() < 1e-6 * f, "cart {m} kg mu {mu}: {f} vs dynamics {d}");
         }
-        for (l, t_c, k, a0) in [(0.8, 3.5, 0.0, 0.0), (0.95, 7.0, 0.0, 0.0), (1.0, 10.5, 0.0, 0.0), (0.85, 7.0, 4.0, 0.3)] {
+        for (l, t_c, k, a0) in [
+            (0.8, 3.5, 0.0, 0.0),
+            (0.95, 7.0, 0.0, 0.0),
+            (1.0, 10.5, 0.0, 0.0),
+            (0.85, 7.0, 4.0, 0.3),
+        ] {
             let door = StructureParams::Door(DoorParams {
                 lever_arm_m: l,
                 hinge_friction_n_m: t_c,

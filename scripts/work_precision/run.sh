@@ -1,25 +1,51 @@
 #!/usr/bin/env bash
-# Work-precision study (docs/ACCURACY.md): this simulator's cart-42kg run at several physics steps
-# and MuJoCo's cart anchor (Euler, RK4, implicitfast) at several steps, each against its own
-# 1/16 ms reference; writes $OUT/ours.csv, $OUT/mujoco.csv and docs/figures/work-precision.png.
+# Work-precision study (docs/ACCURACY.md, sections 5 and 11): this simulator's integrators
+# (uam_sim::integrator::Method: rk4, kutta3, ralston3, heun2, midpoint2, ralston2) at the 2 ms
+# and 1 ms physics steps on cart-42kg, door-95cm and wall, each against the RK4 run at 1/16 ms
+# (same seed), with the wall time per run (best of 3) and, at 2 ms, callgrind's instruction count
+# of the 10 s cart-42kg run; and MuJoCo's cart anchor (Euler, RK4, implicitfast) at several steps
+# against its own 1/16 ms run. Writes $OUT/ours.csv, $OUT/mujoco.csv and
+# docs/figures/work-precision.png.
+#
+#   scripts/work_precision/run.sh              (MUJOCO=0 keeps $OUT/mujoco.csv if present)
+#
 # VENV (default /tmp/venv-wp) gets mujoco==4.0.1, numpy and matplotlib; the Rust side is the
-# release build of crates/uam-run/examples/convergence.rs (best of 3 runs per step).
+# release build of crates/uam-run/examples/{convergence,callgrind_run}.rs. Steps must be whole
+# divisors of the 4 ms attitude and 10 ms position periods (`Scenario` validation), so 2 ms is the
+# largest: RK4 at 4 ms cannot run these scenarios (10 ms is not a multiple of 4 ms).
 set -euo pipefail
 HERE="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(cd "$HERE/../.." && pwd)"
 VENV="${VENV:-/tmp/venv-wp}"
 OUT="${OUT:-$ROOT/target/work-precision}"
+METHODS="${METHODS:-rk4 kutta3 ralston3 heun2 midpoint2 ralston2}"
+MUJOCO="${MUJOCO:-1}"
 mkdir -p "$OUT"
 if [ ! -x "$VENV/bin/python" ]; then
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install -q mujoco==4.0.1 numpy matplotlib
 fi
 cd "$ROOT"
-nice -n 10 cargo build --release -q -p uam-run --example convergence
-BIN="${CARGO_TARGET_DIR:-$ROOT/target}/release/examples/convergence"
-echo "sim,integrator,dt_s,ee_err_mm,structure_err_mm,att_err_deg,wall_s" > "$OUT/ours.csv"
-"$BIN" --repeat 3 scenarios/cart-42kg.toml -- 0.002 0.001 0.0005 0.00025 0.000125 \
-  | awk '{print "uam,RK4+events," $2 "," $3 "," $4 "," $5 "," $9}' >> "$OUT/ours.csv"
-"$VENV/bin/python" "$HERE/mujoco_wp.py" > "$OUT/mujoco.csv"
+nice -n 10 cargo build --release -q -p uam-run --example convergence --example callgrind_run
+BIN="${CARGO_TARGET_DIR:-$ROOT/target}/release/examples"
+echo "sim,integrator,scenario,dt_s,ee_err_mm,structure_err_mm,att_err_deg,wall_s,instructions" \
+  > "$OUT/ours.csv"
+for m in $METHODS; do
+  instr=""
+  if command -v valgrind > /dev/null; then
+    UAM_SIM_INTEGRATOR=$m valgrind --tool=callgrind --callgrind-out-file="$OUT/$m.cg" \
+      --toggle-collect='*run_setup_with*' "$BIN/callgrind_run" cart-42kg > /dev/null 2> "$OUT/$m.cg.log"
+    instr=$(sed -n 's/.*Collected : \([0-9]*\).*/\1/p' "$OUT/$m.cg.log")
+  fi
+  # Columns of the example: scenario method dt ee_mm structure_mm attitude_deg t_worst rows
+  # same_length wall_s completed.
+  "$BIN/convergence" --repeat 3 --method "$m" scenarios/cart-42kg.toml scenarios/door-95cm.toml \
+    scenarios/wall.toml -- 0.002 0.001 \
+    | awk -v i="$instr" '{n = ($3 == 0.002 && $1 == "cart-42kg") ? i : "";
+        print "uam," $2 "," $1 "," $3 "," $4 "," $5 "," $6 "," $10 "," n}' >> "$OUT/ours.csv"
+done
+if [ "$MUJOCO" = 1 ] || [ ! -s "$OUT/mujoco.csv" ]; then
+  "$VENV/bin/python" "$HERE/mujoco_wp.py" > "$OUT/mujoco.csv"
+fi
 "$VENV/bin/python" "$HERE/plot.py" "$OUT/ours.csv" "$OUT/mujoco.csv" "$ROOT/docs/figures/work-precision.png"
 cat "$OUT/ours.csv" "$OUT/mujoco.csv"

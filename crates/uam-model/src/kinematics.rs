@@ -97,7 +97,7 @@ fn forward_kinematics_n<const N: usize>(robot: &RobotParams, data: &mut Data, q:
     let origins = robot.origins();
     let rotations = robot.joint_rotations();
     for i in 1..=N {
-        let (sin_q, cos_q) = q[6 + i].sin_cos();
+        let (sin_q, cos_q) = crate::trig::sin_cos(q[6 + i]);
         data.joint_sin_cos[i] = (sin_q, cos_q);
         let x = Placement { rot: rotations[i - 1].at(sin_q, cos_q), pos: origins[i - 1].pos };
         data.x_parent[i] = x;

@@ -32,6 +32,7 @@ pub mod params;
 pub mod rnea;
 pub mod robot_file;
 pub mod spatial;
+pub mod trig;
 mod urdf;
 
 pub use crba::mass_matrix;
@@ -52,3 +53,4 @@ pub use params::{
 };
 pub use rnea::{ExternalForce, bias, gravity, inverse_dynamics};
 pub use spatial::{Force, Inertia, Motion, Placement};
+pub use trig::sin_cos;

@@ -6,7 +6,9 @@
 //! cargo run --release -p uam-run --example convergence -- [--ref DT] [--repeat N] SCENARIO.toml... -- DT...
 //! ```
 //! `--perturb DX` offsets the compared runs' initial x by DX \[m\] (sensitivity to a tiny
-//! perturbation); `--duration S` shortens every run.
+//! perturbation); `--duration S` shortens every run; `--method NAME` steps the compared runs with
+//! that integrator (`uam_sim::integrator::Method::name`: rk4, kutta3, ralston3, heun2, midpoint2,
+//! ralston2), `--ref-method NAME` the reference (default rk4).
 //! Prints one line per (scenario, step): `scenario dt_s ee_mm structure_mm attitude_deg t_worst_s
 //! rows same_length wall_s` (wall: the fastest of `--repeat` runs).
 
@@ -31,6 +33,24 @@ fn main() {
     // Initial x offset [m] of the compared runs (not the reference): the trajectory's sensitivity.
     let perturb = take("--perturb", 0.0);
     let duration = take("--duration", 0.0);
+    let mut take_name = |flag: &str, default: &str| -> String {
+        match args.iter().position(|a| a == flag) {
+            Some(i) => {
+                let v = args[i + 1].clone();
+                args.drain(i..i + 2);
+                v
+            }
+            None => default.to_string(),
+        }
+    };
+    let method = take_name("--method", uam_sim::integrator::Method::default().name());
+    let ref_method = take_name("--ref-method", "rk4");
+    for m in [&method, &ref_method] {
+        assert!(uam_sim::integrator::Method::from_name(m).is_some(), "unknown method {m}");
+    }
+    // The runner builds its world with the study's integrator.
+    let use_method =
+        |m: &str| uam_sim::world::set_study_method(uam_sim::integrator::Method::from_name(m));
     let split = args.iter().position(|a| a == "--").unwrap_or(args.len());
     let (files, dts) = args.split_at(split);
     let dts: Vec<f64> = dts.iter().skip(1).map(|d| d.parse().expect("a step")).collect();
@@ -62,7 +82,9 @@ fn main() {
             }
             (out.expect("one run"), best)
         };
+        use_method(&ref_method);
         let (reference, _) = run(&s, dt_ref, 1);
+        use_method(&method);
         for &dt in &dts {
             let mut sp = s.clone();
             sp.p_WB0_m[0] += perturb;
@@ -74,7 +96,7 @@ fn main() {
                 reference.log.write_csv(f(format!("{}-ref.csv", s.name))).expect("csv");
             }
             println!(
-                "{} {dt} {:.3} {:.3} {:.3} {:.2} {} {} {:.4} {}",
+                "{} {method} {dt} {:.3} {:.3} {:.3} {:.2} {} {} {:.4} {}",
                 s.name,
                 d.end_effector_m * 1e3,
                 d.structure_m * 1e3,

@@ -214,6 +214,219 @@ where
     Ok(())
 }
 
+/// An explicit Runge-Kutta method given by its Butcher tableau (`a` strictly lower triangular,
+/// weights `b`; the nodes `c_i = sum_j a_ij` are implied: the derivative here does not depend on
+/// time), run as RKMK on a [`LieState`] by [`try_erk_step_into`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tableau<const S: usize> {
+    /// Stage coefficients (row `i` uses columns `0..i`).
+    pub a: [[f64; S]; S],
+    /// Weights of the stage derivatives in the step.
+    pub b: [f64; S],
+}
+
+/// Heun's second-order method (explicit trapezoid): `k2` at `x (+) h k1`, weights 1/2, 1/2.
+pub const HEUN2: Tableau<2> = Tableau { a: [[0.0, 0.0], [1.0, 0.0]], b: [0.5, 0.5] };
+/// The explicit midpoint rule: `k2` at `x (+) h k1 / 2`, the step `h k2`.
+pub const MIDPOINT2: Tableau<2> = Tableau { a: [[0.0, 0.0], [0.5, 0.0]], b: [0.0, 1.0] };
+/// Ralston's second-order method (smallest truncation-error bound): `k2` at `x (+) 2 h k1 / 3`,
+/// weights 1/4, 3/4.
+pub const RALSTON2: Tableau<2> = Tableau { a: [[0.0, 0.0], [2.0 / 3.0, 0.0]], b: [0.25, 0.75] };
+/// Kutta's third-order method: nodes 0, 1/2, 1, weights 1/6, 2/3, 1/6.
+pub const KUTTA3: Tableau<3> = Tableau {
+    a: [[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [-1.0, 2.0, 0.0]],
+    b: [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
+};
+/// Ralston's third-order method (the third-order solution of the Bogacki-Shampine 3(2) pair):
+/// nodes 0, 1/2, 3/4, weights 2/9, 1/3, 4/9.
+pub const RALSTON3: Tableau<3> = Tableau {
+    a: [[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.75, 0.0]],
+    b: [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0],
+};
+
+/// The explicit method the world's step uses ([`crate::world::World`]). Every one is run as RKMK
+/// (the attitude's stage derivatives mapped back by [`so3_dexp_inv`]), with the same located
+/// events and friction splits; they differ in order, stages per step and stability interval.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Classical RK4: four stages, fourth order, real stability interval 2.785.
+    Rk4,
+    /// [`KUTTA3`]: three stages, third order, real stability interval 2.513. The default: the
+    /// cheapest method that keeps every shipped scenario within 1 mm and 0.2 deg of its 1/16 ms
+    /// run at the 2 ms step (docs/ACCURACY.md, the work-precision study).
+    #[default]
+    Kutta3,
+    /// [`RALSTON3`]: three stages, third order, real stability interval 2.513.
+    Ralston3,
+    /// [`HEUN2`]: two stages, second order, real stability interval 2.
+    Heun2,
+    /// [`MIDPOINT2`]: two stages, second order, real stability interval 2.
+    Midpoint2,
+    /// [`RALSTON2`]: two stages, second order, real stability interval 2.
+    Ralston2,
+}
+
+impl Method {
+    /// Every method, for studies.
+    pub const ALL: [Method; 6] = [
+        Method::Rk4,
+        Method::Kutta3,
+        Method::Ralston3,
+        Method::Heun2,
+        Method::Midpoint2,
+        Method::Ralston2,
+    ];
+
+    /// Its name (`rk4`, `kutta3`, `ralston3`, `heun2`, `midpoint2`, `ralston2`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Rk4 => "rk4",
+            Method::Kutta3 => "kutta3",
+            Method::Ralston3 => "ralston3",
+            Method::Heun2 => "heun2",
+            Method::Midpoint2 => "midpoint2",
+            Method::Ralston2 => "ralston2",
+        }
+    }
+
+    /// The method of that name ([`Method::name`]), if any.
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// Derivative evaluations per step.
+    pub fn stages(self) -> usize {
+        match self {
+            Method::Rk4 => 4,
+            Method::Kutta3 | Method::Ralston3 => 3,
+            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2,
+        }
+    }
+
+    /// The order of accuracy.
+    pub fn order(self) -> u32 {
+        match self {
+            Method::Rk4 => 4,
+            Method::Kutta3 | Method::Ralston3 => 3,
+            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2,
+        }
+    }
+
+    /// The real stability limit: the step is stable on `y' = -lambda y` for `h lambda` up to it
+    /// (the real root of `|R(-z)| = 1` of the method's stability polynomial `R`, the truncated
+    /// exponential of its order, as every explicit method with as many stages as its order has).
+    pub fn real_stability_limit(self) -> f64 {
+        match self {
+            Method::Rk4 => 2.785,
+            Method::Kutta3 | Method::Ralston3 => 2.512,
+            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2.0,
+        }
+    }
+
+    /// The largest `h lambda` of a stiff law's slope a step may take unsplit: 90 % of
+    /// [`Method::real_stability_limit`] (2.5 for RK4), leaving room for the slope growing inside
+    /// the step.
+    pub fn h_lambda_max(self) -> f64 {
+        match self {
+            Method::Rk4 => 2.5,
+            m => 0.9 * m.real_stability_limit(),
+        }
+    }
+}
+
+/// One step of the explicit method `tab` (RKMK) of length `dt_s` from `x` into `out`, with a
+/// fallible derivative `f` as in [`try_rk4_step_into`]: stage `i` at `x (+) theta_i`,
+/// `theta_i = h sum_j a_ij k_j`, its derivative mapped back by `dexp_inv(theta_i, .)`; the step
+/// `x (+) h sum_i b_i k_i`. Zero coefficients are skipped. Allocation-free.
+#[inline]
+pub fn try_erk_step_into<St, E, F, const S: usize>(
+    x: &St,
+    dt_s: f64,
+    tab: &Tableau<S>,
+    out: &mut St,
+    mut f: F,
+) -> Result<(), E>
+where
+    St: LieState,
+    F: FnMut(&St, &mut St::Tangent) -> Result<(), E>,
+{
+    let h = dt_s;
+    let mut k = [St::Tangent::zero(); S];
+    let mut th = St::Tangent::zero();
+    f(x, &mut k[0])?;
+    for i in 1..S {
+        let mut first = true;
+        for j in 0..i {
+            let a = tab.a[i][j];
+            if a != 0.0 {
+                if first {
+                    th.set_scaled(h * a, &k[j]);
+                    first = false;
+                } else {
+                    th.axpy(h * a, &k[j]);
+                }
+            }
+        }
+        x.retract_into(&th, out);
+        f(out, &mut k[i])?;
+        St::dexp_inv_in_place(&th, &mut k[i]);
+    }
+    let mut first = true;
+    for (b, ki) in tab.b.iter().zip(&k) {
+        if *b != 0.0 {
+            if first {
+                th.set_scaled(h * b, ki);
+                first = false;
+            } else {
+                th.axpy(h * b, ki);
+            }
+        }
+    }
+    x.retract_into(&th, out);
+    Ok(())
+}
+
+/// One step of `method` ([`try_rk4_step_into`] for RK4, [`try_erk_step_into`] on the method's
+/// tableau otherwise).
+#[inline]
+pub fn try_step_into<S, E, F>(
+    method: Method,
+    x: &S,
+    dt_s: f64,
+    out: &mut S,
+    f: F,
+) -> Result<(), E>
+where
+    S: LieState,
+    F: FnMut(&S, &mut S::Tangent) -> Result<(), E>,
+{
+    match method {
+        Method::Rk4 => try_rk4_step_into(x, dt_s, out, f),
+        Method::Kutta3 => try_erk_step_into(x, dt_s, &KUTTA3, out, f),
+        Method::Ralston3 => try_erk_step_into(x, dt_s, &RALSTON3, out, f),
+        Method::Heun2 => try_erk_step_into(x, dt_s, &HEUN2, out, f),
+        Method::Midpoint2 => try_erk_step_into(x, dt_s, &MIDPOINT2, out, f),
+        Method::Ralston2 => try_erk_step_into(x, dt_s, &RALSTON2, out, f),
+    }
+}
+
+/// One step of `method` with derivative `f` returned by value.
+pub fn method_step<S, F>(method: Method, x: &S, dt_s: f64, mut f: F) -> S
+where
+    S: LieState,
+    F: FnMut(&S) -> S::Tangent,
+{
+    let mut out = x.clone();
+    let r = try_step_into::<S, core::convert::Infallible, _>(method, x, dt_s, &mut out, |s, k| {
+        *k = f(s);
+        Ok(())
+    });
+    match r {
+        Ok(()) => out,
+        Err(e) => match e {},
+    }
+}
+
 /// One RK4 (RKMK4) step of length `dt_s` with a fallible derivative `f` (an error aborts the step):
 /// [`try_rk4_step_into`] for derivatives returned by value.
 #[inline]
@@ -292,6 +505,73 @@ mod tests {
                 assert_eq!(a.0.0.coords.map(f64::to_bits), b.0.0.coords.map(f64::to_bits));
                 assert_eq!(a.1.to_bits(), b.1.to_bits());
             }
+        }
+    }
+
+    /// Every method converges at its order: on `x' = -x` and on a rotation with a time-varying
+    /// body rate (RKMK: the attitude's stages mapped back by dexp^-1), the error falls by about
+    /// `2^order` per halving of the step; a tableau with a wrong weight falls to first order.
+    #[test]
+    fn every_method_converges_at_its_order() {
+        for m in Method::ALL {
+            let p = 2.0_f64.powi(m.order() as i32);
+            let decay = |n: usize| {
+                let mut x = 1.0_f64;
+                for _ in 0..n {
+                    x = method_step(m, &x, 1.0 / n as f64, |x| -x);
+                }
+                (x - (-1.0_f64).exp()).abs()
+            };
+            let r = decay(20) / decay(40);
+            assert!((0.85 * p..1.15 * p).contains(&r), "{}: decay ratio {r}", m.name());
+            let rot = |n: usize| {
+                let mut x = (Att(UnitQuaternion::identity()), 0.0_f64);
+                for _ in 0..n {
+                    x = method_step(m, &x, 2.0 / n as f64, |(_, t)| {
+                        (Vector3::new((2.0 * t).sin(), (3.0 * t).cos(), 0.5 + t), 1.0)
+                    });
+                }
+                x.0.0
+            };
+            let reference = rot(20_000);
+            let r = rot(80).angle_to(&reference) / rot(160).angle_to(&reference);
+            assert!((0.8 * p..1.2 * p).contains(&r), "{}: rotation ratio {r}", m.name());
+        }
+        // A wrong weight (Heun with 0.6 / 0.4) is first order: the test can tell.
+        let bad = Tableau { a: [[0.0, 0.0], [1.0, 0.0]], b: [0.6, 0.4] };
+        let decay = |n: usize| {
+            let mut x = 1.0_f64;
+            for _ in 0..n {
+                let from = x;
+                try_erk_step_into::<f64, core::convert::Infallible, _, 2>(
+                    &from,
+                    1.0 / n as f64,
+                    &bad,
+                    &mut x,
+                    |s, k| {
+                        *k = -s;
+                        Ok(())
+                    },
+                )
+                .unwrap();
+            }
+            (x - (-1.0_f64).exp()).abs()
+        };
+        let r = decay(20) / decay(40);
+        assert!(r < 2.5, "ratio {r}");
+    }
+
+    /// Each method's stability limit is where its amplification on `y' = -lambda y` reaches
+    /// magnitude 1: inside below it, outside above it (one step from y = 1).
+    #[test]
+    fn real_stability_limits_are_the_amplification_boundary() {
+        for m in Method::ALL {
+            let amp = |z: f64| method_step(m, &1.0_f64, z, |y| -y).abs();
+            let lim = m.real_stability_limit();
+            assert!(amp(lim - 0.01) < 1.0, "{}: {}", m.name(), amp(lim - 0.01));
+            assert!(amp(lim + 0.01) > 1.0, "{}: {}", m.name(), amp(lim + 0.01));
+            assert!(m.h_lambda_max() < lim && m.h_lambda_max() >= 0.89 * lim);
+            assert_eq!(Method::from_name(m.name()), Some(m));
         }
     }
 

@@ -13,7 +13,7 @@
 
 use crate::contact::{ContactParams, ContactResult, pad_contact_with};
 use crate::ground::GroundParams;
-use crate::integrator::{LieState, Tangent, try_rk4_step_into};
+use crate::integrator::{self, LieState, Method, Tangent};
 use crate::structures::{StructureParams, StructureState, StructureStateDerivative};
 use crate::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -37,6 +37,9 @@ pub struct StepExtras {
     pub w_dot_B_rad_s2: [Vector3<f64>; 4],
     /// The contact at the step's end state, if the step computed it.
     pub end_contact: Option<ContactResult>,
+    /// The method whose stages `w_dot_B_rad_s2` holds (RK4: all four of the step's first
+    /// attempt; the other methods: the first, at the step's start).
+    pub method: Method,
 }
 
 /// The contact's part of [`World::mode_of`].
@@ -134,6 +137,41 @@ pub struct World {
     /// The same bound at the landing-gear points \[1/kg\] (0 without ground), for the floor
     /// friction's stiffness check.
     gear_inverse_mass_per_kg: f64,
+    /// The integrator of [`World::step_from_into`].
+    method: Method,
+}
+
+/// The environment variable that chooses the integrator of worlds built by [`World::new`] (a
+/// [`Method::name`]; unset: [`Method::default`]), for work-precision studies of runs whose world
+/// the runner builds (docs/ACCURACY.md).
+pub const INTEGRATOR_ENV: &str = "UAM_SIM_INTEGRATOR";
+
+/// The process-wide override of [`World::new`]'s integrator ([`set_study_method`]): 0 none, else
+/// the index in [`Method::ALL`] plus one.
+static STUDY_METHOD: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+/// Makes every world built by [`World::new`] from now on in this process step with `method`
+/// (`None`: back to [`INTEGRATOR_ENV`] or the default). For work-precision studies, whose runs'
+/// worlds the runner builds; a run's own code keeps [`Method::default`].
+pub fn set_study_method(method: Option<Method>) {
+    let i = method.map_or(0, |m| Method::ALL.iter().position(|x| *x == m).map_or(0, |i| i + 1));
+    STUDY_METHOD.store(i as u8, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The integrator of a new world: [`set_study_method`]'s, else the one [`INTEGRATOR_ENV`] names,
+/// else the default (an unknown name is reported on standard error and ignored).
+fn new_world_method() -> Method {
+    let i = STUDY_METHOD.load(std::sync::atomic::Ordering::Relaxed) as usize;
+    if i > 0 {
+        return Method::ALL[i - 1];
+    }
+    match std::env::var(INTEGRATOR_ENV) {
+        Ok(name) => Method::from_name(&name).unwrap_or_else(|| {
+            eprintln!("{INTEGRATOR_ENV}={name}: not a method name; using the default");
+            Method::default()
+        }),
+        Err(_) => Method::default(),
+    }
 }
 
 /// The largest `h lambda` of the pad friction's zero-slip slope a step may take unsplit: RK4's
@@ -228,7 +266,19 @@ impl World {
             ground: None,
             pad_inverse_mass_per_kg,
             gear_inverse_mass_per_kg: 0.0,
+            method: new_world_method(),
         }
+    }
+
+    /// The same world stepped by `method`.
+    pub fn with_method(mut self, method: Method) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// The integrator of its steps.
+    pub fn method(&self) -> Method {
+        self.method
     }
 
     /// The same world with a floor under the landing gear.
@@ -380,8 +430,9 @@ impl World {
         (contact_mode(&c) | (mode << 2) | (self.servo_mode(x, u) << 8), c)
     }
 
-    /// One RK4 step from `x` into `out` (the first stage's contact `c_x` when given); returns
-    /// whether every stage and the end state saw one mode (no event inside the step).
+    /// One step of the world's method from `x` into `out` (the first stage's contact `c_x` when
+    /// given); returns whether every stage and the end state saw one mode (no event inside the
+    /// step).
     #[inline]
     fn rk4_one_mode(
         &mut self,
@@ -391,27 +442,51 @@ impl World {
         h_s: f64,
         out: &mut WorldState,
         mut stages: Option<&mut StepExtras>,
+        may_abort: bool,
     ) -> Result<bool, PlantError> {
+        /// Why the stages stopped: the plant failed, or (when `may_abort`) a stage's mode differs
+        /// from the first's, so the attempt will be redone in halves and its other stages are
+        /// not needed.
+        enum Stop {
+            Plant(PlantError),
+            Mode,
+        }
         let mut first = c_x;
         let mut mode0 = None;
         let mut uniform = true;
         let mut stage = 0;
-        try_rk4_step_into(x, h_s, out, |s, d| {
+        let method = self.method;
+        if let Some(st) = stages.as_deref_mut() {
+            st.method = method;
+        }
+        let mut f = |s: &WorldState, d: &mut WorldTangent| {
             let m = match first.take() {
-                Some(c) => self.derivative_into(s, u, c, d)?,
+                Some(c) => self.derivative_into(s, u, c, d),
                 None => {
                     let c = self.contact_at(s);
-                    self.derivative_into(s, u, &c, d)?
+                    self.derivative_into(s, u, &c, d)
                 }
-            };
-            if let Some(st) = stages.as_deref_mut() {
+            }
+            .map_err(Stop::Plant)?;
+            if let Some(st) = stages.as_deref_mut()
+                && stage < 4
+            {
                 st.w_dot_B_rad_s2[stage] =
                     Vector3::new(d.vehicle.dv[3], d.vehicle.dv[4], d.vehicle.dv[5]);
             }
             stage += 1;
             uniform &= *mode0.get_or_insert(m) == m;
-            Ok::<(), PlantError>(())
-        })?;
+            if may_abort && !uniform {
+                return Err(Stop::Mode);
+            }
+            Ok(())
+        };
+        match integrator::try_step_into(method, x, h_s, out, &mut f) {
+            Ok(()) => {}
+            Err(Stop::Plant(e)) => return Err(e),
+            Err(Stop::Mode) => {}
+        }
+        drop(f);
         if !uniform {
             if let Some(st) = stages {
                 st.end_contact = None;
@@ -443,19 +518,31 @@ impl World {
         min_splits: u32,
         mut extras: Option<&mut StepExtras>,
     ) -> Result<(), PlantError> {
+        // RK4's body-rate interpolation uses every stage of the whole step's attempt; the other
+        // methods' only its first (the rate's slope at `x`), which a first half step has too.
+        let rk4_extras = self.method == Method::Rk4 && extras.is_some();
         if min_splits == 0 || depth == 0 {
-            if self.rk4_one_mode(x, c_x, u, h_s, out, extras.as_deref_mut())? || depth == 0 {
+            let may_abort = depth > 0 && !rk4_extras;
+            if self.rk4_one_mode(x, c_x, u, h_s, out, extras.as_deref_mut(), may_abort)?
+                || depth == 0
+            {
                 return Ok(());
             }
-        } else if let Some(st) = extras.as_deref_mut() {
+        } else if rk4_extras && let Some(st) = extras.as_deref_mut() {
             // Split for the friction's stiffness: the whole step's stages still give the body-rate
             // interpolation its shape (its end rates are exact whatever they are).
-            self.rk4_one_mode(x, c_x, u, h_s, out, Some(st))?;
+            self.rk4_one_mode(x, c_x, u, h_s, out, Some(st), false)?;
         }
         let h = 0.5 * h_s;
         let mut mid = *x;
         let below = min_splits.saturating_sub(1);
-        self.step_located(x, None, u, h, &mut mid, depth - 1, below, None)?;
+        if rk4_extras {
+            self.step_located(x, None, u, h, &mut mid, depth - 1, below, None)?;
+        } else {
+            // The first half's first stage is at `x` (its contact `c_x`, the same bits as
+            // `contact_at(x)`): it records the slope there.
+            self.step_located(x, c_x, u, h, &mut mid, depth - 1, below, extras.as_deref_mut())?;
+        }
         self.step_located(&mid, None, u, h, out, depth - 1, below, None)?;
         // The first attempt's end contact is not the split step's.
         if let Some(st) = extras {
@@ -477,7 +564,7 @@ impl World {
         let p = &self.contact;
         let h_lambda =
             h_s * p.friction_mu * c.normal_force_n / p.v_eps_m_s * self.pad_inverse_mass_per_kg;
-        Self::halvings(h_lambda)
+        self.halvings(h_lambda)
     }
 
     /// [`World::friction_splits`] for the floor's friction under the landing gear at `x` (worlds
@@ -491,17 +578,18 @@ impl World {
         if n == 0.0 {
             return 0;
         }
-        Self::halvings(
+        self.halvings(
             h_s * g.friction_coefficient * n / g.slip_velocity_m_s * self.gear_inverse_mass_per_kg,
         )
     }
 
-    /// How often `h_lambda` must be halved to reach [`FRICTION_H_LAMBDA_MAX`] (at most
-    /// [`EVENT_DEPTH`]).
-    fn halvings(h_lambda: f64) -> u32 {
+    /// How often `h_lambda` must be halved to reach the method's [`Method::h_lambda_max`]
+    /// ([`FRICTION_H_LAMBDA_MAX`] for RK4; at most [`EVENT_DEPTH`]).
+    fn halvings(&self, h_lambda: f64) -> u32 {
+        let max = self.method.h_lambda_max();
         let mut n = 0;
         let mut hl = h_lambda;
-        while hl > FRICTION_H_LAMBDA_MAX && n < EVENT_DEPTH {
+        while hl > max && n < EVENT_DEPTH {
             hl *= 0.5;
             n += 1;
         }
@@ -586,6 +674,14 @@ impl World {
             return w1;
         }
         let k = &stages.w_dot_B_rad_s2;
+        if stages.method != Method::Rk4 {
+            // The quadratic through w0, its slope k1 (the first stage, at the step's start) and
+            // w1: third order. (A cubic Hermite with Kutta's last stage as the end slope was
+            // tried: 5e-5 rad/s inside a 2 ms step against the quadratic's 2e-5, the test below;
+            // that stage's state is only a second-order predictor of the end.)
+            let m0 = k[0] * h_s;
+            return w0 + m0 * s + (w1 - w0 - m0) * (s * s);
+        }
         let dense = |s: f64| {
             let (s2, s3) = (s * s, s * s * s);
             let b1 = s - 1.5 * s2 + s3 * (2.0 / 3.0);
@@ -670,6 +766,7 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrator::try_rk4_step_into;
     use crate::structures::CartParams;
     use crate::vehicle::VehicleTangent;
     use uam_model::MAX_ROTORS;
@@ -762,37 +859,52 @@ mod tests {
     /// a wrong stage weight or a missing factor h fails).
     #[test]
     fn body_rate_between_interpolates_inside_the_step() {
-        let mut p = with_cart(CartParams { position_m: [5.0, 0.0], ..CartParams::default() });
-        let (mut v, mut u) =
-            p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.3, &[0.0; 2]).unwrap();
-        v.v[3] = 0.8;
-        v.v[5] = -0.5;
-        u.joint_pos_ref_rad[0] += 0.1;
-        u.joint_pos_ref_rad[1] -= 0.05;
-        u.rotor_thrust_cmd_n[0] *= 1.3;
-        let x0 = p.initial_state(v);
-        let h = 2e-3;
-        let c = p.contact_at(&x0);
-        let (mut x1, mut d0) = (x0, StepExtras::default());
-        p.step_from_into_with_rates(&x0, &c, &u, h, &mut x1, &mut d0).unwrap();
-        assert_eq!(p.step(&x0, &u, h).unwrap(), x1, "the same step");
-        assert_eq!(p.mode_of(&x0, &u), p.mode_of(&x1, &u), "no event");
-        assert_eq!(d0.end_contact, Some(p.contact_at(&x1)), "the end contact, same bits");
-        let k1 = p.derivative(&x0, &u).unwrap().vehicle.dv;
-        assert_eq!(d0.w_dot_B_rad_s2[0], Vector3::new(k1[3], k1[4], k1[5]), "k1 at x0");
-        let w = |x: &WorldState| Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]);
-        assert_eq!(World::body_rate_between(&x0, &x1, &d0, h, 0.0), w(&x0));
-        assert_eq!(World::body_rate_between(&x0, &x1, &d0, h, 1.0), w(&x1));
-        let changed = (w(&x1) - w(&x0)).norm();
-        assert!(changed > 1e-3, "the rate changes inside the step: {changed:e} rad/s");
-        for s in [0.25, 0.5, 0.8] {
-            let mut xs = x0;
-            for _ in 0..16 {
-                xs = p.step(&xs, &u, s * h / 16.0).unwrap();
+        // (method, bound [rad/s]): RK4's continuous extension measured 3e-6, the quadratic on
+        // Kutta's first stage 4.8e-5 (with Kutta's own end-rate error; against 16 RK4 part
+        // steps); both far below the gyro's 0.003 rad/s noise and over 20 times closer than
+        // linear interpolation (1.6e-3 to 2.2e-3).
+        for (method, bound) in [(Method::Rk4, 1e-5), (Method::Kutta3, 7e-5)] {
+            let mut p = with_cart(CartParams { position_m: [5.0, 0.0], ..CartParams::default() })
+                .with_method(method);
+            let (mut v, mut u) =
+                p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.3, &[0.0; 2]).unwrap();
+            v.v[3] = 0.8;
+            v.v[5] = -0.5;
+            u.joint_pos_ref_rad[0] += 0.1;
+            u.joint_pos_ref_rad[1] -= 0.05;
+            u.rotor_thrust_cmd_n[0] *= 1.3;
+            let x0 = p.initial_state(v);
+            let h = 2e-3;
+            let c = p.contact_at(&x0);
+            let (mut x1, mut d0) = (x0, StepExtras::default());
+            p.step_from_into_with_rates(&x0, &c, &u, h, &mut x1, &mut d0).unwrap();
+            assert_eq!(p.step(&x0, &u, h).unwrap(), x1, "the same step");
+            assert_eq!(p.mode_of(&x0, &u), p.mode_of(&x1, &u), "no event");
+            assert_eq!(d0.end_contact, Some(p.contact_at(&x1)), "the end contact, same bits");
+            assert_eq!(d0.method, method);
+            let k1 = p.derivative(&x0, &u).unwrap().vehicle.dv;
+            assert_eq!(d0.w_dot_B_rad_s2[0], Vector3::new(k1[3], k1[4], k1[5]), "k1 at x0");
+            let w = |x: &WorldState| Vector3::new(x.vehicle.v[3], x.vehicle.v[4], x.vehicle.v[5]);
+            assert_eq!(World::body_rate_between(&x0, &x1, &d0, h, 0.0), w(&x0));
+            assert_eq!(World::body_rate_between(&x0, &x1, &d0, h, 1.0), w(&x1));
+            let changed = (w(&x1) - w(&x0)).norm();
+            assert!(changed > 1e-3, "the rate changes inside the step: {changed:e} rad/s");
+            // The reference: 16 RK4 part steps.
+            let mut fine = with_cart(CartParams { position_m: [5.0, 0.0], ..CartParams::default() })
+                .with_method(Method::Rk4);
+            for s in [0.25, 0.5, 0.8] {
+                let mut xs = x0;
+                for _ in 0..16 {
+                    xs = fine.step(&xs, &u, s * h / 16.0).unwrap();
+                }
+                let e = (World::body_rate_between(&x0, &x1, &d0, h, s) - w(&xs)).norm();
+                let e_lin = (w(&x0) * (1.0 - s) + w(&x1) * s - w(&xs)).norm();
+                assert!(
+                    e < bound && e < e_lin / 20.0,
+                    "{}: s = {s}: {e:e} rad/s (linear {e_lin:e})",
+                    method.name()
+                );
             }
-            let e = (World::body_rate_between(&x0, &x1, &d0, h, s) - w(&xs)).norm();
-            let e_lin = (w(&x0) * (1.0 - s) + w(&x1) * s - w(&xs)).norm();
-            assert!(e < 1e-5 && e < e_lin / 100.0, "s = {s}: {e:e} rad/s (linear {e_lin:e})");
         }
     }
 
@@ -817,6 +929,7 @@ mod tests {
         let st = StepExtras {
             w_dot_B_rad_s2: [w_dot(0.0), w_dot(h / 2.0), w_dot(h / 2.0), w_dot(h)],
             end_contact: None,
+            method: Method::Rk4,
         };
         for s in [0.1, 0.5, 0.75] {
             let e = (World::body_rate_between(&x0, &x1, &st, h, s) - w(s * h)).norm();
@@ -834,6 +947,10 @@ mod tests {
     #[test]
     fn pad_friction_slope_is_inside_rk4_stability_at_the_default_step() {
         const RK4_REAL_LIMIT: f64 = 2.785;
+        // The default method's interval is smaller (Kutta's RK3: 2.512): the slope at 25 N is
+        // inside it too, above its split bound (such steps are halved, `friction_splits`).
+        let kutta = Method::Kutta3.real_stability_limit();
+        assert!(kutta < RK4_REAL_LIMIT);
         let h = 0.002;
         let f_n = 25.0;
         let mut p = plant();
@@ -860,6 +977,9 @@ mod tests {
         let h_lambda = |v_eps: f64| h * mu * f_n / v_eps * worst;
         let now = h_lambda(p.contact().v_eps_m_s);
         assert!(now < RK4_REAL_LIMIT, "h lambda {now:.2} at v_eps {}", p.contact().v_eps_m_s);
+        assert!(now < kutta, "h lambda {now:.2} against Kutta's {kutta}");
+        let r3 = |z: f64| 1.0 - z + z * z / 2.0 - z.powi(3) / 6.0;
+        assert!(r3(now).abs() < 1.0 && r3(kutta + 0.01).abs() > 1.0);
         assert!(h_lambda(0.08) > RK4_REAL_LIMIT, "the former 0.08 m/s: {:.2}", h_lambda(0.08));
         // RK4's amplification on the real axis: below 1 in magnitude inside the limit.
         let r = |z: f64| 1.0 - z + z * z / 2.0 - z.powi(3) / 6.0 + z.powi(4) / 24.0;

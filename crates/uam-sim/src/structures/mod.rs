@@ -446,7 +446,8 @@ fn wrap_angle(a: f64) -> f64 {
 
 /// Horizontal unit vector at `yaw_rad` from +x.
 pub(crate) fn horizontal(yaw_rad: f64) -> Vector3<f64> {
-    Vector3::new(yaw_rad.cos(), yaw_rad.sin(), 0.0)
+    let (s, c) = uam_model::sin_cos(yaw_rad);
+    Vector3::new(c, s, 0.0)
 }
 
 /// z-component of `r x f` (the planar moment).

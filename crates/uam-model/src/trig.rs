@@ -5,7 +5,10 @@
 //! same angles, within one unit in the last place of it (tested), and the same bits on every
 //! machine (no dispatch on the CPU's instruction set; Rust does not contract `a * b + c`).
 
-use std::f64::consts::FRAC_2_PI;
+use std::f64::consts::{FRAC_2_PI, FRAC_PI_4};
+
+/// `1.5 * 2^52`: adding and subtracting it rounds a double below 2^51 to the nearest integer.
+const ROUND_SHIFT: f64 = 6_755_399_441_055_744.0;
 
 // pi / 2 in parts of 33 significant bits (`k PIO2_n` exact for |k| < 2^20) and their tails.
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
@@ -40,7 +43,12 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= FAST_LIMIT) {
         return x.sin_cos();
     }
-    let k = (x * FRAC_2_PI).round();
+    if x.abs() <= FRAC_PI_4 {
+        // No reduction (the arm's joints and the structures' yaw mostly).
+        return (kernel_sin(x, 0.0), kernel_cos(x, 0.0));
+    }
+    // Round to nearest by the 1.5 * 2^52 shift (|x 2 / pi| < 2^51; no call to `round`).
+    let k = (x * FRAC_2_PI + ROUND_SHIFT) - ROUND_SHIFT;
     // r + y = x - k pi / 2, |r| <= pi / 4 (about), y the tail: musl's `__rem_pio2` medium case,
     // a second and third round when the first cancels more than 16 and 49 bits.
     let exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i32;
@@ -62,23 +70,34 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         }
     }
     let y = (hi - r) - w;
-    let z = r * r;
-    let zw = z * z;
-    // __kernel_sin(r, y, 1).
-    let rs = S2 + z * (S3 + z * S4) + z * zw * (S5 + z * S6);
-    let v = z * r;
-    let s = r - ((z * (0.5 * y - v * rs) - y) - v * S1);
-    // __kernel_cos(r, y).
-    let rc = z * (C1 + z * (C2 + z * C3)) + zw * zw * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let one_minus = 1.0 - hz;
-    let c = one_minus + (((1.0 - one_minus) - hz) + (z * rc - r * y));
+    let (s, c) = (kernel_sin(r, y), kernel_cos(r, y));
     match (k as i64) & 3 {
         0 => (s, c),
         1 => (c, -s),
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// fdlibm's `__kernel_sin(r, y, 1)`: `sin(r + y)` for |r| <= pi / 4, `y` the tail of `r`.
+#[inline(always)]
+fn kernel_sin(r: f64, y: f64) -> f64 {
+    let z = r * r;
+    let zw = z * z;
+    let rs = S2 + z * (S3 + z * S4) + z * zw * (S5 + z * S6);
+    let v = z * r;
+    r - ((z * (0.5 * y - v * rs) - y) - v * S1)
+}
+
+/// fdlibm's `__kernel_cos(r, y)`: `cos(r + y)` for |r| <= pi / 4.
+#[inline(always)]
+fn kernel_cos(r: f64, y: f64) -> f64 {
+    let z = r * r;
+    let zw = z * z;
+    let rc = z * (C1 + z * (C2 + z * C3)) + zw * zw * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    one_minus + (((1.0 - one_minus) - hz) + (z * rc - r * y))
 }
 
 #[cfg(test)]

@@ -5,6 +5,9 @@
 //! same angles, within one unit in the last place of it (tested), and the same bits on every
 //! machine (no dispatch on the CPU's instruction set; Rust does not contract `a * b + c`).
 
+// fdlibm's constants are kept digit for digit as published.
+#![allow(clippy::excessive_precision)]
+
 use std::f64::consts::{FRAC_2_PI, FRAC_PI_4};
 
 /// `1.5 * 2^52`: adding and subtracting it rounds a double below 2^51 to the nearest integer.
@@ -40,7 +43,7 @@ const FAST_LIMIT: f64 = 1.0e5;
 /// reduced argument's tail) and kernels; beyond, and for non-finite `x`, [`f64::sin_cos`].
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= FAST_LIMIT) {
+    if x.is_nan() || x.abs() > FAST_LIMIT {
         return x.sin_cos();
     }
     if x.abs() <= FRAC_PI_4 {

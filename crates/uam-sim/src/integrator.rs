@@ -389,13 +389,7 @@ where
 /// One step of `method` ([`try_rk4_step_into`] for RK4, [`try_erk_step_into`] on the method's
 /// tableau otherwise).
 #[inline]
-pub fn try_step_into<S, E, F>(
-    method: Method,
-    x: &S,
-    dt_s: f64,
-    out: &mut S,
-    f: F,
-) -> Result<(), E>
+pub fn try_step_into<S, E, F>(method: Method, x: &S, dt_s: f64, out: &mut S, f: F) -> Result<(), E>
 where
     S: LieState,
     F: FnMut(&S, &mut S::Tangent) -> Result<(), E>,

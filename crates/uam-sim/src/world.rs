@@ -486,7 +486,6 @@ impl World {
             Err(Stop::Plant(e)) => return Err(e),
             Err(Stop::Mode) => {}
         }
-        drop(f);
         if !uniform {
             if let Some(st) = stages {
                 st.end_contact = None;
@@ -890,8 +889,9 @@ mod tests {
             let changed = (w(&x1) - w(&x0)).norm();
             assert!(changed > 1e-3, "the rate changes inside the step: {changed:e} rad/s");
             // The reference: 16 RK4 part steps.
-            let mut fine = with_cart(CartParams { position_m: [5.0, 0.0], ..CartParams::default() })
-                .with_method(Method::Rk4);
+            let mut fine =
+                with_cart(CartParams { position_m: [5.0, 0.0], ..CartParams::default() })
+                    .with_method(Method::Rk4);
             for s in [0.25, 0.5, 0.8] {
                 let mut xs = x0;
                 for _ in 0..16 {

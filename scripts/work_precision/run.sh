@@ -7,7 +7,7 @@
 # against its own 1/16 ms run. Writes $OUT/ours.csv, $OUT/mujoco.csv and
 # docs/figures/work-precision.png.
 #
-#   scripts/work_precision/run.sh              (MUJOCO=0 keeps $OUT/mujoco.csv if present)
+#   scripts/work_precision/run.sh   (MUJOCO=0 keeps $OUT/mujoco.csv if present; BUILD=0 skips the build)
 #
 # VENV (default /tmp/venv-wp) gets mujoco==4.0.1, numpy and matplotlib; the Rust side is the
 # release build of crates/uam-run/examples/{convergence,callgrind_run}.rs. Steps must be whole
@@ -26,7 +26,7 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$VENV/bin/pip" install -q mujoco==4.0.1 numpy matplotlib
 fi
 cd "$ROOT"
-nice -n 10 cargo build --release -q -p uam-run --example convergence --example callgrind_run
+[ "${BUILD:-1}" = 0 ] || nice -n 10 cargo build --release -q -p uam-run --example convergence --example callgrind_run
 BIN="${CARGO_TARGET_DIR:-$ROOT/target}/release/examples"
 echo "sim,integrator,scenario,dt_s,ee_err_mm,structure_err_mm,att_err_deg,wall_s,instructions" \
   > "$OUT/ours.csv"

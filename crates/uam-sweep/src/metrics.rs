@@ -42,8 +42,8 @@ pub struct RunMetrics {
     /// Largest distance of the pad from the push target after first contact \[m\]; none before.
     pub max_pad_distance_m: Option<f64>,
     /// Whether the push can move the drawn structure at all (break-away force below the vehicle's
-    /// horizontal authority at its tilt limit, [`super::feasibility`]); none for a wall or when
-    /// not computed.
+    /// horizontal authority at the tilt its controller lets it reach while pushing, within the
+    /// rotors' thrust, [`super::feasibility`]); none for a wall or when not computed.
     pub feasible: Option<bool>,
 }
 

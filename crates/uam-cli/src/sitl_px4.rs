@@ -916,22 +916,22 @@ mod tests {
         assert!((u.joint_pos_ref_rad[0] + 90f64.to_radians()).abs() < 1e-12);
         assert!((u.joint_pos_ref_rad[1] - 45f64.to_radians()).abs() < 1e-12);
         assert_eq!(m.input(&c, false).rotor_thrust_cmd_n[1], 0.0, "disarmed: motors stop");
-        // Disarmed is zero thrust even for a rotor whose minimum thrust is not zero.
-        let mut r_min = r.clone();
+        // Disarmed is zero thrust even for a rotor whose minimum thrust is not zero (the old map
+        // gave `thrust_min_n`).
         let text = std::fs::read_to_string(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../robots/s500-2dof.toml"
         ))
-        .unwrap()
-        .replace("thrust_min_n = 0.0", "thrust_min_n = 0.5");
-        if let Ok(rm) = uam_model::RobotParams::from_toml_str(&text) {
-            r_min = rm;
-        }
-        if r_min.rotors()[0].thrust_min_n > 0.0 {
-            let mm = ActuatorMap::new(&r_min, &ActuatorParams::default()).unwrap();
-            assert!(mm.input(&c, false).rotor_thrust_cmd_n[..4].iter().all(|t| *t == 0.0));
-            assert_eq!(mm.input(&[0.0; 16], true).rotor_thrust_cmd_n[0], 0.5);
-        }
+        .unwrap();
+        assert!(text.contains("thrust_min_n = 0.0"), "the robot file's rotor minimum");
+        let r_min = uam_model::RobotParams::from_toml_str(
+            &text.replace("thrust_min_n = 0.0", "thrust_min_n = 0.5"),
+        )
+        .expect("the robot with a rotor minimum of 0.5 N");
+        assert_eq!(r_min.rotors()[0].thrust_min_n, 0.5);
+        let mm = ActuatorMap::new(&r_min, &ActuatorParams::default()).unwrap();
+        assert!(mm.input(&c, false).rotor_thrust_cmd_n[..4].iter().all(|t| *t == 0.0));
+        assert_eq!(mm.input(&[0.0; 16], true).rotor_thrust_cmd_n[0], 0.5);
         assert_eq!(m.thrust_n(0, 2.0), t_max);
         assert_eq!(m.thrust_n(0, f32::NAN), 0.0);
         assert_eq!(m.joint_ref_rad(0, f32::NAN), 0.0);

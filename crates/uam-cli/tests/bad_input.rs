@@ -309,3 +309,53 @@ fn non_finite_sweep_grid_values_are_rejected_by_check_and_sweep() {
         assert!(!out_dir.exists(), "{case}: sweep wrote {}", out_dir.display());
     }
 }
+
+/// `uam sitl --px4` refuses the `--mavlink`-only flags (it ignored them silently), naming them and
+/// what is allowed, with exit code 2.
+#[test]
+fn sitl_px4_refuses_the_mavlink_only_flags() {
+    for extra in [
+        &["--signing-key", "/tmp/never.key"][..],
+        &["--inner-loop", "px4"][..],
+        &["--structure-component", "42"][..],
+    ] {
+        let mut args = vec!["sitl", "scenarios/cart-42kg.toml", "--px4", "tcpin:127.0.0.1:4560"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", "/tmp/never"]);
+        let out = uam(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: {stderr}");
+        assert!(
+            stderr.contains(
+                "--signing-key, --inner-loop and --structure-component apply to --mavlink"
+            ) && stderr.contains("allowed with --px4"),
+            "{extra:?}: {stderr}"
+        );
+    }
+}
+
+/// `uam sitl --px4 ... --duration-s` stops while no PX4 connects (it waited for ever and wrote
+/// nothing), exits 0 and says why in `sitl.json`.
+#[test]
+fn sitl_px4_duration_stops_without_px4() {
+    let dir = scratch("sitl-px4-no-px4");
+    // A free port: bound and released by the test.
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let ep = format!("tcpin:127.0.0.1:{port}");
+    let t0 = std::time::Instant::now();
+    let out = uam(&[
+        "sitl",
+        "scenarios/cart-42kg.toml",
+        "--px4",
+        &ep,
+        "--duration-s",
+        "0.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(t0.elapsed().as_secs_f64() < 30.0, "stopped: {:?}", t0.elapsed());
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sitl.json")).unwrap()).unwrap();
+    assert_eq!(stats["end"], "stopped before PX4 connected: no PX4 within --duration-s", "{stats}");
+}

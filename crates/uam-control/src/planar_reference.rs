@@ -712,10 +712,12 @@ mod tests {
             }
             r.offset_m
         };
+        // The goal yaw 0.5 rad left of the box: the offset goes right to its limit.
         let aligned = run(0.0);
-        assert!(aligned.abs() > 0.05, "the goal yaw steers: offset {aligned}");
+        assert!((aligned + t.params.max_offset_m).abs() < 1e-12, "the goal yaw steers: {aligned}");
         let behind = run(-t.params.steer_fade_rad * 0.5);
-        assert!((behind - 0.5 * aligned).abs() < 1e-9, "half faded: {behind} vs {aligned}");
+        let half = -0.5 * t.params.steer_gain_m_per_rad * 0.5;
+        assert!((behind - half).abs() < 1e-9, "half faded: {behind} vs {half}");
         assert_eq!(run(-t.params.steer_fade_rad), 0.0, "no steering at the fade angle");
         let mut r = PlanarReference::new();
         let p_e = [2.0 - 0.43, 0.0, 0.9];

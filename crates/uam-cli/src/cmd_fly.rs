@@ -35,7 +35,7 @@ pub struct FlyArgs {
     /// Component id whose ODOMETRY is the structure's motion-capture pose.
     #[arg(long, default_value_t = uam_mavlink::px4::MOCAP_COMPONENT_ID)]
     pub structure_component: u8,
-    /// Largest age of odometry and structure pose before the failsafe \[s\].
+    /// Largest age of odometry and structure pose before the failsafe, in seconds.
     #[arg(long, default_value_t = 0.2)]
     pub stale_s: f64,
     /// `--controller-file FILE`.

@@ -77,7 +77,7 @@ fn table(rows: &[(String, String, String)], head: [&str; 3]) -> String {
 }
 
 /// Description of `sitl.json`'s keys (the writers have no doc comments to read).
-const SITL_KEYS: [(&str, &str, &str); 22] = [
+const SITL_KEYS: [(&str, &str, &str); 23] = [
     ("sim_time_s", "s", "Simulated time reached."),
     ("wall_time_s", "s", "Wall-clock time of the session."),
     ("max_lag_s", "s", "Largest lag of the vehicle's clock behind the wall clock."),
@@ -120,6 +120,11 @@ const SITL_KEYS: [(&str, &str, &str); 22] = [
     ("compute_max_us", "us", "Largest such time (`--px4`)."),
     ("wait_mean_us", "us", "Mean wait for PX4 per lockstep step (`--px4`)."),
     ("end", "", "Why the session ended (`--px4`)."),
+    (
+        "lockstep",
+        "",
+        "The lockstep's frame counters: `applied` (one per answered step), `stale` (for an earlier step, dropped), `replaced` (for this step, replaced by a newer one), `timeouts` (steps that went ahead on the held controls) (`--px4`).",
+    ),
 ];
 
 /// The keys the `uam sitl --mavlink` writer puts at the top level of its `json!` report.

@@ -104,7 +104,11 @@ impl Lockstep {
             return Next::Step(Some(f));
         }
         let Some(t0) = self.sent_s else { return Next::Wait };
-        if !(now_s - t0 >= self.timeout_s) {
+        // Not yet timed out, or a NaN clock: wait.
+        if matches!(
+            (now_s - t0).partial_cmp(&self.timeout_s),
+            None | Some(core::cmp::Ordering::Less)
+        ) {
             return Next::Wait;
         }
         self.in_a_row += 1;

@@ -99,8 +99,7 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
     }
     let (shard, source) = match a.shard.as_deref() {
         Some("auto") => {
-            let found =
-                cluster::shard_from_env(&|k| std::env::var(k).ok(), a.shards).map_err(bad)?;
+            let found = cluster::shard_from_env(a.shards).map_err(bad)?;
             (found.shard, Some(found.source))
         }
         Some(s) => {

@@ -255,7 +255,8 @@ pub fn formats_md() -> String {
     }
     s += "\n## `sitl.json`\n\nWritten by `uam sitl` beside its `log.csv` and `summary.json`: the \
           link's counters and the session's timing. `uam sitl --mavlink` writes the keys without \
-          `(--px4)`; `uam sitl --px4` the keys marked so and `sim_time_s`, `wall_time_s`.\n\n";
+          `(--px4)`; `uam sitl --px4` the keys marked so and `sim_time_s`, `wall_time_s`, `rx`, \
+          `send_failures`.\n\n";
     s += &table(&rows, ["key", "unit", "meaning"]);
     s
 }

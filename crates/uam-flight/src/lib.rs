@@ -8,10 +8,13 @@
 //!   back-off, landing, failsafes) on a clock its caller gives;
 //! - [`lockstep`]: PX4 SITL's lockstep with `uam sitl --px4` (time-matched answers, surplus and
 //!   late frames dropped, a timeout on lost ones);
+//! - [`hil`]: `uam sitl --px4`'s side of PX4 SITL's simulator interface on the stepping core
+//!   (PX4's sensors and the HIL messages built and read, the output mapping, the lockstep);
 //! - [`rehearsal`]: an in-process rehearsal of a scenario through the emulator (the emulator and a
 //!   companion exchanging MAVLink messages in memory, in simulated time).
 
 pub mod companion;
 pub mod emulator;
+pub mod hil;
 pub mod lockstep;
 pub mod rehearsal;

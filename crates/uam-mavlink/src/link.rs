@@ -1011,4 +1011,87 @@ mod tests {
         assert!(third.recv_from(&mut buf).is_err());
         assert_eq!(link.other_peer_datagrams, 1);
     }
+
+    /// A writer that takes at most `chunk` bytes per call and then refuses (`WouldBlock`) once
+    /// `capacity` bytes are taken: a non-blocking socket whose peer does not read.
+    struct Choked {
+        taken: Vec<u8>,
+        chunk: usize,
+        capacity: usize,
+    }
+
+    impl Write for Choked {
+        fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+            let room = self.capacity - self.taken.len();
+            if room == 0 {
+                return Err(io::ErrorKind::WouldBlock.into());
+            }
+            let n = b.len().min(self.chunk).min(room);
+            self.taken.extend_from_slice(&b[..n]);
+            Ok(n)
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// `write_some` reports how much a choked writer took (partial writes summed, `WouldBlock`
+    /// stops it), so the rest of the frame stays in the backlog: `write_all` would return the
+    /// error with part of the frame written and the rest lost.
+    #[test]
+    fn write_some_stops_at_would_block_and_says_how_much() {
+        let frame = Encoder::new(1, 1, None).encode(&heartbeat());
+        let bytes = frame.raw_bytes();
+        let mut w = Choked { taken: Vec::new(), chunk: 5, capacity: 12 };
+        assert_eq!(write_some(&mut w, bytes), 12);
+        assert_eq!(w.taken, bytes[..12]);
+        w.capacity = 100;
+        assert_eq!(write_some(&mut w, &bytes[12..]), bytes.len() - 12);
+        assert_eq!(w.taken, bytes);
+    }
+
+    /// A non-blocking TCP link whose peer stops reading: sends beyond what the kernel buffers
+    /// never leave a frame cut in the stream. What the socket does not take waits in the backlog,
+    /// whole frames beyond it are dropped and counted; once the peer reads again, every frame it
+    /// gets decodes (no truncated, bad-CRC or garbage bytes), and received + dropped = sent.
+    #[test]
+    fn tcp_sends_never_stop_mid_frame_on_would_block() {
+        let probe = TcpListener::bind("127.0.0.1:0").unwrap();
+        let port = probe.local_addr().unwrap().port();
+        drop(probe);
+        let mut link = Link::open(&format!("tcpin:127.0.0.1:{port}"), 1, 1, None).unwrap();
+        let mut peer = TcpStream::connect(("127.0.0.1", port)).unwrap();
+        let mut out = Vec::new();
+        let t0 = Instant::now();
+        while !link.has_peer() && t0.elapsed() < Duration::from_secs(5) {
+            link.poll(&mut out);
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert!(link.has_peer());
+        // Until the kernel's buffers and the backlog are full and whole frames are dropped.
+        let mut n: u64 = 0;
+        while link.send_failures < 100 && n < 10_000_000 {
+            link.send(&heartbeat());
+            n += 1;
+        }
+        assert!(!link.tx.is_empty(), "the socket refused some bytes (WouldBlock)");
+        assert!(link.send_failures > 0, "whole frames beyond the backlog were dropped");
+        peer.set_read_timeout(Some(Duration::from_millis(200))).unwrap();
+        let mut d = Decoder::new(None);
+        let mut buf = vec![0u8; 1 << 16];
+        let mut got = Vec::new();
+        let t0 = Instant::now();
+        while d.stats.accepted + link.send_failures < n && t0.elapsed() < Duration::from_secs(30) {
+            link.poll(&mut out); // flushes the backlog as the peer drains the socket
+            match peer.read(&mut buf) {
+                Ok(0) => break,
+                Ok(k) => d.decode_stream(&buf[..k], &mut got),
+                Err(_) => {}
+            }
+            got.clear();
+        }
+        assert_eq!(d.stats.accepted + link.send_failures, n, "{:?}", d.stats);
+        assert_eq!(d.stats.garbage_bytes + d.stats.dropped_frames(), 0, "{:?}", d.stats);
+        assert!(link.tx.is_empty());
+    }
 }

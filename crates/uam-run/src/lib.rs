@@ -34,6 +34,7 @@ pub mod estimator;
 pub mod log;
 pub mod metrics;
 pub mod outcome;
+pub mod plausible;
 pub mod report;
 pub mod runner;
 pub mod scenario;

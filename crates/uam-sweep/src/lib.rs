@@ -8,8 +8,10 @@
 //! shards, merged with [`RunsTable::merge`], equals the unsharded sweep row for row. [`summary`]
 //! gives success rates and metric quantiles per grid point and controller; [`theorem1`] scores the
 //! deviation from the nominal closed loop (7). [`shards`] records which sweep, `uam` version and
-//! shard a folder holds, and checks shards before they are merged (docs/CLUSTER.md).
+//! shard a folder holds, and checks shards before they are merged (docs/CLUSTER.md); [`cluster`]
+//! finds a shard in a scheduler's environment and writes a Slurm job array's scripts.
 
+pub mod cluster;
 pub mod compare;
 pub mod dist;
 pub mod feasibility;

@@ -1,0 +1,294 @@
+//! Values that are valid but implausible for a multirotor of this class (an aerial manipulator of
+//! about 0.5 to 30 kg): `uam check` prints them as warnings with the likely cause (a value in
+//! milliseconds where seconds are asked, rpm where rad/s are), and still exits 0.
+//!
+//! The table [`ROBOT_RANGES`] lists each field's plausible range and the unit slip that usually
+//! puts a value outside it; docs/FORMATS.md does not repeat it (`uam check` is the reference).
+
+use crate::Scenario;
+use uam_model::RobotParams;
+
+/// A plausible range of one field and what a value outside it usually means.
+#[derive(Debug, Clone, Copy)]
+pub struct Plausible {
+    /// The field, as the robot or scenario file names it (`[i]` for each entry of an array).
+    pub field: &'static str,
+    /// Smallest plausible value.
+    pub lo: f64,
+    /// Largest plausible value.
+    pub hi: f64,
+    /// The unit of the field.
+    pub unit: &'static str,
+    /// The likely cause of a value above `hi`.
+    pub too_big: &'static str,
+    /// The likely cause of a value below `lo`.
+    pub too_small: &'static str,
+}
+
+/// Plausible ranges of the robot file's fields for a multirotor of this class.
+pub const ROBOT_RANGES: [Plausible; 9] = [
+    Plausible {
+        field: "base.mass_kg",
+        lo: 0.2,
+        hi: 30.0,
+        unit: "kg",
+        too_big: "grams? (2300 g = 2.3 kg)",
+        too_small: "a multirotor that carries an arm weighs more",
+    },
+    Plausible {
+        field: "joints[i].link.mass_kg",
+        lo: 1e-3,
+        hi: 5.0,
+        unit: "kg",
+        too_big: "grams? (120 g = 0.12 kg)",
+        too_small: "an arm link weighs at least a few grams",
+    },
+    Plausible {
+        field: "rotors[i].time_constant_s",
+        lo: 0.003,
+        hi: 0.3,
+        unit: "s",
+        too_big: "did you mean ms? (30 ms = 0.03 s)",
+        too_small: "a propeller does not spin up that fast",
+    },
+    Plausible {
+        field: "rotors[i].thrust_max_n",
+        lo: 1.0,
+        hi: 300.0,
+        unit: "N",
+        too_big: "grams-force? (2000 gf = 19.6 N)",
+        too_small: "kilograms-force? (2 kgf = 19.6 N)",
+    },
+    Plausible {
+        field: "rotors[i].position_m",
+        lo: 0.03,
+        hi: 2.0,
+        unit: "m from the centre",
+        too_big: "millimetres or centimetres? (240 mm = 0.24 m)",
+        too_small: "the rotors overlap the centre",
+    },
+    Plausible {
+        field: "servos[i].speed_limit_rad_s",
+        lo: 0.3,
+        hi: 30.0,
+        unit: "rad/s",
+        too_big: "rpm? (46 rpm = 4.8 rad/s) or deg/s? (275 deg/s = 4.8 rad/s)",
+        too_small: "rad/min? a servo turns at least a few tenths of a radian per second",
+    },
+    Plausible {
+        field: "servos[i].torque_limit_n_m",
+        lo: 0.05,
+        hi: 50.0,
+        unit: "N m",
+        too_big: "N cm or kgf cm? (41 kgf cm = 4.0 N m)",
+        too_small: "a servo that lifts an arm gives at least 0.05 N m",
+    },
+    Plausible {
+        field: "end_effector.pad_radius_m",
+        lo: 0.002,
+        hi: 0.3,
+        unit: "m",
+        too_big: "millimetres? (30 mm = 0.03 m)",
+        too_small: "a pad that small concentrates the contact force",
+    },
+    Plausible {
+        field: "joints[i].origin_xyz_m",
+        lo: 0.0,
+        hi: 1.5,
+        unit: "m from the parent frame",
+        too_big: "millimetres or centimetres? (100 mm = 0.1 m)",
+        too_small: "",
+    },
+];
+
+/// Plausible ranges of a scenario's fields.
+pub const SCENARIO_RANGES: [Plausible; 3] = [
+    Plausible {
+        field: "sensors.mocap_*.latency_s",
+        lo: 0.0,
+        hi: 0.2,
+        unit: "s",
+        too_big: "did you mean ms? (20 ms = 0.02 s)",
+        too_small: "",
+    },
+    Plausible {
+        field: "sensors.mocap_*.rate_hz",
+        lo: 20.0,
+        hi: 1000.0,
+        unit: "Hz",
+        too_big: "",
+        too_small: "a period in ms where a rate in Hz is asked? (10 ms = 100 Hz)",
+    },
+    Plausible {
+        field: "timing.position_period_s",
+        lo: 0.001,
+        hi: 0.05,
+        unit: "s",
+        too_big: "the paper's outer loop runs at 100 Hz (0.01 s); did you mean ms?",
+        too_small: "",
+    },
+];
+
+fn range(table: &[Plausible], field: &str) -> Plausible {
+    *table.iter().find(|p| p.field == field).expect("a field of the table")
+}
+
+/// One warning if `value` of `field` (the name printed, e.g. `rotors[2].time_constant_s`) is out of
+/// the plausible range `p`.
+fn judge(p: &Plausible, field: String, value: f64, out: &mut Vec<String>) {
+    let cause = if value > p.hi {
+        p.too_big
+    } else if value < p.lo {
+        p.too_small
+    } else {
+        return;
+    };
+    let mut w = format!(
+        "{field}: {value} {} is valid but implausible for a multirotor of this class (plausible: \
+         {} to {} {})",
+        p.unit, p.lo, p.hi, p.unit
+    );
+    if !cause.is_empty() {
+        w.push_str(&format!("; {cause}"));
+    }
+    out.push(w);
+}
+
+/// The warnings of a robot: each field outside [`ROBOT_RANGES`], and a robot whose rotors cannot
+/// lift it with a margin for pushing.
+pub fn robot_warnings(r: &RobotParams) -> Vec<String> {
+    let mut out = Vec::new();
+    let t = &ROBOT_RANGES;
+    judge(&range(t, "base.mass_kg"), "base.mass_kg".into(), r.base_mass_kg(), &mut out);
+    let link_masses = (1..=r.n_joints()).map(|k| r.body_inertia(k).mass_kg);
+    for (i, m) in link_masses.enumerate() {
+        judge(
+            &range(t, "joints[i].link.mass_kg"),
+            format!("joints[{i}].link.mass_kg"),
+            m,
+            &mut out,
+        );
+    }
+    for (i, j) in r.joints().iter().enumerate() {
+        let d = j.origin.pos.norm();
+        judge(
+            &range(t, "joints[i].origin_xyz_m"),
+            format!("joints[{i}].origin_xyz_m"),
+            d,
+            &mut out,
+        );
+    }
+    for (i, rotor) in r.rotors().iter().enumerate() {
+        let f = |name: &str| format!("rotors[{i}].{name}");
+        judge(
+            &range(t, "rotors[i].time_constant_s"),
+            f("time_constant_s"),
+            rotor.time_constant_s,
+            &mut out,
+        );
+        judge(&range(t, "rotors[i].thrust_max_n"), f("thrust_max_n"), rotor.thrust_max_n, &mut out);
+        let arm = rotor.position_B_m.xy().norm();
+        judge(&range(t, "rotors[i].position_m"), f("position_m"), arm, &mut out);
+    }
+    for (i, s) in r.servos().iter().enumerate() {
+        let f = |name: &str| format!("servos[{i}].{name}");
+        judge(
+            &range(t, "servos[i].speed_limit_rad_s"),
+            f("speed_limit_rad_s"),
+            s.speed_limit_rad_s,
+            &mut out,
+        );
+        judge(
+            &range(t, "servos[i].torque_limit_n_m"),
+            f("torque_limit_n_m"),
+            s.torque_limit_n_m,
+            &mut out,
+        );
+    }
+    // A URDF declares no rotors and no pad (enough for `uam dynamics`): nothing more to judge.
+    if r.rotors().is_empty() {
+        return out;
+    }
+    judge(
+        &range(t, "end_effector.pad_radius_m"),
+        "end_effector.pad_radius_m".into(),
+        r.end_effector().pad_radius_m,
+        &mut out,
+    );
+    let weight_n = r.total_mass_kg() * 9.81;
+    let thrust_n: f64 = r.rotors().iter().map(|x| x.thrust_max_n).sum();
+    if thrust_n < 1.5 * weight_n {
+        out.push(format!(
+            "rotors: the rotors' maximum thrust {thrust_n:.1} N is less than 1.5 times the weight \
+             {weight_n:.1} N; pushing needs the margin (the run may end with \"thrust saturated\")"
+        ));
+    }
+    out
+}
+
+/// The warnings of a scenario's own values (its robot's are [`robot_warnings`]).
+pub fn scenario_warnings(s: &Scenario) -> Vec<String> {
+    let mut out = Vec::new();
+    let t = &SCENARIO_RANGES;
+    for stream in ["mocap_vehicle", "mocap_structure"] {
+        let Some(tab) = s.sensors.get(stream).and_then(|v| v.as_table()) else { continue };
+        for (key, name) in
+            [("latency_s", "sensors.mocap_*.latency_s"), ("rate_hz", "sensors.mocap_*.rate_hz")]
+        {
+            if let Some(v) =
+                tab.get(key).and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+            {
+                judge(&range(t, name), format!("sensors.{stream}.{key}"), v, &mut out);
+            }
+        }
+    }
+    judge(
+        &range(t, "timing.position_period_s"),
+        "timing.position_period_s".into(),
+        s.timing.position_period_s,
+        &mut out,
+    );
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot(edit: impl Fn(String) -> String) -> RobotParams {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/s500-2dof.toml"
+        ))
+        .unwrap();
+        RobotParams::from_toml_str(&edit(text)).unwrap()
+    }
+
+    #[test]
+    fn the_shipped_robot_is_plausible() {
+        assert_eq!(robot_warnings(&robot(|t| t)), Vec::<String>::new());
+    }
+
+    #[test]
+    fn unit_slips_are_named() {
+        let r = robot(|t| t.replacen("time_constant_s = 0.03", "time_constant_s = 30", 1));
+        let w = robot_warnings(&r);
+        assert!(
+            w.iter().any(|x| x.starts_with("rotors[0].time_constant_s: 30 s") && x.contains("ms?")),
+            "{w:?}"
+        );
+        let r = robot(|t| t.replacen("speed_limit_rad_s = 4.8", "speed_limit_rad_s = 46", 1));
+        let w = robot_warnings(&r);
+        assert!(
+            w.iter()
+                .any(|x| x.starts_with("servos[0].speed_limit_rad_s: 46") && x.contains("rpm?")),
+            "{w:?}"
+        );
+        let r = robot(|t| t.replacen("mass_kg = 2.3", "mass_kg = 2300", 1));
+        let w = robot_warnings(&r);
+        assert!(
+            w.iter().any(|x| x.starts_with("base.mass_kg: 2300") && x.contains("grams?")),
+            "{w:?}"
+        );
+    }
+}

@@ -1,5 +1,6 @@
 //! `uam check FILE`: validates a scenario, a robot or a sweep file (chosen by content) and explains
-//! every problem.
+//! every problem; the warnings and notes are the libraries' (`uam_run::plausible`,
+//! `uam_sweep::spec::sweep_path_notes`), printed here.
 
 use crate::error::CliError;
 use std::path::{Path, PathBuf};
@@ -80,7 +81,7 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
                 eprintln!("warning: {}: {w}", a.file.display());
             }
             if let Ok(r) = uam_model::RobotParams::from_file(&s.robot_path) {
-                for w in servo_stiffness_warnings(&r, s.timing.physics_dt_s) {
+                for w in uam_run::plausible::servo_stiffness_warnings(&r, s.timing.physics_dt_s) {
                     eprintln!("warning: {}: {w}", a.file.display());
                 }
                 for w in crate::plausible::robot_warnings(&r) {
@@ -102,7 +103,7 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
                 .map_err(|e| CliError::BadInput(e.to_string()))?;
             print_renamed_field_notes(&a.file, &text);
             let dt = uam_run::scenario::TimingSpec::default().physics_dt_s;
-            for w in servo_stiffness_warnings(&r, dt) {
+            for w in uam_run::plausible::servo_stiffness_warnings(&r, dt) {
                 eprintln!("warning: {}: {w}", a.file.display());
             }
             for w in crate::plausible::robot_warnings(&r) {
@@ -112,7 +113,7 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
         }
         FileKind::Sweep => {
             let sw = uam_sweep::SweepSpec::from_file(&a.file)?;
-            for n in sweep_path_notes(&text) {
+            for n in uam_sweep::spec::sweep_path_notes(&text) {
                 eprintln!("note: {}: {n}", a.file.display());
             }
             println!(
@@ -126,114 +127,9 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Every renamed field of the files `uam check` reads that is still read under its old name, as
-/// `(old, new)`: the robot file's ([`uam_model::robot_file::RENAMED_FIELDS`]; a scenario's own
-/// fields have not been renamed).
-fn renamed_fields() -> impl Iterator<Item = (&'static str, &'static str)> {
-    uam_model::robot_file::RENAMED_FIELDS.into_iter()
-}
-
-/// One note per field of a TOML file spelled with a deprecated name, with its path
-/// (`servos[1].speed_limit_radps: deprecated name, read as speed_limit_rad_s ...`); empty for a
-/// file that is not TOML (a URDF) or uses the current names.
-pub fn renamed_field_notes(text: &str) -> Vec<String> {
-    fn walk(v: &toml::Value, path: &str, out: &mut Vec<String>) {
-        match v {
-            toml::Value::Table(t) => {
-                for (k, child) in t {
-                    let here = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
-                    if let Some((_, new)) = renamed_fields().find(|(old, _)| old == k) {
-                        out.push(format!(
-                            "{here}: deprecated name, read as `{new}` (rename it; the old name \
-                             will stop being read; docs/CHANGELOG.md)"
-                        ));
-                    }
-                    walk(child, &here, out);
-                }
-            }
-            toml::Value::Array(a) => {
-                for (i, child) in a.iter().enumerate() {
-                    walk(child, &format!("{path}[{i}]"), out);
-                }
-            }
-            _ => {}
-        }
-    }
-    let mut out = Vec::new();
-    if let Ok(table) = toml::from_str::<toml::Table>(text) {
-        walk(&toml::Value::Table(table), "", &mut out);
-    }
-    out
-}
-
 /// Prints [`renamed_field_notes`] of `file` as `note: FILE: ...` on stderr.
 fn print_renamed_field_notes(file: &Path, text: &str) {
-    for n in renamed_field_notes(text) {
+    for n in uam_run::plausible::renamed_field_notes(text) {
         eprintln!("note: {}: {n}", file.display());
     }
-}
-
-/// RK4's stability bound on the negative real axis: `|lambda dt| <= 2.785` (the real root of
-/// `1 + z + z^2/2 + z^3/6 + z^4/24 = 1` other than 0, to three decimals).
-pub const RK4_REAL_STABILITY_BOUND: f64 = 2.785;
-
-/// The servos whose velocity loop is too stiff for an RK4 step of `dt_s`: a servo's torque
-/// `k_v (w_cmd - q_dot)` on a joint of effective inertia `I` (armature plus the link inertia the
-/// joint sees with the base and the other joints free, `1 / (M^-1)_jj` at the upright base and
-/// zero joint angles) is a real pole `lambda = k_v / I`; RK4 is unstable past
-/// `lambda dt > 2.785`. One message per such joint (empty when all are fine).
-pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Vec<String> {
-    let nv = robot.nv();
-    let mut q = uam_model::ConfigVector::zeros();
-    q[6] = 1.0;
-    let mut data = uam_model::Data::new();
-    let m = uam_model::mass_matrix(robot, &mut data, &q);
-    let dense = nalgebra::DMatrix::from_fn(nv, nv, |r, c| m[(r, c)]);
-    let Some(inv) = dense.try_inverse() else {
-        return vec!["the mass matrix at zero joint angles is singular".into()];
-    };
-    let mut out = Vec::new();
-    for (k, servo) in robot.servos().iter().enumerate() {
-        let inertia = 1.0 / inv[(6 + k, 6 + k)];
-        let lambda = servo.velocity_gain_n_m_s_per_rad / inertia;
-        let z = lambda * dt_s;
-        if z.is_nan() || z > RK4_REAL_STABILITY_BOUND {
-            out.push(format!(
-                "servos[{k}]: velocity loop too stiff for the physics step: k_v / I = {:.4} / {:.3e} \
-                 kg m^2 (armature {:.3e} + link) = {lambda:.1} 1/s, times dt {dt_s} s = {z:.2} > {} \
-                 (RK4's stability bound); the joint will oscillate or diverge (allowed: a larger \
-                 armature_kg_m2 or a smaller timing.physics_dt_s)",
-                servo.velocity_gain_n_m_s_per_rad,
-                inertia,
-                servo.armature_kg_m2,
-                RK4_REAL_STABILITY_BOUND
-            ));
-        }
-    }
-    out
-}
-
-/// One note per sweep path spelled with the `controller.` shorthand (`controller.dob.eps_u_s`):
-/// the scenario file's section is `[controller_config]`, and that is the name the docs use.
-pub fn sweep_path_notes(text: &str) -> Vec<String> {
-    let Ok(table) = toml::from_str::<toml::Table>(text) else { return Vec::new() };
-    let mut out = Vec::new();
-    for section in ["param", "grid", "set"] {
-        let Some(entries) = table.get(section).and_then(|v| v.as_array()) else { continue };
-        for (i, e) in entries.iter().enumerate() {
-            let paths = e
-                .get("path")
-                .into_iter()
-                .chain(e.get("paths").and_then(|p| p.as_array()).into_iter().flatten());
-            for p in paths.filter_map(|p| p.as_str()) {
-                if let Some(rest) = p.strip_prefix("controller.") {
-                    out.push(format!(
-                        "{section}[{i}]: path \"{p}\" is read as \"controller_config.{rest}\" \
-                         (write it so: the scenario's section is [controller_config])"
-                    ));
-                }
-            }
-        }
-    }
-    out
 }

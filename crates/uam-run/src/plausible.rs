@@ -1,6 +1,9 @@
 //! Values that are valid but implausible for a multirotor of this class (an aerial manipulator of
 //! about 0.5 to 30 kg): `uam check` prints them as warnings with the likely cause (a value in
-//! milliseconds where seconds are asked, rpm where rad/s are), and still exits 0.
+//! milliseconds where seconds are asked, rpm where rad/s are), and still exits 0. Also the servos
+//! too stiff for the physics step ([`servo_stiffness_warnings`]) and fields still spelled with a
+//! renamed name ([`renamed_field_notes`]). Beside the validation of the same files: these judge
+//! values that validate.
 //!
 //! The table [`ROBOT_RANGES`] lists each field's plausible range and the unit slip that usually
 //! puts a value outside it; docs/FORMATS.md does not repeat it (`uam check` is the reference).
@@ -251,6 +254,86 @@ pub fn scenario_warnings(s: &Scenario) -> Vec<String> {
     out
 }
 
+/// Every renamed field of the files `uam check` reads that is still read under its old name, as
+/// `(old, new)`: the robot file's ([`uam_model::robot_file::RENAMED_FIELDS`]; a scenario's own
+/// fields have not been renamed).
+fn renamed_fields() -> impl Iterator<Item = (&'static str, &'static str)> {
+    uam_model::robot_file::RENAMED_FIELDS.into_iter()
+}
+
+/// One note per field of a TOML file spelled with a deprecated name, with its path
+/// (`servos[1].speed_limit_radps: deprecated name, read as speed_limit_rad_s ...`); empty for a
+/// file that is not TOML (a URDF) or uses the current names.
+pub fn renamed_field_notes(text: &str) -> Vec<String> {
+    fn walk(v: &toml::Value, path: &str, out: &mut Vec<String>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, child) in t {
+                    let here = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                    if let Some((_, new)) = renamed_fields().find(|(old, _)| old == k) {
+                        out.push(format!(
+                            "{here}: deprecated name, read as `{new}` (rename it; the old name \
+                             will stop being read; docs/CHANGELOG.md)"
+                        ));
+                    }
+                    walk(child, &here, out);
+                }
+            }
+            toml::Value::Array(a) => {
+                for (i, child) in a.iter().enumerate() {
+                    walk(child, &format!("{path}[{i}]"), out);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    if let Ok(table) = toml::from_str::<toml::Table>(text) {
+        walk(&toml::Value::Table(table), "", &mut out);
+    }
+    out
+}
+
+/// RK4's stability bound on the negative real axis: `|lambda dt| <= 2.785` (the real root of
+/// `1 + z + z^2/2 + z^3/6 + z^4/24 = 1` other than 0, to three decimals).
+pub const RK4_REAL_STABILITY_BOUND: f64 = 2.785;
+
+/// The servos whose velocity loop is too stiff for an RK4 step of `dt_s`: a servo's torque
+/// `k_v (w_cmd - q_dot)` on a joint of effective inertia `I` (armature plus the link inertia the
+/// joint sees with the base and the other joints free, `1 / (M^-1)_jj` at the upright base and
+/// zero joint angles) is a real pole `lambda = k_v / I`; RK4 is unstable past
+/// `lambda dt > 2.785`. One message per such joint (empty when all are fine).
+pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Vec<String> {
+    let nv = robot.nv();
+    let mut q = uam_model::ConfigVector::zeros();
+    q[6] = 1.0;
+    let mut data = uam_model::Data::new();
+    let m = uam_model::mass_matrix(robot, &mut data, &q);
+    let dense = nalgebra::DMatrix::from_fn(nv, nv, |r, c| m[(r, c)]);
+    let Some(inv) = dense.try_inverse() else {
+        return vec!["the mass matrix at zero joint angles is singular".into()];
+    };
+    let mut out = Vec::new();
+    for (k, servo) in robot.servos().iter().enumerate() {
+        let inertia = 1.0 / inv[(6 + k, 6 + k)];
+        let lambda = servo.velocity_gain_n_m_s_per_rad / inertia;
+        let z = lambda * dt_s;
+        if z.is_nan() || z > RK4_REAL_STABILITY_BOUND {
+            out.push(format!(
+                "servos[{k}]: velocity loop too stiff for the physics step: k_v / I = {:.4} / {:.3e} \
+                 kg m^2 (armature {:.3e} + link) = {lambda:.1} 1/s, times dt {dt_s} s = {z:.2} > {} \
+                 (RK4's stability bound); the joint will oscillate or diverge (allowed: a larger \
+                 armature_kg_m2 or a smaller timing.physics_dt_s)",
+                servo.velocity_gain_n_m_s_per_rad,
+                inertia,
+                servo.armature_kg_m2,
+                RK4_REAL_STABILITY_BOUND
+            ));
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -290,5 +373,26 @@ mod tests {
             w.iter().any(|x| x.starts_with("base.mass_kg: 2300") && x.contains("grams?")),
             "{w:?}"
         );
+    }
+
+    /// The shipped robot's servos are within RK4's bound at the default 2 ms step; a velocity
+    /// gain 100 times larger is not, and the warning names the servo and the bound.
+    #[test]
+    fn stiff_servos_are_named() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/s500-2dof.toml");
+        let r = RobotParams::from_file(path).unwrap();
+        assert!(servo_stiffness_warnings(&r, 0.002).is_empty());
+        let text = std::fs::read_to_string(path).unwrap();
+        let kv = r.servos()[0].velocity_gain_n_m_s_per_rad;
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with("velocity_gain_n_m_s_per_rad"))
+            .expect("the servo's velocity gain in the robot file");
+        let stiff =
+            text.replacen(line, &format!("velocity_gain_n_m_s_per_rad = {}", kv * 100.0), 1);
+        let r = RobotParams::from_toml_str(&stiff).unwrap();
+        let w = servo_stiffness_warnings(&r, 0.002);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].starts_with("servos[0]") && w[0].contains("2.785"), "{}", w[0]);
     }
 }

@@ -594,3 +594,27 @@ pub fn value_text(v: &Value) -> String {
         other => other.to_string(),
     }
 }
+/// One note per sweep path spelled with the `controller.` shorthand (`controller.dob.eps_u_s`):
+/// the scenario file's section is `[controller_config]`, and that is the name the docs use.
+pub fn sweep_path_notes(text: &str) -> Vec<String> {
+    let Ok(table) = toml::from_str::<toml::Table>(text) else { return Vec::new() };
+    let mut out = Vec::new();
+    for section in ["param", "grid", "set"] {
+        let Some(entries) = table.get(section).and_then(|v| v.as_array()) else { continue };
+        for (i, e) in entries.iter().enumerate() {
+            let paths = e
+                .get("path")
+                .into_iter()
+                .chain(e.get("paths").and_then(|p| p.as_array()).into_iter().flatten());
+            for p in paths.filter_map(|p| p.as_str()) {
+                if let Some(rest) = p.strip_prefix("controller.") {
+                    out.push(format!(
+                        "{section}[{i}]: path \"{p}\" is read as \"controller_config.{rest}\" \
+                         (write it so: the scenario's section is [controller_config])"
+                    ));
+                }
+            }
+        }
+    }
+    out
+}

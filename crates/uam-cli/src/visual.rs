@@ -62,15 +62,9 @@ fn title(r: &RunResult) -> String {
 /// it wrote them.
 pub fn top_view(dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<bool, CliError> {
     let setup = uam_run::runner::prepare(scenario)?;
-    let uam_sim::structures::StructureParams::Box(b) = &setup.structure else {
-        return Ok(false);
-    };
     let goal = result.summary.goal.as_ref();
-    let p = uam_viz::topview::TopViewParams {
-        length_m: b.length_m,
-        width_m: b.width_m,
-        goal_m: goal.map(|g| g.goal_m),
-        goal_yaw_rad: goal.and_then(|g| g.goal_yaw_deg).map(f64::to_radians),
+    let Some(p) = uam_viz::topview::TopViewParams::for_run(&setup.structure, goal) else {
+        return Ok(false);
     };
     let (png, svg) = (dir.join("topview.png"), dir.join("topview.svg"));
     uam_viz::topview::write_top_view(&result.log, &p, &title(result), &png, &svg)

@@ -26,6 +26,23 @@ pub struct TopViewParams {
     pub goal_yaw_rad: Option<f64>,
 }
 
+impl TopViewParams {
+    /// The top view of a run on `structure` with `summary.json`'s `goal`: a box's footprint and
+    /// goal; `None` for another structure (a top view draws boxes only).
+    pub fn for_run(
+        structure: &uam_sim::structures::StructureParams,
+        goal: Option<&uam_run::metrics::GoalSummary>,
+    ) -> Option<Self> {
+        let uam_sim::structures::StructureParams::Box(b) = structure else { return None };
+        Some(Self {
+            length_m: b.length_m,
+            width_m: b.width_m,
+            goal_m: goal.map(|g| g.goal_m),
+            goal_yaw_rad: goal.and_then(|g| g.goal_yaw_deg).map(f64::to_radians),
+        })
+    }
+}
+
 /// Size of the top view in pixels (PNG) or user units (SVG).
 pub const TOP_VIEW_SIZE: (u32, u32) = (900, 800);
 /// Seconds between two footprints drawn along the path.
@@ -228,6 +245,22 @@ fn draw<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A box scenario's top view has the box's footprint and no goal before a run says one; a
+    /// cart has none.
+    #[test]
+    fn top_view_params_are_for_boxes() {
+        let setup = |name: &str| {
+            let p = format!("{}/../../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+            let sc = uam_run::Scenario::from_file(std::path::Path::new(&p)).unwrap();
+            uam_run::runner::prepare(&sc).unwrap()
+        };
+        let b = setup("box-straight");
+        let uam_sim::structures::StructureParams::Box(bp) = &b.structure else { panic!("a box") };
+        let p = TopViewParams::for_run(&b.structure, None).expect("a box has a top view");
+        assert_eq!((p.length_m, p.width_m, p.goal_m), (bp.length_m, bp.width_m, None));
+        assert!(TopViewParams::for_run(&setup("cart-42kg").structure, None).is_none());
+    }
 
     /// The footprint's corners are the box's half sizes turned by its yaw, and it closes.
     #[test]

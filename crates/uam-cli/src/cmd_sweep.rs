@@ -52,6 +52,11 @@ pub struct SweepArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Run only run I of the sweep (runs.csv's `run_index`), with its drawn values, controller and
+    /// noise seed, and write its `log.csv`, `summary.json` and figures as `uam run` does, to `--out`
+    /// (default `out/sweeps/<sweep name>-run-I`).
+    #[arg(long, value_name = "I")]
+    pub replay: Option<u64>,
     /// `--controller-file FILE`.
     #[command(flatten)]
     pub controller_file: crate::controller_args::ControllerFileArgs,
@@ -93,6 +98,9 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
     }
     if let Some(n) = a.slurm {
         return slurm(a, &spec, n);
+    }
+    if let Some(i) = a.replay {
+        return replay(a, &spec, i);
     }
     if a.shards == Some(0) {
         return Err(bad("--shards: 0 (allowed: at least 1)"));
@@ -170,6 +178,39 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
             "{errors} runs could not be set up (see the outcome column of runs.csv)"
         )));
     }
+    Ok(())
+}
+
+/// Runs `uam sweep --replay I`: run I alone, with its whole log and figures.
+fn replay(a: &SweepArgs, spec: &SweepSpec, i: u64) -> Result<(), CliError> {
+    if a.shard.is_some() || a.shards.is_some() {
+        return Err(bad("--replay: one run (allowed: --replay I without --shard/--shards)"));
+    }
+    let total = spec.total_runs();
+    if i >= total {
+        return Err(bad(format!(
+            "--replay: run {i} (allowed: a run_index from 0 to {})",
+            total.saturating_sub(1)
+        )));
+    }
+    let plan = spec.plan(i);
+    let setup = uam_sweep::planned_setup(spec, &plan).map_err(bad)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/sweeps").join(format!("{}-run-{i}", spec.name)));
+    let result = uam_run::runner::run_setup(&setup, &mut |_| {});
+    crate::output::write_run(&out, &result)?;
+    let s = &result.summary;
+    println!(
+        "{} run {i} ({}, seed {}): {} ({} s simulated); wrote {}",
+        spec.name,
+        s.controller,
+        s.seed,
+        s.outcome,
+        s.sim_time_s,
+        out.display()
+    );
     Ok(())
 }
 

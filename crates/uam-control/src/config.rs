@@ -221,6 +221,17 @@ pub struct DobConfig {
     /// torque against the rotors' 0.6 N m of drag authority); the gyro's rate needs one derivative
     /// (docs/ROBUSTNESS.md).
     pub attitude_rate_from_gyro: bool,
+    /// The push's yaw-moment cap \[N m\] (0: off): while pushing, the horizontal command's push
+    /// along the face's normal is capped at this moment over the lever arm times the sine of the
+    /// heading error ([`crate::dob_horizontal::push_moment_cap`]). The rotors' drag holds about
+    /// 0.6 N m of yaw torque, about half of it while the allocation spends rotor range on the push's
+    /// tilt and the contact's pitching moment, and the horizontal DOB unwinds a push only at its
+    /// own rate (seconds on a light vehicle): a high-friction door that slips turns its face
+    /// 10-15 deg in a second, and the push the DOB still holds then turns the vehicle away from the
+    /// face faster than the drag brings it back (`robustness-door`'s `heading_lost`). The
+    /// default 0.4 N m sits above the envelope's 0.3 N m back-off, which acts first, and above the
+    /// nominal doors' largest moment (0.15-0.21 N m), so the nominal pushes never meet it.
+    pub push_moment_limit_n_m: f64,
 }
 
 impl Default for DobConfig {
@@ -238,6 +249,7 @@ impl Default for DobConfig {
             horizontal_measured_tilt: true,
             position_delay_s: 0.011,
             attitude_rate_from_gyro: true,
+            push_moment_limit_n_m: 0.4,
         }
     }
 }
@@ -266,6 +278,7 @@ impl DobConfig {
             if d > 0.1 {
                 return Err(ParamError::new("position_delay_s", d, "must be in [0, 0.1] s"));
             }
+            non_negative("push_moment_limit_n_m", self.push_moment_limit_n_m)?;
             Ok(())
         })
     }
@@ -843,6 +856,8 @@ pub struct ControllerParams {
     /// The horizontal DOB is fed the measured tilt (`dob.horizontal_measured_tilt`; not for
     /// `dob-paper`).
     pub horizontal_measured_tilt: bool,
+    /// `dob.push_moment_limit_n_m`, [`f64::INFINITY`] when off or for `dob-paper` \[N m\].
+    pub push_moment_limit_n_m: f64,
 }
 
 impl ControllerParams {
@@ -995,6 +1010,11 @@ impl ControllerParams {
             rotor_lag,
             position_delay_periods,
             horizontal_measured_tilt: robust && d.horizontal_measured_tilt,
+            push_moment_limit_n_m: if robust && d.push_moment_limit_n_m > 0.0 {
+                d.push_moment_limit_n_m
+            } else {
+                f64::INFINITY
+            },
         })
     }
 }

@@ -23,7 +23,7 @@ use crate::config::{ControllerParams, Variant};
 use crate::dob_fully_actuated::{
     AltitudeDob, AttitudeDob, ChannelCorrection, NominalAttitudeModel,
 };
-use crate::dob_horizontal::{HorizontalDob, nominal_acceleration, tilt_reference};
+use crate::dob_horizontal::{HorizontalDob, nominal_acceleration, push_moment_cap, tilt_reference};
 use crate::math::{EulerTrig, Quat, Vec3, all_finite, clamp_abs, norm2, psi_times_sc, wrap_angle};
 use crate::nominal_dynamics::{DelayLine, RotorLag};
 use crate::planar_reference::{PlanarCommand, PlanarReference, PlanarTask};
@@ -102,6 +102,8 @@ pub struct PositionInternals {
     pub u_u_saturated: [bool; 2],
     /// The tilt limit shaped the attitude reference.
     pub tilt_limited: bool,
+    /// The push's yaw-moment cap took off some of the horizontal command (`dob.push_moment_limit_n_m`).
+    pub push_moment_capped: bool,
     /// Nominal thrust `T_0` \[N\].
     pub thrust_0_n: f64,
     /// Altitude DOB `u_f,1` (Lambda-scaled) (0 without it).
@@ -483,7 +485,28 @@ impl Controller {
             it.u_u_m_s2 = c.u_u_m_s2;
             it.d_u_hat_m_s2 = [-c.u_u_m_s2[0], -c.u_u_m_s2[1]];
             it.u_u_saturated = c.saturated;
-            c.phi_r
+            match surface {
+                Some((_, yaw_s))
+                    if r.phase == Phase::Push && p.push_moment_limit_n_m.is_finite() =>
+                {
+                    let (s_n, c_n) = libm::sincos(yaw_s);
+                    let a_w = nominal_acceleration(&p.dob_u, c.phi_r, s_yaw, c_yaw);
+                    let lever_m = libm::hypot(p_e[0] - p_c[0], p_e[1] - p_c[1]);
+                    let cut = push_moment_cap(
+                        a_w,
+                        [c_n, s_n],
+                        p.nominal.mass_kg,
+                        lever_m,
+                        wrap_angle(yaw - yaw_s),
+                        p.push_moment_limit_n_m,
+                    );
+                    it.push_moment_capped = cut != [0.0, 0.0];
+                    let d = psi_times_sc(s_yaw, c_yaw, &cut);
+                    let inv_g = 1.0 / g_bar;
+                    [c.phi_r[0] - inv_g * d[0], c.phi_r[1] - inv_g * d[1]]
+                }
+                _ => c.phi_r,
+            }
         } else {
             phi_0
         };

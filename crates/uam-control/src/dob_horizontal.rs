@@ -163,6 +163,38 @@ pub fn nominal_acceleration(
     [p.g_bar_m_s2 * a[0], p.g_bar_m_s2 * a[1]]
 }
 
+/// The push's yaw-moment cap (docs/HEADING.md): how much to take off the horizontal command so the
+/// push it asks for along the face's inward normal `n` stays within what the heading can bear.
+///
+/// The face's reaction `F` at the pad, a lever `L` ahead of the CoM, turns a heading error `psi`
+/// further with `L F |sin psi|` (the push is a negative yaw spring), and the rotors' drag torque
+/// holds only a fraction of a newton metre. So the commanded push force `m_c a . n` is capped at
+/// `M / (L |sin psi|)`: with the heading on the face the cap is far above any push, and as the
+/// heading error grows the push falls at once, rather than at the rate the horizontal DOB's
+/// integration unwinds a reference moved back (the envelope's yaw-moment back-off). The estimate
+/// itself is untouched, so the push returns as the heading does.
+///
+/// `a_w_m_s2`: the whole horizontal command as a world acceleration (the PD's and the DOB's);
+/// returns the world acceleration to subtract from it (zero, or along `-n`). `limit_n_m` not
+/// finite or not positive: no cap.
+pub fn push_moment_cap(
+    a_w_m_s2: [f64; 2],
+    n: [f64; 2],
+    mass_kg: f64,
+    lever_m: f64,
+    heading_error_rad: f64,
+    limit_n_m: f64,
+) -> [f64; 2] {
+    let arm_m = lever_m * libm::fabs(libm::sin(heading_error_rad));
+    if !(limit_n_m.is_finite() && limit_n_m > 0.0 && arm_m > 0.0 && mass_kg > 0.0) {
+        return [0.0, 0.0];
+    }
+    let a_max = limit_n_m / (arm_m * mass_kg);
+    let a_n = a_w_m_s2[0] * n[0] + a_w_m_s2[1] * n[1];
+    let excess = a_n - a_max;
+    if excess > 0.0 && excess.is_finite() { [excess * n[0], excess * n[1]] } else { [0.0, 0.0] }
+}
+
 /// Roll/pitch references extracted from `Phi_r` with the tilt limit.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TiltReference {

@@ -474,6 +474,12 @@ impl PushReference {
                     // it), so the contact is kept; the forward update rebuilds the push once the
                     // heading is back within heading_hold.
                     self.delta_m = self.delta_m.max(pen.max(0.0));
+                } else if pen < 0.0 && self.delta_m < 0.0 {
+                    // A back-off has ended with the reference in front of a face the pad has
+                    // left: the reference returns to the face at the back-off rate, so contact is
+                    // found again (the hold tests and Algorithm 1 then decide whether to push)
+                    // rather than lost for good while a door's yaw test defers the forward update.
+                    self.delta_m = (self.delta_m + e.r_backoff_m_s * p.period_s).min(0.0);
                 }
                 self.moment_backed_off = moment_over;
                 // The push budget (E2): at rest and over the budget, cap the penetration at the pad

@@ -25,7 +25,7 @@ pub mod theorem1;
 pub mod tune;
 
 pub use metrics::{METRIC_COLUMNS, NominalLoop, RunMetrics, run_metrics};
-pub use run::run_planned;
+pub use run::{planned_setup, run_planned};
 pub use spec::{RunPlan, Shard, SuccessCriteria, SweepSpec};
 pub use table::RunsTable;
 

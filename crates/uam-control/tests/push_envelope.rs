@@ -436,3 +436,32 @@ fn motion_capture_noise_on_a_door_does_not_read_as_motion() {
     assert!(grown[0] > 0.12, "0.2 s rest filter: {}", grown[0]);
     assert!(grown[1] < 0.05, "0.1 s rest filter: {}", grown[1]);
 }
+
+/// After a back-off has ended with the pad off the face, the reference returns to the face at
+/// `r_backoff_m_s` and stops there, even while a door's yaw test defers the forward update (the
+/// `robustness-door` runs that lost contact for good, docs/HEADING.md); with the pad still on the
+/// face nothing changes.
+#[test]
+fn after_a_back_off_the_reference_returns_to_a_face_the_pad_left() {
+    let e = envelope();
+    let p = params(StructureKind::Door, e);
+    let mut rg = PushReference::new();
+    push(&p, &mut rg, 300, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+    // 11 deg of heading error at rest: the heading back-off takes the reference out.
+    let far = push(&p, &mut rg, 500, &input(0.01, 11f64.to_radians(), 20.0, 20.0, 1.0));
+    assert_eq!(far.delta_m, -e.backoff_max_m);
+    // 5 deg: inside the back-off threshold, past the yaw tolerance (deferred) and the heading hold.
+    let off_face = input(-0.05, 5f64.to_radians(), 5.0, 5.0, 1.0);
+    let o = rg.update(&p, &off_face);
+    assert!(o.forward_deferred);
+    assert!((o.delta_m - (far.delta_m + e.r_backoff_m_s * H)).abs() < 1e-12, "{}", o.delta_m);
+    let later = push(&p, &mut rg, 200, &off_face);
+    assert_eq!(later.delta_m, 0.0);
+    // The pad on the face (1 cm in) with the reference behind it: held where it is.
+    let mut rg = PushReference::new();
+    push(&p, &mut rg, 300, &input(0.01, 0.0, 20.0, 20.0, 1.0));
+    let far = push(&p, &mut rg, 500, &input(0.01, 11f64.to_radians(), 20.0, 20.0, 1.0));
+    let on_face = input(0.01, 5f64.to_radians(), 5.0, 5.0, 1.0);
+    let o = push(&p, &mut rg, 50, &on_face);
+    assert_eq!(o.delta_m, far.delta_m);
+}

@@ -401,3 +401,46 @@ fn shard_auto_reads_each_scheduler_and_needs_one() {
     assert!(err(&o).contains("--slurm: 13 shards (allowed: 1 to the sweep's 12 runs)"));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `--replay I` runs run I alone with its drawn values, controller, grid point and seed: its
+/// summary's outcome, seed, controller and metrics are the sweep row's, and it writes the files of
+/// `uam run`. An index past the sweep and a replay with a shard are refused (exit 2).
+#[test]
+fn replay_reruns_one_row_of_the_sweep() {
+    let d = scratch("replay");
+    let sweep = d.join("s.toml");
+    std::fs::write(&sweep, sweep_text()).unwrap();
+    let s = sweep.to_str().unwrap();
+    let dir = |n: &str| d.join(n).to_str().unwrap().to_string();
+    ok(&uam(&["sweep", s, "--out", &dir("all")]));
+    let csv = read(&d.join("all/runs.csv"));
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // Runs 4 and 10: a dob run on each grid point (eps_u_s 0.1 and 0.3), other draws and seeds.
+    for i in [4usize, 10] {
+        ok(&uam(&["sweep", s, "--replay", &i.to_string(), "--out", &dir(&format!("r{i}"))]));
+        for f in ["log.csv", "summary.json", "figure.png", "figure.svg"] {
+            assert!(d.join(format!("r{i}/{f}")).is_file(), "run {i}: no {f}");
+        }
+        let sum: serde_json::Value =
+            serde_json::from_str(&read(&d.join(format!("r{i}/summary.json")))).unwrap();
+        let row = &rows[i];
+        assert_eq!(sum["seed"].as_u64().unwrap().to_string(), row[col("seed")], "run {i}");
+        assert_eq!(sum["controller"].as_str().unwrap(), row[col("controller")], "run {i}");
+        assert_eq!(sum["outcome"].as_str().unwrap(), row[col("outcome")], "run {i}");
+        for m in ["max_tilt_deg", "peak_pitch_deg", "structure_displacement_m", "contact_fraction"]
+        {
+            let want: f64 = row[col(m)].parse().unwrap();
+            let got = sum[m].as_f64().unwrap();
+            assert_eq!(got, want, "run {i}: {m}");
+        }
+    }
+    let o = uam(&["sweep", s, "--replay", "12", "--out", &dir("r12")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err(&o).contains("--replay: run 12"), "{}", err(&o));
+    let o = uam(&["sweep", s, "--replay", "1", "--shard", "1/2", "--out", &dir("rs")]);
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&d);
+}

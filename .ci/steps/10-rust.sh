@@ -15,6 +15,6 @@ RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
 step "controller builds without std"
 cargo build -p uam-control --no-default-features
 
-# The plug-in controller example (examples/plain_pd.rs, through the FlightController boundary) runs
-# as a test of the README's test command (`test = true` in crates/uam-run/Cargo.toml): no extra
-# build here (a `-p uam-run` build would recompile its dependencies with other features).
+# The own-controller example (examples/own-controller, a workspace member: `plain-pd` registered
+# in every command through `uam_cli::main_with`) runs its tests under the README's test command:
+# no extra build here.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A whole controller written in Python: the PD of examples/plain_pd.rs, ported line by line.
+"""A whole controller written in Python: the PD of examples/own-controller (`plain-pd`), ported line by line.
 
 A PD on the centre of mass (its reference: the pad at the measured surface, then advancing into it
 at 0.05 m/s so the force grows until the structure gives way) and a PD on the attitude, with the
@@ -7,11 +7,11 @@ quad-X allocation inverted and clipped to the rotors' range. It plugs into the r
 `FlightController` level: `position_tick` every 10 ms, `attitude_tick` every 4 ms, measurements
 in, rotor thrusts and joint references out.
 
-    python examples/python/pd_controller.py [scenario.toml] [--rust-line "<plain_pd's output>"]
+    python examples/python/pd_controller.py [scenario.toml] [--rust-out DIR]
 
-prints the summary; with `--rust-line` (the line `cargo run --release -p uam-run --example
-plain_pd` prints) it checks the Rust controller's outcome, log rows, cart displacement (within
-1 mm) and peak tilt (within 0.1 deg), beyond the line's own rounding. On the 33 kg cart (the
+prints the summary; with `--rust-out DIR` (the folder `cargo run --release -p own-controller -- run
+scenario.toml --controller plain-pd --out DIR` wrote) it checks the Rust controller's outcome, log
+rows, cart displacement (within 1 mm) and peak tilt (within 0.1 deg). On the 33 kg cart (the
 example's scenario) the two differ only in floating-point rounding: the allocation is inverted by
 NumPy here, by the controller crate's Gauss-Jordan there, and no rotor reaches a limit, so the
 Rust mixer's priorities (roll and pitch first, then thrust, then yaw) never act. Where rotors
@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
 import sys
 from pathlib import Path
 
@@ -35,7 +34,7 @@ G_M_S2 = 9.81
 
 
 class PlainPd:
-    """examples/plain_pd.rs's PlainPd."""
+    """examples/own-controller's PlainPd."""
 
     name = "plain-pd-python"
     KP_PER_S2 = 6.0
@@ -123,30 +122,39 @@ def summary_line(r) -> dict:
             "peak_tilt_deg": math.degrees(float(np.max(log["tilt_rad"]))), "rows": len(log["t_s"])}
 
 
-def parse_rust_line(line: str) -> dict:
-    m = re.search(r"outcome (.*?)(?: \(the run ended early\))?, structure moved ([\d.]+) m, "
-                  r"peak tilt ([\d.]+) deg, (\d+) log rows", line)
-    if not m:
-        raise SystemExit(f"cannot read the plain_pd line: {line!r}")
-    return {"outcome": m[1], "moved_m": float(m[2]), "peak_tilt_deg": float(m[3]), "rows": int(m[4])}
+def read_rust_out(folder: str) -> dict:
+    """The same figures from a `run` folder of the Rust controller (summary.json and log.csv)."""
+    import csv
+    import json
+    d = Path(folder)
+    outcome = json.loads((d / "summary.json").read_text())["outcome"]
+    with open(d / "log.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise SystemExit(f"{d / 'log.csv'}: no rows")
+    x = [float(r["structure_x_m"]) for r in rows]
+    y = [float(r["structure_y_m"]) for r in rows]
+    tilt = max(float(r["tilt_rad"]) for r in rows)
+    return {"outcome": outcome, "moved_m": math.hypot(x[-1] - x[0], y[-1] - y[0]),
+            "peak_tilt_deg": math.degrees(tilt), "rows": len(rows)}
 
 
 def main() -> int:
     root = Path(__file__).resolve().parents[2]
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario", nargs="?", default=str(root / "scenarios" / "cart-33kg.toml"))
-    ap.add_argument("--rust-line", help="the line examples/plain_pd.rs printed for the same scenario")
+    ap.add_argument("--rust-out", help="the folder the Rust plain-pd's `run` wrote for the same scenario")
     a = ap.parse_args()
     r = uam.run(a.scenario, controller=make(a.scenario))
     s = summary_line(r)
     print(f"{Path(a.scenario).name}: controller {r['controller']}, outcome {s['outcome']}, structure "
           f"moved {s['moved_m']:.3f} m, peak tilt {s['peak_tilt_deg']:.1f} deg, {s['rows']} log rows")
-    if a.rust_line:
-        rust = parse_rust_line(a.rust_line)
+    if a.rust_out:
+        rust = read_rust_out(a.rust_out)
         ok = (rust["outcome"] == s["outcome"] and rust["rows"] == s["rows"]
-              and abs(rust["moved_m"] - s["moved_m"]) <= 0.001 + 0.0005
-              and abs(rust["peak_tilt_deg"] - s["peak_tilt_deg"]) <= 0.1 + 0.05)
-        print(f"against the Rust plain_pd: {rust} -> {'within tolerance' if ok else 'OUTSIDE tolerance'}")
+              and abs(rust["moved_m"] - s["moved_m"]) <= 0.001
+              and abs(rust["peak_tilt_deg"] - s["peak_tilt_deg"]) <= 0.1)
+        print(f"against the Rust plain-pd: {rust} -> {'within tolerance' if ok else 'OUTSIDE tolerance'}")
         return 0 if ok else 1
     return 0
 

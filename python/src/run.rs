@@ -65,7 +65,7 @@ pub fn load_setup(spec: &RunSpec<'_>) -> PyResult<Setup> {
     let prepared = space
         .prepare(
             &assignments,
-            controller.unwrap_or(scenario.controller),
+            &uam_run::ControllerChoice::Builtin(controller.unwrap_or(scenario.controller)),
             spec.seed.unwrap_or(scenario.seed),
             "overrides",
         )

@@ -1,4 +1,4 @@
-"""The examples: the Python PD gives the Rust plain_pd's result; the policy search improves the
+"""The examples: the Python PD gives the Rust plain-pd's result (examples/own-controller); the policy search improves the
 CartPush return."""
 
 import importlib.util
@@ -19,38 +19,40 @@ def load(name):
     return mod
 
 
-def _plain_pd_binary():
-    explicit = os.environ.get("UAM_PLAIN_PD")
+def _own_controller_binary():
+    explicit = os.environ.get("UAM_OWN_CONTROLLER")
     if explicit:
         return explicit
     for d in [os.environ.get("CARGO_TARGET_DIR"), str(ROOT / "target")]:
         if d:
             for profile in ("release", "debug"):
-                p = Path(d) / profile / "examples" / "plain_pd"
+                p = Path(d) / profile / "own-controller"
                 if p.is_file():
                     return str(p)
     return None
 
 
 @pytest.mark.parametrize("name", ["cart-33kg"])
-def test_python_pd_gives_the_rust_plain_pd_result(name):
+def test_python_pd_gives_the_rust_plain_pd_result(name, tmp_path):
     """On the 33 kg cart (the example's scenario; no rotor reaches a limit, so the Rust mixer's
     priorities never act and a plain clip is the same allocation)."""
-    exe = _plain_pd_binary()
+    exe = _own_controller_binary()
     if exe is None:
-        msg = "no plain_pd example binary: cargo build --release -p uam-run --example plain_pd"
+        msg = "no own-controller example binary: cargo build --release -p own-controller"
         if os.environ.get("UAM_REQUIRE_CLI") == "1":
             pytest.fail(msg)
         pytest.skip(msg)
     pd = load("pd_controller")
-    line = subprocess.run([exe, scenario(name)], capture_output=True, text=True, check=True).stdout
-    rust = pd.parse_rust_line(line)
+    out = tmp_path / "rust"
+    subprocess.run([exe, "run", scenario(name), "--controller", "plain-pd", "--out", str(out)],
+                   capture_output=True, text=True, check=True)
+    rust = pd.read_rust_out(out)
     r = uam.run(scenario(name), controller=pd.make(scenario(name)))
     mine = pd.summary_line(r)
     assert mine["outcome"] == rust["outcome"] and mine["rows"] == rust["rows"]
-    # The Rust line rounds to 1 mm and 0.1 deg; the two controllers differ in rounding only.
-    assert abs(mine["moved_m"] - rust["moved_m"]) <= 0.0015, (mine, rust)
-    assert abs(mine["peak_tilt_deg"] - rust["peak_tilt_deg"]) <= 0.15, (mine, rust)
+    # The two controllers differ in floating-point rounding only.
+    assert abs(mine["moved_m"] - rust["moved_m"]) <= 0.001, (mine, rust)
+    assert abs(mine["peak_tilt_deg"] - rust["peak_tilt_deg"]) <= 0.1, (mine, rust)
 
 
 def test_policy_search_improves_the_cartpush_return():

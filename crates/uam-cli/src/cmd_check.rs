@@ -61,7 +61,7 @@ pub fn classify(path: &Path, text: &str) -> Result<FileKind, CliError> {
 }
 
 /// Runs `uam check`.
-pub fn run(a: &CheckArgs) -> Result<(), CliError> {
+pub fn run(a: &CheckArgs, registry: &uam_run::ControllerRegistry) -> Result<(), CliError> {
     let text = std::fs::read_to_string(&a.file).map_err(|e| {
         CliError::BadInput(format!(
             "{}: (file): cannot read: {e} (allowed: a readable file)",
@@ -111,7 +111,7 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
             println!("{}: ok (robot {})", a.file.display(), r.summary());
         }
         FileKind::Sweep => {
-            let sw = uam_sweep::SweepSpec::from_file(&a.file)?;
+            let sw = uam_sweep::SweepSpec::from_file_with(&a.file, registry)?;
             for n in sweep_path_notes(&text) {
                 eprintln!("note: {}: {n}", a.file.display());
             }

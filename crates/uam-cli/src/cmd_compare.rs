@@ -6,7 +6,7 @@
 use crate::error::{CliError, io_error};
 use crate::output::write_run;
 use std::path::PathBuf;
-use uam_run::{ControllerName, Scenario};
+use uam_run::{ControllerRegistry, Scenario};
 use uam_sweep::SuccessCriteria;
 use uam_sweep::compare::{compare, to_csv, to_markdown};
 
@@ -15,7 +15,8 @@ use uam_sweep::compare::{compare, to_csv, to_markdown};
 pub struct CompareArgs {
     /// Scenario file.
     pub scenario: PathBuf,
-    /// Comma-separated controller variants (default: every one, `uam_control::Variant::NAMES`).
+    /// Comma-separated controllers (default: every built-in variant, `uam_control::Variant::NAMES`;
+    /// registered controllers by name).
     #[arg(long, default_value = uam_control::Variant::NAMES, help = format!(
         "Comma-separated controller variants ({})",
         uam_control::Variant::NAMES
@@ -32,32 +33,10 @@ pub struct CompareArgs {
     pub controller_file: crate::controller_args::ControllerFileArgs,
 }
 
-/// Parses `pd,dob` into variants; the error names `--controllers` and the allowed names.
-pub fn parse_controllers(list: &str) -> Result<Vec<ControllerName>, CliError> {
-    let mut out = Vec::new();
-    for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let c = uam_sweep::space::controller_named(name).ok_or_else(|| {
-            CliError::BadInput(format!(
-                "--controllers: unknown controller \"{name}\" (allowed: {})",
-                uam_sweep::spec::CONTROLLERS
-            ))
-        })?;
-        if !out.contains(&c) {
-            out.push(c);
-        }
-    }
-    if out.is_empty() {
-        return Err(CliError::BadInput(format!(
-            "--controllers: empty (allowed: a comma-separated list of {})",
-            uam_sweep::spec::CONTROLLERS
-        )));
-    }
-    Ok(out)
-}
-
 /// Runs `uam compare`.
-pub fn run(a: &CompareArgs) -> Result<(), CliError> {
-    let controllers = parse_controllers(&a.controllers)?;
+pub fn run(a: &CompareArgs, registry: &ControllerRegistry) -> Result<(), CliError> {
+    let controllers =
+        registry.resolve_list(&a.controllers, "--controllers").map_err(CliError::BadInput)?;
     let mut scenario = Scenario::from_file(&a.scenario)?;
     if let Some(s) = a.seed {
         scenario.seed = s;

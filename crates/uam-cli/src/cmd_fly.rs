@@ -15,8 +15,8 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use uam_flight::companion::{COMPANION, COMPANION_SYSTEM, Companion};
 use uam_mavlink::link::{Link, read_key_file};
-use uam_run::Scenario;
 use uam_run::runner::prepare;
+use uam_run::{ControllerRegistry, Scenario};
 
 /// Arguments of `uam fly`.
 #[derive(Debug, clap::Args)]
@@ -38,15 +38,29 @@ pub struct FlyArgs {
     /// Largest age of odometry and structure pose before the failsafe, in seconds.
     #[arg(long, default_value_t = 0.2)]
     pub stale_s: f64,
+    /// Controller whose position loop flies the task, instead of the scenario's (a built-in
+    /// variant or a registered controller).
+    #[arg(long, value_name = "NAME", help = format!(
+        "Controller flown instead of the scenario's: {}",
+        uam_control::Variant::NAMES
+    ))]
+    pub controller: Option<String>,
     /// `--controller-file FILE`.
     #[command(flatten)]
     pub controller_file: crate::controller_args::ControllerFileArgs,
 }
 
 /// Runs `uam fly`.
-pub fn run(a: &FlyArgs) -> Result<(), CliError> {
+pub fn run(a: &FlyArgs, registry: &ControllerRegistry) -> Result<(), CliError> {
+    let controller =
+        crate::controller_args::resolve(registry, a.controller.as_deref(), "--controller")?;
     let mut scenario = Scenario::from_file(&a.scenario)?;
-    a.controller_file.apply(&mut scenario, None, true)?;
+    crate::controller_args::apply_controller(
+        &mut scenario,
+        controller.as_ref(),
+        &a.controller_file,
+        true,
+    )?;
     let setup = prepare(&scenario)?;
     if !(a.stale_s.is_finite() && a.stale_s > 0.0) {
         return Err(CliError::BadInput("--stale-s: allowed: a positive number of seconds".into()));

@@ -9,8 +9,8 @@ use crate::output::{progress_bar, write_run};
 use indicatif::MultiProgress;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use uam_run::Scenario;
 use uam_run::report::{EXPERIMENTS, observations, render_markdown};
+use uam_run::{ControllerRegistry, Scenario};
 use uam_viz::spread::{SampledRun, sample, write_spread};
 
 /// Arguments of `uam reproduce`.
@@ -37,6 +37,13 @@ pub struct ReproduceArgs {
     /// With N > 1: fail (exit 1) if an observation passes on fewer than this fraction of the seeds.
     #[arg(long, default_value_t = 0.95)]
     pub min_pass_rate: f64,
+    /// Controller flown in every experiment instead of the scenarios' own (a built-in variant or
+    /// a registered controller).
+    #[arg(long, value_name = "NAME", help = format!(
+        "Controller flown in every experiment instead of the scenarios' own: {}",
+        uam_control::Variant::NAMES
+    ))]
+    pub controller: Option<String>,
     /// `--controller-file FILE`.
     #[command(flatten)]
     pub controller_file: crate::controller_args::ControllerFileArgs,
@@ -57,8 +64,10 @@ fn scenario_dir(given: &Option<PathBuf>) -> PathBuf {
 }
 
 /// Runs `uam reproduce`.
-pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
+pub fn run(a: &ReproduceArgs, registry: &ControllerRegistry) -> Result<(), CliError> {
     crate::visual::check_rrd_available(&a.visual.rrd)?;
+    let controller =
+        crate::controller_args::resolve(registry, a.controller.as_deref(), "--controller")?;
     let dir = scenario_dir(&a.scenarios);
     // Load (and validate) everything before running anything.
     let mut scenarios = Vec::new();
@@ -66,7 +75,12 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     for id in EXPERIMENTS {
         match Scenario::from_file(&dir.join(format!("{id}.toml"))) {
             Ok(mut s) => {
-                a.controller_file.apply(&mut s, None, true)?;
+                crate::controller_args::apply_controller(
+                    &mut s,
+                    controller.as_ref(),
+                    &a.controller_file,
+                    true,
+                )?;
                 scenarios.push(s)
             }
             Err(e) => problems.push(e.to_string()),

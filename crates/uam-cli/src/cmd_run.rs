@@ -3,8 +3,7 @@
 use crate::error::CliError;
 use crate::output::{progress_bar, write_run};
 use std::path::PathBuf;
-use uam_run::Scenario;
-use uam_run::scenario::parse_controller;
+use uam_run::{ControllerRegistry, Scenario};
 
 /// Arguments of `uam run`.
 #[derive(Debug, clap::Args)]
@@ -14,7 +13,7 @@ pub struct RunArgs {
     /// Output folder (default `out/<scenario name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Controller variant, overriding the scenario's (one of `uam_control::Variant::NAMES`).
+    /// Controller, overriding the scenario's (a built-in variant or a registered controller).
     #[arg(long, value_name = "NAME", help = format!(
         "Controller variant, overriding the scenario's: {}",
         uam_control::Variant::NAMES
@@ -35,19 +34,17 @@ pub struct RunArgs {
 }
 
 /// Runs `uam run`.
-pub fn run(a: &RunArgs) -> Result<(), CliError> {
+pub fn run(a: &RunArgs, registry: &ControllerRegistry) -> Result<(), CliError> {
     crate::visual::check_rrd_available(&a.visual.rrd)?;
+    let controller =
+        crate::controller_args::resolve(registry, a.controller.as_deref(), "--controller")?;
     let mut scenario = Scenario::from_file(&a.scenario)?;
-    let controller = match &a.controller {
-        Some(c) => Some(
-            parse_controller(c, "--controller").map_err(|e| CliError::BadInput(e.to_string()))?,
-        ),
-        None => None,
-    };
-    if let Some(c) = controller {
-        scenario.controller = c;
-    }
-    a.controller_file.apply(&mut scenario, controller, true)?;
+    crate::controller_args::apply_controller(
+        &mut scenario,
+        controller.as_ref(),
+        &a.controller_file,
+        true,
+    )?;
     if let Some(s) = a.seed {
         scenario.seed = s;
     }

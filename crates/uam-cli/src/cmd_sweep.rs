@@ -12,6 +12,7 @@ use crate::cluster::{self, SlurmPlan, Staged};
 use crate::error::{CliError, io_error};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
+use uam_run::{ControllerChoice, ControllerRegistry};
 use uam_sweep::shards::{merge_shards, read_shard_dir};
 use uam_sweep::summary;
 use uam_sweep::{RunsTable, Shard, SweepMeta, SweepSpec, execute, run_planned};
@@ -79,12 +80,24 @@ fn bad(e: impl std::fmt::Display) -> CliError {
 }
 
 /// Runs `uam sweep`.
-pub fn run(a: &SweepArgs) -> Result<(), CliError> {
+pub fn run(a: &SweepArgs, registry: &ControllerRegistry) -> Result<(), CliError> {
     if let Some(SweepSub::Merge { out, shards }) = &a.merge {
         return merge(out, shards);
     }
     let Some(file) = &a.sweep else { return Err(bad("sweep: a sweep file is needed")) };
-    let mut spec = SweepSpec::from_file(file)?;
+    let mut spec = SweepSpec::from_file_with(file, registry)?;
+    let custom: Vec<&str> = spec
+        .controllers
+        .iter()
+        .filter(|c| c.builtin().is_none())
+        .map(ControllerChoice::as_str)
+        .collect();
+    if a.slurm.is_some() && !custom.is_empty() {
+        return Err(bad(format!(
+            "--slurm: the sweep names registered controllers ({}) that the cluster's `uam` does not know (allowed: built-in controllers, or run the shards with this program's `sweep --shard K/N`)",
+            custom.join(", ")
+        )));
+    }
     spec.space.controller_files = a.controller_file.load()?;
     if a.slurm.is_some() && !spec.space.controller_files.is_empty() {
         return Err(bad(

@@ -8,7 +8,7 @@ use crate::error::{CliError, io_error};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use uam_run::Scenario;
-use uam_run::scenario::parse_controller;
+use uam_run::{ControllerChoice, ControllerRegistry};
 use uam_sweep::SuccessCriteria;
 use uam_sweep::tune::{TuneSpec, check_bounds, history_csv, search_space, with_bounds};
 
@@ -59,8 +59,17 @@ fn parse_bound(s: &str) -> Result<(String, f64, f64), CliError> {
 }
 
 /// Runs `uam tune`.
-pub fn run(a: &TuneArgs) -> Result<(), CliError> {
-    let controller = parse_controller(&a.controller, "--controller").map_err(bad)?;
+pub fn run(a: &TuneArgs, registry: &ControllerRegistry) -> Result<(), CliError> {
+    let controller = match registry.resolve(&a.controller, "--controller").map_err(bad)? {
+        ControllerChoice::Builtin(v) => v,
+        ControllerChoice::Custom(c) => {
+            return Err(bad(format!(
+                "--controller: {} is a registered controller: uam tune searches the gains of the built-in ones (allowed: {})",
+                c.name(),
+                uam_control::Variant::NAMES
+            )));
+        }
+    };
     if a.budget == 0 {
         return Err(bad("--budget: 0 runs (allowed: at least 2 x scenarios x --seeds)"));
     }

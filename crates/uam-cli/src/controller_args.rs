@@ -1,10 +1,44 @@
-//! `--controller-file FILE` (repeatable), shared by `uam run`, `compare`, `sweep`, `reproduce` and
-//! `fly`: controller-gains files (`controllers/*.toml`, written by `uam tune`), each for the runs of
-//! its own variant, replacing a file the scenario's `[controller_config] file` names for it.
+//! `--controller NAME` (resolved in the command line's [`ControllerRegistry`]: the built-in
+//! variants and the registered controllers) and `--controller-file FILE` (repeatable), shared by
+//! `uam run`, `compare`, `sweep`, `reproduce` and `fly`: controller-gains files
+//! (`controllers/*.toml`, written by `uam tune`), each for the runs of its own variant, replacing a
+//! file the scenario's `[controller_config] file` names for it.
 
 use crate::error::CliError;
 use std::path::PathBuf;
-use uam_run::{ControllerFile, ControllerName, Scenario};
+use uam_run::{ControllerChoice, ControllerFile, ControllerName, ControllerRegistry, Scenario};
+
+/// The controller named by `--controller` (`field`), if given; an unknown name is bad input that
+/// lists every name `registry` knows.
+pub fn resolve(
+    registry: &ControllerRegistry,
+    name: Option<&str>,
+    field: &str,
+) -> Result<Option<ControllerChoice>, CliError> {
+    name.map(|n| registry.resolve(n, field).map_err(CliError::BadInput)).transpose()
+}
+
+/// Sets `--controller` (if given) and the `--controller-file`s on `scenario` (see
+/// [`ControllerFileArgs::apply`]). A registered controller has no gains file: with one, a
+/// `--controller-file` is refused.
+pub fn apply_controller(
+    scenario: &mut Scenario,
+    controller: Option<&ControllerChoice>,
+    files: &ControllerFileArgs,
+    fly_file: bool,
+) -> Result<(), CliError> {
+    if let Some(c @ ControllerChoice::Custom(_)) = controller
+        && !files.controller_file.is_empty()
+    {
+        return Err(CliError::BadInput(format!(
+            "--controller-file: holds gains of a built-in controller; --controller {c} is a registered one (allowed: no --controller-file with it)"
+        )));
+    }
+    if let Some(c) = controller {
+        c.apply(scenario);
+    }
+    files.apply(scenario, controller.and_then(ControllerChoice::builtin), fly_file)
+}
 
 /// The shared argument (flattened into each command's arguments).
 #[derive(Debug, Clone, Default, clap::Args)]

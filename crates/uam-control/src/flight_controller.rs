@@ -7,7 +7,8 @@
 //! through the estimator), and holds the returned rotor thrusts and joint references until the next
 //! tick (zero-order hold). The paper's controller and its comparison variants (`pd`, `pid`,
 //! `dob-f`, `dob`) are [`crate::Controller`]; a user's own controller implements the trait and is
-//! handed to `uam_run::runner::run_setup_with` without editing the runner (`examples/plain_pd.rs`).
+//! handed to `uam_run::runner::run_setup_with` without editing the runner, or registered by name for
+//! every `uam` command (`uam_cli::main_with`, `examples/own-controller`).
 //!
 //! What the runner reads back besides the commands: `PositionOutput::thrust_n`, `attitude_ref_rad`
 //! and `internals.p_WE_ref` (the end-effector reference, for the logs and the left-surface check),
@@ -36,6 +37,11 @@ pub trait FlightController {
     fn contact_switches(&self) -> u32 {
         0
     }
+    /// Flown as a companion computer's position loop (`uam fly`: the autopilot flies the attitude
+    /// and thrust setpoints), the collective thrust \[N\] sent, once per attitude period between
+    /// position ticks (the paper's altitude DOB takes it through the nominal rotor lag); a
+    /// controller that does not need it ignores it.
+    fn note_collective_command(&mut self, _thrust_n: f64) {}
 }
 
 impl FlightController for crate::Controller {
@@ -59,5 +65,8 @@ impl FlightController for crate::Controller {
     }
     fn contact_switches(&self) -> u32 {
         self.planar_state().map_or(0, |r| r.contact_switches())
+    }
+    fn note_collective_command(&mut self, thrust_n: f64) {
+        crate::Controller::note_collective_command(self, thrust_n)
     }
 }

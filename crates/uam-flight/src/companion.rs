@@ -20,7 +20,7 @@
 #![allow(non_snake_case)]
 
 use nalgebra::{UnitQuaternion, Vector3};
-use uam_control::{Controller, PositionMeasurement, SurfaceMeasurement};
+use uam_control::{Controller, FlightController, PositionMeasurement, SurfaceMeasurement};
 use uam_mavlink::frames::{
     ThrustScale, attitude_enu_flu_to_ned_frd, attitude_ned_frd_to_enu_flu, enu_to_ned, ned_to_enu,
     quat_from_mavlink, quat_to_mavlink, time_boot_ms, yaw_enu_to_ned,
@@ -162,7 +162,7 @@ pub struct Companion {
     keepalive: Option<MavMessage>,
     last_keepalive_s: f64,
     last_heartbeat_sent_s: Option<f64>,
-    ctrl: Controller,
+    ctrl: Box<dyn FlightController>,
     data: uam_model::Data,
     joints: [f64; 2],
     push_yaw: f64,
@@ -192,6 +192,21 @@ impl Companion {
     /// A companion for a prepared scenario; `structure_component` sends the structure's pose,
     /// `stale_s` is the failsafe's largest age of odometry and structure pose.
     pub fn new(setup: &Setup, structure_component: u8, stale_s: f64) -> Self {
+        let ctrl: Box<dyn FlightController> = match &setup.scenario.custom_controller {
+            Some(c) => c.build(setup),
+            None => Box::new(Controller::new(setup.controller)),
+        };
+        Self::with_controller(setup, ctrl, structure_component, stale_s)
+    }
+
+    /// [`Companion::new`] flying `ctrl`'s position loop (the autopilot flies its attitude and
+    /// thrust setpoints; its attitude loop is not called).
+    pub fn with_controller(
+        setup: &Setup,
+        ctrl: Box<dyn FlightController>,
+        structure_component: u8,
+        stale_s: f64,
+    ) -> Self {
         let sc = &setup.scenario;
         Self {
             setup: setup.clone(),
@@ -210,7 +225,7 @@ impl Companion {
             keepalive: None,
             last_keepalive_s: f64::NEG_INFINITY,
             last_heartbeat_sent_s: None,
-            ctrl: Controller::new(setup.controller),
+            ctrl,
             data: uam_model::Data::new(),
             joints: [0.0; 2],
             push_yaw: sc.yaw0_rad,

@@ -6,6 +6,7 @@
 //! - [`scenario`]: the typed scenario files, validated with errors naming file and field;
 //! - [`calibration`]: the controller settings shared by every experiment;
 //! - [`estimator`]: sensor samples to the controller's measurements;
+//! - [`registry`]: controllers by name, the built-in variants and a user's own;
 //! - [`runner`]: the multi-rate loop and the run outcome; [`log`], [`metrics`]: what a run
 //!   records and what is computed from it; [`report`]: the paper's observations checked.
 //!
@@ -34,6 +35,7 @@ pub mod estimator;
 pub mod log;
 pub mod metrics;
 pub mod outcome;
+pub mod registry;
 pub mod report;
 pub mod runner;
 pub mod scenario;
@@ -45,4 +47,5 @@ pub use error::{FieldError, LoadError};
 pub use log::{LogRow, RunLog};
 pub use metrics::{Summary, summarize};
 pub use outcome::Outcome;
+pub use registry::{ControllerChoice, ControllerRegistry, CustomController};
 pub use scenario::{ControllerName, Scenario, StructureSpec};

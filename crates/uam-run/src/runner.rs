@@ -329,8 +329,13 @@ pub fn check_hover(setup: &Setup) -> Result<(), String> {
 }
 
 /// Runs a prepared scenario with the scenario's controller (the paper's `dob` or a comparison
-/// variant, [`uam_control::Controller`]).
+/// variant, [`uam_control::Controller`]), or with its registered custom controller
+/// ([`Scenario::custom_controller`], built from the setup).
 pub fn run_setup(setup: &Setup, progress: &mut dyn FnMut(f64)) -> RunResult {
+    if let Some(c) = &setup.scenario.custom_controller {
+        let mut controller = c.build(setup);
+        return run_setup_with(setup, controller.as_mut(), progress);
+    }
     let mut controller = Controller::new(setup.controller);
     controller.set_planar_task(planar_task(setup));
     run_setup_with(setup, &mut controller, progress)
@@ -355,7 +360,7 @@ pub fn planar_task(setup: &Setup) -> Option<uam_control::PlanarTask> {
 /// Runs a prepared scenario with any controller behind the [`FlightController`] boundary (a
 /// robot that cannot hover at the start pose panics: [`prepare`] and [`check_hover`] refuse it): its
 /// position loop every `timing.position_period_s`, its attitude loop every
-/// `timing.attitude_period_s`, on measurements only (`examples/plain_pd.rs`). The summary names
+/// `timing.attitude_period_s`, on measurements only (`examples/own-controller`). The summary names
 /// the controller by [`FlightController::name`].
 pub fn run_setup_with(
     setup: &Setup,

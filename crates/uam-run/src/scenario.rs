@@ -216,8 +216,12 @@ pub struct Scenario {
     pub duration_s: f64,
     /// Seed of every noise stream.
     pub seed: u64,
-    /// Controller variant.
+    /// Controller variant (with a [`Scenario::custom_controller`], the variant whose parameters
+    /// the setup carries).
     pub controller: ControllerName,
+    /// A user's own controller flown instead of the variant (set by name through a
+    /// [`crate::registry::ControllerRegistry`]; never read from a file).
+    pub custom_controller: Option<crate::registry::CustomController>,
     /// Initial multirotor CoM in W \[m\].
     pub p_WB0_m: [f64; 3],
     /// Initial yaw \[rad\].
@@ -431,6 +435,7 @@ impl Scenario {
             duration_s: f.duration_s,
             seed: f.seed,
             controller: f.controller,
+            custom_controller: None,
             p_WB0_m: f.initial.position_m,
             yaw0_rad: f.initial.yaw_deg.to_radians(),
             structure: f.structure,

@@ -5,15 +5,16 @@
 use crate::metrics::{NominalLoop, RunMetrics, run_metrics};
 use crate::spec::SuccessCriteria;
 use rayon::prelude::*;
+use uam_run::ControllerChoice;
 use uam_run::error::LoadError;
 use uam_run::runner::{self, RunResult};
-use uam_run::scenario::{ControllerName, Scenario};
+use uam_run::scenario::Scenario;
 
 /// One controller's run in a comparison.
 #[derive(Debug, Clone)]
 pub struct CompareRun {
-    /// The variant.
-    pub controller: ControllerName,
+    /// The controller (a variant or a registered one).
+    pub controller: ControllerChoice,
     /// The run (log, outcome, summary).
     pub result: RunResult,
     /// Its metrics (with the Theorem-1 deviation).
@@ -24,21 +25,30 @@ pub struct CompareRun {
 /// Every controller's setup is validated before anything runs.
 pub fn compare(
     scenario: &Scenario,
-    controllers: &[ControllerName],
+    controllers: &[ControllerChoice],
     success: &SuccessCriteria,
 ) -> Result<Vec<CompareRun>, LoadError> {
     let setups = controllers
         .iter()
-        .map(|&c| runner::prepare(&Scenario { controller: c, ..scenario.clone() }))
+        .map(|c| {
+            let mut s = scenario.clone();
+            c.apply(&mut s);
+            runner::prepare(&s)
+        })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(setups
         .par_iter()
         .map(|setup| {
             let result = runner::run_setup(setup, &mut |_| {});
+            // The Theorem-1 deviation from the paper's nominal loop: not for a user's controller.
             let h = &setup.controller.config.horizontal;
-            let nominal = NominalLoop { kp_per_s2: h.kp_per_s2, kd_per_s: h.kd_per_s };
-            let metrics = run_metrics(&result.log, &result.summary, success, Some(nominal));
-            CompareRun { controller: setup.scenario.controller, result, metrics }
+            let nominal = setup
+                .scenario
+                .custom_controller
+                .is_none()
+                .then_some(NominalLoop { kp_per_s2: h.kp_per_s2, kd_per_s: h.kd_per_s });
+            let metrics = run_metrics(&result.log, &result.summary, success, nominal);
+            CompareRun { controller: ControllerChoice::of(&setup.scenario), result, metrics }
         })
         .collect())
 }

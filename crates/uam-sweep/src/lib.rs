@@ -202,7 +202,7 @@ labels = ["50Hz", "100Hz"]
     fn fake_run(spec: &SweepSpec, plan: &RunPlan) -> Result<RunMetrics, String> {
         let p = spec
             .space
-            .prepare(&spec.assignments(plan), plan.controller, plan.seed, "run")
+            .prepare(&spec.assignments(plan), &plan.controller, plan.seed, "run")
             .map_err(|e| e.to_string())?;
         let s = &p.scenario;
         // The section's own `mass_kg` (a cart's), whatever the kind's section type.
@@ -275,7 +275,7 @@ labels = ["50Hz", "100Hz"]
         assert_eq!((p.seed, &p.values), (q.seed, &q.values), "paired draws");
         assert_ne!(spec.plan(0).values, spec.plan(1).values);
         let prepared =
-            spec.space.prepare(&spec.assignments(&p), p.controller, p.seed, "run").unwrap();
+            spec.space.prepare(&spec.assignments(&p), &p.controller, p.seed, "run").unwrap();
         assert_eq!(prepared.scenario.timing.position_period_s, 0.01);
         assert_eq!(prepared.scenario.sensors["mocap_structure"]["rate_hz"].as_float(), Some(100.0));
         assert_eq!(prepared.scenario.sensors["mocap_vehicle"]["rate_hz"].as_float(), Some(100.0));
@@ -373,7 +373,7 @@ labels = ["50Hz", "100Hz"]
             let plan = spec.plan(i);
             let p = spec
                 .space
-                .prepare(&spec.assignments(&plan), plan.controller, plan.seed, "r")
+                .prepare(&spec.assignments(&plan), &plan.controller, plan.seed, "r")
                 .unwrap();
             let setup = space::setup(&p).unwrap();
             let mass = match &setup.structure {

@@ -12,7 +12,7 @@ use uam_run::runner;
 pub fn run_planned(spec: &SweepSpec, plan: &RunPlan) -> Result<RunMetrics, String> {
     let prepared = spec
         .space
-        .prepare(&spec.assignments(plan), plan.controller, plan.seed, "run")
+        .prepare(&spec.assignments(plan), &plan.controller, plan.seed, "run")
         .map_err(|e| e.to_string())?;
     let setup = space::setup(&prepared)?;
     let result = runner::run_setup(&setup, &mut |_| {});

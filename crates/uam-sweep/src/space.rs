@@ -19,6 +19,7 @@ use super::path;
 use super::spec::Target;
 use std::path::{Path, PathBuf};
 use toml::Value;
+use uam_run::ControllerChoice;
 use uam_run::error::{FieldError, LoadError};
 use uam_run::runner::{self, Setup};
 use uam_run::scenario::{ControllerName, Scenario};
@@ -183,6 +184,11 @@ impl ParamSpace {
             .unwrap_or_default()
     }
 
+    /// The scenario's own controller, as a choice.
+    pub fn base_choice(&self) -> ControllerChoice {
+        ControllerChoice::Builtin(self.base_controller())
+    }
+
     /// Top-level names valid besides the scenario's own keys (for "nearest keys").
     fn extra_names(&self) -> Vec<String> {
         let mut v: Vec<String> = match &self.robot {
@@ -261,7 +267,7 @@ impl ParamSpace {
     pub fn prepare(
         &self,
         assignments: &[(Target, Value)],
-        controller: ControllerName,
+        controller: &ControllerChoice,
         seed: u64,
         field: &str,
     ) -> Result<Prepared, FieldError> {
@@ -272,7 +278,10 @@ impl ParamSpace {
             self.apply_to(&mut scenario, &mut robot, &mut plant, t, v, field)?;
         }
         if let Value::Table(t) = &mut scenario {
-            t.insert("controller".into(), Value::String(controller.as_str().into()));
+            // A registered controller keeps the scenario's variant (its setup's parameters).
+            if let Some(v) = controller.builtin() {
+                t.insert("controller".into(), Value::String(v.as_str().into()));
+            }
             t.insert("seed".into(), Value::Integer(seed as i64));
         }
         let invalid = |what: &str, e: &dyn std::fmt::Display| {
@@ -290,6 +299,7 @@ impl ParamSpace {
         for f in &self.controller_files {
             s.set_controller_file(f.clone());
         }
+        controller.apply(&mut s);
         let robot_toml = match (&robot, &self.robot) {
             (Some(r), Some(orig)) if r != orig => {
                 let text = toml::to_string(r).map_err(|e| invalid("robot", &e))?;
@@ -309,8 +319,7 @@ impl ParamSpace {
 
     /// Checks that putting `value` at `target` leaves a scenario that the runner accepts.
     pub fn probe(&self, target: &Target, value: &Value, field: &str) -> Result<(), FieldError> {
-        let p =
-            self.prepare(&[(target.clone(), value.clone())], self.base_controller(), 0, field)?;
+        let p = self.prepare(&[(target.clone(), value.clone())], &self.base_choice(), 0, field)?;
         setup(&p).map(|_| ()).map_err(|e| {
             FieldError::new(field, format!("{} = {}: {e}", target.paths.join(", "), value), "")
         })

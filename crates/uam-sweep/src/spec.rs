@@ -39,12 +39,12 @@
 
 use super::dist::{Distribution, DistributionFile, SampleRng};
 use super::path::Mode;
-use super::space::{ParamSpace, controller_named};
+use super::space::ParamSpace;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Value;
 use uam_run::error::{FieldError, LoadError, field_error_from_toml};
-use uam_run::scenario::ControllerName;
+use uam_run::{ControllerChoice, ControllerRegistry};
 
 /// The controller names, for errors: [`uam_control::Variant::NAMES`] (built from `Variant::ALL`).
 pub const CONTROLLERS: &str = uam_control::Variant::NAMES;
@@ -204,8 +204,8 @@ pub struct SweepSpec {
     pub seed: u64,
     /// Random draws per grid point.
     pub samples: u64,
-    /// Controllers, each run on every draw.
-    pub controllers: Vec<ControllerName>,
+    /// Controllers, each run on every draw (built-in variants or registered controllers).
+    pub controllers: Vec<ControllerChoice>,
     /// Whether the Theorem-1 deviation is scored.
     pub theorem1: bool,
     /// Fixed values.
@@ -232,7 +232,7 @@ pub struct RunPlan {
     /// Random draw.
     pub sample_index: u64,
     /// Controller.
-    pub controller: ControllerName,
+    pub controller: ControllerChoice,
     /// Seed of the run's noise streams.
     pub seed: u64,
     /// Grid labels, one per axis.
@@ -331,12 +331,30 @@ impl SweepSpec {
     /// robot), every distribution must be possible, and the scenario must stay valid at the edges of
     /// every distribution. Collects every problem.
     pub fn from_file(path: &Path) -> Result<SweepSpec, LoadError> {
+        Self::from_file_with(path, &ControllerRegistry::builtins())
+    }
+
+    /// [`SweepSpec::from_file`], its `controllers` named in `registry` (the built-in variants and
+    /// a user's registered controllers).
+    pub fn from_file_with(
+        path: &Path,
+        registry: &ControllerRegistry,
+    ) -> Result<SweepSpec, LoadError> {
         let src = LoadError::read_toml_text(path)?;
-        Self::from_str_at(&src, path)
+        Self::from_str_at_with(&src, path, registry)
     }
 
     /// Parses and validates sweep text as if read from `path` (the scenario is resolved against it).
     pub fn from_str_at(src: &str, path: &Path) -> Result<SweepSpec, LoadError> {
+        Self::from_str_at_with(src, path, &ControllerRegistry::builtins())
+    }
+
+    /// [`SweepSpec::from_str_at`] with the controllers named in `registry`.
+    pub fn from_str_at_with(
+        src: &str,
+        path: &Path,
+        registry: &ControllerRegistry,
+    ) -> Result<SweepSpec, LoadError> {
         let f: SweepFile = toml::from_str(src)
             .map_err(|e| LoadError::one(path, field_error_from_toml(src, &e)))?;
         let scenario_path = path.parent().unwrap_or(Path::new(".")).join(&f.scenario);
@@ -355,20 +373,20 @@ impl SweepSpec {
             errs.push(FieldError::new("samples", format!("got {}", f.samples), "1 to 1000000"));
         }
         let controllers = match &f.controllers {
-            None => vec![space.base_controller()],
+            None => vec![space.base_choice()],
             Some(v) if v.is_empty() => {
-                errs.push(FieldError::new("controllers", "empty list", CONTROLLERS));
+                errs.push(FieldError::new("controllers", "empty list", registry.names()));
                 vec![]
             }
             Some(v) => v
                 .iter()
-                .filter_map(|s| match controller_named(s) {
+                .filter_map(|s| match registry.lookup(s) {
                     Some(c) => Some(c),
                     None => {
                         errs.push(FieldError::new(
                             "controllers",
                             format!("unknown controller \"{s}\""),
-                            CONTROLLERS,
+                            registry.names(),
                         ));
                         None
                     }
@@ -555,7 +573,7 @@ impl SweepSpec {
         let s = self.samples;
         let c = self.controllers.len() as u64;
         let sample_index = i % s;
-        let controller = self.controllers[((i / s) % c) as usize];
+        let controller = self.controllers[((i / s) % c) as usize].clone();
         let grid_index = i / (s * c);
         let mut rng = SampleRng::new(self.seed, sample_index);
         let seed = rng.next_u64() >> 1; // fits TOML's signed integers

@@ -1,12 +1,16 @@
-//! A user's own controller plugged into the runner without editing it: a plain PD on the CoM and
-//! on the attitude pushing the 33 kg cart (no disturbance observer, no Algorithm 1).
+//! A user's own controller in every `uam` command: a plain PD on the CoM and on the attitude
+//! pushing a structure (no disturbance observer, no Algorithm 1), registered as `plain-pd`.
 //!
 //! The runner calls [`FlightController::position_tick`] every `timing.position_period_s` and
 //! [`FlightController::attitude_tick`] every `timing.attitude_period_s` with the measurements
 //! (motion capture, gyro, encoders through the estimator), and applies the returned rotor thrusts
-//! and joint references (docs/ARCHITECTURE.md, "Add a controller").
+//! and joint references (docs/OWN_CONTROLLER.md). [`registry`] adds the controller to the built-in
+//! ones; `src/main.rs` hands it to `uam_cli::main_with`, which gives the whole command line:
 //!
-//! Run: `cargo run --release -p uam-run --example plain_pd [scenario.toml]`.
+//! ```text
+//! cargo run --release -p own-controller -- run scenarios/cart-33kg.toml --controller plain-pd
+//! cargo run --release -p own-controller -- compare scenarios/cart-33kg.toml --controllers plain-pd,pd,dob
+//! ```
 
 #![allow(non_snake_case)] // frame-annotated names (docs/MODEL.md, "Conventions")
 
@@ -14,14 +18,16 @@ use uam_control::allocation::Mixer;
 use uam_control::{
     AttitudeMeasurement, AttitudeOutput, FlightController, PositionMeasurement, PositionOutput,
 };
-use uam_run::{Scenario, runner};
+use uam_run::runner;
+use uam_run::{ControllerRegistry, CustomController};
 
 /// Standard gravity [m/s^2].
 const G_M_S2: f64 = 9.81;
 
 /// A PD on the CoM (its reference: the pad at the surface, then advancing into it at a constant
 /// speed so the force grows until the structure gives way) and a PD on the attitude.
-struct PlainPd {
+#[derive(Debug, Clone)]
+pub struct PlainPd {
     mass_kg: f64,
     inertia_kg_m2: [f64; 3],
     mixer: Mixer,
@@ -49,7 +55,9 @@ impl PlainPd {
     /// The advance stops this far past the face \[m\] (the force is then `KP m` times it).
     const MAX_ADVANCE_M: f64 = 1.0;
 
-    fn new(setup: &runner::Setup) -> Self {
+    /// The controller for a prepared run: the nominal mass and inertia, the mixer and the hover
+    /// thrust of the setup's controller parameters (from the robot file), the position period.
+    pub fn new(setup: &runner::Setup) -> Self {
         let p = &setup.controller;
         let hover = p.hover_thrust_n;
         let alloc = p.mixer.allocate(hover, &[0.0; 3]);
@@ -73,7 +81,7 @@ impl PlainPd {
 #[allow(non_snake_case)]
 impl FlightController for PlainPd {
     fn name(&self) -> &str {
-        "plain-pd"
+        NAME
     }
 
     fn position_tick(&mut self, m: &PositionMeasurement) -> PositionOutput {
@@ -156,64 +164,12 @@ impl FlightController for PlainPd {
     }
 }
 
-/// What one run of the example gives: the outcome, how far the structure moved, the peak tilt.
-struct Summary {
-    completed: bool,
-    outcome: String,
-    moved_m: f64,
-    peak_tilt_deg: f64,
-    rows: usize,
-}
+/// The name the controller is registered under (and its summaries' `controller`).
+pub const NAME: &str = "plain-pd";
 
-/// Run the scenario at `path` with [`PlainPd`] through `runner::run_setup_with`.
-fn run(path: &std::path::Path) -> Result<Summary, Box<dyn std::error::Error>> {
-    let setup = runner::prepare(&Scenario::from_file(path)?)?;
-    let mut controller = PlainPd::new(&setup);
-    let r = runner::run_setup_with(&setup, &mut controller, &mut |_| {});
-    let (first, last) = (r.log.rows.first().ok_or("no log rows")?, r.log.rows.last().unwrap());
-    let moved_m = ((last.structure_x_m - first.structure_x_m).powi(2)
-        + (last.structure_y_m - first.structure_y_m).powi(2))
-    .sqrt();
-    let peak_tilt_deg = r.log.rows.iter().map(|x| x.tilt_rad).fold(0.0, f64::max).to_degrees();
-    Ok(Summary {
-        completed: r.outcome.is_completed(),
-        outcome: r.outcome.reason(),
-        moved_m,
-        peak_tilt_deg,
-        rows: r.log.rows.len(),
-    })
-}
-
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let path = std::env::args()
-        .nth(1)
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| root.join("scenarios/cart-33kg.toml"));
-    let s = run(&path)?;
-    println!(
-        "{}: controller plain-pd, outcome {}{}, structure moved {:.3} m, peak tilt {:.1} deg, {} log rows",
-        path.display(),
-        s.outcome,
-        if s.completed { "" } else { " (the run ended early)" },
-        s.moved_m,
-        s.peak_tilt_deg,
-        s.rows
-    );
-    Ok(())
-}
-
-/// `cargo test` runs this (the example has `test = true` in crates/uam-run/Cargo.toml): the
-/// plug-in controller, built outside every crate, pushes the 33 kg cart through the runner.
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn plain_pd_pushes_the_33kg_cart_through_the_flight_controller_boundary() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let s = super::run(&root.join("scenarios/cart-33kg.toml")).expect("the example runs");
-        assert!(s.completed, "outcome {}", s.outcome);
-        assert!(s.moved_m > 0.3, "the cart moved only {:.3} m", s.moved_m);
-        assert!(s.peak_tilt_deg < 50.0, "peak tilt {:.1} deg", s.peak_tilt_deg);
-        assert!(s.rows > 100, "{} log rows", s.rows);
-    }
+/// The built-in controllers and [`PlainPd`] as `plain-pd`.
+pub fn registry() -> ControllerRegistry {
+    ControllerRegistry::builtins()
+        .with(CustomController::new(NAME, |setup| Box::new(PlainPd::new(setup))))
+        .expect("plain-pd is a new name")
 }

@@ -48,8 +48,10 @@ def euler_to_R(e):
     ])
 
 
-def run_uam(robot, p0):
-    """10 s of cart-33kg at 1 ms with the anchors' Python PD in the loop; returns (wall s, result)."""
+def run_uam_dicts(robot, p0):
+    """10 s of cart-33kg at 1 ms with the anchors' Python PD in the loop, reading
+    `Sim.measurements()` (dicts of fresh arrays) and building R_WB in Python; returns
+    (wall s, (result, PD s, step s))."""
     sim = uam.Sim(uam.scenario("cart-33kg"), duration_s=DURATION_S,
                   overrides={"timing.physics_dt_s": DT_S})
     t0 = time.perf_counter()
@@ -58,7 +60,7 @@ def run_uam(robot, p0):
     zero = np.zeros(3)
     period = sim.control_period_s
     going = True
-    pd_s = 0.0
+    pd_s = step_s = 0.0
     while going:
         m = sim.measurements()
         pos, att = m["position"], m["attitude"]
@@ -73,10 +75,50 @@ def run_uam(robot, p0):
         R = euler_to_R(att["euler_rad"])
         f = ctl.update(sim.t_s, p, v, R, att["omega_B_rad_s"], zero)
         q = c.arm_level_reference_rad(R)
-        pd_s += time.perf_counter() - t1
+        t2 = time.perf_counter()
         going = sim.step(rotor_thrust_n=f, joint_ref_rad=q)
+        step_s += time.perf_counter() - t2
+        pd_s += t2 - t1
     wall = time.perf_counter() - t0
-    return wall, (sim.result(), pd_s)
+    return wall, (sim.result(), pd_s, step_s)
+
+
+def run_uam(robot, p0):
+    """The same loop on the lean path: `Sim.step(..., out=buf)` writes the measurements (and R_WB
+    of the measured attitude) into one preallocated array, nothing else is allocated per period.
+    The PD gets the same inputs as in `run_uam_dicts` (the run is the same, bit for bit)."""
+    sim = uam.Sim(uam.scenario("cart-33kg"), duration_s=DURATION_S,
+                  overrides={"timing.physics_dt_s": DT_S})
+    t0 = time.perf_counter()
+    ctl = c.HoverPushPD(robot, p0)
+    idx = {n: i for i, n in enumerate(uam.Sim.MEASUREMENT_FIELDS)}
+    buf = np.empty(len(uam.Sim.MEASUREMENT_FIELDS))
+    i_p, i_w, i_r = idx["p_WC_x"], idx["omega_B_x_rad_s"], idx["R_WB_00"]
+    i_t, i_a = idx["t_s"], idx["att_roll_rad"]
+    prev, v = None, np.zeros(3)
+    zero = np.zeros(3)
+    period = sim.control_period_s
+    sim.measure(buf)
+    going = True
+    pd_s = step_s = 0.0
+    while going:
+        if buf[i_t] != buf[i_t] or buf[i_a] != buf[i_a]:  # NaN: no measurement yet
+            going = sim.step(out=buf)
+            continue
+        p = buf[i_p:i_p + 3].copy()
+        if prev is not None:
+            v = v + 0.3 * ((p - prev) / period - v)
+        prev = p
+        t1 = time.perf_counter()
+        R = buf[i_r:i_r + 9].reshape(3, 3)
+        f = ctl.update(sim.t_s, p, v, R, buf[i_w:i_w + 3], zero)
+        q = c.arm_level_reference_rad(R)
+        t2 = time.perf_counter()
+        going = sim.step(rotor_thrust_n=f, joint_ref_rad=q, out=buf)
+        step_s += time.perf_counter() - t2
+        pd_s += t2 - t1
+    wall = time.perf_counter() - t0
+    return wall, (sim.result(), pd_s, step_s)
 
 
 def mujoco_runs(robot):
@@ -91,8 +133,8 @@ def mujoco_runs(robot):
     for name, integ in (("Euler", mujoco.mjtIntegrator.mjINT_EULER), ("RK4", mujoco.mjtIntegrator.mjINT_RK4)):
         model.opt.integrator = integ
         walls = [mc.run_timed(model, data, thrusts) for _ in range(3)]
-        wall, (d, _, _, _) = min(walls, key=lambda w: w[0])
-        out[name] = (wall, float(d.qpos[9]))
+        wall, (d, _, step_s, _) = min(walls, key=lambda w: w[0])
+        out[name] = (wall, float(d.qpos[9]), step_s)
     return out, mujoco.__version__
 
 
@@ -127,15 +169,26 @@ def main() -> int:
     steps = round(DURATION_S / DT_S)
     print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, nproc {os.cpu_count()}, "
           f"load {os.getloadavg()[0]:.1f}, uam {uam.__version__}, numpy {np.__version__}")
-    best, (r, pd_s) = min((run_uam(robot, p0) for _ in range(3)), key=lambda x: x[0])
-    moved = r.log["structure_x_m"][-1] - r.log["structure_x_m"][0]
-    print(f"uam.Sim + Python PD          | {steps / best:10,.0f} steps/s | {DURATION_S / best:8.1f}x real time "
-          f"| outcome {r['outcome']}, cart moved {moved:.3f} m; {pd_s / best:.0%} of it in the Python PD")
+    periods = round(DURATION_S / 0.01)
+    lines = []
+    for label, fn in (("uam.Sim + Python PD, dicts", run_uam_dicts), ("uam.Sim + Python PD, lean", run_uam)):
+        wall, (r, pd_s, step_s) = min((fn(robot, p0) for _ in range(3)), key=lambda x: x[0])
+        moved = r.log["structure_x_m"][-1] - r.log["structure_x_m"][0]
+        lines.append((label, wall, r, pd_s))
+        print(f"{label:32s} | {steps / wall:10,.0f} steps/s | {DURATION_S / wall:8.1f}x real time "
+              f"| outcome {r['outcome']}, cart moved {moved:.3f} m | per 10 ms period: "
+              f"{1e6 * wall / periods:.0f} us, PD {1e6 * pd_s / periods:.0f} us ({pd_s / wall:.0%}), "
+              f"step call {1e6 * step_s / periods:.0f} us")
+    same = all(np.array_equal(lines[0][2].log[k], lines[1][2].log[k]) for k in lines[0][2].log)
+    print(f"# the two uam loops give the same log: {same}")
+    best, pd_lean = lines[1][1], lines[1][3]
     if not a.no_mujoco:
         mj, ver = mujoco_runs(robot)
-        for name, (wall, cart) in mj.items():
-            print(f"MuJoCo {ver} + Python PD {name:5s} | {steps / wall:10,.0f} steps/s | {DURATION_S / wall:8.1f}x real time "
-                  f"| cart moved {cart:.3f} m | uam.Sim is {wall / best:.1f}x faster")
+        for name, (wall, cart, mj_s) in mj.items():
+            print(f"MuJoCo {ver} + Python PD {name:5s}   | {steps / wall:10,.0f} steps/s | {DURATION_S / wall:8.1f}x real time "
+                  f"| cart moved {cart:.3f} m | per 10 ms period: {1e6 * wall / periods:.0f} us, "
+                  f"mj_step {1e6 * mj_s / periods:.0f} us | uam.Sim (lean) is {wall / best:.1f}x faster "
+                  f"(at most {wall / pd_lean:.1f}x with the same PD and a simulator taking no time)")
     print("# vector environment (cart-33kg, one env step = 0.1 s simulated per world)")
     for n, t, x, sim_s in vector_runs(a.n, [1, 2]):
         if t == "ratio":

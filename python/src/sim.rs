@@ -4,7 +4,7 @@
 use crate::ControllerError;
 use crate::core::{Command, Core};
 use crate::run::{RunSpec, load_setup, summary_and_log};
-use numpy::{IntoPyArray, PyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -19,6 +19,14 @@ use uam_sim::world::ExternalWrench;
 
 /// `n` finite numbers from a Python sequence or array; the error names `what`.
 pub fn floats<const N: usize>(what: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; N]> {
+    // A contiguous float64 array (what a NumPy controller returns): read in place.
+    if let Ok(a) = v.cast::<PyArray1<f64>>()
+        && let Ok(ro) = a.try_readonly()
+        && let Ok(xs) = ro.as_slice()
+        && let Ok(arr) = <[f64; N]>::try_from(xs)
+    {
+        return finite(what, arr);
+    }
     let xs: Vec<f64> = v.extract().map_err(|_| {
         PyValueError::new_err(format!(
             "{what}: got a {}, expected a sequence of {N} numbers",
@@ -28,6 +36,11 @@ pub fn floats<const N: usize>(what: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64
     let arr: [f64; N] = xs.as_slice().try_into().map_err(|_| {
         PyValueError::new_err(format!("{what}: got {} numbers, expected {N}", xs.len()))
     })?;
+    finite(what, arr)
+}
+
+/// `arr` if every entry is finite; the error names `what` and the entry.
+fn finite<const N: usize>(what: &str, arr: [f64; N]) -> PyResult<[f64; N]> {
     if let Some(i) = arr.iter().position(|x| !x.is_finite()) {
         return Err(PyValueError::new_err(format!(
             "{what}[{i}] is {} (every command must be finite)",
@@ -92,6 +105,88 @@ pub fn attitude_dict<'py>(
     d.set_item("joint_rad", arr(py, &m.joint_rad))?;
     Ok(d)
 }
+
+/// Entries of [`measurement_vector`] (`uam.Sim.MEASUREMENT_FIELDS`), in order: the position
+/// loop's measurement, the contact surface, the attitude loop's, and `R_WB` (row-major) of the
+/// attitude loop's Euler angles.
+pub const MEASUREMENT_FIELDS: [&str; 31] = [
+    "t_s",
+    "p_WC_x",
+    "p_WC_y",
+    "p_WC_z",
+    "p_WE_x",
+    "p_WE_y",
+    "p_WE_z",
+    "roll_rad",
+    "pitch_rad",
+    "yaw_rad",
+    "p_WS_x",
+    "p_WS_y",
+    "p_WS_z",
+    "yaw_s_rad",
+    "att_roll_rad",
+    "att_pitch_rad",
+    "att_yaw_rad",
+    "omega_B_x_rad_s",
+    "omega_B_y_rad_s",
+    "omega_B_z_rad_s",
+    "joint1_rad",
+    "joint2_rad",
+    "R_WB_00",
+    "R_WB_01",
+    "R_WB_02",
+    "R_WB_10",
+    "R_WB_11",
+    "R_WB_12",
+    "R_WB_20",
+    "R_WB_21",
+    "R_WB_22",
+];
+
+/// The measurements as one flat vector (the layout of [`MEASUREMENT_FIELDS`]): NaN where a loop has no measurement yet (or no surface is tracked).
+/// Returns whether both loops have one.
+pub fn measurement_vector(
+    pos: Option<&PositionMeasurement>,
+    att: Option<&AttitudeMeasurement>,
+    out: &mut [f64; MEASUREMENT_LEN],
+) -> bool {
+    out.fill(f64::NAN);
+    if let Some(m) = pos {
+        out[0] = m.t_s;
+        out[1..4].copy_from_slice(&m.p_WC);
+        out[4..7].copy_from_slice(&m.p_WE);
+        out[7..10].copy_from_slice(&m.euler_rad);
+        if let Some(s) = &m.surface {
+            out[10..13].copy_from_slice(&s.p_WS);
+            out[13] = s.yaw_s_rad;
+        }
+    }
+    if let Some(m) = att {
+        out[14..17].copy_from_slice(&m.euler_rad);
+        out[17..20].copy_from_slice(&m.omega_B_rad_s);
+        out[20..22].copy_from_slice(&m.joint_rad);
+        let [r, p, y] = m.euler_rad;
+        let (sr, cr) = r.sin_cos();
+        let (sp, cp) = p.sin_cos();
+        let (sy, cy) = y.sin_cos();
+        // R_WB = Rz(yaw) Ry(pitch) Rx(roll) (docs/MODEL.md, "Conventions").
+        out[22..31].copy_from_slice(&[
+            cy * cp,
+            cy * sp * sr - sy * cr,
+            cy * sp * cr + sy * sr,
+            sy * cp,
+            sy * sp * sr + cy * cr,
+            sy * sp * cr - cy * sr,
+            -sp,
+            cp * sr,
+            cp * cr,
+        ]);
+    }
+    pos.is_some() && att.is_some()
+}
+
+/// Length of [`measurement_vector`]'s output.
+pub const MEASUREMENT_LEN: usize = MEASUREMENT_FIELDS.len();
 
 /// A mapping's item `key` (the error names the method that returned it).
 fn item<'py>(d: &Bound<'py, PyAny>, key: &str, method: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -362,8 +457,9 @@ impl PySim {
 
     /// Runs `periods` control periods under one command: nothing (the paper's controller),
     /// `reference=(p_WE_ref, yaw_ref)`, or `rotor_thrust_n=[4]` with `joint_ref_rad=[2]`.
-    /// Returns whether the run goes on.
-    #[pyo3(signature = (reference=None, rotor_thrust_n=None, joint_ref_rad=None, periods=1))]
+    /// With `out` (a float64 array of `len(MEASUREMENT_FIELDS)`), the measurements after the step
+    /// are written into it, as [`PySim::measure`]. Returns whether the run goes on.
+    #[pyo3(signature = (reference=None, rotor_thrust_n=None, joint_ref_rad=None, periods=1, out=None))]
     fn step(
         &mut self,
         py: Python<'_>,
@@ -371,35 +467,50 @@ impl PySim {
         rotor_thrust_n: Option<Bound<'_, PyAny>>,
         joint_ref_rad: Option<Bound<'_, PyAny>>,
         periods: u32,
+        out: Option<Bound<'_, PyArray1<f64>>>,
     ) -> PyResult<bool> {
-        let cmd = match (reference, rotor_thrust_n, joint_ref_rad) {
-            (None, None, None) => Command::Paper,
-            (Some(r), None, None) => {
-                let (p, yaw): (Bound<'_, PyAny>, f64) = r.extract().map_err(|_| {
-                    PyValueError::new_err("reference: expected (p_WE_ref [x, y, z], yaw_ref)")
-                })?;
-                let p = floats::<3>("reference[0] (p_WE_ref)", &p)?;
-                if !yaw.is_finite() {
-                    return Err(PyValueError::new_err(format!("reference[1] (yaw_ref) is {yaw}")));
-                }
-                Command::Reference(p, yaw)
-            }
-            (None, Some(t), j) => {
-                let rotor = floats::<4>("rotor_thrust_n", &t)?;
-                let joints = match j {
-                    Some(j) => floats::<2>("joint_ref_rad", &j)?,
-                    None => [0.0; 2],
-                };
-                Command::Direct { rotor_thrust_n: rotor, joint_ref_rad: joints }
-            }
-            _ => {
-                return Err(PyValueError::new_err(
-                    "step: give reference, or rotor_thrust_n (with joint_ref_rad), not both",
-                ));
-            }
-        };
-        let core = &mut self.core;
-        Ok(py.detach(|| core.step(cmd, periods)))
+        if let Some(o) = &out
+            && (o.len() != MEASUREMENT_LEN || !o.is_contiguous())
+        {
+            return Err(PyValueError::new_err(format!(
+                "out: expected a contiguous float64 array of {MEASUREMENT_LEN} entries (len(Sim.MEASUREMENT_FIELDS)), got {} entries",
+                o.len()
+            )));
+        }
+        let going = self.step_command(py, reference, rotor_thrust_n, joint_ref_rad, periods)?;
+        if let Some(o) = out {
+            self.measure(o)?;
+        }
+        Ok(going)
+    }
+
+    /// Writes the measurements now into `out`, a float64 array of `len(MEASUREMENT_FIELDS)`
+    /// (no allocation: the lean form of [`PySim::measurements`] for a loop in Python): the
+    /// position loop's, the surface's, the attitude loop's and `R_WB` of its Euler angles, NaN
+    /// where there is none yet. Returns whether both loops have a measurement.
+    fn measure(&mut self, out: Bound<'_, PyArray1<f64>>) -> PyResult<bool> {
+        let mut rw = out.try_readwrite().map_err(|_| {
+            PyValueError::new_err("out: the array is borrowed elsewhere (pass a writable array)")
+        })?;
+        let buf = rw.as_slice_mut().map_err(|_| {
+            PyValueError::new_err("out: expected a contiguous float64 array")
+        })?;
+        let n = buf.len();
+        let buf: &mut [f64; MEASUREMENT_LEN] = buf.try_into().map_err(|_| {
+            PyValueError::new_err(format!(
+                "out: got {n} entries, expected {MEASUREMENT_LEN} (len(Sim.MEASUREMENT_FIELDS))"
+            ))
+        })?;
+        let pos = self.core.sim.position_measurement();
+        let att = self.core.sim.attitude_measurement();
+        Ok(measurement_vector(pos.as_ref(), att.as_ref(), buf))
+    }
+
+    /// The names of [`PySim::measure`]'s entries, in order.
+    #[classattr]
+    #[allow(non_snake_case)]
+    fn MEASUREMENT_FIELDS() -> Vec<&'static str> {
+        MEASUREMENT_FIELDS.to_vec()
     }
 
     /// Whether the run has ended.
@@ -563,5 +674,46 @@ impl PySim {
         name: Option<String>,
     ) -> PyResult<(String, Bound<'py, PyDict>)> {
         summary_and_log(py, &self.core.result(name.as_deref()))
+    }
+}
+
+impl PySim {
+    /// [`PySim::step`]'s command and stepping.
+    fn step_command(
+        &mut self,
+        py: Python<'_>,
+        reference: Option<Bound<'_, PyAny>>,
+        rotor_thrust_n: Option<Bound<'_, PyAny>>,
+        joint_ref_rad: Option<Bound<'_, PyAny>>,
+        periods: u32,
+    ) -> PyResult<bool> {
+        let cmd = match (reference, rotor_thrust_n, joint_ref_rad) {
+            (None, None, None) => Command::Paper,
+            (Some(r), None, None) => {
+                let (p, yaw): (Bound<'_, PyAny>, f64) = r.extract().map_err(|_| {
+                    PyValueError::new_err("reference: expected (p_WE_ref [x, y, z], yaw_ref)")
+                })?;
+                let p = floats::<3>("reference[0] (p_WE_ref)", &p)?;
+                if !yaw.is_finite() {
+                    return Err(PyValueError::new_err(format!("reference[1] (yaw_ref) is {yaw}")));
+                }
+                Command::Reference(p, yaw)
+            }
+            (None, Some(t), j) => {
+                let rotor = floats::<4>("rotor_thrust_n", &t)?;
+                let joints = match j {
+                    Some(j) => floats::<2>("joint_ref_rad", &j)?,
+                    None => [0.0; 2],
+                };
+                Command::Direct { rotor_thrust_n: rotor, joint_ref_rad: joints }
+            }
+            _ => {
+                return Err(PyValueError::new_err(
+                    "step: give reference, or rotor_thrust_n (with joint_ref_rad), not both",
+                ));
+            }
+        };
+        let core = &mut self.core;
+        Ok(py.detach(|| core.step(cmd, periods)))
     }
 }

@@ -170,3 +170,54 @@ def test_bad_input_to_sim_is_a_python_exception():
         uam.Sim(scenario("wall"), overrides={"sensors.mocap.latncy_s": 0.01})
     # Still usable after the errors.
     assert sim.step()
+
+
+def _euler_to_R(e):
+    cr, sr, cp, sp, cy, sy = (math.cos(e[0]), math.sin(e[0]), math.cos(e[1]), math.sin(e[1]),
+                              math.cos(e[2]), math.sin(e[2]))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def test_measure_writes_the_measurements_into_one_array():
+    """`Sim.measure` / `step(out=...)`: the same numbers as `measurements()`, NaN before the
+    first samples, and R_WB of the attitude loop's angles (orthonormal, det 1)."""
+    sim = uam.Sim(scenario("cart-33kg"), duration_s=2.0)
+    f = {n: i for i, n in enumerate(uam.Sim.MEASUREMENT_FIELDS)}
+    assert len(f) == 31 and f["R_WB_22"] == 30
+    buf = np.zeros(len(f))
+    have = sim.measure(buf)
+    m = sim.measurements()
+    assert have == (m["position"] is not None and m["attitude"] is not None)
+    if m["position"] is None:
+        assert math.isnan(buf[f["t_s"]]) and math.isnan(buf[f["p_WC_x"]])
+    seen = 0
+    while sim.step(out=buf):
+        m = sim.measurements()
+        pos, att = m["position"], m["attitude"]
+        if pos is None or att is None:
+            continue
+        seen += 1
+        assert buf[f["t_s"]] == pos["t_s"]
+        assert np.array_equal(buf[f["p_WC_x"]:f["p_WC_x"] + 3], pos["p_WC"])
+        assert np.array_equal(buf[f["p_WE_x"]:f["p_WE_x"] + 3], pos["p_WE"])
+        assert np.array_equal(buf[f["roll_rad"]:f["roll_rad"] + 3], pos["euler_rad"])
+        assert np.array_equal(buf[f["p_WS_x"]:f["p_WS_x"] + 3], pos["surface"]["p_WS"])
+        assert buf[f["yaw_s_rad"]] == pos["surface"]["yaw_s_rad"]
+        assert np.array_equal(buf[f["att_roll_rad"]:f["att_roll_rad"] + 3], att["euler_rad"])
+        assert np.array_equal(buf[f["omega_B_x_rad_s"]:f["omega_B_x_rad_s"] + 3], att["omega_B_rad_s"])
+        assert np.array_equal(buf[f["joint1_rad"]:f["joint1_rad"] + 2], att["joint_rad"])
+        R = buf[f["R_WB_00"]:].reshape(3, 3)
+        assert np.allclose(R, _euler_to_R(att["euler_rad"]), rtol=0, atol=1e-15)
+        assert np.allclose(R @ R.T, np.eye(3), atol=1e-12) and abs(np.linalg.det(R) - 1) < 1e-12
+    assert seen > 100
+
+
+def test_measure_refuses_a_wrong_buffer():
+    sim = uam.Sim(scenario("cart-33kg"), duration_s=1.0)
+    for bad in (np.zeros(30), np.zeros(62)[::2], np.zeros(31, dtype=np.float32), [0.0] * 31):
+        with pytest.raises((ValueError, TypeError)):
+            sim.measure(bad)
+    with pytest.raises((ValueError, TypeError)):
+        sim.step(out=np.zeros(5))

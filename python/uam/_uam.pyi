@@ -50,7 +50,10 @@ class Sim:
         rotor_thrust_n: Sequence[float] | npt.ArrayLike | None = None,
         joint_ref_rad: Sequence[float] | npt.ArrayLike | None = None,
         periods: int = 1,
+        out: npt.NDArray[np.float64] | None = None,
     ) -> bool: ...
+    MEASUREMENT_FIELDS: list[str]
+    def measure(self, out: npt.NDArray[np.float64]) -> bool: ...
     @property
     def done(self) -> bool: ...
     @property

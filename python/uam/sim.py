@@ -68,9 +68,24 @@ class Sim:
         rotor_thrust_n: Sequence[float] | None = None,
         joint_ref_rad: Sequence[float] | None = None,
         periods: int = 1,
+        out: Any = None,
     ) -> bool:
-        """Runs ``periods`` control periods under one command; returns whether the run goes on."""
-        return self._sim.step(reference, rotor_thrust_n, joint_ref_rad, periods)
+        """Runs ``periods`` control periods under one command; returns whether the run goes on.
+        With ``out`` (see :meth:`measure`) the measurements after the step are written into it."""
+        return self._sim.step(reference, rotor_thrust_n, joint_ref_rad, periods, out)
+
+    #: The entries of :meth:`measure`'s vector, in order.
+    MEASUREMENT_FIELDS: tuple[str, ...] = tuple(_uam.Sim.MEASUREMENT_FIELDS)
+
+    def measure(self, out: Any) -> bool:
+        """Writes the measurements now into ``out``, a float64 NumPy array of
+        ``len(Sim.MEASUREMENT_FIELDS)`` (the lean form of :meth:`measurements` for a controller
+        loop in Python: nothing is allocated): ``t_s``, ``p_WC`` (3), ``p_WE`` (3), the motion
+        capture's roll, pitch, yaw, the surface's ``p_WS`` (3) and ``yaw_s_rad``, the attitude
+        loop's roll, pitch, yaw, ``omega_B`` (3), the joint encoders (2), and ``R_WB`` (9,
+        row-major) of the attitude loop's angles; NaN where there is no measurement yet. Returns
+        whether both loops have one."""
+        return self._sim.measure(out)
 
     def measurements(self) -> dict[str, Any]:
         """``{"position": {...}, "attitude": {...}}``: what the two loops see now (each None

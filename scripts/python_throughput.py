@@ -6,10 +6,19 @@
    level): in `uam.Sim` (the PD's commands held over each 10 ms control period, `step(rotor_thrust_n=...)`;
    its inputs from the simulated sensors) and in MuJoCo 4.0.1 (scripts/anchors/mujoco_cart.py's
    model and loop: the PD on MuJoCo's state, the servo PD in Python every 1 ms step, MuJoCo having
-   no servo model), Euler and RK4. Best of 3 runs each; steps/s counts 1 ms physics steps.
+   no servo model), Euler and RK4. Best of 3 runs each; steps/s counts 1 ms physics steps. The
+   `uam.Sim` loop runs twice: reading `Sim.measurements()` (dicts of fresh arrays, R_WB built in
+   Python) and on the lean path (`Sim.step(..., out=buf)`: the measurements and R_WB written into
+   one preallocated array); both give the same log (checked). Per 10 ms control period it prints
+   the time in the PD (on both sides the same `HoverPushPD.update` at 100 Hz, plus the arm's level
+   reference) and in the simulator, and the bound the PD alone sets on the ratio: MuJoCo's period
+   over the PD's time, the ratio a simulator taking no time would reach.
 2. The vector environment (uam.gym.PushVectorEnv, cart-33kg) at N = 1, 16, 256 worlds with 1 and 2
    threads: environment steps per second (one step = 0.1 s simulated per world) and simulated
-   seconds per second, and the 1 -> 2 thread ratio.
+   seconds per second, and the 1 -> 2 thread ratio; beside them the cores the process kept busy
+   on average (CPU time over wall time) and the steps per CPU-second: on a machine other jobs
+   load, the process may get less than one core whatever its threads, and the ratio then says
+   nothing about the scaling; the steps per CPU-second say whether threads add work.
 
     python scripts/python_throughput.py            # needs uam (pip install ./python) and mujoco==4.0.1
     python scripts/python_throughput.py --no-mujoco
@@ -148,13 +157,13 @@ def vector_runs(ns, threads):
             a = np.zeros((n, 2))
             k = max(3, min(60, 2000 // n))
             venv.step(a)  # warm
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for _ in range(k):
                 venv.step(a)
-            wall = time.perf_counter() - t0
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             steps = n * k / wall
             rates[t] = steps
-            rows.append((n, t, steps, steps * 0.1))
+            rows.append((n, t, steps, (steps * 0.1, cpu / wall, n * k / cpu)))
         rows.append((n, "ratio", rates[threads[-1]] / rates[threads[0]], None))
     return rows
 
@@ -194,7 +203,9 @@ def main() -> int:
         if t == "ratio":
             print(f"N = {n:4d}: 1 -> 2 threads {x:.2f}x")
         else:
-            print(f"N = {n:4d}, {t} thread(s) | {x:10,.0f} env steps/s | {sim_s:10,.1f} simulated s/s")
+            sim_rate, cores, per_cpu_s = sim_s
+            print(f"N = {n:4d}, {t} thread(s) | {x:10,.0f} env steps/s | {sim_rate:10,.1f} simulated s/s "
+                  f"| {cores:.2f} cores busy on average, {per_cpu_s:10,.0f} env steps per CPU-second")
     return 0
 
 

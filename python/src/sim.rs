@@ -492,9 +492,9 @@ impl PySim {
         let mut rw = out.try_readwrite().map_err(|_| {
             PyValueError::new_err("out: the array is borrowed elsewhere (pass a writable array)")
         })?;
-        let buf = rw.as_slice_mut().map_err(|_| {
-            PyValueError::new_err("out: expected a contiguous float64 array")
-        })?;
+        let buf = rw
+            .as_slice_mut()
+            .map_err(|_| PyValueError::new_err("out: expected a contiguous float64 array"))?;
         let n = buf.len();
         let buf: &mut [f64; MEASUREMENT_LEN] = buf.try_into().map_err(|_| {
             PyValueError::new_err(format!(

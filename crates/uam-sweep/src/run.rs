@@ -26,7 +26,7 @@ pub fn run_planned(spec: &SweepSpec, plan: &RunPlan) -> Result<RunMetrics, Strin
 pub fn planned_setup(spec: &SweepSpec, plan: &RunPlan) -> Result<runner::Setup, String> {
     let prepared = spec
         .space
-        .prepare(&spec.assignments(plan), plan.controller, plan.seed, "run")
+        .prepare(&spec.assignments(plan), &plan.controller, plan.seed, "run")
         .map_err(|e| e.to_string())?;
     space::setup(&prepared)
 }

@@ -121,7 +121,15 @@ impl AttitudeEstimator {
         let mut q = m.q_WB;
         let mut t = m.t_capture_s;
         // Sample k holds from its time to the next (newer) sample's time; the newest holds nothing.
-        for k in (2..=self.len).rev() {
+        // A sample whose next one is not newer than the capture holds nothing after it (its
+        // interval is not positive and `t` stays the capture time): with the times increasing,
+        // those are the oldest ones, so the loop starts at the oldest sample whose next one is
+        // newer than the capture (the same products in the same order as a loop over all 64).
+        let mut newest_k = 2;
+        while newest_k <= self.len && self.nth_newest(newest_k - 1).t_s > t {
+            newest_k += 1;
+        }
+        for k in (2..newest_k.min(self.len + 1)).rev() {
             let (g, next) = (self.nth_newest(k), self.nth_newest(k - 1));
             let h = next.t_s - g.t_s.max(t);
             if h > 0.0 {
@@ -245,6 +253,46 @@ mod tests {
             }
             let norm = q.iter().map(|x| x * x).sum::<f64>();
             assert!((norm - 1.0).abs() < 1e-15, "t = {t}");
+        }
+    }
+
+    /// The re-propagation from a capture starts at the first gyro sample that holds after it, and
+    /// gives the same bits as the loop over every kept sample: captures older than the whole
+    /// history, between samples, on a sample's time and newer than every sample, with a varying
+    /// rate, a repeated time and a full (wrapped) history.
+    #[test]
+    fn repropagation_equals_the_loop_over_every_sample() {
+        fn full_loop(e: &AttitudeEstimator, m: &MocapSample) -> (Quat, f64) {
+            let (mut q, mut t) = (m.q_WB, m.t_capture_s);
+            for k in (2..=e.len).rev() {
+                let (g, next) = (e.nth_newest(k), e.nth_newest(k - 1));
+                let h = next.t_s - g.t_s.max(t);
+                if h > 0.0 {
+                    q = quat_mul(&q, &so3_exp(&scaled(&g.omega_B_rad_s, h)));
+                    t = next.t_s;
+                }
+            }
+            (q, t)
+        }
+        for n in [1usize, 2, 5, 40, 64, 150] {
+            let mut e = AttitudeEstimator::new();
+            for k in 0..n {
+                // One repeated time (samples 3 and 4), otherwise a 1 ms period.
+                let t = if k == 4 { 0.003 } else { k as f64 * 0.001 };
+                let a = k as f64;
+                let w = [0.3 * (0.7 * a).sin(), -0.2 + 0.01 * a, 0.5 * (0.3 * a).cos()];
+                e.add_gyro(GyroSample { t_s: t, omega_B_rad_s: w });
+            }
+            let newest = (n - 1) as f64 * 0.001;
+            let q0 = quat_from_euler(&[0.1, -0.2, 0.7]);
+            for t_c in [-1.0, 0.0, 0.0025, 0.003, newest - 0.0173, newest - 0.001, newest, 5.0] {
+                let m = MocapSample { t_capture_s: t_c, p_W_m: [0.0; 3], q_WB: q0 };
+                let want = full_loop(&e, &m);
+                e.base = None;
+                e.set_mocap(m);
+                assert_eq!(e.attitude().unwrap(), want.0, "n = {n}, capture {t_c}");
+                assert_eq!(e.attitude_time_s().unwrap(), want.1, "n = {n}, capture {t_c}");
+            }
         }
     }
 }

@@ -196,6 +196,17 @@ pub struct Sim {
     velocity: VelocityFromMocap,
     m_c: f64,
     pad_r: f64,
+    /// Above this `R_WB[2][2]` the tilt is certainly under `end.max_tilt_deg`
+    /// ([`tilt_clear_r22`]): the step's end skips the arc cosine.
+    tilt_r22_clear: f64,
+}
+
+/// The `R_WB[2][2]` above which the tilt `acos(r22)` is under `limit_deg` whatever the rounding:
+/// `cos(limit) + 1e-9` (the arc cosine's slope is at least 1, so that margin is at least 1e-9 rad
+/// of tilt, far above the rounding of [`tilt_exceeded_deg`]; above 1 for limits under about
+/// 0.0026 deg, which then always take the arc cosine).
+fn tilt_clear_r22(limit_deg: f64) -> f64 {
+    limit_deg.to_radians().cos() + 1e-9
 }
 
 impl Sim {
@@ -262,6 +273,7 @@ impl Sim {
             velocity: VelocityFromMocap::default(),
             m_c: robot.total_mass_kg(),
             pad_r: robot.end_effector().pad_radius_m,
+            tilt_r22_clear: tilt_clear_r22(sc.end.max_tilt_deg),
         }
     }
 
@@ -604,7 +616,10 @@ impl Sim {
             return Status::Ended;
         }
         let end = &self.setup.scenario.end;
-        if let Some(tilt) = tilt_exceeded_deg(r22(&self.x.vehicle.attitude()), end.max_tilt_deg) {
+        let r22_end = r22(&self.x.vehicle.attitude());
+        if r22_end < self.tilt_r22_clear
+            && let Some(tilt) = tilt_exceeded_deg(r22_end, end.max_tilt_deg)
+        {
             self.outcome =
                 Outcome::TiltExceeded { t_s: t1, tilt_deg: tilt, limit_deg: end.max_tilt_deg };
             return Status::Ended;
@@ -739,5 +754,36 @@ impl Sim {
 fn feed(est: &mut AttitudeEstimator, s: Sample) {
     if let Sample::Gyro(g) = s {
         est.add_gyro(gyro_sample(&g));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Above the clear threshold the arc cosine never reports the limit exceeded, and the
+    /// threshold sits within 1e-8 of the limit's cosine (so only tilts within about 1e-8 rad of
+    /// the limit take the arc cosine besides the ones above it), for limits from 0.001 to 180 deg.
+    #[test]
+    fn the_tilt_skip_never_hides_an_exceeded_limit() {
+        for limit_deg in [0.001, 0.01, 1.0, 10.0, 35.0, 45.0, 70.0, 89.999, 90.0, 135.0, 179.9, 180.0]
+        {
+            let clear = tilt_clear_r22(limit_deg);
+            let c = limit_deg.to_radians().cos();
+            assert!(clear > c && clear - c <= 1.0000001e-9, "{limit_deg}");
+            // The threshold itself, the next 100 doubles above it, then steps of 5e-8 to 1e-4.
+            let mut r = clear;
+            for k in 0..2100 {
+                if r <= 1.0 {
+                    assert_eq!(tilt_exceeded_deg(r, limit_deg), None, "{limit_deg}: r22 {r:e}");
+                }
+                r = if k < 100 { r.next_up() } else { clear + (k - 99) as f64 * 5e-8 };
+            }
+            // Just past the limit's cosine the arc cosine does report it.
+            let beyond = c - 1e-6;
+            if beyond >= -1.0 {
+                assert!(tilt_exceeded_deg(beyond, limit_deg).is_some(), "{limit_deg}");
+            }
+        }
     }
 }

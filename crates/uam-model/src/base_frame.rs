@@ -198,8 +198,15 @@ fn forward_dynamics_n<const N: usize>(
     let mut inertia_B = [Inertia::default(); N];
     let mut x_Bi = Placement::default();
     for i in 0..N {
-        x_Bi = if i == 0 { data.x_parent[1] } else { x_Bi.compose(&data.x_parent[i + 1]) };
-        let a = x_Bi.rot * axes[i];
+        x_Bi = if i == 0 {
+            data.x_parent[1]
+        } else {
+            // `x_Bi.compose(&data.x_parent[i + 1])`, by the joint's structure.
+            let (sin_q, cos_q) = data.joint_sin_cos[i + 1];
+            let x = &data.x_parent[i + 1];
+            robot.joint_rotations()[i].compose_onto(&x_Bi, &x.rot, &x.pos, sin_q, cos_q)
+        };
+        let a = robot.joint_rotations()[i].axis_in(&x_Bi.rot, &axes[i]);
         s_B[i] = Motion { lin: x_Bi.pos.cross(&a), ang: a };
         inertia_B[i] = if i == 0 {
             // Body 1 is on the base: its inertia in B from the joint angle's (sin, cos).

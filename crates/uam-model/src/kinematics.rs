@@ -60,6 +60,11 @@ pub(crate) struct JointRotation {
     p: Matrix3<f64>,
     q: Matrix3<f64>,
     w: Matrix3<f64>,
+    /// `Some((k, sign))` when the origin rotation is the identity and the axis is `sign e_k`
+    /// exactly (the shipped robot's joints, about x and y): the rotation has five non-zero
+    /// entries, `1`, `cos q` twice and `+-sin q`, and [`JointRotation::compose_onto`] skips the
+    /// products by its zeros.
+    elementary: Option<(usize, f64)>,
 }
 
 impl Default for JointRotation {
@@ -72,13 +77,98 @@ impl JointRotation {
     /// For a joint with origin rotation `origin_rot` and unit axis `axis` (in the joint frame).
     pub(crate) fn new(origin_rot: &Matrix3<f64>, axis: &Vector3<f64>) -> Self {
         let p = (origin_rot * axis) * axis.transpose();
-        Self { p, q: origin_rot - p, w: origin_rot * crate::spatial::skew(axis) }
+        let elementary = if *origin_rot == Matrix3::identity() {
+            (0..3).find_map(|k| {
+                let e = Vector3::ith(k, 1.0);
+                [1.0, -1.0].into_iter().find(|s| *axis == e * *s).map(|s| (k, s))
+            })
+        } else {
+            None
+        };
+        Self { p, q: origin_rot - p, w: origin_rot * crate::spatial::skew(axis), elementary }
     }
     /// `R_origin Rot(a, q)` from `(sin q, cos q)`.
     #[inline(always)]
     pub(crate) fn at(&self, sin_q: f64, cos_q: f64) -> Matrix3<f64> {
-        self.p + self.q * cos_q + self.w * sin_q
+        match self.elementary {
+            // Rot(sign e_k, q): the entries `p + q cos + w sin` take with the zeros, ones and
+            // signs of P, Q and W of such a joint (the same values).
+            Some((k, sign)) => match k {
+                0 => elementary_rot::<0, 1, 2>(sign * sin_q, cos_q),
+                1 => elementary_rot::<1, 2, 0>(sign * sin_q, cos_q),
+                _ => elementary_rot::<2, 0, 1>(sign * sin_q, cos_q),
+            },
+            None => self.p + self.q * cos_q + self.w * sin_q,
+        }
     }
+    /// `rot * axis` for this joint's unit axis `axis`: for an elementary joint `sign` times
+    /// column `k` of `rot` (the same values; the other products are by zero).
+    #[inline(always)]
+    pub(crate) fn axis_in(&self, rot: &Matrix3<f64>, axis: &Vector3<f64>) -> Vector3<f64> {
+        match self.elementary {
+            Some((0, sign)) => Vector3::new(rot[(0, 0)], rot[(1, 0)], rot[(2, 0)]) * sign,
+            Some((1, sign)) => Vector3::new(rot[(0, 1)], rot[(1, 1)], rot[(2, 1)]) * sign,
+            Some((_, sign)) => Vector3::new(rot[(0, 2)], rot[(1, 2)], rot[(2, 2)]) * sign,
+            None => rot * axis,
+        }
+    }
+    /// `parent.compose(&Placement { rot: self.at(sin_q, cos_q), pos: pos_m })`, with the
+    /// rotation `rot` (= `self.at(sin_q, cos_q)`, passed in as the caller has it): for an
+    /// elementary joint the product `R_parent Rot` keeps column `k` of `R_parent` and mixes the
+    /// other two by `cos q` and `sin q` (12 multiplications instead of 27; the terms the full
+    /// product adds are products by zero, so the values are the same).
+    #[inline(always)]
+    pub(crate) fn compose_onto(
+        &self,
+        parent: &Placement,
+        rot: &Matrix3<f64>,
+        pos_m: &Vector3<f64>,
+        sin_q: f64,
+        cos_q: f64,
+    ) -> Placement {
+        match self.elementary {
+            Some((k, sign)) => {
+                let r = match k {
+                    0 => elementary_compose::<0, 1, 2>(&parent.rot, sign * sin_q, cos_q),
+                    1 => elementary_compose::<1, 2, 0>(&parent.rot, sign * sin_q, cos_q),
+                    _ => elementary_compose::<2, 0, 1>(&parent.rot, sign * sin_q, cos_q),
+                };
+                Placement { rot: r, pos: parent.pos + parent.rot * pos_m }
+            }
+            None => parent.compose(&Placement { rot: *rot, pos: *pos_m }),
+        }
+    }
+}
+
+/// The rotation by `q` about `e_K` from `(sign sin q, cos q)` (`(K, I, J)` cyclic).
+#[inline(always)]
+fn elementary_rot<const K: usize, const I: usize, const J: usize>(
+    s: f64,
+    c: f64,
+) -> Matrix3<f64> {
+    let mut r = Matrix3::zeros();
+    r[(K, K)] = 1.0;
+    r[(I, I)] = c;
+    r[(J, J)] = c;
+    r[(I, J)] = -s;
+    r[(J, I)] = s;
+    r
+}
+
+/// `a * elementary_rot::<K, I, J>(s, c)`: column `K` of `a` kept, columns `I` and `J` mixed.
+#[inline(always)]
+fn elementary_compose<const K: usize, const I: usize, const J: usize>(
+    a: &Matrix3<f64>,
+    s: f64,
+    c: f64,
+) -> Matrix3<f64> {
+    let mut r = *a;
+    for row in 0..3 {
+        let (ai, aj) = (a[(row, I)], a[(row, J)]);
+        r[(row, I)] = ai * c + aj * s;
+        r[(row, J)] = aj * c - ai * s;
+    }
+    r
 }
 
 /// Computes every body's pose in its parent and in W at `q` (into `data`).
@@ -99,9 +189,10 @@ fn forward_kinematics_n<const N: usize>(robot: &RobotParams, data: &mut Data, q:
     for i in 1..=N {
         let (sin_q, cos_q) = crate::trig::sin_cos(q[6 + i]);
         data.joint_sin_cos[i] = (sin_q, cos_q);
-        let x = Placement { rot: rotations[i - 1].at(sin_q, cos_q), pos: origins[i - 1].pos };
+        let j = &rotations[i - 1];
+        let x = Placement { rot: j.at(sin_q, cos_q), pos: origins[i - 1].pos };
+        data.x_world[i] = j.compose_onto(&data.x_world[i - 1], &x.rot, &x.pos, sin_q, cos_q);
         data.x_parent[i] = x;
-        data.x_world[i] = data.x_world[i - 1].compose(&x);
     }
 }
 
@@ -283,5 +374,48 @@ mod tests {
                 assert!((got.transpose() * got - Matrix3::identity()).norm() < 1e-15);
             }
         }
+    }
+
+    /// A joint about `+-e_k` with an identity origin is recognized, and its rotation and its
+    /// composition onto a parent pose equal the general formulas' values (`==`: the skipped
+    /// terms are products by zero), over every axis, sign, a full turn and rotated parents; any
+    /// other joint keeps the general form.
+    #[test]
+    fn elementary_joints_equal_the_general_form() {
+        let parents = [
+            Placement::default(),
+            Placement {
+                rot: nalgebra::Rotation3::from_euler_angles(0.2, -0.7, 1.3).into_inner(),
+                pos: Vector3::new(0.3, -1.2, 2.0),
+            },
+            Placement {
+                rot: nalgebra::Rotation3::from_euler_angles(-2.9, 1.1, -0.4).into_inner(),
+                pos: Vector3::new(-0.05, 0.0, 7.5),
+            },
+        ];
+        let pos = Vector3::new(0.1, -0.02, -0.05);
+        for k in 0..3 {
+            for sign in [1.0, -1.0] {
+                let a = Vector3::ith(k, sign);
+                let j = JointRotation::new(&Matrix3::identity(), &a);
+                assert_eq!(j.elementary, Some((k, sign)));
+                let general = JointRotation { elementary: None, ..j };
+                for t in [-3.1, -1.0, -1e-9, 0.0, 0.4, 1.5707963267948966, 2.0, 3.1] {
+                    let (st, ct) = crate::trig::sin_cos(t);
+                    let r = j.at(st, ct);
+                    assert_eq!(r, general.at(st, ct), "axis {a}, q {t}");
+                    for x in &parents {
+                        let got = j.compose_onto(x, &r, &pos, st, ct);
+                        let want = x.compose(&Placement { rot: general.at(st, ct), pos });
+                        assert_eq!(got, want, "axis {a}, q {t}");
+                        assert_eq!(j.axis_in(&x.rot, &a), x.rot * a, "axis {a}");
+                    }
+                }
+            }
+        }
+        let o = nalgebra::Rotation3::from_euler_angles(0.2, -0.7, 1.3).into_inner();
+        assert_eq!(JointRotation::new(&o, &Vector3::x()).elementary, None);
+        let skewed = Vector3::new(0.3, -0.5, 0.8).normalize();
+        assert_eq!(JointRotation::new(&Matrix3::identity(), &skewed).elementary, None);
     }
 }

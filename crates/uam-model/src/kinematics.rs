@@ -112,6 +112,24 @@ impl JointRotation {
             None => rot * axis,
         }
     }
+    /// `rot^T x` for `rot = self.at(sin_q, cos_q)`: for an elementary joint entry `k` of `x`
+    /// kept and the other two mixed by `cos q` and `sin q` (4 multiplications instead of 9; the
+    /// same values).
+    #[inline(always)]
+    pub(crate) fn tr_mul(
+        &self,
+        rot: &Matrix3<f64>,
+        sin_q: f64,
+        cos_q: f64,
+        x: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        match self.elementary {
+            Some((0, sign)) => elementary_tr_mul::<0, 1, 2>(sign * sin_q, cos_q, x),
+            Some((1, sign)) => elementary_tr_mul::<1, 2, 0>(sign * sin_q, cos_q, x),
+            Some((_, sign)) => elementary_tr_mul::<2, 0, 1>(sign * sin_q, cos_q, x),
+            None => rot.tr_mul(x),
+        }
+    }
     /// `parent.compose(&Placement { rot: self.at(sin_q, cos_q), pos: pos_m })`, with the
     /// rotation `rot` (= `self.at(sin_q, cos_q)`, passed in as the caller has it): for an
     /// elementary joint the product `R_parent Rot` keeps column `k` of `R_parent` and mixes the
@@ -171,6 +189,19 @@ fn elementary_compose<const K: usize, const I: usize, const J: usize>(
     r
 }
 
+/// `elementary_rot::<K, I, J>(s, c)^T x`.
+#[inline(always)]
+fn elementary_tr_mul<const K: usize, const I: usize, const J: usize>(
+    s: f64,
+    c: f64,
+    x: &Vector3<f64>,
+) -> Vector3<f64> {
+    let mut r = *x;
+    r[I] = c * x[I] + s * x[J];
+    r[J] = c * x[J] - s * x[I];
+    r
+}
+
 /// Computes every body's pose in its parent and in W at `q` (into `data`).
 #[inline]
 pub fn forward_kinematics(robot: &RobotParams, data: &mut Data, q: &ConfigVector) {
@@ -208,8 +239,15 @@ fn forward_velocity_n<const N: usize>(robot: &RobotParams, data: &mut Data, v: &
     data.vel[0] =
         Motion { lin: Vector3::new(v[0], v[1], v[2]), ang: Vector3::new(v[3], v[4], v[5]) };
     let axes = robot.axes();
+    let rotations = robot.joint_rotations();
     for i in 1..=N {
-        let mut m = data.x_parent[i].motion_to_child(&data.vel[i - 1]);
+        // `data.x_parent[i].motion_to_child(&data.vel[i - 1])`, by the joint's structure.
+        let (x, m0, (sin_q, cos_q)) = (&data.x_parent[i], &data.vel[i - 1], data.joint_sin_cos[i]);
+        let j = &rotations[i - 1];
+        let mut m = Motion {
+            lin: j.tr_mul(&x.rot, sin_q, cos_q, &(m0.lin + m0.ang.cross(&x.pos))),
+            ang: j.tr_mul(&x.rot, sin_q, cos_q, &m0.ang),
+        };
         m.ang += axes[i - 1] * v[5 + i];
         data.vel[i] = m;
     }
@@ -409,6 +447,7 @@ mod tests {
                         let want = x.compose(&Placement { rot: general.at(st, ct), pos });
                         assert_eq!(got, want, "axis {a}, q {t}");
                         assert_eq!(j.axis_in(&x.rot, &a), x.rot * a, "axis {a}");
+                        assert_eq!(j.tr_mul(&r, st, ct, &x.pos), r.tr_mul(&x.pos), "axis {a}");
                     }
                 }
             }

@@ -17,6 +17,24 @@ pub fn servo_torque_n_m(servo: &ServoParams, q_ref_rad: f64, q_rad: f64, q_dot_r
         .clamp(-servo.torque_limit_n_m, servo.torque_limit_n_m)
 }
 
+/// [`servo_torque_n_m`] (the same value) and which of its clamps are active, as the world's mode
+/// bits for the joint: bit 0 the speed command above its limit, bit 1 below minus it, bits 2 and
+/// 3 the torque likewise (the laws' kinks, `World::mode_of`).
+#[inline]
+pub fn servo_torque_and_clamps(
+    servo: &ServoParams,
+    q_ref_rad: f64,
+    q_rad: f64,
+    q_dot_rad_s: f64,
+) -> (f64, u32) {
+    let side = |v: f64, lim: f64| u32::from(v > lim) | (u32::from(v < -lim) << 1);
+    let w = servo.position_gain_per_s * (q_ref_rad - q_rad);
+    let wc = w.clamp(-servo.speed_limit_rad_s, servo.speed_limit_rad_s);
+    let tau = servo.velocity_gain_n_m_s_per_rad * (wc - q_dot_rad_s);
+    let bits = side(w, servo.speed_limit_rad_s) | (side(tau, servo.torque_limit_n_m) << 2);
+    (tau.clamp(-servo.torque_limit_n_m, servo.torque_limit_n_m), bits)
+}
+
 /// The position reference at which the servo, at rest at `q_rad`, produces `torque_n_m`; `None` if
 /// that torque is beyond the torque limit or needs a commanded speed beyond the speed limit.
 pub fn reference_for_holding_torque_rad(
@@ -52,5 +70,31 @@ mod tests {
         let r = reference_for_holding_torque_rad(&s, 0.2, 0.3).unwrap();
         assert!((servo_torque_n_m(&s, r, 0.2, 0.0) - 0.3).abs() < 1e-12);
         assert!(reference_for_holding_torque_rad(&s, 0.0, 5.0).is_none());
+    }
+
+    /// The torque of the fused function is `servo_torque_n_m`'s, and its bits flag exactly the
+    /// clamps that act, over errors and rates inside and beyond both limits.
+    #[test]
+    fn torque_and_clamps_agree_with_the_torque_and_the_limits() {
+        let s = ServoParams::default();
+        let (kp, kv) = (s.position_gain_per_s, s.velocity_gain_n_m_s_per_rad);
+        for e in [-10.0, -0.5, -0.01, 0.0, 0.003, 0.2, 10.0] {
+            for qd in [-100.0, -3.0, -0.05, 0.0, 0.05, 3.0, 100.0] {
+                let (t, bits) = servo_torque_and_clamps(&s, 0.3 + e, 0.3, qd);
+                assert_eq!(t, servo_torque_n_m(&s, 0.3 + e, 0.3, qd), "{e} {qd}");
+                let w = kp * ((0.3 + e) - 0.3);
+                let wc = w.clamp(-s.speed_limit_rad_s, s.speed_limit_rad_s);
+                let tau = kv * (wc - qd);
+                let want = u32::from(w > s.speed_limit_rad_s)
+                    | (u32::from(w < -s.speed_limit_rad_s) << 1)
+                    | (u32::from(tau > s.torque_limit_n_m) << 2)
+                    | (u32::from(tau < -s.torque_limit_n_m) << 3);
+                assert_eq!(bits, want, "{e} {qd}");
+                assert_eq!(bits & 3 != 0, w.abs() > s.speed_limit_rad_s);
+            }
+        }
+        // Both clamps at once, both signs.
+        assert_eq!(servo_torque_and_clamps(&s, 10.0, 0.0, -100.0).1, 0b0101);
+        assert_eq!(servo_torque_and_clamps(&s, -10.0, 0.0, 100.0).1, 0b1010);
     }
 }

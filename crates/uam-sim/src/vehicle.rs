@@ -280,6 +280,20 @@ impl VehiclePlant {
         ext: &[ExternalForce],
         d: &mut VehicleTangent,
     ) -> Result<(), PlantError> {
+        self.derivative_and_servo_clamps_into(s, u, ext, d).map(|_| ())
+    }
+
+    /// [`Self::derivative_into`], also returning which servo clamps act at `s` under `u`
+    /// ([`servo::servo_torque_and_clamps`]'s four bits for joint `j` at bit `4 j`), found on the
+    /// way to the servo torques.
+    #[inline]
+    pub fn derivative_and_servo_clamps_into(
+        &mut self,
+        s: &VehicleState,
+        u: &VehicleInput,
+        ext: &[ExternalForce],
+        d: &mut VehicleTangent,
+    ) -> Result<u32, PlantError> {
         let nr = self.robot.rotors().len();
         let (f_B, m_B) = rotor::rotor_wrench_B(self.robot.rotors(), &s.rotor_speed_rad_s[..nr]);
         let mut tau = VelocityVector::zeros();
@@ -287,16 +301,19 @@ impl VehiclePlant {
             tau[k] = f_B[k];
             tau[3 + k] = m_B[k];
         }
+        let mut clamps = 0;
         for (j, sv) in self.robot.servos().iter().enumerate().take(self.robot.n_joints()) {
-            tau[6 + j] =
-                servo::servo_torque_n_m(sv, u.joint_pos_ref_rad[j], s.q[7 + j], s.v[6 + j]);
+            let (t, bits) =
+                servo::servo_torque_and_clamps(sv, u.joint_pos_ref_rad[j], s.q[7 + j], s.v[6 + j]);
+            tau[6 + j] = t;
+            clamps |= bits << (4 * j);
         }
         self.multibody_derivative_into(s, &tau, ext, d)?;
         for (k, r) in self.robot.rotors().iter().enumerate() {
             d.d_rotor_speed_rad_s[k] =
                 rotor::speed_derivative_rad_s2(r, s.rotor_speed_rad_s[k], u.rotor_thrust_cmd_n[k]);
         }
-        Ok(())
+        Ok(clamps)
     }
 
     /// The derivative of the bare multibody under a generalized force `tau` (no rotors, no servos;

@@ -14,6 +14,7 @@
 use crate::contact::{ContactParams, ContactResult, pad_contact_with};
 use crate::ground::GroundParams;
 use crate::integrator::{self, LieState, Method, Tangent};
+use crate::servo;
 use crate::structures::{StructureParams, StructureState, StructureStateDerivative};
 use crate::vehicle::{PlantError, VehicleInput, VehiclePlant, VehicleState, VehicleTangent};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -432,7 +433,9 @@ impl World {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
-        if self.external.on_vehicle() {
+        // (The servos' clamp bits of the mode come with the vehicle's derivative: the same bits
+        // as `servo_mode`.)
+        let servo_bits = if self.external.on_vehicle() {
             let e = &self.external;
             let mut all = [ext[0]; 3];
             let mut n = 0;
@@ -451,14 +454,19 @@ impl World {
                 torque_W: e.vehicle_torque_W_n_m,
             };
             n += 1;
-            self.vehicle.derivative_into(&x.vehicle, u, &all[..n], &mut d.vehicle)?;
+            self.vehicle.derivative_and_servo_clamps_into(&x.vehicle, u, &all[..n], &mut d.vehicle)?
         } else if let Some(g) = &self.ground {
             let ext = [ext[0], g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W())];
             let ext = if c.active { &ext[..] } else { &ext[1..] };
-            self.vehicle.derivative_into(&x.vehicle, u, ext, &mut d.vehicle)?;
+            self.vehicle.derivative_and_servo_clamps_into(&x.vehicle, u, ext, &mut d.vehicle)?
         } else {
-            self.vehicle.derivative_into(&x.vehicle, u, &ext[..n_ext], &mut d.vehicle)?;
-        }
+            self.vehicle.derivative_and_servo_clamps_into(
+                &x.vehicle,
+                u,
+                &ext[..n_ext],
+                &mut d.vehicle,
+            )?
+        };
         let (f_s, p_s) = if self.external.on_structure() {
             structure_resultant(c, &self.external)
         } else {
@@ -466,21 +474,19 @@ impl World {
         };
         let (ds, mode) = self.structure.derivative_with_mode(&x.structure, &f_s, &p_s);
         d.structure = ds;
-        Ok(contact_mode(c) | (mode << 2) | (self.servo_mode(x, u) << 8))
+        Ok(contact_mode(c) | (mode << 2) | (servo_bits << 8))
     }
 
     /// The servos' clamps at `x` under `u` (per joint: speed command and torque, each below,
     /// inside or above its limit; two bits each): the torque has kinks where they change.
     #[inline]
     fn servo_mode(&self, x: &WorldState, u: &VehicleInput) -> u32 {
-        let side = |v: f64, lim: f64| u32::from(v > lim) | (u32::from(v < -lim) << 1);
         let mut m = 0;
         let robot = self.vehicle.robot();
+        let s = &x.vehicle;
         for (j, sv) in robot.servos().iter().enumerate().take(robot.n_joints().min(6)) {
-            let w = sv.position_gain_per_s * (u.joint_pos_ref_rad[j] - x.vehicle.q[7 + j]);
-            let wc = w.clamp(-sv.speed_limit_rad_s, sv.speed_limit_rad_s);
-            let tau = sv.velocity_gain_n_m_s_per_rad * (wc - x.vehicle.v[6 + j]);
-            let bits = side(w, sv.speed_limit_rad_s) | (side(tau, sv.torque_limit_n_m) << 2);
+            let (_, bits) =
+                servo::servo_torque_and_clamps(sv, u.joint_pos_ref_rad[j], s.q[7 + j], s.v[6 + j]);
             m |= bits << (4 * j);
         }
         m

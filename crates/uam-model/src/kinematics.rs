@@ -160,10 +160,7 @@ impl JointRotation {
 
 /// The rotation by `q` about `e_K` from `(sign sin q, cos q)` (`(K, I, J)` cyclic).
 #[inline(always)]
-fn elementary_rot<const K: usize, const I: usize, const J: usize>(
-    s: f64,
-    c: f64,
-) -> Matrix3<f64> {
+fn elementary_rot<const K: usize, const I: usize, const J: usize>(s: f64, c: f64) -> Matrix3<f64> {
     let mut r = Matrix3::zeros();
     r[(K, K)] = 1.0;
     r[(I, I)] = c;

@@ -766,7 +766,8 @@ mod tests {
     /// the limit take the arc cosine besides the ones above it), for limits from 0.001 to 180 deg.
     #[test]
     fn the_tilt_skip_never_hides_an_exceeded_limit() {
-        for limit_deg in [0.001, 0.01, 1.0, 10.0, 35.0, 45.0, 70.0, 89.999, 90.0, 135.0, 179.9, 180.0]
+        for limit_deg in
+            [0.001, 0.01, 1.0, 10.0, 35.0, 45.0, 70.0, 89.999, 90.0, 135.0, 179.9, 180.0]
         {
             let clear = tilt_clear_r22(limit_deg);
             let c = limit_deg.to_radians().cos();

@@ -454,7 +454,12 @@ impl World {
                 torque_W: e.vehicle_torque_W_n_m,
             };
             n += 1;
-            self.vehicle.derivative_and_servo_clamps_into(&x.vehicle, u, &all[..n], &mut d.vehicle)?
+            self.vehicle.derivative_and_servo_clamps_into(
+                &x.vehicle,
+                u,
+                &all[..n],
+                &mut d.vehicle,
+            )?
         } else if let Some(g) = &self.ground {
             let ext = [ext[0], g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W())];
             let ext = if c.active { &ext[..] } else { &ext[1..] };

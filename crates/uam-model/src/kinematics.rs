@@ -435,7 +435,7 @@ mod tests {
                 let j = JointRotation::new(&Matrix3::identity(), &a);
                 assert_eq!(j.elementary, Some((k, sign)));
                 let general = JointRotation { elementary: None, ..j };
-                for t in [-3.1, -1.0, -1e-9, 0.0, 0.4, 1.5707963267948966, 2.0, 3.1] {
+                for t in [-3.1, -1.0, -1e-9, 0.0, 0.4, std::f64::consts::FRAC_PI_2, 2.0, 3.1] {
                     let (st, ct) = crate::trig::sin_cos(t);
                     let r = j.at(st, ct);
                     assert_eq!(r, general.at(st, ct), "axis {a}, q {t}");

@@ -1,4 +1,4 @@
-# Docs the code cites are in the repository, and the paths the docs cite exist (issue 13).
+# Docs the code cites are in the repository, and the paths the docs cite exist.
 step "docs: citations of files outside the repository"
 # The project's planning notes (PLANT.md, CONTROL.md, ...) are not in the repository: nothing may cite them.
 if grep -rnE '(^|[^/a-zA-Z])(PLANT|CONTROL|EXPERIMENTS|STYLE|CRATES|PX4)\.md|\.\./shared/|/work/shared' \

@@ -15,10 +15,13 @@ step "docs: docs/PAPER.md's files and functions exist"
 python3 scripts/doc_citations.py docs/PAPER.md
 
 step "docs: no issue numbers, sessions, branches or dates of work outside docs/CHANGELOG.md"
-pattern='[Ii]ssue [0-9]|this session|same session|in this session|this branch|work round|\bbranch i[0-9]|\b20[0-9]{2}-[01][0-9]-[0-3][0-9]\b'
-if grep -rnE "$pattern" README.md docs scenarios robots scripts crates/*/src crates/uam-cli/src \
-    --include='*.md' --include='*.toml' --include='*.rs' --include='*.py' --include='*.sh' \
-    | grep -v '^docs/CHANGELOG.md:'; then
+pattern='[Ii]ssue [0-9]|this session|same branch|same session|in this session|this branch|work round|\bbranch i[0-9]|\b20[0-9]{2}-[01][0-9]-[0-3][0-9]\b'
+# Everything shipped: docs, scenarios, robots, controllers, scripts, the crates' sources and tests,
+# the examples, the Python package, the PX4 airframes and CI itself (but for this pattern).
+if grep -rnE "$pattern" README.md docs scenarios robots controllers scripts crates examples python \
+    px4 .ci Cargo.toml --include='*.md' --include='*.toml' --include='*.rs' --include='*.py' \
+    --include='*.sh' --include='run' \
+    | grep -v '^docs/CHANGELOG.md:' | grep -v '^\.ci/steps/16-docs-numbers\.sh:'; then
     echo "error: the lines above speak of the work's history; move it to docs/CHANGELOG.md"
     exit 1
 fi

@@ -1,4 +1,4 @@
-# MAVLink interop (issue 14): pymavlink and MAVSDK-Python (independent MAVLink implementations)
+# MAVLink interop: pymavlink and MAVSDK-Python (independent MAVLink implementations)
 # drive `uam sitl` over UDP, pymavlink also over TCP; signing good / wrong / missing key; `uam fly`
 # against `uam sitl` pushes the 42 kg cart and opens the 95 cm door with the paper's inner loop,
 # every must-show number enforced from the sitl's summary.json (cart >= 0.3 m, door >= 15 deg,

@@ -1,4 +1,4 @@
-# The `rerun` feature of uam-cli (issue 16, docs/VISUALIZATION.md): built in the `ci-rerun` profile
+# The `rerun` feature of uam-cli (docs/VISUALIZATION.md): built in the `ci-rerun` profile
 # (dependencies unoptimized, no debug info: the 400+ rerun packages are most of the cost), write
 # recordings with `uam run --rrd` and `uam reproduce --rrd`, and read them back with the pinned
 # viewer's `rerun rrd print` (PyPI rerun-sdk of the crate's version) through scripts/rrd_check.py.

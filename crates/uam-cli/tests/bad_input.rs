@@ -263,7 +263,7 @@ fn good_files_check_ok() {
 }
 
 /// A sweep file with `inf` (or `nan`) among a grid's values or a `set` value is rejected by
-/// `uam check` and by `uam sweep`, naming the file and the value's field (issue 10, item 9).
+/// `uam check` and by `uam sweep`, naming the file and the value's field.
 #[test]
 fn non_finite_sweep_grid_values_are_rejected_by_check_and_sweep() {
     let dir = scratch("sweepinf");

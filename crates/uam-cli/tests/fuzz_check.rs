@@ -1,5 +1,5 @@
-//! A bounded fuzz of the file readers (issue 10, "Bad input"): the shipped scenario, robot and
-//! sweep files, mutated (a value's type changed, a non-finite or huge number, a key deleted,
+//! A bounded fuzz of the file readers (bad input: an error, never a panic): the shipped
+//! scenario, robot and sweep files, mutated (a value's type changed, a non-finite or huge number, a key deleted,
 //! duplicated or misspelled, the file truncated, garbage bytes inserted), each given to
 //! `uam check`. Every mutant either checks ok (exit 0) or is rejected with exit 2 and a first
 //! stderr line `error: <the file>: ...`; never a signal or a panic; a mutant with a non-finite

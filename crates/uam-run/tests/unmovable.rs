@@ -1,4 +1,4 @@
-//! Structures that cannot be moved (issue 11) are held safely, as a property over noise seeds,
+//! Structures that cannot be moved are held safely, as a property over noise seeds,
 //! physics steps and variants nobody tuned for: every run ends `completed`, the structure never
 //! moved, the tilt stays under the paper's 50 deg, the pad within 0.3 m of the push target after
 //! first contact, and the hold force is reported. And the physics says they are unmovable: the

@@ -13,6 +13,7 @@
 #    under 50 deg, the pad within 0.3 m of the face after first contact, a hold force above 5 N
 #    reported. Prints the hold forces.
 # N_SEEDS = 0 skips part 1 (CI step 40 runs `uam reproduce --seeds 20` itself).
+# docs/SEEDS.md is then `scripts/seeds_md.py OUT > docs/SEEDS.md` (every number from OUT's files).
 # Uses target/release/uam (built here with `cargo build --release -p uam-cli` if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."

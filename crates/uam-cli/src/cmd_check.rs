@@ -71,6 +71,13 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
     match classify(&a.file, &text)? {
         FileKind::Scenario => {
             let s = Scenario::from_str_at(&text, &a.file)?;
+            // The robot file's warnings come before the full check's errors: a unit slip there
+            // (a 30 s rotor) is also what the controller's model of the robot refuses.
+            if let Ok(r) = uam_model::RobotParams::from_file(&s.robot_path) {
+                for w in crate::plausible::robot_warnings(&r) {
+                    eprintln!("warning: {}: {w}", s.robot_path.display());
+                }
+            }
             uam_run::runner::check(&s)?;
             print_renamed_field_notes(&a.file, &text);
             if let Ok(robot_text) = std::fs::read_to_string(&s.robot_path) {
@@ -82,9 +89,6 @@ pub fn run(a: &CheckArgs) -> Result<(), CliError> {
             if let Ok(r) = uam_model::RobotParams::from_file(&s.robot_path) {
                 for w in servo_stiffness_warnings(&r, s.timing.physics_dt_s) {
                     eprintln!("warning: {}: {w}", a.file.display());
-                }
-                for w in crate::plausible::robot_warnings(&r) {
-                    eprintln!("warning: {}: {w}", s.robot_path.display());
                 }
             }
             println!(
@@ -173,15 +177,13 @@ fn print_renamed_field_notes(file: &Path, text: &str) {
     }
 }
 
-/// RK4's stability bound on the negative real axis: `|lambda dt| <= 2.785` (the real root of
-/// `1 + z + z^2/2 + z^3/6 + z^4/24 = 1` other than 0, to three decimals).
-pub const RK4_REAL_STABILITY_BOUND: f64 = 2.785;
-
-/// The servos whose velocity loop is too stiff for an RK4 step of `dt_s`: a servo's torque
-/// `k_v (w_cmd - q_dot)` on a joint of effective inertia `I` (armature plus the link inertia the
-/// joint sees with the base and the other joints free, `1 / (M^-1)_jj` at the upright base and
-/// zero joint angles) is a real pole `lambda = k_v / I`; RK4 is unstable past
-/// `lambda dt > 2.785`. One message per such joint (empty when all are fine).
+/// The servos whose velocity loop is too stiff for a step of `dt_s` of the runs' integrator
+/// ([`uam_sim::integrator::Method::default`], Kutta's RK3): a servo's torque `k_v (w_cmd - q_dot)`
+/// on a joint of effective inertia `I` (armature plus the link inertia the joint sees with the
+/// base and the other joints free, `1 / (M^-1)_jj` at the upright base and zero joint angles) is a
+/// real pole `lambda = k_v / I`; the step is unstable past `lambda dt` greater than the method's
+/// real stability limit (2.512 for Kutta's RK3, 2.785 for RK4). One message per such joint (empty
+/// when all are fine).
 pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Vec<String> {
     let nv = robot.nv();
     let mut q = uam_model::ConfigVector::zeros();
@@ -192,21 +194,24 @@ pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Ve
     let Some(inv) = dense.try_inverse() else {
         return vec!["the mass matrix at zero joint angles is singular".into()];
     };
+    let method = uam_sim::integrator::Method::default();
+    let bound = method.real_stability_limit();
     let mut out = Vec::new();
     for (k, servo) in robot.servos().iter().enumerate() {
         let inertia = 1.0 / inv[(6 + k, 6 + k)];
         let lambda = servo.velocity_gain_n_m_s_per_rad / inertia;
         let z = lambda * dt_s;
-        if z.is_nan() || z > RK4_REAL_STABILITY_BOUND {
+        if z.is_nan() || z > bound {
             out.push(format!(
                 "servos[{k}]: velocity loop too stiff for the physics step: k_v / I = {:.4} / {:.3e} \
                  kg m^2 (armature {:.3e} + link) = {lambda:.1} 1/s, times dt {dt_s} s = {z:.2} > {} \
-                 (RK4's stability bound); the joint will oscillate or diverge (allowed: a larger \
-                 armature_kg_m2 or a smaller timing.physics_dt_s)",
+                 (the stability bound of the integrator, {}); the joint will oscillate or diverge \
+                 (allowed: a larger armature_kg_m2 or a smaller timing.physics_dt_s)",
                 servo.velocity_gain_n_m_s_per_rad,
                 inertia,
                 servo.armature_kg_m2,
-                RK4_REAL_STABILITY_BOUND
+                bound,
+                method.name()
             ));
         }
     }
@@ -236,4 +241,40 @@ pub fn sweep_path_notes(text: &str) -> Vec<String> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::servo_stiffness_warnings;
+
+    /// `lambda = k_v / I` [1/s] as a warning prints it (`... = 1234.5 1/s, times dt ...`).
+    fn lambda_of(message: &str) -> f64 {
+        message.split(" 1/s").next().unwrap().rsplit("= ").next().unwrap().parse().unwrap()
+    }
+
+    /// The servo check uses the runs' integrator's bound: a step just past Kutta's RK3 limit
+    /// (2.512) warns although it is inside RK4's (2.785), and a step just under it does not.
+    #[test]
+    fn servo_check_uses_the_default_integrators_stability_limit() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/s500-2dof.toml");
+        let robot = uam_model::RobotParams::from_file(std::path::Path::new(path)).unwrap();
+        let limit = uam_sim::integrator::Method::default().real_stability_limit();
+        assert_eq!(limit, 2.512);
+        // A 1 s step makes every servo warn; each message gives its `lambda`.
+        let w = servo_stiffness_warnings(&robot, 1.0);
+        assert_eq!(w.len(), robot.servos().len(), "{w:?}");
+        let lambdas: Vec<f64> = w.iter().map(|m| lambda_of(m)).collect();
+        let stiffest = lambdas.iter().cloned().fold(0.0, f64::max);
+        assert!(lambdas.iter().all(|l| *l > 0.0), "{lambdas:?}");
+        // Every servo 1 % inside the limit: no warning.
+        assert!(servo_stiffness_warnings(&robot, 0.99 * limit / stiffest).is_empty());
+        // Servo 0 2 % past Kutta's limit, still inside RK4's: it warns, naming the bound and
+        // the method.
+        assert!(1.02 * limit < 2.785);
+        let w = servo_stiffness_warnings(&robot, 1.02 * limit / lambdas[0]);
+        assert!(
+            w.iter().any(|m| m.starts_with("servos[0]") && m.contains("2.512") && m.contains("kutta3")),
+            "{w:?}"
+        );
+    }
 }

@@ -64,6 +64,27 @@ fn implausible_robot_values_are_warnings_with_the_likely_cause() {
     let (code, _, stderr) = check(&s);
     assert_eq!(code, 0, "{stderr}");
     assert!(stderr.contains("warning: ") && stderr.contains("robot-1.toml: servos[0]"), "{stderr}");
+    // A scenario using the 30 s rotor: the warning with the likely cause comes first, then the
+    // error names the robot file and its field (not a `controller_config` the scenario never
+    // wrote), exit 2.
+    let f = dir.join("robot-0.toml");
+    std::fs::write(&s, scenario_text("cart-33kg").replace(&robot_path, f.to_str().unwrap()))
+        .unwrap();
+    let (code, _, stderr) = check(&s);
+    assert_eq!(code, 2, "{stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    let warn = lines.iter().position(|l| l.starts_with("warning: ") && l.contains("ms?"));
+    let err = lines.iter().position(|l| {
+        l.starts_with(&format!("error: {}: rotors.time_constant_s: got 30", f.display()))
+    });
+    assert!(matches!((warn, err), (Some(w), Some(e)) if w < e), "{stderr}");
+    assert!(!stderr.contains("controller_config"), "{stderr}");
+    // A scenario's value of the wrong kind is said in words, an array too.
+    std::fs::write(&s, scenario_text("cart-33kg").replacen("duration_s = ", "duration_s = [1] #", 1))
+        .unwrap();
+    let (code, _, stderr) = check(&s);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("duration_s: wrong kind of value: got an array"), "{stderr}");
     // The shipped files get no warning.
     for f in ["robots/s500-2dof.toml", "scenarios/cart-42kg.toml", "scenarios/door-95cm.toml"] {
         let (code, _, stderr) = check(&repo().join(f));

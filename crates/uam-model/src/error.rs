@@ -67,10 +67,22 @@ pub fn kind_in_words(expected: &str) -> String {
     words.to_string()
 }
 
-/// Rewrites serde's `invalid type: string "42"` as `wrong kind of value: the string "42"`.
+/// Rewrites serde's `invalid type: string "42"` as `wrong kind of value: got string "42"`, and
+/// serde's names of what was found in words (`sequence`: an array, `map`: a table, `floating
+/// point`: the number).
 fn found_in_words(problem: &str) -> String {
     match problem.strip_prefix("invalid type: ") {
-        Some(found) => format!("wrong kind of value: got {found}"),
+        Some(found) => {
+            let found = match found {
+                "sequence" => "an array".to_string(),
+                "map" => "a table".to_string(),
+                f => match f.strip_prefix("floating point ") {
+                    Some(v) => format!("the number {}", v.trim_matches('"')),
+                    None => f.to_string(),
+                },
+            };
+            format!("wrong kind of value: got {found}")
+        }
         None => problem.to_string(),
     }
 }
@@ -138,5 +150,32 @@ pub(crate) fn check_links(
     match ext.iter().find(|e| e.link >= n_bodies) {
         Some(e) => Err(DynamicsError::LinkOutOfRange { link: e.link, n_bodies }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::toml_message;
+
+    #[test]
+    fn what_was_found_is_said_in_words() {
+        for (msg, problem, allowed) in [
+            ("invalid type: sequence, expected f64", "wrong kind of value: got an array", "a number"),
+            ("invalid type: map, expected f64", "wrong kind of value: got a table", "a number"),
+            (
+                "invalid type: floating point `1.5`, expected u64",
+                "wrong kind of value: got the number 1.5",
+                "a whole number",
+            ),
+            (
+                "invalid type: string \"x\", expected f64",
+                "wrong kind of value: got string \"x\"",
+                "a number",
+            ),
+        ] {
+            let (p, a) = toml_message(msg);
+            assert_eq!(p, problem, "{msg}");
+            assert!(a.starts_with(allowed), "{msg}: {a}");
+        }
     }
 }

@@ -248,9 +248,21 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
             return Err(LoadError::one(&s.robot_path, e));
         }
     };
-    let controller = nominal.and_then(|n| match ControllerParams::new(config, n, s.controller) {
-        Ok(p) => Some(p),
-        Err(e) => {
+    let controller = match nominal.map(|n| ControllerParams::new(config, n, s.controller)) {
+        Some(Ok(p)) => Some(p),
+        // The nominal model is the robot file's (`nominal_vehicle`): name that file and its field,
+        // not a `controller_config` section the scenario never wrote.
+        Some(Err(e)) if e.path().to_string().starts_with("nominal.") => {
+            return Err(LoadError::one(
+                &s.robot_path,
+                FieldError::new(
+                    e.path().to_string().trim_start_matches("nominal.").to_string(),
+                    format!("got {}, which the controller's model of this robot cannot take", e.value),
+                    e.requirement,
+                ),
+            ));
+        }
+        Some(Err(e)) => {
             errs.push(FieldError::new(
                 format!("controller_config.{}", e.path()),
                 format!("got {}", e.value),
@@ -258,7 +270,8 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
             ));
             None
         }
-    });
+        None => None,
+    };
     let dt = s.timing.physics_dt_s;
     let position_steps = period_steps(s.timing.position_period_s, dt).unwrap_or(1);
     let attitude_steps = period_steps(s.timing.attitude_period_s, dt).unwrap_or(1);

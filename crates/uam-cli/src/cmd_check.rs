@@ -273,7 +273,8 @@ mod tests {
         assert!(1.02 * limit < 2.785);
         let w = servo_stiffness_warnings(&robot, 1.02 * limit / lambdas[0]);
         assert!(
-            w.iter().any(|m| m.starts_with("servos[0]") && m.contains("2.512") && m.contains("kutta3")),
+            w.iter()
+                .any(|m| m.starts_with("servos[0]") && m.contains("2.512") && m.contains("kutta3")),
             "{w:?}"
         );
     }

@@ -94,9 +94,9 @@ pub fn run(a: &FlyArgs) -> Result<(), CliError> {
     w.flush().map_err(|e| io_error(&path, e))?;
     if c.counters.foreign_system > 0 {
         eprintln!(
-            "uam fly: ignored {} messages from systems other than the vehicle's ({:?})",
+            "uam fly: ignored {} messages from systems other than the vehicle's ({})",
             c.counters.foreign_system,
-            c.target_system()
+            c.target_system().map_or("none heard".to_string(), |s| format!("system {s}"))
         );
     }
     match result {

@@ -203,7 +203,7 @@ pub fn run(a: &SitlArgs) -> Result<(), CliError> {
         "max_lag_s": max_lag_s,
         "slipped_s": slipped_s,
         "slips": slips,
-        "inner_loop": format!("{inner:?}").to_lowercase(),
+        "inner_loop": inner.name(),
         "signed": key.is_some(),
         "rx": {
             "accepted": st.accepted, "garbage_bytes": st.garbage_bytes, "truncated": st.truncated,

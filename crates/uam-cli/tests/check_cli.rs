@@ -72,7 +72,10 @@ fn check_warns_when_a_servo_is_too_stiff_for_the_physics_step() {
         assert_eq!(out.status.code(), Some(0), "{f}: {stderr}");
         let warn: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning: ")).collect();
         assert!(!warn.is_empty(), "{f}: no warning: {stderr}");
-        assert!(warn.iter().all(|l| l.contains(f) && l.contains("2.512") && l.contains("kutta3")), "{stderr}");
+        assert!(
+            warn.iter().all(|l| l.contains(f) && l.contains("2.512") && l.contains("kutta3")),
+            "{stderr}"
+        );
         assert!(warn.iter().any(|l| l.contains("servos[0]")), "{stderr}");
     }
     for f in ["robots/s500-2dof.toml", "scenarios/cart-42kg.toml", "scenarios/door-95cm.toml"] {

@@ -80,8 +80,11 @@ fn implausible_robot_values_are_warnings_with_the_likely_cause() {
     assert!(matches!((warn, err), (Some(w), Some(e)) if w < e), "{stderr}");
     assert!(!stderr.contains("controller_config"), "{stderr}");
     // A scenario's value of the wrong kind is said in words, an array too.
-    std::fs::write(&s, scenario_text("cart-33kg").replacen("duration_s = ", "duration_s = [1] #", 1))
-        .unwrap();
+    std::fs::write(
+        &s,
+        scenario_text("cart-33kg").replacen("duration_s = ", "duration_s = [1] #", 1),
+    )
+    .unwrap();
     let (code, _, stderr) = check(&s);
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("duration_s: wrong kind of value: got an array"), "{stderr}");

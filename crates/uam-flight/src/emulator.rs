@@ -46,6 +46,16 @@ pub enum InnerLoop {
     Dob,
 }
 
+impl InnerLoop {
+    /// The name `uam sitl --inner-loop` takes and `sitl.json` writes: `px4` or `dob`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Px4 => "px4",
+            Self::Dob => "dob",
+        }
+    }
+}
+
 /// One parameter of the PARAM protocol.
 #[derive(Debug, Clone, Copy)]
 struct Param {
@@ -758,7 +768,7 @@ impl SitlVehicle {
                             &self.sim.setup().controller,
                             inner,
                         ));
-                        self.event(format!("inner loop {inner:?}"));
+                        self.event(format!("inner loop {}", inner.name()));
                     }
                 }
                 vec![(AUTOPILOT_COMPONENT, self.param_value(i))]
@@ -1659,6 +1669,27 @@ mod tests {
         assert!((got - v_frd).norm() < 1e-4, "{got} vs {v_frd}");
         // Nose east (yaw 90 deg): north is the body's left, FRD -y.
         assert!(got.y < -0.3, "{got}");
+    }
+
+    /// Switching the inner loop by its parameter logs the loop by the name `--inner-loop` takes
+    /// (`px4`, `dob`), not a Rust identifier.
+    #[test]
+    fn inner_loop_switch_event_names_the_loop() {
+        let mut v = vehicle();
+        for (value, name) in [(0_i32, "px4"), (1, "dob")] {
+            let m = MavMessage::PARAM_SET(PARAM_SET_DATA {
+                // An integer parameter travels bytewise in the float (PX4's encoding).
+                param_value: f32::from_bits(value as u32),
+                target_system: 1,
+                target_component: 1,
+                param_id: "UAM_ATT_CTRL".into(),
+                param_type: MavParamType::MAV_PARAM_TYPE_INT32,
+            });
+            let _ = v.handle((255, 190), &m);
+            let (_, last) = v.events.last().unwrap();
+            assert_eq!(last, &format!("inner loop {name}"), "{:?}", v.events);
+        }
+        assert_eq!((InnerLoop::Px4.name(), InnerLoop::Dob.name()), ("px4", "dob"));
     }
 
     /// Network input cannot grow the event list without bound: 5000 refused offboard requests

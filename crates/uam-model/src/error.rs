@@ -160,7 +160,11 @@ mod tests {
     #[test]
     fn what_was_found_is_said_in_words() {
         for (msg, problem, allowed) in [
-            ("invalid type: sequence, expected f64", "wrong kind of value: got an array", "a number"),
+            (
+                "invalid type: sequence, expected f64",
+                "wrong kind of value: got an array",
+                "a number",
+            ),
             ("invalid type: map, expected f64", "wrong kind of value: got a table", "a number"),
             (
                 "invalid type: floating point `1.5`, expected u64",

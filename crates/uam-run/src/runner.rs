@@ -257,7 +257,10 @@ pub fn prepare(s: &Scenario) -> Result<Setup, LoadError> {
                 &s.robot_path,
                 FieldError::new(
                     e.path().to_string().trim_start_matches("nominal.").to_string(),
-                    format!("got {}, which the controller's model of this robot cannot take", e.value),
+                    format!(
+                        "got {}, which the controller's model of this robot cannot take",
+                        e.value
+                    ),
                     e.requirement,
                 ),
             ));

@@ -442,7 +442,11 @@ impl Companion {
             (Err(e), Some(reason)) => Err(format!("failsafe: {reason}; then: {e}")),
             (r, None) => r,
         };
-        self.note(now_s, format!("done: {r:?}"));
+        let done = match &r {
+            Ok(()) => "done: ok".to_string(),
+            Err(e) => format!("done: {e}"),
+        };
+        self.note(now_s, done);
         self.result = Some(r);
         self.keepalive = None;
         self.enter(Phase::Done, now_s);
@@ -576,7 +580,9 @@ impl Companion {
                 match self.command(now, MavCmd::MAV_CMD_DO_SET_MODE, p) {
                     None => {}
                     Some(Some(MavResult::MAV_RESULT_ACCEPTED)) => self.enter(Phase::Arm, now),
-                    Some(r) => self.finish_with(now, Err(format!("offboard refused: {r:?}"))),
+                    Some(r) => {
+                        self.finish_with(now, Err(format!("offboard refused: {}", answer(r))))
+                    }
                 }
             }
             Phase::Arm => {
@@ -588,7 +594,7 @@ impl Companion {
                         self.climb_s = ((p_init - self.v0).norm() / 0.5).max(1.0);
                         self.enter(Phase::Takeoff, now);
                     }
-                    Some(r) => self.finish_with(now, Err(format!("arming refused: {r:?}"))),
+                    Some(r) => self.finish_with(now, Err(format!("arming refused: {}", answer(r)))),
                 }
             }
             Phase::Takeoff => {
@@ -642,7 +648,7 @@ impl Companion {
                     }
                     Some(r) => {
                         self.keepalive = None;
-                        self.finish_with(now, Err(format!("land refused: {r:?}")))
+                        self.finish_with(now, Err(format!("land refused: {}", answer(r))))
                     }
                 }
             }
@@ -752,7 +758,15 @@ impl Companion {
             && out.thrust_n <= scale.max_thrust_n()
             && out.joint_ref_rad.iter().all(|j| j.abs() <= ACTUATOR_RANGE_RAD);
         if !ok {
-            self.start_failsafe(now, format!("setpoint out of limits: {out:?}"), 0.5);
+            self.start_failsafe(
+                now,
+                format!(
+                    "setpoint out of limits: attitude [{:.3}, {:.3}, {:.3}] rad, thrust {:.3} N, \
+                     joints [{:.3}, {:.3}] rad",
+                    r, p, y, out.thrust_n, out.joint_ref_rad[0], out.joint_ref_rad[1]
+                ),
+                0.5,
+            );
             return;
         }
         let qn = quat_to_mavlink(&attitude_enu_flu_to_ned_frd(&q));
@@ -788,9 +802,25 @@ impl Companion {
     }
 }
 
+/// A command's answer in words: the MAVLink result's name (`MAV_RESULT_DENIED`, ...), or that
+/// none came before the command's retries ran out.
+fn answer(r: Option<MavResult>) -> String {
+    match r {
+        Some(r) => format!("{r:?}"),
+        None => "no answer".to_string(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A refused command reads as the MAVLink result's name or "no answer", no Rust `Some(..)`.
+    #[test]
+    fn refused_commands_read_in_words() {
+        assert_eq!(super::answer(Some(MavResult::MAV_RESULT_DENIED)), "MAV_RESULT_DENIED");
+        assert_eq!(super::answer(None), "no answer");
+    }
 
     fn companion() -> Companion {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/cart-42kg.toml");

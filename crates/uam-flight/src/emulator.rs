@@ -378,7 +378,7 @@ impl SitlVehicle {
         if !self.failure_noted && !self.sim.outcome().is_completed() {
             self.failure_noted = true;
             let o = self.sim.outcome().clone();
-            self.event(format!("failure: {o:?}"));
+            self.event(format!("failure: {}", o.reason()));
             if matches!(
                 o,
                 Outcome::TiltExceeded { .. }

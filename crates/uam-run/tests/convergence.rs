@@ -66,7 +66,8 @@ fn every_shipped_scenario_agrees_with_its_sixteenth_ms_run() {
     names.sort();
     assert!(names.len() >= 10, "{names:?}");
     // Every shipped scenario within 1 mm and 0.2 deg (measured at the 2 ms default by Kutta's RK3
-    // against RK4 at 1/16 ms: largest 0.177 mm door-85cm, 0.071 deg door-85cm). box-yaw is left out: its goal-pose reference switches faces at
+    // against RK4 at 1/16 ms: largest 0.123 mm door-95cm, 0.069 deg cart-90kg; docs/ACCURACY.md,
+    // "Where it stands"). box-yaw is left out: its goal-pose reference switches faces at
     // thresholds the two steps cross on different ticks (docs/BOX.md), so its runs part.
     let names: Vec<String> = names.into_iter().filter(|n| n != "box-yaw").collect();
     names.par_iter().for_each(|n| check(n, 1e-3, 0.2));

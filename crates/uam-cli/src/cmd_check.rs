@@ -72,6 +72,13 @@ pub fn run(a: &CheckArgs, registry: &uam_run::ControllerRegistry) -> Result<(), 
     match classify(&a.file, &text)? {
         FileKind::Scenario => {
             let s = Scenario::from_str_at(&text, &a.file)?;
+            // The robot file's warnings come before the full check's errors: a unit slip there
+            // (a 30 s rotor) is also what the controller's model of the robot refuses.
+            if let Ok(r) = uam_model::RobotParams::from_file(&s.robot_path) {
+                for w in crate::plausible::robot_warnings(&r) {
+                    eprintln!("warning: {}: {w}", s.robot_path.display());
+                }
+            }
             uam_run::runner::check(&s)?;
             print_renamed_field_notes(&a.file, &text);
             if let Ok(robot_text) = std::fs::read_to_string(&s.robot_path) {
@@ -83,9 +90,6 @@ pub fn run(a: &CheckArgs, registry: &uam_run::ControllerRegistry) -> Result<(), 
             if let Ok(r) = uam_model::RobotParams::from_file(&s.robot_path) {
                 for w in uam_run::plausible::servo_stiffness_warnings(&r, s.timing.physics_dt_s) {
                     eprintln!("warning: {}: {w}", a.file.display());
-                }
-                for w in crate::plausible::robot_warnings(&r) {
-                    eprintln!("warning: {}: {w}", s.robot_path.display());
                 }
             }
             println!(

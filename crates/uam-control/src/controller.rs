@@ -102,8 +102,6 @@ pub struct PositionInternals {
     pub u_u_saturated: [bool; 2],
     /// The tilt limit shaped the attitude reference.
     pub tilt_limited: bool,
-    /// The push's yaw-moment cap took off some of the horizontal command (`dob.push_moment_limit_n_m`).
-    pub push_moment_capped: bool,
     /// Nominal thrust `T_0` \[N\].
     pub thrust_0_n: f64,
     /// Altitude DOB `u_f,1` (Lambda-scaled) (0 without it).
@@ -500,7 +498,6 @@ impl Controller {
                         wrap_angle(yaw - yaw_s),
                         p.push_moment_limit_n_m,
                     );
-                    it.push_moment_capped = cut != [0.0, 0.0];
                     let d = psi_times_sc(s_yaw, c_yaw, &cut);
                     let inv_g = 1.0 / g_bar;
                     [c.phi_r[0] - inv_g * d[0], c.phi_r[1] - inv_g * d[1]]

@@ -169,14 +169,15 @@ pub fn nominal_acceleration(
 /// The face's reaction `F` at the pad, a lever `L` ahead of the CoM, turns a heading error `psi`
 /// further with `L F |sin psi|` (the push is a negative yaw spring), and the rotors' drag torque
 /// holds only a fraction of a newton metre. So the commanded push force `m_c a . n` is capped at
-/// `M / (L |sin psi|)`: with the heading on the face the cap is far above any push, and as the
+/// `M / (L |sin psi|)` (`|sin psi|` at most 1 beyond 90 deg, as in
+/// [`crate::push_reference::push_yaw_moment_n_m`]): with the heading on the face the cap is far above any push, and as the
 /// heading error grows the push falls at once, rather than at the rate the horizontal DOB's
 /// integration unwinds a reference moved back (the envelope's yaw-moment back-off). The estimate
 /// itself is untouched, so the push returns as the heading does.
 ///
 /// `a_w_m_s2`: the whole horizontal command as a world acceleration (the PD's and the DOB's);
 /// returns the world acceleration to subtract from it (zero, or along `-n`). `limit_n_m` not
-/// finite or not positive: no cap.
+/// finite or not positive, or a heading error that is not finite: no cap.
 pub fn push_moment_cap(
     a_w_m_s2: [f64; 2],
     n: [f64; 2],
@@ -185,8 +186,14 @@ pub fn push_moment_cap(
     heading_error_rad: f64,
     limit_n_m: f64,
 ) -> [f64; 2] {
-    let arm_m = lever_m * libm::fabs(libm::sin(heading_error_rad));
-    if !(limit_n_m.is_finite() && limit_n_m > 0.0 && arm_m > 0.0 && mass_kg > 0.0) {
+    // The moment of a unit push: the arm.
+    let arm_m = crate::push_reference::push_yaw_moment_n_m(lever_m, 1.0, heading_error_rad);
+    if !(limit_n_m.is_finite()
+        && limit_n_m > 0.0
+        && heading_error_rad.is_finite()
+        && arm_m > 0.0
+        && mass_kg > 0.0)
+    {
         return [0.0, 0.0];
     }
     let a_max = limit_n_m / (arm_m * mass_kg);

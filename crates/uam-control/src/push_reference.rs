@@ -53,6 +53,15 @@ use crate::q_filter::QFilterParams;
 use crate::velocity_estimator::VelocityEstimator;
 use core::f64::consts::FRAC_PI_2;
 
+/// The push's yaw moment about the CoM \[N m\] (docs/HEADING.md): the face's force `force_n` at
+/// the pad, `lever_m` ahead of the CoM, turns a heading error `psi` further with
+/// `lever F |sin psi|`, taken at its largest beyond 90 deg. The envelope's yaw-moment back-off and
+/// the robust `dob`'s cap on its push ([`crate::dob_horizontal::push_moment_cap`]) both use it.
+#[inline]
+pub fn push_yaw_moment_n_m(lever_m: f64, force_n: f64, heading_error_rad: f64) -> f64 {
+    lever_m * force_n * libm::sin(libm::fabs(heading_error_rad).min(FRAC_PI_2))
+}
+
 /// The kind of structure, which selects the variant of Algorithm 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(
@@ -406,9 +415,11 @@ impl PushReference {
                     if m.push_force_hat_n.is_nan() { f64::INFINITY } else { m.push_force_hat_n };
                 // The push's yaw moment about the CoM (docs/HEADING.md): the face's force at the
                 // pad, a lever `L` ahead of the CoM, turns a heading error further.
-                let lever_m = libm::hypot(offset[0], offset[1]);
-                let yaw_moment_n_m =
-                    lever_m * f_hat.max(0.0) * libm::sin(heading_err.min(FRAC_PI_2));
+                let yaw_moment_n_m = push_yaw_moment_n_m(
+                    libm::hypot(offset[0], offset[1]),
+                    f_hat.max(0.0),
+                    heading_err,
+                );
                 let moment_over = e.enabled && yaw_moment_n_m > e.yaw_moment_backoff_n_m;
                 let other_backoff = e.enabled
                     && (m.tilt_rad > e.tilt_backoff_rad

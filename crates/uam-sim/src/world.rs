@@ -887,30 +887,71 @@ mod tests {
 
     /// An external force on the free vehicle (no contact, no floor) accelerates its centre of
     /// mass by `F / m` whatever the torque it also makes about the CoM (Newton for the whole
-    /// multibody): over one 1 ms RK4 step the CoM moves `F h^2 / (2 m)` farther than without it.
-    /// A zero wrench leaves the step bit for bit as it was.
-    ///
-    /// Open: measured 0.5-4 % short of `F h^2 / (2 m)` per axis (x 1 %, y 4 %, z 0.5 % with
-    /// F = (1.5, -2, 3) N at yaw 0.2 rad); the Python test over 0.1 s at hover holds within 5 %.
-    /// Ignored until the difference is explained (com_W's bodies, the arm's servos, the plant's
-    /// other forces).
+    /// multibody): over one 1 ms step the CoM moves `F h^2 / (2 m)` farther than without it, and
+    /// over 20 ms of 20 us steps its acceleration (second differences) stays `F / m` while the
+    /// torque of the force about the CoM turns the vehicle and swings the arm. A zero wrench
+    /// leaves the step bit for bit as it was.
     #[test]
-    #[ignore = "CoM acceleration 0.5-4 % short of F/m: unexplained, see the doc comment"]
     fn external_force_on_the_vehicle_moves_its_com_by_f_over_m() {
-        let mut p = plant();
+        // The cart far away: the pad, 0.45 m ahead and turned by the 0.2 rad yaw, touches nothing.
+        let mut p = with_cart(CartParams { position_m: [5.0, 0.0], ..CartParams::default() });
         let (v, u) = p.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.2, &[0.0; 2]).unwrap();
         let x = p.initial_state(v);
+        assert!(!p.contact_at(&x).active);
         let h = 1e-3;
         let base = p.step(&x, &u, h).unwrap();
         p.set_external(ExternalWrench::default());
         assert_eq!(p.step(&x, &u, h).unwrap(), base);
         let m = p.robot().total_mass_kg();
         let f = Vector3::new(1.5, -2.0, 3.0);
-        p.set_external(ExternalWrench { vehicle_force_W_n: f, ..ExternalWrench::default() });
+        let pushed_by = |p: &mut World, on: bool| {
+            let w = if on { f } else { Vector3::zeros() };
+            p.set_external(ExternalWrench { vehicle_force_W_n: w, ..ExternalWrench::default() });
+        };
+        pushed_by(&mut p, true);
         let pushed = p.step(&x, &u, h).unwrap();
         let d = p.com_W(&pushed) - p.com_W(&base);
         let want = f * (0.5 * h * h / m);
-        assert!((d - want).norm() < 1e-3 * want.norm(), "{d:?} vs {want:?}");
+        assert!((d - want).norm() < 1e-6 * want.norm(), "{d:?} vs {want:?}");
+        // The same over 20 ms: the pushed vehicle turns (the force acts at the base origin, off
+        // the CoM), the CoM's acceleration does not notice.
+        let hh = 2e-5;
+        let (mut xb, mut xp) = (x, x);
+        let (mut cb, mut cp) = (vec![p.com_W(&xb)], vec![p.com_W(&xp)]);
+        for _ in 0..1000 {
+            pushed_by(&mut p, false);
+            xb = p.step(&xb, &u, hh).unwrap();
+            pushed_by(&mut p, true);
+            xp = p.step(&xp, &u, hh).unwrap();
+            cb.push(p.com_W(&xb));
+            cp.push(p.com_W(&xp));
+        }
+        let turned = xp.vehicle.v.fixed_rows::<3>(3).norm();
+        assert!(turned > 1e-3, "the force's torque turns the vehicle: {turned} rad/s");
+        // Newton: m a = F + the rotors' thrust in W + m g; the thrust turns with the vehicle (by
+        // 1e-4 of F at 20 ms), so it is taken at each state. The states are those at step k.
+        let rotors = p.robot().rotors().to_vec();
+        let thrust_W = |x: &WorldState| {
+            let s = &x.vehicle;
+            s.attitude() * crate::rotor::rotor_wrench_B(&rotors, &s.rotor_speed_rad_s[..4]).0
+        };
+        let (mut xb, mut xp) = (x, x);
+        for k in 1..1000 {
+            pushed_by(&mut p, false);
+            xb = p.step(&xb, &u, hh).unwrap();
+            pushed_by(&mut p, true);
+            xp = p.step(&xp, &u, hh).unwrap();
+            if k % 250 == 1 || k == 999 {
+                let acc = |c: &[Vector3<f64>]| (c[k + 1] - 2.0 * c[k] + c[k - 1]) / (hh * hh);
+                let got = (acc(&cp) - acc(&cb)) * m;
+                let want = f + thrust_W(&xp) - thrust_W(&xb);
+                assert!(
+                    (got - want).norm() < 2e-5 * f.norm(),
+                    "t = {} s: m a = {got:?}, F + thrust change = {want:?}",
+                    k as f64 * hh
+                );
+            }
+        }
     }
 
     /// The contact force and an external force on the structure act as one force at one point:

@@ -888,8 +888,8 @@ mod tests {
     /// An external force on the free vehicle (no contact, no floor) accelerates its centre of
     /// mass by `F / m` whatever the torque it also makes about the CoM (Newton for the whole
     /// multibody): over one 1 ms step the CoM moves `F h^2 / (2 m)` farther than without it, and
-    /// over 20 ms of 20 us steps its acceleration (second differences) stays `F / m` while the
-    /// torque of the force about the CoM turns the vehicle and swings the arm. A zero wrench
+    /// over 20 ms of 20 us steps `m a` of the CoM (second differences) stays `F` plus the change
+    /// of the rotors' thrust as the force's torque about the CoM turns the vehicle. A zero wrench
     /// leaves the step bit for bit as it was.
     #[test]
     fn external_force_on_the_vehicle_moves_its_com_by_f_over_m() {

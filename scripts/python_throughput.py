@@ -3,22 +3,25 @@
 
 1. The cart scenario (cart-33kg, 1 ms physics steps, 10 s) with the same Python PD controller in
    the loop (scripts/anchors/common.py's HoverPushPD: 4 rotor thrusts at 100 Hz, the arm kept
-   level): in `uam.Sim` (the PD's commands held over each 10 ms control period, `step(rotor_thrust_n=...)`;
-   its inputs from the simulated sensors) and in MuJoCo 4.0.1 (scripts/anchors/mujoco_cart.py's
-   model and loop: the PD on MuJoCo's state, the servo PD in Python every 1 ms step, MuJoCo having
-   no servo model), Euler and RK4. Best of 3 runs each; steps/s counts 1 ms physics steps. The
-   `uam.Sim` loop runs twice: reading `Sim.measurements()` (dicts of fresh arrays, R_WB built in
-   Python) and on the lean path (`Sim.step(..., out=buf)`: the measurements and R_WB written into
-   one preallocated array); both give the same log (checked). Per 10 ms control period it prints
-   the time in the PD (on both sides the same `HoverPushPD.update` at 100 Hz, plus the arm's level
-   reference) and in the simulator, and the bound the PD alone sets on the ratio: MuJoCo's period
-   over the PD's time, the ratio a simulator taking no time would reach.
-2. The vector environment (uam.gym.PushVectorEnv, cart-33kg) at N = 1, 16, 256 worlds with 1 and 2
-   threads: environment steps per second (one step = 0.1 s simulated per world) and simulated
-   seconds per second, and the 1 -> 2 thread ratio; beside them the cores the process kept busy
-   on average (CPU time over wall time) and the steps per CPU-second: on a machine other jobs
-   load, the process may get less than one core whatever its threads, and the ratio then says
-   nothing about the scaling; the steps per CPU-second say whether threads add work.
+   level): in `uam.Sim` (the PD's commands held over each 10 ms control period,
+   `step(rotor_thrust_n=...)`; its inputs from the simulated sensors) and in MuJoCo 4.0.1
+   (scripts/anchors/mujoco_cart.py's model: the PD on MuJoCo's state), Euler and RK4, in two
+   MuJoCo loops: the anchors' (servo torque motors, their PD in Python before every 1 ms
+   `mj_step`) and MuJoCo's own servos (position actuators with the same PD and torque limit; one
+   `mj_step(..., nstep=10)` per control period, no Python between steps: the loop a MuJoCo user
+   would write). Best of 3 runs each; steps/s counts 1 ms physics steps. The `uam.Sim` loop runs
+   twice: reading `Sim.measurements()` (dicts of fresh arrays, R_WB built in Python) and on the
+   lean path (`Sim.step(..., out=buf)`); both give the same log (checked). Per 10 ms control
+   period: the time in the PD (the same `HoverPushPD.update` and the arm's level reference on both
+   sides) and in the simulator's calls, and what the ratio would be with the PD taking no time.
+2. The vector environment (uam.gym.PushVectorEnv, cart-33kg, autoreset) at N = 1, 16, 256 worlds
+   with 1 and 2 threads: one environment per thread count, warmed up, then alternated rounds of
+   the same number of steps; the median round of each, in environment steps per second (one step
+   = 0.1 s simulated per world) and simulated seconds per second, and the 1 -> 2 thread ratio of
+   the medians. Beside them the cores the process kept busy (CPU time over wall time), the threads
+   that did work and the steps per CPU-second. The machine's speed drifts (on the 2-core VM by up
+   to 2x over seconds): single runs one after the other can show any ratio, the alternated medians
+   do not. Run it with nothing else on the machine.
 
     python scripts/python_throughput.py            # needs uam (pip install ./python) and mujoco==4.0.1
     python scripts/python_throughput.py --no-mujoco
@@ -43,6 +46,7 @@ import common as c  # noqa: E402  (scripts/anchors/common.py)
 
 DT_S = 0.001
 DURATION_S = 10.0
+TICKS_PER_S = os.sysconf("SC_CLK_TCK")
 
 
 def euler_to_R(e):
@@ -92,12 +96,12 @@ def run_uam_dicts(robot, p0):
     return wall, (sim.result(), pd_s, step_s)
 
 
-def run_uam(robot, p0):
+def run_uam(robot, p0, dt_s=DT_S):
     """The same loop on the lean path: `Sim.step(..., out=buf)` writes the measurements (and R_WB
     of the measured attitude) into one preallocated array, nothing else is allocated per period.
     The PD gets the same inputs as in `run_uam_dicts` (the run is the same, bit for bit)."""
     sim = uam.Sim(uam.scenario("cart-33kg"), duration_s=DURATION_S,
-                  overrides={"timing.physics_dt_s": DT_S})
+                  overrides={"timing.physics_dt_s": dt_s})
     t0 = time.perf_counter()
     ctl = c.HoverPushPD(robot, p0)
     idx = {n: i for i, n in enumerate(uam.Sim.MEASUREMENT_FIELDS)}
@@ -131,40 +135,82 @@ def run_uam(robot, p0):
 
 
 def mujoco_runs(robot):
+    """MuJoCo's loops with the same PD, Euler and RK4, best of 3 each: the anchors' loop (servo
+    torque motors, their PD in Python before every 1 ms `mj_step`) and MuJoCo's own servos
+    (position actuators with the same PD and torque limit, the 10 steps of a control period in one
+    `mj_step(..., nstep=10)`). Returns {(loop, integrator): (wall s, cart moved m, mj_step s)}."""
     import mujoco
     import mujoco_cart as mc
 
     mc.ROBOT = robot
-    model = mujoco.MjModel.from_xml_string(mc.mjcf(robot))
-    data = mujoco.MjData(model)
-    thrusts, _ = mc.hover_inputs(model, data)
     out = {}
-    for name, integ in (("Euler", mujoco.mjtIntegrator.mjINT_EULER), ("RK4", mujoco.mjtIntegrator.mjINT_RK4)):
-        model.opt.integrator = integ
-        walls = [mc.run_timed(model, data, thrusts) for _ in range(3)]
-        wall, (d, _, step_s, _) = min(walls, key=lambda w: w[0])
-        out[name] = (wall, float(d.qpos[9]), step_s)
+    for loop, servos in (("Python servo PD each step", "motor"), ("position actuators, nstep=10", "position")):
+        model = mujoco.MjModel.from_xml_string(mc.mjcf(robot, servos_as=servos))
+        data = mujoco.MjData(model)
+        thrusts, _ = mc.hover_inputs(model, data)
+        for name, integ in (("Euler", mujoco.mjtIntegrator.mjINT_EULER), ("RK4", mujoco.mjtIntegrator.mjINT_RK4)):
+            model.opt.integrator = integ
+            runs = []
+            for _ in range(3):
+                t0 = time.perf_counter()
+                if servos == "motor":
+                    d, _, step_s, _ = mc.run_controlled(model, data, thrusts)
+                else:
+                    d, step_s = mc.run_controlled_actuated(model, data, thrusts)
+                runs.append((time.perf_counter() - t0, float(d.qpos[9]), step_s))
+            out[(loop, name)] = min(runs)
     return out, mujoco.__version__
 
 
-def vector_runs(ns, threads):
+def _cpu_ticks():
+    """CPU ticks (user + system) of each thread of this process."""
+    out = {}
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            with open(f"/proc/self/task/{tid}/stat") as f:
+                st = f.read()
+        except OSError:
+            continue
+        fields = st[st.rindex(")") + 2:].split()
+        out[tid] = int(fields[11]) + int(fields[12])
+    return out
+
+
+def vector_runs(ns, threads, rounds):
+    """For each N: one vector environment per thread count, each warmed up for 20 steps (its
+    worlds' memory touched, the pool's threads started), then `rounds` rounds that step every
+    environment in turn for the same number of steps (autoreset on, as in training); the median
+    round of each is reported, so that a slower spell of the machine falls on both. Returns rows
+    (N, threads, env steps/s, (simulated s/s, cores busy, env steps per CPU-second, threads
+    that worked)) and (N, "ratio", median 2-thread over median 1-thread rate, None)."""
     rows = []
     for n in ns:
-        rates = {}
-        for t in threads:
-            venv = PushVectorEnv(n, "cart-33kg", duration_s=DURATION_S, num_threads=t)
+        envs = {t: PushVectorEnv(n, "cart-33kg", duration_s=DURATION_S, num_threads=t) for t in threads}
+        a = np.zeros((n, 2))
+        for venv in envs.values():
             venv.reset(seed=1)
-            a = np.zeros((n, 2))
-            k = max(3, min(60, 2000 // n))
-            venv.step(a)  # warm
-            t0, c0 = time.perf_counter(), time.process_time()
-            for _ in range(k):
+            for _ in range(20):
                 venv.step(a)
-            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-            steps = n * k / wall
-            rates[t] = steps
-            rows.append((n, t, steps, (steps * 0.1, cpu / wall, n * k / cpu)))
-        rows.append((n, "ratio", rates[threads[-1]] / rates[threads[0]], None))
+        k = max(10, 4096 // n)
+        rec = {t: [] for t in threads}
+        for _ in range(rounds):
+            for t, venv in envs.items():
+                th0 = _cpu_ticks()
+                t0, c0 = time.perf_counter(), time.process_time()
+                for _ in range(k):
+                    venv.step(a)
+                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+                th1 = _cpu_ticks()
+                # Threads that ran at least a fifth of the round.
+                busy = sum(1 for tid, v in th1.items() if v - th0.get(tid, 0) >= 0.2 * wall * TICKS_PER_S)
+                rec[t].append((n * k / wall, cpu / wall, n * k / max(cpu, 1e-9), busy))
+        med = {}
+        for t in threads:
+            r = sorted(rec[t])[len(rec[t]) // 2]
+            med[t] = r[0]
+            rows.append((n, t, r[0], (r[0] * 0.1, r[1], r[2], r[3])))
+        rows.append((n, "ratio", med[threads[-1]] / med[threads[0]], None))
+        del envs
     return rows
 
 
@@ -172,6 +218,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-mujoco", action="store_true")
     ap.add_argument("--n", type=int, nargs="*", default=[1, 16, 256])
+    ap.add_argument("--rounds", type=int, default=7, help="alternated rounds per vector-env size")
     a = ap.parse_args()
     robot = c.load_robot()
     p0 = np.array([0.0, 0.0, 1.0])
@@ -180,32 +227,46 @@ def main() -> int:
           f"load {os.getloadavg()[0]:.1f}, uam {uam.__version__}, numpy {np.__version__}")
     periods = round(DURATION_S / 0.01)
     lines = []
-    for label, fn in (("uam.Sim + Python PD, dicts", run_uam_dicts), ("uam.Sim + Python PD, lean", run_uam)):
+    print("| loop (cart-33kg, 10 s, 1 ms physics steps, the same Python PD at 100 Hz) | steps/s | real-time factor "
+          "| per 10 ms period | of which the PD | of which the simulator's call | cart moved |")
+    print("|---|---|---|---|---|---|---|")
+    for label, fn in (("`uam.Sim`, `measurements()` dicts", run_uam_dicts), ("`uam.Sim`, lean path", run_uam)):
         wall, (r, pd_s, step_s) = min((fn(robot, p0) for _ in range(3)), key=lambda x: x[0])
         moved = r.log["structure_x_m"][-1] - r.log["structure_x_m"][0]
-        lines.append((label, wall, r, pd_s))
-        print(f"{label:32s} | {steps / wall:10,.0f} steps/s | {DURATION_S / wall:8.1f}x real time "
-              f"| outcome {r['outcome']}, cart moved {moved:.3f} m | per 10 ms period: "
-              f"{1e6 * wall / periods:.0f} us, PD {1e6 * pd_s / periods:.0f} us ({pd_s / wall:.0%}), "
-              f"step call {1e6 * step_s / periods:.0f} us")
+        lines.append((label, wall, r, pd_s, step_s))
+        print(f"| {label} | {steps / wall:,.0f} | {DURATION_S / wall:.1f}x | {1e6 * wall / periods:.0f} us "
+              f"| {1e6 * pd_s / periods:.0f} us | {1e6 * step_s / periods:.0f} us | {moved:.3f} m ({r['outcome']}) |")
     same = all(np.array_equal(lines[0][2].log[k], lines[1][2].log[k]) for k in lines[0][2].log)
-    print(f"# the two uam loops give the same log: {same}")
-    best, pd_lean = lines[1][1], lines[1][3]
+    best, pd_lean, step_lean = lines[1][1], lines[1][3], lines[1][4]
+    # For reference: the same lean loop at the scenarios' default 2 ms physics step.
+    wall, (r, pd_s, step_s) = min((run_uam(robot, p0, 0.002) for _ in range(3)), key=lambda x: x[0])
+    moved = r.log["structure_x_m"][-1] - r.log["structure_x_m"][0]
+    print(f"| `uam.Sim`, lean path, at the default 2 ms physics step | - | {DURATION_S / wall:.1f}x "
+          f"| {1e6 * wall / periods:.0f} us | {1e6 * pd_s / periods:.0f} us | {1e6 * step_s / periods:.0f} us "
+          f"| {moved:.3f} m ({r['outcome']}) |")
+    mj = {}
     if not a.no_mujoco:
         mj, ver = mujoco_runs(robot)
-        for name, (wall, cart, mj_s) in mj.items():
-            print(f"MuJoCo {ver} + Python PD {name:5s}   | {steps / wall:10,.0f} steps/s | {DURATION_S / wall:8.1f}x real time "
-                  f"| cart moved {cart:.3f} m | per 10 ms period: {1e6 * wall / periods:.0f} us, "
-                  f"mj_step {1e6 * mj_s / periods:.0f} us | uam.Sim (lean) is {wall / best:.1f}x faster "
-                  f"(at most {wall / pd_lean:.1f}x with the same PD and a simulator taking no time)")
-    print("# vector environment (cart-33kg, one env step = 0.1 s simulated per world)")
-    for n, t, x, sim_s in vector_runs(a.n, [1, 2]):
+        for (loop, name), (wall, cart, mj_s) in mj.items():
+            print(f"| MuJoCo {ver} {name}, {loop} | {steps / wall:,.0f} | {DURATION_S / wall:.1f}x "
+                  f"| {1e6 * wall / periods:.0f} us | (the same PD) | {1e6 * mj_s / periods:.0f} us (`mj_step`) "
+                  f"| {cart:.3f} m |")
+    print(f"\n# the two uam loops give the same log, bit for bit: {same}")
+    for (loop, name), (wall, cart, mj_s) in mj.items():
+        print(f"# MuJoCo {name}, {loop}: uam.Sim (lean) {wall / best:.1f}x faster; the simulators' calls alone "
+              f"{mj_s / step_lean:.1f}x; with the PD taking no time (its share of the loop removed on both "
+              f"sides) at most {(wall - pd_lean) / (best - pd_lean):.1f}x; a simulator taking no time would be "
+              f"{wall / pd_lean:.1f}x faster than this MuJoCo loop")
+    print("\n| vector environment (cart-33kg, 0.1 s per env step, autoreset) | 1 thread | 2 threads | 1 -> 2 |")
+    print("|---|---|---|---|")
+    cells = {}
+    for n, t, x, extra in vector_runs(a.n, [1, 2], a.rounds):
         if t == "ratio":
-            print(f"N = {n:4d}: 1 -> 2 threads {x:.2f}x")
+            print(f"| N = {n} | {cells[1]} | {cells[2]} | {x:.2f}x |")
         else:
-            sim_rate, cores, per_cpu_s = sim_s
-            print(f"N = {n:4d}, {t} thread(s) | {x:10,.0f} env steps/s | {sim_rate:10,.1f} simulated s/s "
-                  f"| {cores:.2f} cores busy on average, {per_cpu_s:10,.0f} env steps per CPU-second")
+            sim_rate, cores, per_cpu_s, busy = extra
+            cells[t] = (f"{x:,.0f} steps/s, {sim_rate:,.0f} sim-s/s ({cores:.2f} cores busy, {busy} "
+                        f"thread(s) working, {per_cpu_s:,.0f} steps per CPU-s)")
     return 0
 
 

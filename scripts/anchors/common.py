@@ -82,9 +82,13 @@ def arm_level_reference_rad(R_WB):
     return np.array([-np.arctan2(R_WB[2, 1], R_WB[2, 2]), np.arcsin(np.clip(R_WB[2, 0], -1.0, 1.0))])
 
 
+SERVO_KP_N_M_RAD = 20.0    # the anchors' servo PD
+SERVO_KD_N_M_S_RAD = 0.6
+
+
 def servo_pd_torque(q, qd, q_ref, limit_n_m):
     """Servo PD torque [N m] (20 N m/rad, 0.6 N m s/rad), clipped to the stall torque."""
-    return np.clip(20.0 * (q_ref - q) - 0.6 * qd, -limit_n_m, limit_n_m)
+    return np.clip(SERVO_KP_N_M_RAD * (q_ref - q) - SERVO_KD_N_M_S_RAD * qd, -limit_n_m, limit_n_m)
 
 
 def best_of(run, repeats=REPEATS):

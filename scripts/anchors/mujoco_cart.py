@@ -26,7 +26,11 @@ P0_W = np.array([0.0, 0.0, 1.0])  # scenarios/cart-33kg.toml: multirotor CoM
 CART_X_M, CART_MASS_KG = 1.0, 33.0
 
 
-def mjcf(robot):
+def mjcf(robot, servos_as="motor"):
+    """The MJCF of the robot and the cart. `servos_as="motor"`: the servos are torque motors (the
+    Python loop computes their PD torque every step); `"position"`: MuJoCo's position actuators
+    with the same PD (kp 20 N m/rad, kv 0.6 N m s/rad, the stall torque as force range), so that
+    MuJoCo steps the servos itself and the arm's joint references are the controls."""
     v3 = lambda x: " ".join(repr(float(t)) for t in x)
     diag = lambda d: v3([d["xx"], d["yy"], d["zz"]])
     b = robot["base"]
@@ -47,9 +51,15 @@ def mjcf(robot):
         f'<general site="rotor{k}" gear="0 0 1 0 0 {(-1 if r["spin"] == "ccw" else 1) * r["drag_to_thrust_m"]}" '
         f'dyntype="filter" dynprm="{r["time_constant_s"]}" ctrlrange="{r["thrust_min_n"]} {r["thrust_max_n"]}"/>'
         for k, r in enumerate(robot["rotors"]))
-    servos = "".join(
-        f'<motor joint="{j["name"]}" ctrlrange="-{s["torque_limit_n_m"]} {s["torque_limit_n_m"]}"/>'
-        for j, s in zip(robot["joints"], robot["servos"]))
+    if servos_as == "position":
+        servos = "".join(
+            f'<position joint="{j["name"]}" kp="{c.SERVO_KP_N_M_RAD}" kv="{c.SERVO_KD_N_M_S_RAD}" ctrllimited="false" '
+            f'forcelimited="true" forcerange="-{s["torque_limit_n_m"]} {s["torque_limit_n_m"]}"/>'
+            for j, s in zip(robot["joints"], robot["servos"]))
+    else:
+        servos = "".join(
+            f'<motor joint="{j["name"]}" ctrlrange="-{s["torque_limit_n_m"]} {s["torque_limit_n_m"]}"/>'
+            for j, s in zip(robot["joints"], robot["servos"]))
     m, (lx, ly) = CART_MASS_KG, (0.8, 0.6)
     return f"""
 <mujoco model="cart-33kg">
@@ -123,6 +133,28 @@ def run_controlled(model, data, thrusts):
             mujoco.mj_contactForce(model, data, 0, f6)
             max_fn = max(max_fn, f6[0])
     return data, max_fn, step_s, touching / round(c.DURATION_S / c.DT_S)
+
+
+def run_controlled_actuated(model, data, thrusts):
+    """The loop of `run_controlled` on the model of `mjcf(robot, servos_as="position")`: the same
+    PD every 10 ms, the arm's joint references as the servos' controls, and the 10 physics steps
+    of each control period in one `mj_step(model, data, nstep)` call (no Python between steps).
+    Returns (data, time inside mj_step [s])."""
+    reset(model, data, thrusts)
+    ctl = c.HoverPushPD(ROBOT, P0_W)
+    masses = model.body_mass[1:-1, None] * np.array([0.0, 0.0, -c.G_M_S2])
+    R = np.zeros(9)
+    step_s = 0.0
+    for k in range(0, round(c.DURATION_S / c.DT_S), c.CONTROL_EVERY):
+        mujoco.mju_quat2Mat(R, data.qpos[3:7])
+        R_WB = R.reshape(3, 3)
+        tau_g_W = np.cross(data.xipos[1:-1] - data.qpos[:3], masses).sum(axis=0)
+        data.ctrl[:4] = ctl.update(k * c.DT_S, data.qpos[:3], data.qvel[:3], R_WB, data.qvel[3:6], R_WB.T @ tau_g_W)
+        data.ctrl[4:6] = c.arm_level_reference_rad(R_WB)
+        t0 = time.perf_counter()
+        mujoco.mj_step(model, data, c.CONTROL_EVERY)
+        step_s += time.perf_counter() - t0
+    return data, step_s
 
 
 def run_timed(model, data, thrusts):

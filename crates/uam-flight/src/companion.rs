@@ -108,6 +108,10 @@ pub struct Row {
     pub ticks_skipped: u64,
 }
 
+/// How far short of the face's touching point the measured pad centre may be and count as
+/// touching it (the heading rule's first contact) \[m\].
+const TOUCH_M: f64 = 0.01;
+
 /// The phases of the flight.
 #[derive(Debug, Clone, PartialEq)]
 enum Phase {
@@ -178,6 +182,12 @@ pub struct Companion {
     back_target: Vector3<f64>,
     back_m: f64,
     failsafe: Option<String>,
+    /// The first loss of control the companion saw in the vehicle's own odometry (its tilt over
+    /// `end.max_tilt_deg`, or its heading over `end.max_heading_error_deg` off the push's yaw
+    /// reference while pushing): the flight's result is an error whatever follows.
+    lost_control: Option<String>,
+    /// The measured pad has reached the face (the heading rule applies from then on).
+    touched: bool,
     result: Option<Result<(), String>>,
     out: Vec<MavMessage>,
     /// What was ignored.
@@ -240,6 +250,8 @@ impl Companion {
             back_target: Vector3::zeros(),
             back_m: 0.5,
             failsafe: None,
+            lost_control: None,
+            touched: false,
             result: None,
             out: Vec::new(),
             counters: CompanionCounters::default(),
@@ -452,9 +464,18 @@ impl Companion {
     }
 
     fn finish_with(&mut self, now_s: f64, r: Result<(), String>) {
+        let lost = self.lost_control.take();
+        if lost.is_some() && self.failsafe.as_deref() == lost.as_deref() {
+            self.failsafe = None;
+        }
         let r = match (r, self.failsafe.take()) {
             (Ok(()), Some(reason)) => Err(format!("failsafe (landed): {reason}")),
             (Err(e), Some(reason)) => Err(format!("failsafe: {reason}; then: {e}")),
+            (r, None) => r,
+        };
+        let r = match (r, lost) {
+            (Ok(()), Some(l)) => Err(format!("{l}; then landed and disarmed")),
+            (Err(e), Some(l)) => Err(format!("{l}; then: {e}")),
             (r, None) => r,
         };
         let done = match &r {
@@ -514,7 +535,49 @@ impl Companion {
         std::mem::take(&mut self.out)
     }
 
+    /// The loss-of-control rule on the vehicle's own odometry, from the task's start to the end
+    /// of the flight: its tilt above the scenario's `end.max_tilt_deg` (the rule `uam run` ends a
+    /// run with). During the task it starts the failsafe; later (back-off, landing) the flight's
+    /// result becomes an error whatever follows. Times are the task's (`uam run`'s clock).
+    fn judge_tilt(&mut self, now_s: f64) {
+        if self.lost_control.is_some()
+            || !matches!(
+                self.phase,
+                Phase::Task | Phase::BackOff | Phase::Land | Phase::WaitDisarm | Phase::ForceDisarm
+            )
+        {
+            return;
+        }
+        let Some(v) = self.vehicle else { return };
+        let limit_deg = self.setup.scenario.end.max_tilt_deg;
+        let r22 = v.q_WB.to_rotation_matrix()[(2, 2)];
+        let tilt_deg = r22.clamp(-1.0, 1.0).acos().to_degrees();
+        if tilt_deg > limit_deg {
+            let t = self.vehicle_time(now_s).unwrap_or(now_s) - self.task_t0_s;
+            self.lose_control(
+                now_s,
+                format!(
+                    "loss of control: tilt {tilt_deg:.1} deg (limit {limit_deg} deg) at t = {t:.2} s"
+                ),
+            );
+        }
+    }
+
+    /// Records the first loss of control; during the task the failsafe starts.
+    fn lose_control(&mut self, now_s: f64, reason: String) {
+        self.lost_control = Some(reason.clone());
+        if self.phase == Phase::Task {
+            self.start_failsafe(now_s, reason, 0.5);
+        } else {
+            self.note(now_s, reason);
+        }
+    }
+
     fn run_phase(&mut self, now: f64) {
+        self.judge_tilt(now);
+        if self.phase == Phase::Done {
+            return;
+        }
         let dt_phase = now - self.phase_t0_s;
         let sc = self.setup.scenario.clone();
         match self.phase {
@@ -781,6 +844,28 @@ impl Companion {
                     r, p, y, out.thrust_n, out.joint_ref_rad[0], out.joint_ref_rad[1]
                 ),
                 0.5,
+            );
+            return;
+        }
+        // The heading rule of `uam run`: after the first contact, the heading more than
+        // `end.max_heading_error_deg` off the push's yaw reference. The companion sees no contact
+        // force: the first touch is the first tick with the measured pad centre at most
+        // `TOUCH_M` short of the face's touching point along the face's inward normal.
+        let n_in = Vector3::new(yaw_s.cos(), yaw_s.sin(), 0.0);
+        if (p_s - p_e).dot(&n_in) <= TOUCH_M {
+            self.touched = true;
+        }
+        let heading_err_deg =
+            uam_control::math::wrap_angle(euler_zyx(&v.q_WB)[2] - y).abs().to_degrees();
+        let heading_limit_deg = self.setup.scenario.end.max_heading_error_deg;
+        if self.touched && heading_err_deg > heading_limit_deg {
+            self.lose_control(
+                now,
+                format!(
+                    "loss of control: heading {heading_err_deg:.1} deg off the push's yaw reference \
+                     (limit {heading_limit_deg} deg) at t = {:.2} s",
+                    t_v - self.task_t0_s
+                ),
             );
             return;
         }

@@ -95,8 +95,17 @@ fn door_95cm_same_outcome_in_run_and_rehearsal() {
     same_flight("door-95cm");
 }
 
+/// The time in a loss-of-control message (`... at t = 10.58 s ...`) \[s\].
+fn judged_at_s(msg: &str) -> f64 {
+    let rest = msg.split(" at t = ").nth(1).unwrap_or_else(|| panic!("no time in {msg}"));
+    rest.split(' ').next().unwrap().parse().unwrap()
+}
+
 /// A scenario `uam run` ends with a loss of control (the heading limit tightened below what the
-/// door's push turns the vehicle by) ends with the same outcome through the emulator.
+/// door's push turns the vehicle by): the companion, judging the same rule on its own odometry
+/// (motion capture, not the truth), names it within 0.3 s of `uam run`'s instant, stops pushing,
+/// lands and ends the flight with that error. (Its back-off then keeps the simulator's own judge,
+/// on the truth, from seeing the limit crossed, or not: either outcome is the same rule.)
 #[test]
 fn loss_of_control_is_judged_alike() {
     let sc = scenario("door-95cm", "\n[end]\nmax_heading_error_deg = 2.0\n");
@@ -104,14 +113,37 @@ fn loss_of_control_is_judged_alike() {
     let run = run_setup(&setup, &mut |_| {});
     let r = rehearse(&setup, InnerLoop::Dob, sc.duration_s + 60.0);
     eprintln!("run {:?}; rehearsal {:?}; companion {:?}", run.outcome, r.run.outcome, r.companion);
-    assert!(!run.outcome.is_completed(), "{:?}", run.outcome);
-    assert_eq!(
-        std::mem::discriminant(&run.outcome),
-        std::mem::discriminant(&r.run.outcome),
-        "{:?} vs {:?}",
-        run.outcome,
+    let uam_run::Outcome::HeadingLost { t_s, .. } = run.outcome else {
+        panic!("uam run: {:?}", run.outcome)
+    };
+    assert!(
+        r.run.outcome.is_completed()
+            || matches!(r.run.outcome, uam_run::Outcome::HeadingLost { .. }),
+        "{:?}",
         r.run.outcome
     );
+    let err = r.companion.clone().expect_err("a lost heading is not a flight that went well");
+    assert!(err.starts_with("loss of control: heading"), "{err}");
+    assert!(err.ends_with("then landed and disarmed"), "{err}");
+    assert!((judged_at_s(&err) - t_s).abs() < 0.3, "{err} vs uam run at {t_s} s");
+}
+
+/// The companion's tilt rule: with the scenario's run-ending tilt at 10 deg (the push tilts the
+/// vehicle by more), the companion sees it in its odometry within 0.3 s of `uam run`'s instant,
+/// stops pushing, lands, and its result is the loss of control.
+#[test]
+fn the_companion_judges_the_tilt_on_its_own_odometry() {
+    let sc = scenario("cart-42kg", "\n[end]\nmax_tilt_deg = 10.0\n");
+    let setup = prepare(&sc).unwrap();
+    let run = run_setup(&setup, &mut |_| {});
+    let uam_run::Outcome::TiltExceeded { t_s, .. } = run.outcome else {
+        panic!("uam run: {:?}", run.outcome)
+    };
+    let r = rehearse(&setup, InnerLoop::Dob, sc.duration_s + 60.0);
+    let err = r.companion.clone().expect_err("the tilt limit ends the flight with an error");
+    eprintln!("uam run at {t_s} s; companion: {err}");
+    assert!(err.starts_with("loss of control: tilt"), "{err}");
+    assert!((judged_at_s(&err) - t_s).abs() < 0.3, "{err} vs uam run at {t_s} s");
 }
 
 /// The companion's stale-input failsafe: the structure's motion capture stops 1 s into the

@@ -109,7 +109,9 @@ def run_raw(model, data, ctrl, thrusts):
     return data
 
 
-def run_controlled(model, data, thrusts):
+def run_controlled(model, data, thrusts, trace=None):
+    """10 s under the Python PD (servo PD torques in Python every step); `trace`, if a list,
+    gets a copy of the controls of every step (for the C loop's replay, c_loop.py)."""
     reset(model, data, thrusts)
     ctl = c.HoverPushPD(ROBOT, P0_W)
     limits = np.array([s["torque_limit_n_m"] for s in ROBOT["servos"]])
@@ -125,6 +127,8 @@ def run_controlled(model, data, thrusts):
             data.ctrl[:4] = ctl.update(k * c.DT_S, data.qpos[:3], data.qvel[:3], R_WB, data.qvel[3:6], R_WB.T @ tau_g_W)
             q_ref = c.arm_level_reference_rad(R_WB)
         data.ctrl[4:6] = c.servo_pd_torque(data.qpos[7:9], data.qvel[6:8], q_ref, limits)
+        if trace is not None:
+            trace.append(data.ctrl.copy())
         t0 = time.perf_counter()
         mujoco.mj_step(model, data)
         step_s += time.perf_counter() - t0

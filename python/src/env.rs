@@ -7,8 +7,9 @@ use crate::run::{RunSpec, load_setup};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use rayon::prelude::*;
 use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use uam_control::math::wrap_angle;
 
 /// Observation size.
@@ -285,13 +286,51 @@ type VecStep<'py> = (
     Bound<'py, PyArray1<bool>>,
 );
 
-/// N worlds stepped together in Rust threads (rayon, a pool of `num_threads`), the GIL released.
-/// Autoreset is the caller's (Gymnasium's next-step mode: `step(actions, reset_mask)` resets the
-/// worlds of the mask instead of stepping them).
+/// Runs `f` on every world, on `1 + pool's` threads: the calling thread and the pool's workers
+/// each take the next world from a shared counter until none is left (the caller works from the
+/// start instead of handing the batch to the pool and sleeping until it is done; a worker that
+/// wakes late takes fewer worlds). Each world is stepped by exactly one thread, so the results do
+/// not depend on the threads.
+fn for_each_world<T: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    worlds: &mut [EnvWorld],
+    out: &mut [T],
+    f: impl Fn(usize, &mut EnvWorld) -> T + Sync,
+) {
+    let cells: Vec<Mutex<(&mut EnvWorld, &mut T)>> =
+        worlds.iter_mut().zip(out.iter_mut()).map(Mutex::new).collect();
+    let next = AtomicUsize::new(0);
+    let work = || {
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(cell) = cells.get(i) else { break };
+            // Never contended: each index is taken once.
+            let mut guard = cell.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            let (w, o) = &mut *guard;
+            **o = f(i, w);
+        }
+    };
+    match pool {
+        None => work(),
+        // No more workers than worlds beside the caller's first.
+        Some(p) => p.in_place_scope(|s| {
+            for _ in 0..p.current_num_threads().min(cells.len().saturating_sub(1)) {
+                s.spawn(|_| work());
+            }
+            work();
+        }),
+    }
+}
+
+/// N worlds stepped together in Rust threads (the caller's and a rayon pool's: `num_threads` in
+/// all), the GIL released. Autoreset is the caller's (Gymnasium's next-step mode:
+/// `step(actions, reset_mask)` resets the worlds of the mask instead of stepping them).
 #[pyclass(name = "VecPushEnv", module = "uam._uam")]
 pub struct PyVecPushEnv {
     worlds: Vec<EnvWorld>,
-    pool: rayon::ThreadPool,
+    /// The workers beside the calling thread (none for one thread).
+    pool: Option<rayon::ThreadPool>,
+    threads: usize,
     seeds: Vec<u64>,
     episode: Vec<u64>,
 }
@@ -316,15 +355,29 @@ impl PyVecPushEnv {
         for _ in 1..num_envs {
             worlds.push(EnvWorld::new(Core::new(setup.clone()), frame_skip));
         }
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(num_threads.unwrap_or(0))
-            .build()
-            .map_err(|e| PyValueError::new_err(format!("num_threads: {e}")))?;
+        let threads = match num_threads {
+            Some(0) => {
+                return Err(PyValueError::new_err("num_threads: got 0, expected at least 1"));
+            }
+            Some(t) => t,
+            None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        };
+        let pool = if threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads - 1)
+                    .build()
+                    .map_err(|e| PyValueError::new_err(format!("num_threads: {e}")))?,
+            )
+        } else {
+            None
+        };
         Ok(Self {
             seeds: vec![setup.scenario.seed; num_envs],
             episode: vec![0; num_envs],
             worlds,
             pool,
+            threads,
         })
     }
 
@@ -334,10 +387,10 @@ impl PyVecPushEnv {
         self.worlds.len()
     }
 
-    /// Threads in the pool.
+    /// Threads that step the worlds (the caller's and the pool's).
     #[getter]
     fn num_threads(&self) -> usize {
-        self.pool.current_num_threads()
+        self.threads
     }
 
     /// Resets every world; world `i` gets seed `seed + i` (or its scenario's seed + i);
@@ -349,12 +402,11 @@ impl PyVecPushEnv {
             *s = base.wrapping_add(i as u64);
         }
         self.episode.iter_mut().for_each(|e| *e = 0);
-        let (worlds, seeds, pool) = (&mut self.worlds, &self.seeds, &self.pool);
+        let (worlds, seeds, pool) = (&mut self.worlds, &self.seeds, self.pool.as_ref());
+        let mut out = vec![(); worlds.len()];
         py.detach(|| {
-            pool.install(|| {
-                worlds.par_iter_mut().zip(seeds.par_iter()).for_each(|(w, s)| {
-                    w.reset(Some(*s));
-                })
+            for_each_world(pool, worlds, &mut out, |i, w| {
+                w.reset(Some(seeds[i]));
             })
         });
         self.obs(py)
@@ -398,17 +450,15 @@ impl PyVecPushEnv {
             .map(|i| self.seeds[i].wrapping_add(self.episode[i].wrapping_mul(n as u64)))
             .collect();
         let mut out = vec![(0.0, false, false); n];
-        let (worlds, pool) = (&mut self.worlds, &self.pool);
+        let (worlds, pool) = (&mut self.worlds, self.pool.as_ref());
         py.detach(|| {
-            pool.install(|| {
-                worlds.par_iter_mut().zip(out.par_iter_mut()).enumerate().for_each(|(i, (w, o))| {
-                    if mask[i] {
-                        w.reset(Some(seeds[i]));
-                        *o = (0.0, false, false);
-                    } else {
-                        *o = w.step(acts[i]);
-                    }
-                })
+            for_each_world(pool, worlds, &mut out, |i, w| {
+                if mask[i] {
+                    w.reset(Some(seeds[i]));
+                    (0.0, false, false)
+                } else {
+                    w.step(acts[i])
+                }
             })
         });
         let r: Vec<f64> = out.iter().map(|o| o.0).collect();

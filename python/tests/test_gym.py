@@ -91,6 +91,23 @@ def test_vector_env_equals_single_envs_and_autoresets_next_step():
     assert ended_at is not None  # 1 s episodes of 0.1 s steps end by step 10
 
 
+def test_vector_env_results_do_not_depend_on_the_threads():
+    """Each world is stepped by one thread, whichever: 1, 2 or 3 threads (more than the cores),
+    the same observations, rewards and ends, bit for bit, across an autoreset."""
+    runs = []
+    for t in (1, 2, 3):
+        venv = PushVectorEnv(5, duration_s=0.5, num_threads=t)
+        assert venv.num_threads == t
+        rng = np.random.default_rng(7)
+        out = [venv.reset(seed=3)[0]]
+        for _ in range(8):
+            obs, rew, term, trunc, _ = venv.step(rng.uniform(-1, 1, size=(5, 2)))
+            out += [obs, rew, term, trunc]
+        runs.append(out)
+    for other in runs[1:]:
+        assert all(np.array_equal(a, b) for a, b in zip(runs[0], other))
+
+
 def test_vector_env_bad_actions_are_named():
     venv = PushVectorEnv(2, duration_s=1.0)
     venv.reset(seed=0)
@@ -100,3 +117,5 @@ def test_vector_env_bad_actions_are_named():
         venv.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
     with pytest.raises(ValueError, match="num_envs"):
         PushVectorEnv(0)
+    with pytest.raises(ValueError, match="num_threads: got 0"):
+        PushVectorEnv(2, num_threads=0)

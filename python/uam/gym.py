@@ -104,7 +104,8 @@ class DoorOpenEnv(PushEnv):
 
 
 class PushVectorEnv(VectorEnv):
-    """N worlds of one scenario stepped in Rust threads with the GIL released.
+    """N worlds of one scenario stepped in Rust threads with the GIL released (`num_threads` in all,
+    the calling thread among them; default one per core).
 
     Autoreset: ``AutoresetMode.NEXT_STEP`` (Gymnasium 1.x's default): after a world ends, the next
     ``step`` resets it (its action is ignored, reward 0) and returns its first observation.

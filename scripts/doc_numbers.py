@@ -9,6 +9,8 @@ The expression before `;` is Python over:
   s[EXPERIMENT][FIELD]   summary.json of each experiment of `uam reproduce` (run once, about 1 s);
   report                 {'passed': N, 'total': M} from its report.md;
   runs(NAME)             the number of runs of scenarios/sweeps/NAME.toml (`uam check`);
+  run(FILE, TOML)        summary.json of `uam run` on a copy of the scenario FILE with the TOML
+                         text appended (a variant the docs quote; a run takes well under a second);
   grab(FILE, REGEX)      group 1 of REGEX in a generated file (docs/RESULTS.md, docs/SEEDS.md, ...),
                          as a number if it reads as one;
 and the text after `;` is a format spec (`.1f`, `d`, empty: as is).
@@ -35,7 +37,7 @@ def default_uam():
 
 class Sources:
     def __init__(self, uam, reproduce_dir):
-        self.uam, self.dir, self._s, self._runs = uam, reproduce_dir, None, {}
+        self.uam, self.dir, self._s, self._runs, self._run = uam, reproduce_dir, None, {}, {}
 
     def _reproduce(self):
         if self._s is None:
@@ -66,6 +68,22 @@ class Sources:
             self._runs[name] = int(re.search(r"\(sweep: (\d+) runs", out).group(1))
         return self._runs[name]
 
+    def run(self, scenario, extra=""):
+        key = (scenario, extra)
+        if key not in self._run:
+            src = ROOT / scenario
+            # The robot path is relative to the scenario's file: absolute in the copy.
+            text = re.sub(r'^(robot\s*=\s*")([^"/][^"]*)"',
+                          lambda m: f'{m.group(1)}{(src.parent / m.group(2)).resolve()}"',
+                          src.read_text(), flags=re.M)
+            with tempfile.TemporaryDirectory(prefix="doc-numbers-run-") as d:
+                copy = pathlib.Path(d) / src.name
+                copy.write_text(text + "\n" + extra + "\n")
+                subprocess.run([self.uam, "run", str(copy), "--out", f"{d}/out"], check=True,
+                               cwd=ROOT, stdout=subprocess.DEVNULL)
+                self._run[key] = json.loads((pathlib.Path(d) / "out" / "summary.json").read_text())
+        return self._run[key]
+
     @staticmethod
     def grab(file, regex):
         text = (ROOT / file).read_text()
@@ -86,7 +104,7 @@ class Lazy(dict):
     """Evaluation namespace whose names are computed on first use."""
 
     def __init__(self, src):
-        super().__init__(runs=src.runs, grab=src.grab)
+        super().__init__(runs=src.runs, grab=src.grab, run=src.run)
         self.src = src
 
     def __missing__(self, k):

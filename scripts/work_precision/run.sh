@@ -4,10 +4,14 @@
 # and 1 ms physics steps on cart-42kg, door-95cm and wall, each against the RK4 run at 1/16 ms
 # (same seed), with the wall time per run (best of 3) and, at 2 ms, callgrind's instruction count
 # of the 10 s cart-42kg run; and MuJoCo's cart anchor (Euler, RK4, implicitfast) at several steps
-# against its own 1/16 ms run. Writes $OUT/ours.csv, $OUT/mujoco.csv and
-# docs/figures/work-precision.png.
+# against its own 1/16 ms run; and every shipped scenario at 2 ms with each method of ALL_METHODS
+# (default: kutta3 heun2 ralston2) against RK4 at 1/16 ms. Writes $OUT/ours.csv, $OUT/mujoco.csv,
+# $OUT/all.csv, docs/figures/work-precision.png and the three CSVs beside it
+# (docs/figures/work-precision-{ours,mujoco,all}.csv: the numbers docs/ACCURACY.md quotes).
 #
-#   scripts/work_precision/run.sh   (MUJOCO=0 keeps $OUT/mujoco.csv if present; BUILD=0 skips the build)
+#   scripts/work_precision/run.sh   (BUILD=0 skips the build; MUJOCO=0 reuses MuJoCo's stored points,
+#                                    docs/figures/work-precision-mujoco.csv, and needs no MuJoCo run;
+#                                    ALL_METHODS="" skips the every-scenario pass)
 #
 # VENV (default /tmp/venv-wp) gets mujoco==4.0.1, numpy and matplotlib; the Rust side is the
 # release build of crates/uam-run/examples/{convergence,callgrind_run}.rs. Steps must be whole
@@ -20,6 +24,8 @@ VENV="${VENV:-/tmp/venv-wp}"
 OUT="${OUT:-$ROOT/target/work-precision}"
 METHODS="${METHODS:-rk4 kutta3 ralston3 heun2 midpoint2 ralston2}"
 MUJOCO="${MUJOCO:-1}"
+ALL_METHODS="${ALL_METHODS-kutta3 heun2 ralston2}"
+FIG="$ROOT/docs/figures"
 mkdir -p "$OUT"
 if [ ! -x "$VENV/bin/python" ]; then
   python3 -m venv "$VENV"
@@ -44,8 +50,20 @@ for m in $METHODS; do
     | awk -v i="$instr" '{n = ($3 == 0.002 && $1 == "cart-42kg") ? i : "";
         print "uam," $2 "," $1 "," $3 "," $4 "," $5 "," $6 "," $10 "," n}' >> "$OUT/ours.csv"
 done
-if [ "$MUJOCO" = 1 ] || [ ! -s "$OUT/mujoco.csv" ]; then
+# Every shipped scenario but box-yaw (its goal-pose reference switches faces at thresholds two
+# steps cross on different ticks: docs/BOX.md) at the 2 ms default.
+echo "sim,integrator,scenario,dt_s,ee_err_mm,structure_err_mm,att_err_deg,completed" > "$OUT/all.csv"
+for m in $ALL_METHODS; do
+  "$BIN/convergence" --method "$m" $(ls scenarios/*.toml | grep -v box-yaw) -- 0.002 \
+    | awk '{print "uam," $2 "," $1 "," $3 "," $4 "," $5 "," $6 "," $11}' >> "$OUT/all.csv"
+done
+if [ "$MUJOCO" = 1 ]; then
   "$VENV/bin/python" "$HERE/mujoco_wp.py" > "$OUT/mujoco.csv"
+elif [ ! -s "$OUT/mujoco.csv" ]; then
+  cp "$FIG/work-precision-mujoco.csv" "$OUT/mujoco.csv"
 fi
-"$VENV/bin/python" "$HERE/plot.py" "$OUT/ours.csv" "$OUT/mujoco.csv" "$ROOT/docs/figures/work-precision.png"
+"$VENV/bin/python" "$HERE/plot.py" "$OUT/ours.csv" "$OUT/mujoco.csv" "$FIG/work-precision.png"
+cp "$OUT/ours.csv" "$FIG/work-precision-ours.csv"
+cp "$OUT/mujoco.csv" "$FIG/work-precision-mujoco.csv"
+[ -z "$ALL_METHODS" ] || cp "$OUT/all.csv" "$FIG/work-precision-all.csv"
 cat "$OUT/ours.csv" "$OUT/mujoco.csv"

@@ -5,7 +5,7 @@
 # (same seed), with the wall time per run (best of 3) and, at 2 ms, callgrind's instruction count
 # of the 10 s cart-42kg run; and MuJoCo's cart anchor (Euler, RK4, implicitfast) at several steps
 # against its own 1/16 ms run; and every shipped scenario at 2 ms with each method of ALL_METHODS
-# (default: kutta3 heun2 ralston2) against RK4 at 1/16 ms. Writes $OUT/ours.csv, $OUT/mujoco.csv,
+# (default: kutta3 ralston3 heun2 ralston2) against RK4 at 1/16 ms. Writes $OUT/ours.csv, $OUT/mujoco.csv,
 # $OUT/all.csv, docs/figures/work-precision.png and the three CSVs beside it
 # (docs/figures/work-precision-{ours,mujoco,all}.csv: the numbers docs/ACCURACY.md quotes).
 #
@@ -24,7 +24,7 @@ VENV="${VENV:-/tmp/venv-wp}"
 OUT="${OUT:-$ROOT/target/work-precision}"
 METHODS="${METHODS:-rk4 kutta3 ralston3 heun2 midpoint2 ralston2}"
 MUJOCO="${MUJOCO:-1}"
-ALL_METHODS="${ALL_METHODS-kutta3 heun2 ralston2}"
+ALL_METHODS="${ALL_METHODS-kutta3 ralston3 heun2 ralston2}"
 FIG="$ROOT/docs/figures"
 mkdir -p "$OUT"
 if [ ! -x "$VENV/bin/python" ]; then

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Work-precision study (docs/ACCURACY.md, sections 5 and 11): this simulator's integrators
+# Work-precision study (docs/ACCURACY.md, "The integrator: work-precision"): this simulator's integrators
 # (uam_sim::integrator::Method: rk4, kutta3, ralston3, heun2, midpoint2, ralston2) at the 2 ms
 # and 1 ms physics steps on cart-42kg, door-95cm and wall, each against the RK4 run at 1/16 ms
 # (same seed), with the wall time per run (best of 3) and, at 2 ms, callgrind's instruction count

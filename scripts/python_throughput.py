@@ -17,11 +17,13 @@
 2. The vector environment (uam.gym.PushVectorEnv, cart-33kg, autoreset) at N = 1, 16, 256 worlds
    with 1 and 2 threads: one environment per thread count, warmed up, then alternated rounds of
    the same number of steps; the median round of each, in environment steps per second (one step
-   = 0.1 s simulated per world) and simulated seconds per second, and the 1 -> 2 thread ratio of
-   the medians. Beside them the cores the process kept busy (CPU time over wall time), the threads
-   that did work and the steps per CPU-second. The machine's speed drifts (on the 2-core VM by up
-   to 2x over seconds): single runs one after the other can show any ratio, the alternated medians
-   do not. Run it with nothing else on the machine.
+   = 0.1 s simulated per world) and simulated seconds per second, and the 1 -> 2 thread ratio: the
+   median over the rounds of each round's ratio (its two runs a second apart). Beside them the cores the process kept busy (CPU time over wall time), the threads
+   that did work and the steps per CPU-second, and the machine's own 1 -> 2 scaling measured in
+   the same rounds (two processes of plain Python arithmetic against one: what the two cores give
+   two independent jobs; on the 2-core VM it drifts between about 1.6x and 2.0x from second to
+   second). Single runs one after the other can show any ratio; the alternated medians beside the
+   machine's own do not. Run it with nothing else on the machine.
 
     python scripts/python_throughput.py            # needs uam (pip install ./python) and mujoco==4.0.1
     python scripts/python_throughput.py --no-mujoco
@@ -176,13 +178,44 @@ def _cpu_ticks():
     return out
 
 
+def _burn(dur_s, w):
+    end = time.perf_counter() + dur_s
+    n = 0
+    while time.perf_counter() < end:
+        for _ in range(1000):
+            n += 1
+    os.write(w, f"{n}\n".encode())
+    os._exit(0)
+
+
+def machine_scaling(dur_s=0.5):
+    """The machine's own 1 -> 2 scaling at this moment: the loop iterations per second of two
+    processes of plain Python arithmetic together over one alone (no shared memory, no
+    synchronization: what two cores give two independent jobs)."""
+    def rate(k):
+        r, w = os.pipe()
+        pids = []
+        for _ in range(k):
+            pid = os.fork()
+            if pid == 0:
+                _burn(dur_s, w)
+            pids.append(pid)
+        for pid in pids:
+            os.waitpid(pid, 0)
+        os.close(w)
+        with os.fdopen(r) as f:
+            return sum(int(x) for x in f.read().split()) / dur_s
+    return rate(2) / rate(1)
+
+
 def vector_runs(ns, threads, rounds):
     """For each N: one vector environment per thread count, each warmed up for 20 steps (its
     worlds' memory touched, the pool's threads started), then `rounds` rounds that step every
     environment in turn for the same number of steps (autoreset on, as in training); the median
-    round of each is reported, so that a slower spell of the machine falls on both. Returns rows
-    (N, threads, env steps/s, (simulated s/s, cores busy, env steps per CPU-second, threads
-    that worked)) and (N, "ratio", median 2-thread over median 1-thread rate, None)."""
+    round of each is reported, and the median of the rounds' 2-thread over 1-thread ratios, so
+    that a slower spell of the machine falls on both runs of a round. Returns rows (N, threads,
+    env steps/s, (simulated s/s, cores busy, env steps per CPU-second, threads that worked)) and
+    (N, "ratio", the median round ratio, the machine's own median 1 -> 2 ratio in those rounds)."""
     rows = []
     for n in ns:
         envs = {t: PushVectorEnv(n, "cart-33kg", duration_s=DURATION_S, num_threads=t) for t in threads}
@@ -193,7 +226,9 @@ def vector_runs(ns, threads, rounds):
                 venv.step(a)
         k = max(10, 4096 // n)
         rec = {t: [] for t in threads}
+        machine = []
         for _ in range(rounds):
+            machine.append(machine_scaling())
             for t, venv in envs.items():
                 th0 = _cpu_ticks()
                 t0, c0 = time.perf_counter(), time.process_time()
@@ -204,12 +239,13 @@ def vector_runs(ns, threads, rounds):
                 # Threads that ran at least a fifth of the round.
                 busy = sum(1 for tid, v in th1.items() if v - th0.get(tid, 0) >= 0.2 * wall * TICKS_PER_S)
                 rec[t].append((n * k / wall, cpu / wall, n * k / max(cpu, 1e-9), busy))
-        med = {}
         for t in threads:
             r = sorted(rec[t])[len(rec[t]) // 2]
-            med[t] = r[0]
             rows.append((n, t, r[0], (r[0] * 0.1, r[1], r[2], r[3])))
-        rows.append((n, "ratio", med[threads[-1]] / med[threads[0]], None))
+        # The ratio of each round's two runs (a second apart: the same spell of the machine), the
+        # median over the rounds.
+        pairs = sorted(b[0] / a[0] for a, b in zip(rec[threads[0]], rec[threads[-1]]))
+        rows.append((n, "ratio", pairs[len(pairs) // 2], sorted(machine)[len(machine) // 2]))
         del envs
     return rows
 
@@ -218,7 +254,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-mujoco", action="store_true")
     ap.add_argument("--n", type=int, nargs="*", default=[1, 16, 256])
-    ap.add_argument("--rounds", type=int, default=7, help="alternated rounds per vector-env size")
+    ap.add_argument("--rounds", type=int, default=11, help="alternated rounds per vector-env size")
     a = ap.parse_args()
     robot = c.load_robot()
     p0 = np.array([0.0, 0.0, 1.0])
@@ -257,12 +293,13 @@ def main() -> int:
               f"{mj_s / step_lean:.1f}x; with the PD taking no time (its share of the loop removed on both "
               f"sides) at most {(wall - pd_lean) / (best - pd_lean):.1f}x; a simulator taking no time would be "
               f"{wall / pd_lean:.1f}x faster than this MuJoCo loop")
-    print("\n| vector environment (cart-33kg, 0.1 s per env step, autoreset) | 1 thread | 2 threads | 1 -> 2 |")
-    print("|---|---|---|---|")
+    print("\n| vector environment (cart-33kg, 0.1 s per env step, autoreset) | 1 thread | 2 threads | 1 -> 2 "
+          "| the machine's 1 -> 2 in the same rounds |")
+    print("|---|---|---|---|---|")
     cells = {}
     for n, t, x, extra in vector_runs(a.n, [1, 2], a.rounds):
         if t == "ratio":
-            print(f"| N = {n} | {cells[1]} | {cells[2]} | {x:.2f}x |")
+            print(f"| N = {n} | {cells[1]} | {cells[2]} | {x:.2f}x | {extra:.2f}x |")
         else:
             sim_rate, cores, per_cpu_s, busy = extra
             cells[t] = (f"{x:,.0f} steps/s, {sim_rate:,.0f} sim-s/s ({cores:.2f} cores busy, {busy} "

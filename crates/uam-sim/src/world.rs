@@ -1124,8 +1124,8 @@ mod tests {
     }
 
     /// The pad friction's zero-slip slope is inside RK4's stability interval at the default 2 ms
-    /// step (docs/ACCURACY.md, "What keeps the answer the model's", c): `h lambda < 2.785` with `lambda = (mu F_n / v_eps)
-    /// m_t^-1`, the pad point's tangential inverse inertia `m_t^-1` measured from the dynamics (the
+    /// step (docs/ACCURACY.md, "What keeps the answer the model's", c): `h lambda < 2.785` with
+    /// `lambda = (mu F_n / v_eps) m_t^-1`, the pad point's tangential inverse inertia `m_t^-1` measured from the dynamics (the
     /// pad's acceleration per newton of tangential force, `J M^-1 J^T`), at 25 N (the largest
     /// normal force of the shipped runs, cart-42kg and the wall) and several arm poses. With the
     /// former `v_eps` = 0.08 m/s it is outside (2 ms steps then diverged from their 1/16 ms runs by

@@ -8,9 +8,11 @@
 //! `--perturb DX` offsets the compared runs' initial x by DX \[m\] (sensitivity to a tiny
 //! perturbation); `--duration S` shortens every run; `--method NAME` steps the compared runs with
 //! that integrator (`uam_sim::integrator::Method::name`: rk4, kutta3, ralston3, heun2, midpoint2,
-//! ralston2), `--ref-method NAME` the reference (default rk4).
-//! Prints one line per (scenario, step): `scenario dt_s ee_mm structure_mm attitude_deg t_worst_s
-//! rows same_length wall_s` (wall: the fastest of `--repeat` runs).
+//! ralston2), `--ref-method NAME` the reference (default rk4); `--seeds N` runs every scenario on
+//! the noise seeds 1 to N instead of its own (both runs of a pair on the same seed; the scenario's
+//! name printed as `NAME@SEED`): whether its agreement holds over seeds or only on its own.
+//! Prints one line per (scenario, step): `scenario method dt_s ee_mm structure_mm attitude_deg
+//! t_worst_s rows same_length wall_s completed` (wall: the fastest of `--repeat` runs).
 
 use std::path::Path;
 use uam_run::convergence::deviation;
@@ -33,6 +35,7 @@ fn main() {
     // Initial x offset [m] of the compared runs (not the reference): the trajectory's sensitivity.
     let perturb = take("--perturb", 0.0);
     let duration = take("--duration", 0.0);
+    let n_seeds = take("--seeds", 0.0) as u64;
     let mut take_name = |flag: &str, default: &str| -> String {
         match args.iter().position(|a| a == flag) {
             Some(i) => {
@@ -54,10 +57,16 @@ fn main() {
     let split = args.iter().position(|a| a == "--").unwrap_or(args.len());
     let (files, dts) = args.split_at(split);
     let dts: Vec<f64> = dts.iter().skip(1).map(|d| d.parse().expect("a step")).collect();
-    for file in files {
+    let seeds: Vec<Option<u64>> =
+        if n_seeds == 0 { vec![None] } else { (1..=n_seeds).map(Some).collect() };
+    for (file, seed) in files.iter().flat_map(|f| seeds.iter().map(move |s| (f, *s))) {
         let mut s = uam_run::Scenario::from_file(Path::new(file)).expect("scenario loads");
         if duration > 0.0 {
             s.duration_s = duration;
+        }
+        if let Some(seed) = seed {
+            s.seed = seed;
+            s.name = format!("{}@{seed}", s.name);
         }
         let run = |s: &uam_run::Scenario, dt: f64, n: usize| {
             let mut s = s.clone();

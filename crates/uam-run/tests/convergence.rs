@@ -2,8 +2,9 @@
 //! third-order method) a shipped scenario agrees with its run at a 1/16 ms step (same seed)
 //! at every logged row within the accuracy bar, 1 mm (end-effector and structure position) and
 //! 0.2 deg (attitude): cart-42kg, door-95cm and wall in `cargo test`, every shipped scenario but
-//! box-yaw in the ignored test. A run whose answer depended on the step (events rounded to the
-//! step, a stiff law the step does not resolve) fails here.
+//! box-yaw in an ignored test, and cart-42kg, wall and door-85cm over noise seeds 1-10 in another.
+//! A run whose answer depended on the step (events rounded to the step, a stiff law the step does
+//! not resolve) fails here.
 //!
 //! `cargo test` checks cart-42kg, door-95cm and wall (the 1/16 ms runs are the cost: about 11.5 s
 //! for the three in the test profile); every shipped scenario is the ignored test
@@ -18,8 +19,17 @@ use uam_run::scenario::TimingSpec;
 use uam_sim::integrator::Method;
 
 fn check(name: &str, position_tol_m: f64, attitude_tol_deg: f64) {
+    check_seed(name, None, position_tol_m, attitude_tol_deg);
+}
+
+/// [`check`] with the noise seed `seed` instead of the scenario's.
+fn check_seed(name: &str, seed: Option<u64>, position_tol_m: f64, attitude_tol_deg: f64) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
-    let s = uam_run::Scenario::from_file(&path).expect("the shipped scenario loads");
+    let mut s = uam_run::Scenario::from_file(&path).expect("the shipped scenario loads");
+    if let Some(seed) = seed {
+        s.seed = seed;
+    }
+    let name = &format!("{name} seed {}", s.seed);
     let dt = TimingSpec::default().physics_dt_s;
     assert_eq!(dt, 0.002, "the default step (docs/ACCURACY.md)");
     assert_eq!(s.timing.physics_dt_s, dt, "the scenario uses the default step");
@@ -71,6 +81,22 @@ fn every_shipped_scenario_agrees_with_its_sixteenth_ms_run() {
     // thresholds the two steps cross on different ticks (docs/BOX.md), so its runs part.
     let names: Vec<String> = names.into_iter().filter(|n| n != "box-yaw").collect();
     names.par_iter().for_each(|n| check(n, 1e-3, 0.2));
+}
+
+/// Over noise seeds 1-10, not only the shipped one: cart-42kg, wall and door-85cm hold the bar on
+/// every seed (measured over seeds 1-20: worst 0.344 mm, 0.098 mm / 0.167 deg, 0.931 mm;
+/// docs/ACCURACY.md, "Over noise seeds"). door-95cm and box-straight are not here: on some seeds
+/// a threshold (the door's break-away, the box's contact) is crossed a tick apart and their runs
+/// part, as that section says.
+#[test]
+#[ignore = "30 runs at 1/16 ms; CI step 40 runs it"]
+fn scenarios_without_a_threshold_tie_agree_over_seeds() {
+    use rayon::prelude::*;
+    let cases: Vec<(&str, u64)> = ["cart-42kg", "wall", "door-85cm"]
+        .iter()
+        .flat_map(|n| (1..=10).map(move |seed| (*n, seed)))
+        .collect();
+    cases.par_iter().for_each(|(n, seed)| check_seed(n, Some(*seed), 1e-3, 0.2));
 }
 
 #[test]

@@ -15,8 +15,8 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use uam_flight::companion::{COMPANION, COMPANION_SYSTEM, Companion};
 use uam_mavlink::link::{Link, read_key_file};
+use uam_run::ControllerRegistry;
 use uam_run::runner::prepare;
-use uam_run::{ControllerRegistry, Scenario};
 
 /// Arguments of `uam fly`.
 #[derive(Debug, clap::Args)]
@@ -52,14 +52,11 @@ pub struct FlyArgs {
 
 /// Runs `uam fly`.
 pub fn run(a: &FlyArgs, registry: &ControllerRegistry) -> Result<(), CliError> {
-    let controller =
-        crate::controller_args::resolve(registry, a.controller.as_deref(), "--controller")?;
-    let mut scenario = Scenario::from_file(&a.scenario)?;
-    crate::controller_args::apply_controller(
-        &mut scenario,
-        controller.as_ref(),
+    let scenario = crate::controller_args::scenario_with_controller(
+        registry,
+        &a.scenario,
+        a.controller.as_deref(),
         &a.controller_file,
-        true,
     )?;
     let setup = prepare(&scenario)?;
     if !(a.stale_s.is_finite() && a.stale_s > 0.0) {

@@ -3,7 +3,7 @@
 use crate::error::CliError;
 use crate::output::{progress_bar, write_run};
 use std::path::PathBuf;
-use uam_run::{ControllerRegistry, Scenario};
+use uam_run::ControllerRegistry;
 
 /// Arguments of `uam run`.
 #[derive(Debug, clap::Args)]
@@ -36,14 +36,11 @@ pub struct RunArgs {
 /// Runs `uam run`.
 pub fn run(a: &RunArgs, registry: &ControllerRegistry) -> Result<(), CliError> {
     crate::visual::check_rrd_available(&a.visual.rrd)?;
-    let controller =
-        crate::controller_args::resolve(registry, a.controller.as_deref(), "--controller")?;
-    let mut scenario = Scenario::from_file(&a.scenario)?;
-    crate::controller_args::apply_controller(
-        &mut scenario,
-        controller.as_ref(),
+    let mut scenario = crate::controller_args::scenario_with_controller(
+        registry,
+        &a.scenario,
+        a.controller.as_deref(),
         &a.controller_file,
-        true,
     )?;
     if let Some(s) = a.seed {
         scenario.seed = s;

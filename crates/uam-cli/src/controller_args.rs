@@ -40,6 +40,20 @@ pub fn apply_controller(
     files.apply(scenario, controller.and_then(ControllerChoice::builtin), fly_file)
 }
 
+/// The scenario file at `path` with `--controller` (`name`, resolved in `registry`) and the
+/// `--controller-file`s applied, as `uam run` and `uam fly` fly it.
+pub fn scenario_with_controller(
+    registry: &ControllerRegistry,
+    path: &std::path::Path,
+    name: Option<&str>,
+    files: &ControllerFileArgs,
+) -> Result<Scenario, CliError> {
+    let controller = resolve(registry, name, "--controller")?;
+    let mut scenario = Scenario::from_file(path)?;
+    apply_controller(&mut scenario, controller.as_ref(), files, true)?;
+    Ok(scenario)
+}
+
 /// The shared argument (flattened into each command's arguments).
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct ControllerFileArgs {

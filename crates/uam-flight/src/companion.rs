@@ -550,9 +550,9 @@ impl Companion {
         }
         let Some(v) = self.vehicle else { return };
         let limit_deg = self.setup.scenario.end.max_tilt_deg;
-        let r22 = v.q_WB.to_rotation_matrix()[(2, 2)];
-        let tilt_deg = r22.clamp(-1.0, 1.0).acos().to_degrees();
-        if tilt_deg > limit_deg {
+        if let Some(tilt_deg) =
+            uam_run::sim::tilt_exceeded_deg(uam_run::sim::r22(&v.q_WB), limit_deg)
+        {
             let t = self.vehicle_time(now_s).unwrap_or(now_s) - self.task_t0_s;
             self.lose_control(
                 now_s,

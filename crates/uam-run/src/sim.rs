@@ -139,9 +139,10 @@ impl ThrustSaturation {
     }
 }
 
-/// The tilt \[deg\] if it exceeds `limit_deg`, from `R_WB[2][2] = cos(tilt)`.
+/// The tilt \[deg\] if it exceeds `limit_deg`, from `R_WB[2][2] = cos(tilt)`: the rule a run ends
+/// with (`end.max_tilt_deg`), which `uam fly`'s companion applies to its odometry too.
 #[inline]
-fn tilt_exceeded_deg(r22: f64, limit_deg: f64) -> Option<f64> {
+pub fn tilt_exceeded_deg(r22: f64, limit_deg: f64) -> Option<f64> {
     let tilt = r22.clamp(-1.0, 1.0).acos().to_degrees();
     (tilt > limit_deg).then_some(tilt)
 }
@@ -149,7 +150,7 @@ fn tilt_exceeded_deg(r22: f64, limit_deg: f64) -> Option<f64> {
 /// `R_WB[2][2]` of a unit quaternion, the entry nalgebra's `to_rotation_matrix` gives (same
 /// operations), without the other eight.
 #[inline]
-pub(crate) fn r22(q: &UnitQuaternion<f64>) -> f64 {
+pub fn r22(q: &UnitQuaternion<f64>) -> f64 {
     let (i, j, k, w) = (q.i, q.j, q.k, q.w);
     w * w - i * i - j * j + k * k
 }

@@ -55,7 +55,7 @@ def build_c_loop(tmp: str) -> str:
     return exe
 
 
-def c_setup(exe: str, tmp: str) -> dict:
+def c_setup(tmp: str) -> dict:
     """Records the Python run's controls for each integrator; returns {integrator: (model path,
     trace path, the recorded end qpos[:10], cart moved)}."""
     robot = c.load_robot()
@@ -135,7 +135,7 @@ def main() -> int:
     same = True
     with tempfile.TemporaryDirectory() as tmp:
         exe = build_c_loop(tmp)
-        setups = c_setup(exe, tmp)
+        setups = c_setup(tmp)
         for _ in range(a.rounds):
             for name, st in setups.items():
                 w, ok = c_once(exe, name, st)

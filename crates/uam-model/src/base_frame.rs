@@ -24,6 +24,7 @@ use nalgebra::Vector3;
 
 use crate::data::{Data, VelocityVector};
 use crate::dispatch::with_joint_count;
+use crate::elementary_arm::forward_dynamics_elementary;
 use crate::error::{DynamicsError, check_links};
 use crate::params::RobotParams;
 use crate::rnea::ExternalForce;
@@ -33,6 +34,25 @@ use crate::spatial::{Force, Inertia, Motion, Placement};
 /// [`crate::forward_dynamics_on_kinematics`].
 #[inline]
 pub(crate) fn forward_dynamics_base_frame(
+    robot: &RobotParams,
+    data: &Data,
+    v: &VelocityVector,
+    tau: &VelocityVector,
+    ext: &[ExternalForce],
+    g_m_s2: f64,
+) -> Result<VelocityVector, DynamicsError> {
+    check_links(ext, robot.n_bodies())?;
+    match robot.elementary_arm() {
+        Some(arm) => forward_dynamics_elementary(arm, data, v, tau, ext, g_m_s2)
+            .ok_or(DynamicsError::NotPositiveDefinite),
+        None => forward_dynamics_generic(robot, data, v, tau, ext, g_m_s2),
+    }
+}
+
+/// [`forward_dynamics_base_frame`] by the pass for any robot (the reference of the written-out
+/// two-joint pass, [`crate::elementary_arm`]).
+#[inline]
+pub(crate) fn forward_dynamics_generic(
     robot: &RobotParams,
     data: &Data,
     v: &VelocityVector,

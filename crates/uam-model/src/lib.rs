@@ -23,6 +23,7 @@ pub mod base_frame;
 pub mod crba;
 pub mod data;
 mod dispatch;
+mod elementary_arm;
 pub mod energy;
 pub mod error;
 pub mod forward_dynamics;

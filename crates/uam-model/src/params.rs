@@ -8,6 +8,7 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
+use crate::elementary_arm::ElementaryArm;
 use crate::error::ModelError;
 use crate::joint_inertia::JointInertia;
 use crate::kinematics::JointRotation;
@@ -141,6 +142,9 @@ pub struct RobotParams {
     /// Body k+1's inertia in body k's frame split for evaluation (from `bodies`, `origins` and
     /// `axes`).
     joint_inertias: [JointInertia; MAX_JOINTS],
+    /// The constants of the written-out dynamics of a two-joint arm about elementary axes with
+    /// identity origin rotations (`None` for any other robot).
+    elementary_arm: Option<ElementaryArm>,
     rotors: Vec<RotorParams>,
     servos: Vec<ServoParams>,
     end_effector: EndEffectorParams,
@@ -478,6 +482,12 @@ impl RobotParams {
             joint_inertias[k] =
                 JointInertia::new(&bodies[k + 1], &j.origin.rot, &j.origin.pos, &j.axis);
         }
+        let elementary_arm = (n == 2)
+            .then(|| {
+                let arm = |k: usize| servos.get(k).map_or(0.0, |s| s.armature_kg_m2);
+                ElementaryArm::new(&bodies[..3], &origins[..2], &axes[..2], [arm(0), arm(1)])
+            })
+            .flatten();
         Ok(Self {
             name: tree.name,
             n_joints: n,
@@ -487,6 +497,7 @@ impl RobotParams {
             axes,
             joint_rotations,
             joint_inertias,
+            elementary_arm,
             rotors: rs,
             servos: servos.to_vec(),
             end_effector,
@@ -580,6 +591,11 @@ impl RobotParams {
     #[inline]
     pub(crate) fn joint_inertias(&self) -> &[JointInertia; MAX_JOINTS] {
         &self.joint_inertias
+    }
+    /// The constants of the written-out two-joint dynamics, for a robot it applies to.
+    #[inline]
+    pub(crate) fn elementary_arm(&self) -> Option<&ElementaryArm> {
+        self.elementary_arm.as_ref()
     }
     /// Armature (reflected rotor inertia) of joint `k` (0-based) [kg m^2]; 0 without a servo.
     #[inline]

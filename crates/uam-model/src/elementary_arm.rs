@@ -27,6 +27,7 @@
 use nalgebra::Matrix3;
 
 use crate::data::{Data, VelocityVector};
+use crate::joint_inertia::JointInertia;
 use crate::rnea::ExternalForce;
 use crate::spatial::Inertia;
 
@@ -170,6 +171,54 @@ impl Rigid {
     }
 }
 
+/// Body 1 plus body 2 (in frame 1) as a function of joint 2's angle,
+/// `K_0 + c K_c + s K_s + s^2 K_ss + c s K_cs` and `h_0 + c h_c + s h_s`
+/// ([`JointInertia`], body 1's constant inertia added to `K_0` and `h_0`). About `e_K` the
+/// rotation keeps entry `KK` of `R I R^T` and turns the others by `q` (once for `IK`, `JK`, twice
+/// for the `IJ` block), and the parallel-axis shift is linear in `R h`: the `ss` and `cs` parts of
+/// `KK`, `IK`, `JK` and the `c`, `s` parts of `h_K` are exact zeros (products by the zeros of
+/// the split rotation), skipped by [`Self::at`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Composite1 {
+    m: f64,
+    k: [Sym; 5],
+    h: [V3; 3],
+}
+
+impl Composite1 {
+    fn new(body1: &Inertia, body2: &Inertia, p2: &nalgebra::Vector3<f64>, k2: usize) -> Self {
+        let axis = nalgebra::Vector3::ith(k2, 1.0);
+        let split = JointInertia::new(body2, &Matrix3::identity(), p2, &axis);
+        let (m2, k, h) = split.parts();
+        let mut k = *k;
+        let b1 = sym_of(&body1.rot_o);
+        for (e, b) in k[0].iter_mut().zip(&b1) {
+            *e += b;
+        }
+        Self { m: body1.mass_kg + m2, k, h: [(h[0] + body1.h).into(), h[1].into(), h[2].into()] }
+    }
+
+    /// The composite inertia of bodies 1 and 2 in frame 1 at `(sin q_2, cos q_2)`.
+    #[inline(always)]
+    fn at<const K: usize>(&self, s: f64, c: f64) -> Rigid {
+        let (i, j) = ij(K);
+        let (ss, cs) = (s * s, c * s);
+        let [k0, kc, ks, kss, kcs] = &self.k;
+        let mut io = [0.0; 6];
+        for e in [si(K, K), si(i, K), si(j, K)] {
+            io[e] = k0[e] + c * kc[e] + s * ks[e];
+        }
+        for e in [si(i, i), si(j, j), si(i, j)] {
+            io[e] = k0[e] + c * kc[e] + s * ks[e] + ss * kss[e] + cs * kcs[e];
+        }
+        let [h0, hc, hs] = &self.h;
+        let mut h = *h0;
+        h[i] += c * hc[i] + s * hs[i];
+        h[j] += c * hc[j] + s * hs[j];
+        Rigid { m: self.m, h, io }
+    }
+}
+
 /// A body's constants for its Newton-Euler force at its centre of mass.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct ComBody {
@@ -199,6 +248,37 @@ impl ComBody {
         (f, n)
     }
 
+    /// [`Self::force`] with `alpha_K = 0` (`alpha = (alpha_I, alpha_J)` in the plane of `e_K`).
+    #[inline(always)]
+    fn force_in_plane<const K: usize>(&self, vl: V3, w: V3, al: V3, alpha: V3) -> (V3, V3) {
+        let (i, j) = ij(K);
+        let (ai, aj) = (alpha[i], alpha[j]);
+        let c = self.c;
+        let vc = add(vl, cross(w, c));
+        // alpha x c with alpha_K = 0.
+        let mut axc = [0.0; 3];
+        axc[K] = ai * c[j] - aj * c[i];
+        axc[i] = aj * c[K];
+        axc[j] = -(ai * c[K]);
+        let ac = add(add(al, axc), cross(w, vc));
+        let f = scale(ac, self.m);
+        let ic = &self.ic;
+        let ic_alpha = [
+            ic[si(0, i)] * ai + ic[si(0, j)] * aj,
+            ic[si(1, i)] * ai + ic[si(1, j)] * aj,
+            ic[si(2, i)] * ai + ic[si(2, j)] * aj,
+        ];
+        let n = add(add(ic_alpha, cross(w, sym_mul(ic, w))), cross(c, f));
+        (f, n)
+    }
+
+    /// [`Self::force`] with `alpha = 0` and the centre of mass at the origin (`c = 0`).
+    #[inline(always)]
+    fn force_at_com(&self, vl: V3, w: V3, al: V3) -> (V3, V3) {
+        let f = scale(add(al, cross(w, vl)), self.m);
+        (f, cross(w, sym_mul(&self.ic, w)))
+    }
+
     /// [`Self::force`] with `alpha = 0`.
     #[inline(always)]
     fn force_no_alpha(&self, vl: V3, w: V3, al: V3) -> (V3, V3) {
@@ -220,6 +300,10 @@ pub(crate) struct ElementaryArm {
     p: [V3; 2],
     com: [ComBody; 3],
     rigid: [Rigid; 3],
+    /// Bodies 1 and 2 in frame 1.
+    composite1: Composite1,
+    /// The base's centre of mass is its frame's origin (a robot TOML's B).
+    base_at_com: bool,
     armature: [f64; 2],
 }
 
@@ -254,15 +338,11 @@ impl ElementaryArm {
             p: [origins[0].pos.into(), origins[1].pos.into()],
             com: [ComBody::of(&bodies[0]), ComBody::of(&bodies[1]), ComBody::of(&bodies[2])],
             rigid: [Rigid::of(&bodies[0]), Rigid::of(&bodies[1]), Rigid::of(&bodies[2])],
+            composite1: Composite1::new(&bodies[1], &bodies[2], &origins[1].pos, k[1]),
+            base_at_com: bodies[0].h == nalgebra::Vector3::zeros(),
             armature,
         })
     }
-}
-
-/// `x > 0` and finite (false for NaN), without branches.
-#[inline(always)]
-fn positive_finite(x: f64) -> bool {
-    (x > 0.0) & (x < f64::INFINITY)
 }
 
 /// The forward dynamics of `arm` (the constants of `robot`) on the kinematics in `data`; `None`
@@ -356,8 +436,9 @@ fn fd<const K1: usize, const K2: usize>(
     al2[i2] += qd2 * w2[j2];
     al2[j2] -= qd2 * w2[i2];
     let [b0, b1, b2] = &arm.com;
-    let (f0l, f0a) = b0.force_no_alpha(v0, w0, a0);
-    let (f1l, f1a) = b1.force(v1, w1, a1, al1);
+    let (f0l, f0a) =
+        if arm.base_at_com { b0.force_at_com(v0, w0, a0) } else { b0.force_no_alpha(v0, w0, a0) };
+    let (f1l, f1a) = b1.force_in_plane::<K1>(v1, w1, a1, al1);
     let f2 = b2.force(v2, w2, a2, al2);
     // Inward: subtree forces; a joint's bias row is entry K of its body's subtree torque.
     let f2 = (sub(f2.0, fe[2].0), sub(f2.1, fe[2].1));
@@ -377,8 +458,8 @@ fn fd<const K1: usize, const K2: usize>(
         tau[5] - (f0a[2] - fe[0].1[2] + f10.1[2]),
     ];
     // Composite inertias: body 2 in frame 1 added to body 1, that in B added to the base.
-    let [i0, i1b, i2b] = &arm.rigid;
-    let c1i = i1b.add(&i2b.to_parent::<K2>(s2, c2, p2));
+    let [i0, _, i2b] = &arm.rigid;
+    let c1i = arm.composite1.at::<K2>(s2, c2);
     let a = i0.add(&c1i.to_parent::<K1>(s1, c1, p1));
     // Mass matrix: joint columns F_i = C_i S_i (in B for the base block), joint block entries.
     let f2c = (e_cross::<K2>(i2b.h), [i2b.io[si(0, K2)], i2b.io[si(1, K2)], i2b.io[si(2, K2)]]);
@@ -428,13 +509,10 @@ fn fd<const K1: usize, const K2: usize>(
     let q2 = r2 - (dot(b2l, rb_l) * inv_m + dot(z2, yr));
     let ls = s21 / s11;
     let ds2 = s22 - ls * s21;
-    let pivots_ok = positive_finite(a.m)
-        & positive_finite(i00)
-        & positive_finite(dd1)
-        & positive_finite(dd2)
-        & positive_finite(s11)
-        & positive_finite(ds2);
-    if !pivots_ok {
+    // Every pivot positive (false for NaN) and none infinite (their sum finite, as all are
+    // positive).
+    let positive = a.m > 0.0 && i00 > 0.0 && dd1 > 0.0 && dd2 > 0.0 && s11 > 0.0 && ds2 > 0.0;
+    if !(positive && a.m + i00 + dd1 + dd2 + s11 + ds2 < f64::INFINITY) {
         return None;
     }
     let x2 = (q2 - ls * q1) / ds2;
@@ -647,6 +725,50 @@ mod tests {
         ))
         .unwrap();
         assert!(skewed.elementary_arm().is_none());
+    }
+
+    /// The parts [`Composite1::at`] skips are exact zeros for every axis, and it equals body 1
+    /// plus body 2 moved by [`Rigid::to_parent`] to round-off.
+    #[test]
+    fn composite_split_skips_only_zeros() {
+        let ic = Matrix3::new(0.03, 0.001, -0.002, 0.001, 0.02, 0.003, -0.002, 0.003, 0.05);
+        let b1 = Inertia::from_com(0.09, Vector3::new(0.025, -0.01, 0.02), ic * 0.01);
+        let b2 = Inertia::from_com(0.7, Vector3::new(0.12, -0.03, 0.05), ic);
+        let p2 = Vector3::new(0.1, -0.05, -0.2);
+        for k in 0..3 {
+            let split = Composite1::new(&b1, &b2, &p2, k);
+            let (i, j) = ij(k);
+            for e in [si(k, k), si(i, k), si(j, k)] {
+                assert_eq!((split.k[3][e], split.k[4][e]), (0.0, 0.0), "axis {k}, entry {e}");
+            }
+            assert_eq!((split.h[1][k], split.h[2][k]), (0.0, 0.0), "axis {k}");
+            for t in [-3.1, -1.0, 0.0, 0.4, 2.0, 3.1] {
+                let (s, c) = f64::sin_cos(t);
+                let want = Rigid::of(&b1).add(&Rigid::of(&b2).to_parent_dyn(k, s, c, p2.into()));
+                let got = match k {
+                    0 => split.at::<0>(s, c),
+                    1 => split.at::<1>(s, c),
+                    _ => split.at::<2>(s, c),
+                };
+                assert_eq!(got.m, want.m);
+                for e in 0..6 {
+                    assert!((got.io[e] - want.io[e]).abs() < 1e-16, "axis {k}, q {t}");
+                }
+                for e in 0..3 {
+                    assert!((got.h[e] - want.h[e]).abs() < 1e-16, "axis {k}, q {t}");
+                }
+            }
+        }
+    }
+
+    impl Rigid {
+        fn to_parent_dyn(&self, k: usize, s: f64, c: f64, p: V3) -> Rigid {
+            match k {
+                0 => self.to_parent::<0>(s, c, p),
+                1 => self.to_parent::<1>(s, c, p),
+                _ => self.to_parent::<2>(s, c, p),
+            }
+        }
     }
 
     fn arr<const N: usize>(lo: f64, hi: f64) -> impl Strategy<Value = [f64; N]> {

@@ -75,6 +75,12 @@ impl JointInertia {
         }
     }
 
+    /// The mass, the rotational parts `K_0, K_c, K_s, K_ss, K_cs` (each `(0,0), (1,1), (2,2),
+    /// (1,0), (2,0), (2,1)`) and the first-moment parts `h_0, h_c, h_s`.
+    pub(crate) fn parts(&self) -> (f64, &[Sym; 5], &[Vector3<f64>; 3]) {
+        (self.mass_kg, &self.k, &self.h)
+    }
+
     /// The inertia in the parent frame at the joint angle with `(sin q, cos q)`.
     #[inline(always)]
     pub(crate) fn at(&self, sin_q: f64, cos_q: f64) -> Inertia {

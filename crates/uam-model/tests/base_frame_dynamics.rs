@@ -14,6 +14,13 @@ use uam_model::*;
 /// A TOML robot of `n` joints whose geometry and inertias are drawn from `rng` (skewed axes,
 /// rotated origins, off-axis CoMs, products of inertia, armature).
 fn random_robot(n: usize, rng: &mut Rng) -> RobotParams {
+    random_robot_with(n, rng, false)
+}
+
+/// [`random_robot`], or with `elementary` every joint about `+-e_k` (`k` and the sign drawn) with
+/// an identity origin rotation, as the shipped robot's (which a two-joint robot's dynamics
+/// takes a written-out pass for).
+fn random_robot_with(n: usize, rng: &mut Rng, elementary: bool) -> RobotParams {
     let mut t = String::from(
         "name = \"random\"\n[base]\nmass_kg = 2.2\ninertia_kg_m2 = { xx = 0.031, yy = 0.027, zz = 0.052, xy = 0.001, xz = -0.0007, yz = 0.0004 }\n",
     );
@@ -21,8 +28,13 @@ fn random_robot(n: usize, rng: &mut Rng) -> RobotParams {
         let mut u = |lo: f64, hi: f64| rng.uniform(lo, hi);
         let (ox, oy, oz) = (u(-0.15, 0.15), u(-0.1, 0.1), u(-0.12, 0.05));
         let (rr, rp, ry) = (u(-0.6, 0.6), u(-0.6, 0.6), u(-0.6, 0.6));
-        let (ax, ay, az) = (u(-1.0, 1.0), u(-1.0, 1.0), u(0.2, 1.0));
+        let (mut ax, mut ay, mut az) = (u(-1.0, 1.0), u(-1.0, 1.0), u(0.2, 1.0));
+        let (kk, sign) = (u(0.0, 3.0) as usize, if u(-1.0, 1.0) < 0.0 { -1.0 } else { 1.0 });
         let mass = u(0.05, 0.4);
+        let (rr, rp, ry) = if elementary { (0.0, 0.0, 0.0) } else { (rr, rp, ry) };
+        if elementary {
+            [ax, ay, az] = [0, 1, 2].map(|i| if i == kk { sign } else { 0.0 });
+        }
         let (cx, cy, cz) = (u(-0.1, 0.2), u(-0.05, 0.05), u(-0.05, 0.05));
         let d = u(1e-5, 1e-3);
         t += &format!(
@@ -113,6 +125,17 @@ fn base_frame_forward_dynamics_matches_crba_rnea_ldlt_for_0_to_6_joints() {
             let robot = random_robot(n, &mut rng);
             check_robot(&robot, &mut rng, 25);
         }
+    }
+}
+
+/// Robots of two joints about coordinate axes with identity origin rotations (every axis pair
+/// and sign is drawn): the written-out pass equals the reference.
+#[test]
+fn elementary_two_joint_forward_dynamics_matches_crba_rnea_ldlt() {
+    let mut rng = Rng(75);
+    for _ in 0..60 {
+        let robot = random_robot_with(2, &mut rng, true);
+        check_robot(&robot, &mut rng, 25);
     }
 }
 

@@ -144,7 +144,7 @@ impl Rigid {
     /// `u = R h + m p / 2` (as [`Inertia::to_parent`]; `R I_O R^T` keeps entry `KK`, turns the
     /// `(IK, JK)` pair by `q` and the `IJ` block by `q` on both sides).
     #[inline(always)]
-    fn to_parent<const K: usize>(&self, s: f64, c: f64, p: V3) -> Rigid {
+    fn in_parent<const K: usize>(&self, s: f64, c: f64, p: V3) -> Rigid {
         let (i, j) = ij(K);
         let o = &self.io;
         let (a, b, d) = (o[si(i, i)], o[si(i, j)], o[si(j, j)]);
@@ -460,7 +460,7 @@ fn fd<const K1: usize, const K2: usize>(
     // Composite inertias: body 2 in frame 1 added to body 1, that in B added to the base.
     let [i0, _, i2b] = &arm.rigid;
     let c1i = arm.composite1.at::<K2>(s2, c2);
-    let a = i0.add(&c1i.to_parent::<K1>(s1, c1, p1));
+    let a = i0.add(&c1i.in_parent::<K1>(s1, c1, p1));
     // Mass matrix: joint columns F_i = C_i S_i (in B for the base block), joint block entries.
     let f2c = (e_cross::<K2>(i2b.h), [i2b.io[si(0, K2)], i2b.io[si(1, K2)], i2b.io[si(2, K2)]]);
     let f2c1 = force_to_parent::<K2>(s2, c2, p2, f2c);
@@ -728,7 +728,7 @@ mod tests {
     }
 
     /// The parts [`Composite1::at`] skips are exact zeros for every axis, and it equals body 1
-    /// plus body 2 moved by [`Rigid::to_parent`] to round-off.
+    /// plus body 2 moved by [`Rigid::in_parent`] to round-off.
     #[test]
     fn composite_split_skips_only_zeros() {
         let ic = Matrix3::new(0.03, 0.001, -0.002, 0.001, 0.02, 0.003, -0.002, 0.003, 0.05);
@@ -744,7 +744,7 @@ mod tests {
             assert_eq!((split.h[1][k], split.h[2][k]), (0.0, 0.0), "axis {k}");
             for t in [-3.1, -1.0, 0.0, 0.4, 2.0, 3.1] {
                 let (s, c) = f64::sin_cos(t);
-                let want = Rigid::of(&b1).add(&Rigid::of(&b2).to_parent_dyn(k, s, c, p2.into()));
+                let want = Rigid::of(&b1).add(&Rigid::of(&b2).in_parent_dyn(k, s, c, p2.into()));
                 let got = match k {
                     0 => split.at::<0>(s, c),
                     1 => split.at::<1>(s, c),
@@ -762,11 +762,11 @@ mod tests {
     }
 
     impl Rigid {
-        fn to_parent_dyn(&self, k: usize, s: f64, c: f64, p: V3) -> Rigid {
+        fn in_parent_dyn(&self, k: usize, s: f64, c: f64, p: V3) -> Rigid {
             match k {
-                0 => self.to_parent::<0>(s, c, p),
-                1 => self.to_parent::<1>(s, c, p),
-                _ => self.to_parent::<2>(s, c, p),
+                0 => self.in_parent::<0>(s, c, p),
+                1 => self.in_parent::<1>(s, c, p),
+                _ => self.in_parent::<2>(s, c, p),
             }
         }
     }

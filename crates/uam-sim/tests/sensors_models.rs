@@ -39,7 +39,7 @@ fn standard_normal_has_the_right_moments_and_tails() {
     assert!((within(3.0) - 0.9973).abs() < 0.001, "{}", within(3.0));
     let kurtosis = x.iter().map(|v| v.powi(4)).sum::<f64>() / n;
     assert!((kurtosis - 3.0).abs() < 0.1, "kurtosis {kurtosis}");
-    // Successive deviates (the two halves of Box-Muller pairs) are uncorrelated.
+    // Successive deviates are uncorrelated.
     let corr = x.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (n - 1.0);
     assert!(corr.abs() < 0.01, "lag-1 correlation {corr}");
 }

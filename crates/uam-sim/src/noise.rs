@@ -9,7 +9,7 @@
 //! Normal deviates use the ziggurat method (Marsaglia and Tsang 2000, "The Ziggurat Method for
 //! Generating Random Variables", 256 layers; the layer index and the sign from bits of the draw
 //! independent of the 53 bits of its uniform, Doornik 2005): an exact sampler of the normal
-//! density, one 64-bit draw and a table look-up for 99 % of the deviates, `exp` for most of the
+//! density, one 64-bit draw and a table look-up for 98.5 % of the deviates, `exp` for most of the
 //! rest and Marsaglia's exact tail beyond `R = 3.654` (two logarithms). It replaced the
 //! Box-Muller transform (a logarithm, a square root, a sine and a cosine per pair): 3.7 % fewer
 //! instructions for a 10 s cart run; the deviates are as normal, not the same numbers.

@@ -118,6 +118,9 @@ pub struct PositionInternals {
     pub structure_velocity_m_s: [f64; 2],
     /// Door: forward update deferred by the yaw test.
     pub forward_deferred: bool,
+    /// Algorithm 1's line 1: the structure is at rest (forward update) rather than moving
+    /// (backward update).
+    pub structure_at_rest: bool,
     /// What the push's safety envelope did.
     pub envelope: EnvelopeState,
     /// `pid` variant: velocity-loop integrals [m/s^2].
@@ -441,6 +444,7 @@ impl Controller {
             structure_speed_m_s: r.structure_speed_m_s,
             structure_velocity_m_s: r.structure_velocity_m_s,
             forward_deferred: r.forward_deferred,
+            structure_at_rest: r.structure_at_rest,
             envelope: r.envelope,
             input_clamped: clamped,
             ..PositionInternals::default()

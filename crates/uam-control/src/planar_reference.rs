@@ -263,6 +263,11 @@ impl PlanarReference {
         self.side
     }
 
+    /// The transit waypoint the reference goes to next (0 outside a transit).
+    pub fn next_waypoint(&self) -> usize {
+        self.next
+    }
+
     /// Contact switches: approaches after the first.
     pub fn contact_switches(&self) -> u32 {
         self.approaches.saturating_sub(1)

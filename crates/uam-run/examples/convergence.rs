@@ -13,6 +13,12 @@
 //! name printed as `NAME@SEED`): whether its agreement holds over seeds or only on its own.
 //! Prints one line per (scenario, step): `scenario method dt_s ee_mm structure_mm attitude_deg
 //! t_worst_s rows same_length wall_s completed` (wall: the fastest of `--repeat` runs).
+//!
+//! `--shadowed MAX_TIES` compares each step instead with the reference step across ties of the
+//! flight software's decisions (`uam_run::convergence::shadowed_deviation`, the reference at the
+//! compared run's method; `DT / --ref` must be a whole number) and prints `scenario method dt_s
+//! direct_ee_mm direct_attitude_deg shadowed_ee_mm shadowed_structure_mm shadowed_attitude_deg
+//! ties resolved ties_s`.
 
 use std::path::Path;
 use uam_run::convergence::deviation;
@@ -36,6 +42,7 @@ fn main() {
     let perturb = take("--perturb", 0.0);
     let duration = take("--duration", 0.0);
     let n_seeds = take("--seeds", 0.0) as u64;
+    let max_ties = take("--shadowed", 0.0) as usize;
     let mut take_name = |flag: &str, default: &str| -> String {
         match args.iter().position(|a| a == flag) {
             Some(i) => {
@@ -91,6 +98,31 @@ fn main() {
             }
             (out.expect("one run"), best)
         };
+        if max_ties > 0 {
+            use_method(&method);
+            for &dt in &dts {
+                let factor = (dt / dt_ref).round();
+                assert!((dt / dt_ref - factor).abs() < 1e-9, "DT / --ref is not a whole number");
+                let mut sc = s.clone();
+                sc.timing.physics_dt_s = dt;
+                let setup = prepare(&sc).expect("scenario prepares");
+                let r = uam_run::convergence::shadowed_deviation(&setup, factor as u64, max_ties);
+                let ties: Vec<String> = r.ties_s.iter().map(|t| format!("{t:.2}")).collect();
+                println!(
+                    "{} {method} {dt} {:.3} {:.3} {:.3} {:.3} {:.3} {} {} {}",
+                    s.name,
+                    r.direct.end_effector_m * 1e3,
+                    r.direct.attitude_rad.to_degrees(),
+                    r.shadowed.end_effector_m * 1e3,
+                    r.shadowed.structure_m * 1e3,
+                    r.shadowed.attitude_rad.to_degrees(),
+                    r.ties_s.len(),
+                    r.resolved,
+                    if ties.is_empty() { "-".to_string() } else { ties.join(",") },
+                );
+            }
+            continue;
+        }
         use_method(&ref_method);
         let (reference, _) = run(&s, dt_ref, 1);
         use_method(&method);

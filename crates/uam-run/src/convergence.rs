@@ -7,8 +7,24 @@
 //! - structure position: the push target `(ps_x, ps_y)` and the structure's origin
 //!   `(structure_x, structure_y)`, the larger of the two planar distances \[m\];
 //! - attitude: the largest of the roll, pitch and yaw differences (yaw wrapped to (-pi, pi]) \[rad\].
+//!
+//! [`shadowed_deviation`] is the comparison for a closed loop with discrete decisions: the flight
+//! software's push reference switches on thresholds of sampled measurements (Algorithm 1's
+//! structure-at-rest test, the safety envelope's hold and back-off, the door's yaw test, the
+//! phases, a box's face switches). Where a measurement lies within the step's error of such a
+//! threshold (a tie), the two runs decide a tick apart, and the reference run itself would
+//! decide the other way under a change of that size: the trajectory is then not a continuous
+//! function of the step, or of anything else. The shadowed comparison holds the coarse run to the
+//! fine one up to the first tick where their decisions differ, then to the fine run continued
+//! from the coarse run's own state one tick before that decision ([`Sim::refine_step`]), and so
+//! on: every row is compared with an exact (fine) solution of the same closed loop through a
+//! nearby state, the accepted standard for hybrid systems (the coarse solution shadows a fine
+//! one), and a tie costs no tolerance.
 
 use crate::log::RunLog;
+use crate::runner::{Setup, planar_task};
+use crate::sim::{Sim, Start, Status};
+use uam_control::{Controller, FlightController};
 
 /// Worst deviation between two logs of one scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -63,6 +79,180 @@ pub fn deviation(a: &RunLog, b: &RunLog) -> Deviation {
         d.attitude_rad = d.attitude_rad.max(att);
     }
     d
+}
+
+/// The flight software's discrete decisions on one position tick: the push reference's phase,
+/// Algorithm 1's structure-at-rest test, the door's yaw test, the safety envelope's state, and a
+/// box task's phase, side, transit waypoint and count of approaches. Equal on two runs while they
+/// decide alike.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Decisions {
+    phase: u8,
+    at_rest: bool,
+    deferred: bool,
+    envelope: u8,
+    planar: Option<(u8, usize, usize)>,
+    face_switches: u32,
+}
+
+impl Decisions {
+    fn of(c: &Controller) -> Self {
+        let it = &c.last_position_output().internals;
+        Self {
+            phase: it.phase.as_index(),
+            at_rest: it.structure_at_rest,
+            deferred: it.forward_deferred,
+            envelope: it.envelope.as_index(),
+            planar: c.planar_state().map(|r| (r.phase() as u8, r.side(), r.next_waypoint())),
+            face_switches: c.contact_switches(),
+        }
+    }
+}
+
+/// A run with its decisions per log row.
+struct Traced {
+    log: RunLog,
+    decisions: Vec<Decisions>,
+}
+
+/// Steps `sim` with `controller` to the end, noting the decisions of every logged row.
+fn trace(mut sim: Sim, mut controller: Controller, mut decisions: Vec<Decisions>) -> Traced {
+    loop {
+        let rows = sim.log().rows.len();
+        let status = sim.step(&mut controller);
+        if sim.log().rows.len() > rows {
+            decisions.push(Decisions::of(&controller));
+        }
+        if status == Status::Ended {
+            break;
+        }
+    }
+    Traced { log: sim.log().clone(), decisions }
+}
+
+/// The built-in flight software of a setup, as [`crate::runner::run_setup`] flies it.
+fn controller_of(setup: &Setup) -> Controller {
+    let mut c = Controller::new(setup.controller);
+    c.set_planar_task(planar_task(setup));
+    c
+}
+
+/// The coarse run stepped to the start of the step that logs row `row`, its state and the
+/// decisions of the rows before.
+fn coarse_at_row(setup: &Setup, row: usize) -> (Sim, Controller, Vec<Decisions>) {
+    let mut sim = Sim::new(setup, Start::Hovering);
+    let mut controller = controller_of(setup);
+    let mut decisions = Vec::new();
+    loop {
+        let rows = sim.log().rows.len();
+        if rows == row && sim.position_due() {
+            return (sim, controller, decisions);
+        }
+        let status = sim.step(&mut controller);
+        if sim.log().rows.len() > rows {
+            decisions.push(Decisions::of(&controller));
+        }
+        assert!(status == Status::Running, "the coarse run ended before row {row}");
+    }
+}
+
+/// The first row at or after `from` where two runs decided differently.
+fn first_parting(a: &[Decisions], b: &[Decisions], from: usize) -> Option<usize> {
+    (from..a.len().min(b.len())).find(|&i| a[i] != b[i])
+}
+
+/// The worst deviation over rows `[from, to)` of two logs.
+fn deviation_between(a: &RunLog, b: &RunLog, from: usize, to: usize) -> Deviation {
+    let cut =
+        |l: &RunLog| RunLog { rows: l.rows[from.min(l.rows.len())..to.min(l.rows.len())].to_vec() };
+    deviation(&cut(a), &cut(b))
+}
+
+/// The worse of two deviations, entry by entry.
+fn worse(a: Deviation, b: Deviation) -> Deviation {
+    Deviation {
+        end_effector_m: a.end_effector_m.max(b.end_effector_m),
+        structure_m: a.structure_m.max(b.structure_m),
+        attitude_rad: a.attitude_rad.max(b.attitude_rad),
+        t_end_effector_s: if b.end_effector_m > a.end_effector_m {
+            b.t_end_effector_s
+        } else {
+            a.t_end_effector_s
+        },
+        rows: a.rows + b.rows,
+        same_length: a.same_length && b.same_length,
+    }
+}
+
+/// The coarse run against the fine one, with decisions ([`shadowed_deviation`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shadowed {
+    /// The coarse run against the fine run from the start, every row (the plain comparison).
+    pub direct: Deviation,
+    /// The coarse run against the fine runs it shadows: from the start to the first parting of
+    /// the decisions, then against the fine run continued from the coarse state a row before it,
+    /// and so on. Its `rows` are the coarse run's rows; `same_length` is the last fine run's.
+    pub shadowed: Deviation,
+    /// The times \[s\] of the rows where the decisions parted (each a tie), in order.
+    pub ties_s: Vec<f64>,
+    /// Whether the last fine run decided like the coarse run on every row (false: a tie the
+    /// continuation from one row before did not resolve the coarse run's way, or more ties than
+    /// allowed; `shadowed` then includes the rows after it).
+    pub resolved: bool,
+    /// The coarse run's log.
+    pub coarse: RunLog,
+}
+
+/// The coarse run of `setup` against the same run at its step divided by `factor`, shadowed
+/// across ties of the flight software's decisions (module documentation), with at most
+/// `max_ties` continuations. The setup's built-in controller flies (a custom controller's
+/// decisions are not known here).
+///
+/// # Panics
+/// If the setup has a custom controller, or `factor` is 0.
+pub fn shadowed_deviation(setup: &Setup, factor: u64, max_ties: usize) -> Shadowed {
+    assert!(setup.scenario.custom_controller.is_none(), "the built-in controller only");
+    let coarse = trace(Sim::new(setup, Start::Hovering), controller_of(setup), Vec::new());
+    let fine_start = {
+        let mut sim = Sim::new(setup, Start::Hovering);
+        sim.refine_step(factor);
+        trace(sim, controller_of(setup), Vec::new())
+    };
+    let direct = deviation(&coarse.log, &fine_start.log);
+    let mut fine = fine_start;
+    let mut from = 0;
+    let mut shadowed = Deviation { same_length: true, ..Deviation::default() };
+    let mut ties_s = Vec::new();
+    let resolved = loop {
+        let parting = first_parting(&coarse.decisions, &fine.decisions, from);
+        let Some(p) = parting.filter(|_| ties_s.len() < max_ties) else {
+            let end = coarse.log.rows.len().max(fine.log.rows.len());
+            let mut last = deviation_between(&coarse.log, &fine.log, from, end);
+            last.same_length = coarse.log.rows.len() == fine.log.rows.len();
+            shadowed = worse(shadowed, last);
+            shadowed.same_length = last.same_length;
+            break parting.is_none();
+        };
+        shadowed = worse(shadowed, deviation_between(&coarse.log, &fine.log, from, p));
+        // Continue at the fine step from the coarse state a row before the parting (that row is
+        // then decided from the same state; the parting row from one tick of fine integration).
+        let restart = p.saturating_sub(1);
+        if !ties_s.is_empty() && restart <= from {
+            // The continuation parted on its first row again: the tie is finer than one tick of
+            // the coarse step's local error.
+            let mut rest = deviation_between(&coarse.log, &fine.log, p, coarse.log.rows.len());
+            rest.same_length = coarse.log.rows.len() == fine.log.rows.len();
+            shadowed = worse(shadowed, rest);
+            break false;
+        }
+        ties_s.push(coarse.log.rows[p].t_s);
+        let (mut sim, controller, decisions) = coarse_at_row(setup, restart);
+        sim.refine_step(factor);
+        fine = trace(sim, controller, decisions);
+        from = restart;
+    };
+    shadowed.rows = coarse.log.rows.len();
+    Shadowed { direct, shadowed, ties_s, resolved, coarse: coarse.log }
 }
 
 #[cfg(test)]

@@ -164,7 +164,9 @@ pub enum Status {
     Ended,
 }
 
-/// The stepping core (see the module documentation).
+/// The stepping core (see the module documentation). A clone is an independent copy of the whole
+/// run at its current step (plant, sensors and their noise streams, estimator, log, judges).
+#[derive(Clone)]
 pub struct Sim {
     setup: Setup,
     plant: World,
@@ -303,6 +305,24 @@ impl Sim {
             self.lost_timer = Timer::default();
         }
         self.task_active = on;
+    }
+
+    /// Divides the physics step by `factor` from the current step on: the run continues exactly
+    /// as a run of the same scenario prepared with `physics_dt_s / factor` would from this state
+    /// (step counts and the step index scaled; the loop periods, the sensors' instants and the
+    /// simulated time unchanged: `t_s` is the same number). For the step-convergence check that
+    /// continues a run at a fine step from a state of the coarse run ([`crate::convergence`]).
+    ///
+    /// # Panics
+    /// If `factor` is 0.
+    pub fn refine_step(&mut self, factor: u64) {
+        assert!(factor > 0, "refine_step by 0");
+        let f = factor as f64;
+        self.setup.scenario.timing.physics_dt_s /= f;
+        self.setup.position_steps *= factor;
+        self.setup.attitude_steps *= factor;
+        self.setup.n_steps *= factor;
+        self.k *= factor;
     }
 
     /// The prepared scenario.

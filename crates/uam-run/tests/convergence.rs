@@ -1,31 +1,41 @@
 //! Step convergence (docs/ACCURACY.md): at the default physics step (2 ms) and integrator (Kutta's
 //! third-order method) a shipped scenario agrees with its run at a 1/16 ms step (same seed)
 //! at every logged row within the accuracy bar, 1 mm (end-effector and structure position) and
-//! 0.2 deg (attitude): cart-42kg, door-95cm and wall in `cargo test`, every shipped scenario but
-//! box-yaw in an ignored test, and cart-42kg, wall and door-85cm over noise seeds 1-10 in another.
+//! 0.2 deg (attitude), shadowed across ties of the flight software's decisions
+//! (`uam_run::convergence::shadowed_deviation`): cart-42kg, door-95cm and wall in `cargo test`,
+//! every shipped scenario in an ignored test, and five scenarios over noise seeds 1-10 in another.
 //! A run whose answer depended on the step (events rounded to the step, a stiff law the step does
-//! not resolve) fails here.
+//! not resolve) fails here: between ties, every row is held to the fine run.
 //!
 //! `cargo test` checks cart-42kg, door-95cm and wall (the 1/16 ms runs are the cost: about 11.5 s
-//! for the three in the test profile); every shipped scenario is the ignored test
-//! `every_shipped_scenario_agrees_with_its_sixteenth_ms_run`, run by CI step 40 in release
-//! (`cargo test --release -p uam-run --test convergence -- --ignored`; about 80 s in the test
-//! profile on a loaded 2-core machine).
+//! for the three in the test profile); the two ignored tests run in CI step 40 in release
+//! (`cargo test --release -p uam-run --test convergence -- --ignored`).
 
 use std::path::Path;
-use uam_run::convergence::deviation;
+use uam_run::convergence::{deviation, shadowed_deviation};
 use uam_run::runner::{prepare, run_setup};
 use uam_run::scenario::TimingSpec;
 use uam_sim::integrator::Method;
+
+/// The reference step is the default's 1/32: 1/16 ms.
+const FACTOR: u64 = 32;
+/// At most this many ties of the flight software's decisions per run.
+const MAX_TIES: usize = 8;
+
+fn scenario(name: &str) -> uam_run::Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
+    uam_run::Scenario::from_file(&path).expect("the shipped scenario loads")
+}
 
 fn check(name: &str, position_tol_m: f64, attitude_tol_deg: f64) {
     check_seed(name, None, position_tol_m, attitude_tol_deg);
 }
 
-/// [`check`] with the noise seed `seed` instead of the scenario's.
+/// [`check`] with the noise seed `seed` instead of the scenario's: the 2 ms run against the
+/// 1/16 ms run, shadowed across ties of the controller's decisions
+/// (`uam_run::convergence::shadowed_deviation`; docs/ACCURACY.md).
 fn check_seed(name: &str, seed: Option<u64>, position_tol_m: f64, attitude_tol_deg: f64) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"));
-    let mut s = uam_run::Scenario::from_file(&path).expect("the shipped scenario loads");
+    let mut s = scenario(name);
     if let Some(seed) = seed {
         s.seed = seed;
     }
@@ -33,22 +43,26 @@ fn check_seed(name: &str, seed: Option<u64>, position_tol_m: f64, attitude_tol_d
     let dt = TimingSpec::default().physics_dt_s;
     assert_eq!(dt, 0.002, "the default step (docs/ACCURACY.md)");
     assert_eq!(s.timing.physics_dt_s, dt, "the scenario uses the default step");
+    assert_eq!(dt / FACTOR as f64, 0.0000625, "the reference step");
     assert_eq!(Method::default(), Method::Kutta3, "the default integrator (docs/ACCURACY.md)");
-    let run = |dt: f64| {
-        let mut s = s.clone();
-        s.timing.physics_dt_s = dt;
-        run_setup(&prepare(&s).expect("prepares"), &mut |_| {})
-    };
-    let (default, reference) = (run(dt), run(0.0000625));
-    let d = deviation(&default.log, &reference.log);
-    assert!(d.same_length && d.rows > 500, "{name}: {d:?}");
-    assert_eq!(default.outcome, reference.outcome, "{name}");
+    let r = shadowed_deviation(&prepare(&s).expect("prepares"), FACTOR, MAX_TIES);
+    let d = r.shadowed;
     println!(
-        "{name}: end-effector {:.4} mm, structure {:.4} mm, attitude {:.4} deg",
+        "{name}: end-effector {:.4} mm, structure {:.4} mm, attitude {:.4} deg ({} ties at {:?} s; \
+         against the 1/16 ms run from the start: {:.4} mm, {:.4} deg)",
         d.end_effector_m * 1e3,
         d.structure_m * 1e3,
-        d.attitude_rad.to_degrees()
+        d.attitude_rad.to_degrees(),
+        r.ties_s.len(),
+        r.ties_s,
+        r.direct.end_effector_m * 1e3,
+        r.direct.attitude_rad.to_degrees(),
     );
+    assert!(r.resolved, "{name}: a tie the continuation did not resolve: {r:?}");
+    assert!(d.same_length && d.rows > 500, "{name}: {d:?}");
+    if r.ties_s.is_empty() {
+        assert_eq!(d, uam_run::convergence::Deviation { rows: d.rows, ..r.direct }, "{name}");
+    }
     let tol = position_tol_m;
     assert!(d.end_effector_m < tol, "{name}: end-effector {:.4} mm", d.end_effector_m * 1e3);
     assert!(d.structure_m < tol, "{name}: structure {:.4} mm", d.structure_m * 1e3);
@@ -57,6 +71,39 @@ fn check_seed(name: &str, seed: Option<u64>, position_tol_m: f64, attitude_tol_d
         "{name}: {:.4} deg",
         d.attitude_rad.to_degrees()
     );
+}
+
+/// `Sim::refine_step` at the start gives the run of the scenario prepared at the fine step, bit
+/// for bit: the shadowed comparison's continuations are runs at the reference step.
+#[test]
+fn a_run_refined_at_its_start_is_the_fine_run() {
+    use uam_run::sim::{Sim, Start};
+    let mut s = scenario("cart-42kg");
+    s.duration_s = 0.6;
+    let coarse = prepare(&s).expect("prepares");
+    let mut fine_scenario = s.clone();
+    fine_scenario.timing.physics_dt_s = s.timing.physics_dt_s / 4.0;
+    let fine = run_setup(&prepare(&fine_scenario).expect("prepares"), &mut |_| {});
+    let mut sim = Sim::new(&coarse, Start::Hovering);
+    sim.refine_step(4);
+    let mut controller = uam_control::Controller::new(coarse.controller);
+    while sim.step(&mut controller) == uam_run::sim::Status::Running {}
+    assert!(fine.log.rows.len() > 50);
+    assert_eq!(sim.log().rows, fine.log.rows);
+    // And at a step other than the first: the continuation is a fine run through that state.
+    let mut sim = Sim::new(&coarse, Start::Hovering);
+    let mut controller = uam_control::Controller::new(coarse.controller);
+    for _ in 0..100 {
+        sim.step(&mut controller);
+    }
+    let t = sim.t_s();
+    sim.refine_step(4);
+    assert_eq!(sim.t_s(), t);
+    assert_eq!(sim.dt_s(), fine_scenario.timing.physics_dt_s);
+    while sim.step(&mut controller) == uam_run::sim::Status::Running {}
+    assert_eq!(sim.log().rows.len(), fine.log.rows.len());
+    let d = deviation(sim.log(), &fine.log);
+    assert!(d.end_effector_m < 1e-5, "{d:?}");
 }
 
 /// Every shipped scenario (`scenarios/*.toml`), checked in parallel.
@@ -75,24 +122,19 @@ fn every_shipped_scenario_agrees_with_its_sixteenth_ms_run() {
         .collect();
     names.sort();
     assert!(names.len() >= 10, "{names:?}");
-    // Every shipped scenario within 1 mm and 0.2 deg (measured at the 2 ms default by Kutta's RK3
-    // against RK4 at 1/16 ms: largest 0.123 mm door-95cm, 0.069 deg cart-90kg; docs/ACCURACY.md,
-    // "Where it stands"). box-yaw is left out: its goal-pose reference switches faces at
-    // thresholds the two steps cross on different ticks (docs/BOX.md), so its runs part.
-    let names: Vec<String> = names.into_iter().filter(|n| n != "box-yaw").collect();
+    // Every shipped scenario within 1 mm and 0.2 deg (docs/ACCURACY.md, "Where it stands").
     names.par_iter().for_each(|n| check(n, 1e-3, 0.2));
 }
 
-/// Over noise seeds 1-10, not only the shipped one: cart-42kg, wall and door-85cm hold the bar on
-/// every seed (measured over seeds 1-20: worst 0.344 mm, 0.098 mm / 0.167 deg, 0.931 mm;
-/// docs/ACCURACY.md, "Over noise seeds"). door-95cm and box-straight are not here: on some seeds
-/// a threshold (the door's break-away, the box's contact) is crossed a tick apart and their runs
-/// part, as that section says.
+/// Over noise seeds 1-10, not only the shipped one: the three scenarios of `cargo test`, the
+/// narrower door and the straight box push, each on every seed (docs/ACCURACY.md, "Over noise
+/// seeds": the decisions part at a tie on a few of them, and the shadowed comparison holds the
+/// bar through the tie).
 #[test]
-#[ignore = "30 runs at 1/16 ms; CI step 40 runs it"]
-fn scenarios_without_a_threshold_tie_agree_over_seeds() {
+#[ignore = "50 runs at 1/16 ms; CI step 40 runs it"]
+fn the_bar_holds_over_noise_seeds() {
     use rayon::prelude::*;
-    let cases: Vec<(&str, u64)> = ["cart-42kg", "wall", "door-85cm"]
+    let cases: Vec<(&str, u64)> = ["cart-42kg", "door-95cm", "wall", "door-85cm", "box-straight"]
         .iter()
         .flat_map(|n| (1..=10).map(move |seed| (*n, seed)))
         .collect();

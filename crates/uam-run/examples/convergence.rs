@@ -66,8 +66,12 @@ fn main() {
     let dts: Vec<f64> = dts.iter().skip(1).map(|d| d.parse().expect("a step")).collect();
     let seeds: Vec<Option<u64>> =
         if n_seeds == 0 { vec![None] } else { (1..=n_seeds).map(Some).collect() };
+    // Per scenario file and step, for `--shadowed`'s summary lines: runs, runs within the bar
+    // directly, runs within it shadowed, runs with a tie, ties, worst shadowed ee mm / att deg.
+    let mut tally: std::collections::BTreeMap<(String, String), [f64; 7]> = Default::default();
     for (file, seed) in files.iter().flat_map(|f| seeds.iter().map(move |s| (f, *s))) {
         let mut s = uam_run::Scenario::from_file(Path::new(file)).expect("scenario loads");
+        let base_name = s.name.clone();
         if duration > 0.0 {
             s.duration_s = duration;
         }
@@ -108,6 +112,19 @@ fn main() {
                 let setup = prepare(&sc).expect("scenario prepares");
                 let r = uam_run::convergence::shadowed_deviation(&setup, factor as u64, max_ties);
                 let ties: Vec<String> = r.ties_s.iter().map(|t| format!("{t:.2}")).collect();
+                let within = |d: &uam_run::convergence::Deviation| {
+                    d.end_effector_m < 1e-3
+                        && d.structure_m < 1e-3
+                        && d.attitude_rad < 0.2_f64.to_radians()
+                };
+                let t = tally.entry((base_name.clone(), format!("{dt}"))).or_default();
+                t[0] += 1.0;
+                t[1] += f64::from(u8::from(within(&r.direct) && r.direct.same_length));
+                t[2] += f64::from(u8::from(within(&r.shadowed) && r.resolved));
+                t[3] += f64::from(u8::from(!r.ties_s.is_empty()));
+                t[4] += r.ties_s.len() as f64;
+                t[5] = t[5].max(r.shadowed.end_effector_m * 1e3);
+                t[6] = t[6].max(r.shadowed.attitude_rad.to_degrees());
                 println!(
                     "{} {method} {dt} {:.3} {:.3} {:.3} {:.3} {:.3} {} {} {}",
                     s.name,
@@ -150,5 +167,12 @@ fn main() {
             );
         }
         s.timing.physics_dt_s = dt_ref;
+    }
+    // `--shadowed`: one summary line per scenario and step (1 mm / 0.2 deg bar).
+    for ((name, dt), t) in &tally {
+        println!(
+            "summary {name} {dt} runs {} direct_within {} shadowed_within {} runs_with_ties {} ties {} worst_ee_mm {:.3} worst_att_deg {:.3}",
+            t[0], t[1], t[2], t[3], t[4], t[5], t[6]
+        );
     }
 }

@@ -18,5 +18,5 @@ step "unmovable structures: safe hold over 50 seeds, six structures, 2 ms and 1/
 UAM=target/release/uam scripts/seeds.sh 0 50 out/ci-unmovable > out/ci-unmovable.log || {
     grep -E "UNSAFE|safe;" out/ci-unmovable.log; exit 1; }
 grep -E "safe;" out/ci-unmovable.log
-step "step convergence: every shipped scenario but box-yaw at 2 ms within 1 mm and 0.2 deg of its 1/16 ms run at every row, on its shipped seed; cart-42kg, wall, door-85cm on seeds 1-10 (release)"
-cargo test --release -p uam-run --test convergence -- --ignored   # both ignored tests: every scenario (shipped seed), three over seeds 1-10
+step "step convergence: every shipped scenario at 2 ms within 1 mm and 0.2 deg of its 1/16 ms run at every row (shadowed across ties of the controller's decisions), on its shipped seed; cart-42kg, door-95cm, wall, door-85cm, box-straight on seeds 1-10 (release)"
+cargo test --release -p uam-run --test convergence -- --ignored   # both ignored tests: every scenario (shipped seed), five over seeds 1-10

@@ -5,7 +5,8 @@
 # (same seed), with the wall time per run (best of 3) and, at 2 ms, callgrind's instruction count
 # of the 10 s cart-42kg run; and MuJoCo's cart anchor (Euler, RK4, implicitfast) at several steps
 # against its own 1/16 ms run; and every shipped scenario at 2 ms with each method of ALL_METHODS
-# (default: kutta3 ralston3 heun2 ralston2) against RK4 at 1/16 ms. Writes $OUT/ours.csv, $OUT/mujoco.csv,
+# (default: kutta3 ralston3 heun2 ralston2) against the same method at 1/16 ms, shadowed across
+# ties of the flight software's decisions. Writes $OUT/ours.csv, $OUT/mujoco.csv,
 # $OUT/all.csv, docs/figures/work-precision.png and the three CSVs beside it
 # (docs/figures/work-precision-{ours,mujoco,all}.csv: the numbers docs/ACCURACY.md quotes).
 #
@@ -50,12 +51,14 @@ for m in $METHODS; do
     | awk -v i="$instr" '{n = ($3 == 0.002 && $1 == "cart-42kg") ? i : "";
         print "uam," $2 "," $1 "," $3 "," $4 "," $5 "," $6 "," $10 "," n}' >> "$OUT/ours.csv"
 done
-# Every shipped scenario but box-yaw (its goal-pose reference switches faces at thresholds two
-# steps cross on different ticks: docs/BOX.md) at the 2 ms default.
-echo "sim,integrator,scenario,dt_s,ee_err_mm,structure_err_mm,att_err_deg,completed" > "$OUT/all.csv"
+# Every shipped scenario at the 2 ms default, each against the same method at 1/16 ms, shadowed
+# across ties of the flight software's decisions (docs/ACCURACY.md, "How the error is measured";
+# the example's --shadowed: columns scenario method dt direct_ee direct_att ee structure attitude
+# ties resolved ties_s).
+echo "sim,integrator,scenario,dt_s,ee_err_mm,structure_err_mm,att_err_deg,ties,resolved" > "$OUT/all.csv"
 for m in $ALL_METHODS; do
-  "$BIN/convergence" --method "$m" $(ls scenarios/*.toml | grep -v box-yaw) -- 0.002 \
-    | awk '{print "uam," $2 "," $1 "," $3 "," $4 "," $5 "," $6 "," $11}' >> "$OUT/all.csv"
+  "$BIN/convergence" --method "$m" --shadowed 8 scenarios/*.toml -- 0.002 \
+    | awk '$1 != "summary" {print "uam," $2 "," $1 "," $3 "," $6 "," $7 "," $8 "," $9 "," $10}' >> "$OUT/all.csv"
 done
 if [ "$MUJOCO" = 1 ]; then
   "$VENV/bin/python" "$HERE/mujoco_wp.py" > "$OUT/mujoco.csv"

@@ -43,8 +43,7 @@ pub(crate) fn forward_dynamics_base_frame(
 ) -> Result<VelocityVector, DynamicsError> {
     check_links(ext, robot.n_bodies())?;
     match robot.elementary_arm() {
-        Some(arm) => forward_dynamics_elementary(arm, data, v, tau, ext, g_m_s2)
-            .ok_or(DynamicsError::NotPositiveDefinite),
+        Some(arm) => forward_dynamics_elementary(arm, data, v, tau, ext, g_m_s2),
         None => forward_dynamics_generic(robot, data, v, tau, ext, g_m_s2),
     }
 }

@@ -27,6 +27,7 @@
 use nalgebra::Matrix3;
 
 use crate::data::{Data, VelocityVector};
+use crate::error::DynamicsError;
 use crate::joint_inertia::JointInertia;
 use crate::rnea::ExternalForce;
 use crate::spatial::Inertia;
@@ -345,8 +346,8 @@ impl ElementaryArm {
     }
 }
 
-/// The forward dynamics of `arm` (the constants of `robot`) on the kinematics in `data`; `None`
-/// if the mass matrix is not positive definite (or not finite). The caller checked every
+/// The forward dynamics of the robot with the constants `arm` on the kinematics in `data`; an
+/// error if the mass matrix is not positive definite (or not finite). The caller checked every
 /// `e.link <= 2`.
 #[inline]
 pub(crate) fn forward_dynamics_elementary(
@@ -356,7 +357,7 @@ pub(crate) fn forward_dynamics_elementary(
     tau: &VelocityVector,
     ext: &[ExternalForce],
     g_m_s2: f64,
-) -> Option<VelocityVector> {
+) -> Result<VelocityVector, DynamicsError> {
     macro_rules! go {
         ($k1:literal, $k2:literal) => {
             fd::<$k1, $k2>(arm, data, v, tau, ext, g_m_s2)
@@ -391,7 +392,7 @@ fn fd<const K1: usize, const K2: usize>(
     tau: &VelocityVector,
     ext: &[ExternalForce],
     g_m_s2: f64,
-) -> Option<VelocityVector> {
+) -> Result<VelocityVector, DynamicsError> {
     let [sg1, sg2] = arm.sign;
     let [p1, p2] = arm.p;
     // Joint about `sign e_k` at angle q = joint about `e_k` at `sign q`.
@@ -513,7 +514,7 @@ fn fd<const K1: usize, const K2: usize>(
     // positive).
     let positive = a.m > 0.0 && i00 > 0.0 && dd1 > 0.0 && dd2 > 0.0 && s11 > 0.0 && ds2 > 0.0;
     if !(positive && a.m + i00 + dd1 + dd2 + s11 + ds2 < f64::INFINITY) {
-        return None;
+        return Err(DynamicsError::NotPositiveDefinite);
     }
     let x2 = (q2 - ls * q1) / ds2;
     let x1 = q1 / s11 - ls * x2;
@@ -538,7 +539,7 @@ fn fd<const K1: usize, const K2: usize>(
     out[5] = w[2];
     out[6] = x1 * sg1;
     out[7] = x2 * sg2;
-    Some(out)
+    Ok(out)
 }
 
 #[cfg(test)]

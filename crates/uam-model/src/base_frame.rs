@@ -19,6 +19,10 @@
 //!
 //! `M` is positive definite exactly when `A` and the complement are, so the pivots' signs decide
 //! `None` as the dense factorization did.
+//!
+//! A robot whose arm is two joints about coordinate axes with identity origin rotations (the
+//! shipped robot) takes the written-out pass of `elementary_arm.rs` instead, tested equal
+//! to this one.
 
 use nalgebra::Vector3;
 
@@ -49,7 +53,7 @@ pub(crate) fn forward_dynamics_base_frame(
 }
 
 /// [`forward_dynamics_base_frame`] by the pass for any robot (the reference of the written-out
-/// two-joint pass, [`crate::elementary_arm`]).
+/// two-joint pass, `elementary_arm.rs`).
 #[inline]
 pub(crate) fn forward_dynamics_generic(
     robot: &RobotParams,

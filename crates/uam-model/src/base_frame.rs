@@ -48,13 +48,13 @@ pub(crate) fn forward_dynamics_base_frame(
     check_links(ext, robot.n_bodies())?;
     match robot.elementary_arm() {
         Some(arm) => forward_dynamics_elementary(arm, data, v, tau, ext, g_m_s2),
-        None => forward_dynamics_generic(robot, data, v, tau, ext, g_m_s2),
+        None => forward_dynamics_any(robot, data, v, tau, ext, g_m_s2),
     }
 }
 
 /// [`forward_dynamics_base_frame`] by the pass for any robot (the reference of the written-out
 /// two-joint pass, `elementary_arm.rs`).
-#[inline]
+#[cfg(test)]
 pub(crate) fn forward_dynamics_generic(
     robot: &RobotParams,
     data: &Data,
@@ -64,6 +64,19 @@ pub(crate) fn forward_dynamics_generic(
     g_m_s2: f64,
 ) -> Result<VelocityVector, DynamicsError> {
     check_links(ext, robot.n_bodies())?;
+    forward_dynamics_any(robot, data, v, tau, ext, g_m_s2)
+}
+
+/// The pass for any robot, after the caller's check of the external forces' links.
+#[inline]
+fn forward_dynamics_any(
+    robot: &RobotParams,
+    data: &Data,
+    v: &VelocityVector,
+    tau: &VelocityVector,
+    ext: &[ExternalForce],
+    g_m_s2: f64,
+) -> Result<VelocityVector, DynamicsError> {
     with_joint_count!(robot.n_joints(), forward_dynamics_n(robot, data, v, tau, ext, g_m_s2))
         .ok_or(DynamicsError::NotPositiveDefinite)
 }

@@ -319,6 +319,31 @@ pub fn end_effector_state(robot: &RobotParams, data: &Data) -> EndEffectorState 
     }
 }
 
+/// The end-effector pad centre's velocity `v_WE` [m/s, W] after [`forward_kinematics`] alone (no
+/// body twists): the base's `R_WB v_B + (R_WB w_B) x (p - p_WB)` plus each joint's
+/// `(a_i q_dot_i) x (p - p_i)` up to the pad's link (`a_i` its axis in W, `p_i` its body's origin,
+/// `p` the pad centre). [`end_effector_state`]'s `v_WE` after [`update_kinematics`], summed in
+/// another order (equal to round-off, tested to 1e-12 relative), without the twists of every link:
+/// the contact needs this one point's velocity on every derivative evaluation.
+#[inline]
+pub fn pad_velocity_on_poses_W(robot: &RobotParams, data: &Data, v: &VelocityVector) -> Vector3<f64> {
+    let ee = robot.end_effector();
+    let xe = &data.x_world[ee.link];
+    let p = xe.pos + xe.rot * ee.offset_m;
+    let xb = &data.x_world[0];
+    let v_W = xb.rot * Vector3::new(v[0], v[1], v[2]);
+    let w_W = xb.rot * Vector3::new(v[3], v[4], v[5]);
+    let mut out = v_W + w_W.cross(&(p - xb.pos));
+    let axes = robot.axes();
+    let rotations = robot.joint_rotations();
+    for i in 1..=ee.link {
+        let xi = &data.x_world[i];
+        let a = rotations[i - 1].axis_in(&xi.rot, &axes[i - 1]) * v[5 + i];
+        out += a.cross(&(p - xi.pos));
+    }
+    out
+}
+
 /// Jacobian of a point fixed on body `link` (given in W): rows 0-2 map `v` to the point's velocity
 /// in W, rows 3-5 to the body's angular velocity in W. Columns past `nv` are zero. After
 /// [`forward_kinematics`].
@@ -384,6 +409,50 @@ mod tests {
             q = normalize_quaternion((q * UnitQuaternion::new_unchecked(step)).into_inner());
         }
         assert!((q.norm() - 1.0).abs() < 1e-15, "{:e}", q.norm() - 1.0);
+    }
+
+    /// The pad velocity from the link poses and the joint rates equals the twist recursion's
+    /// (`end_effector_state` after `update_kinematics`) to 1e-12 relative, on the shipped robot
+    /// (elementary joints) and the skewed-axis URDF robot (the general form), over many random
+    /// states: any attitude, joints over nearly a full turn, base and joint rates up to 3.
+    #[test]
+    fn pad_velocity_on_poses_equals_the_twist_recursion() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/");
+        let mut seed = 0x1234_5678_9abc_def0_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for file in ["s500-2dof.toml", "test-3dof-skewed.urdf"] {
+            let robot = RobotParams::from_file(format!("{dir}{file}")).unwrap();
+            let mut data = Data::new();
+            for _ in 0..2000 {
+                let mut q = ConfigVector::zeros();
+                let mut v = VelocityVector::zeros();
+                for k in 0..3 {
+                    q[k] = uniform(-3.0, 3.0);
+                }
+                let quat = Quaternion::new(
+                    uniform(-1.0, 1.0),
+                    uniform(-1.0, 1.0),
+                    uniform(-1.0, 1.0),
+                    uniform(-1.0, 1.0),
+                );
+                let att = UnitQuaternion::from_quaternion(quat);
+                (q[3], q[4], q[5], q[6]) = (att.i, att.j, att.k, att.w);
+                for j in 0..robot.n_joints() {
+                    q[7 + j] = uniform(-3.1, 3.1);
+                }
+                for k in 0..robot.nv() {
+                    v[k] = uniform(-3.0, 3.0);
+                }
+                update_kinematics(&robot, &mut data, &q, &v);
+                let want = end_effector_state(&robot, &data).v_WE;
+                let got = pad_velocity_on_poses_W(&robot, &data, &v);
+                let e = (got - want).norm() / want.norm().max(1e-3);
+                assert!(e < 1e-12, "{file}: {got} vs {want}");
+            }
+        }
     }
 
     #[test]

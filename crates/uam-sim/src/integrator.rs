@@ -26,6 +26,54 @@ pub trait Tangent: Copy {
         *self = Self::zero();
         self.axpy(a, x);
     }
+    /// `self = a_0 x_0 + a_1 x_1 + ...` over `terms` (zero for none), summed left to right: the
+    /// bits of `set_scaled(a_0, x_0)` then `axpy(a_i, x_i)` for the others (large tangents
+    /// override it to write each entry once instead of once per term).
+    #[inline]
+    fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
+        match terms.split_first() {
+            Some(((a, x), rest)) => {
+                self.set_scaled(*a, x);
+                for (a, x) in rest {
+                    self.axpy(*a, x);
+                }
+            }
+            None => *self = Self::zero(),
+        }
+    }
+}
+
+/// `out[i] = a_0 x_0[i] + a_1 x_1[i] + ...`, summed left to right ([`Tangent::set_lincomb`] for
+/// tangents stored as slices of `f64`); up to three terms without a loop over them.
+#[inline(always)]
+pub(crate) fn lincomb_into(out: &mut [f64], terms: &[(f64, &[f64])]) {
+    match terms {
+        [] => {}
+        [(a, x)] => {
+            for (o, x) in out.iter_mut().zip(x.iter()) {
+                *o = a * x;
+            }
+        }
+        [(a, x), (b, y)] => {
+            for ((o, x), y) in out.iter_mut().zip(x.iter()).zip(y.iter()) {
+                *o = a * x + b * y;
+            }
+        }
+        [(a, x), (b, y), (c, z)] => {
+            for (((o, x), y), z) in out.iter_mut().zip(x.iter()).zip(y.iter()).zip(z.iter()) {
+                *o = a * x + b * y + c * z;
+            }
+        }
+        [(a, x), rest @ ..] => {
+            for (i, o) in out.iter_mut().enumerate() {
+                let mut s = a * x[i];
+                for (b, y) in rest {
+                    s += b * y[i];
+                }
+                *o = s;
+            }
+        }
+    }
 }
 
 /// A state that the integrator can advance.
@@ -355,33 +403,31 @@ where
     let mut th = St::Tangent::zero();
     f(x, &mut k[0])?;
     for i in 1..S {
-        let mut first = true;
-        for j in 0..i {
-            let a = tab.a[i][j];
-            if a != 0.0 {
-                if first {
-                    th.set_scaled(h * a, &k[j]);
-                    first = false;
-                } else {
-                    th.axpy(h * a, &k[j]);
+        {
+            let (done, _) = k.split_at(i);
+            let mut terms = [(0.0, &done[0]); S];
+            let mut n = 0;
+            for (a, kj) in tab.a[i].iter().zip(done) {
+                if *a != 0.0 {
+                    terms[n] = (h * a, kj);
+                    n += 1;
                 }
             }
+            th.set_lincomb(&terms[..n]);
         }
         x.retract_into(&th, out);
         f(out, &mut k[i])?;
         St::dexp_inv_in_place(&th, &mut k[i]);
     }
-    let mut first = true;
+    let mut terms = [(0.0, &k[0]); S];
+    let mut n = 0;
     for (b, ki) in tab.b.iter().zip(&k) {
         if *b != 0.0 {
-            if first {
-                th.set_scaled(h * b, ki);
-                first = false;
-            } else {
-                th.axpy(h * b, ki);
-            }
+            terms[n] = (h * b, ki);
+            n += 1;
         }
     }
+    th.set_lincomb(&terms[..n]);
     x.retract_into(&th, out);
     Ok(())
 }

@@ -38,7 +38,18 @@ pub fn drag_torque_n_m(rotor: &RotorParams, thrust_n: f64) -> f64 {
 /// Rotor-speed derivative [rad/s^2] under a thrust command.
 #[inline]
 pub fn speed_derivative_rad_s2(rotor: &RotorParams, speed_rad_s: f64, thrust_cmd_n: f64) -> f64 {
-    (speed_for_thrust_rad_s(rotor, thrust_cmd_n) - speed_rad_s) / rotor.time_constant_s
+    speed_derivative_toward_rad_s2(rotor, speed_rad_s, speed_for_thrust_rad_s(rotor, thrust_cmd_n))
+}
+
+/// [`speed_derivative_rad_s2`] toward the commanded speed `cmd_speed_rad_s` already computed
+/// ([`speed_for_thrust_rad_s`] of the command): `(w_cmd - w) / T`.
+#[inline]
+pub fn speed_derivative_toward_rad_s2(
+    rotor: &RotorParams,
+    speed_rad_s: f64,
+    cmd_speed_rad_s: f64,
+) -> f64 {
+    (cmd_speed_rad_s - speed_rad_s) / rotor.time_constant_s
 }
 
 /// Total rotor wrench on the base in B: force \[N\] and torque about B's origin [N m].

@@ -17,7 +17,7 @@ use uam_model::{
     RobotParams, VelocityVector,
 };
 
-use crate::integrator::{LieState, Tangent, so3_dexp_inv, so3_retract};
+use crate::integrator::{LieState, Tangent, lincomb_into, so3_dexp_inv, so3_retract};
 use crate::{rotor, servo};
 
 /// What evolves: generalized position and velocity, rotor speeds. Fixed size, cheap to clone.
@@ -74,13 +74,67 @@ impl Tangent for VehicleTangent {
             d_rotor_speed_rad_s: [0.0; MAX_ROTORS],
         }
     }
+    /// `self += a x`, entry by entry (`nalgebra`'s `axpy` would also multiply `self` by its
+    /// `beta = 1`: the same bits, more work).
     #[inline]
     fn axpy(&mut self, a: f64, x: &Self) {
-        self.dq.axpy(a, &x.dq, 1.0);
-        self.dv.axpy(a, &x.dv, 1.0);
+        for (s, x) in self.dq.iter_mut().zip(x.dq.iter()) {
+            *s += a * x;
+        }
+        for (s, x) in self.dv.iter_mut().zip(x.dv.iter()) {
+            *s += a * x;
+        }
         Tangent::axpy(&mut self.d_rotor_speed_rad_s, a, &x.d_rotor_speed_rad_s);
     }
+    /// `self = a x` written directly (no zeroing first: the same bits as `zero()` then
+    /// `axpy`, but for the sign of zeros).
+    #[inline]
+    fn set_scaled(&mut self, a: f64, x: &Self) {
+        self.set_lincomb(&[(a, x)]);
+    }
+    /// Each entry written once, the terms summed left to right (the trait's bits).
+    #[inline]
+    fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
+        let n = terms.len().min(MAX_STAGE_TERMS);
+        let pick = |part: fn(&Self) -> &[f64]| {
+            let mut t: [(f64, &[f64]); MAX_STAGE_TERMS] = [(0.0, &[]); MAX_STAGE_TERMS];
+            for (ti, (a, x)) in t.iter_mut().zip(terms) {
+                *ti = (*a, part(x));
+            }
+            t
+        };
+        if terms.is_empty() {
+            *self = Self::zero();
+            return;
+        }
+        if terms.len() > MAX_STAGE_TERMS {
+            // (No method here has more stages; the trait's way for any other.)
+            self.set_scaled(terms[0].0, terms[0].1);
+            for (a, x) in &terms[1..] {
+                self.axpy(*a, x);
+            }
+            return;
+        }
+        lincomb_into(self.dq.as_mut_slice(), &pick(|x| x.dq.as_slice())[..n]);
+        lincomb_into(self.dv.as_mut_slice(), &pick(|x| x.dv.as_slice())[..n]);
+        lincomb_into(&mut self.d_rotor_speed_rad_s, &pick(|x| &x.d_rotor_speed_rad_s)[..n]);
+    }
 }
+
+/// Whether every entry of `a` is finite, branch-free: `x * 0` is 0 for a finite `x` and NaN
+/// otherwise, summed in four independent lanes (any order gives 0 exactly when all are finite).
+#[inline]
+fn all_finite(a: &VelocityVector) -> bool {
+    let mut lanes = [0.0; 4];
+    for (i, x) in a.iter().enumerate() {
+        lanes[i % 4] += x * 0.0;
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) == 0.0
+}
+
+/// The most terms of a stage sum [`VehicleTangent::set_lincomb`] writes in one pass (RK4's and
+/// the three-stage methods' have at most four).
+const MAX_STAGE_TERMS: usize = 4;
 
 impl LieState for VehicleState {
     type Tangent = VehicleTangent;
@@ -201,22 +255,43 @@ pub struct VehiclePlant {
     data: Data,
     /// The configuration `data`'s link poses (forward kinematics) hold, if any.
     kinematics_q: Option<ConfigVector>,
+    /// The rotor thrust commands the speeds `rotor_cmd_speed_rad_s` were computed for, if any
+    /// (an input is held over a step: its commanded speeds serve every stage).
+    rotor_cmd_n: Option<[f64; MAX_ROTORS]>,
+    /// The speeds of the commanded (clamped) thrusts `rotor_cmd_n`
+    /// ([`rotor::speed_for_thrust_rad_s`]).
+    rotor_cmd_speed_rad_s: [f64; MAX_ROTORS],
     gravity_m_s2: f64,
 }
 
 impl VehiclePlant {
     /// A plant for a robot under standard gravity.
     pub fn new(robot: RobotParams) -> Self {
-        Self { robot, data: Data::new(), kinematics_q: None, gravity_m_s2: GRAVITY_M_S2 }
+        Self {
+            robot,
+            data: Data::new(),
+            kinematics_q: None,
+            rotor_cmd_n: None,
+            rotor_cmd_speed_rad_s: [0.0; MAX_ROTORS],
+            gravity_m_s2: GRAVITY_M_S2,
+        }
     }
     /// The same plant under gravity `g_m_s2` along -z of W (0 for conservation checks).
     pub fn with_gravity(mut self, g_m_s2: f64) -> Self {
         self.gravity_m_s2 = g_m_s2;
         self
     }
+    /// Forward kinematics at `q` into the workspace, without comparing `q` with the configuration
+    /// it holds: for a state just made (an integrator's stage or step end), whose configuration
+    /// is new, one pass that the contact, the dynamics and the mode then share.
+    #[inline]
+    pub(crate) fn refresh_kinematics(&mut self, q: &ConfigVector) {
+        uam_model::forward_kinematics(&self.robot, &mut self.data, q);
+        self.kinematics_q = Some(*q);
+    }
     /// Forward kinematics at `q` into the workspace, unless it already holds them (same bits).
     #[inline]
-    fn ensure_kinematics(&mut self, q: &ConfigVector) {
+    pub(crate) fn ensure_kinematics(&mut self, q: &ConfigVector) {
         let same =
             |k: &ConfigVector| k.iter().zip(q.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
         if !self.kinematics_q.as_ref().is_some_and(same) {
@@ -294,6 +369,20 @@ impl VehiclePlant {
         ext: &[ExternalForce],
         d: &mut VehicleTangent,
     ) -> Result<u32, PlantError> {
+        self.ensure_kinematics(&s.q);
+        self.derivative_and_servo_clamps_on_kinematics(s, u, ext, d)
+    }
+
+    /// [`Self::derivative_and_servo_clamps_into`] on the kinematics the workspace holds, which
+    /// must be those at `s.q` ([`Self::refresh_kinematics`] or [`Self::ensure_kinematics`]).
+    #[inline]
+    pub(crate) fn derivative_and_servo_clamps_on_kinematics(
+        &mut self,
+        s: &VehicleState,
+        u: &VehicleInput,
+        ext: &[ExternalForce],
+        d: &mut VehicleTangent,
+    ) -> Result<u32, PlantError> {
         let nr = self.robot.rotors().len();
         let (f_B, m_B) = rotor::rotor_wrench_B(self.robot.rotors(), &s.rotor_speed_rad_s[..nr]);
         let mut tau = VelocityVector::zeros();
@@ -308,10 +397,25 @@ impl VehiclePlant {
             tau[6 + j] = t;
             clamps |= bits << (4 * j);
         }
-        self.multibody_derivative_into(s, &tau, ext, d)?;
+        self.multibody_derivative_on_kinematics(s, &tau, ext, d)?;
+        // `rotor::speed_derivative_rad_s2` with the commanded speeds of the held input computed
+        // once (the same bits).
+        let same = |c: &[f64; MAX_ROTORS]| {
+            c[..nr].iter().zip(&u.rotor_thrust_cmd_n[..nr]).all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        if !self.rotor_cmd_n.as_ref().is_some_and(same) {
+            for (k, r) in self.robot.rotors().iter().enumerate() {
+                self.rotor_cmd_speed_rad_s[k] =
+                    rotor::speed_for_thrust_rad_s(r, u.rotor_thrust_cmd_n[k]);
+            }
+            self.rotor_cmd_n = Some(u.rotor_thrust_cmd_n);
+        }
         for (k, r) in self.robot.rotors().iter().enumerate() {
-            d.d_rotor_speed_rad_s[k] =
-                rotor::speed_derivative_rad_s2(r, s.rotor_speed_rad_s[k], u.rotor_thrust_cmd_n[k]);
+            d.d_rotor_speed_rad_s[k] = rotor::speed_derivative_toward_rad_s2(
+                r,
+                s.rotor_speed_rad_s[k],
+                self.rotor_cmd_speed_rad_s[k],
+            );
         }
         Ok(clamps)
     }
@@ -340,6 +444,18 @@ impl VehiclePlant {
         d: &mut VehicleTangent,
     ) -> Result<(), PlantError> {
         self.ensure_kinematics(&s.q);
+        self.multibody_derivative_on_kinematics(s, tau, ext, d)
+    }
+
+    /// [`Self::multibody_derivative_into`] on the kinematics the workspace holds (those at `s.q`).
+    #[inline]
+    fn multibody_derivative_on_kinematics(
+        &mut self,
+        s: &VehicleState,
+        tau: &VelocityVector,
+        ext: &[ExternalForce],
+        d: &mut VehicleTangent,
+    ) -> Result<(), PlantError> {
         d.dv = uam_model::forward_dynamics_on_kinematics(
             &self.robot,
             &mut self.data,
@@ -349,14 +465,7 @@ impl VehiclePlant {
             self.gravity_m_s2,
         )
         .map_err(PlantError::from)
-        // Branch-free finiteness check (`x * 0` is 0 for finite `x`, NaN otherwise).
-        .and_then(|a| {
-            if a.iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0 {
-                Ok(a)
-            } else {
-                Err(PlantError::NonFinite)
-            }
-        })?;
+        .and_then(|a| if all_finite(&a) { Ok(a) } else { Err(PlantError::NonFinite) })?;
         d.dq = s.v;
         // `R_WB v_B` with the rotation matrix the kinematics hold (the same normalized quaternion's
         // matrix; no second normalization and quaternion rotation).
@@ -384,6 +493,25 @@ impl VehiclePlant {
         let x = self.data.link_pose_W(ee.link);
         let v = self.data.link_twist(ee.link);
         x.rot * (v.lin + v.ang.cross(&ee.offset_m))
+    }
+
+    /// The pad centre `p_WE` \[m, W\] on the kinematics the workspace holds (those at the state's
+    /// configuration: [`Self::refresh_kinematics`] or [`Self::ensure_kinematics`]); the bits of
+    /// [`Self::pad_position_W`].
+    #[inline]
+    pub(crate) fn pad_position_on_kinematics(&self) -> Vector3<f64> {
+        let ee = self.robot.end_effector();
+        let x = self.data.link_pose_W(ee.link);
+        x.pos + x.rot * ee.offset_m
+    }
+
+    /// The pad centre's velocity `v_WE` [m/s, W] at `s` on the kinematics the workspace holds
+    /// (those at `s.q`), from the link poses and the joint rates alone
+    /// ([`uam_model::kinematics::pad_velocity_on_poses_W`]: [`Self::pad_velocity_W`] to
+    /// round-off, without the twists of every link).
+    #[inline]
+    pub(crate) fn pad_velocity_on_kinematics(&self, s: &VehicleState) -> Vector3<f64> {
+        uam_model::kinematics::pad_velocity_on_poses_W(&self.robot, &self.data, &s.v)
     }
 
     /// The end-effector pad centre `p_WE` \[m, W\] at a state: [`Self::end_effector`]'s position

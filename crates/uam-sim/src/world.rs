@@ -68,11 +68,56 @@ pub struct WorldTangent {
 }
 
 impl Tangent for WorldTangent {
+    #[inline]
     fn zero() -> Self {
         Self { vehicle: VehicleTangent::zero(), structure: StructureStateDerivative::default() }
     }
+    #[inline]
     fn axpy(&mut self, a: f64, x: &Self) {
         self.vehicle.axpy(a, &x.vehicle);
+        self.axpy_structure(a, x);
+    }
+    /// `self = a x` directly (no zeroing first; the trait's bits but for the sign of zeros).
+    #[inline]
+    fn set_scaled(&mut self, a: f64, x: &Self) {
+        self.set_lincomb(&[(a, x)]);
+    }
+    /// Each entry written once, the terms summed left to right (the trait's bits).
+    #[inline]
+    fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
+        const MAX: usize = 4;
+        if terms.is_empty() {
+            *self = Self::zero();
+            return;
+        }
+        if terms.len() > MAX {
+            // (No method here has more stages; the trait's way for any other.)
+            self.set_scaled(terms[0].0, terms[0].1);
+            for (a, x) in &terms[1..] {
+                self.axpy(*a, x);
+            }
+            return;
+        }
+        let mut v = [(0.0, &terms[0].1.vehicle); MAX];
+        for (vi, (a, x)) in v.iter_mut().zip(terms) {
+            *vi = (*a, &x.vehicle);
+        }
+        self.vehicle.set_lincomb(&v[..terms.len()]);
+        let mut dq: [(f64, &[f64]); MAX] = [(0.0, &[]); MAX];
+        let mut dv: [(f64, &[f64]); MAX] = [(0.0, &[]); MAX];
+        for ((q, v), (a, x)) in dq.iter_mut().zip(dv.iter_mut()).zip(terms) {
+            *q = (*a, &x.structure.dq);
+            *v = (*a, &x.structure.dv);
+        }
+        integrator::lincomb_into(&mut self.structure.dq, &dq[..terms.len()]);
+        integrator::lincomb_into(&mut self.structure.dv, &dv[..terms.len()]);
+    }
+}
+
+impl WorldTangent {
+    /// The structure part of [`Tangent::axpy`].
+    #[inline]
+    fn axpy_structure(&mut self, a: f64, x: &Self) {
         for i in 0..self.structure.dq.len() {
             self.structure.dq[i] += a * x.structure.dq[i];
             self.structure.dv[i] += a * x.structure.dv[i];
@@ -388,14 +433,56 @@ impl World {
 
     /// The contact at a state (pad against the structure's face).
     pub fn contact_at(&mut self, x: &WorldState) -> ContactResult {
-        // The velocity kinematics only when the pad touches the face (a box: the side it faces).
-        let p_WE = self.vehicle.pad_position_W(&x.vehicle);
+        self.vehicle.ensure_kinematics(&x.vehicle.q);
+        self.contact_on_kinematics(x)
+    }
+
+    /// [`World::contact_at`] on the kinematics the vehicle's workspace holds (those at
+    /// `x.vehicle.q`: the caller refreshed or ensured them).
+    #[inline]
+    fn contact_on_kinematics(&self, x: &WorldState) -> ContactResult {
+        // The pad's velocity only when the pad touches the face (a box: the side it faces).
+        let p_WE = self.vehicle.pad_position_on_kinematics();
         let face = self.structure.face_toward(&x.structure, &p_WE);
         let pad_r = self.vehicle.robot().end_effector().pad_radius_m;
         pad_contact_with(&self.contact, &face, &p_WE, pad_r, |contact_point_W| {
-            let v_WE = self.vehicle.pad_velocity_W(&x.vehicle);
+            let v_WE = self.vehicle.pad_velocity_on_kinematics(&x.vehicle);
             (v_WE, self.structure.point_velocity(&x.structure, contact_point_W))
         })
+    }
+
+    /// The kinematics at `x.vehicle.q` into the vehicle's workspace: computed afresh when `fresh`
+    /// (a state the step just made, whose configuration is new: no comparison), else unless the
+    /// workspace already holds them.
+    #[inline]
+    fn kinematics_for(&mut self, x: &WorldState, fresh: bool) {
+        if fresh {
+            self.vehicle.refresh_kinematics(&x.vehicle.q);
+        } else {
+            self.vehicle.ensure_kinematics(&x.vehicle.q);
+        }
+    }
+
+    /// One derivative evaluation of a step at `x` into `d`, on one kinematics pass that the
+    /// contact (unless given: `c`, the contact at `x`) and the dynamics share; `fresh` as
+    /// [`World::kinematics_for`]. Returns the mode there ([`World::mode_of`]).
+    #[inline]
+    fn stage_into(
+        &mut self,
+        x: &WorldState,
+        c: Option<&ContactResult>,
+        fresh: bool,
+        u: &VehicleInput,
+        d: &mut WorldTangent,
+    ) -> Result<u32, PlantError> {
+        self.kinematics_for(x, fresh);
+        match c {
+            Some(c) => self.derivative_on_kinematics(x, u, c, d),
+            None => {
+                let c = self.contact_on_kinematics(x);
+                self.derivative_on_kinematics(x, u, &c, d)
+            }
+        }
     }
 
     /// The state derivative under held input `u`, contact included.
@@ -430,6 +517,20 @@ impl World {
         c: &ContactResult,
         d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
+        self.vehicle.ensure_kinematics(&x.vehicle.q);
+        self.derivative_on_kinematics(x, u, c, d)
+    }
+
+    /// [`World::derivative_into`] on the kinematics the vehicle's workspace holds (those at
+    /// `x.vehicle.q`).
+    #[inline]
+    fn derivative_on_kinematics(
+        &mut self,
+        x: &WorldState,
+        u: &VehicleInput,
+        c: &ContactResult,
+        d: &mut WorldTangent,
+    ) -> Result<u32, PlantError> {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
@@ -454,7 +555,7 @@ impl World {
                 torque_W: e.vehicle_torque_W_n_m,
             };
             n += 1;
-            self.vehicle.derivative_and_servo_clamps_into(
+            self.vehicle.derivative_and_servo_clamps_on_kinematics(
                 &x.vehicle,
                 u,
                 &all[..n],
@@ -463,9 +564,14 @@ impl World {
         } else if let Some(g) = &self.ground {
             let ext = [ext[0], g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W())];
             let ext = if c.active { &ext[..] } else { &ext[1..] };
-            self.vehicle.derivative_and_servo_clamps_into(&x.vehicle, u, ext, &mut d.vehicle)?
+            self.vehicle.derivative_and_servo_clamps_on_kinematics(
+                &x.vehicle,
+                u,
+                ext,
+                &mut d.vehicle,
+            )?
         } else {
-            self.vehicle.derivative_and_servo_clamps_into(
+            self.vehicle.derivative_and_servo_clamps_on_kinematics(
                 &x.vehicle,
                 u,
                 &ext[..n_ext],
@@ -501,13 +607,20 @@ impl World {
     /// touches the face, bit 1 the normal law `k d + c d_dot` is clamped at zero, bits 2-7 the
     /// structure's friction mode, bits 8 on the servos' clamps (speed command, torque). The force jumps or kinks where the mode changes.
     pub fn mode_of(&mut self, x: &WorldState, u: &VehicleInput) -> u32 {
-        self.mode_and_contact(x, u).0
+        self.mode_and_contact(x, false, u).0
     }
 
-    /// [`World::mode_of`] and the contact at `x` it computed on the way.
+    /// [`World::mode_of`] and the contact at `x` it computed on the way (`fresh` as
+    /// [`World::kinematics_for`]).
     #[inline]
-    fn mode_and_contact(&mut self, x: &WorldState, u: &VehicleInput) -> (u32, ContactResult) {
-        let c = self.contact_at(x);
+    fn mode_and_contact(
+        &mut self,
+        x: &WorldState,
+        fresh: bool,
+        u: &VehicleInput,
+    ) -> (u32, ContactResult) {
+        self.kinematics_for(x, fresh);
+        let c = self.contact_on_kinematics(x);
         let (_, mode) = self.structure.derivative_with_mode(
             &x.structure,
             &(-c.force_on_pad_W),
@@ -546,14 +659,9 @@ impl World {
             st.method = method;
         }
         let mut f = |s: &WorldState, d: &mut WorldTangent| {
-            let m = match first.take() {
-                Some(c) => self.derivative_into(s, u, c, d),
-                None => {
-                    let c = self.contact_at(s);
-                    self.derivative_into(s, u, &c, d)
-                }
-            }
-            .map_err(Stop::Plant)?;
+            // The first stage is at `x`, whose kinematics the workspace may hold; every later
+            // one at a state the step just made.
+            let m = self.stage_into(s, first.take(), stage > 0, u, d).map_err(Stop::Plant)?;
             if let Some(st) = stages.as_deref_mut()
                 && stage < 4
             {
@@ -578,7 +686,7 @@ impl World {
             }
             return Ok(false);
         }
-        let (mode1, c1) = self.mode_and_contact(out, u);
+        let (mode1, c1) = self.mode_and_contact(out, true, u);
         if let Some(st) = stages {
             st.end_contact = Some(c1);
         }
@@ -1238,8 +1346,10 @@ mod tests {
         assert!(e_plain > 10.0 * e_split, "plain {e_plain:e}, split {e_split:e}");
     }
 
-    /// The lazy contact (velocities only when touching) equals the full law on the full
-    /// end-effector state, bit for bit, touching or not, moving cart and vehicle.
+    /// The lazy contact (the pad's velocity only when touching, from the link poses and joint
+    /// rates) equals the full law on the full end-effector state (the twist recursion's pad
+    /// velocity), touching or not, moving cart and vehicle: the geometry bit for bit, the forces
+    /// to 1e-12 relative (the pad velocity is summed in another order).
     #[test]
     fn contact_at_equals_the_full_contact_law() {
         let mut p = plant();
@@ -1266,7 +1376,17 @@ mod tests {
             let v_face = p.structure().point_velocity(&x.structure, &face.project(&ee.p_WE));
             let want =
                 crate::contact::pad_contact(p.contact(), &face, &ee.p_WE, &ee.v_WE, &v_face, r);
-            assert_eq!(c, want, "gap {gap}");
+            assert_eq!(
+                (c.active, c.penetration_m, c.contact_point_W),
+                (want.active, want.penetration_m, want.contact_point_W),
+                "gap {gap}"
+            );
+            let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
+            let f = want.normal_force_n.max(1.0);
+            assert!(close(c.penetration_rate_m_s, want.penetration_rate_m_s, 1.0), "gap {gap}");
+            assert!(close(c.normal_force_n, want.normal_force_n, f), "gap {gap}");
+            assert!((c.force_on_pad_W - want.force_on_pad_W).norm() <= 1e-12 * f, "gap {gap}");
+            assert!((c.friction_force_W - want.friction_force_W).norm() <= 1e-12 * f, "gap {gap}");
             active += usize::from(c.active);
         }
         assert!(active > 5 && active < 35, "both cases covered: {active} active");

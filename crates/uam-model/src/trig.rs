@@ -43,7 +43,9 @@ const FAST_LIMIT: f64 = 1.0e5;
 /// reduced argument's tail) and kernels; beyond, and for non-finite `x`, [`f64::sin_cos`].
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x.is_nan() || x.abs() > FAST_LIMIT {
+    // One comparison for both: false for a NaN as for |x| beyond the limit.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if !(x.abs() <= FAST_LIMIT) {
         return x.sin_cos();
     }
     if x.abs() <= FRAC_PI_4 {

@@ -43,37 +43,21 @@ pub trait Tangent: Copy {
     }
 }
 
-/// `out[i] = a_0 x_0[i] + a_1 x_1[i] + ...`, summed left to right ([`Tangent::set_lincomb`] for
-/// tangents stored as slices of `f64`); up to three terms without a loop over them.
+/// `out[i] = a_0 x_0[i] + a_1 x_1[i] + ...` over the `M` terms, summed left to right
+/// ([`Tangent::set_lincomb`] for tangents made of arrays: each entry written once).
 #[inline(always)]
-pub(crate) fn lincomb_into(out: &mut [f64], terms: &[(f64, &[f64])]) {
-    match terms {
-        [] => {}
-        [(a, x)] => {
-            for (o, x) in out.iter_mut().zip(x.iter()) {
-                *o = a * x;
-            }
-        }
-        [(a, x), (b, y)] => {
-            for ((o, x), y) in out.iter_mut().zip(x.iter()).zip(y.iter()) {
-                *o = a * x + b * y;
-            }
-        }
-        [(a, x), (b, y), (c, z)] => {
-            for (((o, x), y), z) in out.iter_mut().zip(x.iter()).zip(y.iter()).zip(z.iter()) {
-                *o = a * x + b * y + c * z;
-            }
-        }
-        [(a, x), rest @ ..] => {
-            for (i, o) in out.iter_mut().enumerate() {
-                let mut s = a * x[i];
-                for (b, y) in rest {
-                    s += b * y[i];
-                }
-                *o = s;
-            }
+pub(crate) fn lincomb_array<const N: usize, const M: usize>(
+    out: &mut [f64; N],
+    terms: [(f64, &[f64; N]); M],
+) {
+    // Summed into a local array (which nothing else can alias: the sums vectorize), then stored.
+    let mut sum = terms[0].1.map(|x| terms[0].0 * x);
+    for (a, x) in &terms[1..] {
+        for (s, x) in sum.iter_mut().zip(x.iter()) {
+            *s += a * x;
         }
     }
+    *out = sum;
 }
 
 /// A state that the integrator can advance.

@@ -17,7 +17,7 @@ use uam_model::{
     RobotParams, VelocityVector,
 };
 
-use crate::integrator::{LieState, Tangent, lincomb_into, so3_dexp_inv, so3_retract};
+use crate::integrator::{LieState, Tangent, lincomb_array, so3_dexp_inv, so3_retract};
 use crate::{rotor, servo};
 
 /// What evolves: generalized position and velocity, rotor speeds. Fixed size, cheap to clone.
@@ -90,34 +90,35 @@ impl Tangent for VehicleTangent {
     /// `axpy`, but for the sign of zeros).
     #[inline]
     fn set_scaled(&mut self, a: f64, x: &Self) {
-        self.set_lincomb(&[(a, x)]);
+        self.set_combination([(a, x)]);
     }
-    /// Each entry written once, the terms summed left to right (the trait's bits).
+    /// Each entry written once, the terms summed left to right (the trait's bits), for up to
+    /// four terms (RK4's and the three-stage methods' stage sums).
     #[inline]
     fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
-        let n = terms.len().min(MAX_STAGE_TERMS);
-        let pick = |part: fn(&Self) -> &[f64]| {
-            let mut t: [(f64, &[f64]); MAX_STAGE_TERMS] = [(0.0, &[]); MAX_STAGE_TERMS];
-            for (ti, (a, x)) in t.iter_mut().zip(terms) {
-                *ti = (*a, part(x));
+        match *terms {
+            [] => *self = Self::zero(),
+            [a] => self.set_combination([a]),
+            [a, b] => self.set_combination([a, b]),
+            [a, b, c] => self.set_combination([a, b, c]),
+            [a, b, c, d] => self.set_combination([a, b, c, d]),
+            [(a, x), ref rest @ ..] => {
+                self.set_scaled(a, x);
+                for (a, x) in rest {
+                    self.axpy(*a, x);
+                }
             }
-            t
-        };
-        if terms.is_empty() {
-            *self = Self::zero();
-            return;
         }
-        if terms.len() > MAX_STAGE_TERMS {
-            // (No method here has more stages; the trait's way for any other.)
-            self.set_scaled(terms[0].0, terms[0].1);
-            for (a, x) in &terms[1..] {
-                self.axpy(*a, x);
-            }
-            return;
-        }
-        lincomb_into(self.dq.as_mut_slice(), &pick(|x| x.dq.as_slice())[..n]);
-        lincomb_into(self.dv.as_mut_slice(), &pick(|x| x.dv.as_slice())[..n]);
-        lincomb_into(&mut self.d_rotor_speed_rad_s, &pick(|x| &x.d_rotor_speed_rad_s)[..n]);
+    }
+}
+
+impl VehicleTangent {
+    /// `self = sum a_i x_i` over `M >= 1` terms, left to right, each entry written once.
+    #[inline(always)]
+    pub(crate) fn set_combination<const M: usize>(&mut self, t: [(f64, &Self); M]) {
+        lincomb_array(&mut self.dq.data.0[0], t.map(|(a, x)| (a, &x.dq.data.0[0])));
+        lincomb_array(&mut self.dv.data.0[0], t.map(|(a, x)| (a, &x.dv.data.0[0])));
+        lincomb_array(&mut self.d_rotor_speed_rad_s, t.map(|(a, x)| (a, &x.d_rotor_speed_rad_s)));
     }
 }
 
@@ -132,9 +133,7 @@ fn all_finite(a: &VelocityVector) -> bool {
     (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) == 0.0
 }
 
-/// The most terms of a stage sum [`VehicleTangent::set_lincomb`] writes in one pass (RK4's and
-/// the three-stage methods' have at most four).
-const MAX_STAGE_TERMS: usize = 4;
+
 
 impl LieState for VehicleState {
     type Tangent = VehicleTangent;
@@ -654,6 +653,23 @@ mod tests {
         (s, u)
     }
 
+    /// The finiteness check of the accelerations flags a NaN or an infinity in any entry and
+    /// passes finite ones, huge, tiny or negative.
+    #[test]
+    fn all_finite_flags_every_entry() {
+        let mut a = VelocityVector::from_fn(|i, _| (i as f64 - 5.5) * 1e3);
+        a[3] = -1e300;
+        a[7] = 1e-310;
+        assert!(all_finite(&a));
+        for i in 0..a.len() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut b = a;
+                b[i] = bad;
+                assert!(!all_finite(&b), "entry {i} = {bad}");
+            }
+        }
+    }
+
     /// A contact force on a body the robot does not have is the plant's error, not dropped.
     #[test]
     fn external_force_on_a_missing_link_is_a_plant_error() {
@@ -669,9 +685,10 @@ mod tests {
         );
     }
 
-    /// The kinematics cache never serves stale poses: whatever was queried before (other states,
-    /// the end effector, hover), the derivative and the pad state equal a fresh plant's, bit for
-    /// bit, and equal uam-model's forward dynamics from scratch.
+    /// The kinematics cache never serves stale poses, nor the rotor-command cache stale speeds:
+    /// whatever was queried before (other states and inputs, the end effector, hover), the
+    /// derivative and the pad state equal a fresh plant's, bit for bit, and equal uam-model's
+    /// forward dynamics from scratch and the rotor law's speed derivatives.
     #[test]
     fn cached_kinematics_give_the_same_results_as_fresh() {
         let mut p = VehiclePlant::new(robot());
@@ -684,7 +701,9 @@ mod tests {
                 // previous state, which must not be served from the overwritten workspace.
                 p.hover(Vector3::new(0.0, 0.0, 2.0), -1.0, &[0.5, 0.5]).unwrap();
             }
-            let (s, u) = state(&mut VehiclePlant::new(robot()), k);
+            let (s, mut u) = state(&mut VehiclePlant::new(robot()), k);
+            // The rotor commands vary between calls too (their commanded speeds are kept).
+            u.rotor_thrust_cmd_n[k % 4] *= 1.0 + 0.1 * n as f64;
             let ee = p.end_effector(&s);
             let d = p.derivative(&s, &u, &ext).unwrap();
             let mut fresh = VehiclePlant::new(robot());
@@ -706,6 +725,14 @@ mod tests {
             let mut data = Data::new();
             let dv = uam_model::forward_dynamics(p.robot(), &mut data, &s.q, &s.v, &tau, &ext);
             assert_eq!(Ok(d.dv), dv, "state {k} (call {n})");
+            for (r, rotor) in p.robot().rotors().iter().enumerate() {
+                let want = rotor::speed_derivative_rad_s2(
+                    rotor,
+                    s.rotor_speed_rad_s[r],
+                    u.rotor_thrust_cmd_n[r],
+                );
+                assert_eq!(d.d_rotor_speed_rad_s[r], want, "rotor {r}, state {k} (call {n})");
+            }
         }
     }
 }

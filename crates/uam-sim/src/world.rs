@@ -80,41 +80,36 @@ impl Tangent for WorldTangent {
     /// `self = a x` directly (no zeroing first; the trait's bits but for the sign of zeros).
     #[inline]
     fn set_scaled(&mut self, a: f64, x: &Self) {
-        self.set_lincomb(&[(a, x)]);
+        self.set_combination([(a, x)]);
     }
-    /// Each entry written once, the terms summed left to right (the trait's bits).
+    /// Each entry written once, the terms summed left to right (the trait's bits), for up to
+    /// four terms.
     #[inline]
     fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
-        const MAX: usize = 4;
-        if terms.is_empty() {
-            *self = Self::zero();
-            return;
-        }
-        if terms.len() > MAX {
-            // (No method here has more stages; the trait's way for any other.)
-            self.set_scaled(terms[0].0, terms[0].1);
-            for (a, x) in &terms[1..] {
-                self.axpy(*a, x);
+        match *terms {
+            [] => *self = Self::zero(),
+            [a] => self.set_combination([a]),
+            [a, b] => self.set_combination([a, b]),
+            [a, b, c] => self.set_combination([a, b, c]),
+            [a, b, c, d] => self.set_combination([a, b, c, d]),
+            [(a, x), ref rest @ ..] => {
+                self.set_scaled(a, x);
+                for (a, x) in rest {
+                    self.axpy(*a, x);
+                }
             }
-            return;
         }
-        let mut v = [(0.0, &terms[0].1.vehicle); MAX];
-        for (vi, (a, x)) in v.iter_mut().zip(terms) {
-            *vi = (*a, &x.vehicle);
-        }
-        self.vehicle.set_lincomb(&v[..terms.len()]);
-        let mut dq: [(f64, &[f64]); MAX] = [(0.0, &[]); MAX];
-        let mut dv: [(f64, &[f64]); MAX] = [(0.0, &[]); MAX];
-        for ((q, v), (a, x)) in dq.iter_mut().zip(dv.iter_mut()).zip(terms) {
-            *q = (*a, &x.structure.dq);
-            *v = (*a, &x.structure.dv);
-        }
-        integrator::lincomb_into(&mut self.structure.dq, &dq[..terms.len()]);
-        integrator::lincomb_into(&mut self.structure.dv, &dv[..terms.len()]);
     }
 }
 
 impl WorldTangent {
+    /// `self = sum a_i x_i` over `M >= 1` terms, left to right, each entry written once.
+    #[inline(always)]
+    fn set_combination<const M: usize>(&mut self, t: [(f64, &Self); M]) {
+        self.vehicle.set_combination(t.map(|(a, x)| (a, &x.vehicle)));
+        integrator::lincomb_array(&mut self.structure.dq, t.map(|(a, x)| (a, &x.structure.dq)));
+        integrator::lincomb_array(&mut self.structure.dv, t.map(|(a, x)| (a, &x.structure.dv)));
+    }
     /// The structure part of [`Tangent::axpy`].
     #[inline]
     fn axpy_structure(&mut self, a: f64, x: &Self) {
@@ -185,8 +180,38 @@ pub struct World {
     gear_inverse_mass_per_kg: f64,
     /// An external wrench held on the vehicle and the structure ([`World::set_external`]).
     external: ExternalWrench,
+    /// Whether `external` acts on the vehicle and on the structure (its
+    /// [`ExternalWrench::on_vehicle`] and [`ExternalWrench::on_structure`], set with it).
+    external_on: (bool, bool),
     /// The integrator of [`World::step_from_into`].
     method: Method,
+    /// The structure's derivative and mode from the last step's end-state mode check, with what
+    /// they were computed from: the next step's first stage is at that state and reuses them
+    /// when its force and point are the same bits.
+    end_structure: Option<StructureEval>,
+}
+
+/// The structure's derivative and friction mode at a state under a force at a point (what
+/// [`StructureParams::derivative_with_mode`] gave for them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StructureEval {
+    state: StructureState,
+    force_W: Vector3<f64>,
+    point_W: Vector3<f64>,
+    derivative: StructureStateDerivative,
+    mode: u32,
+}
+
+impl StructureEval {
+    /// Whether it was computed from these inputs (the same bits).
+    #[inline]
+    fn is_for(&self, s: &StructureState, f_W: &Vector3<f64>, p_W: &Vector3<f64>) -> bool {
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(a, b)| a.to_bits() == b.to_bits());
+        same(&self.state.q, &s.q)
+            && same(&self.state.v, &s.v)
+            && same(self.force_W.as_slice(), f_W.as_slice())
+            && same(self.point_W.as_slice(), p_W.as_slice())
+    }
 }
 
 /// Forces from outside the world (a gust, a tether, a user's hand), held until changed: a force
@@ -354,9 +379,11 @@ impl World {
             contact,
             ground: None,
             external: ExternalWrench::default(),
+            external_on: (false, false),
             pad_inverse_mass_per_kg,
             gear_inverse_mass_per_kg: 0.0,
             method: new_world_method(),
+            end_structure: None,
         }
     }
 
@@ -382,6 +409,7 @@ impl World {
     /// Holds `w` on the vehicle and the structure from the next derivative on (zero: none).
     pub fn set_external(&mut self, w: ExternalWrench) {
         self.external = w;
+        self.external_on = (w.on_vehicle(), w.on_structure());
     }
 
     /// The external wrench held ([`World::set_external`]).
@@ -476,11 +504,13 @@ impl World {
         d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
         self.kinematics_for(x, fresh);
+        // A first stage (not fresh) may be at the last step's end state: its structure
+        // derivative may be reused.
         match c {
-            Some(c) => self.derivative_on_kinematics(x, u, c, d),
+            Some(c) => self.derivative_on_kinematics(x, u, c, !fresh, d),
             None => {
                 let c = self.contact_on_kinematics(x);
-                self.derivative_on_kinematics(x, u, &c, d)
+                self.derivative_on_kinematics(x, u, &c, !fresh, d)
             }
         }
     }
@@ -518,17 +548,19 @@ impl World {
         d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
         self.vehicle.ensure_kinematics(&x.vehicle.q);
-        self.derivative_on_kinematics(x, u, c, d)
+        self.derivative_on_kinematics(x, u, c, false, d)
     }
 
     /// [`World::derivative_into`] on the kinematics the vehicle's workspace holds (those at
-    /// `x.vehicle.q`).
+    /// `x.vehicle.q`); with `reuse`, the structure's derivative of the last end-state mode check
+    /// if it was computed from the same inputs (the same bits as computing it).
     #[inline]
     fn derivative_on_kinematics(
         &mut self,
         x: &WorldState,
         u: &VehicleInput,
         c: &ContactResult,
+        reuse: bool,
         d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
         let link = self.vehicle.robot().end_effector().link;
@@ -536,7 +568,7 @@ impl World {
         let n_ext = usize::from(c.active);
         // (The servos' clamp bits of the mode come with the vehicle's derivative: the same bits
         // as `servo_mode`.)
-        let servo_bits = if self.external.on_vehicle() {
+        let servo_bits = if self.external_on.0 {
             let e = &self.external;
             let mut all = [ext[0]; 3];
             let mut n = 0;
@@ -578,12 +610,15 @@ impl World {
                 &mut d.vehicle,
             )?
         };
-        let (f_s, p_s) = if self.external.on_structure() {
+        let (f_s, p_s) = if self.external_on.1 {
             structure_resultant(c, &self.external)
         } else {
             (-c.force_on_pad_W, c.contact_point_W)
         };
-        let (ds, mode) = self.structure.derivative_with_mode(&x.structure, &f_s, &p_s);
+        let (ds, mode) = match &self.end_structure {
+            Some(e) if reuse && e.is_for(&x.structure, &f_s, &p_s) => (e.derivative, e.mode),
+            _ => self.structure.derivative_with_mode(&x.structure, &f_s, &p_s),
+        };
         d.structure = ds;
         Ok(contact_mode(c) | (mode << 2) | (servo_bits << 8))
     }
@@ -621,11 +656,13 @@ impl World {
     ) -> (u32, ContactResult) {
         self.kinematics_for(x, fresh);
         let c = self.contact_on_kinematics(x);
-        let (_, mode) = self.structure.derivative_with_mode(
-            &x.structure,
-            &(-c.force_on_pad_W),
-            &c.contact_point_W,
-        );
+        let (f_W, p_W) = (-c.force_on_pad_W, c.contact_point_W);
+        let (derivative, mode) = self.structure.derivative_with_mode(&x.structure, &f_W, &p_W);
+        if fresh {
+            // A step's end state: the next step's first stage.
+            self.end_structure =
+                Some(StructureEval { state: x.structure, force_W: f_W, point_W: p_W, derivative, mode });
+        }
         (contact_mode(&c) | (mode << 2) | (self.servo_mode(x, u) << 8), c)
     }
 
@@ -1390,6 +1427,107 @@ mod tests {
             active += usize::from(c.active);
         }
         assert!(active > 5 && active < 35, "both cases covered: {active} active");
+    }
+
+    /// A stage sum written in one pass (`set_lincomb`, `set_scaled`) has the bits of the trait's
+    /// `zero` then `axpy` per term, for one to five terms of dense random tangents.
+    #[test]
+    fn stage_sums_in_one_pass_equal_scaled_then_axpy() {
+        let mut seed = 7_u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        };
+        let mut tangents = [WorldTangent::zero(); 5];
+        for t in &mut tangents {
+            for i in 0..t.vehicle.dq.len() {
+                t.vehicle.dq[i] = next();
+                t.vehicle.dv[i] = next() * 1e3;
+            }
+            for r in &mut t.vehicle.d_rotor_speed_rad_s {
+                *r = next() * 1e4;
+            }
+            for i in 0..3 {
+                t.structure.dq[i] = next();
+                t.structure.dv[i] = next() * 1e-3;
+            }
+        }
+        let coefficients = [1e-3 / 6.0, -2e-3, 2.0 / 3.0 * 2e-3, 0.5, 1e-7];
+        for n in 1..=5 {
+            let terms: Vec<(f64, &WorldTangent)> =
+                coefficients.iter().copied().zip(&tangents).take(n).collect();
+            let mut want = WorldTangent::zero();
+            for (a, x) in &terms {
+                want.vehicle.dq.axpy(*a, &x.vehicle.dq, 1.0);
+                want.vehicle.dv.axpy(*a, &x.vehicle.dv, 1.0);
+                for k in 0..MAX_ROTORS {
+                    want.vehicle.d_rotor_speed_rad_s[k] += a * x.vehicle.d_rotor_speed_rad_s[k];
+                }
+                for i in 0..3 {
+                    want.structure.dq[i] += a * x.structure.dq[i];
+                    want.structure.dv[i] += a * x.structure.dv[i];
+                }
+            }
+            let mut got = tangents[4];
+            got.set_lincomb(&terms);
+            assert_eq!(got, want, "{n} terms");
+            let mut v = tangents[4].vehicle;
+            let vt: Vec<(f64, &VehicleTangent)> = terms.iter().map(|(a, x)| (*a, &x.vehicle)).collect();
+            v.set_lincomb(&vt);
+            assert_eq!(v, want.vehicle, "{n} terms, vehicle");
+            if n == 1 {
+                let mut one = tangents[3];
+                one.set_scaled(terms[0].0, terms[0].1);
+                assert_eq!(one, want);
+            }
+        }
+        let mut none = tangents[0];
+        none.set_lincomb(&[]);
+        assert_eq!(none, WorldTangent::zero());
+    }
+
+    /// The next step's first stage reuses the structure's derivative of the last step's end-state
+    /// mode check: 300 steps of a push that moves the cart (contact, stick and slip, an external
+    /// force on the structure part of the time, the input changing every step) are the same bits
+    /// as with that reuse disabled before every step.
+    #[test]
+    fn reusing_the_end_states_structure_derivative_changes_no_bit() {
+        let (mut a, v, mut u) = hover_at_face(0.008);
+        let mut b = a.clone();
+        let mut x = a.initial_state(v);
+        x.vehicle.v[0] = 0.2;
+        let (mut xa, mut xb) = (x, x);
+        let (mut ea, mut eb) = (StepExtras::default(), StepExtras::default());
+        let mut reused = 0;
+        for k in 0..300 {
+            u.rotor_thrust_cmd_n[0] += 1e-3 * (k as f64 * 0.7).sin();
+            u.joint_pos_ref_rad[1] = 0.05 * (k as f64 * 0.05).sin();
+            let w = ExternalWrench {
+                structure_force_W_n: if (100..150).contains(&k) {
+                    Vector3::new(3.0, 1.0, 0.0)
+                } else {
+                    Vector3::zeros()
+                },
+                structure_point_W_m: Vector3::new(1.0, 0.2, 0.9),
+                ..ExternalWrench::default()
+            };
+            a.set_external(w);
+            b.set_external(w);
+            let ca = ea.end_contact.take().unwrap_or_else(|| a.contact_at(&xa));
+            let cb = eb.end_contact.take().unwrap_or_else(|| b.contact_at(&xb));
+            if a.end_structure.is_some_and(|e| e.state == xa.structure) {
+                reused += 1;
+            }
+            b.end_structure = None;
+            let (ya, yb) = (xa, xb);
+            a.step_from_into_with_rates(&ya, &ca, &u, 2e-3, &mut xa, &mut ea).unwrap();
+            b.step_from_into_with_rates(&yb, &cb, &u, 2e-3, &mut xb, &mut eb).unwrap();
+            assert_eq!(xa, xb, "step {k}");
+            assert_eq!(ea, eb, "step {k}");
+        }
+        assert!(reused > 200, "the end state's derivative was there to reuse: {reused}");
+        let moved = xa.structure.q[0] - x.structure.q[0];
+        assert!(moved.abs() > 1e-4 && xa.structure.v[0] != 0.0, "the cart moved {moved} m");
     }
 
     /// The branch-free finiteness check flags a NaN or an infinity in any single entry (vehicle

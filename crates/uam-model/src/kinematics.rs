@@ -326,7 +326,11 @@ pub fn end_effector_state(robot: &RobotParams, data: &Data) -> EndEffectorState 
 /// another order (equal to round-off, tested to 1e-12 relative), without the twists of every link:
 /// the contact needs this one point's velocity on every derivative evaluation.
 #[inline]
-pub fn pad_velocity_on_poses_W(robot: &RobotParams, data: &Data, v: &VelocityVector) -> Vector3<f64> {
+pub fn pad_velocity_on_poses_W(
+    robot: &RobotParams,
+    data: &Data,
+    v: &VelocityVector,
+) -> Vector3<f64> {
     let ee = robot.end_effector();
     let xe = &data.x_world[ee.link];
     let p = xe.pos + xe.rot * ee.offset_m;
@@ -420,7 +424,9 @@ mod tests {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/");
         let mut seed = 0x1234_5678_9abc_def0_u64;
         let mut uniform = |lo: f64, hi: f64| {
-            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
             lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
         };
         for file in ["s500-2dof.toml", "test-3dof-skewed.urdf"] {

@@ -133,8 +133,6 @@ fn all_finite(a: &VelocityVector) -> bool {
     (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) == 0.0
 }
 
-
-
 impl LieState for VehicleState {
     type Tangent = VehicleTangent;
     #[inline]

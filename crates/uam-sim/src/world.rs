@@ -660,8 +660,13 @@ impl World {
         let (derivative, mode) = self.structure.derivative_with_mode(&x.structure, &f_W, &p_W);
         if fresh {
             // A step's end state: the next step's first stage.
-            self.end_structure =
-                Some(StructureEval { state: x.structure, force_W: f_W, point_W: p_W, derivative, mode });
+            self.end_structure = Some(StructureEval {
+                state: x.structure,
+                force_W: f_W,
+                point_W: p_W,
+                derivative,
+                mode,
+            });
         }
         (contact_mode(&c) | (mode << 2) | (self.servo_mode(x, u) << 8), c)
     }
@@ -1435,7 +1440,9 @@ mod tests {
     fn stage_sums_in_one_pass_equal_scaled_then_axpy() {
         let mut seed = 7_u64;
         let mut next = || {
-            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
         };
         let mut tangents = [WorldTangent::zero(); 5];
@@ -1472,7 +1479,8 @@ mod tests {
             got.set_lincomb(&terms);
             assert_eq!(got, want, "{n} terms");
             let mut v = tangents[4].vehicle;
-            let vt: Vec<(f64, &VehicleTangent)> = terms.iter().map(|(a, x)| (*a, &x.vehicle)).collect();
+            let vt: Vec<(f64, &VehicleTangent)> =
+                terms.iter().map(|(a, x)| (*a, &x.vehicle)).collect();
             v.set_lincomb(&vt);
             assert_eq!(v, want.vehicle, "{n} terms, vehicle");
             if n == 1 {

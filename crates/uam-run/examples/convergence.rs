@@ -111,6 +111,12 @@ fn main() {
                 sc.timing.physics_dt_s = dt;
                 let setup = prepare(&sc).expect("scenario prepares");
                 let r = uam_run::convergence::shadowed_deviation(&setup, factor as u64, max_ties);
+                if let Ok(dir) = std::env::var("CONVERGENCE_DUMP") {
+                    let f =
+                        |n: String| std::fs::File::create(Path::new(&dir).join(n)).expect("dump");
+                    r.coarse.write_csv(f(format!("{}-{dt}.csv", s.name))).expect("csv");
+                    r.fine.write_csv(f(format!("{}-fine.csv", s.name))).expect("csv");
+                }
                 let ties: Vec<String> = r.ties_s.iter().map(|t| format!("{t:.2}")).collect();
                 let within = |d: &uam_run::convergence::Deviation| {
                     d.end_effector_m < 1e-3

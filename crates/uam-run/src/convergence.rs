@@ -201,6 +201,9 @@ pub struct Shadowed {
     pub resolved: bool,
     /// The coarse run's log.
     pub coarse: RunLog,
+    /// The last fine run's log (the continuation from the last tie, or the fine run from the
+    /// start).
+    pub fine: RunLog,
 }
 
 /// The coarse run of `setup` against the same run at its step divided by `factor`, shadowed
@@ -252,7 +255,7 @@ pub fn shadowed_deviation(setup: &Setup, factor: u64, max_ties: usize) -> Shadow
         from = restart;
     };
     shadowed.rows = coarse.log.rows.len();
-    Shadowed { direct, shadowed, ties_s, resolved, coarse: coarse.log }
+    Shadowed { direct, shadowed, ties_s, resolved, coarse: coarse.log, fine: fine.log }
 }
 
 #[cfg(test)]

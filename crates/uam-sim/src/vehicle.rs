@@ -17,7 +17,7 @@ use uam_model::{
     RobotParams, VelocityVector,
 };
 
-use crate::integrator::{LieState, Tangent, so3_dexp_inv, so3_retract};
+use crate::integrator::{LieState, Tangent, lincomb_array, so3_dexp_inv, so3_retract};
 use crate::{rotor, servo};
 
 /// What evolves: generalized position and velocity, rotor speeds. Fixed size, cheap to clone.
@@ -74,12 +74,63 @@ impl Tangent for VehicleTangent {
             d_rotor_speed_rad_s: [0.0; MAX_ROTORS],
         }
     }
+    /// `self += a x`, entry by entry (`nalgebra`'s `axpy` would also multiply `self` by its
+    /// `beta = 1`: the same bits, more work).
     #[inline]
     fn axpy(&mut self, a: f64, x: &Self) {
-        self.dq.axpy(a, &x.dq, 1.0);
-        self.dv.axpy(a, &x.dv, 1.0);
+        for (s, x) in self.dq.iter_mut().zip(x.dq.iter()) {
+            *s += a * x;
+        }
+        for (s, x) in self.dv.iter_mut().zip(x.dv.iter()) {
+            *s += a * x;
+        }
         Tangent::axpy(&mut self.d_rotor_speed_rad_s, a, &x.d_rotor_speed_rad_s);
     }
+    /// `self = a x` written directly (no zeroing first: the same bits as `zero()` then
+    /// `axpy`, but for the sign of zeros).
+    #[inline]
+    fn set_scaled(&mut self, a: f64, x: &Self) {
+        self.set_combination([(a, x)]);
+    }
+    /// Each entry written once, the terms summed left to right (the trait's bits), for up to
+    /// four terms (RK4's and the three-stage methods' stage sums).
+    #[inline]
+    fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
+        match *terms {
+            [] => *self = Self::zero(),
+            [a] => self.set_combination([a]),
+            [a, b] => self.set_combination([a, b]),
+            [a, b, c] => self.set_combination([a, b, c]),
+            [a, b, c, d] => self.set_combination([a, b, c, d]),
+            [(a, x), ref rest @ ..] => {
+                self.set_scaled(a, x);
+                for (a, x) in rest {
+                    self.axpy(*a, x);
+                }
+            }
+        }
+    }
+}
+
+impl VehicleTangent {
+    /// `self = sum a_i x_i` over `M >= 1` terms, left to right, each entry written once.
+    #[inline(always)]
+    pub(crate) fn set_combination<const M: usize>(&mut self, t: [(f64, &Self); M]) {
+        lincomb_array(&mut self.dq.data.0[0], t.map(|(a, x)| (a, &x.dq.data.0[0])));
+        lincomb_array(&mut self.dv.data.0[0], t.map(|(a, x)| (a, &x.dv.data.0[0])));
+        lincomb_array(&mut self.d_rotor_speed_rad_s, t.map(|(a, x)| (a, &x.d_rotor_speed_rad_s)));
+    }
+}
+
+/// Whether every entry of `a` is finite, branch-free: `x * 0` is 0 for a finite `x` and NaN
+/// otherwise, summed in four independent lanes (any order gives 0 exactly when all are finite).
+#[inline]
+fn all_finite(a: &VelocityVector) -> bool {
+    let mut lanes = [0.0; 4];
+    for (i, x) in a.iter().enumerate() {
+        lanes[i % 4] += x * 0.0;
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) == 0.0
 }
 
 impl LieState for VehicleState {
@@ -201,22 +252,43 @@ pub struct VehiclePlant {
     data: Data,
     /// The configuration `data`'s link poses (forward kinematics) hold, if any.
     kinematics_q: Option<ConfigVector>,
+    /// The rotor thrust commands the speeds `rotor_cmd_speed_rad_s` were computed for, if any
+    /// (an input is held over a step: its commanded speeds serve every stage).
+    rotor_cmd_n: Option<[f64; MAX_ROTORS]>,
+    /// The speeds of the commanded (clamped) thrusts `rotor_cmd_n`
+    /// ([`rotor::speed_for_thrust_rad_s`]).
+    rotor_cmd_speed_rad_s: [f64; MAX_ROTORS],
     gravity_m_s2: f64,
 }
 
 impl VehiclePlant {
     /// A plant for a robot under standard gravity.
     pub fn new(robot: RobotParams) -> Self {
-        Self { robot, data: Data::new(), kinematics_q: None, gravity_m_s2: GRAVITY_M_S2 }
+        Self {
+            robot,
+            data: Data::new(),
+            kinematics_q: None,
+            rotor_cmd_n: None,
+            rotor_cmd_speed_rad_s: [0.0; MAX_ROTORS],
+            gravity_m_s2: GRAVITY_M_S2,
+        }
     }
     /// The same plant under gravity `g_m_s2` along -z of W (0 for conservation checks).
     pub fn with_gravity(mut self, g_m_s2: f64) -> Self {
         self.gravity_m_s2 = g_m_s2;
         self
     }
+    /// Forward kinematics at `q` into the workspace, without comparing `q` with the configuration
+    /// it holds: for a state just made (an integrator's stage or step end), whose configuration
+    /// is new, one pass that the contact, the dynamics and the mode then share.
+    #[inline]
+    pub(crate) fn refresh_kinematics(&mut self, q: &ConfigVector) {
+        uam_model::forward_kinematics(&self.robot, &mut self.data, q);
+        self.kinematics_q = Some(*q);
+    }
     /// Forward kinematics at `q` into the workspace, unless it already holds them (same bits).
     #[inline]
-    fn ensure_kinematics(&mut self, q: &ConfigVector) {
+    pub(crate) fn ensure_kinematics(&mut self, q: &ConfigVector) {
         let same =
             |k: &ConfigVector| k.iter().zip(q.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
         if !self.kinematics_q.as_ref().is_some_and(same) {
@@ -294,6 +366,20 @@ impl VehiclePlant {
         ext: &[ExternalForce],
         d: &mut VehicleTangent,
     ) -> Result<u32, PlantError> {
+        self.ensure_kinematics(&s.q);
+        self.derivative_and_servo_clamps_on_kinematics(s, u, ext, d)
+    }
+
+    /// [`Self::derivative_and_servo_clamps_into`] on the kinematics the workspace holds, which
+    /// must be those at `s.q` ([`Self::refresh_kinematics`] or [`Self::ensure_kinematics`]).
+    #[inline]
+    pub(crate) fn derivative_and_servo_clamps_on_kinematics(
+        &mut self,
+        s: &VehicleState,
+        u: &VehicleInput,
+        ext: &[ExternalForce],
+        d: &mut VehicleTangent,
+    ) -> Result<u32, PlantError> {
         let nr = self.robot.rotors().len();
         let (f_B, m_B) = rotor::rotor_wrench_B(self.robot.rotors(), &s.rotor_speed_rad_s[..nr]);
         let mut tau = VelocityVector::zeros();
@@ -308,10 +394,25 @@ impl VehiclePlant {
             tau[6 + j] = t;
             clamps |= bits << (4 * j);
         }
-        self.multibody_derivative_into(s, &tau, ext, d)?;
+        self.multibody_derivative_on_kinematics(s, &tau, ext, d)?;
+        // `rotor::speed_derivative_rad_s2` with the commanded speeds of the held input computed
+        // once (the same bits).
+        let same = |c: &[f64; MAX_ROTORS]| {
+            c[..nr].iter().zip(&u.rotor_thrust_cmd_n[..nr]).all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        if !self.rotor_cmd_n.as_ref().is_some_and(same) {
+            for (k, r) in self.robot.rotors().iter().enumerate() {
+                self.rotor_cmd_speed_rad_s[k] =
+                    rotor::speed_for_thrust_rad_s(r, u.rotor_thrust_cmd_n[k]);
+            }
+            self.rotor_cmd_n = Some(u.rotor_thrust_cmd_n);
+        }
         for (k, r) in self.robot.rotors().iter().enumerate() {
-            d.d_rotor_speed_rad_s[k] =
-                rotor::speed_derivative_rad_s2(r, s.rotor_speed_rad_s[k], u.rotor_thrust_cmd_n[k]);
+            d.d_rotor_speed_rad_s[k] = rotor::speed_derivative_toward_rad_s2(
+                r,
+                s.rotor_speed_rad_s[k],
+                self.rotor_cmd_speed_rad_s[k],
+            );
         }
         Ok(clamps)
     }
@@ -340,6 +441,18 @@ impl VehiclePlant {
         d: &mut VehicleTangent,
     ) -> Result<(), PlantError> {
         self.ensure_kinematics(&s.q);
+        self.multibody_derivative_on_kinematics(s, tau, ext, d)
+    }
+
+    /// [`Self::multibody_derivative_into`] on the kinematics the workspace holds (those at `s.q`).
+    #[inline]
+    fn multibody_derivative_on_kinematics(
+        &mut self,
+        s: &VehicleState,
+        tau: &VelocityVector,
+        ext: &[ExternalForce],
+        d: &mut VehicleTangent,
+    ) -> Result<(), PlantError> {
         d.dv = uam_model::forward_dynamics_on_kinematics(
             &self.robot,
             &mut self.data,
@@ -349,14 +462,7 @@ impl VehiclePlant {
             self.gravity_m_s2,
         )
         .map_err(PlantError::from)
-        // Branch-free finiteness check (`x * 0` is 0 for finite `x`, NaN otherwise).
-        .and_then(|a| {
-            if a.iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0 {
-                Ok(a)
-            } else {
-                Err(PlantError::NonFinite)
-            }
-        })?;
+        .and_then(|a| if all_finite(&a) { Ok(a) } else { Err(PlantError::NonFinite) })?;
         d.dq = s.v;
         // `R_WB v_B` with the rotation matrix the kinematics hold (the same normalized quaternion's
         // matrix; no second normalization and quaternion rotation).
@@ -384,6 +490,25 @@ impl VehiclePlant {
         let x = self.data.link_pose_W(ee.link);
         let v = self.data.link_twist(ee.link);
         x.rot * (v.lin + v.ang.cross(&ee.offset_m))
+    }
+
+    /// The pad centre `p_WE` \[m, W\] on the kinematics the workspace holds (those at the state's
+    /// configuration: [`Self::refresh_kinematics`] or [`Self::ensure_kinematics`]); the bits of
+    /// [`Self::pad_position_W`].
+    #[inline]
+    pub(crate) fn pad_position_on_kinematics(&self) -> Vector3<f64> {
+        let ee = self.robot.end_effector();
+        let x = self.data.link_pose_W(ee.link);
+        x.pos + x.rot * ee.offset_m
+    }
+
+    /// The pad centre's velocity `v_WE` [m/s, W] at `s` on the kinematics the workspace holds
+    /// (those at `s.q`), from the link poses and the joint rates alone
+    /// ([`uam_model::kinematics::pad_velocity_on_poses_W`]: [`Self::pad_velocity_W`] to
+    /// round-off, without the twists of every link).
+    #[inline]
+    pub(crate) fn pad_velocity_on_kinematics(&self, s: &VehicleState) -> Vector3<f64> {
+        uam_model::kinematics::pad_velocity_on_poses_W(&self.robot, &self.data, &s.v)
     }
 
     /// The end-effector pad centre `p_WE` \[m, W\] at a state: [`Self::end_effector`]'s position
@@ -526,6 +651,23 @@ mod tests {
         (s, u)
     }
 
+    /// The finiteness check of the accelerations flags a NaN or an infinity in any entry and
+    /// passes finite ones, huge, tiny or negative.
+    #[test]
+    fn all_finite_flags_every_entry() {
+        let mut a = VelocityVector::from_fn(|i, _| (i as f64 - 5.5) * 1e3);
+        a[3] = -1e300;
+        a[7] = 1e-310;
+        assert!(all_finite(&a));
+        for i in 0..a.len() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut b = a;
+                b[i] = bad;
+                assert!(!all_finite(&b), "entry {i} = {bad}");
+            }
+        }
+    }
+
     /// A contact force on a body the robot does not have is the plant's error, not dropped.
     #[test]
     fn external_force_on_a_missing_link_is_a_plant_error() {
@@ -541,9 +683,10 @@ mod tests {
         );
     }
 
-    /// The kinematics cache never serves stale poses: whatever was queried before (other states,
-    /// the end effector, hover), the derivative and the pad state equal a fresh plant's, bit for
-    /// bit, and equal uam-model's forward dynamics from scratch.
+    /// The kinematics cache never serves stale poses, nor the rotor-command cache stale speeds:
+    /// whatever was queried before (other states and inputs, the end effector, hover), the
+    /// derivative and the pad state equal a fresh plant's, bit for bit, and equal uam-model's
+    /// forward dynamics from scratch and the rotor law's speed derivatives.
     #[test]
     fn cached_kinematics_give_the_same_results_as_fresh() {
         let mut p = VehiclePlant::new(robot());
@@ -556,7 +699,9 @@ mod tests {
                 // previous state, which must not be served from the overwritten workspace.
                 p.hover(Vector3::new(0.0, 0.0, 2.0), -1.0, &[0.5, 0.5]).unwrap();
             }
-            let (s, u) = state(&mut VehiclePlant::new(robot()), k);
+            let (s, mut u) = state(&mut VehiclePlant::new(robot()), k);
+            // The rotor commands vary between calls too (their commanded speeds are kept).
+            u.rotor_thrust_cmd_n[k % 4] *= 1.0 + 0.1 * n as f64;
             let ee = p.end_effector(&s);
             let d = p.derivative(&s, &u, &ext).unwrap();
             let mut fresh = VehiclePlant::new(robot());
@@ -578,6 +723,14 @@ mod tests {
             let mut data = Data::new();
             let dv = uam_model::forward_dynamics(p.robot(), &mut data, &s.q, &s.v, &tau, &ext);
             assert_eq!(Ok(d.dv), dv, "state {k} (call {n})");
+            for (r, rotor) in p.robot().rotors().iter().enumerate() {
+                let want = rotor::speed_derivative_rad_s2(
+                    rotor,
+                    s.rotor_speed_rad_s[r],
+                    u.rotor_thrust_cmd_n[r],
+                );
+                assert_eq!(d.d_rotor_speed_rad_s[r], want, "rotor {r}, state {k} (call {n})");
+            }
         }
     }
 }

@@ -68,11 +68,51 @@ pub struct WorldTangent {
 }
 
 impl Tangent for WorldTangent {
+    #[inline]
     fn zero() -> Self {
         Self { vehicle: VehicleTangent::zero(), structure: StructureStateDerivative::default() }
     }
+    #[inline]
     fn axpy(&mut self, a: f64, x: &Self) {
         self.vehicle.axpy(a, &x.vehicle);
+        self.axpy_structure(a, x);
+    }
+    /// `self = a x` directly (no zeroing first; the trait's bits but for the sign of zeros).
+    #[inline]
+    fn set_scaled(&mut self, a: f64, x: &Self) {
+        self.set_combination([(a, x)]);
+    }
+    /// Each entry written once, the terms summed left to right (the trait's bits), for up to
+    /// four terms.
+    #[inline]
+    fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
+        match *terms {
+            [] => *self = Self::zero(),
+            [a] => self.set_combination([a]),
+            [a, b] => self.set_combination([a, b]),
+            [a, b, c] => self.set_combination([a, b, c]),
+            [a, b, c, d] => self.set_combination([a, b, c, d]),
+            [(a, x), ref rest @ ..] => {
+                self.set_scaled(a, x);
+                for (a, x) in rest {
+                    self.axpy(*a, x);
+                }
+            }
+        }
+    }
+}
+
+impl WorldTangent {
+    /// `self = sum a_i x_i` over `M >= 1` terms, left to right, each entry written once.
+    #[inline(always)]
+    fn set_combination<const M: usize>(&mut self, t: [(f64, &Self); M]) {
+        self.vehicle.set_combination(t.map(|(a, x)| (a, &x.vehicle)));
+        integrator::lincomb_array(&mut self.structure.dq, t.map(|(a, x)| (a, &x.structure.dq)));
+        integrator::lincomb_array(&mut self.structure.dv, t.map(|(a, x)| (a, &x.structure.dv)));
+    }
+    /// The structure part of [`Tangent::axpy`].
+    #[inline]
+    fn axpy_structure(&mut self, a: f64, x: &Self) {
         for i in 0..self.structure.dq.len() {
             self.structure.dq[i] += a * x.structure.dq[i];
             self.structure.dv[i] += a * x.structure.dv[i];
@@ -140,8 +180,38 @@ pub struct World {
     gear_inverse_mass_per_kg: f64,
     /// An external wrench held on the vehicle and the structure ([`World::set_external`]).
     external: ExternalWrench,
+    /// Whether `external` acts on the vehicle and on the structure (its
+    /// [`ExternalWrench::on_vehicle`] and [`ExternalWrench::on_structure`], set with it).
+    external_on: (bool, bool),
     /// The integrator of [`World::step_from_into`].
     method: Method,
+    /// The structure's derivative and mode from the last step's end-state mode check, with what
+    /// they were computed from: the next step's first stage is at that state and reuses them
+    /// when its force and point are the same bits.
+    end_structure: Option<StructureEval>,
+}
+
+/// The structure's derivative and friction mode at a state under a force at a point (what
+/// [`StructureParams::derivative_with_mode`] gave for them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StructureEval {
+    state: StructureState,
+    force_W: Vector3<f64>,
+    point_W: Vector3<f64>,
+    derivative: StructureStateDerivative,
+    mode: u32,
+}
+
+impl StructureEval {
+    /// Whether it was computed from these inputs (the same bits).
+    #[inline]
+    fn is_for(&self, s: &StructureState, f_W: &Vector3<f64>, p_W: &Vector3<f64>) -> bool {
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(a, b)| a.to_bits() == b.to_bits());
+        same(&self.state.q, &s.q)
+            && same(&self.state.v, &s.v)
+            && same(self.force_W.as_slice(), f_W.as_slice())
+            && same(self.point_W.as_slice(), p_W.as_slice())
+    }
 }
 
 /// Forces from outside the world (a gust, a tether, a user's hand), held until changed: a force
@@ -309,9 +379,11 @@ impl World {
             contact,
             ground: None,
             external: ExternalWrench::default(),
+            external_on: (false, false),
             pad_inverse_mass_per_kg,
             gear_inverse_mass_per_kg: 0.0,
             method: new_world_method(),
+            end_structure: None,
         }
     }
 
@@ -337,6 +409,7 @@ impl World {
     /// Holds `w` on the vehicle and the structure from the next derivative on (zero: none).
     pub fn set_external(&mut self, w: ExternalWrench) {
         self.external = w;
+        self.external_on = (w.on_vehicle(), w.on_structure());
     }
 
     /// The external wrench held ([`World::set_external`]).
@@ -388,14 +461,58 @@ impl World {
 
     /// The contact at a state (pad against the structure's face).
     pub fn contact_at(&mut self, x: &WorldState) -> ContactResult {
-        // The velocity kinematics only when the pad touches the face (a box: the side it faces).
-        let p_WE = self.vehicle.pad_position_W(&x.vehicle);
+        self.vehicle.ensure_kinematics(&x.vehicle.q);
+        self.contact_on_kinematics(x)
+    }
+
+    /// [`World::contact_at`] on the kinematics the vehicle's workspace holds (those at
+    /// `x.vehicle.q`: the caller refreshed or ensured them).
+    #[inline]
+    fn contact_on_kinematics(&self, x: &WorldState) -> ContactResult {
+        // The pad's velocity only when the pad touches the face (a box: the side it faces).
+        let p_WE = self.vehicle.pad_position_on_kinematics();
         let face = self.structure.face_toward(&x.structure, &p_WE);
         let pad_r = self.vehicle.robot().end_effector().pad_radius_m;
         pad_contact_with(&self.contact, &face, &p_WE, pad_r, |contact_point_W| {
-            let v_WE = self.vehicle.pad_velocity_W(&x.vehicle);
+            let v_WE = self.vehicle.pad_velocity_on_kinematics(&x.vehicle);
             (v_WE, self.structure.point_velocity(&x.structure, contact_point_W))
         })
+    }
+
+    /// The kinematics at `x.vehicle.q` into the vehicle's workspace: computed afresh when `fresh`
+    /// (a state the step just made, whose configuration is new: no comparison), else unless the
+    /// workspace already holds them.
+    #[inline]
+    fn kinematics_for(&mut self, x: &WorldState, fresh: bool) {
+        if fresh {
+            self.vehicle.refresh_kinematics(&x.vehicle.q);
+        } else {
+            self.vehicle.ensure_kinematics(&x.vehicle.q);
+        }
+    }
+
+    /// One derivative evaluation of a step at `x` into `d`, on one kinematics pass that the
+    /// contact (unless given: `c`, the contact at `x`) and the dynamics share; `fresh` as
+    /// [`World::kinematics_for`]. Returns the mode there ([`World::mode_of`]).
+    #[inline]
+    fn stage_into(
+        &mut self,
+        x: &WorldState,
+        c: Option<&ContactResult>,
+        fresh: bool,
+        u: &VehicleInput,
+        d: &mut WorldTangent,
+    ) -> Result<u32, PlantError> {
+        self.kinematics_for(x, fresh);
+        // A first stage (not fresh) may be at the last step's end state: its structure
+        // derivative may be reused.
+        match c {
+            Some(c) => self.derivative_on_kinematics(x, u, c, !fresh, d),
+            None => {
+                let c = self.contact_on_kinematics(x);
+                self.derivative_on_kinematics(x, u, &c, !fresh, d)
+            }
+        }
     }
 
     /// The state derivative under held input `u`, contact included.
@@ -430,12 +547,28 @@ impl World {
         c: &ContactResult,
         d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
+        self.vehicle.ensure_kinematics(&x.vehicle.q);
+        self.derivative_on_kinematics(x, u, c, false, d)
+    }
+
+    /// [`World::derivative_into`] on the kinematics the vehicle's workspace holds (those at
+    /// `x.vehicle.q`); with `reuse`, the structure's derivative of the last end-state mode check
+    /// if it was computed from the same inputs (the same bits as computing it).
+    #[inline]
+    fn derivative_on_kinematics(
+        &mut self,
+        x: &WorldState,
+        u: &VehicleInput,
+        c: &ContactResult,
+        reuse: bool,
+        d: &mut WorldTangent,
+    ) -> Result<u32, PlantError> {
         let link = self.vehicle.robot().end_effector().link;
         let ext = [ExternalForce::at_point(link, c.contact_point_W, c.force_on_pad_W)];
         let n_ext = usize::from(c.active);
         // (The servos' clamp bits of the mode come with the vehicle's derivative: the same bits
         // as `servo_mode`.)
-        let servo_bits = if self.external.on_vehicle() {
+        let servo_bits = if self.external_on.0 {
             let e = &self.external;
             let mut all = [ext[0]; 3];
             let mut n = 0;
@@ -454,7 +587,7 @@ impl World {
                 torque_W: e.vehicle_torque_W_n_m,
             };
             n += 1;
-            self.vehicle.derivative_and_servo_clamps_into(
+            self.vehicle.derivative_and_servo_clamps_on_kinematics(
                 &x.vehicle,
                 u,
                 &all[..n],
@@ -463,21 +596,29 @@ impl World {
         } else if let Some(g) = &self.ground {
             let ext = [ext[0], g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W())];
             let ext = if c.active { &ext[..] } else { &ext[1..] };
-            self.vehicle.derivative_and_servo_clamps_into(&x.vehicle, u, ext, &mut d.vehicle)?
+            self.vehicle.derivative_and_servo_clamps_on_kinematics(
+                &x.vehicle,
+                u,
+                ext,
+                &mut d.vehicle,
+            )?
         } else {
-            self.vehicle.derivative_and_servo_clamps_into(
+            self.vehicle.derivative_and_servo_clamps_on_kinematics(
                 &x.vehicle,
                 u,
                 &ext[..n_ext],
                 &mut d.vehicle,
             )?
         };
-        let (f_s, p_s) = if self.external.on_structure() {
+        let (f_s, p_s) = if self.external_on.1 {
             structure_resultant(c, &self.external)
         } else {
             (-c.force_on_pad_W, c.contact_point_W)
         };
-        let (ds, mode) = self.structure.derivative_with_mode(&x.structure, &f_s, &p_s);
+        let (ds, mode) = match &self.end_structure {
+            Some(e) if reuse && e.is_for(&x.structure, &f_s, &p_s) => (e.derivative, e.mode),
+            _ => self.structure.derivative_with_mode(&x.structure, &f_s, &p_s),
+        };
         d.structure = ds;
         Ok(contact_mode(c) | (mode << 2) | (servo_bits << 8))
     }
@@ -501,18 +642,32 @@ impl World {
     /// touches the face, bit 1 the normal law `k d + c d_dot` is clamped at zero, bits 2-7 the
     /// structure's friction mode, bits 8 on the servos' clamps (speed command, torque). The force jumps or kinks where the mode changes.
     pub fn mode_of(&mut self, x: &WorldState, u: &VehicleInput) -> u32 {
-        self.mode_and_contact(x, u).0
+        self.mode_and_contact(x, false, u).0
     }
 
-    /// [`World::mode_of`] and the contact at `x` it computed on the way.
+    /// [`World::mode_of`] and the contact at `x` it computed on the way (`fresh` as
+    /// [`World::kinematics_for`]).
     #[inline]
-    fn mode_and_contact(&mut self, x: &WorldState, u: &VehicleInput) -> (u32, ContactResult) {
-        let c = self.contact_at(x);
-        let (_, mode) = self.structure.derivative_with_mode(
-            &x.structure,
-            &(-c.force_on_pad_W),
-            &c.contact_point_W,
-        );
+    fn mode_and_contact(
+        &mut self,
+        x: &WorldState,
+        fresh: bool,
+        u: &VehicleInput,
+    ) -> (u32, ContactResult) {
+        self.kinematics_for(x, fresh);
+        let c = self.contact_on_kinematics(x);
+        let (f_W, p_W) = (-c.force_on_pad_W, c.contact_point_W);
+        let (derivative, mode) = self.structure.derivative_with_mode(&x.structure, &f_W, &p_W);
+        if fresh {
+            // A step's end state: the next step's first stage.
+            self.end_structure = Some(StructureEval {
+                state: x.structure,
+                force_W: f_W,
+                point_W: p_W,
+                derivative,
+                mode,
+            });
+        }
         (contact_mode(&c) | (mode << 2) | (self.servo_mode(x, u) << 8), c)
     }
 
@@ -546,14 +701,9 @@ impl World {
             st.method = method;
         }
         let mut f = |s: &WorldState, d: &mut WorldTangent| {
-            let m = match first.take() {
-                Some(c) => self.derivative_into(s, u, c, d),
-                None => {
-                    let c = self.contact_at(s);
-                    self.derivative_into(s, u, &c, d)
-                }
-            }
-            .map_err(Stop::Plant)?;
+            // The first stage is at `x`, whose kinematics the workspace may hold; every later
+            // one at a state the step just made.
+            let m = self.stage_into(s, first.take(), stage > 0, u, d).map_err(Stop::Plant)?;
             if let Some(st) = stages.as_deref_mut()
                 && stage < 4
             {
@@ -578,7 +728,7 @@ impl World {
             }
             return Ok(false);
         }
-        let (mode1, c1) = self.mode_and_contact(out, u);
+        let (mode1, c1) = self.mode_and_contact(out, true, u);
         if let Some(st) = stages {
             st.end_contact = Some(c1);
         }
@@ -1238,8 +1388,10 @@ mod tests {
         assert!(e_plain > 10.0 * e_split, "plain {e_plain:e}, split {e_split:e}");
     }
 
-    /// The lazy contact (velocities only when touching) equals the full law on the full
-    /// end-effector state, bit for bit, touching or not, moving cart and vehicle.
+    /// The lazy contact (the pad's velocity only when touching, from the link poses and joint
+    /// rates) equals the full law on the full end-effector state (the twist recursion's pad
+    /// velocity), touching or not, moving cart and vehicle: the geometry bit for bit, the forces
+    /// to 1e-12 relative (the pad velocity is summed in another order).
     #[test]
     fn contact_at_equals_the_full_contact_law() {
         let mut p = plant();
@@ -1266,10 +1418,124 @@ mod tests {
             let v_face = p.structure().point_velocity(&x.structure, &face.project(&ee.p_WE));
             let want =
                 crate::contact::pad_contact(p.contact(), &face, &ee.p_WE, &ee.v_WE, &v_face, r);
-            assert_eq!(c, want, "gap {gap}");
+            assert_eq!(
+                (c.active, c.penetration_m, c.contact_point_W),
+                (want.active, want.penetration_m, want.contact_point_W),
+                "gap {gap}"
+            );
+            let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
+            let f = want.normal_force_n.max(1.0);
+            assert!(close(c.penetration_rate_m_s, want.penetration_rate_m_s, 1.0), "gap {gap}");
+            assert!(close(c.normal_force_n, want.normal_force_n, f), "gap {gap}");
+            assert!((c.force_on_pad_W - want.force_on_pad_W).norm() <= 1e-12 * f, "gap {gap}");
+            assert!((c.friction_force_W - want.friction_force_W).norm() <= 1e-12 * f, "gap {gap}");
             active += usize::from(c.active);
         }
         assert!(active > 5 && active < 35, "both cases covered: {active} active");
+    }
+
+    /// A stage sum written in one pass (`set_lincomb`, `set_scaled`) has the bits of the trait's
+    /// `zero` then `axpy` per term, for one to five terms of dense random tangents.
+    #[test]
+    fn stage_sums_in_one_pass_equal_scaled_then_axpy() {
+        let mut seed = 7_u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        };
+        let mut tangents = [WorldTangent::zero(); 5];
+        for t in &mut tangents {
+            for i in 0..t.vehicle.dq.len() {
+                t.vehicle.dq[i] = next();
+                t.vehicle.dv[i] = next() * 1e3;
+            }
+            for r in &mut t.vehicle.d_rotor_speed_rad_s {
+                *r = next() * 1e4;
+            }
+            for i in 0..3 {
+                t.structure.dq[i] = next();
+                t.structure.dv[i] = next() * 1e-3;
+            }
+        }
+        let coefficients = [1e-3 / 6.0, -2e-3, 2.0 / 3.0 * 2e-3, 0.5, 1e-7];
+        for n in 1..=5 {
+            let terms: Vec<(f64, &WorldTangent)> =
+                coefficients.iter().copied().zip(&tangents).take(n).collect();
+            let mut want = WorldTangent::zero();
+            for (a, x) in &terms {
+                want.vehicle.dq.axpy(*a, &x.vehicle.dq, 1.0);
+                want.vehicle.dv.axpy(*a, &x.vehicle.dv, 1.0);
+                for k in 0..MAX_ROTORS {
+                    want.vehicle.d_rotor_speed_rad_s[k] += a * x.vehicle.d_rotor_speed_rad_s[k];
+                }
+                for i in 0..3 {
+                    want.structure.dq[i] += a * x.structure.dq[i];
+                    want.structure.dv[i] += a * x.structure.dv[i];
+                }
+            }
+            let mut got = tangents[4];
+            got.set_lincomb(&terms);
+            assert_eq!(got, want, "{n} terms");
+            let mut v = tangents[4].vehicle;
+            let vt: Vec<(f64, &VehicleTangent)> =
+                terms.iter().map(|(a, x)| (*a, &x.vehicle)).collect();
+            v.set_lincomb(&vt);
+            assert_eq!(v, want.vehicle, "{n} terms, vehicle");
+            if n == 1 {
+                let mut one = tangents[3];
+                one.set_scaled(terms[0].0, terms[0].1);
+                assert_eq!(one, want);
+            }
+        }
+        let mut none = tangents[0];
+        none.set_lincomb(&[]);
+        assert_eq!(none, WorldTangent::zero());
+    }
+
+    /// The next step's first stage reuses the structure's derivative of the last step's end-state
+    /// mode check: 300 steps of a push that moves the cart (contact, stick and slip, an external
+    /// force on the structure part of the time, the input changing every step) are the same bits
+    /// as with that reuse disabled before every step.
+    #[test]
+    fn reusing_the_end_states_structure_derivative_changes_no_bit() {
+        let (mut a, v, mut u) = hover_at_face(0.008);
+        let mut b = a.clone();
+        let mut x = a.initial_state(v);
+        x.vehicle.v[0] = 0.2;
+        let (mut xa, mut xb) = (x, x);
+        let (mut ea, mut eb) = (StepExtras::default(), StepExtras::default());
+        let mut reused = 0;
+        for k in 0..300 {
+            u.rotor_thrust_cmd_n[0] += 1e-3 * (k as f64 * 0.7).sin();
+            u.joint_pos_ref_rad[1] = 0.05 * (k as f64 * 0.05).sin();
+            let w = ExternalWrench {
+                structure_force_W_n: if (100..150).contains(&k) {
+                    Vector3::new(3.0, 1.0, 0.0)
+                } else {
+                    Vector3::zeros()
+                },
+                structure_point_W_m: Vector3::new(1.0, 0.2, 0.9),
+                ..ExternalWrench::default()
+            };
+            a.set_external(w);
+            b.set_external(w);
+            let ca = ea.end_contact.take().unwrap_or_else(|| a.contact_at(&xa));
+            let cb = eb.end_contact.take().unwrap_or_else(|| b.contact_at(&xb));
+            if a.end_structure.is_some_and(|e| e.state == xa.structure) {
+                reused += 1;
+            }
+            b.end_structure = None;
+            let (ya, yb) = (xa, xb);
+            a.step_from_into_with_rates(&ya, &ca, &u, 2e-3, &mut xa, &mut ea).unwrap();
+            b.step_from_into_with_rates(&yb, &cb, &u, 2e-3, &mut xb, &mut eb).unwrap();
+            assert_eq!(xa, xb, "step {k}");
+            assert_eq!(ea, eb, "step {k}");
+        }
+        assert!(reused > 200, "the end state's derivative was there to reuse: {reused}");
+        let moved = xa.structure.q[0] - x.structure.q[0];
+        assert!(moved.abs() > 1e-4 && xa.structure.v[0] != 0.0, "the cart moved {moved} m");
     }
 
     /// The branch-free finiteness check flags a NaN or an infinity in any single entry (vehicle

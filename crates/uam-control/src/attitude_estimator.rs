@@ -62,6 +62,11 @@ pub fn so3_exp(theta_rad: &Vec3) -> Quat {
 #[derive(Debug, Clone)]
 pub struct AttitudeEstimator {
     history: [GyroSample; GYRO_HISTORY],
+    /// Beside each sample of `history` with a newer one: `exp(w h)` of its rate held over the
+    /// interval `h` to the next sample's time (`h > 0`), which the propagation from a capture
+    /// before that interval takes again ([`Self::set_mocap`]): computed once, when the next
+    /// sample arrives.
+    step_exp: [Quat; GYRO_HISTORY],
     head: usize,
     len: usize,
     base: Option<MocapSample>,
@@ -82,6 +87,7 @@ impl AttitudeEstimator {
         let zero = GyroSample { t_s: f64::NEG_INFINITY, omega_B_rad_s: [0.0; 3] };
         Self {
             history: [zero; GYRO_HISTORY],
+            step_exp: [[1.0, 0.0, 0.0, 0.0]; GYRO_HISTORY],
             head: 0,
             len: 0,
             base: None,
@@ -99,13 +105,28 @@ impl AttitudeEstimator {
     /// previous sample's rate.
     pub fn add_gyro(&mut self, m: GyroSample) {
         let prev = self.gyro();
+        // The previous sample's step to this one (h > 0): kept beside it for `set_mocap`.
+        let prev_slot = (self.head + GYRO_HISTORY - 1) % GYRO_HISTORY;
+        let step = prev.and_then(|p| {
+            let h = m.t_s - p.t_s;
+            (h > 0.0).then(|| so3_exp(&scaled(&p.omega_B_rad_s, h)))
+        });
+        if let Some(e) = step {
+            self.step_exp[prev_slot] = e;
+        }
         self.history[self.head] = m;
         self.head = (self.head + 1) % GYRO_HISTORY;
         self.len = (self.len + 1).min(GYRO_HISTORY);
         if let (Some(q), Some(p)) = (self.estimate, prev) {
             let h = m.t_s - self.estimate_t_s.max(p.t_s);
             if h > 0.0 {
-                self.estimate = Some(quat_mul(&q, &so3_exp(&scaled(&p.omega_B_rad_s, h))));
+                // From the previous sample's time (the usual case) `h` is the step's own interval,
+                // the same number, and its exponential the one just computed.
+                let e = match step {
+                    Some(e) if self.estimate_t_s <= p.t_s => e,
+                    _ => so3_exp(&scaled(&p.omega_B_rad_s, h)),
+                };
+                self.estimate = Some(quat_mul(&q, &e));
                 self.estimate_t_s = m.t_s;
             }
         }
@@ -133,7 +154,14 @@ impl AttitudeEstimator {
             let (g, next) = (self.nth_newest(k), self.nth_newest(k - 1));
             let h = next.t_s - g.t_s.max(t);
             if h > 0.0 {
-                q = quat_mul(&q, &so3_exp(&scaled(&g.omega_B_rad_s, h)));
+                // From the sample's own time (every interval after the capture's) `h` is its step
+                // to the next sample, the same number, whose exponential `add_gyro` kept.
+                let e = if t <= g.t_s {
+                    self.step_exp[(self.head + GYRO_HISTORY - k) % GYRO_HISTORY]
+                } else {
+                    so3_exp(&scaled(&g.omega_B_rad_s, h))
+                };
+                q = quat_mul(&q, &e);
                 t = next.t_s;
             }
         }
@@ -292,6 +320,88 @@ mod tests {
                 e.set_mocap(m);
                 assert_eq!(e.attitude().unwrap(), want.0, "n = {n}, capture {t_c}");
                 assert_eq!(e.attitude_time_s().unwrap(), want.1, "n = {n}, capture {t_c}");
+            }
+        }
+    }
+
+    /// The kept steps change no number: a sequence of gyro samples (a varying rate, repeated
+    /// times, more than the history holds) and motion-capture deliveries (between samples, on a
+    /// sample's time, newer than every sample, repeated) gives, after every call, the estimate of
+    /// the propagation that computes every exponential afresh (the estimator before the steps were
+    /// kept), bit for bit.
+    #[test]
+    fn kept_steps_give_the_fresh_propagation_bit_for_bit() {
+        /// The estimator without kept steps.
+        struct Fresh {
+            hist: Vec<GyroSample>,
+            q: Option<Quat>,
+            t: f64,
+        }
+        impl Fresh {
+            fn add_gyro(&mut self, m: GyroSample) {
+                let prev = self.hist.last().copied();
+                self.hist.push(m);
+                if self.hist.len() > GYRO_HISTORY {
+                    self.hist.remove(0);
+                }
+                if let (Some(q), Some(p)) = (self.q, prev) {
+                    let h = m.t_s - self.t.max(p.t_s);
+                    if h > 0.0 {
+                        self.q = Some(quat_mul(&q, &so3_exp(&scaled(&p.omega_B_rad_s, h))));
+                        self.t = m.t_s;
+                    }
+                }
+            }
+            fn set_mocap(&mut self, m: &MocapSample) {
+                let (mut q, mut t) = (m.q_WB, m.t_capture_s);
+                for w in self.hist.windows(2) {
+                    let h = w[1].t_s - w[0].t_s.max(t);
+                    if h > 0.0 {
+                        q = quat_mul(&q, &so3_exp(&scaled(&w[0].omega_B_rad_s, h)));
+                        t = w[1].t_s;
+                    }
+                }
+                self.q = Some(q);
+                self.t = t;
+            }
+        }
+        let mut e = AttitudeEstimator::new();
+        let mut f = Fresh { hist: Vec::new(), q: None, t: f64::NEG_INFINITY };
+        let (mut t, mut f_base) = (0.0, None);
+        for k in 0..3000u32 {
+            let a = f64::from(k);
+            // Mostly 1 ms apart; some repeated times, some 0.3 ms.
+            t += match k % 97 {
+                5 => 0.0,
+                11 | 12 => 0.0003,
+                _ => 0.001,
+            };
+            let w = [0.9 * (0.07 * a).sin(), -0.4 + 0.3 * (0.011 * a).cos(), 2.5 * (0.03 * a).sin()];
+            let g = GyroSample { t_s: t, omega_B_rad_s: w };
+            e.add_gyro(g);
+            f.add_gyro(g);
+            if k % 7 == 3 || k % 50 == 0 {
+                let t_c = match k % 4 {
+                    0 => t - 0.0073,
+                    1 => t - 0.002,
+                    2 => t + 0.0004,
+                    _ => t - 0.1,
+                };
+                let m = MocapSample {
+                    t_capture_s: t_c,
+                    p_W_m: [0.0; 3],
+                    q_WB: quat_from_euler(&[0.1 * (0.01 * a).sin(), -0.2, 0.001 * a]),
+                };
+                e.set_mocap(m);
+                // (A sample with the base's capture time is not new: both skip it.)
+                if f_base != Some(t_c) {
+                    f.set_mocap(&m);
+                    f_base = Some(t_c);
+                }
+            }
+            assert_eq!(e.attitude(), f.q, "sample {k}");
+            if f.q.is_some() {
+                assert_eq!(e.attitude_time_s(), Some(f.t), "sample {k}");
             }
         }
     }

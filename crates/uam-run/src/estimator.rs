@@ -37,10 +37,67 @@ pub fn unit_quaternion(q: &Quat) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3]))
 }
 
-/// ZYX Euler angles `[roll, pitch, yaw]` of `R = Rz(yaw) Ry(pitch) Rx(roll)` \[rad\].
+/// ZYX Euler angles `[roll, pitch, yaw]` of `R = Rz(yaw) Ry(pitch) Rx(roll)` \[rad\]: nalgebra's
+/// `UnitQuaternion::euler_angles`, bit for bit ([`euler_zyx_cos_pitch`]).
+#[inline]
 pub fn euler_zyx(q: &UnitQuaternion<f64>) -> [f64; 3] {
-    let (r, p, y) = q.euler_angles();
-    [r, p, y]
+    euler_zyx_cos_pitch(q).0
+}
+
+/// The rotation matrix entries the ZYX angles read, `[r00, r01, r02, r10, r20, r21, r22]`, by
+/// nalgebra's `to_rotation_matrix` operations (the same products and sums in the same order).
+#[inline]
+fn zyx_entries(q: &UnitQuaternion<f64>) -> [f64; 7] {
+    let (i, j, k, w) = (q.i, q.j, q.k, q.w);
+    let (ww, ii, jj, kk) = (w * w, i * i, j * j, k * k);
+    let ij = i * j * 2.0;
+    let wk = w * k * 2.0;
+    let wj = w * j * 2.0;
+    let ik = i * k * 2.0;
+    let jk = j * k * 2.0;
+    let wi = w * i * 2.0;
+    [ww + ii - jj - kk, ij - wk, wj + ik, wk + ij, ik - wj, wi + jk, ww - ii - jj + kk]
+}
+
+/// [`euler_zyx`] and the cosine of its pitch (`pitch.cos()` bit for bit, which the conversion
+/// computes anyway): nalgebra's `Rotation3::euler_angles` on the entries of its `to_rotation_matrix`,
+/// the same operations in the same order (the unused four entries and the matrix not built), so
+/// the same numbers bit for bit. A rotation about the vertical alone (`r20 = +-0`, the planar
+/// structures) skips the arc sine and the cosine: `asin(+-0) = +-0` and `cos(-+0) = 1` exactly,
+/// so dividing by it changes nothing and the angles are the same numbers.
+#[inline]
+pub fn euler_zyx_cos_pitch(q: &UnitQuaternion<f64>) -> ([f64; 3], f64) {
+    let [r00, r01, r02, r10, r20, r21, r22] = zyx_entries(q);
+    if r20 == 0.0 {
+        return ([r21.atan2(r22), -r20, r10.atan2(r00)], 1.0);
+    }
+    if r20.abs() < 1.0 {
+        let pitch = -r20.asin();
+        let c = pitch.cos();
+        let roll = (r21 / c).atan2(r22 / c);
+        let yaw = (r10 / c).atan2(r00 / c);
+        ([roll, pitch, yaw], c)
+    } else if r20 <= -1.0 {
+        let pitch = std::f64::consts::FRAC_PI_2;
+        ([r01.atan2(r02), pitch, 0.0], pitch.cos())
+    } else {
+        let pitch = -std::f64::consts::FRAC_PI_2;
+        ([-(r01.atan2(-r02)), pitch, 0.0], pitch.cos())
+    }
+}
+
+/// The yaw of [`euler_zyx`] alone (the same number bit for bit; the roll's arc tangent not taken).
+#[inline]
+pub fn yaw_zyx(q: &UnitQuaternion<f64>) -> f64 {
+    let [r00, _, _, r10, r20, _, _] = zyx_entries(q);
+    if r20 == 0.0 {
+        r10.atan2(r00)
+    } else if r20.abs() < 1.0 {
+        let c = (-r20.asin()).cos();
+        (r10 / c).atan2(r00 / c)
+    } else {
+        0.0
+    }
 }
 
 /// Whole-system CoM and pad centre in W from a base pose and joint angles (the model's kinematics).
@@ -117,6 +174,65 @@ mod tests {
                     assert!((g - e).abs() < 4e-16, "{w:?}: {g} vs {e}");
                 }
             }
+        }
+    }
+
+    /// The same number, or both NaN.
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    /// `euler_zyx`, its pitch cosine and `yaw_zyx` are nalgebra's `euler_angles` (and
+    /// `pitch.cos()`) bit for bit: random unit quaternions, quaternions off unit length by up to
+    /// 1e-6 (an estimate's), attitudes within 1e-12..1e-3 rad of gimbal lock and at it (`|r20| >=
+    /// 1`), rotations about the vertical alone (the `r20 = 0` shortcut) and non-finite ones.
+    #[test]
+    fn euler_is_nalgebras_bit_for_bit() {
+        let mut rng = uam_sim::noise::NoiseRng::new(27, 0);
+        let mut quats = Vec::new();
+        for k in 0..200_000 {
+            let c = [
+                rng.standard_normal(),
+                rng.standard_normal(),
+                rng.standard_normal(),
+                rng.standard_normal(),
+            ];
+            let q = match k % 5 {
+                0 => UnitQuaternion::from_quaternion(Quaternion::new(c[0], c[1], c[2], c[3])),
+                1 => {
+                    let q = UnitQuaternion::from_quaternion(Quaternion::new(c[0], c[1], c[2], c[3]));
+                    let s = 1.0 + 1e-6 * (2.0 * rng.uniform() - 1.0);
+                    UnitQuaternion::new_unchecked(q.into_inner() * s)
+                }
+                2 => {
+                    // Near gimbal lock: pitch within 10^-(3..12) rad of +-90 deg.
+                    let off = 10f64.powf(-3.0 - 9.0 * rng.uniform()) * c[3].signum();
+                    let p = std::f64::consts::FRAC_PI_2.copysign(c[1]) - off;
+                    UnitQuaternion::from_euler_angles(3.0 * c[0], p, 3.0 * c[2])
+                }
+                3 => UnitQuaternion::from_euler_angles(
+                    3.0 * c[0],
+                    std::f64::consts::FRAC_PI_2.copysign(c[1]),
+                    3.0 * c[2],
+                ),
+                _ => UnitQuaternion::from_euler_angles(0.0, 0.0, 4.0 * c[0]),
+            };
+            quats.push(q);
+        }
+        let n = f64::NAN;
+        quats.push(UnitQuaternion::new_unchecked(Quaternion::new(n, 0.0, 0.0, 0.0)));
+        quats.push(UnitQuaternion::new_unchecked(Quaternion::new(1.0, f64::INFINITY, 0.0, 0.0)));
+        // A yaw-only quaternion has r20 = 0 exactly; gimbal lock reached |r20| >= 1.
+        let planar = quats.iter().filter(|q| zyx_entries(q)[4] == 0.0).count();
+        let locked = quats.iter().filter(|q| zyx_entries(q)[4].abs() >= 1.0).count();
+        assert!(planar > 30_000 && locked > 1000, "{planar} {locked}");
+        for q in &quats {
+            let (r, p, y) = q.euler_angles();
+            let (e, c) = euler_zyx_cos_pitch(q);
+            assert!(same(e[0], r) && same(e[1], p) && same(e[2], y), "{q:?}: {e:?} vs {r} {p} {y}");
+            assert!(same(c, p.cos()), "{q:?}");
+            assert!(same(yaw_zyx(q), y), "{q:?}");
+            assert_eq!(euler_zyx(q).map(f64::to_bits), e.map(f64::to_bits));
         }
     }
 

@@ -300,7 +300,14 @@ pub fn summarize(log: &RunLog, meta: &RunMeta, outcome: &Outcome, wall_time_s: f
 
 /// Tilt of ZYX Euler roll/pitch: `acos(cos(roll) cos(pitch))`, the angle between body z and world z.
 pub fn tilt_of(roll_rad: f64, pitch_rad: f64) -> f64 {
-    (roll_rad.cos() * pitch_rad.cos()).clamp(-1.0, 1.0).acos()
+    tilt_of_cos_pitch(roll_rad, pitch_rad.cos())
+}
+
+/// [`tilt_of`] with the pitch's cosine given (`pitch_rad.cos()`, e.g. from
+/// [`crate::estimator::euler_zyx_cos_pitch`], which computes it): the same number.
+#[inline]
+pub fn tilt_of_cos_pitch(roll_rad: f64, cos_pitch: f64) -> f64 {
+    (roll_rad.cos() * cos_pitch).clamp(-1.0, 1.0).acos()
 }
 
 /// Counts build-ups of a signal: rises of at least `min_rise` above the running trough, a new

@@ -24,9 +24,9 @@
 #![allow(non_snake_case)]
 
 use crate::error::{FieldError, LoadError};
-use crate::estimator::euler_zyx;
+use crate::estimator::{euler_zyx_cos_pitch, yaw_zyx};
 use crate::log::{LogRow, PHASE_APPROACH, PHASE_PUSH, RunLog};
-use crate::metrics::{Summary, tilt_of};
+use crate::metrics::{Summary, tilt_of_cos_pitch};
 use crate::outcome::Outcome;
 use crate::scenario::{Scenario, StructureSpec, merge_overrides, period_steps};
 use crate::sim::{Sim, Start, Status};
@@ -459,7 +459,8 @@ pub fn truth_row(
     mass_kg: f64,
 ) -> LogRow {
     let v: &VehicleState = &x.vehicle;
-    let e = euler_zyx(&v.attitude());
+    // (The conversion's own cosine of the pitch is `e[1].cos()`: the tilt is `tilt_of` bit for bit.)
+    let (e, cos_pitch) = euler_zyx_cos_pitch(&v.attitude());
     let pad = plant.vehicle_mut().end_effector(v).p_WE;
     let p_c = plant.com_W(x);
     let target = structure.push_target_W(&x.structure);
@@ -479,7 +480,7 @@ pub fn truth_row(
         roll_rad: e[0],
         pitch_rad: e[1],
         yaw_rad: e[2],
-        tilt_rad: tilt_of(e[0], e[1]),
+        tilt_rad: tilt_of_cos_pitch(e[0], cos_pitch),
         theta1_rad: v.q[7],
         theta2_rad: v.q[8],
         contact_force_n: f.norm(),
@@ -488,7 +489,7 @@ pub fn truth_row(
         f_contact_z_n: f.z,
         structure_x_m: p_S.x,
         structure_y_m: p_S.y,
-        structure_yaw_rad: euler_zyx(&q_S)[2],
+        structure_yaw_rad: yaw_zyx(&q_S),
         structure_speed_m_s: speed,
         d_u_true_x_m_s2: f.x / mass_kg,
         d_u_true_y_m_s2: f.y / mass_kg,

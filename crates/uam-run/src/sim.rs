@@ -534,7 +534,7 @@ impl Sim {
         }
         let t = self.t_s();
         let end = &self.setup.scenario.end;
-        let yaw = euler_zyx(&self.x.vehicle.attitude())[2];
+        let yaw = crate::estimator::yaw_zyx(&self.x.vehicle.attitude());
         let err = uam_control::math::wrap_angle(yaw - yaw_ref_rad).abs().to_degrees();
         if err > end.max_heading_error_deg && self.outcome.is_completed() {
             self.outcome = Outcome::HeadingLost {

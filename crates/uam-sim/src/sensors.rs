@@ -173,23 +173,32 @@ pub struct PoseMeasurement {
 struct Schedule {
     rate_hz: f64,
     next_index: u64,
+    /// `next_index as f64 / rate_hz`, kept (computed once per sample, not at every comparison).
+    next_due_s: f64,
 }
 
 impl Schedule {
     fn new(rate_hz: f64) -> Self {
-        Self { rate_hz, next_index: 0 }
+        Self { rate_hz, next_index: 0, next_due_s: 0.0 / rate_hz }
+    }
+
+    /// Sets the next sample's index (and its due time).
+    #[inline]
+    fn set_next(&mut self, index: u64) {
+        self.next_index = index;
+        self.next_due_s = index as f64 / self.rate_hz;
     }
 
     /// Whether a sample is due at `t_s`; if so, schedules the next one after `t_s` (samples whose
     /// time passed between two calls are skipped, never bunched).
     fn due(&mut self, t_s: f64) -> bool {
-        if t_s + TIME_EPS_S < self.next_index as f64 / self.rate_hz {
+        if t_s + TIME_EPS_S < self.next_due_s {
             return false;
         }
         // The first index strictly after t_s (within the tolerance); at least next_index + 1.
         let after = ((t_s + TIME_EPS_S) * self.rate_hz).floor();
         let after = if after.is_finite() && after >= 0.0 { after as u64 + 1 } else { 0 };
-        self.next_index = after.max(self.next_index + 1);
+        self.set_next(after.max(self.next_index + 1));
         true
     }
 }
@@ -264,7 +273,7 @@ impl MocapChannel {
     /// Time \[s\] the next sample is due, `k / rate_hz` (exact, not quantized to a physics step).
     #[inline]
     pub fn next_due_s(&self) -> f64 {
-        self.schedule.next_index as f64 / self.schedule.rate_hz
+        self.schedule.next_due_s
     }
 
     /// Captures the sample due at [`Self::next_due_s`] from the true pose at that instant
@@ -274,7 +283,7 @@ impl MocapChannel {
     /// [`Self::observe`].
     pub fn capture_due(&mut self, p_W: &Vector3<f64>, q_WB: &UnitQuaternion<f64>) {
         let t_s = self.next_due_s();
-        self.schedule.next_index += 1;
+        self.schedule.set_next(self.schedule.next_index + 1);
         self.record(t_s, p_W, q_WB);
     }
 
@@ -298,10 +307,17 @@ impl MocapChannel {
     /// The newest sample delivered by time `t_s` (captured at or before `t_s - latency_s`), or
     /// `None` before the first delivery.
     pub fn latest(&self, t_s: f64) -> Option<PoseMeasurement> {
+        // (Searched by index: only the sample found is copied out.)
         let n = self.buffer.len();
-        (1..=self.len)
-            .map(|k| self.buffer[(self.head + n - k) % n])
-            .find(|m| m.t_capture_s + self.latency_s <= t_s + TIME_EPS_S)
+        let mut i = self.head;
+        for _ in 0..self.len {
+            i = if i == 0 { n - 1 } else { i - 1 };
+            let m = &self.buffer[i];
+            if m.t_capture_s + self.latency_s <= t_s + TIME_EPS_S {
+                return Some(*m);
+            }
+        }
+        None
     }
 }
 
@@ -347,6 +363,7 @@ impl Gyro {
 
     /// The sample at `t_s` of the true rate `w_B`: bias plus one noise draw per axis; kept as the
     /// last sample.
+    #[inline]
     fn measure(&mut self, t_s: f64, w_B: &Vector3<f64>) -> GyroMeasurement {
         let noise = Vector3::new(
             self.rng.normal(self.noise_rad_s),
@@ -361,15 +378,16 @@ impl Gyro {
     /// Time \[s\] the next sample is due, `k / rate_hz` (exact, not quantized to a physics step).
     #[inline]
     pub fn next_due_s(&self) -> f64 {
-        self.schedule.next_index as f64 / self.schedule.rate_hz
+        self.schedule.next_due_s
     }
 
     /// Takes the sample due at [`Self::next_due_s`] from the true body rate `w_B` \[rad/s\] at that
     /// instant (which the caller computed there, e.g. interpolated inside a physics step); its
     /// time is the due time itself. Same noise draws as [`Self::observe`].
+    #[inline]
     pub fn sample_due(&mut self, w_B: &Vector3<f64>) -> GyroMeasurement {
         let t_s = self.next_due_s();
-        self.schedule.next_index += 1;
+        self.schedule.set_next(self.schedule.next_index + 1);
         self.measure(t_s, w_B)
     }
 
@@ -431,8 +449,18 @@ impl Encoder {
     }
 
     /// The reading for the true angle `theta_rad` \[rad\]: `round((theta + n) / res) res`.
+    ///
+    /// A noiseless encoder (`noise_rad = 0`, the default) draws nothing: its draw would be
+    /// `0 * z = +-0`, which leaves the angle unchanged (up to the sign of an exactly zero angle),
+    /// and the encoder's stream is its own (no other sample is drawn from it), so skipping the
+    /// draw changes no reading of any sensor.
+    #[inline]
     pub fn measure(&mut self, theta_rad: f64) -> f64 {
-        let noisy = theta_rad + self.rng.normal(self.noise_rad);
+        let noisy = if self.noise_rad == 0.0 {
+            theta_rad + 0.0
+        } else {
+            theta_rad + self.rng.normal(self.noise_rad)
+        };
         if self.resolution_rad > 0.0 {
             (noisy / self.resolution_rad).round() * self.resolution_rad
         } else {

@@ -92,14 +92,27 @@ impl SensorSuite {
     pub fn observe(&mut self, truth: &StepTruth<'_>, mut sink: impl FnMut(Sample)) {
         let StepTruth { world, x0, x1, extras, t_s, h_s } = *truth;
         let due = |next_due_s: f64| next_due_s <= t_s + h_s + TIME_EPS_S;
+        // The poses at the last instant interpolated: the two bodies' captures share their
+        // instants at equal rates (the default), and the interpolation gives both bodies' poses,
+        // so a structure sample at the vehicle's last instant takes the same numbers without
+        // interpolating again (`poses_between` is a function of its arguments alone).
+        let mut last = None;
+        let mut poses_at = |s: f64| match last {
+            Some((s0, poses)) if f64::to_bits(s0) == s.to_bits() => poses,
+            _ => {
+                let poses = world.poses_between(x0, x1, h_s, s);
+                last = Some((s, poses));
+                poses
+            }
+        };
         while due(self.mocap_vehicle.next_due_s()) {
             let s = step_fraction(self.mocap_vehicle.next_due_s(), t_s, h_s);
-            let (p, q, _) = world.poses_between(x0, x1, h_s, s);
+            let (p, q, _) = poses_at(s);
             self.mocap_vehicle.capture_due(&p, &q);
         }
         while due(self.mocap_structure.next_due_s()) {
             let s = step_fraction(self.mocap_structure.next_due_s(), t_s, h_s);
-            let (_, _, (p, q)) = world.poses_between(x0, x1, h_s, s);
+            let (_, _, (p, q)) = poses_at(s);
             self.mocap_structure.capture_due(&p, &q);
         }
         self.gyro.sample_due_in(

@@ -46,10 +46,18 @@ fn robot() -> RobotParams {
 
 /// The suite against the sensors fed one by one, bit for bit, over 400 steps of a vehicle
 /// hovering with a tilt command (so the rates are not zero) in front of a cart, at two physics
-/// steps (2 ms: two gyro samples per step; 0.3 ms: one every few steps) and three seeds.
+/// steps (2 ms: two gyro samples per step; 0.3 ms: one every few steps) and three seeds, with the
+/// default sensors (both bodies captured at the same instants: one interpolation serves both) and
+/// with the structure captured at another rate and noisy encoders.
 #[test]
 fn suite_equals_the_sensors_fed_one_by_one() {
-    for (dt, seed) in [(0.002, 1u64), (0.0003, 7), (0.002, 12345)] {
+    for (dt, seed, other) in [
+        (0.002, 1u64, false),
+        (0.0003, 7, false),
+        (0.002, 12345, false),
+        (0.002, 3, true),
+        (0.0003, 5, true),
+    ] {
         let mut w = World::new(
             robot(),
             StructureParams::Cart(CartParams { position_m: [0.9, 0.0], ..Default::default() }),
@@ -59,7 +67,11 @@ fn suite_equals_the_sensors_fed_one_by_one() {
             w.vehicle_mut().hover(Vector3::new(0.0, 0.0, 1.0), 0.0, &[0.0; 2]).unwrap();
         u.rotor_thrust_cmd_n[0] *= 1.02;
         u.rotor_thrust_cmd_n[1] *= 0.99;
-        let params = SensorParams::default();
+        let mut params = SensorParams::default();
+        if other {
+            params.mocap_structure.rate_hz = 100.0;
+            params.encoder.noise_rad = 1e-3;
+        }
         let mut suite = SensorSuite::new(&params, seed);
         let mut mv =
             MocapChannel::new(&params.mocap_vehicle, NoiseRng::new(seed, STREAM_MOCAP_VEHICLE));

@@ -309,3 +309,27 @@ fn sensor_params_parse_from_toml_and_reject_unknown_fields() {
     let e = toml::from_str::<SensorParams>("[lidar]\n").unwrap_err();
     assert!(e.to_string().contains("lidar"), "{e}");
 }
+
+/// A noiseless encoder (the default) reads what the encoder that drew its noise and multiplied it
+/// by zero read (`round((theta + 0 z) / res) res`, its stream advanced at every reading), bit for
+/// bit, over angles across a turn and near quantization boundaries: skipping the draw changes no
+/// reading.
+#[test]
+fn a_noiseless_encoder_reads_as_one_that_draws_zero_noise() {
+    let params = EncoderParams::default();
+    let mut enc = Encoder::new(&params, NoiseRng::new(9, noise::STREAM_ENCODER_0));
+    let mut rng = NoiseRng::new(9, noise::STREAM_ENCODER_0);
+    let res = params.resolution_rad;
+    for k in 0..20_000u32 {
+        let a = f64::from(k);
+        let theta = if k % 2 == 0 {
+            -3.5 + 7.0 * a / 20_000.0
+        } else {
+            // Within a few ulps of a half step (the rounding boundary).
+            let b = (f64::from(k % 4000) - 2000.0 + 0.5) * res;
+            b + f64::from(k % 7) * 1e-16 - 3e-16
+        };
+        let want = ((theta + 0.0 * rng.standard_normal()) / res).round() * res;
+        assert_eq!(enc.measure(theta).to_bits(), want.to_bits(), "{theta:e}");
+    }
+}

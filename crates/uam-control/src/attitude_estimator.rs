@@ -376,7 +376,8 @@ mod tests {
                 11 | 12 => 0.0003,
                 _ => 0.001,
             };
-            let w = [0.9 * (0.07 * a).sin(), -0.4 + 0.3 * (0.011 * a).cos(), 2.5 * (0.03 * a).sin()];
+            let w =
+                [0.9 * (0.07 * a).sin(), -0.4 + 0.3 * (0.011 * a).cos(), 2.5 * (0.03 * a).sin()];
             let g = GyroSample { t_s: t, omega_B_rad_s: w };
             e.add_gyro(g);
             f.add_gyro(g);

@@ -200,7 +200,8 @@ mod tests {
             let q = match k % 5 {
                 0 => UnitQuaternion::from_quaternion(Quaternion::new(c[0], c[1], c[2], c[3])),
                 1 => {
-                    let q = UnitQuaternion::from_quaternion(Quaternion::new(c[0], c[1], c[2], c[3]));
+                    let q =
+                        UnitQuaternion::from_quaternion(Quaternion::new(c[0], c[1], c[2], c[3]));
                     let s = 1.0 + 1e-6 * (2.0 * rng.uniform() - 1.0);
                     UnitQuaternion::new_unchecked(q.into_inner() * s)
                 }

@@ -19,11 +19,16 @@
 //!
 //! `M` is positive definite exactly when `A` and the complement are, so the pivots' signs decide
 //! `None` as the dense factorization did.
+//!
+//! A robot whose arm is two joints about coordinate axes with identity origin rotations (the
+//! shipped robot) takes the written-out pass of `elementary_arm.rs` instead, tested equal
+//! to this one.
 
 use nalgebra::Vector3;
 
 use crate::data::{Data, VelocityVector};
 use crate::dispatch::with_joint_count;
+use crate::elementary_arm::forward_dynamics_elementary;
 use crate::error::{DynamicsError, check_links};
 use crate::params::RobotParams;
 use crate::rnea::ExternalForce;
@@ -41,6 +46,37 @@ pub(crate) fn forward_dynamics_base_frame(
     g_m_s2: f64,
 ) -> Result<VelocityVector, DynamicsError> {
     check_links(ext, robot.n_bodies())?;
+    match robot.elementary_arm() {
+        Some(arm) => forward_dynamics_elementary(arm, data, v, tau, ext, g_m_s2),
+        None => forward_dynamics_any(robot, data, v, tau, ext, g_m_s2),
+    }
+}
+
+/// [`forward_dynamics_base_frame`] by the pass for any robot (the reference of the written-out
+/// two-joint pass, `elementary_arm.rs`).
+#[cfg(test)]
+pub(crate) fn forward_dynamics_generic(
+    robot: &RobotParams,
+    data: &Data,
+    v: &VelocityVector,
+    tau: &VelocityVector,
+    ext: &[ExternalForce],
+    g_m_s2: f64,
+) -> Result<VelocityVector, DynamicsError> {
+    check_links(ext, robot.n_bodies())?;
+    forward_dynamics_any(robot, data, v, tau, ext, g_m_s2)
+}
+
+/// The pass for any robot, after the caller's check of the external forces' links.
+#[inline]
+fn forward_dynamics_any(
+    robot: &RobotParams,
+    data: &Data,
+    v: &VelocityVector,
+    tau: &VelocityVector,
+    ext: &[ExternalForce],
+    g_m_s2: f64,
+) -> Result<VelocityVector, DynamicsError> {
     with_joint_count!(robot.n_joints(), forward_dynamics_n(robot, data, v, tau, ext, g_m_s2))
         .ok_or(DynamicsError::NotPositiveDefinite)
 }

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Work-precision study (docs/ACCURACY.md, "The integrator: work-precision"): this simulator's integrators
 # (uam_sim::integrator::Method: rk4, kutta3, ralston3, heun2, midpoint2, ralston2) at the 2 ms
-# and 1 ms physics steps on cart-42kg, door-95cm and wall, each against the RK4 run at 1/16 ms
-# (same seed), with the wall time per run (best of 3) and, at 2 ms, callgrind's instruction count
+# and 1 ms physics steps on cart-42kg, door-95cm and wall, each against the same method at 1/16 ms
+# (same seed), shadowed across ties of the flight software's decisions, with the wall time per run
+# (best of 3) and, at 2 ms, callgrind's instruction count
 # of the 10 s cart-42kg run; and MuJoCo's cart anchor (Euler, RK4, implicitfast) at several steps
 # against its own 1/16 ms run; and every shipped scenario at 2 ms with each method of ALL_METHODS
 # (default: kutta3 ralston3 heun2 ralston2) against the same method at 1/16 ms, shadowed across
@@ -44,12 +45,18 @@ for m in $METHODS; do
       --toggle-collect='*run_setup_with*' "$BIN/callgrind_run" cart-42kg > /dev/null 2> "$OUT/$m.cg.log"
     instr=$(sed -n 's/.*Collected : \([0-9]*\).*/\1/p' "$OUT/$m.cg.log")
   fi
-  # Columns of the example: scenario method dt ee_mm structure_mm attitude_deg t_worst rows
-  # same_length wall_s completed.
+  # The errors: each method against itself at 1/16 ms, shadowed across ties of the flight
+  # software's decisions (the example's --shadowed: scenario method dt direct_ee direct_att ee
+  # structure attitude ties resolved ties_s); the wall time per run from the plain mode (its 10th
+  # column, the fastest of 3).
   "$BIN/convergence" --repeat 3 --method "$m" scenarios/cart-42kg.toml scenarios/door-95cm.toml \
+    scenarios/wall.toml -- 0.002 0.001 > "$OUT/plain-$m.txt"
+  "$BIN/convergence" --method "$m" --shadowed 8 scenarios/cart-42kg.toml scenarios/door-95cm.toml \
     scenarios/wall.toml -- 0.002 0.001 \
-    | awk -v i="$instr" '{n = ($3 == 0.002 && $1 == "cart-42kg") ? i : "";
-        print "uam," $2 "," $1 "," $3 "," $4 "," $5 "," $6 "," $10 "," n}' >> "$OUT/ours.csv"
+    | awk -v i="$instr" 'NR == FNR {wall[$1 " " $3] = $10; next}
+        $1 != "summary" {n = ($3 == 0.002 && $1 == "cart-42kg") ? i : "";
+        print "uam," $2 "," $1 "," $3 "," $6 "," $7 "," $8 "," wall[$1 " " $3] "," n}' \
+        "$OUT/plain-$m.txt" - >> "$OUT/ours.csv"
 done
 # Every shipped scenario at the 2 ms default, each against the same method at 1/16 ms, shadowed
 # across ties of the flight software's decisions (docs/ACCURACY.md, "How the error is measured";

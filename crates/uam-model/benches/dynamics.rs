@@ -37,7 +37,7 @@ fn bench(c: &mut Criterion) {
         nalgebra::Vector3::new(0.7, 0.0, 1.1),
         nalgebra::Vector3::new(-5.0, 0.0, 0.0),
     )];
-    c.bench_function("forward_dynamics (the shipped robot: the written-out elementary-arm pass), 8 DoF", |b| {
+    c.bench_function("forward_dynamics (written-out pass), 8 DoF", |b| {
         b.iter(|| {
             forward_dynamics(&robot, &mut data, black_box(&q), black_box(&v), black_box(&tau), &[])
         })

@@ -60,6 +60,28 @@ pub(crate) fn lincomb_array<const N: usize, const M: usize>(
     *out = sum;
 }
 
+/// The body of [`Tangent::set_lincomb`] for a tangent whose `set_combination::<M>` writes each
+/// entry once: up to four terms (RK4's and the three-stage methods' stage sums) through it, more
+/// in the trait's order (`set_scaled` then `axpy`); the same bits either way.
+macro_rules! lincomb_up_to_four {
+    ($self:ident, $terms:ident) => {
+        match *$terms {
+            [] => *$self = Self::zero(),
+            [a] => $self.set_combination([a]),
+            [a, b] => $self.set_combination([a, b]),
+            [a, b, c] => $self.set_combination([a, b, c]),
+            [a, b, c, d] => $self.set_combination([a, b, c, d]),
+            [(a, x), ref rest @ ..] => {
+                $self.set_scaled(a, x);
+                for (a, x) in rest {
+                    $self.axpy(*a, x);
+                }
+            }
+        }
+    };
+}
+pub(crate) use lincomb_up_to_four;
+
 /// A state that the integrator can advance.
 pub trait LieState: Clone {
     /// Its tangent (derivative) type.

@@ -96,19 +96,7 @@ impl Tangent for VehicleTangent {
     /// four terms (RK4's and the three-stage methods' stage sums).
     #[inline]
     fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
-        match *terms {
-            [] => *self = Self::zero(),
-            [a] => self.set_combination([a]),
-            [a, b] => self.set_combination([a, b]),
-            [a, b, c] => self.set_combination([a, b, c]),
-            [a, b, c, d] => self.set_combination([a, b, c, d]),
-            [(a, x), ref rest @ ..] => {
-                self.set_scaled(a, x);
-                for (a, x) in rest {
-                    self.axpy(*a, x);
-                }
-            }
-        }
+        crate::integrator::lincomb_up_to_four!(self, terms);
     }
 }
 

@@ -86,19 +86,7 @@ impl Tangent for WorldTangent {
     /// four terms.
     #[inline]
     fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
-        match *terms {
-            [] => *self = Self::zero(),
-            [a] => self.set_combination([a]),
-            [a, b] => self.set_combination([a, b]),
-            [a, b, c] => self.set_combination([a, b, c]),
-            [a, b, c, d] => self.set_combination([a, b, c, d]),
-            [(a, x), ref rest @ ..] => {
-                self.set_scaled(a, x);
-                for (a, x) in rest {
-                    self.axpy(*a, x);
-                }
-            }
-        }
+        crate::integrator::lincomb_up_to_four!(self, terms);
     }
 }
 

@@ -461,7 +461,8 @@ pub fn truth_row(
     let v: &VehicleState = &x.vehicle;
     // (The conversion's own cosine of the pitch is `e[1].cos()`: the tilt is `tilt_of` bit for bit.)
     let (e, cos_pitch) = euler_zyx_cos_pitch(&v.attitude());
-    let pad = plant.vehicle_mut().end_effector(v).p_WE;
+    // (The pad centre from the link poses alone: the end-effector state's position, bit for bit.)
+    let pad = plant.vehicle_mut().pad_position_W(v);
     let p_c = plant.com_W(x);
     let target = structure.push_target_W(&x.structure);
     let (p_S, q_S) = structure.pose_W(&x.structure);

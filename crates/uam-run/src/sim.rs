@@ -202,6 +202,19 @@ pub struct Sim {
     /// Above this `R_WB[2][2]` the tilt is certainly under `end.max_tilt_deg`
     /// ([`tilt_clear_r22`]): the step's end skips the arc cosine.
     tilt_r22_clear: f64,
+    /// The last attitude estimate converted to ZYX Euler angles (its bits and the angles): the
+    /// position and attitude loops ticking on the same step read the same estimate.
+    euler_of_estimate: Option<([u64; 4], [f64; 3])>,
+}
+
+/// `k as f64`, by the signed conversion below 2^63 (one instruction on x86-64 against the
+/// unsigned one's sign test and fix-up; both round the same integer to nearest, so the same bits).
+#[inline]
+fn u64_as_f64(k: u64) -> f64 {
+    match i64::try_from(k) {
+        Ok(k) => k as f64,
+        Err(_) => k as f64,
+    }
 }
 
 /// The `R_WB[2][2]` above which the tilt `acos(r22)` is under `limit_deg` whatever the rounding:
@@ -277,6 +290,7 @@ impl Sim {
             m_c: robot.total_mass_kg(),
             pad_r: robot.end_effector().pad_radius_m,
             tilt_r22_clear: tilt_clear_r22(sc.end.max_tilt_deg),
+            euler_of_estimate: None,
         }
     }
 
@@ -335,7 +349,7 @@ impl Sim {
     }
     /// Simulated time \[s\] at the current step's start.
     pub fn t_s(&self) -> f64 {
-        self.k as f64 * self.setup.scenario.timing.physics_dt_s
+        u64_as_f64(self.k) * self.setup.scenario.timing.physics_dt_s
     }
     /// The physics step \[s\].
     pub fn dt_s(&self) -> f64 {
@@ -447,7 +461,7 @@ impl Sim {
             t_s: t,
             p_WC: p_c.into(),
             p_WE: p_e.into(),
-            euler_rad: euler_zyx(&att),
+            euler_rad: self.estimate_euler(&att),
             surface,
         })
     }
@@ -458,10 +472,24 @@ impl Sim {
         let (att, g) = (self.est.attitude()?, self.est.gyro()?);
         let joints = self.sensors.joint_angles_rad(&self.x.vehicle);
         Some(AttitudeMeasurement {
-            euler_rad: euler_zyx(&unit_quaternion(&att)),
+            euler_rad: self.estimate_euler(&unit_quaternion(&att)),
             omega_B_rad_s: g.omega_B_rad_s,
             joint_rad: joints,
         })
+    }
+
+    /// [`euler_zyx`] of the attitude estimate `q`, converted once per estimate (a function of the
+    /// quaternion's bits alone: the same numbers as converting again).
+    fn estimate_euler(&mut self, q: &UnitQuaternion<f64>) -> [f64; 3] {
+        let bits = [q.w, q.i, q.j, q.k].map(f64::to_bits);
+        match self.euler_of_estimate {
+            Some((b, e)) if b == bits => e,
+            _ => {
+                let e = euler_zyx(q);
+                self.euler_of_estimate = Some((bits, e));
+                e
+            }
+        }
     }
 
     /// The autopilot's navigation estimate now (`None` before the first motion-capture delivery
@@ -532,9 +560,25 @@ impl Sim {
         if self.first_contact.is_none() {
             return;
         }
+        let yaw = crate::estimator::yaw_zyx(&self.x.vehicle.attitude());
+        let pad = self.plant.vehicle_mut().pad_position_W(&self.x.vehicle);
+        self.judge_loss_of_control_at(yaw_ref_rad, pad_ref_W, yaw, &pad);
+    }
+
+    /// [`Sim::judge_loss_of_control`] with the true yaw \[rad\] and pad centre \[m, W\] at the
+    /// current step given (a log row's, computed from the same state by the same operations).
+    fn judge_loss_of_control_at(
+        &mut self,
+        yaw_ref_rad: f64,
+        pad_ref_W: Option<Vector3<f64>>,
+        yaw: f64,
+        pad: &Vector3<f64>,
+    ) {
+        if self.first_contact.is_none() {
+            return;
+        }
         let t = self.t_s();
         let end = &self.setup.scenario.end;
-        let yaw = crate::estimator::yaw_zyx(&self.x.vehicle.attitude());
         let err = uam_control::math::wrap_angle(yaw - yaw_ref_rad).abs().to_degrees();
         if err > end.max_heading_error_deg && self.outcome.is_completed() {
             self.outcome = Outcome::HeadingLost {
@@ -543,9 +587,8 @@ impl Sim {
                 limit_deg: end.max_heading_error_deg,
             };
         }
-        let pad = self.plant.vehicle_mut().end_effector(&self.x.vehicle).p_WE;
         let face =
-            self.setup.structure.face_toward(&self.x.structure, &pad).signed_distance_m(&pad).abs();
+            self.setup.structure.face_toward(&self.x.structure, pad).signed_distance_m(pad).abs();
         let to_ref = pad_ref_W.map_or(0.0, |r| (pad - r).norm());
         let d = face.max(to_ref);
         if d > end.max_pad_distance_m && self.outcome.is_completed() {
@@ -684,11 +727,6 @@ impl Sim {
                 self.last_pos_out = Some(out);
             }
             if let Some(out) = self.last_pos_out {
-                let r = out.internals.p_WE_ref;
-                self.judge_loss_of_control(
-                    out.attitude_ref_rad[2],
-                    Some(Vector3::new(r[0], r[1], r[2])),
-                );
                 let t = self.t_s();
                 let contact = self.contact();
                 let mut row = log_row(
@@ -700,6 +738,15 @@ impl Sim {
                     self.first_contact,
                     &out,
                     self.m_c,
+                );
+                // The loss-of-control rules on the row's truth (its yaw is `yaw_zyx` and its pad
+                // the pad centre at this state, bit for bit).
+                let r = out.internals.p_WE_ref;
+                self.judge_loss_of_control_at(
+                    out.attitude_ref_rad[2],
+                    Some(Vector3::new(r[0], r[1], r[2])),
+                    row.yaw_rad,
+                    &Vector3::new(row.pe_x_m, row.pe_y_m, row.pe_z_m),
                 );
                 let att = controller.last_attitude_output().internals;
                 row.alloc_saturated = u8::from(att.allocation_saturated);

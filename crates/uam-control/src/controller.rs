@@ -400,9 +400,10 @@ impl Controller {
         // The push budget's force estimate along the face's inward normal (push_reference): the
         // larger of the horizontal DOB's last estimate and the last applied horizontal command
         // (the command alone without a horizontal DOB).
-        let push_force_hat_n = surface.map_or(0.0, |(_, yaw_s)| {
+        // The sine and cosine of the surface's yaw, for the push budget and the push-moment cap.
+        let yaw_s_sc = surface.map(|(_, yaw_s)| libm::sincos(yaw_s));
+        let push_force_hat_n = yaw_s_sc.map_or(0.0, |(s, c)| {
             let li = &self.last_position.internals;
-            let (s, c) = libm::sincos(yaw_s);
             let cmd = psi_times_sc(s_yaw, c_yaw, &li.phi_applied);
             let f_cmd = p.nominal.mass_kg * p.dob_u.g_bar_m_s2 * (cmd[0] * c + cmd[1] * s);
             if p.variant.has_horizontal_dob() {
@@ -487,11 +488,10 @@ impl Controller {
             it.u_u_m_s2 = c.u_u_m_s2;
             it.d_u_hat_m_s2 = [-c.u_u_m_s2[0], -c.u_u_m_s2[1]];
             it.u_u_saturated = c.saturated;
-            match surface {
-                Some((_, yaw_s))
+            match (surface, yaw_s_sc) {
+                (Some((_, yaw_s)), Some((s_n, c_n)))
                     if r.phase == Phase::Push && p.push_moment_limit_n_m.is_finite() =>
                 {
-                    let (s_n, c_n) = libm::sincos(yaw_s);
                     let a_w = nominal_acceleration(&p.dob_u, c.phi_r, s_yaw, c_yaw);
                     let lever_m = libm::hypot(p_e[0] - p_c[0], p_e[1] - p_c[1]);
                     let cut = push_moment_cap(

@@ -829,6 +829,49 @@ fn feed(est: &mut AttitudeEstimator, s: Sample) {
 mod tests {
     use super::*;
 
+    /// What the step shares between its blocks is what each computed before, bit for bit, at
+    /// every physics step of two cart pushes (contact made, so the loss-of-control rules run) and
+    /// a door: the log row's yaw is `yaw_zyx` of the true attitude and its pad the end-effector
+    /// state's pad centre (what the rules computed for themselves), and the cached Euler angles of
+    /// the estimate are `euler_zyx` of it.
+    #[test]
+    fn shared_truth_and_estimate_angles_are_the_ones_computed_afresh() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        for (name, seed) in [("cart-42kg", None), ("cart-33kg", Some(7)), ("door-95cm", None)] {
+            let mut sc = crate::Scenario::from_file(&dir.join(format!("{name}.toml"))).unwrap();
+            if let Some(seed) = seed {
+                sc.seed = seed;
+            }
+            let setup = crate::runner::prepare(&sc).unwrap();
+            let mut sim = Sim::new(&setup, Start::Hovering);
+            let mut c = uam_control::Controller::new(setup.controller);
+            let (mut rows, mut estimates) = (0, 0);
+            while sim.step(&mut c) == Status::Running {
+                let x = sim.x;
+                let contact = sim.contact();
+                let row =
+                    truth_row(&mut sim.plant, &setup.structure, &x, 0.0, &contact, true, sim.m_c);
+                let yaw = crate::estimator::yaw_zyx(&x.vehicle.attitude());
+                let pad = sim.plant.vehicle_mut().end_effector(&x.vehicle).p_WE;
+                assert_eq!(row.yaw_rad.to_bits(), yaw.to_bits(), "{name} step {}", sim.k());
+                for (r, p) in [row.pe_x_m, row.pe_y_m, row.pe_z_m].iter().zip(pad.iter()) {
+                    assert_eq!(r.to_bits(), p.to_bits(), "{name} step {}", sim.k());
+                }
+                rows += 1;
+                if let Some(q) = sim.est.attitude() {
+                    let q = unit_quaternion(&q);
+                    let fresh = euler_zyx(&q).map(f64::to_bits);
+                    // (Twice: the conversion, then the cached angles.)
+                    assert_eq!(sim.estimate_euler(&q).map(f64::to_bits), fresh, "{name}");
+                    assert_eq!(sim.estimate_euler(&q).map(f64::to_bits), fresh, "{name}");
+                    estimates += 1;
+                }
+            }
+            assert!(sim.first_contact_s().is_some(), "{name}: the rules ran");
+            assert!(rows > 4000 && estimates > 4000, "{name}: {rows} {estimates}");
+        }
+    }
+
     /// Above the clear threshold the arc cosine never reports the limit exceeded, and the
     /// threshold sits within 1e-8 of the limit's cosine (so only tilts within about 1e-8 rad of
     /// the limit take the arc cosine besides the ones above it), for limits from 0.001 to 180 deg.

@@ -170,8 +170,10 @@ pub enum Status {
 pub struct Sim {
     setup: Setup,
     plant: World,
-    x: WorldState,
-    x_next: WorldState,
+    /// The state at the current step's start, and the buffer the step writes its end state into:
+    /// boxed, so that the step swaps two pointers instead of two whole states.
+    x: Box<WorldState>,
+    x_next: Box<WorldState>,
     input: VehicleInput,
     servo_offset: [f64; 2],
     sensors: SensorSuite,
@@ -260,8 +262,8 @@ impl Sim {
         };
         Self {
             setup: setup.clone(),
-            x,
-            x_next: x,
+            x: Box::new(x),
+            x_next: Box::new(x),
             plant,
             input,
             servo_offset,
@@ -847,7 +849,7 @@ mod tests {
             let mut c = uam_control::Controller::new(setup.controller);
             let (mut rows, mut estimates) = (0, 0);
             while sim.step(&mut c) == Status::Running {
-                let x = sim.x;
+                let x = *sim.x;
                 let contact = sim.contact();
                 let row =
                     truth_row(&mut sim.plant, &setup.structure, &x, 0.0, &contact, true, sim.m_c);

@@ -29,10 +29,23 @@ pub fn servo_torque_and_clamps(
 ) -> (f64, u32) {
     let side = |v: f64, lim: f64| u32::from(v > lim) | (u32::from(v < -lim) << 1);
     let w = servo.position_gain_per_s * (q_ref_rad - q_rad);
-    let wc = w.clamp(-servo.speed_limit_rad_s, servo.speed_limit_rad_s);
+    let wc = clamp_symmetric(w, servo.speed_limit_rad_s);
     let tau = servo.velocity_gain_n_m_s_per_rad * (wc - q_dot_rad_s);
     let bits = side(w, servo.speed_limit_rad_s) | (side(tau, servo.torque_limit_n_m) << 2);
-    (tau.clamp(-servo.torque_limit_n_m, servo.torque_limit_n_m), bits)
+    (clamp_symmetric(tau, servo.torque_limit_n_m), bits)
+}
+
+/// `v.clamp(-lim, lim)` for a validated limit `lim >= 0` (the same value for every `v`, a NaN
+/// included) without `f64::clamp`'s check of its bounds, which a validated limit never fails.
+#[inline(always)]
+fn clamp_symmetric(v: f64, lim: f64) -> f64 {
+    if v < -lim {
+        -lim
+    } else if v > lim {
+        lim
+    } else {
+        v
+    }
 }
 
 /// The position reference at which the servo, at rest at `q_rad`, produces `torque_n_m`; `None` if

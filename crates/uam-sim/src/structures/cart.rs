@@ -222,6 +222,7 @@ impl CartParams {
     }
 
     /// The contact face: the rear side (body -x), turning with the cart's yaw.
+    #[inline]
     pub fn face(&self, s: &StructureState) -> Face {
         let x_body = body_x_axis_W(s.q[2]);
         let normal_W = -x_body;
@@ -236,6 +237,7 @@ impl CartParams {
     }
 
     /// Velocity of the material point at `p_W`: `v_C + yaw_rate z x (p - p_C)` (horizontal).
+    #[inline]
     pub fn point_velocity(&self, s: &StructureState, p_W: &Vector3<f64>) -> Vector3<f64> {
         let r = p_W - Vector3::new(s.q[0], s.q[1], 0.0);
         let w = s.v[2];
@@ -254,6 +256,7 @@ impl CartParams {
 
     /// [`Self::derivative`] and the friction modes (translation, then rotation three bits higher;
     /// [`super::friction::StickSlip::force_2d_with_mode`]).
+    #[inline]
     pub fn derivative_with_mode(
         &self,
         s: &StructureState,

@@ -59,6 +59,7 @@ impl StickSlip {
     /// the break-away force). The force jumps
     /// between slip and the band and has a kink at the break-away limit, so a step that sees two
     /// modes contains an event (docs/ACCURACY.md).
+    #[inline]
     pub fn force_2d_with_mode(
         &self,
         applied: &Vector2<f64>,
@@ -90,6 +91,7 @@ impl StickSlip {
     }
 
     /// [`Self::force_1d`] and its mode ([`Self::force_2d_with_mode`]).
+    #[inline]
     pub fn force_1d_with_mode(&self, applied: f64, v: f64) -> (f64, u32) {
         let (f, m) = self.force_2d_with_mode(&Vector2::new(applied, 0.0), &Vector2::new(v, 0.0));
         (f.x, m)

@@ -162,6 +162,7 @@ impl StructureParams {
     }
 
     /// The contact face in the current state (the door's face turns with the door).
+    #[inline]
     pub fn face(&self, s: &StructureState) -> Face {
         match self {
             Self::Wall(p) => p.face(),
@@ -173,6 +174,7 @@ impl StructureParams {
 
     /// The face the pad at `p_W` \[m, W\] touches or faces: the box's side the point is in front
     /// of ([`BoxParams::face_toward`]), the one face of the other kinds ([`Self::face`]).
+    #[inline]
     pub fn face_toward(&self, s: &StructureState, p_W: &Vector3<f64>) -> Face {
         match self {
             Self::Box(p) => p.face_toward(s, p_W),
@@ -192,6 +194,7 @@ impl StructureParams {
     }
 
     /// Velocity of the structure's material point at `p_W` \[m/s, W\].
+    #[inline]
     pub fn point_velocity(&self, s: &StructureState, p_W: &Vector3<f64>) -> Vector3<f64> {
         match self {
             Self::Wall(_) => Vector3::zeros(),
@@ -220,6 +223,7 @@ impl StructureParams {
     /// [`Self::derivative`] and the mode of the structure's friction law (0 for a wall; the
     /// cart's and the door's `derivative_with_mode`): a change of mode inside a physics step is an
     /// event the plant's step locates (docs/ACCURACY.md).
+    #[inline]
     pub fn derivative_with_mode(
         &self,
         s: &StructureState,

@@ -360,7 +360,7 @@ impl VehiclePlant {
 
     /// [`Self::derivative_and_servo_clamps_into`] on the kinematics the workspace holds, which
     /// must be those at `s.q` ([`Self::refresh_kinematics`] or [`Self::ensure_kinematics`]).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn derivative_and_servo_clamps_on_kinematics(
         &mut self,
         s: &VehicleState,

@@ -542,7 +542,7 @@ impl World {
     /// [`World::derivative_into`] on the kinematics the vehicle's workspace holds (those at
     /// `x.vehicle.q`); with `reuse`, the structure's derivative of the last end-state mode check
     /// if it was computed from the same inputs (the same bits as computing it).
-    #[inline]
+    #[inline(always)]
     fn derivative_on_kinematics(
         &mut self,
         x: &WorldState,

@@ -129,7 +129,7 @@ impl LieState for VehicleState {
         self.retract_into(d, &mut s);
         s
     }
-    #[inline]
+    #[inline(always)]
     fn retract_into(&self, d: &VehicleTangent, s: &mut Self) {
         for k in 0..3 {
             s.q[k] = self.q[k] + d.dq[k];

@@ -84,7 +84,7 @@ impl Tangent for WorldTangent {
     }
     /// Each entry written once, the terms summed left to right (the trait's bits), for up to
     /// four terms.
-    #[inline]
+    #[inline(always)]
     fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
         crate::integrator::lincomb_up_to_four!(self, terms);
     }
@@ -116,7 +116,7 @@ impl LieState for WorldState {
         self.retract_into(d, &mut out);
         out
     }
-    #[inline]
+    #[inline(always)]
     fn retract_into(&self, d: &WorldTangent, out: &mut Self) {
         self.vehicle.retract_into(&d.vehicle, &mut out.vehicle);
         for i in 0..self.structure.q.len() {

@@ -238,33 +238,49 @@ pub fn so3_dexp_inv(theta: &Vector3<f64>, w_B: &Vector3<f64>) -> Vector3<f64> {
 /// Stages `k1 = f(x)`, `k2 = dexp^-1(h k1 / 2, f(x (+) h k1 / 2))`, `k3` likewise from `h k2 / 2`,
 /// `k4` from `h k3`; `out = x (+) h (k1 + 2 k2 + 2 k3 + k4) / 6`, summed in that order.
 #[inline]
-pub fn try_rk4_step_into<S, E, F>(x: &S, dt_s: f64, out: &mut S, mut f: F) -> Result<(), E>
+pub fn try_rk4_step_into<S, E, F>(x: &S, dt_s: f64, out: &mut S, f: F) -> Result<(), E>
+where
+    S: LieState,
+    F: FnMut(&S, &mut S::Tangent) -> Result<(), E>,
+{
+    let mut scratch = [S::Tangent::zero(); 3];
+    try_rk4_step_with(x, dt_s, out, &mut scratch, f)
+}
+
+/// [`try_rk4_step_into`] on the caller's three tangents `scratch` (any values on entry; every entry
+/// written before it is read), so that a stepper that keeps them does not clear them per step.
+#[inline]
+pub fn try_rk4_step_with<S, E, F>(
+    x: &S,
+    dt_s: f64,
+    out: &mut S,
+    scratch: &mut [S::Tangent; 3],
+    mut f: F,
+) -> Result<(), E>
 where
     S: LieState,
     F: FnMut(&S, &mut S::Tangent) -> Result<(), E>,
 {
     let h = dt_s;
-    let mut k = S::Tangent::zero();
-    let mut th = S::Tangent::zero();
-    let mut d = S::Tangent::zero();
-    f(x, &mut k)?;
-    d.set_scaled(h / 6.0, &k);
-    th.set_scaled(0.5 * h, &k);
-    x.retract_into(&th, out);
-    f(out, &mut k)?;
-    S::dexp_inv_in_place(&th, &mut k);
-    d.axpy(h / 3.0, &k);
-    th.set_scaled(0.5 * h, &k);
-    x.retract_into(&th, out);
-    f(out, &mut k)?;
-    S::dexp_inv_in_place(&th, &mut k);
-    d.axpy(h / 3.0, &k);
-    th.set_scaled(h, &k);
-    x.retract_into(&th, out);
-    f(out, &mut k)?;
-    S::dexp_inv_in_place(&th, &mut k);
-    d.axpy(h / 6.0, &k);
-    x.retract_into(&d, out);
+    let [k, th, d] = scratch;
+    f(x, k)?;
+    d.set_scaled(h / 6.0, k);
+    th.set_scaled(0.5 * h, k);
+    x.retract_into(th, out);
+    f(out, k)?;
+    S::dexp_inv_in_place(th, k);
+    d.axpy(h / 3.0, k);
+    th.set_scaled(0.5 * h, k);
+    x.retract_into(th, out);
+    f(out, k)?;
+    S::dexp_inv_in_place(th, k);
+    d.axpy(h / 3.0, k);
+    th.set_scaled(h, k);
+    x.retract_into(th, out);
+    f(out, k)?;
+    S::dexp_inv_in_place(th, k);
+    d.axpy(h / 6.0, k);
+    x.retract_into(d, out);
     Ok(())
 }
 
@@ -398,6 +414,28 @@ pub fn try_erk_step_into<St, E, F, const S: usize>(
     dt_s: f64,
     tab: &Tableau<S>,
     out: &mut St,
+    f: F,
+) -> Result<(), E>
+where
+    St: LieState,
+    F: FnMut(&St, &mut St::Tangent) -> Result<(), E>,
+{
+    let mut k = [St::Tangent::zero(); S];
+    let mut th = St::Tangent::zero();
+    try_erk_step_with(x, dt_s, tab, out, &mut k, &mut th, f)
+}
+
+/// [`try_erk_step_into`] on the caller's stage tangents `k` and increment `th` (any values on
+/// entry; every entry written before it is read), so that a stepper that keeps them does not
+/// clear them per step.
+#[inline]
+pub fn try_erk_step_with<St, E, F, const S: usize>(
+    x: &St,
+    dt_s: f64,
+    tab: &Tableau<S>,
+    out: &mut St,
+    k: &mut [St::Tangent; S],
+    th: &mut St::Tangent,
     mut f: F,
 ) -> Result<(), E>
 where
@@ -405,8 +443,6 @@ where
     F: FnMut(&St, &mut St::Tangent) -> Result<(), E>,
 {
     let h = dt_s;
-    let mut k = [St::Tangent::zero(); S];
-    let mut th = St::Tangent::zero();
     f(x, &mut k[0])?;
     for i in 1..S {
         {
@@ -421,20 +457,20 @@ where
             }
             th.set_lincomb(&terms[..n]);
         }
-        x.retract_into(&th, out);
+        x.retract_into(th, out);
         f(out, &mut k[i])?;
-        St::dexp_inv_in_place(&th, &mut k[i]);
+        St::dexp_inv_in_place(th, &mut k[i]);
     }
     let mut terms = [(0.0, &k[0]); S];
     let mut n = 0;
-    for (b, ki) in tab.b.iter().zip(&k) {
+    for (b, ki) in tab.b.iter().zip(k.iter()) {
         if *b != 0.0 {
             terms[n] = (h * b, ki);
             n += 1;
         }
     }
     th.set_lincomb(&terms[..n]);
-    x.retract_into(&th, out);
+    x.retract_into(th, out);
     Ok(())
 }
 
@@ -453,6 +489,35 @@ where
         Method::Heun2 => try_erk_step_into(x, dt_s, &HEUN2, out, f),
         Method::Midpoint2 => try_erk_step_into(x, dt_s, &MIDPOINT2, out, f),
         Method::Ralston2 => try_erk_step_into(x, dt_s, &RALSTON2, out, f),
+    }
+}
+
+/// [`try_step_into`] on the caller's four tangents `scratch` (any values on entry; every entry
+/// written before it is read): a stepper that keeps them across its steps does not clear them per
+/// step. The same bits as [`try_step_into`].
+#[inline]
+pub fn try_step_with<S, E, F>(
+    method: Method,
+    x: &S,
+    dt_s: f64,
+    out: &mut S,
+    scratch: &mut [S::Tangent; 4],
+    f: F,
+) -> Result<(), E>
+where
+    S: LieState,
+    F: FnMut(&S, &mut S::Tangent) -> Result<(), E>,
+{
+    let (k3, rest) = scratch.split_first_chunk_mut::<3>().expect("four tangents");
+    let (k2, _) = k3.split_first_chunk_mut::<2>().expect("three tangents");
+    let th = &mut rest[0];
+    match method {
+        Method::Rk4 => try_rk4_step_with(x, dt_s, out, k3, f),
+        Method::Kutta3 => try_erk_step_with(x, dt_s, &KUTTA3, out, k3, th, f),
+        Method::Ralston3 => try_erk_step_with(x, dt_s, &RALSTON3, out, k3, th, f),
+        Method::Heun2 => try_erk_step_with(x, dt_s, &HEUN2, out, k2, th, f),
+        Method::Midpoint2 => try_erk_step_with(x, dt_s, &MIDPOINT2, out, k2, th, f),
+        Method::Ralston2 => try_erk_step_with(x, dt_s, &RALSTON2, out, k2, th, f),
     }
 }
 

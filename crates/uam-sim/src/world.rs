@@ -177,6 +177,9 @@ pub struct World {
     /// they were computed from: the next step's first stage is at that state and reuses them
     /// when its force and point are the same bits.
     end_structure: Option<StructureEval>,
+    /// The integrator's stage tangents, kept from step to step (every entry is written before it
+    /// is read: no clearing per step); `None` only while a step holds them.
+    scratch: Option<Box<[WorldTangent; 4]>>,
 }
 
 /// The structure's derivative and friction mode at a state under a force at a point (what
@@ -372,6 +375,7 @@ impl World {
             gear_inverse_mass_per_kg: 0.0,
             method: new_world_method(),
             end_structure: None,
+            scratch: Some(Box::new([WorldTangent::zero(); 4])),
         }
     }
 
@@ -688,6 +692,8 @@ impl World {
         if let Some(st) = stages.as_deref_mut() {
             st.method = method;
         }
+        let mut scratch =
+            self.scratch.take().unwrap_or_else(|| Box::new([WorldTangent::zero(); 4]));
         let mut f = |s: &WorldState, d: &mut WorldTangent| {
             // The first stage is at `x`, whose kinematics the workspace may hold; every later
             // one at a state the step just made.
@@ -705,7 +711,9 @@ impl World {
             }
             Ok(())
         };
-        match integrator::try_step_into(method, x, h_s, out, &mut f) {
+        let result = integrator::try_step_with(method, x, h_s, out, &mut scratch, &mut f);
+        self.scratch = Some(scratch);
+        match result {
             Ok(()) => {}
             Err(Stop::Plant(e)) => return Err(e),
             Err(Stop::Mode) => {}

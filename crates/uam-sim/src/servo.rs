@@ -39,13 +39,15 @@ pub fn servo_torque_and_clamps(
 /// included) without `f64::clamp`'s check of its bounds, which a validated limit never fails.
 #[inline(always)]
 fn clamp_symmetric(v: f64, lim: f64) -> f64 {
-    if v < -lim {
-        -lim
-    } else if v > lim {
-        lim
-    } else {
-        v
+    // `f64::clamp`'s body without its assertion.
+    let mut x = v;
+    if x < -lim {
+        x = -lim;
     }
+    if x > lim {
+        x = lim;
+    }
+    x
 }
 
 /// The position reference at which the servo, at rest at `q_rad`, produces `torque_n_m`; `None` if

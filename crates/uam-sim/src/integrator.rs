@@ -583,6 +583,33 @@ mod tests {
         }
     }
 
+    /// A step on kept tangents (`try_step_with`, whatever they hold on entry: NaN and huge values
+    /// first, then what the previous step of another method left) equals the step that makes
+    /// its own (`try_step_into`), bit for bit, for every method and over many steps.
+    #[test]
+    fn steps_on_kept_tangents_equal_fresh_steps() {
+        type S = (Att, f64);
+        let f = |(_, t): &S, d: &mut <S as LieState>::Tangent| -> Result<(), ()> {
+            *d = (Vector3::new((2.0 * t).sin(), (3.0 * t).cos(), 0.5 + t), 1.0 - 0.3 * t);
+            Ok(())
+        };
+        let mut scratch = [(Vector3::repeat(f64::NAN), 1e300); 4];
+        let bits = |s: &S| (s.0.0.coords.map(f64::to_bits), s.1.to_bits());
+        for method in Method::ALL {
+            let start: S = (Att(UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1)), 0.0);
+            let (mut a, mut b) = (start.clone(), start);
+            for h in [1e-3, 0.01, 0.1, 0.3] {
+                for _ in 0..20 {
+                    let (xa, xb) = (a.clone(), b.clone());
+                    try_step_into(method, &xa, h, &mut a, f).unwrap();
+                    try_step_with(method, &xb, h, &mut b, &mut scratch, f).unwrap();
+                    assert_eq!(bits(&a), bits(&b), "{}", method.name());
+                }
+            }
+            assert!(a.1 > 0.0, "{}: the steps moved", method.name());
+        }
+    }
+
     /// The in-place step equals a textbook by-value RKMK4 step, bit for bit, on a rotation with
     /// a time-varying body rate (the attitude part exercises retract and dexp^-1).
     #[test]

@@ -1,6 +1,7 @@
-//! A 10 s cart run, cart-33kg and cart-42kg (2 ms RK4 physics with contact, sensors, both controller loops, logging):
-//! the goal is at least 1000x faster than real time on one core (docs/EXPERIMENTS.md). Beside it, one
-//! plant step (RK4, four derivatives with the pad pressed on the cart's face), to tell the loop's
+//! A 10 s cart run, cart-33kg and cart-42kg (the default 2 ms physics step and method, Kutta's RK3,
+//! with contact, sensors, both controller loops, logging): the goal is at least 1000x faster than
+//! real time on one core (docs/PERFORMANCE.md). Beside it, one plant step of 1 ms (the default
+//! method, three derivatives, with the pad pressed on the cart's face), to tell the loop's
 //! cost from the plant's; and that step chained (each from the last one's result), to show the
 //! run's dependent steps cost what independent ones do.
 //!
@@ -52,7 +53,7 @@ fn plant_step(c: &mut Criterion) {
     let contact = plant.contact_at(&x);
     assert!(contact.active);
     let mut out = x;
-    c.bench_function("plant step in contact (RK4, 1 ms)", |b| {
+    c.bench_function("plant step in contact (1 ms)", |b| {
         b.iter(|| {
             plant.step_from_into(black_box(&x), &contact, &u, 1e-3, &mut out).expect("step");
             black_box(out.vehicle.q[0])

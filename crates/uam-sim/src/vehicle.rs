@@ -360,11 +360,26 @@ impl VehiclePlant {
 
     /// [`Self::derivative_and_servo_clamps_into`] on the kinematics the workspace holds, which
     /// must be those at `s.q` ([`Self::refresh_kinematics`] or [`Self::ensure_kinematics`]).
-    #[inline(always)]
+    #[inline]
     pub(crate) fn derivative_and_servo_clamps_on_kinematics(
         &mut self,
         s: &VehicleState,
         u: &VehicleInput,
+        ext: &[ExternalForce],
+        d: &mut VehicleTangent,
+    ) -> Result<u32, PlantError> {
+        self.derivative_and_servo_clamps_held(s, u, false, ext, d)
+    }
+
+    /// [`Self::derivative_and_servo_clamps_on_kinematics`]; with `input_held`, `u` is the input of
+    /// this plant's previous derivative (a later stage of the step that held it), whose commanded
+    /// rotor speeds are kept without comparing the commands again (the same bits).
+    #[inline(always)]
+    pub(crate) fn derivative_and_servo_clamps_held(
+        &mut self,
+        s: &VehicleState,
+        u: &VehicleInput,
+        input_held: bool,
         ext: &[ExternalForce],
         d: &mut VehicleTangent,
     ) -> Result<u32, PlantError> {
@@ -388,7 +403,9 @@ impl VehiclePlant {
         let same = |c: &[f64; MAX_ROTORS]| {
             c[..nr].iter().zip(&u.rotor_thrust_cmd_n[..nr]).all(|(a, b)| a.to_bits() == b.to_bits())
         };
-        if !self.rotor_cmd_n.as_ref().is_some_and(same) {
+        let kept = self.rotor_cmd_n.is_some()
+            && (input_held || self.rotor_cmd_n.as_ref().is_some_and(same));
+        if !kept {
             for (k, r) in self.robot.rotors().iter().enumerate() {
                 self.rotor_cmd_speed_rad_s[k] =
                     rotor::speed_for_thrust_rad_s(r, u.rotor_thrust_cmd_n[k]);

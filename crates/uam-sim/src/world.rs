@@ -499,10 +499,10 @@ impl World {
         // A first stage (not fresh) may be at the last step's end state: its structure
         // derivative may be reused.
         match c {
-            Some(c) => self.derivative_on_kinematics(x, u, c, !fresh, d),
+            Some(c) => self.derivative_on_kinematics(x, u, c, !fresh, fresh, d),
             None => {
                 let c = self.contact_on_kinematics(x);
-                self.derivative_on_kinematics(x, u, &c, !fresh, d)
+                self.derivative_on_kinematics(x, u, &c, !fresh, fresh, d)
             }
         }
     }
@@ -540,12 +540,14 @@ impl World {
         d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
         self.vehicle.ensure_kinematics(&x.vehicle.q);
-        self.derivative_on_kinematics(x, u, c, false, d)
+        self.derivative_on_kinematics(x, u, c, false, false, d)
     }
 
     /// [`World::derivative_into`] on the kinematics the vehicle's workspace holds (those at
     /// `x.vehicle.q`); with `reuse`, the structure's derivative of the last end-state mode check
-    /// if it was computed from the same inputs (the same bits as computing it).
+    /// if it was computed from the same inputs (the same bits as computing it); with
+    /// `input_held`, `u` is the input of the vehicle's previous derivative (a later stage of the
+    /// step: [`VehiclePlant::derivative_and_servo_clamps_held`]).
     #[inline(always)]
     fn derivative_on_kinematics(
         &mut self,
@@ -553,6 +555,7 @@ impl World {
         u: &VehicleInput,
         c: &ContactResult,
         reuse: bool,
+        input_held: bool,
         d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
         let link = self.vehicle.robot().end_effector().link;
@@ -579,25 +582,28 @@ impl World {
                 torque_W: e.vehicle_torque_W_n_m,
             };
             n += 1;
-            self.vehicle.derivative_and_servo_clamps_on_kinematics(
+            self.vehicle.derivative_and_servo_clamps_held(
                 &x.vehicle,
                 u,
+                input_held,
                 &all[..n],
                 &mut d.vehicle,
             )?
         } else if let Some(g) = &self.ground {
             let ext = [ext[0], g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W())];
             let ext = if c.active { &ext[..] } else { &ext[1..] };
-            self.vehicle.derivative_and_servo_clamps_on_kinematics(
+            self.vehicle.derivative_and_servo_clamps_held(
                 &x.vehicle,
                 u,
+                input_held,
                 ext,
                 &mut d.vehicle,
             )?
         } else {
-            self.vehicle.derivative_and_servo_clamps_on_kinematics(
+            self.vehicle.derivative_and_servo_clamps_held(
                 &x.vehicle,
                 u,
+                input_held,
                 &ext[..n_ext],
                 &mut d.vehicle,
             )?
@@ -1097,6 +1103,28 @@ mod tests {
                     k as f64 * hh
                 );
             }
+        }
+    }
+
+    /// A step's later stages keep the commanded rotor speeds its first stage computed for the held
+    /// input: a world that stepped under one input steps under another bit for bit as a fresh
+    /// world does (in contact and free), and not as under the first.
+    #[test]
+    fn a_new_input_is_taken_at_the_steps_first_stage() {
+        for depth in [0.002, -0.05] {
+            let (mut a, v, u) = hover_at_face(depth);
+            let (mut b, _, _) = hover_at_face(depth);
+            let x = a.initial_state(v);
+            assert_eq!(a.contact_at(&x).active, depth > 0.0);
+            let mut u2 = u;
+            for (k, t) in u2.rotor_thrust_cmd_n.iter_mut().take(4).enumerate() {
+                *t *= 1.0 + 0.05 * (k as f64 + 1.0);
+            }
+            let before = a.step(&x, &u, 2e-3).unwrap();
+            let got = a.step(&x, &u2, 2e-3).unwrap();
+            assert_eq!(got, b.step(&x, &u2, 2e-3).unwrap(), "depth {depth}");
+            assert_ne!(got, before, "depth {depth}");
+            assert_eq!(a.step(&x, &u, 2e-3).unwrap(), before, "depth {depth}");
         }
     }
 

@@ -129,7 +129,7 @@ impl LieState for VehicleState {
         self.retract_into(d, &mut s);
         s
     }
-    #[inline]
+    #[inline(always)]
     fn retract_into(&self, d: &VehicleTangent, s: &mut Self) {
         for k in 0..3 {
             s.q[k] = self.q[k] + d.dq[k];
@@ -368,6 +368,21 @@ impl VehiclePlant {
         ext: &[ExternalForce],
         d: &mut VehicleTangent,
     ) -> Result<u32, PlantError> {
+        self.derivative_and_servo_clamps_held(s, u, false, ext, d)
+    }
+
+    /// [`Self::derivative_and_servo_clamps_on_kinematics`]; with `input_held`, `u` is the input of
+    /// this plant's previous derivative (a later stage of the step that held it), whose commanded
+    /// rotor speeds are kept without comparing the commands again (the same bits).
+    #[inline(always)]
+    pub(crate) fn derivative_and_servo_clamps_held(
+        &mut self,
+        s: &VehicleState,
+        u: &VehicleInput,
+        input_held: bool,
+        ext: &[ExternalForce],
+        d: &mut VehicleTangent,
+    ) -> Result<u32, PlantError> {
         let nr = self.robot.rotors().len();
         let (f_B, m_B) = rotor::rotor_wrench_B(self.robot.rotors(), &s.rotor_speed_rad_s[..nr]);
         let mut tau = VelocityVector::zeros();
@@ -388,7 +403,9 @@ impl VehiclePlant {
         let same = |c: &[f64; MAX_ROTORS]| {
             c[..nr].iter().zip(&u.rotor_thrust_cmd_n[..nr]).all(|(a, b)| a.to_bits() == b.to_bits())
         };
-        if !self.rotor_cmd_n.as_ref().is_some_and(same) {
+        let kept = self.rotor_cmd_n.is_some()
+            && (input_held || self.rotor_cmd_n.as_ref().is_some_and(same));
+        if !kept {
             for (k, r) in self.robot.rotors().iter().enumerate() {
                 self.rotor_cmd_speed_rad_s[k] =
                     rotor::speed_for_thrust_rad_s(r, u.rotor_thrust_cmd_n[k]);

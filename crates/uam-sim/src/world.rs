@@ -84,7 +84,7 @@ impl Tangent for WorldTangent {
     }
     /// Each entry written once, the terms summed left to right (the trait's bits), for up to
     /// four terms.
-    #[inline]
+    #[inline(always)]
     fn set_lincomb(&mut self, terms: &[(f64, &Self)]) {
         crate::integrator::lincomb_up_to_four!(self, terms);
     }
@@ -116,7 +116,7 @@ impl LieState for WorldState {
         self.retract_into(d, &mut out);
         out
     }
-    #[inline]
+    #[inline(always)]
     fn retract_into(&self, d: &WorldTangent, out: &mut Self) {
         self.vehicle.retract_into(&d.vehicle, &mut out.vehicle);
         for i in 0..self.structure.q.len() {
@@ -177,6 +177,9 @@ pub struct World {
     /// they were computed from: the next step's first stage is at that state and reuses them
     /// when its force and point are the same bits.
     end_structure: Option<StructureEval>,
+    /// The integrator's stage tangents, kept from step to step (every entry is written before it
+    /// is read: no clearing per step); `None` only while a step holds them.
+    scratch: Option<Box<[WorldTangent; 4]>>,
 }
 
 /// The structure's derivative and friction mode at a state under a force at a point (what
@@ -372,6 +375,7 @@ impl World {
             gear_inverse_mass_per_kg: 0.0,
             method: new_world_method(),
             end_structure: None,
+            scratch: Some(Box::new([WorldTangent::zero(); 4])),
         }
     }
 
@@ -495,10 +499,10 @@ impl World {
         // A first stage (not fresh) may be at the last step's end state: its structure
         // derivative may be reused.
         match c {
-            Some(c) => self.derivative_on_kinematics(x, u, c, !fresh, d),
+            Some(c) => self.derivative_on_kinematics(x, u, c, !fresh, fresh, d),
             None => {
                 let c = self.contact_on_kinematics(x);
-                self.derivative_on_kinematics(x, u, &c, !fresh, d)
+                self.derivative_on_kinematics(x, u, &c, !fresh, fresh, d)
             }
         }
     }
@@ -536,19 +540,22 @@ impl World {
         d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
         self.vehicle.ensure_kinematics(&x.vehicle.q);
-        self.derivative_on_kinematics(x, u, c, false, d)
+        self.derivative_on_kinematics(x, u, c, false, false, d)
     }
 
     /// [`World::derivative_into`] on the kinematics the vehicle's workspace holds (those at
     /// `x.vehicle.q`); with `reuse`, the structure's derivative of the last end-state mode check
-    /// if it was computed from the same inputs (the same bits as computing it).
-    #[inline]
+    /// if it was computed from the same inputs (the same bits as computing it); with
+    /// `input_held`, `u` is the input of the vehicle's previous derivative (a later stage of the
+    /// step: [`VehiclePlant::derivative_and_servo_clamps_held`]).
+    #[inline(always)]
     fn derivative_on_kinematics(
         &mut self,
         x: &WorldState,
         u: &VehicleInput,
         c: &ContactResult,
         reuse: bool,
+        input_held: bool,
         d: &mut WorldTangent,
     ) -> Result<u32, PlantError> {
         let link = self.vehicle.robot().end_effector().link;
@@ -575,25 +582,28 @@ impl World {
                 torque_W: e.vehicle_torque_W_n_m,
             };
             n += 1;
-            self.vehicle.derivative_and_servo_clamps_on_kinematics(
+            self.vehicle.derivative_and_servo_clamps_held(
                 &x.vehicle,
                 u,
+                input_held,
                 &all[..n],
                 &mut d.vehicle,
             )?
         } else if let Some(g) = &self.ground {
             let ext = [ext[0], g.wrench_on(&x.vehicle).as_external_force(&x.vehicle.position_W())];
             let ext = if c.active { &ext[..] } else { &ext[1..] };
-            self.vehicle.derivative_and_servo_clamps_on_kinematics(
+            self.vehicle.derivative_and_servo_clamps_held(
                 &x.vehicle,
                 u,
+                input_held,
                 ext,
                 &mut d.vehicle,
             )?
         } else {
-            self.vehicle.derivative_and_servo_clamps_on_kinematics(
+            self.vehicle.derivative_and_servo_clamps_held(
                 &x.vehicle,
                 u,
+                input_held,
                 &ext[..n_ext],
                 &mut d.vehicle,
             )?
@@ -688,6 +698,8 @@ impl World {
         if let Some(st) = stages.as_deref_mut() {
             st.method = method;
         }
+        let mut scratch =
+            self.scratch.take().unwrap_or_else(|| Box::new([WorldTangent::zero(); 4]));
         let mut f = |s: &WorldState, d: &mut WorldTangent| {
             // The first stage is at `x`, whose kinematics the workspace may hold; every later
             // one at a state the step just made.
@@ -705,7 +717,9 @@ impl World {
             }
             Ok(())
         };
-        match integrator::try_step_into(method, x, h_s, out, &mut f) {
+        let result = integrator::try_step_with(method, x, h_s, out, &mut scratch, &mut f);
+        self.scratch = Some(scratch);
+        match result {
             Ok(()) => {}
             Err(Stop::Plant(e)) => return Err(e),
             Err(Stop::Mode) => {}
@@ -1089,6 +1103,28 @@ mod tests {
                     k as f64 * hh
                 );
             }
+        }
+    }
+
+    /// A step's later stages keep the commanded rotor speeds its first stage computed for the held
+    /// input: a world that stepped under one input steps under another bit for bit as a fresh
+    /// world does (in contact and free), and not as under the first.
+    #[test]
+    fn a_new_input_is_taken_at_the_steps_first_stage() {
+        for depth in [0.002, -0.05] {
+            let (mut a, v, u) = hover_at_face(depth);
+            let (mut b, _, _) = hover_at_face(depth);
+            let x = a.initial_state(v);
+            assert_eq!(a.contact_at(&x).active, depth > 0.0);
+            let mut u2 = u;
+            for (k, t) in u2.rotor_thrust_cmd_n.iter_mut().take(4).enumerate() {
+                *t *= 1.0 + 0.05 * (k as f64 + 1.0);
+            }
+            let before = a.step(&x, &u, 2e-3).unwrap();
+            let got = a.step(&x, &u2, 2e-3).unwrap();
+            assert_eq!(got, b.step(&x, &u2, 2e-3).unwrap(), "depth {depth}");
+            assert_ne!(got, before, "depth {depth}");
+            assert_eq!(a.step(&x, &u, 2e-3).unwrap(), before, "depth {depth}");
         }
     }
 

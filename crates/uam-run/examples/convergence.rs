@@ -6,7 +6,9 @@
 //! cargo run --release -p uam-run --example convergence -- [--ref DT] [--repeat N] SCENARIO.toml... -- DT...
 //! ```
 //! `--perturb DX` offsets the compared runs' initial x by DX \[m\] (sensitivity to a tiny
-//! perturbation); `--duration S` shortens every run; `--method NAME` steps the compared runs with
+//! perturbation); `--duration S` shortens every run; `--position-period S` sets every run's
+//! position-loop period (steps must divide it: 0.008 lets a 4 ms step land on both loops, which
+//! the shipped 10 ms period does not); `--method NAME` steps the compared runs with
 //! that integrator (`uam_sim::integrator::Method::name`: rk4, kutta3, ralston3, heun2, midpoint2,
 //! ralston2), `--ref-method NAME` the reference (default rk4); `--seeds N` runs every scenario on
 //! the noise seeds 1 to N instead of its own (both runs of a pair on the same seed; the scenario's
@@ -43,6 +45,7 @@ fn main() {
     let duration = take("--duration", 0.0);
     let n_seeds = take("--seeds", 0.0) as u64;
     let max_ties = take("--shadowed", 0.0) as usize;
+    let position_period = take("--position-period", 0.0);
     let mut take_name = |flag: &str, default: &str| -> String {
         match args.iter().position(|a| a == flag) {
             Some(i) => {
@@ -74,6 +77,9 @@ fn main() {
         let base_name = s.name.clone();
         if duration > 0.0 {
             s.duration_s = duration;
+        }
+        if position_period > 0.0 {
+            s.timing.position_period_s = position_period;
         }
         if let Some(seed) = seed {
             s.seed = seed;

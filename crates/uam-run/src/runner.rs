@@ -400,7 +400,7 @@ pub fn run_setup_with(
     let has_horizontal_dob =
         controller.name().parse::<uam_control::Variant>().is_ok_and(|v| v.has_horizontal_dob());
     let mut result =
-        sim.finish(controller.name(), has_horizontal_dob, clock.elapsed().as_secs_f64());
+        sim.into_result(controller.name(), has_horizontal_dob, clock.elapsed().as_secs_f64());
     if let Some(task) = &setup.scenario.task {
         result.summary.goal = Some(crate::metrics::goal_summary(
             &result.log,

@@ -799,6 +799,29 @@ impl Sim {
     ) -> RunResult {
         let log =
             RunLog { rows: self.log.rows.iter().filter(|r| r.t_s <= t_end_s).cloned().collect() };
+        self.result_with(log, controller, has_horizontal_dob, wall_time_s)
+    }
+
+    /// [`Sim::finish`] of a run that ends here: the log moves into the result instead of being
+    /// copied (the same result).
+    pub fn into_result(
+        mut self,
+        controller: &str,
+        has_horizontal_dob: bool,
+        wall_time_s: f64,
+    ) -> RunResult {
+        let log = std::mem::take(&mut self.log);
+        self.result_with(log, controller, has_horizontal_dob, wall_time_s)
+    }
+
+    /// The result of the run on `log` (its rows, or the first of them).
+    fn result_with(
+        &self,
+        log: RunLog,
+        controller: &str,
+        has_horizontal_dob: bool,
+        wall_time_s: f64,
+    ) -> RunResult {
         let sc = &self.setup.scenario;
         let meta = RunMeta {
             scenario: sc.name.clone(),
@@ -836,6 +859,24 @@ mod tests {
     /// a door: the log row's yaw is `yaw_zyx` of the true attitude and its pad the end-effector
     /// state's pad centre (what the rules computed for themselves), and the cached Euler angles of
     /// the estimate are `euler_zyx` of it.
+    /// The result that moves the log out of the run is the one that copies it.
+    #[test]
+    fn into_result_is_finish() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let mut sc = crate::Scenario::from_file(&dir.join("cart-42kg.toml")).unwrap();
+        sc.duration_s = 3.0;
+        let setup = crate::runner::prepare(&sc).unwrap();
+        let mut sim = Sim::new(&setup, Start::Hovering);
+        let mut c = uam_control::Controller::new(setup.controller);
+        while sim.step(&mut c) == Status::Running {}
+        let copied = sim.finish("dob", true, 0.5);
+        let moved = sim.into_result("dob", true, 0.5);
+        assert!(copied.log.rows.len() > 100);
+        assert_eq!(copied.log, moved.log);
+        assert_eq!(format!("{:?}", copied.summary), format!("{:?}", moved.summary));
+        assert_eq!(format!("{:?}", copied.outcome), format!("{:?}", moved.outcome));
+    }
+
     #[test]
     fn shared_truth_and_estimate_angles_are_the_ones_computed_afresh() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");

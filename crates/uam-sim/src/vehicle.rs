@@ -536,7 +536,8 @@ impl VehiclePlant {
 
     /// Position of the whole-system centre of mass \[m, W\] at a state.
     pub fn com_W(&mut self, s: &VehicleState) -> Vector3<f64> {
-        self.ensure_kinematics_and_velocity(s);
+        // From the link poses alone (no velocity pass).
+        self.ensure_kinematics(&s.q);
         uam_model::com_position_W(&self.robot, &self.data)
     }
 

@@ -355,25 +355,14 @@ impl VehiclePlant {
         d: &mut VehicleTangent,
     ) -> Result<u32, PlantError> {
         self.ensure_kinematics(&s.q);
-        self.derivative_and_servo_clamps_on_kinematics(s, u, ext, d)
-    }
-
-    /// [`Self::derivative_and_servo_clamps_into`] on the kinematics the workspace holds, which
-    /// must be those at `s.q` ([`Self::refresh_kinematics`] or [`Self::ensure_kinematics`]).
-    #[inline]
-    pub(crate) fn derivative_and_servo_clamps_on_kinematics(
-        &mut self,
-        s: &VehicleState,
-        u: &VehicleInput,
-        ext: &[ExternalForce],
-        d: &mut VehicleTangent,
-    ) -> Result<u32, PlantError> {
         self.derivative_and_servo_clamps_held(s, u, false, ext, d)
     }
 
-    /// [`Self::derivative_and_servo_clamps_on_kinematics`]; with `input_held`, `u` is the input of
-    /// this plant's previous derivative (a later stage of the step that held it), whose commanded
-    /// rotor speeds are kept without comparing the commands again (the same bits).
+    /// [`Self::derivative_and_servo_clamps_into`] on the kinematics the workspace holds, which
+    /// must be those at `s.q` ([`Self::refresh_kinematics`] or [`Self::ensure_kinematics`]); with
+    /// `input_held`, `u` is the input of this plant's previous derivative (a later stage of the
+    /// step that held it), whose commanded rotor speeds are kept without comparing the commands
+    /// again (the same bits).
     #[inline(always)]
     pub(crate) fn derivative_and_servo_clamps_held(
         &mut self,

@@ -189,6 +189,29 @@ impl ContactResult {
         (self.contact_point_W - p_W).cross(&self.force_on_pad_W)
     }
 
+    /// The contact law's damping `C = -dF/dv_rel` \[N s/m, W\] (3x3) at this contact: how the
+    /// force on the pad changes with the pad's velocity relative to the face (0 when not active or
+    /// when the normal force is clipped at 0). With the face normal `n`, `u = v_t / s`,
+    /// `s = sqrt(|v_t|^2 + v_eps^2)` for the slip velocity `v_t`, and `P = I - n n^T`:
+    /// `C = c n n^T - mu c u n^T + (mu F_n / s) (P - u u^T)`
+    /// (the normal damping, the friction's dependence on the normal force, and the regularized
+    /// friction's slope: `mu F_n / v_eps` on the tangent plane at zero slip). `n` and `u` are
+    /// read back from the forces (`F_n n = F - F_t`, `u = -F_t / (mu F_n)`), `s` from `|u|`.
+    pub fn damping_W(&self, p: &ContactParams) -> nalgebra::Matrix3<f64> {
+        let f_n = self.normal_force_n;
+        if !self.active || f_n <= 0.0 {
+            return nalgebra::Matrix3::zeros();
+        }
+        let n = (self.force_on_pad_W - self.friction_force_W) / f_n;
+        let mu = p.friction_mu;
+        let u = if mu > 0.0 { -self.friction_force_W / (mu * f_n) } else { Vector3::zeros() };
+        let s = p.v_eps_m_s / (1.0 - u.norm_squared()).max(1e-12).sqrt();
+        let c = p.damping_n_s_per_m;
+        let proj = nalgebra::Matrix3::identity() - n * n.transpose();
+        n * n.transpose() * c - u * n.transpose() * (mu * c)
+            + (proj - u * u.transpose()) * (mu * f_n / s)
+    }
+
     fn inactive(contact_point_W: Vector3<f64>) -> Self {
         Self {
             active: false,

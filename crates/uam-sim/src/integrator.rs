@@ -334,17 +334,24 @@ pub enum Method {
     Midpoint2,
     /// [`RALSTON2`]: two stages, second order, real stability interval 2.
     Ralston2,
+    /// ROS2, the two-stage Rosenbrock-W method of Verwer, Spee, Blom and Hundsdorfer (1999)
+    /// ([`try_ros2_step_with`]): second order whatever the matrix `W` its linear solves use, and
+    /// L-stable where `W` is the Jacobian. The world gives it the pad contact's damping (normal
+    /// damping and friction slope) on the pad's mobility as `W`, so the contact's stiff modes
+    /// need no split. Without a `W` it is Heun's method.
+    Ros2,
 }
 
 impl Method {
     /// Every method, for studies.
-    pub const ALL: [Method; 6] = [
+    pub const ALL: [Method; 7] = [
         Method::Rk4,
         Method::Kutta3,
         Method::Ralston3,
         Method::Heun2,
         Method::Midpoint2,
         Method::Ralston2,
+        Method::Ros2,
     ];
 
     /// Its name (`rk4`, `kutta3`, `ralston3`, `heun2`, `midpoint2`, `ralston2`).
@@ -356,6 +363,7 @@ impl Method {
             Method::Heun2 => "heun2",
             Method::Midpoint2 => "midpoint2",
             Method::Ralston2 => "ralston2",
+            Method::Ros2 => "ros2",
         }
     }
 
@@ -369,7 +377,7 @@ impl Method {
         match self {
             Method::Rk4 => 4,
             Method::Kutta3 | Method::Ralston3 => 3,
-            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2,
+            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 | Method::Ros2 => 2,
         }
     }
 
@@ -378,7 +386,7 @@ impl Method {
         match self {
             Method::Rk4 => 4,
             Method::Kutta3 | Method::Ralston3 => 3,
-            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2,
+            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 | Method::Ros2 => 2,
         }
     }
 
@@ -389,7 +397,8 @@ impl Method {
         match self {
             Method::Rk4 => 2.785,
             Method::Kutta3 | Method::Ralston3 => 2.512,
-            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2.0,
+            // ROS2's on the laws its `W` leaves out: Heun's.
+            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 | Method::Ros2 => 2.0,
         }
     }
 
@@ -489,6 +498,11 @@ where
         Method::Heun2 => try_erk_step_into(x, dt_s, &HEUN2, out, f),
         Method::Midpoint2 => try_erk_step_into(x, dt_s, &MIDPOINT2, out, f),
         Method::Ralston2 => try_erk_step_into(x, dt_s, &RALSTON2, out, f),
+        Method::Ros2 => {
+            let mut k = [S::Tangent::zero(); 2];
+            let mut th = S::Tangent::zero();
+            try_ros2_step_with(x, dt_s, out, &mut k, &mut th, f, |_: &mut S::Tangent| {})
+        }
     }
 }
 
@@ -518,7 +532,56 @@ where
         Method::Heun2 => try_erk_step_with(x, dt_s, &HEUN2, out, k2, th, f),
         Method::Midpoint2 => try_erk_step_with(x, dt_s, &MIDPOINT2, out, k2, th, f),
         Method::Ralston2 => try_erk_step_with(x, dt_s, &RALSTON2, out, k2, th, f),
+        Method::Ros2 => try_ros2_step_with(x, dt_s, out, k2, th, f, |_: &mut S::Tangent| {}),
     }
+}
+
+/// ROS2's `gamma`, `1 + 1/sqrt(2)`: the root of its order-2 condition that makes it L-stable.
+pub const ROS2_GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
+
+/// One step of ROS2 (Verwer, Spee, Blom and Hundsdorfer, SIAM J. Sci. Comput. 20(4), 1999, eq.
+/// 2.2), the two-stage Rosenbrock-W method, as RKMK on a [`LieState`]:
+///
+/// ```text
+/// (I - gamma h W) k1 = f(x)
+/// (I - gamma h W) k2 = f(x (+) h k1) - 2 k1
+/// x_next = x (+) h (3/2 k1 + 1/2 k2)
+/// ```
+///
+/// `solve` applies `(I - gamma h W)^-1` in place, for one `W` over the step (the caller's
+/// approximation of the stiff part of `f`'s Jacobian; gamma [`ROS2_GAMMA`]). The method is second
+/// order for every `W` (a W-method) and L-stable where `W` is the Jacobian; with `W = 0` it is
+/// Heun's method. `k` and `th` are the caller's scratch (any values on entry). Allocation-free.
+/// (Not inlined: a study method, kept out of the default method's stepping code.)
+#[inline(never)]
+pub fn try_ros2_step_with<St, E, F, W>(
+    x: &St,
+    dt_s: f64,
+    out: &mut St,
+    k: &mut [St::Tangent; 2],
+    th: &mut St::Tangent,
+    mut f: F,
+    mut solve: W,
+) -> Result<(), E>
+where
+    St: LieState,
+    F: FnMut(&St, &mut St::Tangent) -> Result<(), E>,
+    W: FnMut(&mut St::Tangent),
+{
+    let h = dt_s;
+    let (k1, k2) = k.split_at_mut(1);
+    let (k1, k2) = (&mut k1[0], &mut k2[0]);
+    f(x, k1)?;
+    solve(k1);
+    th.set_scaled(h, k1);
+    x.retract_into(th, out);
+    f(out, k2)?;
+    St::dexp_inv_in_place(th, k2);
+    k2.axpy(-2.0, k1);
+    solve(k2);
+    th.set_lincomb(&[(1.5 * h, &*k1), (0.5 * h, &*k2)]);
+    x.retract_into(th, out);
+    Ok(())
 }
 
 /// One step of `method` with derivative `f` returned by value.
@@ -697,6 +760,56 @@ mod tests {
         };
         let r = decay(20) / decay(40);
         assert!(r < 2.5, "ratio {r}");
+    }
+
+    /// ROS2 is a W-method: second order whatever its `W` (0, half the Jacobian, the Jacobian,
+    /// twice it) on a stiff nonlinear pair (`y0' = -50 (y0 - cos y1)`, `y1' = 1`); with the
+    /// Jacobian it is L-stable: a step of `h lambda = 1e6` on `y' = -lambda y` leaves almost
+    /// nothing (an explicit method explodes).
+    #[test]
+    fn ros2_is_second_order_for_any_w_and_l_stable_with_the_jacobian() {
+        let f = |y: &[f64; 2], d: &mut [f64; 2]| -> Result<(), core::convert::Infallible> {
+            *d = [-50.0 * (y[0] - y[1].cos()), 1.0];
+            Ok(())
+        };
+        let run = |n: usize, w_scale: f64| {
+            let h = 1.0 / n as f64;
+            let g = ROS2_GAMMA * h;
+            let mut y = [0.0_f64, 0.0];
+            let (mut k, mut th) = ([[0.0; 2]; 2], [0.0; 2]);
+            for _ in 0..n {
+                let from = y;
+                // W = w_scale * (-50) on y0 only: (1 + g 50 w_scale)^-1.
+                let solve = |d: &mut [f64; 2]| d[0] /= 1.0 + g * 50.0 * w_scale;
+                try_ros2_step_with(&from, h, &mut y, &mut k, &mut th, f, solve).unwrap();
+            }
+            y[0]
+        };
+        for w_scale in [0.0, 0.5, 1.0, 2.0] {
+            let reference = run(1 << 16, w_scale);
+            let (e1, e2) =
+                ((run(200, w_scale) - reference).abs(), (run(400, w_scale) - reference).abs());
+            let r = e1 / e2;
+            assert!((3.4..4.6).contains(&r), "W scale {w_scale}: ratio {r} ({e1:e}, {e2:e})");
+        }
+        // L-stable with the exact Jacobian: one step of h lambda = 1e6.
+        let lam = 1.0e6;
+        let (mut k, mut th, mut y) = ([0.0_f64; 2], 0.0_f64, 0.0_f64);
+        try_ros2_step_with(
+            &1.0_f64,
+            1.0,
+            &mut y,
+            &mut k,
+            &mut th,
+            |y: &f64, d: &mut f64| -> Result<(), core::convert::Infallible> {
+                *d = -lam * y;
+                Ok(())
+            },
+            |d: &mut f64| *d /= 1.0 + ROS2_GAMMA * lam,
+        )
+        .unwrap();
+        assert!(y.abs() < 1e-5, "{y}");
+        assert!(method_step(Method::Heun2, &1.0_f64, 1.0, |y| -lam * y).abs() > 1e10);
     }
 
     /// Each method's stability limit is where its amplification on `y' = -lambda y` reaches

@@ -11,10 +11,10 @@
 // Frame-annotated names (p_WB, w_B, R_WB) follow the project's convention.
 #![allow(non_snake_case)]
 
-use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, SMatrix, UnitQuaternion, Vector3};
 use uam_model::{
-    ConfigVector, Data, EndEffectorState, ExternalForce, GRAVITY_M_S2, MAX_JOINTS, MAX_ROTORS,
-    RobotParams, VelocityVector,
+    ConfigVector, Data, EndEffectorState, ExternalForce, GRAVITY_M_S2, MAX_JOINTS, MAX_NV,
+    MAX_ROTORS, RobotParams, VelocityVector,
 };
 
 use crate::integrator::{LieState, Tangent, lincomb_array, so3_dexp_inv, so3_retract};
@@ -466,6 +466,35 @@ impl VehiclePlant {
         }
         d.d_rotor_speed_rad_s = [0.0; MAX_ROTORS];
         Ok(())
+    }
+
+    /// The pad's mobility on the kinematics the workspace holds: `B = M^-1 J_c^T`, the
+    /// generalized accelerations of unit world-frame forces along x, y and z at `point_W` on the
+    /// end-effector link (the forward dynamics at rest without gravity, rotors or servos: exactly
+    /// the inverse mass matrix on the forces' generalized forces), and `J`, the first three rows
+    /// of the end-effector Jacobian at `pad_W` (generalized velocity to that point's velocity, W).
+    pub(crate) fn pad_mobility_on_kinematics(
+        &mut self,
+        point_W: &Vector3<f64>,
+        pad_W: &Vector3<f64>,
+    ) -> Result<(SMatrix<f64, MAX_NV, 3>, SMatrix<f64, 3, MAX_NV>), PlantError> {
+        let link = self.robot.end_effector().link;
+        let zero = VelocityVector::zeros();
+        let mut b = SMatrix::<f64, MAX_NV, 3>::zeros();
+        for i in 0..3 {
+            let ext = [ExternalForce::at_point(link, *point_W, Vector3::ith(i, 1.0))];
+            let a = uam_model::forward_dynamics_on_kinematics(
+                &self.robot,
+                &mut self.data,
+                &zero,
+                &zero,
+                &ext,
+                0.0,
+            )?;
+            b.set_column(i, &a);
+        }
+        let j6 = uam_model::kinematics::point_jacobian_W(&self.robot, &self.data, link, pad_W);
+        Ok((b, j6.fixed_rows::<3>(0).into_owned()))
     }
 
     /// The end-effector pad's pose and velocity at a state.

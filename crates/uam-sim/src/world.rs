@@ -182,6 +182,36 @@ pub struct World {
     scratch: Option<Box<[WorldTangent; 4]>>,
 }
 
+/// `(I - g W)^-1` for `W = -B C J` of rank 3 (Woodbury): `k -> k - g B G J k` with
+/// `G = (I + g C J B)^-1 C`, kept as `P = g B G` and `J`.
+#[derive(Debug, Clone, Copy)]
+struct Ros2W {
+    p: nalgebra::SMatrix<f64, { uam_model::MAX_NV }, 3>,
+    j: nalgebra::SMatrix<f64, 3, { uam_model::MAX_NV }>,
+}
+
+impl Ros2W {
+    /// The factors for `g = gamma h` (`None` if `I + g C J B` is singular).
+    fn new(
+        b: nalgebra::SMatrix<f64, { uam_model::MAX_NV }, 3>,
+        j: nalgebra::SMatrix<f64, 3, { uam_model::MAX_NV }>,
+        c: nalgebra::Matrix3<f64>,
+        g: f64,
+    ) -> Option<Self> {
+        let lam = j * b;
+        let m = nalgebra::Matrix3::identity() + c * lam * g;
+        let gm = m.try_inverse()? * c;
+        Some(Self { p: b * gm * g, j })
+    }
+
+    /// `dv <- (I - g W)^-1 dv`.
+    #[inline]
+    fn solve(&self, dv: &mut uam_model::VelocityVector) {
+        let y = self.j * *dv;
+        *dv -= self.p * y;
+    }
+}
+
 /// The structure's derivative and friction mode at a state under a force at a point (what
 /// [`StructureParams::derivative_with_mode`] gave for them).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -645,7 +675,7 @@ impl World {
 
     /// [`World::mode_of`] and the contact at `x` it computed on the way (`fresh` as
     /// [`World::kinematics_for`]).
-    #[inline]
+    #[inline(always)]
     fn mode_and_contact(
         &mut self,
         x: &WorldState,
@@ -680,6 +710,40 @@ impl World {
         u: &VehicleInput,
         h_s: f64,
         out: &mut WorldState,
+        stages: Option<&mut StepExtras>,
+        may_abort: bool,
+    ) -> Result<bool, PlantError> {
+        if self.method == Method::Ros2 {
+            self.ros2_one_mode(x, c_x, u, h_s, out, stages, may_abort)
+        } else {
+            self.one_mode::<false>(x, c_x, u, h_s, out, stages, may_abort)
+        }
+    }
+
+    /// [`World::rk4_one_mode`] for ROS2 (kept out of the other methods' stepping code).
+    #[inline(never)]
+    fn ros2_one_mode(
+        &mut self,
+        x: &WorldState,
+        c_x: Option<&ContactResult>,
+        u: &VehicleInput,
+        h_s: f64,
+        out: &mut WorldState,
+        stages: Option<&mut StepExtras>,
+        may_abort: bool,
+    ) -> Result<bool, PlantError> {
+        self.one_mode::<true>(x, c_x, u, h_s, out, stages, may_abort)
+    }
+
+    /// [`World::rk4_one_mode`] for ROS2 (`ROS2`) or an explicit method.
+    #[inline(always)]
+    fn one_mode<const ROS2: bool>(
+        &mut self,
+        x: &WorldState,
+        c_x: Option<&ContactResult>,
+        u: &VehicleInput,
+        h_s: f64,
+        out: &mut WorldState,
         mut stages: Option<&mut StepExtras>,
         may_abort: bool,
     ) -> Result<bool, PlantError> {
@@ -697,6 +761,18 @@ impl World {
         let method = self.method;
         if let Some(st) = stages.as_deref_mut() {
             st.method = method;
+        }
+        // ROS2's `W`: the pad law's damping on the pad's mobility at `x` (its contact computed
+        // here if the caller has none, and given to the first stage).
+        let c_here;
+        let mut w = None;
+        if ROS2 {
+            if first.is_none() {
+                self.vehicle.ensure_kinematics(&x.vehicle.q);
+                c_here = self.contact_on_kinematics(x);
+                first = Some(&c_here);
+            }
+            w = self.ros2_w(x, first.expect("set above"), h_s)?;
         }
         let mut scratch =
             self.scratch.take().unwrap_or_else(|| Box::new([WorldTangent::zero(); 4]));
@@ -717,7 +793,17 @@ impl World {
             }
             Ok(())
         };
-        let result = integrator::try_step_with(method, x, h_s, out, &mut scratch, &mut f);
+        let result = if ROS2 {
+            let (k2, rest) = scratch.split_first_chunk_mut::<2>().expect("four tangents");
+            let solve = |d: &mut WorldTangent| {
+                if let Some(w) = &w {
+                    w.solve(&mut d.vehicle.dv);
+                }
+            };
+            integrator::try_ros2_step_with(x, h_s, out, k2, &mut rest[0], &mut f, solve)
+        } else {
+            integrator::try_step_with(method, x, h_s, out, &mut scratch, &mut f)
+        };
         self.scratch = Some(scratch);
         match result {
             Ok(()) => {}
@@ -735,6 +821,27 @@ impl World {
             st.end_contact = Some(c1);
         }
         Ok(mode0 == Some(mode1))
+    }
+
+    /// ROS2's `W` for a step of `h_s` from `x` in contact `c` (`None` without contact force): the
+    /// pad law's damping `C` ([`ContactResult::damping_W`]) on the pad's mobility
+    /// `B = M^-1 J^T` and Jacobian `J` ([`VehiclePlant::pad_mobility_on_kinematics`]),
+    /// `W = -B C J` on the generalized velocities, factored for `(I - gamma h W)^-1`.
+    #[inline(never)]
+    fn ros2_w(
+        &mut self,
+        x: &WorldState,
+        c: &ContactResult,
+        h_s: f64,
+    ) -> Result<Option<Ros2W>, PlantError> {
+        if !c.active || c.normal_force_n <= 0.0 {
+            return Ok(None);
+        }
+        self.vehicle.ensure_kinematics(&x.vehicle.q);
+        let pad = self.vehicle.pad_position_on_kinematics();
+        let damping = c.damping_W(&self.contact);
+        let (b, j) = self.vehicle.pad_mobility_on_kinematics(&c.contact_point_W, &pad)?;
+        Ok(Ros2W::new(b, j, damping, integrator::ROS2_GAMMA * h_s))
     }
 
     /// A step of `h_s` from `x` into `out` located to `h_s / 2^depth`: one RK4 step; if it
@@ -795,7 +902,8 @@ impl World {
     /// 50 N, is stepped in halves instead of leaving the stability interval). At most
     /// [`EVENT_DEPTH`].
     pub fn friction_splits(&self, c: &ContactResult, h_s: f64) -> u32 {
-        if !c.active {
+        // ROS2's `W` holds the pad law's damping: its stiff modes need no split.
+        if !c.active || self.method == Method::Ros2 {
             return 0;
         }
         let p = &self.contact;
@@ -1616,5 +1724,65 @@ mod tests {
         assert!(c.force_on_pad_W.x < 0.0, "the face pushes the pad back along -x");
         let d = p.derivative(&x, &u).unwrap();
         assert!(d.vehicle.dv[0] < 0.0, "the base decelerates along x_B");
+    }
+
+    /// ROS2's `W = -B C J` is the Jacobian of the generalized acceleration with respect to the
+    /// generalized velocity through the pad law: central differences of the derivative at a
+    /// pressed, sliding contact with a turning joint, less those of the same vehicle with the cart
+    /// out of reach (the rotors, servos and Coriolis terms, which `W` leaves out), agree with it
+    /// entry by entry. Applied through its factors, `(I - g W)^-1` inverts `I - g W`.
+    #[test]
+    fn ros2_w_is_the_pad_laws_velocity_jacobian() {
+        let (mut p, mut v, u) = hover_at_face(0.004);
+        v.v[0] = -0.01; // pressing in along x_B
+        v.v[1] = 0.03; // sliding along y
+        v.v[7] = 0.2; // the second joint turning
+        let x = p.initial_state(v);
+        let mut far = with_cart(CartParams { position_m: [5.0, 0.0], ..CartParams::default() });
+        let xf = far.initial_state(v);
+        let c = p.contact_at(&x);
+        assert!(c.active && c.normal_force_n > 0.0 && !far.contact_at(&xf).active);
+        let nv = p.robot().nv();
+        let jac = |w: &mut World, x: &WorldState| {
+            let mut m = nalgebra::DMatrix::<f64>::zeros(nv, nv);
+            for i in 0..nv {
+                let eps = 1e-6;
+                let (mut xp, mut xm) = (*x, *x);
+                xp.vehicle.v[i] += eps;
+                xm.vehicle.v[i] -= eps;
+                let dp = w.derivative(&xp, &u).unwrap().vehicle.dv;
+                let dm = w.derivative(&xm, &u).unwrap().vehicle.dv;
+                for r in 0..nv {
+                    m[(r, i)] = (dp[r] - dm[r]) / (2.0 * eps);
+                }
+            }
+            m
+        };
+        let contact_part = jac(&mut p, &x) - jac(&mut far, &xf);
+        p.vehicle.ensure_kinematics(&x.vehicle.q);
+        let pad = p.vehicle.pad_position_on_kinematics();
+        let damping = c.damping_W(&p.contact);
+        let (b, j) = p.vehicle.pad_mobility_on_kinematics(&c.contact_point_W, &pad).unwrap();
+        let w = -(b * damping * j);
+        let scale = contact_part.amax();
+        assert!(scale > 100.0, "a stiff law: {scale}");
+        for r in 0..nv {
+            for i in 0..nv {
+                let (got, want) = (w[(r, i)], contact_part[(r, i)]);
+                assert!((got - want).abs() < 0.01 * scale, "W[{r},{i}] {got} vs {want}");
+            }
+        }
+        // The factors invert I - g W.
+        let h = 2e-3;
+        let g = integrator::ROS2_GAMMA * h;
+        let f = p.ros2_w(&x, &c, h).unwrap().expect("in contact");
+        for i in 0..nv {
+            let mut e = uam_model::VelocityVector::zeros();
+            e[i] = 1.0;
+            let mut s = e;
+            f.solve(&mut s);
+            let back = s - w * s * g;
+            assert!((back - e).amax() < 1e-9, "column {i}: {back:?}");
+        }
     }
 }

@@ -334,17 +334,22 @@ pub enum Method {
     Midpoint2,
     /// [`RALSTON2`]: two stages, second order, real stability interval 2.
     Ralston2,
+    /// Kutta's RK3, with Heun's RK2 on the world's steps whose pad contact is soft (out of
+    /// contact, or the friction's `h lambda` at most [`crate::world::SOFT_H_LAMBDA`]): the world
+    /// chooses per step ([`crate::world::World`]); elsewhere it is [`Method::Kutta3`].
+    Kutta3Heun2,
 }
 
 impl Method {
     /// Every method, for studies.
-    pub const ALL: [Method; 6] = [
+    pub const ALL: [Method; 7] = [
         Method::Rk4,
         Method::Kutta3,
         Method::Ralston3,
         Method::Heun2,
         Method::Midpoint2,
         Method::Ralston2,
+        Method::Kutta3Heun2,
     ];
 
     /// Its name (`rk4`, `kutta3`, `ralston3`, `heun2`, `midpoint2`, `ralston2`).
@@ -356,6 +361,7 @@ impl Method {
             Method::Heun2 => "heun2",
             Method::Midpoint2 => "midpoint2",
             Method::Ralston2 => "ralston2",
+            Method::Kutta3Heun2 => "kutta3-heun2",
         }
     }
 
@@ -368,7 +374,7 @@ impl Method {
     pub fn stages(self) -> usize {
         match self {
             Method::Rk4 => 4,
-            Method::Kutta3 | Method::Ralston3 => 3,
+            Method::Kutta3 | Method::Ralston3 | Method::Kutta3Heun2 => 3,
             Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2,
         }
     }
@@ -377,7 +383,7 @@ impl Method {
     pub fn order(self) -> u32 {
         match self {
             Method::Rk4 => 4,
-            Method::Kutta3 | Method::Ralston3 => 3,
+            Method::Kutta3 | Method::Ralston3 | Method::Kutta3Heun2 => 3,
             Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2,
         }
     }
@@ -388,7 +394,7 @@ impl Method {
     pub fn real_stability_limit(self) -> f64 {
         match self {
             Method::Rk4 => 2.785,
-            Method::Kutta3 | Method::Ralston3 => 2.512,
+            Method::Kutta3 | Method::Ralston3 | Method::Kutta3Heun2 => 2.512,
             Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2.0,
         }
     }
@@ -484,7 +490,7 @@ where
 {
     match method {
         Method::Rk4 => try_rk4_step_into(x, dt_s, out, f),
-        Method::Kutta3 => try_erk_step_into(x, dt_s, &KUTTA3, out, f),
+        Method::Kutta3 | Method::Kutta3Heun2 => try_erk_step_into(x, dt_s, &KUTTA3, out, f),
         Method::Ralston3 => try_erk_step_into(x, dt_s, &RALSTON3, out, f),
         Method::Heun2 => try_erk_step_into(x, dt_s, &HEUN2, out, f),
         Method::Midpoint2 => try_erk_step_into(x, dt_s, &MIDPOINT2, out, f),
@@ -513,7 +519,7 @@ where
     let th = &mut rest[0];
     match method {
         Method::Rk4 => try_rk4_step_with(x, dt_s, out, k3, f),
-        Method::Kutta3 => try_erk_step_with(x, dt_s, &KUTTA3, out, k3, th, f),
+        Method::Kutta3 | Method::Kutta3Heun2 => try_erk_step_with(x, dt_s, &KUTTA3, out, k3, th, f),
         Method::Ralston3 => try_erk_step_with(x, dt_s, &RALSTON3, out, k3, th, f),
         Method::Heun2 => try_erk_step_with(x, dt_s, &HEUN2, out, k2, th, f),
         Method::Midpoint2 => try_erk_step_with(x, dt_s, &MIDPOINT2, out, k2, th, f),

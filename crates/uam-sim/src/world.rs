@@ -283,6 +283,15 @@ fn new_world_method() -> Method {
 /// real stability limit is 2.785; 2.5 leaves 10 % for the normal force growing inside the step.
 pub const FRICTION_H_LAMBDA_MAX: f64 = 2.5;
 
+/// [`Method::Kutta3Heun2`]: a step whose pad friction's `h lambda` ([`World::friction_splits`]'s
+/// slope) is at most this takes Heun's RK2.
+pub fn soft_h_lambda() -> f64 {
+    static V: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    *V.get_or_init(|| {
+        std::env::var("UAM_SOFT_HL").ok().and_then(|v| v.parse().ok()).unwrap_or(0.45)
+    })
+}
+
 /// The largest eigenvalue of the pad point's inverse inertia `J M^-1 J^T` \[1/kg\] over a few arm
 /// configurations at hover (the response of the pad's acceleration to a unit force along x, y and
 /// z); 0 if the robot cannot hover (such a robot is refused before a run).
@@ -694,7 +703,13 @@ impl World {
         let mut mode0 = None;
         let mut uniform = true;
         let mut stage = 0;
-        let method = self.method;
+        let method = match (self.method, c_x) {
+            (Method::Kutta3Heun2, Some(c)) if self.friction_h_lambda(c, h_s) <= soft_h_lambda() => {
+                Method::Heun2
+            }
+            (Method::Kutta3Heun2, _) => Method::Kutta3,
+            (m, _) => m,
+        };
         if let Some(st) = stages.as_deref_mut() {
             st.method = method;
         }
@@ -798,10 +813,18 @@ impl World {
         if !c.active {
             return 0;
         }
+        self.halvings(self.friction_h_lambda(c, h_s))
+    }
+
+    /// The pad friction's `h lambda` for a step of `h_s` in contact `c` (0 out of contact):
+    /// `h mu F_n / v_eps` times the pad point's inverse-inertia bound.
+    #[inline]
+    fn friction_h_lambda(&self, c: &ContactResult, h_s: f64) -> f64 {
+        if !c.active {
+            return 0.0;
+        }
         let p = &self.contact;
-        let h_lambda =
-            h_s * p.friction_mu * c.normal_force_n / p.v_eps_m_s * self.pad_inverse_mass_per_kg;
-        self.halvings(h_lambda)
+        h_s * p.friction_mu * c.normal_force_n / p.v_eps_m_s * self.pad_inverse_mass_per_kg
     }
 
     /// [`World::friction_splits`] for the floor's friction under the landing gear at `x` (worlds

@@ -44,6 +44,7 @@ fn main() {
     let perturb = take("--perturb", 0.0);
     let duration = take("--duration", 0.0);
     let n_seeds = take("--seeds", 0.0) as u64;
+    let first_seed = take("--first-seed", 1.0) as u64;
     let max_ties = take("--shadowed", 0.0) as usize;
     let position_period = take("--position-period", 0.0);
     let mut take_name = |flag: &str, default: &str| -> String {
@@ -67,8 +68,11 @@ fn main() {
     let split = args.iter().position(|a| a == "--").unwrap_or(args.len());
     let (files, dts) = args.split_at(split);
     let dts: Vec<f64> = dts.iter().skip(1).map(|d| d.parse().expect("a step")).collect();
-    let seeds: Vec<Option<u64>> =
-        if n_seeds == 0 { vec![None] } else { (1..=n_seeds).map(Some).collect() };
+    let seeds: Vec<Option<u64>> = if n_seeds == 0 {
+        vec![None]
+    } else {
+        (first_seed..first_seed + n_seeds).map(Some).collect()
+    };
     // Per scenario file and step, for `--shadowed`'s summary lines: runs, runs within the bar
     // directly, runs within it shadowed, runs with a tie, ties, worst shadowed ee mm / att deg.
     let mut tally: std::collections::BTreeMap<(String, String), [f64; 7]> = Default::default();

@@ -283,6 +283,17 @@ fn new_world_method() -> Method {
 /// real stability limit is 2.785; 2.5 leaves 10 % for the normal force growing inside the step.
 pub const FRICTION_H_LAMBDA_MAX: f64 = 2.5;
 
+/// The two-stage method of [`Method::Kutta3Heun2`]'s soft steps (`UAM_SOFT_M`, default heun2).
+pub fn soft_method() -> Method {
+    static V: std::sync::OnceLock<Method> = std::sync::OnceLock::new();
+    *V.get_or_init(|| {
+        std::env::var("UAM_SOFT_M")
+            .ok()
+            .and_then(|v| Method::from_name(&v))
+            .unwrap_or(Method::Heun2)
+    })
+}
+
 /// [`Method::Kutta3Heun2`]: a step whose pad friction's `h lambda` ([`World::friction_splits`]'s
 /// slope) is at most this takes Heun's RK2.
 pub fn soft_h_lambda() -> f64 {
@@ -705,7 +716,7 @@ impl World {
         let mut stage = 0;
         let method = match (self.method, c_x) {
             (Method::Kutta3Heun2, Some(c)) if self.friction_h_lambda(c, h_s) <= soft_h_lambda() => {
-                Method::Heun2
+                soft_method()
             }
             (Method::Kutta3Heun2, _) => Method::Kutta3,
             (m, _) => m,

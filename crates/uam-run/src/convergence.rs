@@ -11,7 +11,9 @@
 //! [`shadowed_deviation`] is the comparison for a closed loop with discrete decisions: the flight
 //! software's push reference switches on thresholds of sampled measurements (Algorithm 1's
 //! structure-at-rest test, the safety envelope's hold and back-off, the door's yaw test, the
-//! phases, a box's face switches). Where a measurement lies within the step's error of such a
+//! phases, a box's face switches), and so does the plant: its stick-slip friction lets a structure
+//! break away where the push reaches the static limit. Where a quantity lies within the step's
+//! error of such a
 //! threshold (a tie), the two runs decide a tick apart, and the reference run itself would
 //! decide the other way under a change of that size: the trajectory is then not a continuous
 //! function of the step, or of anything else. The shadowed comparison holds the coarse run to the
@@ -81,11 +83,15 @@ pub fn deviation(a: &RunLog, b: &RunLog) -> Deviation {
     d
 }
 
-/// The flight software's discrete decisions on one position tick: the push reference's phase,
-/// Algorithm 1's structure-at-rest test, the door's yaw test, the safety envelope's state, and a
-/// box task's phase, side, transit waypoint and count of approaches. Equal on two runs while they
-/// decide alike.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The discrete decisions on one position tick: the flight software's (the push reference's
+/// phase, Algorithm 1's structure-at-rest test, the door's yaw test, the safety envelope's state,
+/// and a box task's phase, side, transit waypoint and count of approaches) and the plant's (how
+/// often the structure broke away: ticks where it slides, [`Sim::structure_sliding`], after a tick
+/// where it did not). Equal on two runs while they decide alike. The plant's is a count, not the
+/// mode itself: a structure coming to rest enters the stick band at a well-defined instant, but
+/// the band's edge can fall on either side of a tick, while a break-away under a slowly rising push
+/// is the ill-conditioned threshold (the door's 50 ms apart on door-95cm seed 71, docs/ACCURACY.md).
+#[derive(Debug, Clone, Copy)]
 pub struct Decisions {
     phase: u8,
     at_rest: bool,
@@ -93,11 +99,33 @@ pub struct Decisions {
     envelope: u8,
     planar: Option<(u8, usize, usize)>,
     face_switches: u32,
+    breakaways: u32,
+    /// Whether the structure slid on this tick (what the next tick's count starts from; not
+    /// compared).
+    sliding: bool,
 }
 
 impl Decisions {
-    fn of(c: &Controller) -> Self {
+    /// Whether the flight software decided alike.
+    fn same_flight(&self, o: &Self) -> bool {
+        (self.phase, self.at_rest, self.deferred, self.envelope, self.planar, self.face_switches)
+            == (o.phase, o.at_rest, o.deferred, o.envelope, o.planar, o.face_switches)
+    }
+}
+
+impl PartialEq for Decisions {
+    fn eq(&self, o: &Self) -> bool {
+        self.same_flight(o) && self.breakaways == o.breakaways
+    }
+}
+
+impl Eq for Decisions {}
+
+impl Decisions {
+    /// The decisions of the tick `sim` just logged, after those of the tick before (`previous`).
+    fn of(c: &Controller, sim: &mut Sim, previous: Option<&Decisions>) -> Self {
         let it = &c.last_position_output().internals;
+        let sliding = sim.structure_sliding();
         Self {
             phase: it.phase.as_index(),
             at_rest: it.structure_at_rest,
@@ -105,8 +133,18 @@ impl Decisions {
             envelope: it.envelope.as_index(),
             planar: c.planar_state().map(|r| (r.phase() as u8, r.side(), r.next_waypoint())),
             face_switches: c.contact_switches(),
+            breakaways: breakaways_after(previous, sliding),
+            sliding,
         }
     }
+}
+
+/// The break-away count of a tick on which the structure slides (`sliding`) or not, after the
+/// tick `previous` (the first tick: none, and a structure sliding from the start has not broken
+/// away).
+fn breakaways_after(previous: Option<&Decisions>, sliding: bool) -> u32 {
+    let (before, was_sliding) = previous.map_or((0, true), |p| (p.breakaways, p.sliding));
+    before + u32::from(sliding && !was_sliding)
 }
 
 /// A run with its decisions per log row.
@@ -121,7 +159,8 @@ fn trace(mut sim: Sim, mut controller: Controller, mut decisions: Vec<Decisions>
         let rows = sim.log().rows.len();
         let status = sim.step(&mut controller);
         if sim.log().rows.len() > rows {
-            decisions.push(Decisions::of(&controller));
+            let d = Decisions::of(&controller, &mut sim, decisions.last());
+            decisions.push(d);
         }
         if status == Status::Ended {
             break;
@@ -150,15 +189,21 @@ fn coarse_at_row(setup: &Setup, row: usize) -> (Sim, Controller, Vec<Decisions>)
         }
         let status = sim.step(&mut controller);
         if sim.log().rows.len() > rows {
-            decisions.push(Decisions::of(&controller));
+            let d = Decisions::of(&controller, &mut sim, decisions.last());
+            decisions.push(d);
         }
         assert!(status == Status::Running, "the coarse run ended before row {row}");
     }
 }
 
-/// The first row at or after `from` where two runs decided differently.
+/// The first row at or after `from` where two runs decided differently: the flight software on
+/// that row, or the plant on that row and the next. (A break-away falls between two ticks, so one
+/// at nearly the same instant in both runs may still be logged a tick apart: a parting of one row
+/// is no tie, the rows on either side are compared as they are.)
 fn first_parting(a: &[Decisions], b: &[Decisions], from: usize) -> Option<usize> {
-    (from..a.len().min(b.len())).find(|&i| a[i] != b[i])
+    let n = a.len().min(b.len());
+    let plant_parts = |i: usize| i < n && a[i].breakaways != b[i].breakaways;
+    (from..n).find(|&i| !a[i].same_flight(&b[i]) || (plant_parts(i) && plant_parts(i + 1)))
 }
 
 /// The worst deviation over rows `[from, to)` of two logs.
@@ -261,6 +306,46 @@ pub fn shadowed_deviation(setup: &Setup, factor: u64, max_ties: usize) -> Shadow
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The plant's decision is the count of break-aways: a tick that slides after one that did not
+    /// adds one, coming to rest adds none; two runs differ in it only from one's break-away to the
+    /// other's, and the sliding flag itself is not compared.
+    #[test]
+    fn break_aways_are_counted_and_compared_by_count() {
+        let base = Decisions {
+            phase: 0,
+            at_rest: false,
+            deferred: false,
+            envelope: 0,
+            planar: None,
+            face_switches: 0,
+            breakaways: 0,
+            sliding: true,
+        };
+        let mut ticks: Vec<Decisions> = Vec::new();
+        // Starts sliding (a wall, or a structure already moving), stops, breaks away, stops,
+        // breaks away again.
+        for sliding in [true, true, false, false, true, true, false, true] {
+            let n = breakaways_after(ticks.last(), sliding);
+            ticks.push(Decisions { breakaways: n, sliding, ..base });
+        }
+        let counts: Vec<u32> = ticks.iter().map(|d| d.breakaways).collect();
+        assert_eq!(counts, [0, 0, 0, 0, 1, 1, 1, 2]);
+        // The sliding flag alone does not part two runs; the count does.
+        assert_eq!(ticks[5], Decisions { sliding: false, ..ticks[5] });
+        assert_ne!(ticks[4], ticks[3]);
+        assert_eq!(first_parting(&ticks, &ticks, 0), None);
+        // A break-away one tick later in the other run is no tie; two ticks later is one.
+        let mut later = ticks.clone();
+        later[4] = Decisions { breakaways: 0, sliding: false, ..later[4] };
+        assert_eq!(first_parting(&ticks, &later, 0), None);
+        later[5] = Decisions { breakaways: 0, sliding: false, ..later[5] };
+        assert_eq!(first_parting(&ticks, &later, 0), Some(4));
+        // The flight software's decisions part on their first row.
+        let mut other = ticks.clone();
+        other[6].envelope = 1;
+        assert_eq!(first_parting(&ticks, &other, 0), Some(6));
+    }
     use crate::log::LogRow;
 
     #[test]

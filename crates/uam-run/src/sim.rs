@@ -361,6 +361,12 @@ impl Sim {
     pub fn state(&self) -> &WorldState {
         &self.x
     }
+    /// Whether the structure slides in the true state under the held input
+    /// ([`World::structure_sliding`]; for tests and the convergence study, not for flight
+    /// software).
+    pub fn structure_sliding(&mut self) -> bool {
+        self.plant.structure_sliding(&self.x, &self.input)
+    }
     /// The world (truth).
     pub fn world_mut(&mut self) -> &mut World {
         &mut self.plant

@@ -1,9 +1,10 @@
 //! Step convergence (docs/ACCURACY.md): at the default physics step (2 ms) and integrator (Kutta's
 //! third-order method) a shipped scenario agrees with its run at a 1/16 ms step (same seed)
 //! at every logged row within the accuracy bar, 1 mm (end-effector and structure position) and
-//! 0.2 deg (attitude), shadowed across ties of the flight software's decisions
+//! 0.2 deg (attitude), shadowed across ties of the flight software's and the plant's decisions
 //! (`uam_run::convergence::shadowed_deviation`): cart-42kg, door-95cm and wall in `cargo test`,
-//! every shipped scenario in an ignored test, and five scenarios over noise seeds 1-10 in another.
+//! every shipped scenario in an ignored test, five scenarios over noise seeds 1-10 in another, and
+//! a break-away tie of the plant (door-95cm seed 71) in a third.
 //! A run whose answer depended on the step (events rounded to the step, a stiff law the step does
 //! not resolve) fails here: between ties, every row is held to the fine run.
 //!
@@ -139,6 +140,26 @@ fn the_bar_holds_over_noise_seeds() {
         .flat_map(|n| (1..=10).map(move |seed| (*n, seed)))
         .collect();
     cases.par_iter().for_each(|(n, seed)| check_seed(n, Some(*seed), 1e-3, 0.2));
+}
+
+/// A tie of the plant itself is shadowed like the controller's: on door-95cm seed 71 the 2 ms and
+/// 1/16 ms runs agree within 0.01 mm until the door's hinge friction breaks away, at 23.16 s in the
+/// 2 ms run and about 50 ms later in the other (the push 0.002 N apart on its slow rise to the
+/// break-away torque); compared row by row they then part by millimetres, across the tie they
+/// stay within the bar (docs/ACCURACY.md, "Over noise seeds").
+#[test]
+#[ignore = "a 30 s door run at 1/16 ms; CI step 40 runs it"]
+fn a_break_away_tie_of_the_plant_is_shadowed() {
+    let mut s = scenario("door-95cm");
+    s.seed = 71;
+    let r = shadowed_deviation(&prepare(&s).expect("prepares"), FACTOR, MAX_TIES);
+    assert!(r.direct.end_effector_m > 2e-3, "the runs part row by row: {:?}", r.direct);
+    assert!(
+        r.ties_s.first().is_some_and(|t| (23.1..23.2).contains(t)),
+        "the first tie is the door's break-away: {:?}",
+        r.ties_s
+    );
+    check_seed("door-95cm", Some(71), 1e-3, 0.2);
 }
 
 #[test]

@@ -643,6 +643,15 @@ impl World {
         self.mode_and_contact(x, false, u).0
     }
 
+    /// Whether the structure slides at `x` under input `u`: its stick-slip friction law out of the
+    /// stick band ([`crate::structures::friction::MODE_SLIP`]; a wall, with no friction law, counts
+    /// as sliding, constantly). Under a slowly rising push the instant a structure breaks away
+    /// and leaves the band is a threshold crossing of the plant itself ([`World::mode_of`]'s bits
+    /// 2-7).
+    pub fn structure_sliding(&mut self, x: &WorldState, u: &VehicleInput) -> bool {
+        (self.mode_of(x, u) >> 2) & 0x3F == crate::structures::friction::MODE_SLIP
+    }
+
     /// [`World::mode_of`] and the contact at `x` it computed on the way (`fresh` as
     /// [`World::kinematics_for`]).
     #[inline]

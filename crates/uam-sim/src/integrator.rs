@@ -321,9 +321,10 @@ pub const RALSTON3: Tableau<3> = Tableau {
 pub enum Method {
     /// Classical RK4: four stages, fourth order, real stability interval 2.785.
     Rk4,
-    /// [`KUTTA3`]: three stages, third order, real stability interval 2.513. The default: the
-    /// cheapest method that keeps every shipped scenario within 1 mm and 0.2 deg of its 1/16 ms
-    /// run at the 2 ms step (docs/ACCURACY.md, the work-precision study).
+    /// [`KUTTA3`]: three stages, third order, real stability interval 2.513. The default: it keeps
+    /// every shipped scenario, and the over-seeds sets, within 1 mm and 0.2 deg of its 1/16 ms run
+    /// at the 2 ms step (docs/ACCURACY.md, the work-precision study, where Heun's RK2 is the
+    /// measured candidate to replace it).
     #[default]
     Kutta3,
     /// [`RALSTON3`]: three stages, third order, real stability interval 2.513.

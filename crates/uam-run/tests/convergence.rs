@@ -45,7 +45,7 @@ fn check_seed(name: &str, seed: Option<u64>, position_tol_m: f64, attitude_tol_d
     assert_eq!(dt, 0.002, "the default step (docs/ACCURACY.md)");
     assert_eq!(s.timing.physics_dt_s, dt, "the scenario uses the default step");
     assert_eq!(dt / FACTOR as f64, 0.0000625, "the reference step");
-    assert_eq!(Method::default(), Method::Kutta3, "the default integrator (docs/ACCURACY.md)");
+    assert_eq!(Method::default(), Method::Heun2, "the default integrator (docs/ACCURACY.md)");
     let r = shadowed_deviation(&prepare(&s).expect("prepares"), FACTOR, MAX_TIES);
     let d = r.shadowed;
     println!(

@@ -321,15 +321,15 @@ pub const RALSTON3: Tableau<3> = Tableau {
 pub enum Method {
     /// Classical RK4: four stages, fourth order, real stability interval 2.785.
     Rk4,
-    /// [`KUTTA3`]: three stages, third order, real stability interval 2.513. The default: it keeps
-    /// every shipped scenario, and the over-seeds sets, within 1 mm and 0.2 deg of its 1/16 ms run
-    /// at the 2 ms step (docs/ACCURACY.md, the work-precision study, where Heun's RK2 is the
-    /// measured candidate to replace it).
-    #[default]
+    /// [`KUTTA3`]: three stages, third order, real stability interval 2.513 (the default before
+    /// Heun's RK2; docs/ACCURACY.md).
     Kutta3,
     /// [`RALSTON3`]: three stages, third order, real stability interval 2.513.
     Ralston3,
-    /// [`HEUN2`]: two stages, second order, real stability interval 2.
+    /// [`HEUN2`]: two stages, second order, real stability interval 2. The default: the cheapest
+    /// method that keeps every shipped scenario, and 400 seeded runs of five, within 1 mm and
+    /// 0.2 deg of its 1/16 ms run at the 2 ms step (docs/ACCURACY.md, the work-precision study).
+    #[default]
     Heun2,
     /// [`MIDPOINT2`]: two stages, second order, real stability interval 2.
     Midpoint2,

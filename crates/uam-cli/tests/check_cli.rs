@@ -49,7 +49,8 @@ fn a_sweep_with_a_path_that_names_nothing_is_rejected_with_the_field() {
 }
 
 /// `uam check` warns (exit 0, `warning:` on stderr) when a servo's velocity loop `k_v / I` is
-/// too fast for the runs' integrator (Kutta's RK3, real stability limit 2.512) at the physics step: a robot whose servos have almost no armature on light
+/// too fast for the runs' integrator (Heun's RK2, real stability limit 2) at the physics step: a
+/// robot whose servos have almost no armature on light
 /// links, and a scenario using it; the shipped robot and scenarios get no warning.
 #[test]
 fn check_warns_when_a_servo_is_too_stiff_for_the_physics_step() {
@@ -73,7 +74,7 @@ fn check_warns_when_a_servo_is_too_stiff_for_the_physics_step() {
         let warn: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning: ")).collect();
         assert!(!warn.is_empty(), "{f}: no warning: {stderr}");
         assert!(
-            warn.iter().all(|l| l.contains(f) && l.contains("2.512") && l.contains("kutta3")),
+            warn.iter().all(|l| l.contains(f) && l.contains("> 2 (") && l.contains("heun2")),
             "{stderr}"
         );
         assert!(warn.iter().any(|l| l.contains("servos[0]")), "{stderr}");

@@ -1,7 +1,7 @@
-//! A 10 s cart run, cart-33kg and cart-42kg (the default 2 ms physics step and method, Kutta's RK3,
+//! A 10 s cart run, cart-33kg and cart-42kg (the default 2 ms physics step and method, Heun's RK2,
 //! with contact, sensors, both controller loops, logging): the goal is at least 1000x faster than
 //! real time on one core (docs/PERFORMANCE.md). Beside it, one plant step of 1 ms (the default
-//! method, three derivatives, with the pad pressed on the cart's face), to tell the loop's
+//! method, two derivatives, with the pad pressed on the cart's face), to tell the loop's
 //! cost from the plant's; and that step chained (each from the last one's result), to show the
 //! run's dependent steps cost what independent ones do.
 //!

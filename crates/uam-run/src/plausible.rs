@@ -295,11 +295,12 @@ pub fn renamed_field_notes(text: &str) -> Vec<String> {
 }
 
 /// The servos whose velocity loop is too stiff for a step of `dt_s` of the runs' integrator
-/// ([`uam_sim::integrator::Method::default`], Kutta's RK3): a servo's torque `k_v (w_cmd - q_dot)`
+/// ([`uam_sim::integrator::Method::default`], Heun's RK2): a servo's torque `k_v (w_cmd - q_dot)`
 /// on a joint of effective inertia `I` (armature plus the link inertia the joint sees with the
 /// base and the other joints free, `1 / (M^-1)_jj` at the upright base and zero joint angles) is a
 /// real pole `lambda = k_v / I`; the step is unstable past `lambda dt` greater than the method's
-/// real stability limit (2.512 for Kutta's RK3, 2.785 for RK4). One message per such joint (empty
+/// real stability limit (2 for Heun's RK2, 2.512 for Kutta's RK3, 2.785 for RK4). One message per
+/// such joint (empty
 /// when all are fine).
 pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Vec<String> {
     let nv = robot.nv();
@@ -402,14 +403,14 @@ mod tests {
         message.split(" 1/s").next().unwrap().rsplit("= ").next().unwrap().parse().unwrap()
     }
 
-    /// The servo check uses the runs' integrator's bound: a step just past Kutta's RK3 limit
-    /// (2.512) warns although it is inside RK4's (2.785), and a step just under it does not.
+    /// The servo check uses the runs' integrator's bound: a step just past Heun's RK2 limit (2)
+    /// warns although it is inside Kutta's RK3's (2.512), and a step just under it does not.
     #[test]
     fn servo_check_uses_the_default_integrators_stability_limit() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/s500-2dof.toml");
         let robot = RobotParams::from_file(path).unwrap();
         let limit = uam_sim::integrator::Method::default().real_stability_limit();
-        assert_eq!(limit, 2.512);
+        assert_eq!(limit, 2.0);
         // A 1 s step makes every servo warn; each message gives its `lambda`.
         let w = servo_stiffness_warnings(&robot, 1.0);
         assert_eq!(w.len(), robot.servos().len(), "{w:?}");
@@ -418,13 +419,13 @@ mod tests {
         assert!(lambdas.iter().all(|l| *l > 0.0), "{lambdas:?}");
         // Every servo 1 % inside the limit: no warning.
         assert!(servo_stiffness_warnings(&robot, 0.99 * limit / stiffest).is_empty());
-        // Servo 0 2 % past Kutta's limit, still inside RK4's: it warns, naming the bound and
-        // the method.
-        assert!(1.02 * limit < 2.785);
+        // Servo 0 2 % past Heun's limit, still inside Kutta's RK3's: it warns, naming the bound
+        // and the method.
+        assert!(1.02 * limit < 2.512);
         let w = servo_stiffness_warnings(&robot, 1.02 * limit / lambdas[0]);
         assert!(
             w.iter()
-                .any(|m| m.starts_with("servos[0]") && m.contains("2.512") && m.contains("kutta3")),
+                .any(|m| m.starts_with("servos[0]") && m.contains("> 2 (") && m.contains("heun2")),
             "{w:?}"
         );
     }

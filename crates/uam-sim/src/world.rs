@@ -1316,8 +1316,9 @@ mod tests {
     #[test]
     fn pad_friction_slope_is_inside_rk4_stability_at_the_default_step() {
         const RK4_REAL_LIMIT: f64 = 2.785;
-        // The default method's interval is smaller (Kutta's RK3: 2.512): the slope at 25 N is
-        // inside it too, above its split bound (such steps are halved, `friction_splits`).
+        // Kutta's RK3's interval is smaller (2.512): the slope at 25 N is inside it too, above its
+        // split bound (such steps are halved, `friction_splits`); Heun's RK2 (the default, 2)
+        // halves them too.
         let kutta = Method::Kutta3.real_stability_limit();
         assert!(kutta < RK4_REAL_LIMIT);
         let h = 0.002;

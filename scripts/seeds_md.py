@@ -69,7 +69,7 @@ def main():
 Generated: `scripts/seeds.sh {n_d} {n_u} out/seeds && scripts/seeds_md.py out/seeds > docs/SEEDS.md`
 (release build). That is `uam reproduce --seeds {n_d} --skip-shipped` ({n_d} derived noise seeds per
 experiment, none of them the shipped one; `uam_run::seeds::derived_seed`) at the default physics
-step (2 ms, Kutta's RK3) and again with `--physics-dt-s 0.0000625` (1/16 ms, 32 times finer), then
+step (2 ms, Heun's RK2) and again with `--physics-dt-s 0.0000625` (1/16 ms, 32 times finer), then
 the structures that cannot be moved over seeds 1-{n_u}. `report.md` of each run gives every
 observation's pass rate and the spread of the number it tests; `<experiment>/spread.png` shows the
 spread of the traces over the seeds (5-95 % band, median, the first seed's line). `uam reproduce`

@@ -1,5 +1,5 @@
-//! Step convergence (docs/ACCURACY.md): at the default physics step (2 ms) and integrator (Kutta's
-//! third-order method) a shipped scenario agrees with its run at a 1/16 ms step (same seed)
+//! Step convergence (docs/ACCURACY.md): at the default physics step (2 ms) and integrator (Heun's
+//! second-order method) a shipped scenario agrees with its run at a 1/16 ms step (same seed)
 //! at every logged row within the accuracy bar, 1 mm (end-effector and structure position) and
 //! 0.2 deg (attitude), shadowed across ties of the flight software's and the plant's decisions
 //! (`uam_run::convergence::shadowed_deviation`): cart-42kg, door-95cm and wall in `cargo test`,

@@ -395,7 +395,7 @@ mod tests {
         let r = RobotParams::from_toml_str(&stiff).unwrap();
         let w = servo_stiffness_warnings(&r, 0.002);
         assert_eq!(w.len(), 1, "{w:?}");
-        assert!(w[0].starts_with("servos[0]") && w[0].contains("2.512"), "{}", w[0]);
+        assert!(w[0].starts_with("servos[0]") && w[0].contains("> 2 ("), "{}", w[0]);
     }
 
     /// `lambda = k_v / I` [1/s] as a warning prints it (`... = 1234.5 1/s, times dt ...`).

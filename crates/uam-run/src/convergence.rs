@@ -13,8 +13,7 @@
 //! structure-at-rest test, the safety envelope's hold and back-off, the door's yaw test, the
 //! phases, a box's face switches), and so does the plant: its stick-slip friction lets a structure
 //! break away where the push reaches the static limit. Where a quantity lies within the step's
-//! error of such a
-//! threshold (a tie), the two runs decide a tick apart, and the reference run itself would
+//! error of such a threshold (a tie), the two runs decide a tick apart, and the reference run itself would
 //! decide the other way under a change of that size: the trajectory is then not a continuous
 //! function of the step, or of anything else. The shadowed comparison holds the coarse run to the
 //! fine one up to the first tick where their decisions differ, then to the fine run continued
@@ -105,14 +104,6 @@ pub struct Decisions {
     sliding: bool,
 }
 
-impl Decisions {
-    /// Whether the flight software decided alike.
-    fn same_flight(&self, o: &Self) -> bool {
-        (self.phase, self.at_rest, self.deferred, self.envelope, self.planar, self.face_switches)
-            == (o.phase, o.at_rest, o.deferred, o.envelope, o.planar, o.face_switches)
-    }
-}
-
 impl PartialEq for Decisions {
     fn eq(&self, o: &Self) -> bool {
         self.same_flight(o) && self.breakaways == o.breakaways
@@ -122,6 +113,12 @@ impl PartialEq for Decisions {
 impl Eq for Decisions {}
 
 impl Decisions {
+    /// Whether the flight software decided alike.
+    fn same_flight(&self, o: &Self) -> bool {
+        (self.phase, self.at_rest, self.deferred, self.envelope, self.planar, self.face_switches)
+            == (o.phase, o.at_rest, o.deferred, o.envelope, o.planar, o.face_switches)
+    }
+
     /// The decisions of the tick `sim` just logged, after those of the tick before (`previous`).
     fn of(c: &Controller, sim: &mut Sim, previous: Option<&Decisions>) -> Self {
         let it = &c.last_position_output().internals;
@@ -306,6 +303,7 @@ pub fn shadowed_deviation(setup: &Setup, factor: u64, max_ties: usize) -> Shadow
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::log::LogRow;
 
     /// The plant's decision is the count of break-aways: a tick that slides after one that did not
     /// adds one, coming to rest adds none; two runs differ in it only from one's break-away to the
@@ -346,7 +344,6 @@ mod tests {
         other[6].envelope = 1;
         assert_eq!(first_parting(&ticks, &other, 0), Some(6));
     }
-    use crate::log::LogRow;
 
     #[test]
     fn deviation_takes_the_worst_row_and_wraps_yaw() {

@@ -860,11 +860,6 @@ fn feed(est: &mut AttitudeEstimator, s: Sample) {
 mod tests {
     use super::*;
 
-    /// What the step shares between its blocks is what each computed before, bit for bit, at
-    /// every physics step of two cart pushes (contact made, so the loss-of-control rules run) and
-    /// a door: the log row's yaw is `yaw_zyx` of the true attitude and its pad the end-effector
-    /// state's pad centre (what the rules computed for themselves), and the cached Euler angles of
-    /// the estimate are `euler_zyx` of it.
     /// The result that moves the log out of the run is the one that copies it.
     #[test]
     fn into_result_is_finish() {
@@ -883,6 +878,11 @@ mod tests {
         assert_eq!(format!("{:?}", copied.outcome), format!("{:?}", moved.outcome));
     }
 
+    /// What the step shares between its blocks is what each computed before, bit for bit, at
+    /// every physics step of two cart pushes (contact made, so the loss-of-control rules run) and
+    /// a door: the log row's yaw is `yaw_zyx` of the true attitude and its pad the end-effector
+    /// state's pad centre (what the rules computed for themselves), and the cached Euler angles of
+    /// the estimate are `euler_zyx` of it.
     #[test]
     fn shared_truth_and_estimate_angles_are_the_ones_computed_afresh() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");

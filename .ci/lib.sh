@@ -1,5 +1,8 @@
 # Shared helpers for the CI steps (sourced by .ci/run before each step).
 export CARGO_TERM_COLOR=never
+# A clean clone builds once: incremental compilation's caches would only take disk (several GB over
+# the run's target dirs) for rebuilds that never come.
+export CARGO_INCREMENTAL=0
 step() { printf '\n=== %s (%s)\n' "$*" "$(date -u +%H:%M:%S)"; }
 # ci_venv PKG...: the one CI virtual environment (.venv-ci), made on first use, with PKG installed.
 ci_venv() {

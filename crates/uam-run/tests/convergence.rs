@@ -103,8 +103,12 @@ fn a_run_refined_at_its_start_is_the_fine_run() {
     assert_eq!(sim.dt_s(), fine_scenario.timing.physics_dt_s);
     while sim.step(&mut controller) == uam_run::sim::Status::Running {}
     assert_eq!(sim.log().rows.len(), fine.log.rows.len());
+    // What is left is the coarse method's error over its first 0.2 s, carried on (Heun's RK2:
+    // 0.021 mm; as large as the coarse run's own over all 0.6 s, since errors of the hover's
+    // oscillation do not add up in one direction): a tenth of the 1 mm bar at most.
     let d = deviation(sim.log(), &fine.log);
-    assert!(d.end_effector_m < 1e-5, "{d:?}");
+    assert!(d.end_effector_m < 1e-4, "{d:?}");
+    assert!(d.attitude_rad < 0.02_f64.to_radians(), "{d:?}");
 }
 
 /// Every shipped scenario (`scenarios/*.toml`), checked in parallel.

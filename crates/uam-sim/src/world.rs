@@ -1384,42 +1384,54 @@ mod tests {
     }
 
     /// A push harder than the 2 ms step's friction stability (about 50 N of normal force: `h
-    /// lambda` about 5 unsplit, RK4 amplifies the pad's slip by about 12 per step) is stepped in
-    /// halves ([`World::friction_splits`]): five 2 ms steps land within 1e-5 m/s of the 1/64 ms
-    /// run in the pad's tangential velocity, where plain RK4 steps are far off. Below the bound
-    /// (a 10 N push) no step is split.
+    /// lambda` about 5 unsplit, past every method's real stability limit) is stepped in halves
+    /// ([`World::friction_splits`]): for RK4, Kutta's RK3 and Heun's RK2 alike, five 2 ms steps
+    /// land within 2e-5 m/s of the 1/64 ms run in the pad's tangential velocity, where the same
+    /// method's unsplit steps are more than 10 times farther off. Below the bound (a 10 N push) no
+    /// step is split.
     #[test]
     fn a_hard_push_is_split_for_the_friction_stiffness() {
+        use crate::integrator::{HEUN2, KUTTA3, try_erk_step_into};
         let h = 0.002;
         let (mut soft, v, _) = hover_at_face(0.002);
         let c_soft = soft.contact_at(&soft.initial_state(v));
         assert!(c_soft.active && c_soft.normal_force_n < 15.0, "{}", c_soft.normal_force_n);
         assert_eq!(soft.friction_splits(&c_soft, h), 0);
-        let (mut p, v, u) = hover_at_face(0.01);
-        let mut x = p.initial_state(v);
-        x.vehicle.v[1] = 0.02; // sliding along the face at 2 cm/s
-        let c = p.contact_at(&x);
-        assert!(c.active && c.normal_force_n > 40.0, "{}", c.normal_force_n);
-        assert!(p.friction_splits(&c, h) >= 1);
-        let (mut split, mut fine, mut plain) = (x, x, x);
-        for _ in 0..5 {
-            split = p.step(&split, &u, h).unwrap();
-            for _ in 0..64 {
-                fine = p.step(&fine, &u, h / 64.0).unwrap();
+        for method in [Method::Rk4, Method::Kutta3, Method::Heun2] {
+            let (p, v, u) = hover_at_face(0.01);
+            let mut p = p.with_method(method);
+            let mut x = p.initial_state(v);
+            x.vehicle.v[1] = 0.02; // sliding along the face at 2 cm/s
+            let c = p.contact_at(&x);
+            assert!(c.active && c.normal_force_n > 40.0, "{}", c.normal_force_n);
+            assert!(p.friction_splits(&c, h) >= 1);
+            let (mut split, mut fine, mut plain) = (x, x, x);
+            for _ in 0..5 {
+                split = p.step(&split, &u, h).unwrap();
+                for _ in 0..64 {
+                    fine = p.step(&fine, &u, h / 64.0).unwrap();
+                }
+                let from = plain;
+                let f = |s: &WorldState, d: &mut WorldTangent| {
+                    let c = p.contact_at(s);
+                    p.derivative_into(s, &u, &c, d).map(|_| ())
+                };
+                match method {
+                    Method::Rk4 => try_rk4_step_into(&from, h, &mut plain, f),
+                    Method::Kutta3 => try_erk_step_into(&from, h, &KUTTA3, &mut plain, f),
+                    _ => try_erk_step_into(&from, h, &HEUN2, &mut plain, f),
+                }
+                .unwrap();
             }
-            let from = plain;
-            try_rk4_step_into(&from, h, &mut plain, |s, d| {
-                let c = p.contact_at(s);
-                p.derivative_into(s, &u, &c, d).map(|_| ())
-            })
-            .unwrap();
+            let slip =
+                |p: &mut World, a: &WorldState| p.vehicle_mut().pad_velocity_W(&a.vehicle).y;
+            let want = slip(&mut p, &fine);
+            let (e_split, e_plain) =
+                ((slip(&mut p, &split) - want).abs(), (slip(&mut p, &plain) - want).abs());
+            let m = method.name();
+            assert!(e_split < 2e-5, "{m}: split {e_split:e}, plain {e_plain:e}");
+            assert!(e_plain > 10.0 * e_split, "{m}: plain {e_plain:e}, split {e_split:e}");
         }
-        let slip = |p: &mut World, a: &WorldState| p.vehicle_mut().pad_velocity_W(&a.vehicle).y;
-        let want = slip(&mut p, &fine);
-        let (e_split, e_plain) =
-            ((slip(&mut p, &split) - want).abs(), (slip(&mut p, &plain) - want).abs());
-        assert!(e_split < 1e-5, "split {e_split:e}, plain {e_plain:e}");
-        assert!(e_plain > 10.0 * e_split, "plain {e_plain:e}, split {e_split:e}");
     }
 
     /// The lazy contact (the pad's velocity only when touching, from the link poses and joint

@@ -10,7 +10,7 @@
 //! position-loop period (steps must divide it: 0.008 lets a 4 ms step land on both loops, which
 //! the shipped 10 ms period does not); `--method NAME` steps the compared runs with
 //! that integrator (`uam_sim::integrator::Method::name`: rk4, kutta3, ralston3, heun2, midpoint2,
-//! ralston2), `--ref-method NAME` the reference (default rk4); `--seeds N` runs every scenario on
+//! ralston2, damped3), `--ref-method NAME` the reference (default rk4); `--seeds N` runs every scenario on
 //! the noise seeds 1 to N instead of its own (both runs of a pair on the same seed; the scenario's
 //! name printed as `NAME@SEED`): whether its agreement holds over seeds or only on its own;
 //! `--first-seed F` starts them at F (seeds F to F + N - 1: a held-out set).

@@ -314,6 +314,21 @@ pub const RALSTON3: Tableau<3> = Tableau {
     b: [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0],
 };
 
+/// A three-stage second-order method for steps whose stiff law is past the two-stage methods'
+/// interval, its stability polynomial chosen for damping there: `k1 = f(x)`, `k2 = f(x + h k1 /
+/// 6)`, `k3 = f(x + h k2 / 2)`, `x + h k3` (order 2: `sum b = 1`, `sum b c = c3 = 1/2`), so
+/// `R(z) = 1 + z + z^2/2 + z^3/12` and on the negative real axis `R(-x) = (4 - (x - 2)^3) / 12`:
+/// inside the unit disc up to `x = 2 + 16^(1/3)` = 4.52 ([`Method::real_stability_limit`]) and
+/// at most 0.41 in magnitude on `[1.8, 4.07]`, the stretch it takes (past Heun's 1.8 up to its own
+/// [`Method::h_lambda_max`]), where Heun's two halves damp by up to 1 and the Runge-Kutta-
+/// Chebyshev polynomial of three stages (the classical stabilized method, tuned for the longest
+/// interval, not for damping) by up to 0.93. The `z^3` coefficient is the one free choice of a
+/// three-stage second-order polynomial (a minimax of `|R|` on that stretch, as Ketcheson and
+/// Ahmadia's optimal stability polynomials are found for a given spectrum); each stage's own
+/// polynomial (`1 - x / 6`, `1 - x / 2 + x^2 / 12`) is within 1 there too.
+pub const DAMPED3: Tableau<3> =
+    Tableau { a: [[0.0, 0.0, 0.0], [1.0 / 6.0, 0.0, 0.0], [0.0, 0.5, 0.0]], b: [0.0, 0.0, 1.0] };
+
 /// The explicit method the world's step uses ([`crate::world::World`]). Every one is run as RKMK
 /// (the attitude's stage derivatives mapped back by [`so3_dexp_inv`]), with the same located
 /// events and friction splits; they differ in order, stages per step and stability interval.
@@ -335,20 +350,25 @@ pub enum Method {
     Midpoint2,
     /// [`RALSTON2`]: two stages, second order, real stability interval 2.
     Ralston2,
+    /// [`DAMPED3`]: three stages, second order, real stability interval 4.52, damped: the
+    /// second-order methods' step where a stiff friction law's slope is past their own interval
+    /// ([`Method::stabilized`]).
+    Damped3,
 }
 
 impl Method {
     /// Every method, for studies.
-    pub const ALL: [Method; 6] = [
+    pub const ALL: [Method; 7] = [
         Method::Rk4,
         Method::Kutta3,
         Method::Ralston3,
         Method::Heun2,
         Method::Midpoint2,
         Method::Ralston2,
+        Method::Damped3,
     ];
 
-    /// Its name (`rk4`, `kutta3`, `ralston3`, `heun2`, `midpoint2`, `ralston2`).
+    /// Its name (`rk4`, `kutta3`, `ralston3`, `heun2`, `midpoint2`, `ralston2`, `damped3`).
     pub fn name(self) -> &'static str {
         match self {
             Method::Rk4 => "rk4",
@@ -357,6 +377,7 @@ impl Method {
             Method::Heun2 => "heun2",
             Method::Midpoint2 => "midpoint2",
             Method::Ralston2 => "ralston2",
+            Method::Damped3 => "damped3",
         }
     }
 
@@ -369,7 +390,7 @@ impl Method {
     pub fn stages(self) -> usize {
         match self {
             Method::Rk4 => 4,
-            Method::Kutta3 | Method::Ralston3 => 3,
+            Method::Kutta3 | Method::Ralston3 | Method::Damped3 => 3,
             Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2,
         }
     }
@@ -379,18 +400,20 @@ impl Method {
         match self {
             Method::Rk4 => 4,
             Method::Kutta3 | Method::Ralston3 => 3,
-            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2,
+            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 | Method::Damped3 => 2,
         }
     }
 
     /// The real stability limit: the step is stable on `y' = -lambda y` for `h lambda` up to it
-    /// (the real root of `|R(-z)| = 1` of the method's stability polynomial `R`, the truncated
-    /// exponential of its order, as every explicit method with as many stages as its order has).
+    /// (the real root of `|R(-z)| = 1` of the method's stability polynomial `R`: the truncated
+    /// exponential of its order for every explicit method with as many stages as its order;
+    /// [`DAMPED3`]'s `1 + z + z^2/2 + z^3/12`, whose interval a third stage stretches).
     pub fn real_stability_limit(self) -> f64 {
         match self {
             Method::Rk4 => 2.785,
             Method::Kutta3 | Method::Ralston3 => 2.512,
             Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => 2.0,
+            Method::Damped3 => 4.520,
         }
     }
 
@@ -401,6 +424,18 @@ impl Method {
         match self {
             Method::Rk4 => 2.5,
             m => 0.9 * m.real_stability_limit(),
+        }
+    }
+
+    /// The method that takes, unsplit, a step whose stiff law is past this method's
+    /// [`Method::h_lambda_max`], at the same order: [`Method::Damped3`] for the second-order
+    /// methods (three evaluations where two halves take four, and damping the stiff law more),
+    /// none for the others (a stabilized method of their order needs more stages than halving
+    /// costs).
+    pub fn stabilized(self) -> Option<Method> {
+        match self {
+            Method::Heun2 | Method::Midpoint2 | Method::Ralston2 => Some(Method::Damped3),
+            _ => None,
         }
     }
 }
@@ -490,6 +525,7 @@ where
         Method::Heun2 => try_erk_step_into(x, dt_s, &HEUN2, out, f),
         Method::Midpoint2 => try_erk_step_into(x, dt_s, &MIDPOINT2, out, f),
         Method::Ralston2 => try_erk_step_into(x, dt_s, &RALSTON2, out, f),
+        Method::Damped3 => try_erk_step_into(x, dt_s, &DAMPED3, out, f),
     }
 }
 
@@ -519,6 +555,7 @@ where
         Method::Heun2 => try_erk_step_with(x, dt_s, &HEUN2, out, k2, th, f),
         Method::Midpoint2 => try_erk_step_with(x, dt_s, &MIDPOINT2, out, k2, th, f),
         Method::Ralston2 => try_erk_step_with(x, dt_s, &RALSTON2, out, k2, th, f),
+        Method::Damped3 => try_erk_step_with(x, dt_s, &DAMPED3, out, k3, th, f),
     }
 }
 
@@ -712,6 +749,32 @@ mod tests {
             assert!(m.h_lambda_max() < lim && m.h_lambda_max() >= 0.89 * lim);
             assert_eq!(Method::from_name(m.name()), Some(m));
         }
+    }
+
+    /// [`DAMPED3`]'s polynomial on `y' = -lambda y`: `R(-x) = (4 - (x - 2)^3) / 12` (one step
+    /// from 1, to rounding), within 1 up to `2 + 16^(1/3)`, at most 0.41 in magnitude over the
+    /// stretch it takes (`(1.8, 4.07]`, Heun's bound to its own) where Heun's two halves reach
+    /// 0.66; each stage within 1 over its whole interval.
+    #[test]
+    fn damped3_damps_the_stretch_past_heun() {
+        let (lo, hi) = (Method::Heun2.h_lambda_max(), Method::Damped3.h_lambda_max());
+        assert!((lo, hi) == (1.8, 0.9 * 4.52), "{lo} {hi}");
+        assert!((Method::Damped3.real_stability_limit() - (2.0 + 16f64.cbrt())).abs() < 1e-3);
+        let mut worst = (0.0_f64, 0.0_f64);
+        for n in 0..=4000 {
+            let x = 4.519 * n as f64 / 4000.0;
+            let y1 = 1.0 - x * DAMPED3.a[1][0];
+            let y2 = 1.0 - x * DAMPED3.a[2][1] * y1;
+            let y3 = 1.0 - x * DAMPED3.b[2] * y2;
+            assert!((y3 - (4.0 - (x - 2.0).powi(3)) / 12.0).abs() < 1e-12, "{x}");
+            assert_eq!(y3, method_step(Method::Damped3, &1.0_f64, x, |y| -y), "{x}");
+            assert!(y1.abs() <= 1.0 && y2.abs() <= 1.0 && y3.abs() <= 1.0, "{x}");
+            if x > lo && x <= hi {
+                let heun_halves = method_step(Method::Heun2, &1.0_f64, x / 2.0, |y| -y).powi(2);
+                worst = (worst.0.max(y3.abs()), worst.1.max(heun_halves));
+            }
+        }
+        assert!(worst.0 < 0.41 && worst.1 > 0.66, "{worst:?}");
     }
 
     #[test]

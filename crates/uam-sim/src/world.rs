@@ -684,6 +684,7 @@ impl World {
     #[inline]
     fn rk4_one_mode(
         &mut self,
+        method: Method,
         x: &WorldState,
         c_x: Option<&ContactResult>,
         u: &VehicleInput,
@@ -703,7 +704,6 @@ impl World {
         let mut mode0 = None;
         let mut uniform = true;
         let mut stage = 0;
-        let method = self.method;
         if let Some(st) = stages.as_deref_mut() {
             st.method = method;
         }
@@ -755,6 +755,7 @@ impl World {
     /// friction too stiff for a step of `h_s`).
     fn step_located(
         &mut self,
+        method: Method,
         x: &WorldState,
         c_x: Option<&ContactResult>,
         u: &VehicleInput,
@@ -766,10 +767,10 @@ impl World {
     ) -> Result<(), PlantError> {
         // RK4's body-rate interpolation uses every stage of the whole step's attempt; the other
         // methods' only its first (the rate's slope at `x`), which a first half step has too.
-        let rk4_extras = self.method == Method::Rk4 && extras.is_some();
+        let rk4_extras = method == Method::Rk4 && extras.is_some();
         if min_splits == 0 || depth == 0 {
             let may_abort = depth > 0 && !rk4_extras;
-            if self.rk4_one_mode(x, c_x, u, h_s, out, extras.as_deref_mut(), may_abort)?
+            if self.rk4_one_mode(method, x, c_x, u, h_s, out, extras.as_deref_mut(), may_abort)?
                 || depth == 0
             {
                 return Ok(());
@@ -777,19 +778,23 @@ impl World {
         } else if rk4_extras && let Some(st) = extras.as_deref_mut() {
             // Split for the friction's stiffness: the whole step's stages still give the body-rate
             // interpolation its shape (its end rates are exact whatever they are).
-            self.rk4_one_mode(x, c_x, u, h_s, out, Some(st), false)?;
+            self.rk4_one_mode(method, x, c_x, u, h_s, out, Some(st), false)?;
         }
+        // The halves keep the step's method (a stabilized step's halves may still be past the
+        // world's own method's interval).
         let h = 0.5 * h_s;
         let mut mid = *x;
         let below = min_splits.saturating_sub(1);
+        let m = method;
         if rk4_extras {
-            self.step_located(x, None, u, h, &mut mid, depth - 1, below, None)?;
+            self.step_located(m, x, None, u, h, &mut mid, depth - 1, below, None)?;
         } else {
             // The first half's first stage is at `x` (its contact `c_x`, the same bits as
             // `contact_at(x)`): it records the slope there.
-            self.step_located(x, c_x, u, h, &mut mid, depth - 1, below, extras.as_deref_mut())?;
+            let ex = extras.as_deref_mut();
+            self.step_located(m, x, c_x, u, h, &mut mid, depth - 1, below, ex)?;
         }
-        self.step_located(&mid, None, u, h, out, depth - 1, below, None)?;
+        self.step_located(m, &mid, None, u, h, out, depth - 1, below, None)?;
         // The first attempt's end contact is not the split step's.
         if let Some(st) = extras {
             st.end_contact = None;
@@ -797,42 +802,65 @@ impl World {
         Ok(())
     }
 
-    /// How many times a step of `h_s` starting in contact `c` must be halved so that the pad
-    /// friction's zero-slip slope, `lambda = mu F_n / v_eps` on the pad's inverse inertia, stays
-    /// inside RK4's stability interval: `h lambda <= FRICTION_H_LAMBDA_MAX` (0 for the shipped
-    /// runs at the 2 ms default, whose normal force stays under about 25 N; a harder push, e.g.
-    /// 50 N, is stepped in halves instead of leaving the stability interval). At most
-    /// [`EVENT_DEPTH`].
+    /// How many times a step of `h_s` starting in contact `c` must be halved for the world's own
+    /// method so that the pad friction's zero-slip slope, `lambda = mu F_n / v_eps` on the pad's
+    /// inverse inertia, stays inside the method's interval: `h lambda <=`
+    /// [`Method::h_lambda_max`] (at most [`EVENT_DEPTH`]). A step is taken by
+    /// [`World::step_plan`], which hands a second-order method's stiff steps to
+    /// [`Method::Damped3`] instead of halving them.
     pub fn friction_splits(&self, c: &ContactResult, h_s: f64) -> u32 {
+        Self::halvings(self.method, self.friction_h_lambda(c, h_s))
+    }
+
+    /// The pad friction's `h lambda` for a step of `h_s` starting in contact `c` (0 out of
+    /// contact): `h mu F_n / v_eps` times the pad's inverse-inertia bound.
+    fn friction_h_lambda(&self, c: &ContactResult, h_s: f64) -> f64 {
         if !c.active {
-            return 0;
+            return 0.0;
         }
         let p = &self.contact;
-        let h_lambda =
-            h_s * p.friction_mu * c.normal_force_n / p.v_eps_m_s * self.pad_inverse_mass_per_kg;
-        self.halvings(h_lambda)
+        h_s * p.friction_mu * c.normal_force_n / p.v_eps_m_s * self.pad_inverse_mass_per_kg
     }
 
     /// [`World::friction_splits`] for the floor's friction under the landing gear at `x` (worlds
     /// with ground only): `h mu N / v_slip` times the gear points' inverse-inertia bound, with `N`
     /// the floor's total normal force (an upper bound of the legs' summed stiffness).
     pub fn ground_friction_splits(&self, x: &WorldState, h_s: f64) -> u32 {
+        Self::halvings(self.method, self.ground_friction_h_lambda(x, h_s))
+    }
+
+    /// The floor friction's `h lambda` ([`World::ground_friction_splits`]; 0 without ground or
+    /// load).
+    fn ground_friction_h_lambda(&self, x: &WorldState, h_s: f64) -> f64 {
         let Some(g) = &self.ground else {
-            return 0;
+            return 0.0;
         };
         let n = g.wrench_on(&x.vehicle).force_W.z.max(0.0);
         if n == 0.0 {
-            return 0;
+            return 0.0;
         }
-        self.halvings(
-            h_s * g.friction_coefficient * n / g.slip_velocity_m_s * self.gear_inverse_mass_per_kg,
-        )
+        h_s * g.friction_coefficient * n / g.slip_velocity_m_s * self.gear_inverse_mass_per_kg
     }
 
-    /// How often `h_lambda` must be halved to reach the method's [`Method::h_lambda_max`]
-    /// ([`FRICTION_H_LAMBDA_MAX`] for RK4; at most [`EVENT_DEPTH`]).
-    fn halvings(&self, h_lambda: f64) -> u32 {
-        let max = self.method.h_lambda_max();
+    /// How a step of `h_s` from `x` in contact `c_x` is taken: by the world's method unsplit
+    /// while the friction laws' `h lambda` is inside its [`Method::h_lambda_max`]; past it, by
+    /// the method's [`Method::stabilized`] one when it has one (a second-order method: one
+    /// three-stage Runge-Kutta-Chebyshev step instead of two halves), else in halves; and in
+    /// halves of the stabilized method past its own interval. The method and the number of
+    /// halvings.
+    pub fn step_plan(&self, x: &WorldState, c_x: &ContactResult, h_s: f64) -> (Method, u32) {
+        let hl = self.friction_h_lambda(c_x, h_s).max(self.ground_friction_h_lambda(x, h_s));
+        let method = match self.method.stabilized() {
+            Some(m) if hl > self.method.h_lambda_max() => m,
+            _ => self.method,
+        };
+        (method, Self::halvings(method, hl))
+    }
+
+    /// How often `h_lambda` must be halved to reach `method`'s [`Method::h_lambda_max`] (at most
+    /// [`EVENT_DEPTH`]).
+    fn halvings(method: Method, h_lambda: f64) -> u32 {
+        let max = method.h_lambda_max();
         let mut n = 0;
         let mut hl = h_lambda;
         while hl > max && n < EVENT_DEPTH {
@@ -874,8 +902,8 @@ impl World {
         dt_s: f64,
         out: &mut WorldState,
     ) -> Result<(), PlantError> {
-        let splits = self.friction_splits(c_x, dt_s).max(self.ground_friction_splits(x, dt_s));
-        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, splits, None)
+        let (method, splits) = self.step_plan(x, c_x, dt_s);
+        self.step_located(method, x, Some(c_x), u, dt_s, out, EVENT_DEPTH, splits, None)
     }
 
     /// [`World::step_from_into`] that also writes what the step computes anyway into `extras`
@@ -892,8 +920,8 @@ impl World {
         out: &mut WorldState,
         stages: &mut StepExtras,
     ) -> Result<(), PlantError> {
-        let splits = self.friction_splits(c_x, dt_s).max(self.ground_friction_splits(x, dt_s));
-        self.step_located(x, Some(c_x), u, dt_s, out, EVENT_DEPTH, splits, Some(stages))
+        let (method, splits) = self.step_plan(x, c_x, dt_s);
+        self.step_located(method, x, Some(c_x), u, dt_s, out, EVENT_DEPTH, splits, Some(stages))
     }
 
     /// The true body rate `w_B` \[rad/s, FLU\] at `t0 + s h`, `s` in \[0, 1\], inside a step of
@@ -1383,54 +1411,54 @@ mod tests {
         assert!(dv(&plain) > 10.0 * dv(&one), "plain {:e}, located {:e}", dv(&plain), dv(&one));
     }
 
-    /// A push harder than the 2 ms step's friction stability (about 50 N of normal force: `h
-    /// lambda` about 5 unsplit, past every method's real stability limit) is stepped in halves
-    /// ([`World::friction_splits`]): for RK4, Kutta's RK3 and Heun's RK2 alike, five 2 ms steps
-    /// land within 2e-5 m/s of the 1/64 ms run in the pad's tangential velocity, where the same
-    /// method's unsplit steps are more than 10 times farther off. Below the bound (a 10 N push) no
-    /// step is split.
+    /// A push harder than the 2 ms step's friction stability (`h lambda` past a method's
+    /// interval unsplit) is stepped inside it ([`World::step_plan`]): RK4 and Kutta's RK3 in
+    /// halves, Heun's RK2 by the damped three-stage step ([`Method::Damped3`]; in halves too past
+    /// its own interval). On a pad pressed with about 30 N (`h lambda` about 3: one such step for
+    /// Heun) and about 50 N (5: halves for every method), sliding along the face at 2 cm/s, 20
+    /// steps of 2 ms land within `1e-3 v_eps` of the 1/64 ms run in the pad's tangential velocity
+    /// (its friction force within 0.1 % of `mu F_n`). Below the bound (a 10 N push) no step is
+    /// split. (The bound is an upper bound of the slope, the pad's largest inverse inertia: the
+    /// unsplit steps of this push do not grow within 20 steps; the damping itself is tested on
+    /// the methods' polynomials, `integrator::tests`.)
     #[test]
-    fn a_hard_push_is_split_for_the_friction_stiffness() {
-        use crate::integrator::{HEUN2, KUTTA3, try_erk_step_into};
+    fn a_hard_push_is_stepped_inside_the_friction_stability() {
         let h = 0.002;
         let (mut soft, v, _) = hover_at_face(0.002);
         let c_soft = soft.contact_at(&soft.initial_state(v));
         assert!(c_soft.active && c_soft.normal_force_n < 15.0, "{}", c_soft.normal_force_n);
-        assert_eq!(soft.friction_splits(&c_soft, h), 0);
-        for method in [Method::Rk4, Method::Kutta3, Method::Heun2] {
-            let (p, v, u) = hover_at_face(0.01);
-            let mut p = p.with_method(method);
-            let mut x = p.initial_state(v);
-            x.vehicle.v[1] = 0.02; // sliding along the face at 2 cm/s
-            let c = p.contact_at(&x);
-            assert!(c.active && c.normal_force_n > 40.0, "{}", c.normal_force_n);
-            assert!(p.friction_splits(&c, h) >= 1);
-            let (mut split, mut fine, mut plain) = (x, x, x);
-            for _ in 0..5 {
-                split = p.step(&split, &u, h).unwrap();
-                for _ in 0..64 {
-                    fine = p.step(&fine, &u, h / 64.0).unwrap();
+        assert_eq!(soft.step_plan(&soft.initial_state(v), &c_soft, h), (Method::Heun2, 0));
+        for (depth_m, n_min, n_max) in [(0.006, 25.0, 35.0), (0.01, 40.0, 60.0)] {
+            for method in [Method::Rk4, Method::Kutta3, Method::Heun2] {
+                let (p, v, u) = hover_at_face(depth_m);
+                let mut p = p.with_method(method);
+                let mut x = p.initial_state(v);
+                x.vehicle.v[1] = 0.02; // sliding along the face at 2 cm/s
+                let c = p.contact_at(&x);
+                let n = c.normal_force_n;
+                assert!(c.active && (n_min..n_max).contains(&n), "{n}");
+                let plan = p.step_plan(&x, &c, h);
+                let m = method.name();
+                match (method, depth_m < 0.008) {
+                    (Method::Heun2, true) => assert_eq!(plan, (Method::Damped3, 0), "{m}"),
+                    (Method::Heun2, false) => assert_eq!(plan, (Method::Damped3, 1), "{m}"),
+                    _ => assert!(plan.0 == method && plan.1 >= 1, "{m} at {n} N: {plan:?}"),
                 }
-                let from = plain;
-                let f = |s: &WorldState, d: &mut WorldTangent| {
-                    let c = p.contact_at(s);
-                    p.derivative_into(s, &u, &c, d).map(|_| ())
-                };
-                match method {
-                    Method::Rk4 => try_rk4_step_into(&from, h, &mut plain, f),
-                    Method::Kutta3 => try_erk_step_into(&from, h, &KUTTA3, &mut plain, f),
-                    _ => try_erk_step_into(&from, h, &HEUN2, &mut plain, f),
+                let (mut planned, mut fine) = (x, x);
+                for _ in 0..20 {
+                    planned = p.step(&planned, &u, h).unwrap();
+                    for _ in 0..64 {
+                        fine = p.step(&fine, &u, h / 64.0).unwrap();
+                    }
                 }
-                .unwrap();
+                let slip =
+                    |p: &mut World, a: &WorldState| p.vehicle_mut().pad_velocity_W(&a.vehicle).y;
+                let want = slip(&mut p, &fine);
+                let e_planned = (slip(&mut p, &planned) - want).abs();
+                // The friction force's error, relative to `mu F_n` (its slope's scale `1 / v_eps`).
+                let v_eps = p.contact.v_eps_m_s;
+                assert!(e_planned / v_eps < 1e-3, "{m} at {n} N: {e_planned:e} m/s");
             }
-            let slip =
-                |p: &mut World, a: &WorldState| p.vehicle_mut().pad_velocity_W(&a.vehicle).y;
-            let want = slip(&mut p, &fine);
-            let (e_split, e_plain) =
-                ((slip(&mut p, &split) - want).abs(), (slip(&mut p, &plain) - want).abs());
-            let m = method.name();
-            assert!(e_split < 2e-5, "{m}: split {e_split:e}, plain {e_plain:e}");
-            assert!(e_plain > 10.0 * e_split, "{m}: plain {e_plain:e}, split {e_split:e}");
         }
     }
 

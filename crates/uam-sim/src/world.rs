@@ -844,8 +844,8 @@ impl World {
 
     /// How a step of `h_s` from `x` in contact `c_x` is taken: by the world's method unsplit
     /// while the friction laws' `h lambda` is inside its [`Method::h_lambda_max`]; past it, by
-    /// the method's [`Method::stabilized`] one when it has one (a second-order method: one
-    /// three-stage Runge-Kutta-Chebyshev step instead of two halves), else in halves; and in
+    /// the method's [`Method::stabilized`] one when it has one (a second-order method: one damped
+    /// three-stage step, [`Method::Damped3`], instead of two halves), else in halves; and in
     /// halves of the stabilized method past its own interval. The method and the number of
     /// halvings.
     pub fn step_plan(&self, x: &WorldState, c_x: &ContactResult, h_s: f64) -> (Method, u32) {

@@ -50,8 +50,8 @@ fn a_sweep_with_a_path_that_names_nothing_is_rejected_with_the_field() {
 
 /// `uam check` warns (exit 0, `warning:` on stderr) when a servo's velocity loop `k_v / I` is
 /// too fast for the runs' integrator (Heun's RK2, real stability limit 2) at the physics step: a
-/// robot whose servos have almost no armature on light
-/// links, and a scenario using it; the shipped robot and scenarios get no warning.
+/// robot whose servos have almost no armature on light links, and a scenario using it; the
+/// shipped robot and scenarios get no warning.
 #[test]
 fn check_warns_when_a_servo_is_too_stiff_for_the_physics_step() {
     let dir = scratch("stiff");

@@ -13,12 +13,12 @@
 //! structure-at-rest test, the safety envelope's hold and back-off, the door's yaw test, the
 //! phases, a box's face switches), and so does the plant: its stick-slip friction lets a structure
 //! break away where the push reaches the static limit. Where a quantity lies within the step's
-//! error of such a threshold (a tie), the two runs decide a tick apart, and the reference run itself would
-//! decide the other way under a change of that size: the trajectory is then not a continuous
-//! function of the step, or of anything else. The shadowed comparison holds the coarse run to the
-//! fine one up to the first tick where their decisions differ, then to the fine run continued
-//! from the coarse run's own state one tick before that decision ([`Sim::refine_step`]), and so
-//! on: every row is compared with an exact (fine) solution of the same closed loop through a
+//! error of such a threshold (a tie), the two runs decide a tick apart, and the reference run
+//! itself would decide the other way under a change of that size: the trajectory is then not a
+//! continuous function of the step, or of anything else. The shadowed comparison holds the coarse
+//! run to the fine one up to the first tick where their decisions differ, then to the fine run
+//! continued from the coarse run's own state one tick before that decision ([`Sim::refine_step`]),
+//! and so on: every row is compared with an exact (fine) solution of the same closed loop through a
 //! nearby state, the accepted standard for hybrid systems (the coarse solution shadows a fine
 //! one), and a tie costs no tolerance.
 
@@ -88,8 +88,9 @@ pub fn deviation(a: &RunLog, b: &RunLog) -> Deviation {
 /// often the structure broke away: ticks where it slides, [`Sim::structure_sliding`], after a tick
 /// where it did not). Equal on two runs while they decide alike. The plant's is a count, not the
 /// mode itself: a structure coming to rest enters the stick band at a well-defined instant, but
-/// the band's edge can fall on either side of a tick, while a break-away under a slowly rising push
-/// is the ill-conditioned threshold (the door's 50 ms apart on door-95cm seed 71, docs/ACCURACY.md).
+/// the band's edge can fall on either side of a tick, while a break-away under a slowly rising
+/// push is the ill-conditioned threshold (the door's 50 ms apart on door-95cm seed 71,
+/// docs/ACCURACY.md).
 #[derive(Debug, Clone, Copy)]
 pub struct Decisions {
     phase: u8,

@@ -300,8 +300,7 @@ pub fn renamed_field_notes(text: &str) -> Vec<String> {
 /// base and the other joints free, `1 / (M^-1)_jj` at the upright base and zero joint angles) is a
 /// real pole `lambda = k_v / I`; the step is unstable past `lambda dt` greater than the method's
 /// real stability limit (2 for Heun's RK2, 2.512 for Kutta's RK3, 2.785 for RK4). One message per
-/// such joint (empty
-/// when all are fine).
+/// such joint (empty when all are fine).
 pub fn servo_stiffness_warnings(robot: &uam_model::RobotParams, dt_s: f64) -> Vec<String> {
     let nv = robot.nv();
     let mut q = uam_model::ConfigVector::zeros();

@@ -161,7 +161,7 @@ pub struct World {
     ground: Option<GroundParams>,
     /// An upper bound of the pad point's inverse inertia `J M^-1 J^T` \[1/kg\] (its largest
     /// eigenvalue over a few arm configurations), for the friction's stiffness check
-    /// ([`World::friction_splits`]).
+    /// ([`World::step_plan`]).
     pad_inverse_mass_per_kg: f64,
     /// The same bound at the landing-gear points \[1/kg\] (0 without ground), for the floor
     /// friction's stiffness check.
@@ -751,8 +751,8 @@ impl World {
     /// half steps, each located to `depth - 1`. The jump or kink then falls in a sub-step of
     /// `h_s / 2^depth` and the sub-steps on either side see one smooth law each
     /// (docs/ACCURACY.md). Bounded recursion on the stack: no allocation.
-    /// `min_splits` levels are split whatever the modes ([`World::friction_splits`]: the pad
-    /// friction too stiff for a step of `h_s`).
+    /// `min_splits` levels are split whatever the modes ([`World::step_plan`]: the pad friction
+    /// too stiff for a step of `h_s`).
     fn step_located(
         &mut self,
         method: Method,
@@ -802,18 +802,9 @@ impl World {
         Ok(())
     }
 
-    /// How many times a step of `h_s` starting in contact `c` must be halved for the world's own
-    /// method so that the pad friction's zero-slip slope, `lambda = mu F_n / v_eps` on the pad's
-    /// inverse inertia, stays inside the method's interval: `h lambda <=`
-    /// [`Method::h_lambda_max`] (at most [`EVENT_DEPTH`]). A step is taken by
-    /// [`World::step_plan`], which hands a second-order method's stiff steps to
-    /// [`Method::Damped3`] instead of halving them.
-    pub fn friction_splits(&self, c: &ContactResult, h_s: f64) -> u32 {
-        Self::halvings(self.method, self.friction_h_lambda(c, h_s))
-    }
-
     /// The pad friction's `h lambda` for a step of `h_s` starting in contact `c` (0 out of
-    /// contact): `h mu F_n / v_eps` times the pad's inverse-inertia bound.
+    /// contact): its zero-slip slope `lambda = mu F_n / v_eps` on the pad's inverse-inertia bound,
+    /// times `h` ([`World::step_plan`]).
     fn friction_h_lambda(&self, c: &ContactResult, h_s: f64) -> f64 {
         if !c.active {
             return 0.0;
@@ -822,15 +813,9 @@ impl World {
         h_s * p.friction_mu * c.normal_force_n / p.v_eps_m_s * self.pad_inverse_mass_per_kg
     }
 
-    /// [`World::friction_splits`] for the floor's friction under the landing gear at `x` (worlds
-    /// with ground only): `h mu N / v_slip` times the gear points' inverse-inertia bound, with `N`
-    /// the floor's total normal force (an upper bound of the legs' summed stiffness).
-    pub fn ground_friction_splits(&self, x: &WorldState, h_s: f64) -> u32 {
-        Self::halvings(self.method, self.ground_friction_h_lambda(x, h_s))
-    }
-
-    /// The floor friction's `h lambda` ([`World::ground_friction_splits`]; 0 without ground or
-    /// load).
+    /// The floor friction's `h lambda` under the landing gear at `x` (worlds with ground only; 0
+    /// without ground or load): `h mu N / v_slip` times the gear points' inverse-inertia bound,
+    /// with `N` the floor's total normal force (an upper bound of the legs' summed stiffness).
     fn ground_friction_h_lambda(&self, x: &WorldState, h_s: f64) -> f64 {
         let Some(g) = &self.ground else {
             return 0.0;
@@ -1345,8 +1330,8 @@ mod tests {
     fn pad_friction_slope_is_inside_rk4_stability_at_the_default_step() {
         const RK4_REAL_LIMIT: f64 = 2.785;
         // Kutta's RK3's interval is smaller (2.512): the slope at 25 N is inside it too, above its
-        // split bound (such steps are halved, `friction_splits`); Heun's RK2 (the default, 2)
-        // halves them too.
+        // split bound (such steps are halved, `World::step_plan`); Heun's RK2 (the default, 2)
+        // takes them by the damped three-stage method.
         let kutta = Method::Kutta3.real_stability_limit();
         assert!(kutta < RK4_REAL_LIMIT);
         let h = 0.002;
@@ -1417,12 +1402,15 @@ mod tests {
     /// its own interval). On a pad pressed with about 30 N (`h lambda` about 3: one such step for
     /// Heun) and about 50 N (5: halves for every method), sliding along the face at 2 cm/s, 20
     /// steps of 2 ms land within `1e-3 v_eps` of the 1/64 ms run in the pad's tangential velocity
-    /// (its friction force within 0.1 % of `mu F_n`). Below the bound (a 10 N push) no step is
-    /// split. (The bound is an upper bound of the slope, the pad's largest inverse inertia: the
-    /// unsplit steps of this push do not grow within 20 steps; the damping itself is tested on
-    /// the methods' polynomials, `integrator::tests`.)
+    /// (its friction force within 0.1 % of `mu F_n`); at 50 N, five steps in, each method's plan
+    /// is more than 10 times closer to the fine run than its unsplit steps (RK4 within 1e-5
+    /// m/s). Below the bound (a 10 N push) no step is split. (The bound is an upper bound of the
+    /// slope, the pad's largest inverse inertia: the unsplit steps of this push do not grow
+    /// without end within 20 steps; the damping itself is tested on the methods' polynomials,
+    /// `integrator::tests`.)
     #[test]
     fn a_hard_push_is_stepped_inside_the_friction_stability() {
+        use crate::integrator::{HEUN2, KUTTA3, try_erk_step_into};
         let h = 0.002;
         let (mut soft, v, _) = hover_at_face(0.002);
         let c_soft = soft.contact_at(&soft.initial_state(v));
@@ -1444,15 +1432,43 @@ mod tests {
                     (Method::Heun2, false) => assert_eq!(plan, (Method::Damped3, 1), "{m}"),
                     _ => assert!(plan.0 == method && plan.1 >= 1, "{m} at {n} N: {plan:?}"),
                 }
-                let (mut planned, mut fine) = (x, x);
-                for _ in 0..20 {
+                let slip =
+                    |p: &mut World, a: &WorldState| p.vehicle_mut().pad_velocity_W(&a.vehicle).y;
+                let (mut planned, mut fine, mut plain) = (x, x, Ok(x));
+                for k in 1..=20 {
                     planned = p.step(&planned, &u, h).unwrap();
                     for _ in 0..64 {
                         fine = p.step(&fine, &u, h / 64.0).unwrap();
                     }
+                    // The same method unsplit (or the plant's error, if it fails).
+                    plain = plain.and_then(|from| {
+                        let mut to = from;
+                        let f = |s: &WorldState, d: &mut WorldTangent| {
+                            let c = p.contact_at(s);
+                            p.derivative_into(s, &u, &c, d).map(|_| ())
+                        };
+                        match method {
+                            Method::Rk4 => try_rk4_step_into(&from, h, &mut to, f),
+                            Method::Kutta3 => try_erk_step_into(&from, h, &KUTTA3, &mut to, f),
+                            _ => try_erk_step_into(&from, h, &HEUN2, &mut to, f),
+                        }
+                        .map(|_| to)
+                    });
+                    // At 50 N, five steps in: the plan more than 10 times closer to the fine run
+                    // than the unsplit steps (RK4 5.5e-7 against 7.2e-5 m/s, Kutta's RK3 3.3e-6
+                    // against 1.3e-4, Heun's RK2 5.5e-5 against 8.9e-4).
+                    if k == 5 && depth_m > 0.008 {
+                        let want = slip(&mut p, &fine);
+                        let e = (slip(&mut p, &planned) - want).abs();
+                        if let Ok(a) = &plain {
+                            let e_plain = (slip(&mut p, a) - want).abs();
+                            assert!(e_plain > 10.0 * e, "{m} at {n} N: {e:e}, unsplit {e_plain:e}");
+                        }
+                        if method == Method::Rk4 {
+                            assert!(e < 1e-5, "{m} at {n} N: {e:e}");
+                        }
+                    }
                 }
-                let slip =
-                    |p: &mut World, a: &WorldState| p.vehicle_mut().pad_velocity_W(&a.vehicle).y;
                 let want = slip(&mut p, &fine);
                 let e_planned = (slip(&mut p, &planned) - want).abs();
                 // The friction force's error, relative to `mu F_n` (its slope's scale `1 / v_eps`).
